@@ -1,0 +1,256 @@
+"""Scenario: every number of one simulated docking mission (model.md), validated by pydantic.
+
+Defaults are the paper's values (model.md secs. 4.1, 4.2). Angles a user types are in degrees
+(`*_deg`); thresholds that model.md states in radians keep radians (`*_rad`).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Literal
+
+from pydantic import BaseModel, ConfigDict, Field, create_model
+
+
+class _Model(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
+
+
+class Current(_Model):
+    """Ocean current, constant in the world frame and horizontal."""
+
+    speed: float = Field(0.0, ge=0.0, le=3.0, description="Current speed V_w [m/s].")
+    direction_deg: float = Field(
+        0.0,
+        ge=-360.0,
+        le=360.0,
+        description="Direction psi_w the water flows towards, clockwise from north (NED) [deg].",
+    )
+
+
+class Start(_Model):
+    """Initial state, relative to the dynamic-positioning (DP) target above the platform."""
+
+    x: float = Field(-10.0, ge=-1000, le=1000, description="North offset from the DP target [m].")
+    y: float = Field(0.0, ge=-1000, le=1000, description="East offset from the DP target [m].")
+    heading_deg: float = Field(
+        math.degrees(0.2), ge=-360, le=360, description="Initial heading psi [deg]."
+    )
+    depth_offset: float = Field(
+        0.0, ge=-2.0, le=2.0, description="Depth below the DP plane (positive down) [m]."
+    )
+    u: float = Field(0.0, ge=-3, le=3, description="Initial surge velocity u_r [m/s].")
+    v: float = Field(0.0, ge=-3, le=3, description="Initial sway velocity v_r [m/s].")
+    w: float = Field(0.0, ge=-3, le=3, description="Initial heave velocity w [m/s].")
+
+
+class Vehicle(_Model):
+    """Truth-model dispersion: relative changes of the HOME-I Table 1 matrices (0.1 = +10%)."""
+
+    mass_error: float = Field(0.0, gt=-0.5, lt=1.0, description="Relative change of M_RB and W.")
+    added_mass_error: float = Field(0.0, gt=-0.9, lt=2.0, description="Relative change of M_A.")
+    damping_error: float = Field(0.0, gt=-0.9, lt=2.0, description="Relative change of D.")
+
+
+PREDOCK_PARAMS = ("m_u", "m_v", "d_u", "m_r", "m_uv", "d_r")
+DOCKING_PARAMS = ("m_u", "d_u", "m_p", "m_vw", "d_p", "m_w", "m_v", "d_w")
+
+
+class PredockEstimates(_Model):
+    """Initial estimate theta^(0) of the step-1 reduced model (12) [kg, kg m^2, N s/m, N m s]."""
+
+    m_u: float = Field(15.0, ge=-1e3, le=1e3, description="Surge mass m_u [kg].")
+    m_v: float = Field(20.0, ge=-1e3, le=1e3, description="Sway mass m_v [kg].")
+    d_u: float = Field(10.0, ge=-1e3, le=1e3, description="Surge damping d_u [N s/m].")
+    m_r: float = Field(0.1, ge=-1e3, le=1e3, description="Yaw inertia m_r [kg m^2].")
+    m_uv: float = Field(1.0, ge=-1e3, le=1e3, description="m_u - m_v [kg].")
+    d_r: float = Field(1.0, ge=-1e3, le=1e3, description="Yaw damping d_r [N m s/rad].")
+
+
+class DockingEstimates(_Model):
+    """Initial estimate theta^_v(0) of the step-2 reduced model (13)."""
+
+    m_u: float = Field(15.0, ge=-1e3, le=1e3, description="Surge mass m_u [kg].")
+    d_u: float = Field(10.0, ge=-1e3, le=1e3, description="Surge damping d_u [N s/m].")
+    m_p: float = Field(0.2, ge=-1e3, le=1e3, description="Roll inertia m_p [kg m^2].")
+    m_vw: float = Field(0.0, ge=-1e3, le=1e3, description="m_v - m_w [kg].")
+    d_p: float = Field(0.5, ge=-1e3, le=1e3, description="Roll damping d_p [N m s/rad].")
+    m_w: float = Field(15.0, ge=-1e3, le=1e3, description="Heave mass m_w [kg].")
+    m_v: float = Field(20.0, ge=-1e3, le=1e3, description="Sway mass m_v [kg].")
+    d_w: float = Field(15.0, ge=-1e3, le=1e3, description="Heave damping d_w [N s/m].")
+
+
+class _RelativeErrors(_Model):
+    """Relative estimate errors: where set, the estimate is truth * (1 + error)."""
+
+
+def _relative_errors(name: str, params: tuple[str, ...]) -> type[_Model]:
+    fields = {
+        p: (
+            float | None,
+            Field(None, ge=-10, le=10, description=f"Relative error of {p} (0.2 = +20%)."),
+        )
+        for p in params
+    }
+    return create_model(name, __base__=_RelativeErrors, **fields)
+
+
+PredockErrors = _relative_errors("PredockErrors", PREDOCK_PARAMS)
+DockingErrors = _relative_errors("DockingErrors", DOCKING_PARAMS)
+
+
+class Estimates(_Model):
+    """Initial parameter estimates of both adaptive laws: absolute values, or relative errors."""
+
+    predock: PredockEstimates = PredockEstimates()
+    docking: DockingEstimates = DockingEstimates()
+    predock_error: PredockErrors = PredockErrors()  # type: ignore[valid-type]
+    docking_error: DockingErrors = DockingErrors()  # type: ignore[valid-type]
+
+
+class Observer(_Model):
+    """Current observer (19) gains and initial current estimate."""
+
+    k_ox1: float = Field(2.0, gt=0, le=1e3, description="Position gain, x [1/s].")
+    k_oy1: float = Field(2.0, gt=0, le=1e3, description="Position gain, y [1/s].")
+    k_ox2: float = Field(1.0, gt=0, le=1e3, description="Current gain, x [1/s^2].")
+    k_oy2: float = Field(1.0, gt=0, le=1e3, description="Current gain, y [1/s^2].")
+    initial_current: tuple[float, float] | None = Field(
+        None,
+        description="Initial estimate (v^_wx, v^_wy), NED [m/s]. Default: the paper's (0.2, 0.2) "
+        "when the mission starts in step 1; the true current for a step-2-only mission, which "
+        "assumes step 1 has converged.",
+    )
+
+
+class PredockGains(_Model):
+    """Step 1: kinematic law (20), adaptive dynamic law (25)/(28), auxiliary loops."""
+
+    k_u: float = Field(0.1, gt=0, le=100, description="Distance gain k_u [1/s].")
+    k_r: float = Field(1.0, gt=0, le=100, description="Bearing gain k_r [1/s].")
+    k_tu: float = Field(50.0, gt=0, le=1e4, description="Surge tracking gain k_tu [N s/m].")
+    k_tr: float = Field(20.0, gt=0, le=1e4, description="Yaw tracking gain k_tr [N m s].")
+    adaptation: tuple[float, float, float, float, float, float] = Field(
+        (200.0, 500.0, 200.0, 100.0, 100.0, 100.0),
+        description="Diagonal of Gamma for (m_u, m_v, d_u, m_r, m_uv, d_r).",
+    )
+    k_z: float = Field(40.0, ge=0, le=1e4, description="Depth-hold stiffness [N/m].")
+    k_w: float = Field(20.0, ge=0, le=1e4, description="Depth-hold damping [N s/m].")
+    k_phi: float = Field(2.0, ge=0, le=1e4, description="Roll-damping stiffness [N m/rad].")
+    k_p: float = Field(1.0, ge=0, le=1e4, description="Roll-damping damping [N m s/rad].")
+
+
+class DockingGains(_Model):
+    """Step 2: visual-servo kinematic law (31), adaptive dynamic law (38)/(39), yaw hold."""
+
+    k_eu: float = Field(0.7, gt=0, le=100, description="Visual error gain k_eu [1/s].")
+    k_ev: float = Field(0.5, gt=0, le=100, description="Visual error gain k_ev [1/(m s)].")
+    k_ew: float = Field(0.17, gt=0, le=100, description="Visual error gain k_ew [1/s].")
+    k_tu2: float = Field(30.0, gt=0, le=1e4, description="Surge tracking gain k_tu2 [N s/m].")
+    k_tw: float = Field(40.0, gt=0, le=1e4, description="Heave tracking gain k_tw [N s/m].")
+    k_tp: float = Field(10.0, gt=0, le=1e4, description="Roll tracking gain k_tp [N m s].")
+    w_0: float = Field(0.03, ge=0, le=1, description="Touchdown heave speed w_0 [m/s].")
+    adaptation: tuple[float, float, float, float, float, float, float, float] = Field(
+        (100.0, 100.0, 10.0, 10.0, 10.0, 50.0, 100.0, 100.0),
+        description="Diagonal of Gamma_v for (m_u, d_u, m_p, m_vw, d_p, m_w, m_v, d_w).",
+    )
+    k_psi: float = Field(5.0, ge=0, le=1e4, description="Yaw-hold stiffness [N m/rad].")
+    k_rr: float = Field(2.0, ge=0, le=1e4, description="Yaw-hold damping [N m s/rad].")
+
+
+class Noise(_Model):
+    """Gaussian navigation noise, standard deviation per channel (0 = exact)."""
+
+    position_m: float = Field(0.0, ge=0, le=10, description="x, y, z [m].")
+    attitude_rad: float = Field(0.0, ge=0, le=1, description="phi, theta, psi [rad].")
+    velocity_mps: float = Field(0.0, ge=0, le=1, description="u_r, v_r, w [m/s].")
+    rate_radps: float = Field(0.0, ge=0, le=1, description="p, q, r [rad/s].")
+
+
+class Pattern(_Model):
+    """Feature points on the platform top: a square grid plus an optional nested square."""
+
+    grid: int = Field(3, ge=2, le=6, description="Points per side of the outer grid.")
+    span_m: float = Field(0.8, gt=0, le=10, description="Side of the outer grid [m].")
+    nested_side_m: float = Field(
+        0.12, ge=0, le=10, description="Side of the nested centre square; 0 for none [m]."
+    )
+
+
+class Camera(_Model):
+    """Downward pinhole camera at the vehicle's CO, axes = body axes (model.md sec. 6)."""
+
+    enabled: bool = Field(
+        True, description="Estimate e from pixels; false uses the geometric e of the true pose."
+    )
+    width_px: int = Field(640, ge=16, le=10000, description="Image width, along x_b [px].")
+    height_px: int = Field(480, ge=16, le=10000, description="Image height, along y_b [px].")
+    hfov_deg: float = Field(90.0, gt=1, lt=179, description="Horizontal field of view [deg].")
+    frame_rate_hz: float | None = Field(
+        None, gt=0, le=1000, description="Frames per second; null = every control step [Hz]."
+    )
+    pixel_noise_px: float = Field(0.0, ge=0, le=20, description="Pixel noise, std. dev. [px].")
+    pattern: Pattern = Pattern()
+    dead_reckoning: bool = Field(
+        True, description="Propagate e by its kinematics while the target is not seen."
+    )
+
+
+class Platform(_Model):
+    """Docking platform, centre in NED; the DP plane is z_r above its surface."""
+
+    x: float = Field(0.0, ge=-1e4, le=1e4, description="Centre, north [m].")
+    y: float = Field(0.0, ge=-1e4, le=1e4, description="Centre, east [m].")
+    depth_m: float = Field(20.0, gt=0, le=1e4, description="Surface depth z (NED, down) [m].")
+    z_r: float = Field(3.0, gt=0.2, le=50, description="DP-plane height Z_r above it [m].")
+
+
+class Success(_Model):
+    """Switching rule (model.md sec. 7) and touchdown success thresholds."""
+
+    eps_switch_m: float = Field(0.3, gt=0, le=10, description="Switch when eps below [m].")
+    heading_tolerance_rad: float = Field(
+        0.15, gt=0, le=math.pi, description="Allowed |wrap(psi - psi^_w - pi)| at switch [rad]."
+    )
+    min_current_mps: float = Field(
+        0.05, ge=0, le=3, description="Below this V^_w the heading test is skipped [m/s]."
+    )
+    settle_s: float = Field(3.0, ge=0, le=600, description="Switch condition held for [s].")
+    landing_offset_m: float = Field(0.25, gt=0, le=10, description="Max horizontal offset [m].")
+    touchdown_speed_mps: float = Field(
+        0.25, gt=0, le=10, description="Max vertical speed at touchdown [m/s]."
+    )
+    tilt_rad: float = Field(0.35, gt=0, le=1.5, description="Max |phi|, |theta| at touchdown.")
+    blind_height_m: float = Field(
+        0.5, ge=0, le=50, description="Below this height losing the target is normal [m]."
+    )
+    lost_timeout_s: float = Field(
+        2.0, ge=0, le=600, description="Target unseen this long above blind height: lost [s]."
+    )
+
+
+class Scenario(_Model):
+    """One docking mission. Every field defaults to the paper's value."""
+
+    steps: Literal["both", "predock", "docking"] = Field(
+        "both", description="Which steps run: the whole mission, step 1 only or step 2 only."
+    )
+    predock_hold: bool = Field(
+        False,
+        description="Step 1 only: keep positioning until the time limit instead of ending "
+        "when the switch condition holds.",
+    )
+    current: Current = Current()
+    start: Start = Start()
+    vehicle: Vehicle = Vehicle()
+    estimates: Estimates = Estimates()
+    observer: Observer = Observer()
+    predock: PredockGains = PredockGains()
+    docking: DockingGains = DockingGains()
+    noise: Noise = Noise()
+    camera: Camera = Camera()
+    platform: Platform = Platform()
+    success: Success = Success()
+    dt: float = Field(0.01, gt=0, le=0.1, description="Control and integration step [s].")
+    time_limit_s: float = Field(300.0, gt=0, le=36000, description="Mission time limit [s].")
+    record_rate_hz: float = Field(50.0, gt=0, le=1000, description="Trajectory record rate.")

@@ -1,0 +1,44 @@
+"""Rotations and angle helpers, batched over the leading case axis."""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def wrap(a: np.ndarray) -> np.ndarray:
+    """Map angles to (-pi, pi]."""
+    return np.pi - np.mod(np.pi - a, 2.0 * np.pi)
+
+
+def rot_zyx(phi: np.ndarray, theta: np.ndarray, psi: np.ndarray) -> np.ndarray:
+    """R_zyx(phi, theta, psi), body -> NED, shape (N, 3, 3)."""
+    cf, sf = np.cos(phi), np.sin(phi)
+    ct, st = np.cos(theta), np.sin(theta)
+    cp, sp = np.cos(psi), np.sin(psi)
+    R = np.empty(np.shape(phi) + (3, 3))
+    R[..., 0, 0] = cp * ct
+    R[..., 0, 1] = -sp * cf + cp * st * sf
+    R[..., 0, 2] = sp * sf + cp * cf * st
+    R[..., 1, 0] = sp * ct
+    R[..., 1, 1] = cp * cf + sf * st * sp
+    R[..., 1, 2] = -cp * sf + st * sp * cf
+    R[..., 2, 0] = -st
+    R[..., 2, 1] = ct * sf
+    R[..., 2, 2] = ct * cf
+    return R
+
+
+def skew(a: np.ndarray) -> np.ndarray:
+    """S(a) with S(a) b = a x b, shape (..., 3, 3)."""
+    S = np.zeros(np.shape(a)[:-1] + (3, 3))
+    S[..., 0, 1], S[..., 0, 2] = -a[..., 2], a[..., 1]
+    S[..., 1, 0], S[..., 1, 2] = a[..., 2], -a[..., 0]
+    S[..., 2, 0], S[..., 2, 1] = -a[..., 1], a[..., 0]
+    return S
+
+
+def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """a x b along the last axis; cheaper than np.cross for small batches."""
+    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
+    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
+    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
