@@ -254,3 +254,15 @@ class Scenario(_Model):
     dt: float = Field(0.01, gt=0, le=0.1, description="Control and integration step [s].")
     time_limit_s: float = Field(300.0, gt=0, le=36000, description="Mission time limit [s].")
     record_rate_hz: float = Field(50.0, gt=0, le=1000, description="Trajectory record rate.")
+
+
+def with_overrides(scenario: Scenario, overrides: dict[str, object]) -> Scenario:
+    """A validated copy of scenario with dotted paths set, e.g. {"current.speed": 0.2}."""
+    doc = scenario.model_dump()
+    for path, value in overrides.items():
+        *parents, leaf = path.split(".")
+        node = doc
+        for key in parents:
+            node = node.setdefault(key, {})
+        node[leaf] = value
+    return Scenario.model_validate(doc)

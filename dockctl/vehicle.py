@@ -38,12 +38,21 @@ def added_mass(added_mass_error: float = 0.0) -> np.ndarray:
 
 
 class Plant(NamedTuple):
-    """Batched truth-model constants; leading axis is the case."""
+    """Batched truth-model constants; leading axis is the case.
+
+    The *_rows copies put the case axis last for the plant's component-row arithmetic, and
+    *_shared holds the one matrix of a batch whose cases all share it (a BLAS product then).
+    """
 
     M: np.ndarray  # (N, 6, 6) total mass M_RB + M_A
     M_inv: np.ndarray  # (N, 6, 6)
     D: np.ndarray  # (N, 6) diagonal linear damping
     zg_W: np.ndarray  # (N,) z_g W, restoring moment scale [N m]
+    M_rows: np.ndarray  # (6, 6, N)
+    M_inv_rows: np.ndarray  # (6, 6, N)
+    D_rows: np.ndarray  # (6, N)
+    M_shared: np.ndarray | None
+    M_inv_shared: np.ndarray | None
 
 
 def plant_params(
@@ -58,7 +67,19 @@ def plant_params(
     M = (1.0 + me)[:, None, None] * M_RB + (1.0 + ae)[:, None, None] * M_A
     D = (1.0 + de)[:, None] * D_DIAG
     zg_W = Z_G * (1.0 + me) * MASS * G
-    return Plant(M=M, M_inv=np.linalg.inv(M), D=D, zg_W=zg_W)
+    M_inv = np.linalg.inv(M)
+    shared = bool(np.all(M[:1] == M))
+    return Plant(
+        M=M,
+        M_inv=M_inv,
+        D=D,
+        zg_W=zg_W,
+        M_rows=np.ascontiguousarray(M.transpose(1, 2, 0)),
+        M_inv_rows=np.ascontiguousarray(M_inv.transpose(1, 2, 0)),
+        D_rows=np.ascontiguousarray(D.T),
+        M_shared=M[0] if shared else None,
+        M_inv_shared=M_inv[0] if shared else None,
+    )
 
 
 def true_predock_theta(plant: Plant) -> np.ndarray:

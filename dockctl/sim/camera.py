@@ -24,6 +24,7 @@ class CameraParams(NamedTuple):
     height: np.ndarray  # (N,) [px]
     points_n: np.ndarray  # (N, P, 3) pattern points in NED [m]
     points_valid: np.ndarray  # (N, P) False for padding
+    features: np.ndarray  # (N, P, 5) plane_features of the pattern, platform-centred
     pixel_noise: np.ndarray  # (N,) [px]
 
 
@@ -66,45 +67,51 @@ def project(
     return uv, in_front & inside & cam.points_valid
 
 
-def _collinear(n: np.ndarray, sx, sy, sxx, sxy, syy, scale2: np.ndarray) -> np.ndarray:
-    """True where the weighted point set with these moments lies on one line."""
+def plane_features(pts: np.ndarray) -> np.ndarray:
+    """(x, y, x^2, x y, y^2) of pattern points (N, P, 2) in the platform plane, (N, P, 5)."""
+    x, y = pts[..., 0], pts[..., 1]
+    return np.stack([x, y, x * x, x * y, y * y], axis=-1)
+
+
+def _collinear(n: np.ndarray, m: np.ndarray, scale2: np.ndarray) -> np.ndarray:
+    """True where a point set with count n and moments m = sums of plane_features is a line."""
+    sx, sy, sxx, sxy, syy = (m[..., i] for i in range(5))
     det = (n * sxx - sx * sx) * (n * syy - sy * sy) - (n * sxy - sx * sy) ** 2
     return det <= _COLLINEAR_TOL * (n * n * scale2) ** 2
 
 
-def general_position(pts: np.ndarray, w: np.ndarray) -> np.ndarray:
-    """True where the points with w > 0 contain 4 points no 3 of which are collinear, (N,).
+def general_position(features: np.ndarray, w: np.ndarray) -> np.ndarray:
+    """True where the points with w = 1 contain 4 points no 3 of which are collinear, (N,).
 
-    A planar set of 4 or more points has that property exactly when it is not contained in a
-    line plus one point, so it suffices to test the whole set and each leave-one-out subset.
+    features are plane_features of the points. A planar set of 4 or more points has that
+    property exactly when it is not contained in a line plus one point, so it suffices to test
+    the whole set and each leave-one-out subset for collinearity.
     """
-    x, y = pts[..., 0], pts[..., 1]
     n = w.sum(axis=1)
-    m = [np.sum(w * t, axis=1) for t in (x, y, x * x, x * y, y * y)]
-    scale2 = np.max(w * (x * x + y * y), axis=1) + 1e-300
-    bad = _collinear(n, *m, scale2)
-    loo = [mk[:, None] - w * t for mk, t in zip(m, (x, y, x * x, x * y, y * y), strict=True)]
-    bad_loo = _collinear(n[:, None] - w, *loo, scale2[:, None]) & (w > 0)
-    return (n >= 4) & ~bad & ~bad_loo.any(axis=1)
+    m = np.matmul(w[:, None, :], features)[:, 0, :]
+    scale2 = np.max(w * (features[..., 2] + features[..., 4]), axis=1) + 1e-300
+    loo = m[:, None, :] - w[..., None] * features
+    bad_loo = _collinear(n[:, None] - w, loo, scale2[:, None]) & (w > 0)
+    return (n >= 4) & ~_collinear(n, m, scale2) & ~bad_loo.any(axis=1)
 
 
-def _normalising_transform(m: np.ndarray, w: np.ndarray, n: np.ndarray) -> np.ndarray:
-    """Hartley similarity T (N, 3, 3): weighted centroid to origin, mean distance sqrt(2)."""
-    c = np.sum(w[..., None] * m, axis=1) / n[:, None]
-    d = np.sum(w * np.linalg.norm(m - c[:, None, :], axis=-1), axis=1) / n
+def _normalise(m: np.ndarray, w: np.ndarray, n: np.ndarray):
+    """Hartley normalisation: weighted centroid c (N, 2) to the origin, mean distance sqrt(2)."""
+    c = np.matmul(w[:, None, :], m)[:, 0, :] / n[:, None]
+    dx, dy = m[..., 0] - c[:, 0, None], m[..., 1] - c[:, 1, None]
+    d = np.sum(w * np.sqrt(dx * dx + dy * dy), axis=1) / n
     s = np.sqrt(2.0) / np.maximum(d, 1e-12)
-    T = np.zeros(n.shape + (3, 3))
-    T[:, 0, 0] = T[:, 1, 1] = s
-    T[:, :2, 2] = -s[:, None] * c
-    T[:, 2, 2] = 1.0
-    return T
+    return s[:, None] * dx, s[:, None] * dy, c, s
 
 
-def _apply(T: np.ndarray, m: np.ndarray) -> np.ndarray:
-    """Apply the homogeneous transform T (N, 3, 3) to pixels m (N, P, 2)."""
-    q = np.matmul(m, T[:, :2, :2].transpose(0, 2, 1)) + T[:, None, :2, 2]
-    den = m[..., 0] * T[:, None, 2, 0] + m[..., 1] * T[:, None, 2, 1] + T[:, None, 2, 2]
-    return q / den[..., None]
+def _inv_sym3(S: np.ndarray) -> np.ndarray:
+    """Inverse of symmetric 3x3 matrices (N, 3, 3) by cofactors."""
+    a, b, c = S[:, 0, 0], S[:, 0, 1], S[:, 0, 2]
+    d, e, f = S[:, 1, 1], S[:, 1, 2], S[:, 2, 2]
+    A, B, C = d * f - e * e, c * e - b * f, b * e - c * d
+    D, E, F = a * f - c * c, b * c - a * e, a * d - b * b
+    inv_det = 1.0 / (a * A + b * B + c * C)
+    return np.stack([A, B, C, B, D, E, C, E, F], axis=1).reshape(-1, 3, 3) * inv_det[:, None, None]
 
 
 def fit_homography(
@@ -112,48 +119,79 @@ def fit_homography(
 ) -> tuple[np.ndarray, np.ndarray]:
     """Pixel homography G (N, 3, 3), m_c ~ G m_r, from weighted correspondences (N, P, 2).
 
+    Normalised DLT with G_33 = 1. With p = (x, y, 1), q = (x, y) in the normalised reference
+    image and (x', y') in the normalised current one, the normal equations of the unknowns
+    (g1, g2, c) (the rows of G and its last row's first two entries) are
+        [[S, 0, -B1], [0, S, -B2], [-B1^T, -B2^T, Q]] (g1, g2, c) = (b1, b2, -d),
+    S = sum p p^T, B1 = sum x' p q^T, Q = sum (x'^2 + y'^2) q q^T, b1 = sum x' p,
+    d = sum (x'^2 + y'^2) q, solved exactly through S^-1 and the 2x2 Schur complement.
     Returns G and the RMS reprojection residual [px]; cases with ok False get G = I.
     """
     n = np.maximum(w.sum(axis=1), 1.0)
-    T_r = _normalising_transform(m_r, w, n)
-    T_c = _normalising_transform(m_c, w, n)
-    a = _apply(T_r, m_r)
-    b = _apply(T_c, m_c)
-    x, y, xp, yp = a[..., 0], a[..., 1], b[..., 0], b[..., 1]
-    one, zero = w, np.zeros_like(w)
-    # rows of A, weighted by w so that invisible points drop out
-    r1 = np.stack([x * w, y * w, one, zero, zero, zero, -x * xp * w, -y * xp * w], axis=-1)
-    r2 = np.stack([zero, zero, zero, x * w, y * w, one, -x * yp * w, -y * yp * w], axis=-1)
-    A = np.concatenate([r1, r2], axis=1)
-    rhs = np.concatenate([xp * w, yp * w], axis=1)
-    AtA = np.matmul(A.transpose(0, 2, 1), A)
-    Atb = np.matmul(A.transpose(0, 2, 1), rhs[..., None])[..., 0]
-    AtA[~ok] = np.eye(8)
-    Atb[~ok] = 0.0
-    h = np.linalg.solve(AtA, Atb[..., None])[..., 0]
-    Gn = np.concatenate([h, np.ones(h.shape[:1] + (1,))], axis=1).reshape(-1, 3, 3)
-    Gn[~ok] = np.eye(3)
-    G = np.matmul(np.linalg.inv(T_c), np.matmul(Gn, T_r))
+    x, y, c_r, s_r = _normalise(m_r, w, n)
+    xp, yp, c_c, s_c = _normalise(m_c, w, n)
+    rr = xp * xp + yp * yp
+    F = np.stack([x * x, x * y, y * y, x, y, np.ones_like(x)], axis=-1)
+    V = np.stack([w, w * xp, w * yp, w * rr], axis=1)
+    mom = np.matmul(V, F)  # (N, 4, 6): sums of {1, x', y', r} x {x^2, xy, y^2, x, y, 1}
+    m0, m1, m2, m3 = mom[:, 0], mom[:, 1], mom[:, 2], mom[:, 3]
+    S = m0[:, [0, 1, 3, 1, 2, 4, 3, 4, 5]].reshape(-1, 3, 3)
+    S[~ok] = np.eye(3)
+    Bb = np.stack(
+        [m1[:, [0, 1, 3]], m1[:, [1, 2, 4]], m2[:, [0, 1, 3]], m2[:, [1, 2, 4]]]
+        + [m1[:, [3, 4, 5]], m2[:, [3, 4, 5]]],
+        axis=2,
+    )  # (N, 3, 6) = [B1 | B2 | b1 | b2]
+    Y = np.matmul(_inv_sym3(S), Bb)
+    Z = np.matmul(Bb[:, :, :4].transpose(0, 2, 1), Y)  # (N, 4, 6)
+    Q = m3[:, [0, 1, 1, 2]].reshape(-1, 2, 2)
+    A = Q - Z[:, 0:2, 0:2] - Z[:, 2:4, 2:4]
+    r = -m3[:, 3:5] + Z[:, 0:2, 4] + Z[:, 2:4, 5]
+    A[~ok] = np.eye(2)
+    det = A[:, 0, 0] * A[:, 1, 1] - A[:, 0, 1] * A[:, 1, 0]
+    c0 = (A[:, 1, 1] * r[:, 0] - A[:, 0, 1] * r[:, 1]) / det
+    c1 = (A[:, 0, 0] * r[:, 1] - A[:, 1, 0] * r[:, 0]) / det
+    g1 = Y[:, :, 4] + Y[:, :, 0] * c0[:, None] + Y[:, :, 1] * c1[:, None]
+    g2 = Y[:, :, 5] + Y[:, :, 2] * c0[:, None] + Y[:, :, 3] * c1[:, None]
+    den = c0[:, None] * x + c1[:, None] * y + 1.0
+    ex = (g1[:, 0, None] * x + g1[:, 1, None] * y + g1[:, 2, None]) / den - xp
+    ey = (g2[:, 0, None] * x + g2[:, 1, None] * y + g2[:, 2, None]) / den - yp
+    rms = np.sqrt(np.sum(w * (ex * ex + ey * ey), axis=1) / n) / s_c
+    # G = T_c^-1 Gn T_r with the similarities T = [[s, 0, -s c], [0, s, -s c], [0, 0, 1]]
+    Gn = np.concatenate([g1, g2, np.stack([c0, c1, np.ones_like(c0)], axis=1)], axis=1)
+    Gn = Gn.reshape(-1, 3, 3)
+    T_r = _similarity(s_r, c_r)
+    T_c_inv = _similarity(1.0 / s_c, -c_c * s_c[:, None])
+    G = np.matmul(T_c_inv, np.matmul(Gn, T_r))
     G[~ok] = np.eye(3)
-    res = _apply(G, m_r) - m_c
-    rms = np.sqrt(np.sum(w * np.sum(res * res, axis=-1), axis=1) / n)
     return G, np.where(ok, rms, 0.0)
 
 
+def _similarity(s: np.ndarray, c: np.ndarray) -> np.ndarray:
+    """[[s, 0, -s c_x], [0, s, -s c_y], [0, 0, 1]], (N, 3, 3)."""
+    T = np.zeros(s.shape + (3, 3))
+    T[:, 0, 0] = T[:, 1, 1] = s
+    T[:, :2, 2] = -s[:, None] * c
+    T[:, 2, 2] = 1.0
+    return T
+
+
 def middle_singular_value(H: np.ndarray) -> np.ndarray:
-    """sigma_2 of H (N, 3, 3) from the closed-form eigenvalues of the symmetric H^T H."""
+    """sigma_2 of H (N, 3, 3) from the closed-form eigenvalues of the symmetric A = H^T H."""
     A = np.matmul(H.transpose(0, 2, 1), H)
-    q = np.trace(A, axis1=1, axis2=2) / 3.0
-    p1 = A[:, 0, 1] ** 2 + A[:, 0, 2] ** 2 + A[:, 1, 2] ** 2
-    p2 = (A[:, 0, 0] - q) ** 2 + (A[:, 1, 1] - q) ** 2 + (A[:, 2, 2] - q) ** 2 + 2.0 * p1
-    p = np.sqrt(p2 / 6.0)
-    ps = np.where(p > 1e-15 * np.maximum(q, 1e-300), p, 1.0)
-    B = (A - q[:, None, None] * np.eye(3)) / ps[:, None, None]
-    r = np.clip(np.linalg.det(B) / 2.0, -1.0, 1.0)
-    ang = np.arccos(r) / 3.0
+    a, b, c = A[:, 0, 0], A[:, 1, 1], A[:, 2, 2]
+    d, e, f = A[:, 0, 1], A[:, 0, 2], A[:, 1, 2]
+    q = (a + b + c) / 3.0
+    p2 = ((a - q) ** 2 + (b - q) ** 2 + (c - q) ** 2 + 2.0 * (d * d + e * e + f * f)) / 6.0
+    p = np.sqrt(p2)
+    spread = p > 1e-12 * q  # otherwise all three eigenvalues equal q
+    ps = np.where(spread, p, 1.0)
+    a, b, c, d, e, f = (a - q) / ps, (b - q) / ps, (c - q) / ps, d / ps, e / ps, f / ps
+    det_B = a * (b * c - f * f) - d * (d * c - f * e) + e * (d * f - b * e)
+    ang = np.arccos(np.clip(0.5 * det_B, -1.0, 1.0)) / 3.0
     lam1 = q + 2.0 * ps * np.cos(ang)
     lam3 = q + 2.0 * ps * np.cos(ang + 2.0 * np.pi / 3.0)
-    lam2 = np.where(p > 1e-15 * np.maximum(q, 1e-300), 3.0 * q - lam1 - lam3, q)
+    lam2 = np.where(spread, 3.0 * q - lam1 - lam3, q)
     return np.sqrt(np.maximum(lam2, 0.0))
 
 

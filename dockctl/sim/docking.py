@@ -36,19 +36,24 @@ def geometric_error(P: np.ndarray, Z_r: np.ndarray) -> np.ndarray:
     return e
 
 
-def error_rate(
-    e: np.ndarray,
-    Z_r: np.ndarray,
-    u_r: np.ndarray,
-    v_r: np.ndarray,
-    w: np.ndarray,
-    p: np.ndarray,
-    u_w: np.ndarray,
-    v_w: np.ndarray,
-) -> np.ndarray:
-    """e_dot from the kinematics of sec. 5 (q = r = 0), used for dead reckoning, (N, 3)."""
-    e_v, e_w = e[:, 1], e[:, 2]
-    return np.stack([u_r + u_w, v_r + v_w + (e_w - Z_r) * p, w - e_v * p], axis=1)
+def error_rate(e: np.ndarray, Z_r: np.ndarray, nu_r: np.ndarray, nu_c: np.ndarray) -> np.ndarray:
+    """e_dot (N, 3) for dead reckoning, from relative velocities nu_r (N, 6), current nu_c (N, 3).
+
+    e = P_r - P and P_dot = -omega x P - (nu_r + nu_c)[:3], so e_dot = omega x P + nu_r + nu_c
+    with P = (-e_u, -e_v, Z_r - e_w). With q = r = 0 this is sec. 5's kinematics; the pitch
+    rate q matters early in step 2, where it would bias a prediction over a camera frame.
+    """
+    e_u, e_v, e_w = e[:, 0], e[:, 1], e[:, 2]
+    u, v, w, p, q, r = nu_r.T
+    h = Z_r - e_w
+    return np.stack(
+        [
+            u + nu_c[:, 0] + q * h + r * e_v,
+            v + nu_c[:, 1] - p * h - r * e_u,
+            w + nu_c[:, 2] - p * e_v + q * e_u,
+        ],
+        axis=1,
+    )
 
 
 def kinematic_law(

@@ -271,6 +271,7 @@ def build_batch(scenarios: Sequence[Scenario], seeds: Sequence[int]) -> Batch:
         height=_col(S, lambda s: s.camera.height_px),
         points_n=points_n,
         points_valid=valid,
+        features=camera.plane_features(points_n[:, :, :2] - platform[:, None, :2]),
         pixel_noise=_col(S, lambda s: s.camera.pixel_noise_px),
     )
     frame_rate = np.array([s.camera.frame_rate_hz or math.inf for s in S])
@@ -350,9 +351,22 @@ class _Noise:
         return c[:, :12], c[:, 12:].reshape(self.shape[0], -1, 2)
 
 
-def _sees(b: Batch, idx: np.ndarray, vis: np.ndarray) -> np.ndarray:
-    plane = b.cam.points_n[idx, :, :2] - b.platform[idx, None, :2]
-    return camera.general_position(plane, vis.astype(float))
+class _SeenCache(NamedTuple):
+    """Last visibility mask (as bits) of each case and whether it was in general position."""
+
+    key: np.ndarray  # (N,) int64, -1 before any frame
+    ok: np.ndarray  # (N,) bool
+
+
+def _sees(b: Batch, idx: np.ndarray, vis: np.ndarray, cache: _SeenCache) -> np.ndarray:
+    """Target seen: the visible points contain 4 in general position (cached per mask)."""
+    key = vis @ (1 << np.arange(vis.shape[1], dtype=np.int64))
+    new = key != cache.key[idx]
+    if new.any():
+        j = idx[new]
+        cache.ok[j] = camera.general_position(b.cam.features[j], vis[new].astype(float))
+        cache.key[j] = key[new]
+    return cache.ok[idx]
 
 
 def _reference_image(b: Batch, idx: np.ndarray, psi_ref: np.ndarray):
@@ -363,14 +377,18 @@ def _reference_image(b: Batch, idx: np.ndarray, psi_ref: np.ndarray):
     return camera.project(b.cam.points_n[idx], R, pos, _take(b.cam, idx))
 
 
-def _measure_visual_error(b, idx, R, pos, ref_uv, ref_vis, pix_noise):
-    """(e, seen, visible count, residual [px]) from the camera image of the cases idx."""
+def _measure_visual_error(b, idx, x, ref_uv, ref_vis, pix_noise, cache):
+    """(e, seen, visible count, residual [px]) from the camera image of the cases idx.
+
+    x is the true state of those cases: the camera sees the world, not the navigation.
+    """
     cam = _take(b.cam, idx)
-    uv, vis = camera.project(cam.points_n, R, pos, cam)
+    R = rot_zyx(x[:, 3], x[:, 4], x[:, 5])
+    uv, vis = camera.project(cam.points_n, R, x[:, :3], cam)
     w = vis & ref_vis
     if pix_noise is not None:
         uv = uv + cam.pixel_noise[:, None, None] * pix_noise
-    seen = _sees(b, idx, w)
+    seen = _sees(b, idx, w, cache)
     G, residual = camera.fit_homography(ref_uv, uv, w.astype(float), seen)
     e = camera.visual_error(camera.euclidean_homography(G, cam), b.Z_r[idx])
     return e, seen, w.sum(axis=1), residual
@@ -421,8 +439,20 @@ def _run(b: Batch, record: bool) -> list[CaseResult]:  # noqa: C901 - the loop r
     line_dir = to_target / np.where(line_len > 0, line_len, 1.0)[:, None]
     seen, n_vis, residual = np.zeros(N, bool), np.zeros(N), np.zeros(N)
     noise = _Noise(b)
+    seen_cache = _SeenCache(np.full(N, -1, np.int64), np.zeros(N, bool))
     tau6 = np.zeros((N, 6))
     rows, row_masks = [], []
+
+    def snapshot(t_now: np.ndarray, x_now: np.ndarray) -> np.ndarray:
+        """One record row per case (N, len(CHANNELS)) of the loop's current signals."""
+        R = rot_zyx(x_now[:, 3], x_now[:, 4], x_now[:, 5])
+        nu_c = np.matmul(b.v_c_n[:, None, :], R)[:, 0, :]  # R^T v_c_n
+        cols = [
+            t_now, phase, *x_now.T, *(x_now[:, 6:9] + nu_c).T, *tau_cmd.T, *tau_app.T,
+            *saturated.T, eps, gamma, *alpha1.T, z_u, z_r, *obs, V_hat, psi_w_hat, *theta.T,
+            *theta_v.T, *e_est.T, *alpha2.T, *z2, seen, n_vis, residual,
+        ]  # fmt: skip
+        return np.stack([np.broadcast_to(np.asarray(c, float), (N,)) for c in cols], axis=1)
 
     for k in range(int(b.n_steps.max())):
         act = phase != DONE
@@ -440,19 +470,17 @@ def _run(b: Batch, record: bool) -> list[CaseResult]:  # noqa: C901 - the loop r
         V_hat, psi_w_hat = predock.current_estimate(obs)
         # estimated current in the body frame, by the full measured attitude (roll matters)
         R_m = rot_zyx(phi, th, psi)
-        u_w = R_m[:, 0, 0] * obs.v_wx + R_m[:, 1, 0] * obs.v_wy
-        v_w = R_m[:, 0, 1] * obs.v_wx + R_m[:, 1, 1] * obs.v_wy
+        nu_c_hat = R_m[:, 0, :] * obs.v_wx[:, None] + R_m[:, 1, :] * obs.v_wy[:, None]
+        u_w, v_w = nu_c_hat[:, 0], nu_c_hat[:, 1]
         eps, gamma = predock.position_errors(xm, ym, psi, b.platform[:, 0], b.platform[:, 1])
 
         # --- switching (step 1 -> step 2 or positioned) --------------------------------------
-        R_true = rot_zyx(x[:, 3], x[:, 4], x[:, 5])
         cand = np.flatnonzero(act & (phase == PREDOCK) & (eps < b.eps_switch))
         seen[:] = False
         if cand.size:
-            _, vis = camera.project(
-                b.cam.points_n[cand], R_true[cand], x[cand, :3], _take(b.cam, cand)
-            )
-            seen[cand] = _sees(b, cand, vis) | ~b.cam_enabled[cand]
+            R_c = rot_zyx(x[cand, 3], x[cand, 4], x[cand, 5])
+            _, vis = camera.project(b.cam.points_n[cand], R_c, x[cand, :3], _take(b.cam, cand))
+            seen[cand] = _sees(b, cand, vis, seen_cache) | ~b.cam_enabled[cand]
         heading_ok = (np.abs(wrap(psi - psi_w_hat - np.pi)) < b.heading_tol) | (
             V_hat < b.min_current
         )
@@ -482,19 +510,21 @@ def _run(b: Batch, record: bool) -> list[CaseResult]:  # noqa: C901 - the loop r
         got = frame & ~b.cam_enabled
         e_meas = e_pred.copy()
         if got.any():
-            Pc = np.matmul((b.platform - x[:, :3])[:, None, :], R_true)[:, 0, :]
-            e_meas[got] = docking.geometric_error(Pc, b.Z_r)[got]
+            g = np.flatnonzero(got)
+            R_g = rot_zyx(x[g, 3], x[g, 4], x[g, 5])
+            Pc = np.matmul((b.platform[g] - x[g, :3])[:, None, :], R_g)[:, 0, :]
+            e_meas[g] = docking.geometric_error(Pc, b.Z_r[g])
         n_vis[:], residual[:] = 0.0, 0.0
         fi = np.flatnonzero(frame & b.cam_enabled)
         if fi.size:
             e_c, seen_c, n_vis[fi], residual[fi] = _measure_visual_error(
                 b,
                 fi,
-                R_true[fi],
-                x[fi, :3],
+                x[fi],
                 ref_uv[fi],
                 ref_vis[fi],
                 None if pix_noise is None else pix_noise[fi],
+                seen_cache,
             )
             got[fi] = seen_c
             e_meas[fi] = np.where(seen_c[:, None], e_c, e_pred[fi])
@@ -550,7 +580,7 @@ def _run(b: Batch, record: bool) -> list[CaseResult]:  # noqa: C901 - the loop r
         obs = predock.ObserverState(
             *(np.where(act, a, o) for a, o in zip(obs_new, obs, strict=True))
         )
-        e_dot_prev = docking.error_rate(e_est, b.Z_r, u, v, w, p, u_w, v_w)
+        e_dot_prev = docking.error_rate(e_est, b.Z_r, y[:, 6:], nu_c_hat)
 
         # --- running metrics --------------------------------------------------------------------
         max_roll = np.where(act, np.maximum(max_roll, np.abs(x[:, 3])), max_roll)
@@ -568,34 +598,7 @@ def _run(b: Batch, record: bool) -> list[CaseResult]:  # noqa: C901 - the loop r
         if record:
             rec = act & (k % b.record_every == 0)
             if rec.any():
-                rows.append(
-                    _row(
-                        b,
-                        t,
-                        phase,
-                        x,
-                        R_true,
-                        tau_cmd,
-                        tau_app,
-                        saturated,
-                        eps,
-                        gamma,
-                        alpha1,
-                        z_u,
-                        z_r,
-                        obs,
-                        V_hat,
-                        psi_w_hat,
-                        theta,
-                        theta_v,
-                        e_est,
-                        alpha2,
-                        z2,
-                        seen,
-                        n_vis,
-                        residual,
-                    )
-                )
+                rows.append(snapshot(t, x))
                 row_masks.append(rec)
 
         # --- plant --------------------------------------------------------------------------------
@@ -655,34 +658,7 @@ def _run(b: Batch, record: bool) -> list[CaseResult]:  # noqa: C901 - the loop r
         if record:
             finished = act & (phase == DONE)
             if finished.any():
-                rows.append(
-                    _row(
-                        b,
-                        end_t,
-                        phase,
-                        x,
-                        rot_zyx(x[:, 3], x[:, 4], x[:, 5]),
-                        tau_cmd,
-                        tau_app,
-                        saturated,
-                        eps,
-                        gamma,
-                        alpha1,
-                        z_u,
-                        z_r,
-                        obs,
-                        V_hat,
-                        psi_w_hat,
-                        theta,
-                        theta_v,
-                        e_est,
-                        alpha2,
-                        z2,
-                        seen,
-                        n_vis,
-                        residual,
-                    )
-                )
+                rows.append(snapshot(end_t, x))
                 row_masks.append(finished)
 
     theta_true = true_predock_theta(b.plant)
@@ -728,59 +704,3 @@ def _run(b: Batch, record: bool) -> list[CaseResult]:  # noqa: C901 - the loop r
 
 def _opt(v: float) -> float | None:
     return None if np.isnan(v) else float(v)
-
-
-def _row(
-    b,
-    t,
-    phase,
-    x,
-    R,
-    tau_cmd,
-    tau_app,
-    saturated,
-    eps,
-    gamma,
-    alpha1,
-    z_u,
-    z_r,
-    obs,
-    V_hat,
-    psi_w_hat,
-    theta,
-    theta_v,
-    e,
-    alpha2,
-    z2,
-    seen,
-    n_vis,
-    residual,
-) -> np.ndarray:
-    """One record row (N, len(CHANNELS)) in CHANNELS order."""
-    nu_c = np.matmul(b.v_c_n[:, None, :], R)[:, 0, :]  # R^T v_c_n
-    cols = [
-        t,
-        phase,
-        *x.T,
-        *(x[:, 6:9] + nu_c).T,
-        *tau_cmd.T,
-        *tau_app.T,
-        *saturated.T,
-        eps,
-        gamma,
-        *alpha1.T,
-        z_u,
-        z_r,
-        *obs,
-        V_hat,
-        psi_w_hat,
-        *theta.T,
-        *theta_v.T,
-        *e.T,
-        *alpha2.T,
-        *z2,
-        seen,
-        n_vis,
-        residual,
-    ]
-    return np.stack([np.broadcast_to(np.asarray(c, float), (b.n,)) for c in cols], axis=1)

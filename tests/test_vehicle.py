@@ -1,0 +1,48 @@
+import numpy as np
+import pytest
+
+from dockctl.vehicle import (
+    added_mass,
+    plant_params,
+    rigid_body_mass,
+    true_docking_theta,
+    true_predock_theta,
+)
+
+
+def nominal():
+    z = np.zeros(1)
+    return plant_params(z, z, z)
+
+
+def test_total_mass_matrix_is_symmetric_positive_definite():
+    M = nominal().M[0]
+    np.testing.assert_array_equal(M, M.T)
+    assert np.linalg.eigvalsh(M).min() > 0.5
+
+
+def test_rigid_body_coupling_is_minus_m_skew_rg():
+    M_RB = rigid_body_mass()
+    # -m S(r_g) with m = 15 kg, r_g = (0, 0, 0.04): [[0, 0.6, 0], [-0.6, 0, 0], [0, 0, 0]]
+    np.testing.assert_allclose(M_RB[:3, 3:], [[0, 0.6, 0], [-0.6, 0, 0], [0, 0, 0]])
+    np.testing.assert_allclose(added_mass()[3:, 3:].diagonal(), [0.2, 0.5, 0.5])
+
+
+def test_reduced_model_parameters_match_table_1():
+    p = nominal()
+    np.testing.assert_allclose(true_predock_theta(p)[0], [21, 33, 8, 1.0, -12, 3])
+    np.testing.assert_allclose(true_docking_theta(p)[0], [21, 8, 0.9, 4, 1.5, 29, 33, 30])
+
+
+@pytest.mark.parametrize("me, ae, de", [(0.1, 0.0, 0.0), (0.0, -0.2, 0.3)])
+def test_dispersion_scales_the_right_matrices(me, ae, de):
+    p = plant_params(np.array([me]), np.array([ae]), np.array([de]))
+    np.testing.assert_allclose(p.M[0], (1 + me) * rigid_body_mass() + (1 + ae) * added_mass())
+    np.testing.assert_allclose(p.D[0, 0], 8 * (1 + de))
+    assert p.M_shared is not None  # a batch of one shares its matrix
+    np.testing.assert_allclose(p.M_inv[0] @ p.M[0], np.eye(6), atol=1e-12)
+
+
+def test_mixed_batch_has_no_shared_matrix():
+    p = plant_params(np.array([0.0, 0.1]), np.zeros(2), np.zeros(2))
+    assert p.M_shared is None and p.M_inv_shared is None
