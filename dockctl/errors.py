@@ -1,0 +1,27 @@
+"""The one exception family of dockctl; only the CLI turns these into exit codes."""
+
+from __future__ import annotations
+
+
+class DockctlError(Exception):
+    """A problem the user can act on; the message says what and where."""
+
+
+class ScenarioError(DockctlError):
+    """Bad scenario or campaign input: one located line per problem, all problems at once."""
+
+    def __init__(self, problems: list[str]):
+        self.problems = problems
+        super().__init__("\n".join(problems))
+
+
+class SimulationError(DockctlError):
+    """A simulation could not run."""
+
+
+class LogError(DockctlError):
+    """An MCAP log could not be written or read."""
+
+
+class OutputError(DockctlError):
+    """The output directory cannot be used."""

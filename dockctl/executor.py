@@ -1,0 +1,112 @@
+"""Run a campaign's cases in batches, across processes.
+
+The partition of cases into batches depends only on the campaign and on whether trajectories
+are recorded, never on the number of workers, so every -j gives the same bytes.
+"""
+
+from __future__ import annotations
+
+import multiprocessing as mp
+import os
+from collections.abc import Callable, Iterable
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from dockctl.campaign import Campaign, Cases
+from dockctl.metrics import case_row
+from dockctl.sim.mission import simulate
+
+BATCH = 500  # cases simulated together: large enough to amortise numpy's per-call cost
+BATCH_LOGGED = 32  # recorded trajectories cost ~1.8 MB per case-minute: keep a batch small
+LOG_MODES = ("all", "failures", "none")
+
+
+@dataclass(frozen=True)
+class Plan:
+    """What to run: the cases, where logs go and which ones to keep."""
+
+    campaign: Campaign
+    logs: str  # all | failures | none
+    log_dir: Path | None
+    source_name: str = "campaign"
+
+    @property
+    def batch_size(self) -> int:
+        return self.campaign.batch_size or (BATCH if self.logs == "none" else BATCH_LOGGED)
+
+    def batches(self, n: int, skip: frozenset[int] = frozenset()) -> list[list[int]]:
+        """Index lists of the batches still to run; finished cases (skip) drop out."""
+        b = self.batch_size
+        out = []
+        for s in range(0, n, b):
+            idx = [i for i in range(s, min(s + b, n)) if i not in skip]
+            if idx:
+                out.append(idx)
+        return out
+
+
+def default_jobs() -> int:
+    return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
+
+
+_WORKER: dict[str, Any] = {}
+
+
+def _init_worker(plan: Plan) -> None:
+    os.environ.setdefault("OMP_NUM_THREADS", "1")
+    _WORKER["plan"] = plan
+    _WORKER["cases"] = Cases(plan.campaign)
+
+
+def run_batch(indices: list[int]) -> list[tuple[int, dict[str, Any]]]:
+    """Simulate one batch (in a worker) and return (index, summary row) per case."""
+    plan: Plan = _WORKER["plan"]
+    cases: Cases = _WORKER["cases"]
+    specs = [cases[i] for i in indices]
+    scenarios = [cases.scenario(c) for c in specs]
+    record = plan.logs != "none"
+    results = simulate(scenarios, [c.seed for c in specs], record=record)
+    out = []
+    for c, s, r in zip(specs, scenarios, results, strict=True):
+        log = None
+        params = cases.params(c, s)
+        if record and (plan.logs == "all" or not r.success):
+            from dockctl import mcaplog
+
+            log = mcaplog.write_case(plan, c, s, params, r)
+        out.append((c.index, case_row(c.id, params, c.seed, r, log)))
+    return out
+
+
+def execute(
+    plan: Plan,
+    batches: Iterable[list[int]],
+    jobs: int,
+    on_batch: Callable[[list[tuple[int, dict[str, Any]]]], None],
+) -> None:
+    """Run batches on jobs processes (in this process for jobs = 1); on_batch gets each result."""
+    batches = list(batches)
+    if jobs <= 1 or len(batches) <= 1:
+        _init_worker(plan)
+        for b in batches:
+            on_batch(run_batch(b))
+        return
+    ctx = mp.get_context("spawn")
+    with ProcessPoolExecutor(
+        max_workers=min(jobs, len(batches)),
+        mp_context=ctx,
+        initializer=_init_worker,
+        initargs=(plan,),
+    ) as pool:
+        pending = {pool.submit(run_batch, b) for b in batches}
+        try:
+            while pending:
+                done, pending = wait(pending, return_when=FIRST_COMPLETED)
+                for f in done:
+                    on_batch(f.result())
+        except BaseException:
+            for f in pending:
+                f.cancel()
+            raise

@@ -1,0 +1,125 @@
+"""Per-case summary rows and campaign aggregates: success, time-to-dock, saturation."""
+
+from __future__ import annotations
+
+import math
+from collections import Counter
+from typing import Any
+
+import numpy as np
+
+from dockctl.sim.mission import OUTCOMES, CaseResult
+from dockctl.vehicle import ACTUATORS
+
+FLOAT_DIGITS = 12  # significant digits kept in summaries: far below any physical meaning
+
+
+def _num(v: float | None) -> float | None:
+    """A finite float rounded to FLOAT_DIGITS significant digits, or None."""
+    if v is None or not math.isfinite(v):
+        return None
+    return float(f"{v:.{FLOAT_DIGITS}g}")
+
+
+def case_row(
+    case_id: str, params: dict[str, Any], seed: int, r: CaseResult, log: str | None
+) -> dict[str, Any]:
+    """The summary row of one case, as written to summary.json and cases.jsonl."""
+    return {
+        "id": case_id,
+        "params": params,
+        "seed": seed,
+        "success": r.success,
+        "outcome": r.outcome,
+        "time_to_dock_s": _num(r.time_to_dock_s),
+        "switch_time_s": _num(r.switch_time_s),
+        "end_time_s": _num(r.end_time_s),
+        "landing_offset_m": _num(r.landing_offset_m),
+        "touchdown_speed_mps": _num(r.touchdown_speed_mps),
+        "max_roll_rad": _num(r.max_roll_rad),
+        "max_lateral_deviation_m": _num(r.max_lateral_deviation_m),
+        "diverged_step": r.diverged_step,
+        "saturation": {
+            a: {
+                "fraction": _num(s.fraction),
+                "duration_s": _num(s.duration_s),
+                "peak_command": _num(s.peak_command),
+            }
+            for a, s in r.saturation.items()
+        },
+        "log": log,
+    }
+
+
+def wilson_interval(k: int, n: int, z: float = 1.959963984540054) -> tuple[float, float]:
+    """95% Wilson score interval of a success rate k / n."""
+    if n == 0:
+        return (0.0, 1.0)
+    p = k / n
+    den = 1 + z * z / n
+    centre = (p + z * z / (2 * n)) / den
+    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / den
+    return (max(0.0, centre - half), min(1.0, centre + half))
+
+
+def _stats(values: list[float]) -> dict[str, float | None]:
+    keys = ("mean", "p50", "p90", "p99", "max")
+    if not values:
+        return dict.fromkeys(keys)
+    a = np.asarray(values)
+    return {
+        "mean": _num(float(a.mean())),
+        "p50": _num(float(np.percentile(a, 50))),
+        "p90": _num(float(np.percentile(a, 90))),
+        "p99": _num(float(np.percentile(a, 99))),
+        "max": _num(float(a.max())),
+    }
+
+
+def aggregate(rows: list[dict[str, Any]]) -> dict[str, Any]:
+    """Campaign-level statistics of case rows."""
+    n = len(rows)
+    k = sum(r["success"] for r in rows)
+    lo, hi = wilson_interval(k, n)
+    ttd = [r["time_to_dock_s"] for r in rows if r["time_to_dock_s"] is not None]
+    counts = Counter(r["outcome"] for r in rows)
+    sat = {}
+    for a in ACTUATORS:
+        frac = [r["saturation"][a]["fraction"] for r in rows]
+        sat[a] = {
+            "mean_fraction": _num(float(np.mean(frac))) if frac else None,
+            "max_fraction": _num(max(frac)) if frac else None,
+            "cases_saturated": sum(f > 0 for f in frac),
+            "max_duration_s": _num(max(r["saturation"][a]["duration_s"] for r in rows))
+            if rows
+            else None,
+            "max_peak_command": _num(max(r["saturation"][a]["peak_command"] for r in rows))
+            if rows
+            else None,
+        }
+    offsets = [r["landing_offset_m"] for r in rows if r["outcome"] == "docked"]
+    return {
+        "cases": n,
+        "succeeded": k,
+        "success_rate": _num(k / n) if n else None,
+        "success_rate_ci95": [_num(lo), _num(hi)],
+        "time_to_dock_s": _stats(ttd),
+        "landing_offset_m": _stats(offsets),
+        "outcomes": {o: counts[o] for o in OUTCOMES if counts[o]},
+        "saturation": sat,
+    }
+
+
+def _label(v: Any) -> str:
+    return f"{v:g}" if isinstance(v, float) else str(v)
+
+
+def by_axis(rows: list[dict[str, Any]], axes: list[str]) -> dict[str, dict[str, Any]]:
+    """The aggregate grouped by each swept axis: {path: {value: aggregate}}."""
+    out: dict[str, dict[str, Any]] = {}
+    for path in axes:
+        groups: dict[str, list] = {}
+        for r in rows:
+            groups.setdefault(_label(r["params"].get(path)), []).append(r)
+        out[path] = {value: aggregate(g) for value, g in groups.items()}
+    return out

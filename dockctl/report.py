@@ -1,0 +1,203 @@
+"""Summary files (summary.json, .csv, .md), expectations and the terminal summary."""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+from pathlib import Path
+from typing import Any
+
+from dockctl.campaign import Expect
+from dockctl.fsutil import atomic_write_text
+from dockctl.metrics import aggregate, by_axis
+from dockctl.vehicle import ACTUATORS
+
+SUMMARY_FILES = ("summary.json", "summary.csv", "summary.md")
+
+
+def check_expectations(expect: Expect | None, agg: dict[str, Any]) -> list[dict[str, Any]]:
+    """Each expectation with its measured value, ok and a reason that says by how much."""
+    if expect is None:
+        return []
+    out = []
+
+    def add(name: str, limit: float, actual: float | None, at_least: bool, unit: str = "") -> None:
+        if actual is None:
+            ok, reason = False, f"{name}: no value to compare (no case docked)"
+        else:
+            ok = actual >= limit if at_least else actual <= limit
+            rel = "at least" if at_least else "at most"
+            if ok:
+                reason = f"{name} = {actual:.4g}{unit}, {rel} {limit:g}{unit}: ok"
+            else:
+                reason = (
+                    f"{name} = {actual:.4g}{unit} should be {rel} {limit:g}{unit} "
+                    f"(off by {abs(actual - limit):.4g}{unit})"
+                )
+        out.append(
+            {"name": name, "limit": limit, "actual": actual, "ok": bool(ok), "reason": reason}
+        )
+
+    if expect.min_success_rate is not None:
+        add("success_rate", expect.min_success_rate, agg["success_rate"], True)
+    if expect.max_p90_time_to_dock_s is not None:
+        add(
+            "p90_time_to_dock_s",
+            expect.max_p90_time_to_dock_s,
+            agg["time_to_dock_s"]["p90"],
+            False,
+            " s",
+        )
+    if expect.max_mean_time_to_dock_s is not None:
+        add(
+            "mean_time_to_dock_s",
+            expect.max_mean_time_to_dock_s,
+            agg["time_to_dock_s"]["mean"],
+            False,
+            " s",
+        )
+    if expect.max_landing_offset_m is not None:
+        add(
+            "max_landing_offset_m",
+            expect.max_landing_offset_m,
+            agg["landing_offset_m"]["max"],
+            False,
+            " m",
+        )
+    for a, limit in (expect.max_saturated_fraction or {}).items():
+        add(f"{a}_saturated_fraction", limit, agg["saturation"][a]["max_fraction"], False)
+    return out
+
+
+def build_summary(
+    meta: dict[str, Any], rows: list[dict[str, Any]], axes: list[str], expect: Expect | None
+) -> dict[str, Any]:
+    agg = aggregate(rows)
+    agg["by_axis"] = by_axis(rows, axes)
+    return {
+        "campaign": meta,
+        "aggregate": agg,
+        "cases": rows,
+        "expectations": check_expectations(expect, agg),
+    }
+
+
+def _flat(row: dict[str, Any]) -> dict[str, Any]:
+    out = {k: v for k, v in row.items() if k not in ("params", "saturation")}
+    for k, v in row["params"].items():
+        out[f"param.{k}"] = json.dumps(v) if isinstance(v, list | dict) else v
+    for a in ACTUATORS:
+        for k, v in row["saturation"][a].items():
+            out[f"{a}.{k}"] = v
+    return out
+
+
+def to_csv(rows: list[dict[str, Any]]) -> str:
+    flat = [_flat(r) for r in rows]
+    fields: list[str] = []
+    for f in flat:
+        fields += [k for k in f if k not in fields]
+    buf = io.StringIO()
+    w = csv.DictWriter(buf, fieldnames=fields, lineterminator="\n")
+    w.writeheader()
+    w.writerows(flat)
+    return buf.getvalue()
+
+
+def _fmt(v: Any, digits: int = 4) -> str:
+    if v is None:
+        return "-"
+    if isinstance(v, bool):
+        return "yes" if v else "no"
+    if isinstance(v, float):
+        return f"{v:.{digits}g}"
+    return str(v)
+
+
+def _md_table(headers: list[str], rows: list[list[Any]]) -> list[str]:
+    lines = ["| " + " | ".join(headers) + " |", "|" + "---|" * len(headers)]
+    return lines + ["| " + " | ".join(_fmt(v) for v in r) + " |" for r in rows]
+
+
+CASE_COLUMNS = (
+    ("id", "id"),
+    ("outcome", "outcome"),
+    ("time to dock [s]", "time_to_dock_s"),
+    ("switch [s]", "switch_time_s"),
+    ("landing offset [m]", "landing_offset_m"),
+    ("touchdown speed [m/s]", "touchdown_speed_mps"),
+    ("max roll [rad]", "max_roll_rad"),
+)
+
+
+def to_markdown(summary: dict[str, Any]) -> str:
+    c, agg = summary["campaign"], summary["aggregate"]
+    lo, hi = agg["success_rate_ci95"]
+    t = agg["time_to_dock_s"]
+    state = "Complete" if c["complete"] else "INCOMPLETE"
+    lines = [
+        f"# {c['name']}",
+        "",
+        f"{state} run of `{c['file']}`: {agg['cases']} of {c['case_count']} cases, "
+        f"seed {c['seed']}, dockctl {c['dockctl_version']}.",
+        "",
+        *_md_table(
+            ["cases", "succeeded", "success rate", "95% CI", "time to dock p50 / p90 / max [s]"],
+            [
+                [
+                    agg["cases"],
+                    agg["succeeded"],
+                    agg["success_rate"],
+                    f"{_fmt(lo)} - {_fmt(hi)}",
+                    f"{_fmt(t['p50'])} / {_fmt(t['p90'])} / {_fmt(t['max'])}",
+                ]
+            ],
+        ),
+        "",
+        "Outcomes: " + ", ".join(f"{k} {v}" for k, v in agg["outcomes"].items()),
+        "",
+        *_md_table(
+            ["actuator", "mean saturated fraction", "max fraction", "cases saturated", "max peak"],
+            [
+                [
+                    a,
+                    s["mean_fraction"],
+                    s["max_fraction"],
+                    s["cases_saturated"],
+                    s["max_peak_command"],
+                ]
+                for a, s in agg["saturation"].items()
+            ],
+        ),
+    ]
+    for path, groups in agg["by_axis"].items():
+        rows = [
+            [v, g["cases"], g["success_rate"], g["time_to_dock_s"]["p90"]]
+            for v, g in groups.items()
+        ]
+        lines += ["", f"## By {path}", ""]
+        lines += _md_table(["value", "cases", "success rate", "time to dock p90 [s]"], rows)
+    if summary["expectations"]:
+        lines += ["", "## Expectations", ""]
+        lines += [
+            f"- {'ok' if e['ok'] else 'FAILED'}: {e['reason']}" for e in summary["expectations"]
+        ]
+    lines += ["", "## Cases", ""]
+    lines += _md_table(
+        [h for h, _ in CASE_COLUMNS], [[r[k] for _, k in CASE_COLUMNS] for r in summary["cases"]]
+    )
+    return "\n".join(lines) + "\n"
+
+
+def write_summary(out_dir: Path, summary: dict[str, Any]) -> None:
+    """Write the three summary files, each atomically."""
+    atomic_write_text(
+        out_dir / "summary.json", json.dumps(summary, indent=1, allow_nan=False) + "\n"
+    )
+    atomic_write_text(out_dir / "summary.csv", to_csv(summary["cases"]))
+    atomic_write_text(out_dir / "summary.md", to_markdown(summary))
+
+
+def read_summary(out_dir: Path) -> dict[str, Any]:
+    return json.loads((out_dir / "summary.json").read_text())
