@@ -251,58 +251,71 @@ def load(file: str | Path) -> Loaded:
 def from_source(src: yamlsrc.Source, text: str) -> Loaded:
     if not isinstance(src.data, dict):
         raise ScenarioError([f"{src.file}:1:1: a campaign file must be a mapping of keys"])
+    problems = _unknown_paths(src)
     try:
         campaign = Campaign.model_validate(src.data)
     except ValidationError as exc:
-        raise ScenarioError(validation_problems(exc, src)) from None
-    problems = _check_paths(campaign, src)
+        raise ScenarioError(_in_file_order(validation_problems(exc, src) + problems, src)) from None
+    problems += _check_values(campaign, src)
     if problems:
-        raise ScenarioError(problems)
+        raise ScenarioError(_in_file_order(problems, src))
     n = case_count(campaign)
     if n > campaign.max_cases:
-        raise ScenarioError(
-            [
-                src.locate(
-                    ("sweep",) if campaign.sweep else ("monte_carlo",),
-                    f"{n:,} cases is more than max_cases ({campaign.max_cases:,})",
-                )
-            ]
-        )
+        where = ("sweep",) if campaign.sweep else ("monte_carlo",)
+        msg = f"{n:,} cases is more than max_cases ({campaign.max_cases:,})"
+        raise ScenarioError([src.locate(where, msg)])
     return Loaded(campaign, src, text)
 
 
-def _check_paths(c: Campaign, src: yamlsrc.Source) -> list[str]:
-    """Sweep and Monte-Carlo paths name scenario fields, and their values are valid there."""
-    problems: list[str] = []
+def _in_file_order(problems: list[str], src: yamlsrc.Source) -> list[str]:
+    def key(line: str) -> tuple[int, int]:
+        parts = line[len(src.file) + 1 :].split(":")
+        try:
+            return int(parts[0]), int(parts[1])
+        except (ValueError, IndexError):
+            return (0, 0)
+
+    return sorted(problems, key=key)
+
+
+def _unknown_paths(src: yamlsrc.Source) -> list[str]:
+    """Sweep and Monte-Carlo keys that name no scenario field, with the closest one."""
     leaves = list(SCENARIO_LEAVES)
+    sections = [("sweep",), ("monte_carlo", "params")]
+    out = []
+    for section in sections:
+        node: Any = src.data
+        for key in section:
+            node = node.get(key) if isinstance(node, dict) else None
+        for path in node if isinstance(node, dict) else ():
+            if path not in SCENARIO_LEAVES:
+                msg = f"unknown scenario field{_suggest(str(path), leaves)}"
+                out.append(src.locate((*section, path), msg, prefer_key=True))
+    return out
 
-    def unknown(section: tuple, path: str) -> None:
-        problems.append(
-            src.locate((*section, path), f"unknown scenario field{_suggest(path, leaves)}", True)
-        )
 
+def _check_values(c: Campaign, src: yamlsrc.Source) -> list[str]:
+    """Sweep values and Monte-Carlo distributions are valid for the fields they set."""
+    problems: list[str] = []
     base = c.base.model_dump()
     for path, values in c.sweep.items():
-        if path not in SCENARIO_LEAVES:
-            unknown(("sweep",), path)
+        if path in SCENARIO_LEAVES:
+            for i, v in enumerate(values):
+                problems += _value_problems(base, path, v, src, ("sweep", path, i))
+    for path, d in (c.monte_carlo.params if c.monte_carlo else {}).items():
+        section = ("monte_carlo", "params")
+        leaf = SCENARIO_LEAVES.get(path)
+        if leaf is None:
             continue
-        for i, v in enumerate(values):
-            problems += _value_problems(base, path, v, src, ("sweep", path, i))
-    if c.monte_carlo:
-        for path, d in c.monte_carlo.params.items():
-            section = ("monte_carlo", "params")
-            leaf = SCENARIO_LEAVES.get(path)
-            if leaf is None:
-                unknown(section, path)
-            elif isinstance(d, Choice):
-                for i, v in enumerate(d.values):
-                    problems += _value_problems(base, path, v, src, (*section, path, "values", i))
-            elif not leaf.numeric:
-                problems.append(
-                    src.locate((*section, path), f"{d.dist} needs a numeric field; use choice")
-                )
-            else:
-                problems += _support_problems(leaf, d, src, (*section, path))
+        if isinstance(d, Choice):
+            for i, v in enumerate(d.values):
+                problems += _value_problems(base, path, v, src, (*section, path, "values", i))
+        elif not leaf.numeric:
+            problems.append(
+                src.locate((*section, path), f"{d.dist} needs a numeric field; use choice")
+            )
+        else:
+            problems += _support_problems(leaf, d, src, (*section, path))
     return problems
 
 

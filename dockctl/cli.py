@@ -81,14 +81,13 @@ def schema() -> None:
 
 @app.command()
 def cases(file: Annotated[Path, typer.Argument(help="Campaign YAML file.")]) -> None:
-    """List the expanded cases: id, seed and the swept and drawn values."""
+    """List the expanded cases, tab-separated: id, seed and the swept and drawn values."""
     loaded = _load(file)
     table = campaign_mod.Cases(loaded.campaign)
     paths = list(loaded.campaign.sweep) + list(table.draws)
-    out.print("\t".join(["id", "seed", *paths]), markup=False)
+    typer.echo("\t".join(["id", "seed", *paths]))
     for c in table:
-        vals = [_short(c.overrides[p]) for p in paths]
-        out.print("\t".join([c.id, str(c.seed), *vals]), markup=False)
+        typer.echo("\t".join([c.id, str(c.seed), *(_short(c.overrides[p]) for p in paths)]))
 
 
 def _short(v: Any) -> str:

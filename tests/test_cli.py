@@ -1,0 +1,169 @@
+import json
+import subprocess
+import sys
+import textwrap
+
+import pytest
+
+
+def dockctl(*args, cwd=None):
+    return subprocess.run(
+        [sys.executable, "-m", "dockctl.cli", *map(str, args)],
+        capture_output=True,
+        text=True,
+        cwd=cwd,
+        timeout=600,
+    )
+
+
+def write(tmp_path, text, name="c.yaml"):
+    p = tmp_path / name
+    p.write_text(textwrap.dedent(text))
+    return p
+
+
+QUICK = """\
+name: quick
+seed: 3
+batch_size: 2
+base:
+  steps: docking
+  time_limit_s: 1.0
+  camera: {pixel_noise_px: 0.5}
+sweep:
+  start.x: [-0.3, 0.3]
+monte_carlo:
+  cases: 3
+  params:
+    start.y: {dist: uniform, low: -0.4, high: 0.4}
+"""
+
+
+def test_validate_five_mistakes_exits_2_with_five_lines(tmp_path):
+    from test_campaign import FIVE_MISTAKES
+
+    f = write(tmp_path, FIVE_MISTAKES)
+    r = dockctl("validate", f)
+    assert r.returncode == 2
+    lines = r.stderr.splitlines()
+    assert len(lines) == 5 and all(line.startswith(f"{f}:") for line in lines)
+    assert "Traceback" not in r.stderr and r.stdout == ""
+
+
+def test_validate_ok(tmp_path):
+    r = dockctl("validate", write(tmp_path, QUICK))
+    assert r.returncode == 0
+    assert r.stdout.strip().endswith("c.yaml: ok, 6 cases")
+
+
+def test_jobs_do_not_change_a_single_byte_of_the_cases(tmp_path):
+    f = write(tmp_path, QUICK)
+    r1 = dockctl("run", f, "-o", tmp_path / "j1", "-j", 1, "--logs", "none")
+    r2 = dockctl("run", f, "-o", tmp_path / "j2", "-j", 2, "--logs", "none")
+    assert r1.returncode == r2.returncode == 0, r1.stderr + r2.stderr
+    s1 = json.loads((tmp_path / "j1" / "summary.json").read_text())
+    s2 = json.loads((tmp_path / "j2" / "summary.json").read_text())
+    assert json.dumps(s1["cases"]) == json.dumps(s2["cases"])
+    assert len(s1["cases"]) == 6 and s1["campaign"]["complete"]
+    assert {c["outcome"] for c in s1["cases"]} == {"timeout"}
+    rows = [json.loads(line) for line in (tmp_path / "j2" / "cases.jsonl").read_text().splitlines()]
+    assert sorted(r["index"] for r in rows) == list(range(6))
+
+
+def test_run_writes_every_output_and_the_summary_adds_up(tmp_path):
+    f = write(tmp_path, QUICK)
+    out = tmp_path / "run"
+    r = dockctl("run", f, "-o", out, "--logs", "none", "-j", 1)
+    assert r.returncode == 0, r.stderr
+    for name in ("campaign.yaml", "cases.jsonl", "summary.json", "summary.csv", "summary.md"):
+        assert (out / name).is_file(), name
+    s = json.loads((out / "summary.json").read_text())
+    assert s["campaign"] == {
+        "name": "quick",
+        "file": str(f),
+        "seed": 3,
+        "dockctl_version": s["campaign"]["dockctl_version"],
+        "case_count": 6,
+        "complete": True,
+    }
+    agg = s["aggregate"]
+    assert agg["cases"] == 6 and agg["succeeded"] == 0 and agg["outcomes"] == {"timeout": 6}
+    assert set(agg["by_axis"]["start.x"]) == {"-0.3", "0.3"}
+    case = s["cases"][0]
+    assert set(case["saturation"]) == {"tau_u", "tau_w", "tau_p", "tau_r"}
+    assert case["params"]["start.x"] == -0.3 and -0.4 <= case["params"]["start.y"] <= 0.4
+    csv_lines = (out / "summary.csv").read_text().splitlines()
+    assert len(csv_lines) == 7 and csv_lines[0].startswith("id,seed,success,outcome")
+    # the resolved campaign is itself a valid campaign that expands to the same cases
+    again = dockctl("cases", out / "campaign.yaml")
+    first = dockctl("cases", f)
+    assert again.returncode == 0 and again.stdout == first.stdout
+
+
+def test_failing_expectation_exits_1_and_says_by_how_much(tmp_path):
+    f = write(tmp_path, QUICK + "expect:\n  min_success_rate: 0.9\n")
+    r = dockctl("run", f, "-o", tmp_path / "out", "--logs", "none")
+    assert r.returncode == 1
+    assert "expectation FAILED: success_rate = 0 should be at least 0.9 (off by 0.9)" in r.stdout
+
+
+def test_smoke_campaign_docks(tmp_path):
+    r = dockctl("run", "scenarios/smoke.yaml", "-o", tmp_path / "smoke", "--logs", "none")
+    assert r.returncode == 0, r.stdout + r.stderr
+    assert "4/4 succeeded" in r.stdout
+    assert "expectation ok: p90_time_to_dock_s" in r.stdout
+
+
+def test_non_empty_output_directory_is_refused_without_force(tmp_path):
+    f = write(tmp_path, QUICK)
+    out = tmp_path / "busy"
+    out.mkdir()
+    (out / "keep.txt").write_text("mine")
+    r = dockctl("run", f, "-o", out)
+    assert r.returncode == 2
+    assert r.stderr.strip() == f"{out}: not empty; use --force to write into it"
+    assert sorted(p.name for p in out.iterdir()) == ["keep.txt"]
+
+
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (("run", "missing.yaml"), "missing.yaml: no such file"),
+        (
+            ("run", "scenarios/smoke.yaml", "--logs", "some"),
+            "--logs: 'some' is not one of all, failures, none",
+        ),
+    ],
+)
+def test_bad_usage_exits_2_without_a_traceback(tmp_path, args, message):
+    r = dockctl(*args, cwd=None)
+    assert r.returncode == 2
+    assert r.stderr.strip() == message
+    assert "Traceback" not in r.stderr
+
+
+def test_report_rerenders_a_finished_run(tmp_path):
+    f = write(tmp_path, QUICK)
+    out = tmp_path / "run"
+    assert dockctl("run", f, "-o", out, "--logs", "none").returncode == 0
+    md = (out / "summary.md").read_text()
+    (out / "summary.md").unlink()
+    r = dockctl("report", out)
+    assert r.returncode == 0
+    assert (out / "summary.md").read_text() == md
+    assert "0/6 succeeded" in r.stdout
+
+
+def test_schema_is_json_schema_of_campaigns():
+    r = dockctl("schema")
+    doc = json.loads(r.stdout)
+    assert doc["title"] == "Campaign"
+    speed = doc["$defs"]["Current"]["properties"]["speed"]
+    assert "m/s" in speed["description"] and speed["minimum"] == 0.0
+
+
+def test_cases_lists_ids_seeds_and_values(tmp_path):
+    r = dockctl("cases", write(tmp_path, QUICK))
+    lines = r.stdout.splitlines()
+    assert lines[0] == "id\tseed\tstart.x\tstart.y"
+    assert len(lines) == 7 and lines[1].startswith("c0000_x-0.3\t")
