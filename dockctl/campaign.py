@@ -132,6 +132,11 @@ class Campaign(_Model):
         None, ge=1, le=4096, description="Cases simulated together (default: 500, 32 logged)."
     )
     max_cases: int = Field(MAX_CASES, ge=1, le=100 * MAX_CASES, description="Refuse larger.")
+    case_seeds: list[Annotated[int, Field(ge=0, lt=2**64)]] | None = Field(
+        None,
+        description="Explicit seed of every case instead of spawning them from seed "
+        "(reproduction files of single cases use it).",
+    )
 
 
 # --- scenario fields by dotted path ------------------------------------------------------
@@ -260,6 +265,9 @@ def from_source(src: yamlsrc.Source, text: str) -> Loaded:
     if problems:
         raise ScenarioError(_in_file_order(problems, src))
     n = case_count(campaign)
+    if campaign.case_seeds is not None and len(campaign.case_seeds) != n:
+        msg = f"{len(campaign.case_seeds)} seeds for {n} cases"
+        raise ScenarioError([src.locate(("case_seeds",), msg)])
     if n > campaign.max_cases:
         where = ("sweep",) if campaign.sweep else ("monte_carlo",)
         msg = f"{n:,} cases is more than max_cases ({campaign.max_cases:,})"
@@ -461,7 +469,9 @@ class Cases:
         swept = dict(zip(self.campaign.sweep, self.grid[g], strict=True))
         overrides = {**swept, **{p: v[j] for p, v in self.draws.items()}}
         name = "_".join([f"c{i:0{self.width}d}", *(_id_part(p, v) for p, v in swept.items())])
-        return Case(i, name, case_seed(self.campaign.seed, i), overrides)
+        seeds = self.campaign.case_seeds
+        seed = seeds[i] if seeds is not None else case_seed(self.campaign.seed, i)
+        return Case(i, name, seed, overrides)
 
     def __iter__(self) -> Iterator[Case]:
         return (self[i] for i in range(len(self)))

@@ -20,9 +20,9 @@ from rich.console import Console
 from rich.markup import escape
 from rich.table import Table
 
-from dockctl import __version__
+from dockctl import __version__, mcaplog
 from dockctl import campaign as campaign_mod
-from dockctl.errors import DockctlError, ScenarioError
+from dockctl.errors import DockctlError, LogError, ScenarioError
 from dockctl.executor import LOG_MODES, Plan, default_jobs, execute
 from dockctl.fsutil import atomic_write_text
 from dockctl.report import build_summary, read_summary, write_summary
@@ -290,6 +290,54 @@ def run(
 
 
 @app.command()
+def inspect(
+    file: Annotated[Path, typer.Argument(help="A case's MCAP log.")],
+    extract_scenario: Annotated[
+        Path | None,
+        typer.Option(help="Write the embedded reproduction file (a one-case campaign) here."),
+    ] = None,
+) -> None:
+    """Show a log's channels (message counts, time range) and outcome."""
+    try:
+        info = mcaplog.inspect(file)
+    except LogError as exc:
+        raise _fail(str(exc)) from None
+    t = Table(title=f"{file} ({info['messages']} messages)", title_justify="left")
+    for h in ("topic", "schema", "messages", "from [s]", "to [s]"):
+        t.add_column(
+            escape(h), justify="right" if h in ("messages", "from [s]", "to [s]") else "left"
+        )
+    for c in info["channels"]:
+        t.add_row(
+            c["topic"], c["schema"], str(c["messages"]), f"{c['start_s']:.2f}", f"{c['end_s']:.2f}"
+        )
+    out.print(t)
+    outcome = {k: json.loads(v) for k, v in info["metadata"].get("outcome", {}).items()}
+    case = info["metadata"].get("case", {})
+    if outcome:
+        ttd = outcome.get("time_to_dock_s")
+        out.print(
+            f"case {case.get('id', '?')} (seed {case.get('seed', '?')}): {outcome['outcome']}"
+            + (f", docked at {ttd:.2f} s" if ttd is not None else "")
+            + (
+                f", landing offset {outcome['landing_offset_m']:.4f} m"
+                if outcome.get("landing_offset_m") is not None
+                else ""
+            ),
+            markup=False,
+        )
+    if extract_scenario is not None:
+        data = info["attachments"].get(mcaplog.ATTACHMENT)
+        if data is None:
+            raise _fail(f"{file}: has no {mcaplog.ATTACHMENT} attachment")
+        try:
+            atomic_write_text(extract_scenario, data.decode("utf-8"))
+        except OSError as exc:
+            raise _fail(f"{extract_scenario}: cannot write ({exc.strerror})") from None
+        out.print(f"scenario written to {extract_scenario}", markup=False)
+
+
+@app.command()
 def report(
     directory: Annotated[Path, typer.Argument(help="A finished run's output directory.")],
 ) -> None:
@@ -315,7 +363,12 @@ def main() -> None:
     except KeyboardInterrupt:
         sys.exit(EXIT_INTERRUPTED)
     except Exception as exc:  # noqa: BLE001 - the boundary: a bug, reported briefly
-        err.print(f"internal error: {type(exc).__name__}: {exc}", markup=False)
+        if os.environ.get("DOCKCTL_DEBUG"):
+            raise
+        err.print(
+            f"internal error: {type(exc).__name__}: {exc} (DOCKCTL_DEBUG=1 shows the traceback)",
+            markup=False,
+        )
         sys.exit(EXIT_INTERNAL)
 
 

@@ -14,6 +14,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from dockctl import mcaplog
 from dockctl.campaign import Campaign, Cases
 from dockctl.metrics import case_row
 from dockctl.sim.mission import simulate
@@ -32,13 +33,19 @@ class Plan:
     log_dir: Path | None
     source_name: str = "campaign"
 
-    @property
-    def batch_size(self) -> int:
-        return self.campaign.batch_size or (BATCH if self.logs == "none" else BATCH_LOGGED)
+    def batch_size(self, n: int) -> int:
+        """Cases per batch for a campaign of n cases (never a function of the worker count).
+
+        Logged runs record every trajectory, so their batches stay small, and a logged
+        campaign is cut into at least two batches so that two workers share the writing.
+        """
+        if self.campaign.batch_size:
+            return self.campaign.batch_size
+        return BATCH if self.logs == "none" else max(1, min(BATCH_LOGGED, -(-n // 2)))
 
     def batches(self, n: int, skip: frozenset[int] = frozenset()) -> list[list[int]]:
         """Index lists of the batches still to run; finished cases (skip) drop out."""
-        b = self.batch_size
+        b = self.batch_size(n)
         out = []
         for s in range(0, n, b):
             idx = [i for i in range(s, min(s + b, n)) if i not in skip]
@@ -70,13 +77,13 @@ def run_batch(indices: list[int]) -> list[tuple[int, dict[str, Any]]]:
     results = simulate(scenarios, [c.seed for c in specs], record=record)
     out = []
     for c, s, r in zip(specs, scenarios, results, strict=True):
-        log = None
         params = cases.params(c, s)
-        if record and (plan.logs == "all" or not r.success):
-            from dockctl import mcaplog
-
-            log = mcaplog.write_case(plan, c, s, params, r)
-        out.append((c.index, case_row(c.id, params, c.seed, r, log)))
+        logged = record and (plan.logs == "all" or not r.success)
+        row = case_row(c.id, params, c.seed, r, f"logs/{c.id}.mcap" if logged else None)
+        if logged:
+            name = plan.campaign.name
+            mcaplog.write(plan.log_dir / f"{c.id}.mcap", c.id, c.seed, name, params, s, r, row)
+        out.append((c.index, row))
     return out
 
 
@@ -93,7 +100,8 @@ def execute(
         for b in batches:
             on_batch(run_batch(b))
         return
-    ctx = mp.get_context("spawn")
+    # fork starts a worker without importing numpy and scipy again; spawn where there is none
+    ctx = mp.get_context("fork" if "fork" in mp.get_all_start_methods() else "spawn")
     with ProcessPoolExecutor(
         max_workers=min(jobs, len(batches)),
         mp_context=ctx,

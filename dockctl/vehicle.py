@@ -8,6 +8,7 @@ from __future__ import annotations
 from typing import NamedTuple
 
 import numpy as np
+from scipy.linalg import eigh
 
 G = 9.81  # gravity [m/s^2]
 MASS = 15.0  # m [kg]
@@ -40,45 +41,73 @@ def added_mass(added_mass_error: float = 0.0) -> np.ndarray:
 class Plant(NamedTuple):
     """Batched truth-model constants; leading axis is the case.
 
-    The *_rows copies put the case axis last for the plant's component-row arithmetic, and
-    *_shared holds the one matrix of a batch whose cases all share it (a BLAS product then).
+    A case's total mass is M = a M_RB + b M_A with a = 1 + mass_error, b = 1 + added_mass_error.
+    M_RB and M_A are diagonalised together (V^T M_RB V = I, V^T M_A V = diag(lam)), so
+    M^-1 = V diag(1 / (a + b lam)) V^T: every case of a batch, dispersed or not, is then
+    served by the same two BLAS products.
     """
 
     M: np.ndarray  # (N, 6, 6) total mass M_RB + M_A
     M_inv: np.ndarray  # (N, 6, 6)
     D: np.ndarray  # (N, 6) diagonal linear damping
     zg_W: np.ndarray  # (N,) z_g W, restoring moment scale [N m]
-    M_rows: np.ndarray  # (6, 6, N)
-    M_inv_rows: np.ndarray  # (6, 6, N)
+    a: np.ndarray  # (N,) scale of M_RB
+    b: np.ndarray  # (N,) scale of M_A
+    den: np.ndarray  # (6, N) a + b lam
+    inv_den: np.ndarray  # (6, N) 1 / (a + b lam)
     D_rows: np.ndarray  # (6, N)
-    M_shared: np.ndarray | None
-    M_inv_shared: np.ndarray | None
+
+
+M_RB_NOMINAL = rigid_body_mass()
+M_A_NOMINAL = added_mass()
+_LAM, _V = eigh(M_A_NOMINAL, M_RB_NOMINAL)
+_V_INV = np.linalg.inv(_V)
+
+
+def mass_times(plant: Plant, nu: np.ndarray) -> np.ndarray:
+    """M nu for velocity rows nu (6, N): V^-T diag(a + b lam) V^-1 nu."""
+    return _V_INV.T @ ((_V_INV @ nu) * plant.den)
+
+
+def mass_solve(plant: Plant, f: np.ndarray) -> np.ndarray:
+    """M^-1 f for force rows f (6, N)."""
+    return _V @ ((_V.T @ f) * plant.inv_den)
 
 
 def plant_params(
     mass_error: np.ndarray, added_mass_error: np.ndarray, damping_error: np.ndarray
 ) -> Plant:
     """Truth model for a batch of (possibly dispersed) vehicles."""
-    me = np.asarray(mass_error, float)
-    ae = np.asarray(added_mass_error, float)
+    a = 1.0 + np.asarray(mass_error, float)
+    b = 1.0 + np.asarray(added_mass_error, float)
     de = np.asarray(damping_error, float)
-    M_RB = rigid_body_mass()
-    M_A = added_mass()
-    M = (1.0 + me)[:, None, None] * M_RB + (1.0 + ae)[:, None, None] * M_A
+    M = a[:, None, None] * M_RB_NOMINAL + b[:, None, None] * M_A_NOMINAL
     D = (1.0 + de)[:, None] * D_DIAG
-    zg_W = Z_G * (1.0 + me) * MASS * G
-    M_inv = np.linalg.inv(M)
-    shared = bool(np.all(M[:1] == M))
     return Plant(
         M=M,
-        M_inv=M_inv,
+        M_inv=np.linalg.inv(M),
         D=D,
-        zg_W=zg_W,
-        M_rows=np.ascontiguousarray(M.transpose(1, 2, 0)),
-        M_inv_rows=np.ascontiguousarray(M_inv.transpose(1, 2, 0)),
+        zg_W=Z_G * a * MASS * G,
+        a=a,
+        b=b,
+        den=(den := a[None, :] + b[None, :] * _LAM[:, None]),
+        inv_den=1.0 / den,
         D_rows=np.ascontiguousarray(D.T),
-        M_shared=M[0] if shared else None,
-        M_inv_shared=M_inv[0] if shared else None,
+    )
+
+
+def take_plant(plant: Plant, idx: np.ndarray) -> Plant:
+    """The truth models of the cases idx of a batch."""
+    return Plant(
+        M=plant.M[idx],
+        M_inv=plant.M_inv[idx],
+        D=plant.D[idx],
+        zg_W=plant.zg_W[idx],
+        a=plant.a[idx],
+        b=plant.b[idx],
+        den=plant.den[:, idx],
+        inv_den=plant.inv_den[:, idx],
+        D_rows=plant.D_rows[:, idx],
     )
 
 

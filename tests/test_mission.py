@@ -133,3 +133,27 @@ def test_slower_camera_frames_do_not_make_alpha_dot_spike():
 def test_lateral_deviation_and_roll_metrics(predock_run):
     assert predock_run.max_lateral_deviation_m == pytest.approx(1.06, abs=0.06)
     assert predock_run.max_roll_rad < 0.02
+
+
+def test_dropping_finished_cases_mid_run_changes_nothing_for_the_others():
+    # 40 cases stop after 1 s, so the arrays are compacted while 2 cases keep running
+    quick = [with_overrides(PAPER_DOCKING, {"time_limit_s": 1.0})] * 40
+    long_cases = [
+        with_overrides(PAPER_DOCKING, {"time_limit_s": 6.0, "camera.pixel_noise_px": 0.5}),
+        with_overrides(PAPER_DOCKING, {"time_limit_s": 5.0, "start.y": -0.3}),
+    ]
+    seeds = list(range(42))
+    together = simulate(
+        quick[:20] + long_cases[:1] + quick[20:] + long_cases[1:], seeds=seeds, record=True
+    )
+    alone = simulate(long_cases, seeds=[20, 41], record=True)
+    for r_batch, r_alone in zip((together[20], together[41]), alone, strict=True):
+        assert r_batch.end_time_s == pytest.approx(r_alone.end_time_s)
+        for ch in ("t", "x", "y", "z", "phi", "e_v", "tau_p"):
+            np.testing.assert_allclose(
+                r_batch.trajectory[ch], r_alone.trajectory[ch], rtol=1e-9, atol=1e-12
+            )
+    assert all(
+        r.end_time_s == pytest.approx(1.0) for i, r in enumerate(together) if i not in (20, 41)
+    )
+    assert len(together[0].trajectory["t"]) == 51  # 0..0.98 s at 50 Hz plus the final state

@@ -3,6 +3,8 @@ import pytest
 
 from dockctl.vehicle import (
     added_mass,
+    mass_solve,
+    mass_times,
     plant_params,
     rigid_body_mass,
     true_docking_theta,
@@ -39,10 +41,15 @@ def test_dispersion_scales_the_right_matrices(me, ae, de):
     p = plant_params(np.array([me]), np.array([ae]), np.array([de]))
     np.testing.assert_allclose(p.M[0], (1 + me) * rigid_body_mass() + (1 + ae) * added_mass())
     np.testing.assert_allclose(p.D[0, 0], 8 * (1 + de))
-    assert p.M_shared is not None  # a batch of one shares its matrix
     np.testing.assert_allclose(p.M_inv[0] @ p.M[0], np.eye(6), atol=1e-12)
 
 
-def test_mixed_batch_has_no_shared_matrix():
-    p = plant_params(np.array([0.0, 0.1]), np.zeros(2), np.zeros(2))
-    assert p.M_shared is None and p.M_inv_shared is None
+def test_joint_diagonalisation_gives_every_case_its_own_mass_matrix():
+    rng = np.random.default_rng(0)
+    n = 50
+    p = plant_params(rng.uniform(-0.3, 0.3, n), rng.uniform(-0.5, 0.5, n), np.zeros(n))
+    f = rng.normal(size=(6, n))
+    np.testing.assert_allclose(
+        mass_solve(p, f).T, np.linalg.solve(p.M, f.T[..., None])[..., 0], rtol=1e-12, atol=1e-14
+    )
+    np.testing.assert_allclose(mass_times(p, f).T, np.einsum("nij,nj->ni", p.M, f.T), rtol=1e-12)

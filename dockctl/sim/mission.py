@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from typing import NamedTuple
 
 import numpy as np
@@ -24,6 +24,7 @@ from dockctl.vehicle import (
     TAU_MAX,
     Plant,
     plant_params,
+    take_plant,
     true_docking_theta,
     true_predock_theta,
 )
@@ -47,6 +48,8 @@ _STEPS = {"both": 0, "predock": 1, "docking": 2}
 ABSURD_SPEED = 50.0  # |nu_r| component beyond which a case has diverged [m/s, rad/s]
 ABSURD_DISTANCE = 1e4  # distance from the platform beyond which a case has diverged [m]
 NOISE_CHUNK = 256
+COMPACT_EVERY = 50  # steps between checks for finished cases to drop
+COMPACT_BELOW = 0.75  # drop them once fewer than this share of the arrays is still running
 PAPER_INITIAL_CURRENT = (
     0.2,
     0.2,
@@ -328,27 +331,55 @@ def _take(nt, idx):
 
 
 class _Noise:
-    """Per-case measurement noise, drawn in chunks from each case's own generator.
+    """Per-case measurement noise in chunks of NOISE_CHUNK steps.
 
-    A case's noise depends only on its seed and the step index, never on its batch.
+    Chunk c of a case comes from its own generator seeded by (case seed, stream, c), so the
+    noise of a step depends only on the case's seed and the step index, never on the batch;
+    and pixel noise is drawn only for the chunks a case spends in step 2.
     """
 
     def __init__(self, b: Batch):
-        self.on = bool((b.nav_sigma > 0).any() or (b.cam.pixel_noise > 0).any())
-        self.rngs = [np.random.default_rng(s) for s in b.seeds]
+        self.seeds = list(b.seeds)
+        self.nav_on = (b.nav_sigma > 0).any(axis=1)
+        self.pix_on = b.cam.pixel_noise > 0
         self.P = b.cam.points_valid.sum(axis=1)
-        self.shape = (b.n, NOISE_CHUNK, 12 + 2 * b.cam.points_valid.shape[1])
-        self.chunk = np.zeros(self.shape)
+        n, P = b.n, b.cam.points_valid.shape[1]
+        self.nav = np.zeros((n, NOISE_CHUNK, 12)) if self.nav_on.any() else None
+        self.pix = np.zeros((n, NOISE_CHUNK, P, 2)) if self.pix_on.any() else None
+        self.pix_chunk = np.full(n, -1)
 
-    def at(self, k: int) -> tuple[np.ndarray, np.ndarray]:
-        j = k % NOISE_CHUNK
-        if j == 0:
-            for i, rng in enumerate(self.rngs):
-                self.chunk[i, :, : 12 + 2 * self.P[i]] = rng.standard_normal(
-                    (NOISE_CHUNK, 12 + 2 * self.P[i])
-                )
-        c = self.chunk[:, j]
-        return c[:, :12], c[:, 12:].reshape(self.shape[0], -1, 2)
+    def take(self, idx: np.ndarray) -> _Noise:
+        out = object.__new__(_Noise)
+        out.seeds = [self.seeds[i] for i in idx]
+        out.nav_on, out.pix_on, out.P = self.nav_on[idx], self.pix_on[idx], self.P[idx]
+        out.nav = None if self.nav is None else self.nav[idx]
+        out.pix = None if self.pix is None else self.pix[idx]
+        out.pix_chunk = self.pix_chunk[idx]
+        return out
+
+    def _draw(self, i: int, stream: int, chunk: int, width: int) -> np.ndarray:
+        rng = np.random.default_rng([self.seeds[i], stream, chunk])
+        return rng.standard_normal((NOISE_CHUNK, width))
+
+    def navigation(self, k: int) -> np.ndarray | None:
+        """Unit navigation noise of step k, (N, 12), or None when no case has any."""
+        if self.nav is None:
+            return None
+        if k % NOISE_CHUNK == 0:
+            for i in np.flatnonzero(self.nav_on):
+                self.nav[i] = self._draw(i, 0, k // NOISE_CHUNK, 12)
+        return self.nav[:, k % NOISE_CHUNK]
+
+    def pixels(self, k: int, idx: np.ndarray) -> np.ndarray | None:
+        """Unit pixel noise of step k for the cases idx, (len(idx), P, 2), or None."""
+        if self.pix is None:
+            return None
+        chunk = k // NOISE_CHUNK
+        for i in idx[self.pix_on[idx] & (self.pix_chunk[idx] != chunk)]:
+            P = int(self.P[i])
+            self.pix[i, :, :P] = self._draw(i, 1, chunk, 2 * P).reshape(NOISE_CHUNK, P, 2)
+            self.pix_chunk[i] = chunk
+        return self.pix[idx, k % NOISE_CHUNK]
 
 
 class _SeenCache(NamedTuple):
@@ -409,226 +440,342 @@ def simulate(
         return _run(b, record)
 
 
-def _run(b: Batch, record: bool) -> list[CaseResult]:  # noqa: C901 - the loop reads as model.md
-    N, dt, allc = b.n, b.dt, np.arange(b.n)
-    x = b.x0.copy()
-    obs = predock.ObserverState(x[:, 0].copy(), x[:, 1].copy(), b.v_w0[:, 0], b.v_w0[:, 1])
-    theta, theta_v = b.theta0.copy(), b.theta_v0.copy()
-    phase = np.where(b.steps_mode == 2, DOCKING, PREDOCK)
-    outcome = np.zeros(N, int)
-    alpha1_prev, alpha2_prev = np.zeros((N, 2)), np.zeros((N, 3))
-    fresh1, fresh2 = phase == PREDOCK, phase == DOCKING
-    settle = np.zeros(N)
-    psi_ref = x[:, 5].copy()
-    k2_start = np.zeros(N, int)
-    P = b.cam.points_n.shape[1]
-    ref_uv, ref_vis = np.zeros((N, P, 2)), np.zeros((N, P), bool)
-    d0 = np.flatnonzero(fresh2)
-    if d0.size:
-        ref_uv[d0], ref_vis[d0] = _reference_image(b, d0, psi_ref[d0])
-    e_est, e_dot_prev, unseen = np.zeros((N, 3)), np.zeros((N, 3)), np.zeros(N)
-    nan = np.full(N, np.nan)
-    positioned_t, switch_t, td_t, td_offset, td_speed = (nan.copy() for _ in range(5))
-    end_t = np.zeros(N)
-    diverged_step = np.full(N, -1)
-    max_roll, max_lat = np.zeros(N), np.zeros(N)
-    sat_steps, peak, ctl_steps = np.zeros((N, 4)), np.zeros((N, 4)), np.zeros(N)
-    start_xy = x[:, :2].copy()
-    to_target = b.platform[:, :2] - start_xy
-    line_len = np.hypot(to_target[:, 0], to_target[:, 1])
-    line_dir = to_target / np.where(line_len > 0, line_len, 1.0)[:, None]
-    seen, n_vis, residual = np.zeros(N, bool), np.zeros(N), np.zeros(N)
-    noise = _Noise(b)
-    seen_cache = _SeenCache(np.full(N, -1, np.int64), np.zeros(N, bool))
-    tau6 = np.zeros((N, 6))
-    rows, row_masks = [], []
+@dataclass
+class _Loop:
+    """Per-case state carried from one step to the next; row i is case orig[i] of the batch."""
+
+    orig: np.ndarray  # index of each row in the batch as given
+    x: np.ndarray  # (N, 12) true state
+    obs: predock.ObserverState
+    theta: np.ndarray  # (N, 6) theta^
+    theta_v: np.ndarray  # (N, 8) theta^_v
+    phase: np.ndarray
+    outcome: np.ndarray
+    alpha1_prev: np.ndarray  # (alpha_u, alpha_r) of the previous step
+    alpha2_prev: np.ndarray  # (alpha_u2, alpha_p, alpha_w)
+    fresh1: np.ndarray  # first step of a phase: alpha_dot = 0
+    fresh2: np.ndarray
+    settle: np.ndarray  # time the switch condition has held [s]
+    psi_ref: np.ndarray
+    k2_start: np.ndarray  # step at which step 2 began
+    ref_uv: np.ndarray  # (N, P, 2) reference image
+    ref_vis: np.ndarray
+    e_est: np.ndarray  # (N, 3) visual error in use
+    e_dot_prev: np.ndarray
+    unseen: np.ndarray  # time the target has not been seen [s]
+    seen: np.ndarray
+    n_vis: np.ndarray
+    residual: np.ndarray
+    seen_cache: _SeenCache
+    positioned_t: np.ndarray
+    switch_t: np.ndarray
+    td_t: np.ndarray
+    td_offset: np.ndarray
+    td_speed: np.ndarray
+    end_t: np.ndarray
+    diverged_step: np.ndarray
+    max_roll: np.ndarray
+    max_lat: np.ndarray
+    sat_steps: np.ndarray  # (N, 4)
+    peak: np.ndarray  # (N, 4)
+    ctl_steps: np.ndarray
+    start_xy: np.ndarray
+    line_len: np.ndarray
+    line_dir: np.ndarray
+    tau6: np.ndarray
+    noise: _Noise
+
+    @classmethod
+    def start(cls, b: Batch) -> _Loop:
+        N = b.n
+        x = b.x0.copy()
+        phase = np.where(b.steps_mode == 2, DOCKING, PREDOCK)
+        P = b.cam.points_n.shape[1]
+        ref_uv, ref_vis = np.zeros((N, P, 2)), np.zeros((N, P), bool)
+        d0 = np.flatnonzero(phase == DOCKING)
+        if d0.size:
+            ref_uv[d0], ref_vis[d0] = _reference_image(b, d0, x[d0, 5])
+        to_target = b.platform[:, :2] - x[:, :2]
+        line_len = np.hypot(to_target[:, 0], to_target[:, 1])
+        nan = np.full(N, np.nan)
+        return cls(
+            orig=np.arange(N),
+            x=x,
+            obs=predock.ObserverState(x[:, 0].copy(), x[:, 1].copy(), b.v_w0[:, 0], b.v_w0[:, 1]),
+            theta=b.theta0.copy(),
+            theta_v=b.theta_v0.copy(),
+            phase=phase,
+            outcome=np.zeros(N, int),
+            alpha1_prev=np.zeros((N, 2)),
+            alpha2_prev=np.zeros((N, 3)),
+            fresh1=phase == PREDOCK,
+            fresh2=phase == DOCKING,
+            settle=np.zeros(N),
+            psi_ref=x[:, 5].copy(),
+            k2_start=np.zeros(N, int),
+            ref_uv=ref_uv,
+            ref_vis=ref_vis,
+            e_est=np.zeros((N, 3)),
+            e_dot_prev=np.zeros((N, 3)),
+            unseen=np.zeros(N),
+            seen=np.zeros(N, bool),
+            n_vis=np.zeros(N),
+            residual=np.zeros(N),
+            seen_cache=_SeenCache(np.full(N, -1, np.int64), np.zeros(N, bool)),
+            positioned_t=nan.copy(),
+            switch_t=nan.copy(),
+            td_t=nan.copy(),
+            td_offset=nan.copy(),
+            td_speed=nan.copy(),
+            end_t=np.zeros(N),
+            diverged_step=np.full(N, -1),
+            max_roll=np.zeros(N),
+            max_lat=np.zeros(N),
+            sat_steps=np.zeros((N, 4)),
+            peak=np.zeros((N, 4)),
+            ctl_steps=np.zeros(N),
+            start_xy=x[:, :2].copy(),
+            line_len=line_len,
+            line_dir=to_target / np.where(line_len > 0, line_len, 1.0)[:, None],
+            tau6=np.zeros((N, 6)),
+            noise=_Noise(b),
+        )
+
+    def take(self, idx: np.ndarray) -> _Loop:
+        """The state of rows idx only (dropping finished cases from every array)."""
+        out = {}
+        for f in fields(self):
+            v = getattr(self, f.name)
+            out[f.name] = (
+                v.take(idx)
+                if isinstance(v, _Noise)
+                else (_take(v, idx) if isinstance(v, tuple) else v[idx])
+            )
+        return _Loop(**out)
+
+
+def _take_batch(b: Batch, idx: np.ndarray) -> Batch:
+    """The constants of the cases idx of a batch."""
+    out = {}
+    for name, v in zip(b._fields, b, strict=True):
+        if name == "n":
+            out[name] = len(idx)
+        elif name == "plant":
+            out[name] = take_plant(v, idx)
+        elif name == "seeds":
+            out[name] = [v[i] for i in idx]
+        elif isinstance(v, tuple):
+            out[name] = _take(v, idx)
+        else:
+            out[name] = v[idx]
+    return Batch(**out)
+
+
+def _run(b: Batch, record: bool) -> list[CaseResult]:
+    """The time loop over a batch; finished cases are frozen, then dropped from the arrays."""
+    s = _Loop.start(b)
+    results: dict[int, CaseResult] = {}
+    rows: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []  # (orig, row, mask) per record
 
     def snapshot(t_now: np.ndarray, x_now: np.ndarray) -> np.ndarray:
         """One record row per case (N, len(CHANNELS)) of the loop's current signals."""
         R = rot_zyx(x_now[:, 3], x_now[:, 4], x_now[:, 5])
         nu_c = np.matmul(b.v_c_n[:, None, :], R)[:, 0, :]  # R^T v_c_n
-        cols = [
-            t_now, phase, *x_now.T, *(x_now[:, 6:9] + nu_c).T, *tau_cmd.T, *tau_app.T,
-            *saturated.T, eps, gamma, *alpha1.T, z_u, z_r, *obs, V_hat, psi_w_hat, *theta.T,
-            *theta_v.T, *e_est.T, *alpha2.T, *z2, seen, n_vis, residual,
+        blocks = [
+            t_now, s.phase, x_now, x_now[:, 6:9] + nu_c, tau_cmd, tau_app, saturated,
+            eps, gamma, alpha1, z1, np.stack(s.obs, axis=1), V_hat, psi_w_hat, s.theta,
+            s.theta_v, s.e_est, alpha2, z2, s.seen, s.n_vis, s.residual,
         ]  # fmt: skip
-        return np.stack([np.broadcast_to(np.asarray(c, float), (N,)) for c in cols], axis=1)
+        row = np.empty((len(s.phase), len(CHANNELS)))
+        c = 0
+        for blk in blocks:
+            w = 1 if np.ndim(blk) < 2 else blk.shape[1]
+            row[:, c : c + w] = blk if w > 1 else np.reshape(blk, (-1, 1))
+            c += w
+        return row
 
     for k in range(int(b.n_steps.max())):
-        act = phase != DONE
+        act = s.phase != DONE
         if not act.any():
             break
+        if k % COMPACT_EVERY == 0 and act.sum() <= COMPACT_BELOW * len(act) - 4:
+            for i in np.flatnonzero(~act):
+                results[int(s.orig[i])] = _result(b, s, i)
+            keep = np.flatnonzero(act)
+            s, b, act = s.take(keep), _take_batch(b, keep), act[keep]
+        dt = b.dt
         t = k * dt
-        pix_noise = None
-        if noise.on:
-            nav, pix_noise = noise.at(k)
-            y = x + b.nav_sigma * nav
-        else:
-            y = x
+        nav = s.noise.navigation(k)
+        y = s.x if nav is None else s.x + b.nav_sigma * nav
         xm, ym, zm, phi, th, psi = y[:, :6].T
         u, v, w, p, q, r = y[:, 6:].T
-        V_hat, psi_w_hat = predock.current_estimate(obs)
+        V_hat, psi_w_hat = predock.current_estimate(s.obs)
         # estimated current in the body frame, by the full measured attitude (roll matters)
         R_m = rot_zyx(phi, th, psi)
-        nu_c_hat = R_m[:, 0, :] * obs.v_wx[:, None] + R_m[:, 1, :] * obs.v_wy[:, None]
+        nu_c_hat = R_m[:, 0, :] * s.obs.v_wx[:, None] + R_m[:, 1, :] * s.obs.v_wy[:, None]
         u_w, v_w = nu_c_hat[:, 0], nu_c_hat[:, 1]
         eps, gamma = predock.position_errors(xm, ym, psi, b.platform[:, 0], b.platform[:, 1])
 
         # --- switching (step 1 -> step 2 or positioned) --------------------------------------
-        cand = np.flatnonzero(act & (phase == PREDOCK) & (eps < b.eps_switch))
-        seen[:] = False
+        cand = np.flatnonzero(act & (s.phase == PREDOCK) & (eps < b.eps_switch))
+        s.seen[:] = False
         if cand.size:
-            R_c = rot_zyx(x[cand, 3], x[cand, 4], x[cand, 5])
-            _, vis = camera.project(b.cam.points_n[cand], R_c, x[cand, :3], _take(b.cam, cand))
-            seen[cand] = _sees(b, cand, vis, seen_cache) | ~b.cam_enabled[cand]
+            R_c = rot_zyx(s.x[cand, 3], s.x[cand, 4], s.x[cand, 5])
+            _, vis = camera.project(b.cam.points_n[cand], R_c, s.x[cand, :3], _take(b.cam, cand))
+            s.seen[cand] = _sees(b, cand, vis, s.seen_cache) | ~b.cam_enabled[cand]
         heading_ok = (np.abs(wrap(psi - psi_w_hat - np.pi)) < b.heading_tol) | (
             V_hat < b.min_current
         )
-        cond = seen & (eps < b.eps_switch) & heading_ok & (phase == PREDOCK) & act
-        settle = np.where(cond, settle + dt, 0.0)
-        ready = cond & (settle >= b.settle - 1e-9)
-        positioned_t = np.where(ready & np.isnan(positioned_t), t, positioned_t)
+        cond = s.seen & (eps < b.eps_switch) & heading_ok & (s.phase == PREDOCK) & act
+        s.settle = np.where(cond, s.settle + dt, 0.0)
+        ready = cond & (s.settle >= b.settle - 1e-9)
+        s.positioned_t = np.where(ready & np.isnan(s.positioned_t), t, s.positioned_t)
         stop = ready & (b.steps_mode == 1) & ~b.predock_hold
-        outcome[stop] = _O["positioned"]
-        end_t[stop] = t[stop]
-        phase[stop] = DONE
+        s.outcome[stop] = _O["positioned"]
+        s.end_t[stop] = t[stop]
+        s.phase[stop] = DONE
         go = np.flatnonzero(ready & (b.steps_mode == 0))
         if go.size:
-            phase[go] = DOCKING
-            switch_t[go] = t[go]
-            psi_ref[go] = psi[go]
-            theta_v[go] = b.theta_v0[go]
-            fresh2[go] = True
-            k2_start[go] = k
-            ref_uv[go], ref_vis[go] = _reference_image(b, go, psi_ref[go])
-        act = phase != DONE
-        in1, in2 = act & (phase == PREDOCK), act & (phase == DOCKING)
+            s.phase[go] = DOCKING
+            s.switch_t[go] = t[go]
+            s.psi_ref[go] = psi[go]
+            s.theta_v[go] = b.theta_v0[go]
+            s.fresh2[go] = True
+            s.k2_start[go] = k
+            s.ref_uv[go], s.ref_vis[go] = _reference_image(b, go, s.psi_ref[go])
+        act = s.phase != DONE
+        in1, in2 = act & (s.phase == PREDOCK), act & (s.phase == DOCKING)
 
         # --- step 2 visual error: a camera frame, else dead reckoning by its kinematics -------
-        e_pred = np.where(fresh2[:, None], 0.0, e_est + dt[:, None] * e_dot_prev)
-        frame = in2 & ((k - k2_start) % b.frame_every == 0)
+        e_pred = np.where(s.fresh2[:, None], 0.0, s.e_est + dt[:, None] * s.e_dot_prev)
+        frame = in2 & ((k - s.k2_start) % b.frame_every == 0)
         got = frame & ~b.cam_enabled
         e_meas = e_pred.copy()
         if got.any():
             g = np.flatnonzero(got)
-            R_g = rot_zyx(x[g, 3], x[g, 4], x[g, 5])
-            Pc = np.matmul((b.platform[g] - x[g, :3])[:, None, :], R_g)[:, 0, :]
+            R_g = rot_zyx(s.x[g, 3], s.x[g, 4], s.x[g, 5])
+            Pc = np.matmul((b.platform[g] - s.x[g, :3])[:, None, :], R_g)[:, 0, :]
             e_meas[g] = docking.geometric_error(Pc, b.Z_r[g])
-        n_vis[:], residual[:] = 0.0, 0.0
+        s.n_vis[:], s.residual[:] = 0.0, 0.0
         fi = np.flatnonzero(frame & b.cam_enabled)
         if fi.size:
-            e_c, seen_c, n_vis[fi], residual[fi] = _measure_visual_error(
+            e_c, seen_c, s.n_vis[fi], s.residual[fi] = _measure_visual_error(
                 b,
                 fi,
-                x[fi],
-                ref_uv[fi],
-                ref_vis[fi],
-                None if pix_noise is None else pix_noise[fi],
-                seen_cache,
+                s.x[fi],
+                s.ref_uv[fi],
+                s.ref_vis[fi],
+                s.noise.pixels(k, fi),
+                s.seen_cache,
             )
             got[fi] = seen_c
             e_meas[fi] = np.where(seen_c[:, None], e_c, e_pred[fi])
-        seen = np.where(in2, got | (seen & ~frame), seen)
+        s.seen = np.where(in2, got | (s.seen & ~frame), s.seen)
         lost_frame = frame & ~got
-        unseen = np.where(lost_frame, unseen + dt, np.where(got, 0.0, unseen))
-        e_est = np.where(in2[:, None], e_meas, e_est)
+        s.unseen = np.where(lost_frame, s.unseen + dt, np.where(got, 0.0, s.unseen))
+        s.e_est = np.where(in2[:, None], e_meas, s.e_est)
 
-        # --- step 1 laws ------------------------------------------------------------------------
-        alpha_u, alpha_r = predock.kinematic_law(eps, gamma, psi, v, V_hat, psi_w_hat, b.k1)
-        alpha1 = np.stack([alpha_u, alpha_r], axis=1)
-        alpha1_prev = np.where(fresh1[:, None], alpha1, alpha1_prev)
-        a1_dot = (alpha1 - alpha1_prev) / dt[:, None]
-        z_u, z_r = u - alpha_u, r - alpha_r
-        tau_u1, tau_r1, theta_dot = predock.dynamic_law(
-            theta, a1_dot[:, 0], a1_dot[:, 1], u, v, r, z_u, z_r, eps, gamma, b.k1
-        )
-        tau_w1, tau_p1 = predock.auxiliary_loops(zm, b.z_dp, w, phi, p, b.k1)
-
-        # --- step 2 laws ------------------------------------------------------------------------
-        alpha2 = np.stack(docking.kinematic_law(e_est, b.Z_r, v, p, u_w, v_w, b.k2), axis=1)
-        alpha2_prev = np.where(fresh2[:, None], alpha2, alpha2_prev)
-        a2_dot = (alpha2 - alpha2_prev) / dt[:, None]
-        z2 = (u - alpha2[:, 0], p - alpha2[:, 1], w - alpha2[:, 2])
-        tau_u2, tau_w2, tau_p2, theta_v_dot = docking.dynamic_law(
-            theta_v, tuple(a2_dot.T), e_est, b.Z_r, u, v, w, p, phi, z2, b.k2
-        )
-        tau_r2 = docking.yaw_hold(psi, psi_ref, r, b.k2)
-
-        tau_cmd = np.where(
-            (phase == DOCKING)[:, None],
-            np.stack([tau_u2, tau_w2, tau_p2, tau_r2], axis=1),
-            np.stack([tau_u1, tau_w1, tau_p1, tau_r1], axis=1),
-        )
-        tau_cmd = np.where(act[:, None], tau_cmd, 0.0)
+        # --- the control law of each case's step (a law no case is in is skipped) -----------
+        tau_cmd = np.zeros((len(act), 4))
+        zeros2, zeros3 = np.zeros((len(act), 2)), np.zeros((len(act), 3))
+        alpha1, z1, theta_dot = zeros2, zeros2, 0.0
+        alpha2, z2, theta_v_dot = zeros3, zeros3, 0.0
+        if in1.any():
+            alpha_u, alpha_r = predock.kinematic_law(eps, gamma, psi, v, V_hat, psi_w_hat, b.k1)
+            alpha1 = np.stack([alpha_u, alpha_r], axis=1)
+            a1_dot = (alpha1 - np.where(s.fresh1[:, None], alpha1, s.alpha1_prev)) / dt[:, None]
+            z_u, z_r = u - alpha_u, r - alpha_r
+            tau_u1, tau_r1, theta_dot = predock.dynamic_law(
+                s.theta, a1_dot[:, 0], a1_dot[:, 1], u, v, r, z_u, z_r, eps, gamma, b.k1
+            )
+            tau_w1, tau_p1 = predock.auxiliary_loops(zm, b.z_dp, w, phi, p, b.k1)
+            tau1 = np.stack([tau_u1, tau_w1, tau_p1, tau_r1], axis=1)
+            tau_cmd = np.where(in1[:, None], tau1, tau_cmd)
+            z1 = np.where(in1[:, None], np.stack([z_u, z_r], axis=1), 0.0)
+            s.alpha1_prev = np.where(in1[:, None], alpha1, s.alpha1_prev)
+            alpha1 = np.where(in1[:, None], alpha1, 0.0)
+        if in2.any():
+            alpha2 = np.stack(docking.kinematic_law(s.e_est, b.Z_r, v, p, u_w, v_w, b.k2), axis=1)
+            a2_dot = (alpha2 - np.where(s.fresh2[:, None], alpha2, s.alpha2_prev)) / dt[:, None]
+            z2 = np.stack([u - alpha2[:, 0], p - alpha2[:, 1], w - alpha2[:, 2]], axis=1)
+            tau_u2, tau_w2, tau_p2, theta_v_dot = docking.dynamic_law(
+                s.theta_v, tuple(a2_dot.T), s.e_est, b.Z_r, u, v, w, p, phi, tuple(z2.T), b.k2
+            )
+            tau_r2 = docking.yaw_hold(psi, s.psi_ref, r, b.k2)
+            tau2 = np.stack([tau_u2, tau_w2, tau_p2, tau_r2], axis=1)
+            tau_cmd = np.where(in2[:, None], tau2, tau_cmd)
+            z2 = np.where(in2[:, None], z2, 0.0)
+            s.alpha2_prev = np.where(in2[:, None], alpha2, s.alpha2_prev)
+            alpha2 = np.where(in2[:, None], alpha2, 0.0)
         tau_app = np.clip(tau_cmd, -TAU_MAX, TAU_MAX)
         saturated = np.abs(tau_cmd) > TAU_MAX
 
         # --- controller states (forward Euler) -------------------------------------------------
-        theta = np.where(in1[:, None], theta + dt[:, None] * theta_dot, theta)
-        theta_v = np.where(in2[:, None], theta_v + dt[:, None] * theta_v_dot, theta_v)
-        alpha1_prev, alpha2_prev = alpha1, alpha2
-        fresh1 = fresh1 & ~in1
-        fresh2 = fresh2 & ~in2
+        s.theta = np.where(in1[:, None], s.theta + dt[:, None] * theta_dot, s.theta)
+        s.theta_v = np.where(in2[:, None], s.theta_v + dt[:, None] * theta_v_dot, s.theta_v)
+        s.fresh1 = s.fresh1 & ~in1
+        s.fresh2 = s.fresh2 & ~in2
         xy_dot_r = np.where(
             in2[:, None],
             np.matmul(R_m[:, :2, :], y[:, 6:9, None])[:, :, 0],
             np.stack([u * np.cos(psi) - v * np.sin(psi), u * np.sin(psi) + v * np.cos(psi)], 1),
         )
         obs_new = predock.observer_step(
-            obs, b.obs_gains, xm, ym, xy_dot_r[:, 0], xy_dot_r[:, 1], dt
+            s.obs, b.obs_gains, xm, ym, xy_dot_r[:, 0], xy_dot_r[:, 1], dt
         )
-        obs = predock.ObserverState(
-            *(np.where(act, a, o) for a, o in zip(obs_new, obs, strict=True))
+        s.obs = predock.ObserverState(
+            *(np.where(act, a, o) for a, o in zip(obs_new, s.obs, strict=True))
         )
-        e_dot_prev = docking.error_rate(e_est, b.Z_r, y[:, 6:], nu_c_hat)
+        s.e_dot_prev = docking.error_rate(s.e_est, b.Z_r, y[:, 6:], nu_c_hat)
 
         # --- running metrics --------------------------------------------------------------------
-        max_roll = np.where(act, np.maximum(max_roll, np.abs(x[:, 3])), max_roll)
-        rel = x[:, :2] - start_xy
+        s.max_roll = np.where(act, np.maximum(s.max_roll, np.abs(s.x[:, 3])), s.max_roll)
+        rel = s.x[:, :2] - s.start_xy
         lat = np.where(
-            line_len > 0,
-            np.abs(rel[:, 0] * line_dir[:, 1] - rel[:, 1] * line_dir[:, 0]),
+            s.line_len > 0,
+            np.abs(rel[:, 0] * s.line_dir[:, 1] - rel[:, 1] * s.line_dir[:, 0]),
             np.hypot(*rel.T),
         )
-        max_lat = np.where(act, np.maximum(max_lat, lat), max_lat)
-        sat_steps += saturated & act[:, None]
-        peak = np.maximum(peak, np.abs(tau_cmd))
-        ctl_steps += act
+        s.max_lat = np.where(act, np.maximum(s.max_lat, lat), s.max_lat)
+        s.sat_steps += saturated & act[:, None]
+        s.peak = np.maximum(s.peak, np.abs(tau_cmd))
+        s.ctl_steps += act
 
         if record:
             rec = act & (k % b.record_every == 0)
             if rec.any():
-                rows.append(snapshot(t, x))
-                row_masks.append(rec)
+                rows.append((s.orig, snapshot(t, s.x), rec))
 
         # --- plant --------------------------------------------------------------------------------
-        tau6[:, ACTUATED_DOF] = tau_app
-        x_new = rk4_step(x, tau6, b.plant, b.v_c_n, dt)
+        s.tau6[:, ACTUATED_DOF] = tau_app
+        x_new = rk4_step(s.x, s.tau6, b.plant, b.v_c_n, dt)
         dist = np.hypot(x_new[:, 0] - b.platform[:, 0], x_new[:, 1] - b.platform[:, 1])
         bad = act & (
             ~np.isfinite(x_new).all(axis=1)
             | (np.abs(x_new[:, 6:]) > ABSURD_SPEED).any(axis=1)
             | (dist > ABSURD_DISTANCE)
         )
-        outcome[bad] = _O["diverged"]
-        diverged_step[bad] = k
-        end_t[bad] = t[bad]
-        phase[bad] = DONE
+        s.outcome[bad] = _O["diverged"]
+        s.diverged_step[bad] = k
+        s.end_t[bad] = t[bad]
+        s.phase[bad] = DONE
         moving = act & ~bad
-        z_old = x[:, 2].copy()
-        x = np.where(moving[:, None], x_new, x)
+        z_old = s.x[:, 2].copy()
+        s.x = np.where(moving[:, None], x_new, s.x)
 
         # --- touchdown, loss of target, time limit ------------------------------------------
         z_plat = b.platform[:, 2]
-        td = moving & (x[:, 2] >= z_plat)
+        td = moving & (s.x[:, 2] >= z_plat)
         if td.any():
-            frac = np.clip((z_plat - z_old) / np.where(x[:, 2] > z_old, x[:, 2] - z_old, 1.0), 0, 1)
-            td_t = np.where(td, t + frac * dt, td_t)
+            frac = np.clip(
+                (z_plat - z_old) / np.where(s.x[:, 2] > z_old, s.x[:, 2] - z_old, 1.0), 0, 1
+            )
+            s.td_t = np.where(td, t + frac * dt, s.td_t)
             off = dist
-            spd = (x[:, 2] - z_old) / dt
-            td_offset = np.where(td, off, td_offset)
-            td_speed = np.where(td, spd, td_speed)
-            tilt = np.maximum(np.abs(x[:, 3]), np.abs(x[:, 4]))
+            spd = (s.x[:, 2] - z_old) / dt
+            s.td_offset = np.where(td, off, s.td_offset)
+            s.td_speed = np.where(td, spd, s.td_speed)
+            tilt = np.maximum(np.abs(s.x[:, 3]), np.abs(s.x[:, 4]))
             o = np.where(
                 off > b.max_offset,
                 _O["missed_platform"],
@@ -638,68 +785,72 @@ def _run(b: Batch, record: bool) -> list[CaseResult]:  # noqa: C901 - the loop r
                     np.where(tilt > b.max_tilt, _O["tilted_landing"], _O["docked"]),
                 ),
             )
-            outcome[td] = o[td]
-            end_t[td] = td_t[td]
-            phase[td] = DONE
-        height = z_plat - x[:, 2]
-        lost = (phase == DOCKING) & (
-            (unseen > b.lost_timeout + 1e-9) & (height > b.blind_height)
+            s.outcome[td] = o[td]
+            s.end_t[td] = s.td_t[td]
+            s.phase[td] = DONE
+        height = z_plat - s.x[:, 2]
+        lost = (s.phase == DOCKING) & (
+            (s.unseen > b.lost_timeout + 1e-9) & (height > b.blind_height)
             | (lost_frame & ~b.dead_reckoning)
         )
-        outcome[lost] = _O["target_lost"]
-        end_t[lost] = t[lost] + dt[lost]
-        phase[lost] = DONE
-        timeout = (phase != DONE) & (k + 1 >= b.n_steps)
-        held = timeout & ~np.isnan(positioned_t)
-        outcome[timeout] = np.where(held, _O["positioned"], _O["timeout"])[timeout]
-        end_t[timeout] = (t + dt)[timeout]
-        phase[timeout] = DONE
+        s.outcome[lost] = _O["target_lost"]
+        s.end_t[lost] = t[lost] + dt[lost]
+        s.phase[lost] = DONE
+        timeout = (s.phase != DONE) & (k + 1 >= b.n_steps)
+        held = timeout & ~np.isnan(s.positioned_t)
+        s.outcome[timeout] = np.where(held, _O["positioned"], _O["timeout"])[timeout]
+        s.end_t[timeout] = (t + dt)[timeout]
+        s.phase[timeout] = DONE
 
         if record:
-            finished = act & (phase == DONE)
+            finished = act & (s.phase == DONE)
             if finished.any():
-                rows.append(snapshot(end_t, x))
-                row_masks.append(finished)
+                rows.append((s.orig, snapshot(s.end_t, s.x), finished))
 
-    theta_true = true_predock_theta(b.plant)
-    theta_v_true = true_docking_theta(b.plant)
-    results = []
-    rows_a = np.stack(rows) if rows else None
-    masks_a = np.stack(row_masks) if row_masks else None
-    for i in allc:
-        name = OUTCOMES[outcome[i]]
-        n_ctl = max(ctl_steps[i], 1.0)
-        traj = None
-        if record and rows_a is not None:
-            sel = rows_a[masks_a[:, i], i, :]
-            traj = {ch: sel[:, j].copy() for j, ch in enumerate(CHANNEL_NAMES)}
-        results.append(
-            CaseResult(
-                outcome=name,
-                success=name in SUCCESS_OUTCOMES,
-                end_time_s=float(end_t[i]),
-                switch_time_s=_opt(switch_t[i]),
-                time_to_dock_s=_opt(td_t[i]) if name == "docked" else None,
-                landing_offset_m=_opt(td_offset[i]),
-                touchdown_speed_mps=_opt(td_speed[i]),
-                max_roll_rad=float(max_roll[i]),
-                max_lateral_deviation_m=float(max_lat[i]),
-                saturation={
-                    a: Saturation(
-                        fraction=float(sat_steps[i, j] / n_ctl),
-                        duration_s=float(sat_steps[i, j] * dt[i]),
-                        peak_command=float(peak[i, j]),
-                    )
-                    for j, a in enumerate(ACTUATORS)
-                },
-                diverged_step=None if diverged_step[i] < 0 else int(diverged_step[i]),
-                theta_true=theta_true[i],
-                theta_v_true=theta_v_true[i],
-                current_n=b.v_c_n[i, :2],
-                trajectory=traj,
+    for i in range(len(s.orig)):
+        results[int(s.orig[i])] = _result(b, s, i)
+    if record:
+        _attach_trajectories(results, rows)
+    return [results[i] for i in range(len(results))]
+
+
+def _attach_trajectories(results: dict[int, CaseResult], rows: list) -> None:
+    per_case: dict[int, list[np.ndarray]] = {i: [] for i in results}
+    for orig, row, mask in rows:
+        for j in np.flatnonzero(mask):
+            per_case[int(orig[j])].append(row[j])
+    for i, r in results.items():
+        a = np.array(per_case[i]).reshape(-1, len(CHANNEL_NAMES))
+        r.trajectory = {ch: a[:, j].copy() for j, ch in enumerate(CHANNEL_NAMES)}
+
+
+def _result(b: Batch, s: _Loop, i: int) -> CaseResult:
+    """The CaseResult of row i of the loop state."""
+    name = OUTCOMES[s.outcome[i]]
+    n_ctl = max(s.ctl_steps[i], 1.0)
+    return CaseResult(
+        outcome=name,
+        success=name in SUCCESS_OUTCOMES,
+        end_time_s=float(s.end_t[i]),
+        switch_time_s=_opt(s.switch_t[i]),
+        time_to_dock_s=_opt(s.td_t[i]) if name == "docked" else None,
+        landing_offset_m=_opt(s.td_offset[i]),
+        touchdown_speed_mps=_opt(s.td_speed[i]),
+        max_roll_rad=float(s.max_roll[i]),
+        max_lateral_deviation_m=float(s.max_lat[i]),
+        saturation={
+            a: Saturation(
+                fraction=float(s.sat_steps[i, j] / n_ctl),
+                duration_s=float(s.sat_steps[i, j] * b.dt[i]),
+                peak_command=float(s.peak[i, j]),
             )
-        )
-    return results
+            for j, a in enumerate(ACTUATORS)
+        },
+        diverged_step=None if s.diverged_step[i] < 0 else int(s.diverged_step[i]),
+        theta_true=true_predock_theta(b.plant)[i],
+        theta_v_true=true_docking_theta(b.plant)[i],
+        current_n=b.v_c_n[i, :2],
+    )
 
 
 def _opt(v: float) -> float | None:

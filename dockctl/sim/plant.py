@@ -10,12 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from dockctl.vehicle import Plant
-
-
-def _matvec(A_rows: np.ndarray, A_shared: np.ndarray | None, v: np.ndarray) -> np.ndarray:
-    """A v for per-case matrices A_rows (6, 6, N) and rows v (6, N); BLAS when A is shared."""
-    return A_shared @ v if A_shared is not None else np.einsum("ijn,jn->in", A_rows, v)
+from dockctl.vehicle import Plant, mass_solve, mass_times
 
 
 def _cross(a: np.ndarray, b: np.ndarray) -> list[np.ndarray]:
@@ -27,7 +22,7 @@ def _coriolis_rows(plant: Plant, nu: np.ndarray) -> np.ndarray:
 
     a1 = M11 n1 + M12 n2, a2 = M21 n1 + M22 n2;  C(nu) nu = [n2 x a1 ; n1 x a1 + n2 x a2].
     """
-    a = _matvec(plant.M_rows, plant.M_shared, nu)
+    a = mass_times(plant, nu)
     n1, n2, a1, a2 = nu[:3], nu[3:], a[:3], a[3:]
     c1, c2, c3 = _cross(n1, a1), _cross(n2, a2), _cross(n2, a1)
     return np.array([*c3, c1[0] + c2[0], c1[1] + c2[1], c1[2] + c2[2]])
@@ -54,7 +49,7 @@ def _rhs_rows(s: np.ndarray, tau: np.ndarray, plant: Plant, v_c: np.ndarray) -> 
     # g(eta) = [0, 0, 0, z_g W cos(theta) sin(phi), z_g W sin(theta), 0]
     force[3] -= plant.zg_W * ct * sf
     force[4] -= plant.zg_W * st
-    out[6:] = _matvec(plant.M_inv_rows, plant.M_inv_shared, force)
+    out[6:] = mass_solve(plant, force)
     return out
 
 

@@ -1,0 +1,94 @@
+"""Campaign throughput: the 1000-case Monte-Carlo campaign without logs at -j 1 and -j 2,
+and the peak memory (all processes together) of a 10,000-case campaign.
+
+Runs the real `dockctl run` command. The last line printed is a JSON object with the figures.
+"""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+from pathlib import Path
+
+import yaml
+
+ROOT = Path(__file__).resolve().parent.parent
+MC = ROOT / "scenarios" / "monte_carlo.yaml"
+
+
+def _tree_rss_kib(pid: int) -> int:
+    """Resident memory of a process and all its descendants [KiB]."""
+    total, stack = 0, [pid]
+    while stack:
+        p = stack.pop()
+        try:
+            status = Path(f"/proc/{p}/status").read_text()
+            total += int(next(x for x in status.splitlines() if x.startswith("VmRSS")).split()[1])
+            for task in Path(f"/proc/{p}/task").iterdir():
+                stack += [int(c) for c in (task / "children").read_text().split()]
+        except (OSError, StopIteration):
+            continue
+    return total
+
+
+def run(campaign: Path, jobs: int, out: Path) -> tuple[float, int, float]:
+    """(wall time [s], case-steps, peak tree RSS [MiB]) of one `dockctl run`."""
+    cmd = [sys.executable, "-m", "dockctl.cli", "run", str(campaign), "-o", str(out)]
+    cmd += ["-j", str(jobs), "--logs", "none", "--force"]
+    t0 = time.perf_counter()
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    peak = [0]
+
+    def sample() -> None:
+        while proc.poll() is None:
+            peak[0] = max(peak[0], _tree_rss_kib(proc.pid))
+            time.sleep(0.2)
+
+    th = threading.Thread(target=sample, daemon=True)
+    th.start()
+    code = proc.wait()
+    wall = time.perf_counter() - t0
+    th.join()
+    if code not in (0, 1):
+        raise SystemExit(f"dockctl run exited {code}")
+    summary = json.loads((out / "summary.json").read_text())
+    dt = yaml.safe_load((out / "campaign.yaml").read_text())["base"]["dt"]
+    steps = sum(round(c["end_time_s"] / dt) for c in summary["cases"])
+    return wall, steps, peak[0] / 1024
+
+
+def main() -> None:
+    with tempfile.TemporaryDirectory() as tmp:
+        tmp = Path(tmp)
+        w1, steps, _ = run(MC, 1, tmp / "j1")
+        print(f"1000 cases, -j 1: {w1:7.1f} s  {steps / w1:10,.0f} case-steps/s")
+        w2, steps2, _ = run(MC, 2, tmp / "j2")
+        print(f"1000 cases, -j 2: {w2:7.1f} s  {steps2 / w2:10,.0f} case-steps/s")
+        print(f"speed-up -j 2 over -j 1: {w1 / w2:.2f}x ({steps} case-steps)")
+        big = yaml.safe_load(MC.read_text())
+        big["name"] = "monte_carlo_10k"
+        big["monte_carlo"]["cases"] = 10_000
+        big["base"]["time_limit_s"] = 20.0  # memory does not grow with mission length
+        big_file = tmp / "mc10k.yaml"
+        big_file.write_text(yaml.safe_dump(big))
+        w10, steps10, peak = run(big_file, 2, tmp / "k10")
+        print(f"10,000 cases (20 s limit), -j 2: {w10:.1f} s, peak memory {peak:.0f} MiB")
+    print(
+        json.dumps(
+            {
+                "wall_s_j1": round(w1, 2),
+                "wall_s_j2": round(w2, 2),
+                "case_steps_per_s_j2": round(steps2 / w2),
+                "speedup_j2": round(w1 / w2, 3),
+                "peak_rss_mib_10k": round(peak, 1),
+            }
+        )
+    )
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,584 @@
+"""One MCAP file per case, ready for Foxglove: 3D scene, every signal, events and the scenario.
+
+Foxglove's well-known channels use the official JSON Schemas (embedded from @foxglove/schemas);
+the custom channels have flat numeric fields so that each one plots. Messages are JSON with
+finite numbers only. A file is written under a temporary name and renamed when complete.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+from collections.abc import Iterable
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+from mcap.reader import make_reader
+from mcap.writer import CompressionType, IndexType, Writer
+
+from dockctl import __version__
+from dockctl.errors import LogError
+from dockctl.scenario import DOCKING_PARAMS, PREDOCK_PARAMS, Scenario
+from dockctl.sim import camera
+from dockctl.sim.mission import CHANNELS, CaseResult
+from dockctl.vehicle import ACTUATORS
+
+FOXGLOVE = json.loads(
+    resources.files("dockctl").joinpath("data/foxglove_schemas.json").read_text("utf-8")
+)["schemas"]
+SCENE_RATE_HZ = 2.0  # the scene carries the growing trajectory line: a few Hz is enough
+TRAIL_RATE_HZ = 5.0  # points per second of the trajectory line
+ATTACHMENT = "scenario.yaml"
+# Slowly varying signals are published at a lower rate (Hz); /mission also at every change.
+SLOW_TOPICS = {"/observer": 10.0, "/estimates": 10.0, "/mission": 1.0}
+# A step's own signals are published while the mission is in that step (they are zero outside).
+PHASE_TOPICS = {"/predock": 1, "/docking": 2}
+_UNITS = dict(CHANNELS)
+_PHASES = {1: "pre-docking (step 1)", 2: "visual-servo docking (step 2)", 3: "done"}
+
+# Custom topics: (schema name, description, fields). A field is (name in the message, recorded
+# channel or None for a per-case constant, JSON type, description).
+_F = tuple[str, str | None, str, str]
+
+
+def _fields(names: Iterable[str], kind: str = "number") -> list[_F]:
+    return [(n, n, kind, _UNITS[n]) for n in names]
+
+
+CUSTOM: dict[str, tuple[str, str, list[_F]]] = {
+    "/vehicle/state": (
+        "dockctl.VehicleState",
+        "Pose eta (NED, ZYX Euler), velocity relative to the water nu_r, ground velocity (body).",
+        _fields(("x", "y", "z", "phi", "theta", "psi", "u_r", "v_r", "w", "p", "q", "r"))
+        + _fields(("u_g", "v_g", "w_g")),
+    ),
+    "/control/forces": (
+        "dockctl.Forces",
+        "Commanded and applied (saturated) thrust; saturated flags are 1 while |command| > bound.",
+        _fields(f"{a}_cmd" for a in ACTUATORS)
+        + _fields(ACTUATORS)
+        + _fields((f"{a}_saturated" for a in ACTUATORS), "integer"),
+    ),
+    "/predock": (
+        "dockctl.Predock",
+        "Step 1: distance and bearing errors, virtual controls and tracking errors.",
+        _fields(("eps", "gamma", "alpha_u", "alpha_r", "z_u", "z_r")),
+    ),
+    "/observer": (
+        "dockctl.Observer",
+        "Current observer (19) and the true current beside it.",
+        _fields(("x_hat", "y_hat", "v_wx_hat", "v_wy_hat", "V_w_hat", "psi_w_hat"))
+        + [
+            ("v_wx", None, "number", "true current, north [m/s]"),
+            ("v_wy", None, "number", "true current, east [m/s]"),
+            ("V_w", None, "number", "true current speed [m/s]"),
+            ("psi_w", None, "number", "true current direction [rad]"),
+        ],
+    ),
+    "/estimates": (
+        "dockctl.Estimates",
+        "Adaptive parameter estimates theta^ (step 1) and theta^_v (step 2) with the truth.",
+        [(f"theta_hat_{p}", f"theta_hat_{p}", "number", "step-1 estimate") for p in PREDOCK_PARAMS]
+        + [(f"theta_true_{p}", None, "number", "step-1 truth") for p in PREDOCK_PARAMS]
+        + [
+            (f"theta_v_hat_{p}", f"theta_v_hat_{p}", "number", "step-2 estimate")
+            for p in DOCKING_PARAMS
+        ]
+        + [(f"theta_v_true_{p}", None, "number", "step-2 truth") for p in DOCKING_PARAMS],
+    ),
+    "/docking": (
+        "dockctl.Docking",
+        "Step 2: visual error e = P_r - P, virtual controls, tracking errors and the camera fit.",
+        _fields(("e_u", "e_v", "e_w", "alpha_u2", "alpha_p", "alpha_w", "z_u2", "z_p", "z_w"))
+        + _fields(("target_seen", "visible_points"), "integer")
+        + _fields(("residual_px",)),
+    ),
+    "/mission": (
+        "dockctl.Mission",
+        "Mission phase: 1 pre-docking, 2 visual-servo docking, 3 done.",
+        _fields(("phase",), "integer"),
+    ),
+}
+
+
+def custom_schema(topic: str) -> dict[str, Any]:
+    name, description, fields = CUSTOM[topic]
+    props: dict[str, Any] = {"t": {"type": "number", "description": "time since start [s]"}}
+    for f, _, kind, desc in fields:
+        props[f] = {"type": kind, "description": desc}
+    return {
+        "title": name,
+        "description": description,
+        "type": "object",
+        "properties": props,
+        "required": list(props),
+        "additionalProperties": False,
+    }
+
+
+def _time(ns: int) -> dict[str, int]:
+    return {"sec": ns // 1_000_000_000, "nsec": ns % 1_000_000_000}
+
+
+def _finite(a: np.ndarray) -> np.ndarray:
+    """Signals of a diverged case can be huge or non-finite; JSON carries finite numbers only."""
+    return np.nan_to_num(np.clip(a, -1e300, 1e300), nan=0.0)
+
+
+def _quaternions(phi: np.ndarray, theta: np.ndarray, psi: np.ndarray) -> np.ndarray:
+    """(x, y, z, w) of R_zyx(phi, theta, psi), (T, 4)."""
+    cf, sf = np.cos(phi / 2), np.sin(phi / 2)
+    ct, st = np.cos(theta / 2), np.sin(theta / 2)
+    cp, sp = np.cos(psi / 2), np.sin(psi / 2)
+    return np.stack(
+        [
+            sf * ct * cp - cf * st * sp,
+            cf * st * cp + sf * ct * sp,
+            cf * ct * sp - sf * st * cp,
+            cf * ct * cp + sf * st * sp,
+        ],
+        axis=1,
+    )
+
+
+def _pose(p: Iterable[float], q: Iterable[float] = (0.0, 0.0, 0.0, 1.0)) -> dict[str, Any]:
+    x, y, z = p
+    qx, qy, qz, qw = q
+    return {
+        "position": {"x": x, "y": y, "z": z},
+        "orientation": {"x": qx, "y": qy, "z": qz, "w": qw},
+    }
+
+
+def _color(r: float, g: float, b: float, a: float = 1.0) -> dict[str, float]:
+    return {"r": r, "g": g, "b": b, "a": a}
+
+
+def _entity(ts: dict, frame: str, eid: str, locked: bool = False, **prims) -> dict[str, Any]:
+    e = {
+        "timestamp": ts,
+        "frame_id": frame,
+        "id": eid,
+        "lifetime": {"sec": 0, "nsec": 0},
+        "frame_locked": locked,
+        "metadata": [],
+    }
+    for kind in (
+        "arrows",
+        "cubes",
+        "spheres",
+        "cylinders",
+        "lines",
+        "triangles",
+        "texts",
+        "models",
+    ):
+        e[kind] = prims.get(kind, [])
+    return e
+
+
+# NED below an ENU display frame: the 3D panel shows the seabed down and the vehicle upright.
+_NED_IN_WORLD = (math.sqrt(0.5), math.sqrt(0.5), 0.0, 0.0)
+
+
+def _static_tf(ts: dict) -> dict[str, Any]:
+    x, y, z, w = _NED_IN_WORLD
+    return {
+        "timestamp": ts,
+        "parent_frame_id": "world",
+        "child_frame_id": "ned",
+        "translation": {"x": 0.0, "y": 0.0, "z": 0.0},
+        "rotation": {"x": x, "y": y, "z": z, "w": w},
+    }
+
+
+_TS, _TRAIL = "__timestamp__", "__trail__"
+
+
+def scene_template(s: Scenario, current: np.ndarray) -> str:
+    """The /scene message with placeholders for its timestamp and the trajectory's points.
+
+    Everything but the growing trajectory line is the same in every update, so it is
+    serialised once per case.
+    """
+    doc = json.dumps(_scene(_TS, s, current, _TRAIL), allow_nan=False, separators=(",", ":"))
+    return doc.replace(f'"{_TS}"', "%(ts)s").replace(f'"{_TRAIL}"', "[%(trail)s]")
+
+
+def _scene(ts: Any, s: Scenario, current: np.ndarray, trail: Any) -> dict[str, Any]:
+    pf = s.platform
+    dp = (pf.x, pf.y, pf.depth_m - pf.z_r)
+    pat = s.camera.pattern
+    pts = camera.pattern_points(pat.grid, pat.span_m, pat.nested_side_m)
+    radius = max(0.6, 0.75 * pat.span_m)
+    platform = _entity(
+        ts,
+        "ned",
+        "platform",
+        cylinders=[
+            {
+                "pose": _pose((pf.x, pf.y, pf.depth_m + 0.025)),
+                "size": {"x": 2 * radius, "y": 2 * radius, "z": 0.05},
+                "bottom_scale": 1.0,
+                "top_scale": 1.0,
+                "color": _color(0.55, 0.55, 0.6),
+            }
+        ],
+        spheres=[
+            {
+                "pose": _pose((pf.x + a, pf.y + b, pf.depth_m - 0.01)),
+                "size": {"x": 0.04, "y": 0.04, "z": 0.04},
+                "color": _color(0.05, 0.05, 0.05),
+            }
+            for a, b in pts
+        ],
+    )
+    half = math.sqrt(0.5)
+    vehicle = _entity(
+        ts,
+        "vehicle",
+        "vehicle",
+        locked=True,
+        cylinders=[
+            {  # the hull along x_b (a cylinder's axis is its z)
+                "pose": _pose((0.0, 0.0, 0.0), (0.0, half, 0.0, half)),
+                "size": {"x": 0.22, "y": 0.22, "z": 0.9},
+                "bottom_scale": 1.0,
+                "top_scale": 1.0,
+                "color": _color(0.95, 0.75, 0.1),
+            }
+        ],
+        arrows=[
+            {  # the camera's optical axis, +z_b
+                "pose": _pose((0.0, 0.0, 0.1), (0.0, -half, 0.0, half)),
+                "shaft_length": 0.3,
+                "shaft_diameter": 0.02,
+                "head_length": 0.08,
+                "head_diameter": 0.05,
+                "color": _color(0.2, 0.8, 1.0),
+            }
+        ],
+    )
+    speed = float(np.hypot(*current))
+    heading = math.atan2(current[1], current[0])
+    arrows = []
+    if speed > 0:
+        arrows.append(
+            {
+                "pose": _pose(
+                    (dp[0], dp[1], dp[2] - 1.0),
+                    (0.0, 0.0, math.sin(heading / 2), math.cos(heading / 2)),
+                ),
+                "shaft_length": 4.0 * speed,
+                "shaft_diameter": 0.05,
+                "head_length": 0.25,
+                "head_diameter": 0.15,
+                "color": _color(0.1, 0.4, 1.0),
+            }
+        )
+    current_e = _entity(ts, "ned", "current", arrows=arrows)
+    target = _entity(
+        ts,
+        "ned",
+        "dp_target",
+        spheres=[
+            {
+                "pose": _pose(dp),
+                "size": {"x": 0.1, "y": 0.1, "z": 0.1},
+                "color": _color(0.1, 0.9, 0.3),
+            }
+        ],
+    )
+    line = {
+        "type": 0,
+        "pose": _pose((0.0, 0.0, 0.0)),
+        "thickness": 0.03,
+        "scale_invariant": False,
+        "points": trail,
+        "color": _color(1.0, 0.3, 0.2),
+        "colors": [],
+        "indices": [],
+    }
+    trajectory = _entity(ts, "ned", "trajectory", lines=[line])
+    return {"deletions": [], "entities": [platform, vehicle, current_e, target, trajectory]}
+
+
+def _events(tr: dict[str, np.ndarray], r: CaseResult, ns: np.ndarray) -> list[tuple[int, int, str]]:
+    """(log time [ns], level, message) of the case's events."""
+    out = [(0, 2, "start")]
+    if r.switch_time_s is not None:
+        out.append((round(r.switch_time_s * 1e9), 2, "switch to step 2 (visual-servo docking)"))
+    in2 = tr["phase"] == 2
+    seen = (tr["target_seen"] > 0) & in2
+    for k in np.flatnonzero(in2[1:] & (seen[1:] != seen[:-1]) & in2[:-1]) + 1:
+        out.append(
+            (
+                int(ns[k]),
+                3 if not seen[k] else 2,
+                "target seen" if seen[k] else "target lost from view",
+            )
+        )
+    for a in ACTUATORS:
+        sat = tr[f"{a}_saturated"] > 0
+        edges = np.flatnonzero(np.diff(sat.astype(int))) + 1
+        if sat[0]:
+            edges = np.concatenate([[0], edges])
+        for k in edges:
+            begin = bool(sat[k])
+            msg = f"{a} saturation {'begins' if begin else 'ends'}"
+            out.append((int(ns[k]), 3 if begin else 2, msg))
+    end = round(r.end_time_s * 1e9)
+    if r.outcome in ("docked", "missed_platform", "hard_landing", "tilted_landing"):
+        out.append(
+            (
+                end,
+                2,
+                f"touchdown: offset {r.landing_offset_m:.4f} m, vertical speed "
+                f"{r.touchdown_speed_mps:.3f} m/s",
+            )
+        )
+    level = 2 if r.success else 4
+    out.append((end, level, f"outcome: {r.outcome}{'' if r.success else ' (' + _reason(r) + ')'}"))
+    return sorted(out, key=lambda e: e[0])
+
+
+def _reason(r: CaseResult) -> str:
+    if r.outcome == "timeout":
+        return f"time limit reached at {r.end_time_s:.2f} s"
+    if r.outcome == "target_lost":
+        return "the platform was out of view too long above the blind height"
+    if r.outcome == "diverged":
+        return f"non-finite or absurd state at step {r.diverged_step}"
+    if r.outcome == "missed_platform":
+        return f"landing offset {r.landing_offset_m:.3f} m above the threshold"
+    if r.outcome == "hard_landing":
+        return f"touchdown speed {r.touchdown_speed_mps:.3f} m/s above the threshold"
+    if r.outcome == "tilted_landing":
+        return "roll or pitch above the threshold at touchdown"
+    return r.outcome
+
+
+def _template(fields: list[_F]) -> str:
+    parts = ['"t":%.9g'] + [
+        f'"{f}":{"%d" if kind == "integer" else "%.9g"}' for f, _, kind, _ in fields
+    ]
+    return "{" + ",".join(parts) + "}"
+
+
+def reproduction_yaml(case_id: str, seed: int, scenario: Scenario) -> str:
+    """A campaign of this one case with its own seed: `dockctl run` on it reproduces the case."""
+    doc = {"name": case_id, "case_seeds": [seed], "base": scenario.model_dump(mode="json")}
+    return "# dockctl reproduction of one case\n" + yaml.safe_dump(doc, sort_keys=False)
+
+
+def _flat(d: dict[str, Any], prefix: str = "") -> dict[str, str]:
+    out: dict[str, str] = {}
+    for k, v in d.items():
+        if isinstance(v, dict):
+            out.update(_flat(v, f"{prefix}{k}."))
+        else:
+            out[f"{prefix}{k}"] = json.dumps(v)
+    return out
+
+
+def write(
+    path: Path,
+    case_id: str,
+    seed: int,
+    campaign_name: str,
+    params: dict[str, Any],
+    scenario: Scenario,
+    r: CaseResult,
+    row: dict[str, Any],
+) -> None:
+    """Write the case's MCAP log to path (via a temporary name in the same directory)."""
+    tr = {k: _finite(v) for k, v in r.trajectory.items()}
+    ns = np.round(tr["t"] * 1e9).astype(np.int64)
+    tmp = path.with_name(f".{path.name}.tmp")
+    try:
+        with open(tmp, "wb") as f:
+            w = Writer(
+                f,
+                compression=CompressionType.ZSTD,
+                index_types=IndexType.ALL,
+                use_statistics=True,
+                enable_crcs=True,
+                enable_data_crcs=True,
+            )
+            w.start(profile="", library=f"dockctl {__version__}")
+            _write_messages(w, tr, ns, scenario, r)
+            w.add_metadata("scenario", _flat(scenario.model_dump(mode="json")))
+            w.add_metadata(
+                "case",
+                {
+                    "id": case_id,
+                    "seed": str(seed),
+                    "campaign": campaign_name,
+                    "params": json.dumps(params),
+                },
+            )
+            w.add_metadata("dockctl", {"version": __version__})
+            w.add_metadata("outcome", _flat({k: v for k, v in row.items() if k != "log"}))
+            w.add_attachment(
+                create_time=0,
+                log_time=0,
+                name=ATTACHMENT,
+                media_type="application/yaml",
+                data=reproduction_yaml(case_id, seed, scenario).encode(),
+            )
+            w.finish()
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    except OSError as exc:
+        tmp.unlink(missing_ok=True)
+        raise LogError(f"{path}: cannot write the log ({exc.strerror})") from None
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+
+
+_POINT = '{"x":%.9g,"y":%.9g,"z":%.9g}'
+_TF = (
+    '{"timestamp":{"sec":%d,"nsec":%d},"parent_frame_id":"ned","child_frame_id":"vehicle",'
+    '"translation":{"x":%.9g,"y":%.9g,"z":%.9g},"rotation":{"x":%.9g,"y":%.9g,"z":%.9g,"w":%.9g}}'
+)
+_POSE = (
+    '{"timestamp":{"sec":%d,"nsec":%d},"frame_id":"ned","pose":{"position":'
+    '{"x":%.9g,"y":%.9g,"z":%.9g},"orientation":{"x":%.9g,"y":%.9g,"z":%.9g,"w":%.9g}}}'
+)
+
+
+def _write_messages(w: Writer, tr: dict, ns: np.ndarray, s: Scenario, r: CaseResult) -> None:
+    def channel(topic: str, schema_name: str, schema: dict) -> int:
+        sid = w.register_schema(schema_name, "jsonschema", json.dumps(schema).encode())
+        return w.register_channel(topic, "json", sid)
+
+    def put(cid: int, t_ns: int, msg: dict | str) -> None:
+        data = (
+            msg if isinstance(msg, str) else json.dumps(msg, allow_nan=False, separators=(",", ":"))
+        )
+        w.add_message(cid, log_time=t_ns, data=data.encode(), publish_time=t_ns)
+
+    tf = channel("/tf", "foxglove.FrameTransform", FOXGLOVE["foxglove.FrameTransform"])
+    pose = channel("/vehicle/pose", "foxglove.PoseInFrame", FOXGLOVE["foxglove.PoseInFrame"])
+    scene = channel("/scene", "foxglove.SceneUpdate", FOXGLOVE["foxglove.SceneUpdate"])
+    events = channel("/events", "foxglove.Log", FOXGLOVE["foxglove.Log"])
+    custom = {t: channel(t, CUSTOM[t][0], custom_schema(t)) for t in CUSTOM}
+
+    constants = {"v_wx": r.current_n[0], "v_wy": r.current_n[1]}
+    constants["V_w"] = float(np.hypot(*r.current_n))
+    constants["psi_w"] = float(math.atan2(r.current_n[1], r.current_n[0]))
+    constants.update(
+        {f"theta_true_{p}": v for p, v in zip(PREDOCK_PARAMS, r.theta_true, strict=True)}
+    )
+    constants.update(
+        {f"theta_v_true_{p}": v for p, v in zip(DOCKING_PARAMS, r.theta_v_true, strict=True)}
+    )
+    T = len(ns)
+
+    def column(f: str, ch: str | None, kind: str) -> np.ndarray:
+        if ch is None:
+            return np.full(T, float(constants[f]))
+        return tr[ch].astype(int) if kind == "integer" else tr[ch]
+
+    columns = {}
+    for topic, (_, _, fields) in CUSTOM.items():
+        cols = [tr["t"]] + [column(f, ch, kind) for f, ch, kind, _ in fields]
+        columns[topic] = (_template(fields), list(zip(*(c.tolist() for c in cols), strict=True)))
+    quat = _quaternions(tr["phi"], tr["theta"], tr["psi"]).tolist()
+    pos = np.stack([tr["x"], tr["y"], tr["z"]], axis=1).tolist()
+    dt_rec = float(np.median(np.diff(tr["t"]))) if T > 1 else 1.0
+    stride = {t: max(1, round(1.0 / (SLOW_TOPICS.get(t, math.inf) * dt_rec))) for t in CUSTOM}
+    changed = np.concatenate([[True], tr["phase"][1:] != tr["phase"][:-1]])
+    scene_every = max(1, round(1.0 / (SCENE_RATE_HZ * np.median(np.diff(tr["t"])))) if T > 1 else 1)
+    trail_every = max(1, round(1.0 / (TRAIL_RATE_HZ * np.median(np.diff(tr["t"])))) if T > 1 else 1)
+    trail = np.array(pos)
+    scene_tmpl = scene_template(s, r.current_n)
+    add = w.add_message  # positional: this loop writes about 20,000 messages a minute
+    phase = tr["phase"].astype(int)
+    in_phase = {t: phase == PHASE_TOPICS.get(t, 0) if t in PHASE_TOPICS else None for t in CUSTOM}
+    fast = [
+        (custom[t], tmpl, rows, stride[t], t == "/mission", in_phase[t])
+        for t, (tmpl, rows) in columns.items()
+    ]
+    for k in range(T):
+        t_ns = int(ns[k])
+        p = (*divmod(t_ns, 1_000_000_000), *pos[k], *quat[k])
+        add(tf, t_ns, (_TF % p).encode(), t_ns)
+        add(pose, t_ns, (_POSE % p).encode(), t_ns)
+        last = k == T - 1
+        for cid, tmpl, rows, every, is_mission, only in fast:
+            if only is not None and not only[k]:
+                continue
+            if k % every == 0 or last or (is_mission and changed[k]):
+                add(cid, t_ns, (tmpl % rows[k]).encode(), t_ns)
+        if k % scene_every == 0 or last:
+            ts = _time(t_ns)
+            put(tf, t_ns, _static_tf(ts))
+            sel = trail[: k + 1 : trail_every]
+            if k % trail_every:
+                sel = np.vstack([sel, trail[k]])
+            points = ",".join(_POINT % tuple(q) for q in sel.tolist())
+            stamp = '{"sec":%d,"nsec":%d}' % divmod(t_ns, 1_000_000_000)
+            put(scene, t_ns, scene_tmpl % {"ts": stamp, "trail": points})
+    for t_ns, level, msg in _events(tr, r, ns):
+        put(
+            events,
+            t_ns,
+            {
+                "timestamp": _time(t_ns),
+                "level": level,
+                "message": msg,
+                "name": "dockctl",
+                "file": "",
+                "line": 0,
+            },
+        )
+
+
+# --- reading -------------------------------------------------------------------------------
+
+
+def inspect(path: Path) -> dict[str, Any]:
+    """Channels (topic, schema, message count, first and last time), metadata and attachments."""
+    try:
+        with open(path, "rb") as f:
+            reader = make_reader(f)
+            summary = reader.get_summary()
+            if summary is None or summary.statistics is None:
+                raise LogError(f"{path}: no summary section (an unfinished file?)")
+            stats = summary.statistics
+            first: dict[int, int] = {}
+            last: dict[int, int] = {}
+            for _, channel, message in reader.iter_messages():
+                first.setdefault(channel.id, message.log_time)
+                last[channel.id] = message.log_time
+            channels = [
+                {
+                    "topic": c.topic,
+                    "schema": summary.schemas[c.schema_id].name,
+                    "messages": stats.channel_message_counts.get(c.id, 0),
+                    "start_s": first.get(c.id, 0) / 1e9,
+                    "end_s": last.get(c.id, 0) / 1e9,
+                }
+                for c in sorted(summary.channels.values(), key=lambda c: c.topic)
+            ]
+            metadata = {m.name: dict(m.metadata) for m in reader.iter_metadata()}
+            attachments = {a.name: a.data for a in reader.iter_attachments()}
+    except FileNotFoundError:
+        raise LogError(f"{path}: no such file") from None
+    except LogError:
+        raise
+    except Exception as exc:  # noqa: BLE001 - any decoding problem means a bad file
+        raise LogError(f"{path}: not a readable MCAP file ({type(exc).__name__}: {exc})") from None
+    return {
+        "messages": stats.message_count,
+        "channels": channels,
+        "metadata": metadata,
+        "attachments": attachments,
+    }
