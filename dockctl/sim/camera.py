@@ -159,21 +159,25 @@ def fit_homography(
     rms = np.sqrt(np.sum(w * (ex * ex + ey * ey), axis=1) / n) / s_c
     # G = T_c^-1 Gn T_r with the similarities T = [[s, 0, -s c], [0, s, -s c], [0, 0, 1]]
     Gn = np.concatenate([g1, g2, np.stack([c0, c1, np.ones_like(c0)], axis=1)], axis=1)
-    Gn = Gn.reshape(-1, 3, 3)
-    T_r = _similarity(s_r, c_r)
-    T_c_inv = _similarity(1.0 / s_c, -c_c * s_c[:, None])
-    G = np.matmul(T_c_inv, np.matmul(Gn, T_r))
+    G = conjugate(1.0 / s_c, c_c, Gn.reshape(-1, 3, 3), s_r, -s_r[:, None] * c_r)
     G[~ok] = np.eye(3)
     return G, np.where(ok, rms, 0.0)
 
 
-def _similarity(s: np.ndarray, c: np.ndarray) -> np.ndarray:
-    """[[s, 0, -s c_x], [0, s, -s c_y], [0, 0, 1]], (N, 3, 3)."""
-    T = np.zeros(s.shape + (3, 3))
-    T[:, 0, 0] = T[:, 1, 1] = s
-    T[:, :2, 2] = -s[:, None] * c
-    T[:, 2, 2] = 1.0
-    return T
+def conjugate(
+    alpha: np.ndarray, a: np.ndarray, G: np.ndarray, beta: np.ndarray, b: np.ndarray
+) -> np.ndarray:
+    """L G R for L = [[alpha, 0, a_0], [0, alpha, a_1], [0, 0, 1]] and R likewise (beta, b).
+
+    Scalings with a shift (Hartley normalisations, intrinsics) make every 3x3 product of the
+    homography pipeline; written out they cost a few elementwise operations, not a matmul.
+    """
+    top = alpha[:, None, None] * G[:, :2, :] + a[:, :, None] * G[:, 2:3, :]
+    LG = np.concatenate([top, G[:, 2:3, :]], axis=1)
+    out = np.empty_like(G)
+    out[:, :, :2] = beta[:, None, None] * LG[:, :, :2]
+    out[:, :, 2] = LG[:, :, 0] * b[:, None, 0] + LG[:, :, 1] * b[:, None, 1] + LG[:, :, 2]
+    return out
 
 
 def middle_singular_value(H: np.ndarray) -> np.ndarray:
@@ -197,7 +201,8 @@ def middle_singular_value(H: np.ndarray) -> np.ndarray:
 
 def euclidean_homography(G: np.ndarray, cam: CameraParams) -> np.ndarray:
     """H = K^-1 G K scaled to unit middle singular value, with positive depth of the centre."""
-    H = np.matmul(cam.K_inv, np.matmul(G, cam.K))
+    f, c = cam.K[:, 0, 0], cam.K[:, :2, 2]
+    H = conjugate(1.0 / f, -c / f[:, None], G, f, c)
     s = middle_singular_value(H) * np.where(H[:, 2, 2] < 0, -1.0, 1.0)
     return H / s[:, None, None]
 

@@ -326,7 +326,9 @@ def build_batch(scenarios: Sequence[Scenario], seeds: Sequence[int]) -> Batch:
 
 
 def _take(nt, idx):
-    """The cases idx of a NamedTuple of batched arrays."""
+    """The cases idx of a NamedTuple of batched arrays (itself when idx is every case)."""
+    if len(idx) == len(nt[0]) and (len(idx) == 0 or idx[-1] == len(idx) - 1):
+        return nt
     return type(nt)(*(a[idx] for a in nt))
 
 
@@ -659,12 +661,13 @@ def _run(b: Batch, record: bool) -> list[CaseResult]:
         s.n_vis[:], s.residual[:] = 0.0, 0.0
         fi = np.flatnonzero(frame & b.cam_enabled)
         if fi.size:
-            e_c, seen_c, s.n_vis[fi], s.residual[fi] = _measure_visual_error(
+            ix = slice(None) if fi.size == len(act) else fi  # no copies when every row looks
+            e_c, seen_c, s.n_vis[ix], s.residual[ix] = _measure_visual_error(
                 b,
                 fi,
-                s.x[fi],
-                s.ref_uv[fi],
-                s.ref_vis[fi],
+                s.x[ix],
+                s.ref_uv[ix],
+                s.ref_vis[ix],
                 s.noise.pixels(k, fi),
                 s.seen_cache,
             )
