@@ -7,8 +7,10 @@ usage, 3 an internal error (or a case ended in error), 130 interrupted.
 from __future__ import annotations
 
 import datetime as dt
+import hashlib
 import json
 import os
+import signal
 import sys
 import time
 from pathlib import Path
@@ -23,13 +25,14 @@ from rich.table import Table
 from dockctl import __version__, mcaplog
 from dockctl import campaign as campaign_mod
 from dockctl.errors import DockctlError, LogError, ScenarioError
-from dockctl.executor import LOG_MODES, Plan, default_jobs, execute
+from dockctl.executor import LOG_MODES, Interrupted, Plan, default_jobs, execute
 from dockctl.fsutil import atomic_write_text
 from dockctl.report import build_summary, read_summary, write_summary
 
 EXIT_OK, EXIT_EXPECTATION, EXIT_INPUT, EXIT_INTERNAL, EXIT_INTERRUPTED = 0, 1, 2, 3, 130
 JOURNAL = "cases.jsonl"
 RESOLVED = "campaign.yaml"
+MANIFEST = "run.json"
 
 app = typer.Typer(
     add_completion=False,
@@ -105,19 +108,30 @@ def _output_dir(name: str, output: Path | None, force: bool) -> Path:
         raise _fail(f"{output}: not empty; use --force to write into it")
     try:
         output.mkdir(parents=True, exist_ok=True)
-        probe = output / ".dockctl-write-test"
-        probe.write_bytes(b"x" * 65536)
-        probe.unlink()
+        probe_write(output)
     except OSError as exc:
         raise _fail(f"{output}: cannot write there ({exc.strerror})") from None
     return output
 
 
+def probe_write(directory: Path) -> None:
+    """Write and remove a small file: a full or read-only disk shows before any simulation."""
+    probe = directory / ".dockctl-write-test"
+    try:
+        with open(probe, "wb") as f:
+            f.write(b"x" * 65536)
+            f.flush()
+            os.fsync(f.fileno())
+    finally:
+        probe.unlink(missing_ok=True)
+
+
 class _Progress:
     """A live bar on a terminal; plain periodic lines otherwise (CI logs)."""
 
-    def __init__(self, total: int):
-        self.total, self.done, self.ok, self.t0, self.last = total, 0, 0, time.monotonic(), 0.0
+    def __init__(self, total: int, already: int = 0, succeeded: int = 0):
+        self.total, self.done, self.ok = total, already, succeeded
+        self.t0, self.last, self.start_done = time.monotonic(), 0.0, already
         self.bar = None
         if err.is_terminal:
             from rich.progress import (
@@ -137,7 +151,7 @@ class _Progress:
                 console=err,
                 transient=True,
             )
-            self.task = self.bar.add_task("run", total=total, ok=0)
+            self.task = self.bar.add_task("run", total=total, ok=succeeded, completed=already)
             self.bar.start()
 
     def update(self, rows: list[dict]) -> None:
@@ -150,7 +164,8 @@ class _Progress:
         if now - self.last >= 5.0 or self.done == self.total:
             self.last = now
             el = now - self.t0
-            eta = el / self.done * (self.total - self.done) if self.done else 0.0
+            ran = self.done - self.start_done
+            eta = el / ran * (self.total - self.done) if ran else 0.0
             err.print(
                 f"[{self.done}/{self.total}] {self.ok} succeeded, "
                 f"{el:.0f} s elapsed, about {eta:.0f} s to go",
@@ -220,6 +235,30 @@ def _exit_code(summary: dict[str, Any]) -> int:
     return EXIT_EXPECTATION if any(not e["ok"] for e in summary["expectations"]) else EXIT_OK
 
 
+def _campaign_hash(c: campaign_mod.Campaign) -> str:
+    return hashlib.sha256(c.model_dump_json().encode()).hexdigest()
+
+
+def read_journal(out_dir: Path) -> dict[int, dict[str, Any]]:
+    """Rows of the cases a run finished, by index; a line cut off by a crash is skipped."""
+    rows: dict[int, dict[str, Any]] = {}
+    try:
+        lines = (out_dir / JOURNAL).read_text(encoding="utf-8").splitlines()
+    except FileNotFoundError:
+        return rows
+    for line in lines:
+        try:
+            row = json.loads(line)
+            rows[int(row.pop("index"))] = row
+        except (ValueError, KeyError, TypeError):
+            continue
+    return rows
+
+
+def _on_sigterm(signum: int, frame: Any) -> None:
+    raise Interrupted()
+
+
 @app.command()
 def run(
     file: Annotated[Path, typer.Argument(help="Campaign YAML file.")],
@@ -236,6 +275,9 @@ def run(
         int | None, typer.Option(min=0, max=2**63 - 1, help="Override the campaign seed.")
     ] = None,
     force: Annotated[bool, typer.Option(help="Write into a non-empty output directory.")] = False,
+    resume: Annotated[
+        bool, typer.Option(help="Continue the interrupted run in -o DIR: only missing cases.")
+    ] = False,
 ) -> None:
     """Run a campaign: simulate every case, write logs and summaries, judge expectations."""
     loaded = _load(file)
@@ -245,14 +287,26 @@ def run(
     n = campaign_mod.case_count(c)
     if logs is not None and logs not in LOG_MODES:
         raise _fail(f"--logs: {logs!r} is not one of {', '.join(LOG_MODES)}")
-    logs = logs or ("all" if n <= 100 else "failures")
-    out_dir = _output_dir(c.name, output, force)
-    atomic_write_text(
-        out_dir / RESOLVED, yaml.safe_dump(c.model_dump(mode="json"), sort_keys=False)
-    )
-    plan = Plan(campaign=c, logs=logs, log_dir=out_dir / "logs", source_name=str(file))
+    if resume:
+        out_dir, logs, rows = _resume(file, c, output, logs)
+    else:
+        logs = logs or ("all" if n <= 100 else "failures")
+        out_dir = _output_dir(c.name, output, force)
+        resolved = yaml.safe_dump(c.model_dump(mode="json"), sort_keys=False)
+        atomic_write_text(out_dir / RESOLVED, resolved)
+        manifest = {"campaign_sha256": _campaign_hash(c), "logs": logs, "cases": n}
+        atomic_write_text(out_dir / MANIFEST, json.dumps(manifest, indent=1) + "\n")
+        (out_dir / JOURNAL).unlink(missing_ok=True)
+        rows = {}
+    plan = Plan(campaign=c, logs=logs, log_dir=out_dir / "logs")
     if logs != "none":
         plan.log_dir.mkdir(exist_ok=True)
+    # a batch counts as finished only when all its cases are: a partly journalled batch runs
+    # again whole, so that its cases come out exactly as in an uninterrupted run
+    todo = [b for b in plan.batches(n) if not all(i in rows for i in b)]
+    for b in todo:
+        for i in b:
+            rows.pop(i, None)
     meta = {
         "name": c.name,
         "file": str(file),
@@ -261,8 +315,7 @@ def run(
         "case_count": n,
         "complete": False,
     }
-    rows: dict[int, dict[str, Any]] = {}
-    progress = _Progress(n)
+    progress = _Progress(n, already=len(rows), succeeded=sum(r["success"] for r in rows.values()))
     journal = open(out_dir / JOURNAL, "a", encoding="utf-8")  # noqa: SIM115 - closed below
 
     def on_batch(batch: list[tuple[int, dict[str, Any]]]) -> None:
@@ -274,19 +327,46 @@ def run(
         progress.update([r for _, r in batch])
 
     code = EXIT_OK
+    previous = signal.signal(signal.SIGTERM, _on_sigterm)
     try:
-        execute(plan, plan.batches(n), jobs or default_jobs(), on_batch)
-        meta["complete"] = True
-    except KeyboardInterrupt:
+        execute(plan, todo, jobs or default_jobs(), on_batch, lambda m: err.print(m, markup=False))
+        meta["complete"] = len(rows) == n
+    except (KeyboardInterrupt, Interrupted):
         code = EXIT_INTERRUPTED
     finally:
+        signal.signal(signal.SIGTERM, previous)
         progress.stop()
         journal.close()
     ordered = [rows[i] for i in sorted(rows)]
     summary = build_summary(meta, ordered, list(c.sweep), c.expect)
     write_summary(out_dir, summary)
     _print_summary(summary, out_dir)
+    if code == EXIT_INTERRUPTED:
+        err.print(
+            f"interrupted: {len(rows)} of {n} cases finished; continue with "
+            f"dockctl run {file} -o {out_dir} --resume",
+            markup=False,
+        )
     raise typer.Exit(code or _exit_code(summary))
+
+
+def _resume(file: Path, c: campaign_mod.Campaign, output: Path | None, logs: str | None):
+    if output is None:
+        raise _fail("--resume: name the run's directory with -o DIR")
+    try:
+        manifest = json.loads((output / MANIFEST).read_text())
+    except FileNotFoundError:
+        raise _fail(f"{output}: no run to resume (no {MANIFEST})") from None
+    except (OSError, ValueError) as exc:
+        raise _fail(f"{output / MANIFEST}: cannot be read ({exc})") from None
+    if manifest.get("campaign_sha256") != _campaign_hash(c):
+        raise _fail(
+            f"{file}: not the campaign of the run in {output} (its content hash differs); "
+            "resume with the same file and --seed"
+        )
+    if logs is not None and logs != manifest.get("logs"):
+        raise _fail(f"--logs: the run in {output} was started with --logs {manifest.get('logs')}")
+    return output, manifest["logs"], read_journal(output)
 
 
 @app.command()

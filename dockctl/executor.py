@@ -1,27 +1,35 @@
-"""Run a campaign's cases in batches, across processes.
+"""Run a campaign's cases in batches, each batch in a process of its own.
 
 The partition of cases into batches depends only on the campaign and on whether trajectories
-are recorded, never on the number of workers, so every -j gives the same bytes.
+are recorded, never on the number of workers, so every -j gives the same bytes. A process that
+dies (killed, out of memory) loses only its batch, which is retried once in a fresh process
+and then recorded as `error`; a case that raises is recorded as `error` and its batch goes on.
 """
 
 from __future__ import annotations
 
 import multiprocessing as mp
 import os
+import signal
+import time
+import traceback
+from collections import deque
 from collections.abc import Callable, Iterable
-from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from dataclasses import dataclass
+from multiprocessing.connection import wait
 from pathlib import Path
 from typing import Any
 
 from dockctl import mcaplog
 from dockctl.campaign import Campaign, Cases
-from dockctl.metrics import case_row
+from dockctl.metrics import case_row, error_row
 from dockctl.sim.mission import simulate
 
 BATCH = 500  # cases simulated together: large enough to amortise numpy's per-call cost
 BATCH_LOGGED = 32  # recorded trajectories cost ~1.8 MB per case-minute: keep a batch small
 LOG_MODES = ("all", "failures", "none")
+GRACE_S = 3.0  # on interruption, running batches get this long to finish
+Rows = list[tuple[int, dict[str, Any]]]
 
 
 @dataclass(frozen=True)
@@ -31,7 +39,6 @@ class Plan:
     campaign: Campaign
     logs: str  # all | failures | none
     log_dir: Path | None
-    source_name: str = "campaign"
 
     def batch_size(self, n: int) -> int:
         """Cases per batch for a campaign of n cases (never a function of the worker count).
@@ -43,15 +50,10 @@ class Plan:
             return self.campaign.batch_size
         return BATCH if self.logs == "none" else max(1, min(BATCH_LOGGED, -(-n // 2)))
 
-    def batches(self, n: int, skip: frozenset[int] = frozenset()) -> list[list[int]]:
-        """Index lists of the batches still to run; finished cases (skip) drop out."""
+    def batches(self, n: int) -> list[list[int]]:
+        """Index lists of every batch of a campaign of n cases."""
         b = self.batch_size(n)
-        out = []
-        for s in range(0, n, b):
-            idx = [i for i in range(s, min(s + b, n)) if i not in skip]
-            if idx:
-                out.append(idx)
-        return out
+        return [list(range(s, min(s + b, n))) for s in range(0, n, b)]
 
 
 def default_jobs() -> int:
@@ -62,16 +64,40 @@ _WORKER: dict[str, Any] = {}
 
 
 def _init_worker(plan: Plan) -> None:
-    os.environ.setdefault("OMP_NUM_THREADS", "1")
-    _WORKER["plan"] = plan
-    _WORKER["cases"] = Cases(plan.campaign)
+    if _WORKER.get("plan") is not plan:
+        _WORKER["plan"] = plan
+        _WORKER["cases"] = Cases(plan.campaign)
 
 
-def run_batch(indices: list[int]) -> list[tuple[int, dict[str, Any]]]:
-    """Simulate one batch (in a worker) and return (index, summary row) per case."""
+def run_batch(indices: list[int]) -> Rows:
+    """Simulate one batch and return (index, summary row) per case.
+
+    If the batch raises, its cases are simulated one at a time, so that only the case that
+    raises is recorded as an error.
+    """
     plan: Plan = _WORKER["plan"]
     cases: Cases = _WORKER["cases"]
     specs = [cases[i] for i in indices]
+    try:
+        return _simulate_and_log(plan, cases, specs)
+    except Exception:  # noqa: BLE001 - isolate the failing case below
+        if len(specs) == 1:
+            return [(specs[0].index, _error(cases, specs[0], traceback.format_exc(limit=1)))]
+    out: Rows = []
+    for c in specs:
+        try:
+            out += _simulate_and_log(plan, cases, [c])
+        except Exception:  # noqa: BLE001
+            out.append((c.index, _error(cases, c, traceback.format_exc(limit=1))))
+    return out
+
+
+def _error(cases: Cases, c, tb: str) -> dict[str, Any]:
+    reason = tb.strip().splitlines()[-1]
+    return error_row(c.id, c.overrides, c.seed, f"the case raised {reason}")
+
+
+def _simulate_and_log(plan: Plan, cases: Cases, specs) -> Rows:
     scenarios = [cases.scenario(c) for c in specs]
     record = plan.logs != "none"
     results = simulate(scenarios, [c.seed for c in specs], record=record)
@@ -87,34 +113,103 @@ def run_batch(indices: list[int]) -> list[tuple[int, dict[str, Any]]]:
     return out
 
 
+def _child(plan: Plan, indices: list[int], conn) -> None:
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent decides when a run stops
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    try:
+        _init_worker(plan)
+        conn.send(("ok", run_batch(indices)))
+    except BaseException as exc:  # noqa: BLE001 - report, the parent decides
+        conn.send(("failed", f"{type(exc).__name__}: {exc}"))
+    finally:
+        conn.close()
+
+
+class Interrupted(KeyboardInterrupt):  # noqa: N818 - an interruption, not an error
+    """SIGTERM: the run is asked to stop, like Ctrl-C."""
+
+
 def execute(
     plan: Plan,
     batches: Iterable[list[int]],
     jobs: int,
-    on_batch: Callable[[list[tuple[int, dict[str, Any]]]], None],
+    on_batch: Callable[[Rows], None],
+    notify: Callable[[str], None] = lambda message: None,
 ) -> None:
-    """Run batches on jobs processes (in this process for jobs = 1); on_batch gets each result."""
+    """Run batches on up to jobs processes (in this process for jobs = 1); on_batch gets each.
+
+    notify hears of worker processes that died and batches that are run again.
+
+    Raises Interrupted (or KeyboardInterrupt) after the batches that could finish within
+    GRACE_S have been handed to on_batch.
+    """
+    _init_worker(plan)
     batches = list(batches)
-    if jobs <= 1 or len(batches) <= 1:
-        _init_worker(plan)
+    if jobs <= 1:
         for b in batches:
             on_batch(run_batch(b))
         return
-    # fork starts a worker without importing numpy and scipy again; spawn where there is none
     ctx = mp.get_context("fork" if "fork" in mp.get_all_start_methods() else "spawn")
-    with ProcessPoolExecutor(
-        max_workers=min(jobs, len(batches)),
-        mp_context=ctx,
-        initializer=_init_worker,
-        initargs=(plan,),
-    ) as pool:
-        pending = {pool.submit(run_batch, b) for b in batches}
+    pending = deque((b, 0) for b in batches)
+    running: dict[Any, tuple[Any, list[int], int]] = {}
+
+    def start(batch: list[int], attempt: int) -> None:
+        r, w = ctx.Pipe(duplex=False)
+        p = ctx.Process(target=_child, args=(plan, batch, w), daemon=True)
+        p.start()
+        w.close()
+        running[r] = (p, batch, attempt)
+
+    def collect(timeout: float | None) -> None:
+        for conn in wait(list(running), timeout=timeout):
+            p, batch, attempt = running.pop(conn)
+            try:
+                status, payload = conn.recv()
+            except (EOFError, OSError):
+                p.join()
+                status, payload = "died", f"worker process died (exit code {p.exitcode})"
+            conn.close()
+            p.join()
+            if status == "ok":
+                on_batch(payload)
+                continue
+            cases: Cases = _WORKER["cases"]
+            span = f"cases {cases[batch[0]].id} to {cases[batch[-1]].id}"
+            if attempt == 0:
+                notify(f"{span}: {payload}; running them again in a fresh process")
+                pending.appendleft((batch, 1))
+            else:
+                notify(f"{span}: {payload} again; recorded as error")
+                why = f"{payload}; its batch failed twice"
+                on_batch(
+                    [
+                        (i, error_row(cases[i].id, cases[i].overrides, cases[i].seed, why))
+                        for i in batch
+                    ]
+                )
+
+    try:
+        while pending or running:
+            while pending and len(running) < jobs:
+                start(*pending.popleft())
+            collect(timeout=1.0)
+    except (KeyboardInterrupt, Interrupted):
+        pending.clear()
+        deadline = time.monotonic() + GRACE_S
         try:
-            while pending:
-                done, pending = wait(pending, return_when=FIRST_COMPLETED)
-                for f in done:
-                    on_batch(f.result())
-        except BaseException:
-            for f in pending:
-                f.cancel()
-            raise
+            while running and time.monotonic() < deadline:
+                collect(timeout=max(0.0, deadline - time.monotonic()))
+        finally:
+            for p, _, _ in running.values():
+                p.kill()
+                p.join()
+            running.clear()
+            if plan.log_dir is not None:
+                remove_partial_logs(plan.log_dir)
+        raise
+
+
+def remove_partial_logs(log_dir: Path) -> None:
+    """Temporary files of logs whose writing was cut off (no complete log is touched)."""
+    for tmp in log_dir.glob(".*.mcap.tmp"):
+        tmp.unlink(missing_ok=True)

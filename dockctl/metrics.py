@@ -48,7 +48,50 @@ def case_row(
             for a, s in r.saturation.items()
         },
         "log": log,
+        "error": None,
     }
+
+
+def error_row(case_id: str, params: dict[str, Any], seed: int, reason: str) -> dict[str, Any]:
+    """The summary row of a case that could not be simulated (outcome `error`)."""
+    empty = dict.fromkeys(("fraction", "duration_s", "peak_command"))
+    row = dict.fromkeys(ROW_NUMBERS)
+    row.update(
+        id=case_id,
+        params=params,
+        seed=seed,
+        success=False,
+        outcome="error",
+        diverged_step=None,
+        saturation={a: dict(empty) for a in ACTUATORS},
+        log=None,
+        error=reason,
+    )
+    return {k: row[k] for k in ROW_KEYS}
+
+
+ROW_NUMBERS = (
+    "time_to_dock_s",
+    "switch_time_s",
+    "end_time_s",
+    "landing_offset_m",
+    "touchdown_speed_mps",
+    "max_roll_rad",
+    "max_lateral_deviation_m",
+)
+ROW_KEYS = (
+    "id",
+    "params",
+    "seed",
+    "success",
+    "outcome",
+    *ROW_NUMBERS,
+    "diverged_step",
+    "saturation",
+    "log",
+    "error",
+)
+ALL_OUTCOMES = (*OUTCOMES, "error")
 
 
 def wilson_interval(k: int, n: int, z: float = 1.959963984540054) -> tuple[float, float]:
@@ -85,17 +128,14 @@ def aggregate(rows: list[dict[str, Any]]) -> dict[str, Any]:
     counts = Counter(r["outcome"] for r in rows)
     sat = {}
     for a in ACTUATORS:
-        frac = [r["saturation"][a]["fraction"] for r in rows]
+        s = [r["saturation"][a] for r in rows if r["saturation"][a]["fraction"] is not None]
+        frac = [x["fraction"] for x in s]
         sat[a] = {
-            "mean_fraction": _num(float(np.mean(frac))) if frac else None,
-            "max_fraction": _num(max(frac)) if frac else None,
+            "mean_fraction": _num(float(np.mean(frac))) if s else None,
+            "max_fraction": _num(max(frac)) if s else None,
             "cases_saturated": sum(f > 0 for f in frac),
-            "max_duration_s": _num(max(r["saturation"][a]["duration_s"] for r in rows))
-            if rows
-            else None,
-            "max_peak_command": _num(max(r["saturation"][a]["peak_command"] for r in rows))
-            if rows
-            else None,
+            "max_duration_s": _num(max(x["duration_s"] for x in s)) if s else None,
+            "max_peak_command": _num(max(x["peak_command"] for x in s)) if s else None,
         }
     offsets = [r["landing_offset_m"] for r in rows if r["outcome"] == "docked"]
     return {
@@ -105,7 +145,7 @@ def aggregate(rows: list[dict[str, Any]]) -> dict[str, Any]:
         "success_rate_ci95": [_num(lo), _num(hi)],
         "time_to_dock_s": _stats(ttd),
         "landing_offset_m": _stats(offsets),
-        "outcomes": {o: counts[o] for o in OUTCOMES if counts[o]},
+        "outcomes": {o: counts[o] for o in ALL_OUTCOMES if counts[o]},
         "saturation": sat,
     }
 

@@ -24,6 +24,8 @@ _STANDARD_TAGS = {
 }
 
 Path_ = tuple[str | int, ...]
+# libyaml's parser when PyYAML has it (fast on long lines); positions are the same
+_Loader = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
 
 
 @dataclass
@@ -72,6 +74,8 @@ def load(file: str | Path) -> Source:
         raise ScenarioError([f"{name}: cannot be read ({exc.strerror})"]) from None
     if len(raw) > MAX_BYTES:
         raise ScenarioError([f"{name}: {len(raw):,} bytes is larger than {MAX_BYTES:,}"])
+    if b"\x00" in raw:
+        raise ScenarioError([f"{name}: binary data, not a YAML file"])
     try:
         text = raw.decode("utf-8-sig")
     except UnicodeDecodeError as exc:
@@ -82,9 +86,11 @@ def load(file: str | Path) -> Source:
 def parse(text: str, name: str = "<string>") -> Source:
     if "\x00" in text:
         raise ScenarioError([f"{name}: binary data, not a YAML file"])
-    loader = yaml.SafeLoader(text)
+    loader = _Loader(text)
     try:
         node = loader.get_single_node()
+    except RecursionError:
+        raise ScenarioError([f"{name}: nested too deeply; refused"]) from None
     except yaml.MarkedYAMLError as exc:
         mark = exc.problem_mark or exc.context_mark
         line, col = (mark.line + 1, mark.column + 1) if mark else (1, 1)

@@ -1,0 +1,325 @@
+"""Nothing lost: hostile input, interruption, resume, dead workers and failing cases."""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+from mcap.reader import make_reader
+from test_cli import dockctl, write
+
+from dockctl import campaign, executor
+from dockctl.executor import Plan, execute
+
+HOSTILE = {
+    "empty": (b"", "{f}: the file is empty"),
+    "garbage": (bytes(range(256)) * 4, "{f}: binary data, not a YAML file"),
+    "not_utf8": (b"name: \xff\xfe\n", "{f}: not UTF-8 text (byte 6)"),
+    "syntax": (
+        b"name: a\nbase: {current: {speed: 0.1}\n",
+        "{f}:3:1: YAML syntax error: did not find expected ',' or '}'",
+    ),
+    "billion_laughs": (
+        b'a: &a ["lol","lol","lol","lol","lol","lol","lol","lol","lol"]\n'
+        + b"".join(
+            f"{n}: &{n} [{','.join(['*' + p] * 9)}]\n".encode()
+            for p, n in zip("abcdefgh", "bcdefghi", strict=True)
+        ),
+        "{f}: more than 200,000 values (aliases expanded); refused",
+    ),
+    "deep": (
+        b"name: a\nbase: " + b"[" * 3000 + b"]" * 3000 + b"\n",
+        "YAML syntax error: exceeded maximum nesting depth",
+    ),
+    "huge_float": (
+        b"name: a\nbase: {current: {speed: 1e999}}\n",
+        "{f}:2:25: base.current.speed: Input should be a finite number",
+    ),
+    "huge_int": (
+        b"name: a\nbase: {time_limit_s: 1" + b"0" * 400 + b"}\n",
+        "{f}:2:22: base.time_limit_s: Input should be a valid number",
+    ),
+    "nan": (
+        b"name: a\nbase: {current: {speed: .nan}}\n",
+        "{f}:2:25: base.current.speed: Input should be a finite number",
+    ),
+    "inf": (
+        b"name: a\nbase: {start: {x: -.inf}}\n",
+        "{f}:2:19: base.start.x: Input should be a finite number",
+    ),
+    "negative_dt": (
+        b"name: a\nbase: {dt: -0.01}\n",
+        "{f}:2:12: base.dt: Input should be greater than 0",
+    ),
+    "zero_dt": (b"name: a\nbase: {dt: 0}\n", "{f}:2:12: base.dt: Input should be greater than 0"),
+    "product": (
+        b"name: a\nsweep:\n"
+        + b"".join(
+            f"  start.{k}: [{','.join(['0.1'] * 10)}]\n".encode()
+            for k in ("x", "y", "u", "v", "w", "heading_deg", "depth_offset")
+        ),
+        "{f}:3:3: sweep: 10,000,000 cases is more than max_cases (1,000,000)",
+    ),
+    "duplicate_key": (
+        b"name: a\nseed: 1\nseed: 2\n",
+        "{f}:3:1: seed: duplicate key (first at line 2)",
+    ),
+    "python_tag": (
+        b'name: !!python/object/apply:os.system ["touch pwned"]\n',
+        "{f}:1:7: name: YAML tag 'tag:yaml.org,2002:python/object/apply:os.system' is not allowed",
+    ),
+    "tabs": (
+        b"name: a\nbase:\n\tdt: 0.01\n",
+        "{f}:3:1: YAML syntax error: found character that cannot start any token",
+    ),
+    "long_line": (
+        b"name: " + b"x" * 5_000_000 + b"\n",
+        "{f}:1:7: name: String should match pattern",
+    ),
+    "not_a_mapping": (b"- 1\n- 2\n", "{f}:1:1: a campaign file must be a mapping of keys"),
+}
+
+
+@pytest.mark.parametrize("kind", sorted(HOSTILE))
+def test_hostile_input_is_refused_with_a_located_message_and_nothing_written(tmp_path, kind):
+    data, expected = HOSTILE[kind]
+    f = tmp_path / "in.yaml"
+    f.write_bytes(data)
+    out = tmp_path / "out"
+    r = dockctl("run", f, "-o", out)
+    assert r.returncode == 2, r.stderr[-500:]
+    assert expected.replace("{f}", str(f)) in r.stderr
+    assert "Traceback" not in r.stderr and r.stdout == ""
+    assert not out.exists()
+    assert not (tmp_path / "pwned").exists()
+
+
+def test_a_byte_order_mark_is_accepted(tmp_path):
+    f = tmp_path / "bom.yaml"
+    f.write_bytes("\ufeffname: bom\nbase: {steps: docking, time_limit_s: 0.5}\n".encode())
+    r = dockctl("run", f, "-o", tmp_path / "out", "--logs", "none")
+    assert r.returncode == 0, r.stderr
+
+
+@pytest.mark.parametrize("what", ["directory", "missing"])
+def test_a_directory_or_a_missing_file_is_refused(tmp_path, what):
+    f = tmp_path / "x.yaml"
+    if what == "directory":
+        f.mkdir()
+    r = dockctl("validate", f)
+    assert r.returncode == 2
+    assert r.stderr.strip() == (
+        f"{f}: is a directory, not a YAML file" if what == "directory" else f"{f}: no such file"
+    )
+
+
+def test_an_unwritable_output_directory_is_detected_before_simulating(tmp_path):
+    blocker = tmp_path / "file"
+    blocker.write_text("")
+    r = dockctl("run", "scenarios/smoke.yaml", "-o", blocker / "out")
+    assert r.returncode == 2
+    assert r.stderr.strip() == f"{blocker / 'out'}: cannot write there (Not a directory)"
+
+
+def test_a_full_disk_is_detected_before_simulating(tmp_path, monkeypatch):
+    from typer.testing import CliRunner
+
+    from dockctl import cli
+
+    def full(directory):
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(cli, "probe_write", full)
+    r = CliRunner().invoke(cli.app, ["run", "scenarios/smoke.yaml", "-o", str(tmp_path / "out")])
+    assert r.exit_code == 2
+    assert f"{tmp_path / 'out'}: cannot write there (No space left on device)" in r.output
+    assert not any((tmp_path / "out").iterdir())
+
+
+SLOW = """\
+name: slow
+seed: 4
+batch_size: 2
+base:
+  steps: docking
+  time_limit_s: 12
+  camera: {pixel_noise_px: 0.5}
+sweep:
+  start.x: [-0.4, -0.2, 0.0, 0.2]
+  start.y: [-0.3, 0.0, 0.3]
+"""
+
+
+def _wait_for_lines(path: Path, n: int, proc, timeout: float = 120.0) -> None:
+    t0 = time.monotonic()
+    while time.monotonic() - t0 < timeout:
+        if path.exists() and len(path.read_text().splitlines()) >= n:
+            return
+        assert proc.poll() is None, "the run ended before it could be interrupted"
+        time.sleep(0.05)
+    raise AssertionError("no progress")
+
+
+def _start(args):
+    cmd = [sys.executable, "-m", "dockctl.cli", *map(str, args)]
+    return subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+
+@pytest.fixture(scope="module")
+def uninterrupted(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("full")
+    f = write(tmp, SLOW)
+    r = dockctl("run", f, "-o", tmp / "run", "--logs", "all", "-j", 2)
+    assert r.returncode == 0, r.stderr
+    return json.loads((tmp / "run" / "summary.json").read_text())
+
+
+def _valid_mcap(path: Path) -> None:
+    with open(path, "rb") as f:
+        s = make_reader(f).get_summary()
+    assert s is not None and s.statistics.message_count > 0
+
+
+def test_sigint_leaves_valid_files_and_resume_gives_the_uninterrupted_cases(
+    tmp_path, uninterrupted
+):
+    f = write(tmp_path, SLOW)
+    out = tmp_path / "run"
+    proc = _start(["run", f, "-o", out, "--logs", "all", "-j", 2])
+    _wait_for_lines(out / "cases.jsonl", 2, proc)
+    proc.send_signal(signal.SIGINT)
+    stdout, stderr = proc.communicate(timeout=60)
+    assert proc.returncode == 130, stderr
+    assert "interrupted:" in stderr and "--resume" in stderr
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["campaign"]["complete"] is False
+    assert 2 <= len(summary["cases"]) < 12
+    logs = sorted((out / "logs").iterdir())
+    assert logs and all(p.suffix == ".mcap" for p in logs)  # no temporary leftovers
+    for p in logs:
+        _valid_mcap(p)
+    r = dockctl("run", f, "-o", out, "--resume", "-j", 2)
+    assert r.returncode == 0, r.stderr
+    resumed = json.loads((out / "summary.json").read_text())
+    assert resumed["campaign"]["complete"] is True
+    assert json.dumps(resumed["cases"]) == json.dumps(uninterrupted["cases"])
+    assert len(list((out / "logs").glob("*.mcap"))) == 12
+
+
+def test_sigterm_is_handled_like_sigint(tmp_path):
+    f = write(tmp_path, SLOW)
+    out = tmp_path / "run"
+    proc = _start(["run", f, "-o", out, "--logs", "none", "-j", 1])
+    _wait_for_lines(out / "cases.jsonl", 2, proc)
+    proc.send_signal(signal.SIGTERM)
+    _, stderr = proc.communicate(timeout=60)
+    assert proc.returncode == 130, stderr
+    assert json.loads((out / "summary.json").read_text())["campaign"]["complete"] is False
+
+
+def test_resume_refuses_another_campaign(tmp_path):
+    f = write(tmp_path, SLOW)
+    out = tmp_path / "run"
+    assert dockctl("run", f, "-o", out, "--logs", "none", "--seed", 5).returncode == 0
+    r = dockctl("run", f, "-o", out, "--resume")
+    assert r.returncode == 2
+    assert r.stderr.strip() == (
+        f"{f}: not the campaign of the run in {out} (its content hash differs); resume with the same file and --seed"
+    )
+    r = dockctl("run", f, "-o", tmp_path / "nothing", "--resume")
+    assert (
+        r.returncode == 2
+        and r.stderr.strip() == f"{tmp_path / 'nothing'}: no run to resume (no run.json)"
+    )
+
+
+def _children(pid: int) -> list[int]:
+    out = []
+    for task in Path(f"/proc/{pid}/task").iterdir():
+        out += [int(c) for c in (task / "children").read_text().split()]
+    return out
+
+
+def test_a_killed_worker_loses_only_its_batch_which_runs_again(tmp_path, uninterrupted):
+    f = write(tmp_path, SLOW)
+    out = tmp_path / "run"
+    proc = _start(["run", f, "-o", out, "--logs", "all", "-j", 2])
+    t0 = time.monotonic()
+    while not _children(proc.pid):
+        assert time.monotonic() - t0 < 60 and proc.poll() is None
+        time.sleep(0.02)
+    time.sleep(0.3)
+    os.kill(_children(proc.pid)[0], signal.SIGKILL)
+    stdout, stderr = proc.communicate(timeout=300)
+    assert proc.returncode == 0, stderr
+    assert "worker process died (exit code -9); running them again in a fresh process" in stderr
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["campaign"]["complete"] is True
+    assert json.dumps(summary["cases"]) == json.dumps(uninterrupted["cases"])
+
+
+def _plan(tmp_path, text):
+    c = campaign.load(write(tmp_path, text)).campaign
+    return Plan(campaign=c, logs="none", log_dir=None), campaign.case_count(c)
+
+
+def test_a_batch_whose_worker_always_dies_is_recorded_as_error(tmp_path, monkeypatch):
+    plan, n = _plan(tmp_path, SLOW)
+    monkeypatch.setattr(
+        executor, "run_batch", lambda indices: os._exit(7)
+    )  # forked workers inherit it
+    rows, notes = [], []
+    execute(plan, plan.batches(n)[:2], 2, rows.extend, notes.append)
+    assert sorted(i for i, _ in rows) == [0, 1, 2, 3]
+    assert {r["outcome"] for _, r in rows} == {"error"}
+    assert rows[0][1]["error"] == "worker process died (exit code 7); its batch failed twice"
+    assert (
+        sum("running them again" in m for m in notes) == 2
+        and sum("recorded as error" in m for m in notes) == 2
+    )
+
+
+def test_a_case_that_raises_is_recorded_and_its_batch_goes_on(tmp_path, monkeypatch):
+    plan, n = _plan(tmp_path, SLOW.replace("time_limit_s: 12", "time_limit_s: 0.5"))
+    real = executor.simulate
+
+    def flaky(scenarios, seeds, record=False):
+        if any(s.start.x == 0.0 and s.start.y == 0.3 for s in scenarios):
+            raise FloatingPointError("boom")
+        return real(scenarios, seeds, record=record)
+
+    monkeypatch.setattr(executor, "simulate", flaky)
+    rows = []
+    execute(plan, plan.batches(n), 1, rows.extend)
+    by_id = {r["id"]: r for _, r in rows}
+    bad = by_id["c0008_x0_y0.3"]
+    assert bad["outcome"] == "error" and bad["error"] == "the case raised FloatingPointError: boom"
+    assert by_id["c0009_x0.2_y-0.3"]["outcome"] == "timeout"
+    assert sum(r["outcome"] == "error" for r in by_id.values()) == 1 and len(by_id) == 12
+
+
+def test_a_diverged_case_logs_finite_numbers_only(tmp_path):
+    from conftest import PAPER_DOCKING
+
+    from dockctl import mcaplog
+    from dockctl.metrics import case_row
+    from dockctl.sim.mission import _run, build_batch
+
+    b = build_batch([PAPER_DOCKING], [0])
+    D = np.full_like(b.plant.D, -300.0)
+    [r] = _run(
+        b._replace(plant=b.plant._replace(D=D, D_rows=np.ascontiguousarray(D.T))), record=True
+    )
+    assert r.outcome == "diverged"
+    row = case_row("c0000", {}, 0, r, "x.mcap")
+    json.dumps(row, allow_nan=False)
+    path = tmp_path / "d.mcap"
+    mcaplog.write(path, "c0000", 0, "d", {}, PAPER_DOCKING, r, row)
+    with open(path, "rb") as f:
+        for _, _, m in make_reader(f).iter_messages():
+            json.loads(m.data, parse_constant=lambda c: pytest.fail(f"non-finite {c}"))
