@@ -1,0 +1,132 @@
+"""Property-based tests: generated campaign documents, valid and invalid, and random text."""
+
+import re
+from typing import get_args
+
+import jsonschema
+import pytest
+import yaml
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from dockctl import campaign, yamlsrc
+from dockctl.errors import ScenarioError
+
+SETTINGS = settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+LOCATED = re.compile(r"^gen\.yaml(:\d+:\d+)?: \S")
+SCHEMA = campaign.Campaign.model_json_schema()
+
+NUMERIC = {
+    p: leaf
+    for p, leaf in campaign.SCENARIO_LEAVES.items()
+    if leaf.numeric and None not in leaf.bounds[:2] and p != "camera.frame_rate_hz"
+}
+
+
+def value_for(path: str) -> st.SearchStrategy:
+    leaf = NUMERIC[path]
+    lo, hi, lo_open, hi_open = leaf.bounds
+    if int in get_args(leaf.annotation) or leaf.annotation is int:
+        return st.integers(int(lo) + lo_open, int(hi) - hi_open)
+    return st.floats(lo, hi, exclude_min=lo_open, exclude_max=hi_open, allow_nan=False)
+
+
+def nest(flat: dict) -> dict:
+    out: dict = {}
+    for path, v in flat.items():
+        *parents, leaf = path.split(".")
+        node = out
+        for k in parents:
+            node = node.setdefault(k, {})
+        node[leaf] = v
+    return out
+
+
+paths = st.sampled_from(sorted(NUMERIC))
+
+
+@st.composite
+def valid_documents(draw):
+    chosen = draw(st.lists(paths, max_size=6, unique=True))
+    base = {p: draw(value_for(p)) for p in chosen}
+    base["steps"] = draw(st.sampled_from(["both", "predock", "docking"]))
+    doc = {
+        "name": draw(st.from_regex(r"[A-Za-z][A-Za-z0-9_-]{0,12}", fullmatch=True)),
+        "base": nest(base),
+    }
+    if draw(st.booleans()):
+        doc["seed"] = draw(st.integers(0, 2**62))
+    swept = draw(st.lists(paths, max_size=2, unique=True))
+    if swept:
+        doc["sweep"] = {p: draw(st.lists(value_for(p), min_size=1, max_size=3)) for p in swept}
+    if draw(st.booleans()):
+        params = {}
+        for p in draw(st.lists(paths, max_size=2, unique=True)):
+            a, b = sorted(draw(st.lists(value_for(p), min_size=2, max_size=2, unique=True)))
+            if a < b:
+                params[p] = {"dist": "uniform", "low": a, "high": b}
+        doc["monte_carlo"] = {"cases": draw(st.integers(1, 4)), "params": params}
+    return doc
+
+
+def load(doc_or_text) -> campaign.Loaded:
+    text = (
+        doc_or_text
+        if isinstance(doc_or_text, str)
+        else yaml.safe_dump(doc_or_text, sort_keys=False)
+    )
+    return campaign.from_source(yamlsrc.parse(text, "gen.yaml"), text)
+
+
+@SETTINGS
+@given(valid_documents())
+def test_valid_documents_load_and_agree_with_the_json_schema(doc):
+    jsonschema.validate(doc, SCHEMA)
+    loaded = load(doc)
+    resolved = loaded.campaign.model_dump(mode="json")
+    jsonschema.validate(resolved, SCHEMA)
+    assert load(resolved).campaign == loaded.campaign  # the resolved file loads to the same
+    cases = campaign.Cases(loaded.campaign)
+    assert len(cases) == campaign.case_count(loaded.campaign)
+    cases.scenario(cases[len(cases) - 1])
+
+
+MUTATIONS = ["unknown_key", "out_of_range", "wrong_type", "bad_sweep_path", "bad_dist"]
+
+
+@SETTINGS
+@given(valid_documents(), st.sampled_from(MUTATIONS), paths, st.data())
+def test_invalid_documents_raise_located_errors_only(doc, mutation, path, data):
+    leaf = NUMERIC[path]
+    lo, hi = leaf.bounds[:2]
+    base = doc["base"]
+    if mutation == "unknown_key":
+        section = path.split(".")[0]
+        if section in base and isinstance(base[section], dict):
+            base[section]["zz_" + data.draw(st.from_regex(r"[a-z]{1,6}", fullmatch=True))] = 1
+        else:
+            base["zz_unknown"] = 1
+    elif mutation == "out_of_range":
+        base.update(nest({path: data.draw(st.sampled_from([lo - 1 - abs(lo), hi + 1 + abs(hi)]))}))
+    elif mutation == "wrong_type":
+        base.update(nest({path: data.draw(st.sampled_from(["fast", [1, 2], {"a": 1}]))}))
+    elif mutation == "bad_sweep_path":
+        doc["sweep"] = {path + "x": [1]}
+    else:
+        doc["monte_carlo"] = {
+            "cases": 2,
+            "params": {path: {"dist": data.draw(st.sampled_from(["gauss", "uniform"]))}},
+        }
+    with pytest.raises(ScenarioError) as exc:
+        load(doc)
+    assert exc.value.problems
+    assert all(LOCATED.match(p) for p in exc.value.problems), exc.value.problems
+
+
+@SETTINGS
+@given(st.text(max_size=300))
+def test_arbitrary_text_never_escapes_as_another_exception(text):
+    try:
+        load(text)
+    except ScenarioError as exc:
+        assert all(LOCATED.match(p) for p in exc.problems), exc.problems
