@@ -35,18 +35,21 @@ class _Model(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
 
 
-class Uniform(_Model):
-    """Uniform on [low, high]."""
-
-    dist: Literal["uniform"]
+class _Range(_Model):
     low: float
     high: float
 
     @model_validator(mode="after")
-    def _ordered(self) -> Uniform:
+    def _ordered(self) -> _Range:
         if not self.low < self.high:
             raise ValueError(f"low ({self.low}) must be below high ({self.high})")
         return self
+
+
+class Uniform(_Range):
+    """Uniform on [low, high]."""
+
+    dist: Literal["uniform"]
 
 
 class Normal(_Model):
@@ -57,20 +60,12 @@ class Normal(_Model):
     std: float = Field(gt=0)
 
 
-class TruncNormal(_Model):
+class TruncNormal(_Range):
     """Normal(mean, std) truncated to [low, high]."""
 
     dist: Literal["truncnormal"]
     mean: float
     std: float = Field(gt=0)
-    low: float
-    high: float
-
-    @model_validator(mode="after")
-    def _ordered(self) -> TruncNormal:
-        if not self.low < self.high:
-            raise ValueError(f"low ({self.low}) must be below high ({self.high})")
-        return self
 
 
 class Choice(_Model):

@@ -16,6 +16,15 @@ from dockctl.vehicle import ACTUATORS
 SUMMARY_FILES = ("summary.json", "summary.csv", "summary.md")
 
 
+# Expect field, reported name, (aggregate key, statistic), a minimum (not a maximum)?, unit
+_LIMITS = (
+    ("min_success_rate", "success_rate", ("success_rate", None), True, ""),
+    ("max_p90_time_to_dock_s", "p90_time_to_dock_s", ("time_to_dock_s", "p90"), False, " s"),
+    ("max_mean_time_to_dock_s", "mean_time_to_dock_s", ("time_to_dock_s", "mean"), False, " s"),
+    ("max_landing_offset_m", "max_landing_offset_m", ("landing_offset_m", "max"), False, " m"),
+)
+
+
 def check_expectations(expect: Expect | None, agg: dict[str, Any]) -> list[dict[str, Any]]:
     """Each expectation with its measured value, ok and a reason that says by how much."""
     if expect is None:
@@ -39,32 +48,10 @@ def check_expectations(expect: Expect | None, agg: dict[str, Any]) -> list[dict[
             {"name": name, "limit": limit, "actual": actual, "ok": bool(ok), "reason": reason}
         )
 
-    if expect.min_success_rate is not None:
-        add("success_rate", expect.min_success_rate, agg["success_rate"], True)
-    if expect.max_p90_time_to_dock_s is not None:
-        add(
-            "p90_time_to_dock_s",
-            expect.max_p90_time_to_dock_s,
-            agg["time_to_dock_s"]["p90"],
-            False,
-            " s",
-        )
-    if expect.max_mean_time_to_dock_s is not None:
-        add(
-            "mean_time_to_dock_s",
-            expect.max_mean_time_to_dock_s,
-            agg["time_to_dock_s"]["mean"],
-            False,
-            " s",
-        )
-    if expect.max_landing_offset_m is not None:
-        add(
-            "max_landing_offset_m",
-            expect.max_landing_offset_m,
-            agg["landing_offset_m"]["max"],
-            False,
-            " m",
-        )
+    for field, name, (key, stat), at_least, unit in _LIMITS:
+        limit = getattr(expect, field)
+        if limit is not None:
+            add(name, limit, agg[key] if stat is None else agg[key][stat], at_least, unit)
     for a, limit in (expect.max_saturated_fraction or {}).items():
         add(f"{a}_saturated_fraction", limit, agg["saturation"][a]["max_fraction"], False)
     return out

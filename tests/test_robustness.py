@@ -170,6 +170,16 @@ def _start(args):
     return subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
 
 
+def _interrupt(f, out, sig, *args) -> str:
+    """Start a run, send sig once two cases are journalled; the run must exit 130."""
+    proc = _start(["run", f, "-o", out, *args])
+    _wait_for_lines(out / "cases.jsonl", 2, proc)
+    proc.send_signal(sig)
+    _, stderr = proc.communicate(timeout=60)
+    assert proc.returncode == 130, stderr
+    return stderr
+
+
 @pytest.fixture(scope="module")
 def uninterrupted(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("full")
@@ -190,11 +200,7 @@ def test_sigint_leaves_valid_files_and_resume_gives_the_uninterrupted_cases(
 ):
     f = write(tmp_path, SLOW)
     out = tmp_path / "run"
-    proc = _start(["run", f, "-o", out, "--logs", "all", "-j", 2])
-    _wait_for_lines(out / "cases.jsonl", 2, proc)
-    proc.send_signal(signal.SIGINT)
-    stdout, stderr = proc.communicate(timeout=60)
-    assert proc.returncode == 130, stderr
+    stderr = _interrupt(f, out, signal.SIGINT, "--logs", "all", "-j", 2)
     assert "interrupted:" in stderr and "--resume" in stderr
     summary = json.loads((out / "summary.json").read_text())
     assert summary["campaign"]["complete"] is False
@@ -214,11 +220,7 @@ def test_sigint_leaves_valid_files_and_resume_gives_the_uninterrupted_cases(
 def test_sigterm_is_handled_like_sigint(tmp_path):
     f = write(tmp_path, SLOW)
     out = tmp_path / "run"
-    proc = _start(["run", f, "-o", out, "--logs", "none", "-j", 1])
-    _wait_for_lines(out / "cases.jsonl", 2, proc)
-    proc.send_signal(signal.SIGTERM)
-    _, stderr = proc.communicate(timeout=60)
-    assert proc.returncode == 130, stderr
+    _interrupt(f, out, signal.SIGTERM, "--logs", "none", "-j", 1)
     assert json.loads((out / "summary.json").read_text())["campaign"]["complete"] is False
 
 
