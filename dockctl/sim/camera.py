@@ -57,7 +57,9 @@ def project(
     in_front = Z > 1e-6
     Zs = np.where(in_front, Z, 1.0)
     f, cu, cv = cam.K[:, 0, 0, None], cam.K[:, 0, 2, None], cam.K[:, 1, 2, None]
-    uv = np.stack([f * X[..., 0] / Zs + cu, f * X[..., 1] / Zs + cv], axis=-1)
+    uv = np.empty(Z.shape + (2,))
+    uv[..., 0] = f * X[..., 0] / Zs + cu
+    uv[..., 1] = f * X[..., 1] / Zs + cv
     inside = (
         (uv[..., 0] >= 0)
         & (uv[..., 0] <= cam.width[:, None])
@@ -131,9 +133,9 @@ def fit_homography(
     x, y, c_r, s_r = _normalise(m_r, w, n)
     xp, yp, c_c, s_c = _normalise(m_c, w, n)
     rr = xp * xp + yp * yp
-    F = np.stack([x * x, x * y, y * y, x, y, np.ones_like(x)], axis=-1)
-    V = np.stack([w, w * xp, w * yp, w * rr], axis=1)
-    mom = np.matmul(V, F)  # (N, 4, 6): sums of {1, x', y', r} x {x^2, xy, y^2, x, y, 1}
+    F = np.stack([x * x, x * y, y * y, x, y, np.ones_like(x)], axis=1)  # (N, 6, P)
+    V = np.stack([w, w * xp, w * yp, w * rr], axis=1)  # (N, 4, P)
+    mom = np.matmul(V, F.transpose(0, 2, 1))  # sums of {1, x', y', r} x {x^2, xy, y^2, x, y, 1}
     m0, m1, m2, m3 = mom[:, 0], mom[:, 1], mom[:, 2], mom[:, 3]
     S = m0[:, [0, 1, 3, 1, 2, 4, 3, 4, 5]].reshape(-1, 3, 3)
     S[~ok] = np.eye(3)

@@ -718,18 +718,13 @@ def _run(b: Batch, record: bool) -> list[CaseResult]:
         s.theta_v = np.where(in2[:, None], s.theta_v + dt[:, None] * theta_v_dot, s.theta_v)
         s.fresh1 = s.fresh1 & ~in1
         s.fresh2 = s.fresh2 & ~in2
-        xy_dot_r = np.where(
-            in2[:, None],
-            np.matmul(R_m[:, :2, :], y[:, 6:9, None])[:, :, 0],
-            np.stack([u * np.cos(psi) - v * np.sin(psi), u * np.sin(psi) + v * np.cos(psi)], 1),
-        )
-        obs_new = predock.observer_step(
-            s.obs, b.obs_gains, xm, ym, xy_dot_r[:, 0], xy_dot_r[:, 1], dt
-        )
+        x_dot_r, y_dot_r = _horizontal_rate(R_m, u, v, w, psi, in2)
+        obs_new = predock.observer_step(s.obs, b.obs_gains, xm, ym, x_dot_r, y_dot_r, dt)
         s.obs = predock.ObserverState(
             *(np.where(act, a, o) for a, o in zip(obs_new, s.obs, strict=True))
         )
-        s.e_dot_prev = docking.error_rate(s.e_est, b.Z_r, y[:, 6:], nu_c_hat)
+        if in2.any():
+            s.e_dot_prev = docking.error_rate(s.e_est, b.Z_r, y[:, 6:], nu_c_hat)
 
         # --- running metrics --------------------------------------------------------------------
         s.max_roll = np.where(act, np.maximum(s.max_roll, np.abs(s.x[:, 3])), s.max_roll)
@@ -815,6 +810,22 @@ def _run(b: Batch, record: bool) -> list[CaseResult]:
     if record:
         _attach_trajectories(results, rows)
     return [results[i] for i in range(len(results))]
+
+
+def _horizontal_rate(R, u, v, w, psi, in2) -> tuple[np.ndarray, np.ndarray]:
+    """NED horizontal rate of the relative velocity for the observer (see observer_step):
+    rows 0 and 1 of R nu_r in step 2, (19)'s level form in step 1 (only what is needed)."""
+    full = planar = None
+    if in2.any():
+        full = [R[:, i, 0] * u + R[:, i, 1] * v + R[:, i, 2] * w for i in (0, 1)]
+    if not in2.all():
+        c, s_ = np.cos(psi), np.sin(psi)
+        planar = [u * c - v * s_, u * s_ + v * c]
+    if planar is None:
+        return full[0], full[1]
+    if full is None:
+        return planar[0], planar[1]
+    return np.where(in2, full[0], planar[0]), np.where(in2, full[1], planar[1])
 
 
 def _attach_trajectories(results: dict[int, CaseResult], rows: list) -> None:
