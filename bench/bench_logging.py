@@ -48,8 +48,8 @@ def main() -> None:
         tmp = Path(tmp)
         w, mb = write_one(tmp)
         print(f"one 60 s mission at 50 Hz: {w:.3f} s to write, {mb:.2f} MB")
-        plain = min(sweep_wall(tmp, "none") for _ in range(2))
-        logged = min(sweep_wall(tmp, "all") for _ in range(2))
+        plain = min(sweep_wall(tmp, "none") for _ in range(3))
+        logged = min(sweep_wall(tmp, "all") for _ in range(3))
         overhead = logged / plain - 1
         print(f"current_sweep: {plain:.1f} s without logs, {logged:.1f} s with all logs")
         print(f"logging overhead: +{100 * overhead:.0f}%")
