@@ -48,8 +48,8 @@ _STEPS = {"both": 0, "predock": 1, "docking": 2}
 ABSURD_SPEED = 50.0  # |nu_r| component beyond which a case has diverged [m/s, rad/s]
 ABSURD_DISTANCE = 1e4  # distance from the platform beyond which a case has diverged [m]
 NOISE_CHUNK = 256
-COMPACT_EVERY = 25  # steps between checks for finished cases to drop
-COMPACT_BELOW = 0.9  # drop them once fewer than this share of the arrays is still running
+COMPACT_EVERY = 50  # steps between checks for finished cases to drop
+COMPACT_BELOW = 0.75  # drop them once fewer than this share of the arrays is still running
 PAPER_INITIAL_CURRENT = (
     0.2,
     0.2,
