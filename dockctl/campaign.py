@@ -25,7 +25,7 @@ from scipy.stats import qmc
 
 from dockctl import yamlsrc
 from dockctl.errors import ScenarioError
-from dockctl.scenario import Scenario
+from dockctl.scenario import Scenario, set_path
 
 MAX_CASES = 1_000_000
 _SAMPLER_KEY = (1 << 32,)  # spawn key of the sampler's stream, apart from the cases' (i,)
@@ -324,7 +324,7 @@ def _check_values(c: Campaign, src: yamlsrc.Source) -> list[str]:
 
 def _value_problems(base: dict, path: str, value: Any, src, at_: tuple) -> list[str]:
     try:
-        Scenario.model_validate(_set(base, path, value))
+        Scenario.model_validate(set_path(base, path, value))
     except ValidationError as exc:
         return [src.locate(at_, e["msg"]) for e in exc.errors(include_url=False)]
     return []
@@ -343,18 +343,6 @@ def _support_problems(leaf: Leaf, d, src, at_: tuple) -> list[str]:
         sign = "<" if hi_open else "<="
         return [src.locate(at_, f"high {b} is outside the field's range ({sign} {hi})")]
     return []
-
-
-def _set(doc: dict, path: str, value: Any) -> dict:
-    """A copy of a nested dict with the dotted path set (copying only the branch on the path)."""
-    *parents, leaf = path.split(".")
-    out = dict(doc)
-    node = out
-    for key in parents:
-        node[key] = dict(node.get(key) or {})
-        node = node[key]
-    node[leaf] = value
-    return out
 
 
 def get_path(scenario: Scenario, path: str) -> Any:
@@ -474,7 +462,7 @@ class Cases:
     def scenario(self, case: Case) -> Scenario:
         doc = self._base
         for path, value in case.overrides.items():
-            doc = _set(doc, path, value)
+            doc = set_path(doc, path, value)
         return Scenario.model_validate(doc)
 
     def params(self, case: Case, scenario: Scenario) -> dict[str, Any]:

@@ -256,13 +256,21 @@ class Scenario(_Model):
     record_rate_hz: float = Field(50.0, gt=0, le=1000, description="Trajectory record rate.")
 
 
+def set_path(doc: dict, path: str, value: object) -> dict:
+    """A copy of a nested dict with the dotted path set (copying only the branch on the path)."""
+    *parents, leaf = path.split(".")
+    out = dict(doc)
+    node = out
+    for key in parents:
+        node[key] = dict(node.get(key) or {})
+        node = node[key]
+    node[leaf] = value
+    return out
+
+
 def with_overrides(scenario: Scenario, overrides: dict[str, object]) -> Scenario:
     """A validated copy of scenario with dotted paths set, e.g. {"current.speed": 0.2}."""
     doc = scenario.model_dump()
     for path, value in overrides.items():
-        *parents, leaf = path.split(".")
-        node = doc
-        for key in parents:
-            node = node.setdefault(key, {})
-        node[leaf] = value
+        doc = set_path(doc, path, value)
     return Scenario.model_validate(doc)

@@ -48,7 +48,6 @@ class Plant(NamedTuple):
     """
 
     M: np.ndarray  # (N, 6, 6) total mass M_RB + M_A
-    M_inv: np.ndarray  # (N, 6, 6)
     D: np.ndarray  # (N, 6) diagonal linear damping
     zg_W: np.ndarray  # (N,) z_g W, restoring moment scale [N m]
     a: np.ndarray  # (N,) scale of M_RB
@@ -85,7 +84,6 @@ def plant_params(
     D = (1.0 + de)[:, None] * D_DIAG
     return Plant(
         M=M,
-        M_inv=np.linalg.inv(M),
         D=D,
         zg_W=Z_G * a * MASS * G,
         a=a,
@@ -100,7 +98,6 @@ def take_plant(plant: Plant, idx: np.ndarray) -> Plant:
     """The truth models of the cases idx of a batch."""
     return Plant(
         M=plant.M[idx],
-        M_inv=plant.M_inv[idx],
         D=plant.D[idx],
         zg_W=plant.zg_W[idx],
         a=plant.a[idx],

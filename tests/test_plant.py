@@ -1,6 +1,6 @@
 import numpy as np
 
-from dockctl.sim.frames import rot_zyx, skew, wrap
+from dockctl.sim.frames import rot_zyx, wrap
 from dockctl.sim.plant import coriolis, kinetic_energy, rhs, rk4_step
 from dockctl.vehicle import plant_params
 
@@ -32,11 +32,6 @@ def test_rotation_is_orthonormal_and_matches_zyx_product():
     Ry = np.array([[c(th[i]), 0, s(th[i])], [0, 1, 0], [-s(th[i]), 0, c(th[i])]])
     Rx = np.array([[1, 0, 0], [0, c(phi[i]), -s(phi[i])], [0, s(phi[i]), c(phi[i])]])
     np.testing.assert_allclose(R[i], Rz @ Ry @ Rx, atol=1e-12)
-
-
-def test_skew_is_cross_product():
-    a, b = rng.normal(size=(2, 5, 3))
-    np.testing.assert_allclose(np.einsum("nij,nj->ni", skew(a), b), np.cross(a, b))
 
 
 def test_coriolis_does_no_work():

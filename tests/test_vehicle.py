@@ -41,7 +41,9 @@ def test_dispersion_scales_the_right_matrices(me, ae, de):
     p = plant_params(np.array([me]), np.array([ae]), np.array([de]))
     np.testing.assert_allclose(p.M[0], (1 + me) * rigid_body_mass() + (1 + ae) * added_mass())
     np.testing.assert_allclose(p.D[0, 0], 8 * (1 + de))
-    np.testing.assert_allclose(p.M_inv[0] @ p.M[0], np.eye(6), atol=1e-12)
+    np.testing.assert_allclose(
+        mass_solve(p, p.M[0].T[:, :, None].reshape(6, 6)), np.eye(6), atol=1e-12
+    )
 
 
 def test_joint_diagonalisation_gives_every_case_its_own_mass_matrix():

@@ -19,7 +19,6 @@ class CameraParams(NamedTuple):
     """Batched camera constants; P is the padded number of pattern points."""
 
     K: np.ndarray  # (N, 3, 3) intrinsics
-    K_inv: np.ndarray  # (N, 3, 3)
     width: np.ndarray  # (N,) [px]
     height: np.ndarray  # (N,) [px]
     points_n: np.ndarray  # (N, P, 3) pattern points in NED [m]

@@ -269,7 +269,6 @@ def build_batch(scenarios: Sequence[Scenario], seeds: Sequence[int]) -> Batch:
     )
     cam = camera.CameraParams(
         K=K,
-        K_inv=np.linalg.inv(K),
         width=_col(S, lambda s: s.camera.width_px),
         height=_col(S, lambda s: s.camera.height_px),
         points_n=points_n,
