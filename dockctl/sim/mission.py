@@ -600,8 +600,7 @@ def _run(b: Batch, record: bool) -> list[CaseResult]:
         if not act.any():
             break
         if k % COMPACT_EVERY == 0 and act.sum() <= COMPACT_BELOW * len(act) - 4:
-            for i in np.flatnonzero(~act):
-                results[int(s.orig[i])] = _result(b, s, i)
+            _collect(b, s, np.flatnonzero(~act), results)
             keep = np.flatnonzero(act)
             s, b, act = s.take(keep), _take_batch(b, keep), act[keep]
         dt = b.dt
@@ -804,8 +803,7 @@ def _run(b: Batch, record: bool) -> list[CaseResult]:
             if finished.any():
                 rows.append((s.orig, snapshot(s.end_t, s.x), finished))
 
-    for i in range(len(s.orig)):
-        results[int(s.orig[i])] = _result(b, s, i)
+    _collect(b, s, np.arange(len(s.orig)), results)
     if record:
         _attach_trajectories(results, rows)
     return [results[i] for i in range(len(results))]
@@ -837,7 +835,16 @@ def _attach_trajectories(results: dict[int, CaseResult], rows: list) -> None:
         r.trajectory = {ch: a[:, j].copy() for j, ch in enumerate(CHANNEL_NAMES)}
 
 
-def _result(b: Batch, s: _Loop, i: int) -> CaseResult:
+def _collect(b: Batch, s: _Loop, idx: np.ndarray, results: dict[int, CaseResult]) -> None:
+    """Store the CaseResult of rows idx of the loop state under their batch index."""
+    theta_true, theta_v_true = true_predock_theta(b.plant), true_docking_theta(b.plant)
+    for i in idx:
+        results[int(s.orig[i])] = _result(b, s, i, theta_true[i], theta_v_true[i])
+
+
+def _result(
+    b: Batch, s: _Loop, i: int, theta_true: np.ndarray, theta_v_true: np.ndarray
+) -> CaseResult:
     """The CaseResult of row i of the loop state."""
     name = OUTCOMES[s.outcome[i]]
     n_ctl = max(s.ctl_steps[i], 1.0)
@@ -860,8 +867,8 @@ def _result(b: Batch, s: _Loop, i: int) -> CaseResult:
             for j, a in enumerate(ACTUATORS)
         },
         diverged_step=None if s.diverged_step[i] < 0 else int(s.diverged_step[i]),
-        theta_true=true_predock_theta(b.plant)[i],
-        theta_v_true=true_docking_theta(b.plant)[i],
+        theta_true=theta_true,
+        theta_v_true=theta_v_true,
         current_n=b.v_c_n[i, :2],
     )
 
