@@ -25,7 +25,7 @@ from rich.table import Table
 from dockctl import __version__, mcaplog
 from dockctl import campaign as campaign_mod
 from dockctl.errors import DockctlError, LogError, ScenarioError
-from dockctl.executor import LOG_MODES, Interrupted, Plan, default_jobs, execute
+from dockctl.executor import LOG_MODES, Plan, StopRequests, default_jobs, execute
 from dockctl.fsutil import atomic_write_text
 from dockctl.report import build_summary, read_summary, write_summary
 
@@ -255,10 +255,6 @@ def read_journal(out_dir: Path) -> dict[int, dict[str, Any]]:
     return rows
 
 
-def _on_sigterm(signum: int, frame: Any) -> None:
-    raise Interrupted()
-
-
 @app.command()
 def run(
     file: Annotated[Path, typer.Argument(help="Campaign YAML file.")],
@@ -327,14 +323,17 @@ def run(
         progress.update([r for _, r in batch])
 
     code = EXIT_OK
-    previous = signal.signal(signal.SIGTERM, _on_sigterm)
+    jobs = jobs or default_jobs()
+    stops = StopRequests(immediate=jobs <= 1)
+    previous = {sig: signal.signal(sig, stops) for sig in (signal.SIGINT, signal.SIGTERM)}
     try:
-        execute(plan, todo, jobs or default_jobs(), on_batch, lambda m: err.print(m, markup=False))
+        execute(plan, todo, jobs, on_batch, _notify, lambda: stops.count)
         meta["complete"] = len(rows) == n
-    except (KeyboardInterrupt, Interrupted):
+    except KeyboardInterrupt:
         code = EXIT_INTERRUPTED
     finally:
-        signal.signal(signal.SIGTERM, previous)
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
         progress.stop()
         journal.close()
     ordered = [rows[i] for i in sorted(rows)]
@@ -348,6 +347,10 @@ def run(
             markup=False,
         )
     raise typer.Exit(code or _exit_code(summary))
+
+
+def _notify(message: str) -> None:
+    err.print(message, markup=False)
 
 
 def _resume(file: Path, c: campaign_mod.Campaign, output: Path | None, logs: str | None):

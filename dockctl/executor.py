@@ -29,6 +29,7 @@ BATCH = 500  # cases simulated together: large enough to amortise numpy's per-ca
 BATCH_LOGGED = 32  # recorded trajectories cost ~1.8 MB per case-minute: keep a batch small
 LOG_MODES = ("all", "failures", "none")
 GRACE_S = 3.0  # on interruption, running batches get this long to finish
+POLL_S = 0.2  # how often the scheduler looks for finished batches and stop requests
 Rows = list[tuple[int, dict[str, Any]]]
 
 
@@ -126,7 +127,24 @@ def _child(plan: Plan, indices: list[int], conn) -> None:
 
 
 class Interrupted(KeyboardInterrupt):  # noqa: N818 - an interruption, not an error
-    """SIGTERM: the run is asked to stop, like Ctrl-C."""
+    """The run was asked to stop (SIGINT or SIGTERM)."""
+
+
+class StopRequests:
+    """SIGINT/SIGTERM handler that counts requests to stop.
+
+    With worker processes the first request only sets the count, which the scheduler reads:
+    an exception raised at an arbitrary point can land in multiprocessing's clean-up code,
+    which swallows it. In-process runs (immediate) and a second request raise at once.
+    """
+
+    def __init__(self, immediate: bool):
+        self.count, self.immediate = 0, immediate
+
+    def __call__(self, signum: int = 0, frame: object = None) -> None:
+        self.count += 1
+        if self.immediate or self.count > 1:
+            raise Interrupted()
 
 
 def execute(
@@ -135,13 +153,14 @@ def execute(
     jobs: int,
     on_batch: Callable[[Rows], None],
     notify: Callable[[str], None] = lambda message: None,
+    stops: Callable[[], int] = lambda: 0,
 ) -> None:
     """Run batches on up to jobs processes (in this process for jobs = 1); on_batch gets each.
 
-    notify hears of worker processes that died and batches that are run again.
-
-    Raises Interrupted (or KeyboardInterrupt) after the batches that could finish within
-    GRACE_S have been handed to on_batch.
+    notify hears of worker processes that died and batches that are run again. stops tells
+    how often the run has been asked to stop (signal handlers count; see StopRequests): after
+    the first request the batches that finish within GRACE_S are handed to on_batch and
+    Interrupted is raised; a second request ends the grace at once.
     """
     _init_worker(plan)
     batches = list(batches)
@@ -189,16 +208,19 @@ def execute(
                 )
 
     try:
-        while pending or running:
+        while (pending or running) and not stops():
             while pending and len(running) < jobs:
                 start(*pending.popleft())
-            collect(timeout=1.0)
-    except (KeyboardInterrupt, Interrupted):
+            collect(timeout=POLL_S)
+        if not stops():
+            return
+        raise Interrupted()
+    except KeyboardInterrupt:
         pending.clear()
         deadline = time.monotonic() + GRACE_S
         try:
-            while running and time.monotonic() < deadline:
-                collect(timeout=max(0.0, deadline - time.monotonic()))
+            while running and time.monotonic() < deadline and stops() < 2:
+                collect(timeout=min(POLL_S, max(0.0, deadline - time.monotonic())))
         finally:
             for p, _, _ in running.values():
                 p.kill()
