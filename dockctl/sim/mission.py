@@ -618,7 +618,7 @@ def _run(b: Batch, record: bool) -> list[CaseResult]:
 
         # --- switching (step 1 -> step 2 or positioned) --------------------------------------
         cand = np.flatnonzero(act & (s.phase == PREDOCK) & (eps < b.eps_switch))
-        s.seen[:] = False
+        s.seen[s.phase == PREDOCK] = False  # step 2 keeps its last frame's verdict between frames
         if cand.size:
             R_c = rot_zyx(s.x[cand, 3], s.x[cand, 4], s.x[cand, 5])
             _, vis = camera.project(b.cam.points_n[cand], R_c, s.x[cand, :3], _take(b.cam, cand))
