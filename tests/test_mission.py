@@ -128,6 +128,8 @@ def test_slower_camera_frames_do_not_make_alpha_dot_spike():
     np.testing.assert_allclose(
         r_slow.trajectory["e_v"][-1], r_fast.trajectory["e_v"][-1], atol=5e-3
     )
+    # between frames the target counts as seen while the last frame saw it
+    assert (r_slow.trajectory["target_seen"][t < 7.9] == 1).all()
 
 
 def test_lateral_deviation_and_roll_metrics(predock_run):
