@@ -717,23 +717,22 @@ def _run(b: Batch, record: bool) -> list[CaseResult]:
         s.fresh1 = s.fresh1 & ~in1
         s.fresh2 = s.fresh2 & ~in2
         x_dot_r, y_dot_r = _horizontal_rate(R_m, u, v, w, psi, in2)
-        obs_new = predock.observer_step(s.obs, b.obs_gains, xm, ym, x_dot_r, y_dot_r, dt)
-        s.obs = predock.ObserverState(
-            *(np.where(act, a, o) for a, o in zip(obs_new, s.obs, strict=True))
-        )
+        # a finished case's state is frozen and its thrust zero, so the observer and the
+        # running maxima below need no mask: nothing of a finished case is read again
+        s.obs = predock.observer_step(s.obs, b.obs_gains, xm, ym, x_dot_r, y_dot_r, dt)
         if in2.any():
             s.e_dot_prev = docking.error_rate(s.e_est, b.Z_r, y[:, 6:], nu_c_hat)
 
         # --- running metrics --------------------------------------------------------------------
-        s.max_roll = np.where(act, np.maximum(s.max_roll, np.abs(s.x[:, 3])), s.max_roll)
+        s.max_roll = np.maximum(s.max_roll, np.abs(s.x[:, 3]))
         rel = s.x[:, :2] - s.start_xy
         lat = np.where(
             s.line_len > 0,
             np.abs(rel[:, 0] * s.line_dir[:, 1] - rel[:, 1] * s.line_dir[:, 0]),
             np.hypot(*rel.T),
         )
-        s.max_lat = np.where(act, np.maximum(s.max_lat, lat), s.max_lat)
-        s.sat_steps += saturated & act[:, None]
+        s.max_lat = np.maximum(s.max_lat, lat)
+        s.sat_steps += saturated
         s.peak = np.maximum(s.peak, np.abs(tau_cmd))
         s.ctl_steps += act
 
@@ -767,19 +766,14 @@ def _run(b: Batch, record: bool) -> list[CaseResult]:
                 (z_plat - z_old) / np.where(s.x[:, 2] > z_old, s.x[:, 2] - z_old, 1.0), 0, 1
             )
             s.td_t = np.where(td, t + frac * dt, s.td_t)
-            off = dist
             spd = (s.x[:, 2] - z_old) / dt
-            s.td_offset = np.where(td, off, s.td_offset)
+            s.td_offset = np.where(td, dist, s.td_offset)
             s.td_speed = np.where(td, spd, s.td_speed)
             tilt = np.maximum(np.abs(s.x[:, 3]), np.abs(s.x[:, 4]))
-            o = np.where(
-                off > b.max_offset,
-                _O["missed_platform"],
-                np.where(
-                    spd > b.max_speed,
-                    _O["hard_landing"],
-                    np.where(tilt > b.max_tilt, _O["tilted_landing"], _O["docked"]),
-                ),
+            o = np.select(
+                [dist > b.max_offset, spd > b.max_speed, tilt > b.max_tilt],
+                [_O["missed_platform"], _O["hard_landing"], _O["tilted_landing"]],
+                _O["docked"],
             )
             s.outcome[td] = o[td]
             s.end_t[td] = s.td_t[td]
