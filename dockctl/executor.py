@@ -83,17 +83,17 @@ def run_batch(indices: list[int]) -> Rows:
         return _simulate_and_log(plan, cases, specs)
     except Exception:  # noqa: BLE001 - isolate the failing case below
         if len(specs) == 1:
-            return [(specs[0].index, _error(cases, specs[0], traceback.format_exc(limit=1)))]
+            return [(specs[0].index, _error(specs[0], traceback.format_exc(limit=1)))]
     out: Rows = []
     for c in specs:
         try:
             out += _simulate_and_log(plan, cases, [c])
         except Exception:  # noqa: BLE001
-            out.append((c.index, _error(cases, c, traceback.format_exc(limit=1))))
+            out.append((c.index, _error(c, traceback.format_exc(limit=1))))
     return out
 
 
-def _error(cases: Cases, c, tb: str) -> dict[str, Any]:
+def _error(c, tb: str) -> dict[str, Any]:
     reason = tb.strip().splitlines()[-1]
     return error_row(c.id, c.overrides, c.seed, f"the case raised {reason}")
 
