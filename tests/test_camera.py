@@ -4,7 +4,7 @@ import pytest
 from dockctl.scenario import Scenario
 from dockctl.sim import camera, docking
 from dockctl.sim.frames import rot_zyx
-from dockctl.sim.mission import _measure_visual_error, _reference_image, _SeenCache, build_batch
+from dockctl.sim.mission import _Loop, _measure_visual_error, _reference_image, build_batch
 
 rng = np.random.default_rng(7)
 
@@ -26,8 +26,8 @@ def random_states(b, n, h_range=(0.3, 3.0)):
 def measure(b, x, psi_ref, noise=None):
     idx = np.arange(b.n)
     ref_uv, ref_vis = _reference_image(b, idx, psi_ref)
-    cache = _SeenCache(np.full(b.n, -1, np.int64), np.zeros(b.n, bool))
-    return _measure_visual_error(b, idx, x, ref_uv, ref_vis, noise, cache)
+    s = _Loop.start(b)
+    return _measure_visual_error(b, idx, x, ref_uv, ref_vis, noise, s.seen_cache, s.ref_cache, True)
 
 
 def geometric(b, x):

@@ -1,8 +1,8 @@
 """Downward pinhole camera, platform pattern and homography-based visual error (model.md sec. 6).
 
 The homography is fitted by the normalised DLT with G_33 = 1 as an 8-unknown least-squares
-problem solved through its normal equations: a batched (N, 8, 8) solve instead of a batched
-SVD of (N, 2P, 9), exact with noise-free pixels and as accurate with noise. The Euclidean
+problem solved exactly through its normal equations, instead of a batched SVD of (N, 2P, 9):
+exact with noise-free pixels and as accurate with noise. The Euclidean
 homography's middle singular value comes from the closed-form eigenvalues of H^T H.
 """
 
@@ -96,6 +96,14 @@ def general_position(features: np.ndarray, w: np.ndarray) -> np.ndarray:
     return (n >= 4) & ~_collinear(n, m, scale2) & ~bad_loo.any(axis=1)
 
 
+class Normalised(NamedTuple):
+    """A Hartley-normalised point set: the DLT features of its points and its similarity."""
+
+    F: np.ndarray  # (N, P, 6) (x^2, x y, y^2, x, y, 1) of the normalised points
+    c: np.ndarray  # (N, 2) weighted centroid [px]
+    s: np.ndarray  # (N,) scale
+
+
 def _normalise(m: np.ndarray, w: np.ndarray, n: np.ndarray):
     """Hartley normalisation: weighted centroid c (N, 2) to the origin, mean distance sqrt(2)."""
     c = np.matmul(w[:, None, :], m)[:, 0, :] / n[:, None]
@@ -103,6 +111,20 @@ def _normalise(m: np.ndarray, w: np.ndarray, n: np.ndarray):
     d = np.sum(w * np.sqrt(dx * dx + dy * dy), axis=1) / n
     s = np.sqrt(2.0) / np.maximum(d, 1e-12)
     return s[:, None] * dx, s[:, None] * dy, c, s
+
+
+def _count(w: np.ndarray) -> np.ndarray:
+    return np.maximum(w.sum(axis=1), 1.0)
+
+
+def normalise(m: np.ndarray, w: np.ndarray) -> Normalised:
+    """The normalised reference side of the DLT for pixels m (N, P, 2) weighted by w (N, P).
+
+    It depends only on the reference image and the weights, so a caller may keep it for as
+    long as the set of matched points does not change.
+    """
+    x, y, c, s = _normalise(m, w, _count(w))
+    return Normalised(np.stack([x * x, x * y, y * y, x, y, np.ones_like(x)], axis=2), c, s)
 
 
 def _inv_sym3(S: np.ndarray) -> np.ndarray:
@@ -115,26 +137,22 @@ def _inv_sym3(S: np.ndarray) -> np.ndarray:
     return np.stack([A, B, C, B, D, E, C, E, F], axis=1).reshape(-1, 3, 3) * inv_det[:, None, None]
 
 
-def fit_homography(
-    m_r: np.ndarray, m_c: np.ndarray, w: np.ndarray, ok: np.ndarray
-) -> tuple[np.ndarray, np.ndarray]:
+def fit_homography(ref: Normalised, m_c: np.ndarray, w: np.ndarray, ok: np.ndarray) -> np.ndarray:
     """Pixel homography G (N, 3, 3), m_c ~ G m_r, from weighted correspondences (N, P, 2).
 
-    Normalised DLT with G_33 = 1. With p = (x, y, 1), q = (x, y) in the normalised reference
-    image and (x', y') in the normalised current one, the normal equations of the unknowns
-    (g1, g2, c) (the rows of G and its last row's first two entries) are
+    ref is `normalise(m_r, w)`. Normalised DLT with G_33 = 1. With p = (x, y, 1), q = (x, y)
+    in the normalised reference image and (x', y') in the normalised current one, the normal
+    equations of the unknowns (g1, g2, c) (the rows of G and its last row's first two entries)
+    are
         [[S, 0, -B1], [0, S, -B2], [-B1^T, -B2^T, Q]] (g1, g2, c) = (b1, b2, -d),
     S = sum p p^T, B1 = sum x' p q^T, Q = sum (x'^2 + y'^2) q q^T, b1 = sum x' p,
     d = sum (x'^2 + y'^2) q, solved exactly through S^-1 and the 2x2 Schur complement.
-    Returns G and the RMS reprojection residual [px]; cases with ok False get G = I.
+    Cases with ok False get G = I.
     """
-    n = np.maximum(w.sum(axis=1), 1.0)
-    x, y, c_r, s_r = _normalise(m_r, w, n)
-    xp, yp, c_c, s_c = _normalise(m_c, w, n)
+    xp, yp, c_c, s_c = _normalise(m_c, w, _count(w))
     rr = xp * xp + yp * yp
-    F = np.stack([x * x, x * y, y * y, x, y, np.ones_like(x)], axis=1)  # (N, 6, P)
     V = np.stack([w, w * xp, w * yp, w * rr], axis=1)  # (N, 4, P)
-    mom = np.matmul(V, F.transpose(0, 2, 1))  # sums of {1, x', y', r} x {x^2, xy, y^2, x, y, 1}
+    mom = np.matmul(V, ref.F)  # sums of {1, x', y', r} x {x^2, xy, y^2, x, y, 1}
     m0, m1, m2, m3 = mom[:, 0], mom[:, 1], mom[:, 2], mom[:, 3]
     S = m0[:, [0, 1, 3, 1, 2, 4, 3, 4, 5]].reshape(-1, 3, 3)
     S[~ok] = np.eye(3)
@@ -154,15 +172,20 @@ def fit_homography(
     c1 = (A[:, 0, 0] * r[:, 1] - A[:, 1, 0] * r[:, 0]) / det
     g1 = Y[:, :, 4] + Y[:, :, 0] * c0[:, None] + Y[:, :, 1] * c1[:, None]
     g2 = Y[:, :, 5] + Y[:, :, 2] * c0[:, None] + Y[:, :, 3] * c1[:, None]
-    den = c0[:, None] * x + c1[:, None] * y + 1.0
-    ex = (g1[:, 0, None] * x + g1[:, 1, None] * y + g1[:, 2, None]) / den - xp
-    ey = (g2[:, 0, None] * x + g2[:, 1, None] * y + g2[:, 2, None]) / den - yp
-    rms = np.sqrt(np.sum(w * (ex * ex + ey * ey), axis=1) / n) / s_c
     # G = T_c^-1 Gn T_r with the similarities T = [[s, 0, -s c], [0, s, -s c], [0, 0, 1]]
     Gn = np.concatenate([g1, g2, np.stack([c0, c1, np.ones_like(c0)], axis=1)], axis=1)
-    G = conjugate(1.0 / s_c, c_c, Gn.reshape(-1, 3, 3), s_r, -s_r[:, None] * c_r)
+    G = conjugate(1.0 / s_c, c_c, Gn.reshape(-1, 3, 3), ref.s, -ref.s[:, None] * ref.c)
     G[~ok] = np.eye(3)
-    return G, np.where(ok, rms, 0.0)
+    return G
+
+
+def reprojection_rms(G: np.ndarray, m_r: np.ndarray, m_c: np.ndarray, w: np.ndarray) -> np.ndarray:
+    """RMS distance [px] between m_c and the reference pixels m_r mapped by G, over w, (N,)."""
+    x, y = m_r[..., 0], m_r[..., 1]
+    den = G[:, 2, 0, None] * x + G[:, 2, 1, None] * y + G[:, 2, 2, None]
+    ex = (G[:, 0, 0, None] * x + G[:, 0, 1, None] * y + G[:, 0, 2, None]) / den - m_c[..., 0]
+    ey = (G[:, 1, 0, None] * x + G[:, 1, 1, None] * y + G[:, 1, 2, None]) / den - m_c[..., 1]
+    return np.sqrt(np.sum(w * (ex * ex + ey * ey), axis=1) / _count(w))
 
 
 def conjugate(

@@ -345,16 +345,17 @@ class _Noise:
         self.pix_on = b.cam.pixel_noise > 0
         self.P = b.cam.points_valid.sum(axis=1)
         n, P = b.n, b.cam.points_valid.shape[1]
-        self.nav = np.zeros((n, NOISE_CHUNK, 12)) if self.nav_on.any() else None
-        self.pix = np.zeros((n, NOISE_CHUNK, P, 2)) if self.pix_on.any() else None
+        # step-major, so that one step's noise of every case is one contiguous block
+        self.nav = np.zeros((NOISE_CHUNK, n, 12)) if self.nav_on.any() else None
+        self.pix = np.zeros((NOISE_CHUNK, n, P, 2)) if self.pix_on.any() else None
         self.pix_chunk = np.full(n, -1)
 
     def take(self, idx: np.ndarray) -> _Noise:
         out = object.__new__(_Noise)
         out.seeds = [self.seeds[i] for i in idx]
         out.nav_on, out.pix_on, out.P = self.nav_on[idx], self.pix_on[idx], self.P[idx]
-        out.nav = None if self.nav is None else self.nav[idx]
-        out.pix = None if self.pix is None else self.pix[idx]
+        out.nav = None if self.nav is None else self.nav[:, idx]
+        out.pix = None if self.pix is None else self.pix[:, idx]
         out.pix_chunk = self.pix_chunk[idx]
         return out
 
@@ -368,8 +369,8 @@ class _Noise:
             return None
         if k % NOISE_CHUNK == 0:
             for i in np.flatnonzero(self.nav_on):
-                self.nav[i] = self._draw(i, 0, k // NOISE_CHUNK, 12)
-        return self.nav[:, k % NOISE_CHUNK]
+                self.nav[:, i] = self._draw(i, 0, k // NOISE_CHUNK, 12)
+        return self.nav[k % NOISE_CHUNK]
 
     def pixels(self, k: int, idx: np.ndarray) -> np.ndarray | None:
         """Unit pixel noise of step k for the cases idx, (len(idx), P, 2), or None."""
@@ -378,9 +379,10 @@ class _Noise:
         chunk = k // NOISE_CHUNK
         for i in idx[self.pix_on[idx] & (self.pix_chunk[idx] != chunk)]:
             P = int(self.P[i])
-            self.pix[i, :, :P] = self._draw(i, 1, chunk, 2 * P).reshape(NOISE_CHUNK, P, 2)
+            self.pix[:, i, :P] = self._draw(i, 1, chunk, 2 * P).reshape(NOISE_CHUNK, P, 2)
             self.pix_chunk[i] = chunk
-        return self.pix[idx, k % NOISE_CHUNK]
+        step = self.pix[k % NOISE_CHUNK]
+        return step if len(idx) == len(step) else step[idx]
 
 
 class _SeenCache(NamedTuple):
@@ -390,15 +392,40 @@ class _SeenCache(NamedTuple):
     ok: np.ndarray  # (N,) bool
 
 
-def _sees(b: Batch, idx: np.ndarray, vis: np.ndarray, cache: _SeenCache) -> np.ndarray:
+class _RefCache(NamedTuple):
+    """The normalised reference side of each case's DLT, for the matched-point mask key."""
+
+    key: np.ndarray  # (N,) int64, -1 when stale (before a frame, after a new reference)
+    F: np.ndarray  # (N, P, 6)
+    c: np.ndarray  # (N, 2)
+    s: np.ndarray  # (N,)
+
+
+def _mask_key(vis: np.ndarray) -> np.ndarray:
+    return vis @ (1 << np.arange(vis.shape[1], dtype=np.int64))
+
+
+def _sees(b: Batch, idx: np.ndarray, vis: np.ndarray, cache: _SeenCache, key=None) -> np.ndarray:
     """Target seen: the visible points contain 4 in general position (cached per mask)."""
-    key = vis @ (1 << np.arange(vis.shape[1], dtype=np.int64))
+    key = _mask_key(vis) if key is None else key
     new = key != cache.key[idx]
     if new.any():
         j = idx[new]
         cache.ok[j] = camera.general_position(b.cam.features[j], vis[new].astype(float))
         cache.key[j] = key[new]
     return cache.ok[idx]
+
+
+def _reference(
+    idx: np.ndarray, ref_uv: np.ndarray, w: np.ndarray, key: np.ndarray, cache: _RefCache
+) -> camera.Normalised:
+    """camera.normalise(ref_uv, w) of the cases idx, recomputed only where the mask changed."""
+    new = key != cache.key[idx]
+    if new.any():
+        j = idx[new]
+        cache.F[j], cache.c[j], cache.s[j] = camera.normalise(ref_uv[new], w[new])
+        cache.key[j] = key[new]
+    return camera.Normalised(*_take(cache, idx)[1:])
 
 
 def _reference_image(b: Batch, idx: np.ndarray, psi_ref: np.ndarray):
@@ -409,10 +436,11 @@ def _reference_image(b: Batch, idx: np.ndarray, psi_ref: np.ndarray):
     return camera.project(b.cam.points_n[idx], R, pos, _take(b.cam, idx))
 
 
-def _measure_visual_error(b, idx, x, ref_uv, ref_vis, pix_noise, cache):
-    """(e, seen, visible count, residual [px]) from the camera image of the cases idx.
+def _measure_visual_error(b, idx, x, ref_uv, ref_vis, pix_noise, seen_cache, ref_cache, rms):
+    """(e, seen, visible count, residual [px] or None) from the camera image of the cases idx.
 
-    x is the true state of those cases: the camera sees the world, not the navigation.
+    x is the true state of those cases: the camera sees the world, not the navigation. The
+    reprojection residual is only computed when rms is set (it is only ever recorded).
     """
     cam = _take(b.cam, idx)
     R = rot_zyx(x[:, 3], x[:, 4], x[:, 5])
@@ -420,9 +448,12 @@ def _measure_visual_error(b, idx, x, ref_uv, ref_vis, pix_noise, cache):
     w = vis & ref_vis
     if pix_noise is not None:
         uv = uv + cam.pixel_noise[:, None, None] * pix_noise
-    seen = _sees(b, idx, w, cache)
-    G, residual = camera.fit_homography(ref_uv, uv, w.astype(float), seen)
+    key = _mask_key(w)
+    seen = _sees(b, idx, w, seen_cache, key)
+    wf = w.astype(float)
+    G = camera.fit_homography(_reference(idx, ref_uv, wf, key, ref_cache), uv, wf, seen)
     e = camera.visual_error(camera.euclidean_homography(G, cam), b.Z_r[idx])
+    residual = np.where(seen, camera.reprojection_rms(G, ref_uv, uv, wf), 0.0) if rms else None
     return e, seen, w.sum(axis=1), residual
 
 
@@ -468,6 +499,7 @@ class _Loop:
     n_vis: np.ndarray
     residual: np.ndarray
     seen_cache: _SeenCache
+    ref_cache: _RefCache
     positioned_t: np.ndarray
     switch_t: np.ndarray
     td_t: np.ndarray
@@ -523,6 +555,9 @@ class _Loop:
             n_vis=np.zeros(N),
             residual=np.zeros(N),
             seen_cache=_SeenCache(np.full(N, -1, np.int64), np.zeros(N, bool)),
+            ref_cache=_RefCache(
+                np.full(N, -1, np.int64), np.zeros((N, P, 6)), np.zeros((N, 2)), np.ones(N)
+            ),
             positioned_t=nan.copy(),
             switch_t=nan.copy(),
             td_t=nan.copy(),
@@ -643,6 +678,7 @@ def _run(b: Batch, record: bool) -> list[CaseResult]:
             s.fresh2[go] = True
             s.k2_start[go] = k
             s.ref_uv[go], s.ref_vis[go] = _reference_image(b, go, s.psi_ref[go])
+            s.ref_cache.key[go] = -1
         act = s.phase != DONE
         in1, in2 = act & (s.phase == PREDOCK), act & (s.phase == DOCKING)
 
@@ -656,11 +692,12 @@ def _run(b: Batch, record: bool) -> list[CaseResult]:
             R_g = rot_zyx(s.x[g, 3], s.x[g, 4], s.x[g, 5])
             Pc = np.matmul((b.platform[g] - s.x[g, :3])[:, None, :], R_g)[:, 0, :]
             e_meas[g] = docking.geometric_error(Pc, b.Z_r[g])
-        s.n_vis[:], s.residual[:] = 0.0, 0.0
+        if record:
+            s.n_vis[:], s.residual[:] = 0.0, 0.0
         fi = np.flatnonzero(frame & b.cam_enabled)
         if fi.size:
             ix = slice(None) if fi.size == len(act) else fi  # no copies when every row looks
-            e_c, seen_c, s.n_vis[ix], s.residual[ix] = _measure_visual_error(
+            e_c, seen_c, n_vis, residual = _measure_visual_error(
                 b,
                 fi,
                 s.x[ix],
@@ -668,7 +705,11 @@ def _run(b: Batch, record: bool) -> list[CaseResult]:
                 s.ref_vis[ix],
                 s.noise.pixels(k, fi),
                 s.seen_cache,
+                s.ref_cache,
+                record,
             )
+            if record:
+                s.n_vis[ix], s.residual[ix] = n_vis, residual
             got[fi] = seen_c
             e_meas[fi] = np.where(seen_c[:, None], e_c, e_pred[fi])
         s.seen = np.where(in2, got | (s.seen & ~frame), s.seen)
