@@ -18,19 +18,18 @@ _COLLINEAR_TOL = 1e-9  # relative tolerance of the collinearity determinant
 class CameraParams(NamedTuple):
     """Batched camera constants; P is the padded number of pattern points."""
 
-    K: np.ndarray  # (N, 3, 3) intrinsics
-    width: np.ndarray  # (N,) [px]
-    height: np.ndarray  # (N,) [px]
+    f: np.ndarray  # (N,) focal length [px]: K = [[f, 0, c_u], [0, f, c_v], [0, 0, 1]]
+    centre: np.ndarray  # (N, 2) principal point (c_u, c_v) [px]
+    size: np.ndarray  # (N, 2) width and height [px]
     points_n: np.ndarray  # (N, P, 3) pattern points in NED [m]
     points_valid: np.ndarray  # (N, P) False for padding
     features: np.ndarray  # (N, P, 5) plane_features of the pattern, platform-centred
     pixel_noise: np.ndarray  # (N,) [px]
 
 
-def intrinsics(width: float, height: float, hfov_deg: float) -> np.ndarray:
-    """K of a pinhole camera with the principal point at the image centre, (3, 3)."""
-    f = 0.5 * width / np.tan(0.5 * np.radians(hfov_deg))
-    return np.array([[f, 0.0, 0.5 * width], [0.0, f, 0.5 * height], [0.0, 0.0, 1.0]])
+def focal_length(width: float, hfov_deg: float) -> float:
+    """f [px] of a pinhole camera with horizontal field of view hfov_deg."""
+    return 0.5 * width / np.tan(0.5 * np.radians(hfov_deg))
 
 
 def pattern_points(grid: int, span: float, nested_side: float) -> np.ndarray:
@@ -52,20 +51,11 @@ def project(
     front of the camera and inside the image.
     """
     X = np.matmul(points_n - pos[:, None, :], R)
-    Z = X[..., 2]
+    Z = X[..., 2:]
     in_front = Z > 1e-6
-    Zs = np.where(in_front, Z, 1.0)
-    f, cu, cv = cam.K[:, 0, 0, None], cam.K[:, 0, 2, None], cam.K[:, 1, 2, None]
-    uv = np.empty(Z.shape + (2,))
-    uv[..., 0] = f * X[..., 0] / Zs + cu
-    uv[..., 1] = f * X[..., 1] / Zs + cv
-    inside = (
-        (uv[..., 0] >= 0)
-        & (uv[..., 0] <= cam.width[:, None])
-        & (uv[..., 1] >= 0)
-        & (uv[..., 1] <= cam.height[:, None])
-    )
-    return uv, in_front & inside & cam.points_valid
+    uv = cam.f[:, None, None] * X[..., :2] / np.where(in_front, Z, 1.0) + cam.centre[:, None, :]
+    inside = ((uv >= 0) & (uv <= cam.size[:, None, :])).all(axis=2)
+    return uv, in_front[..., 0] & inside & cam.points_valid
 
 
 def plane_features(pts: np.ndarray) -> np.ndarray:
@@ -137,6 +127,13 @@ def _inv_sym3(S: np.ndarray) -> np.ndarray:
     return np.stack([A, B, C, B, D, E, C, E, F], axis=1).reshape(-1, 3, 3) * inv_det[:, None, None]
 
 
+# Where S, [B1 | B2 | b1 | b2] and Q sit in the flattened (4 x 6) moments of fit_homography:
+# row 0 weights 1, rows 1-3 weight x', y', x'^2 + y'^2; columns x^2, xy, y^2, x, y, 1.
+_S = np.array([[0, 1, 3], [1, 2, 4], [3, 4, 5]])
+_B = np.array([[6, 7, 12, 13, 9, 15], [7, 8, 13, 14, 10, 16], [9, 10, 15, 16, 11, 17]])
+_Q = np.array([[18, 19], [19, 20]])
+
+
 def fit_homography(ref: Normalised, m_c: np.ndarray, w: np.ndarray, ok: np.ndarray) -> np.ndarray:
     """Pixel homography G (N, 3, 3), m_c ~ G m_r, from weighted correspondences (N, P, 2).
 
@@ -152,30 +149,29 @@ def fit_homography(ref: Normalised, m_c: np.ndarray, w: np.ndarray, ok: np.ndarr
     xp, yp, c_c, s_c = _normalise(m_c, w, _count(w))
     rr = xp * xp + yp * yp
     V = np.stack([w, w * xp, w * yp, w * rr], axis=1)  # (N, 4, P)
-    mom = np.matmul(V, ref.F)  # sums of {1, x', y', r} x {x^2, xy, y^2, x, y, 1}
-    m0, m1, m2, m3 = mom[:, 0], mom[:, 1], mom[:, 2], mom[:, 3]
-    S = m0[:, [0, 1, 3, 1, 2, 4, 3, 4, 5]].reshape(-1, 3, 3)
-    S[~ok] = np.eye(3)
-    Bb = np.stack(
-        [m1[:, [0, 1, 3]], m1[:, [1, 2, 4]], m2[:, [0, 1, 3]], m2[:, [1, 2, 4]]]
-        + [m1[:, [3, 4, 5]], m2[:, [3, 4, 5]]],
-        axis=2,
-    )  # (N, 3, 6) = [B1 | B2 | b1 | b2]
+    mom = np.matmul(V, ref.F).reshape(-1, 24)  # sums of {1, x', y', r} x {x^2, xy, y^2, x, y, 1}
+    S = mom.take(_S, axis=1)
+    fail = None if ok.all() else ~ok
+    if fail is not None:
+        S[fail] = np.eye(3)
+    Bb = mom.take(_B, axis=1)  # (N, 3, 6) = [B1 | B2 | b1 | b2]
     Y = np.matmul(_inv_sym3(S), Bb)
     Z = np.matmul(Bb[:, :, :4].transpose(0, 2, 1), Y)  # (N, 4, 6)
-    Q = m3[:, [0, 1, 1, 2]].reshape(-1, 2, 2)
-    A = Q - Z[:, 0:2, 0:2] - Z[:, 2:4, 2:4]
-    r = -m3[:, 3:5] + Z[:, 0:2, 4] + Z[:, 2:4, 5]
-    A[~ok] = np.eye(2)
+    A = mom.take(_Q, axis=1) - Z[:, 0:2, 0:2] - Z[:, 2:4, 2:4]
+    r = Z[:, 0:2, 4] + Z[:, 2:4, 5] - mom[:, 21:23]
+    if fail is not None:
+        A[fail] = np.eye(2)
     det = A[:, 0, 0] * A[:, 1, 1] - A[:, 0, 1] * A[:, 1, 0]
     c0 = (A[:, 1, 1] * r[:, 0] - A[:, 0, 1] * r[:, 1]) / det
     c1 = (A[:, 0, 0] * r[:, 1] - A[:, 1, 0] * r[:, 0]) / det
-    g1 = Y[:, :, 4] + Y[:, :, 0] * c0[:, None] + Y[:, :, 1] * c1[:, None]
-    g2 = Y[:, :, 5] + Y[:, :, 2] * c0[:, None] + Y[:, :, 3] * c1[:, None]
+    Gn = np.empty((len(ok), 3, 3))
+    Gn[:, :2, :] = (Y[:, :, 4:6] + Y[:, :, 0:4:2] * c0[:, None, None]).transpose(0, 2, 1)
+    Gn[:, :2, :] += (Y[:, :, 1:4:2] * c1[:, None, None]).transpose(0, 2, 1)
+    Gn[:, 2, 0], Gn[:, 2, 1], Gn[:, 2, 2] = c0, c1, 1.0
     # G = T_c^-1 Gn T_r with the similarities T = [[s, 0, -s c], [0, s, -s c], [0, 0, 1]]
-    Gn = np.concatenate([g1, g2, np.stack([c0, c1, np.ones_like(c0)], axis=1)], axis=1)
-    G = conjugate(1.0 / s_c, c_c, Gn.reshape(-1, 3, 3), ref.s, -ref.s[:, None] * ref.c)
-    G[~ok] = np.eye(3)
+    G = conjugate(1.0 / s_c, c_c, Gn, ref.s, -ref.s[:, None] * ref.c)
+    if fail is not None:
+        G[fail] = np.eye(3)
     return G
 
 
@@ -225,7 +221,7 @@ def middle_singular_value(H: np.ndarray) -> np.ndarray:
 
 def euclidean_homography(G: np.ndarray, cam: CameraParams) -> np.ndarray:
     """H = K^-1 G K scaled to unit middle singular value, with positive depth of the centre."""
-    f, c = cam.K[:, 0, 0], cam.K[:, :2, 2]
+    f, c = cam.f, cam.centre
     H = conjugate(1.0 / f, -c / f[:, None], G, f, c)
     s = middle_singular_value(H) * np.where(H[:, 2, 2] < 0, -1.0, 1.0)
     return H / s[:, None, None]

@@ -264,13 +264,13 @@ def build_batch(scenarios: Sequence[Scenario], seeds: Sequence[int]) -> Batch:
         points_n[i, : len(pts), :2] = pts + platform[i, :2]
         points_n[i, :, 2] = platform[i, 2]
         valid[i, : len(pts)] = True
-    K = np.stack(
-        [camera.intrinsics(s.camera.width_px, s.camera.height_px, s.camera.hfov_deg) for s in S]
+    size = np.stack(
+        [_col(S, lambda s: s.camera.width_px), _col(S, lambda s: s.camera.height_px)], 1
     )
     cam = camera.CameraParams(
-        K=K,
-        width=_col(S, lambda s: s.camera.width_px),
-        height=_col(S, lambda s: s.camera.height_px),
+        f=_col(S, lambda s: camera.focal_length(s.camera.width_px, s.camera.hfov_deg)),
+        centre=0.5 * size,
+        size=size,
         points_n=points_n,
         points_valid=valid,
         features=camera.plane_features(points_n[:, :, :2] - platform[:, None, :2]),

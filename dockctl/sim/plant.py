@@ -12,9 +12,11 @@ import numpy as np
 
 from dockctl.vehicle import Plant, mass_solve, mass_times
 
-
-def _cross(a: np.ndarray, b: np.ndarray) -> list[np.ndarray]:
-    return [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+# Rows of nu and of a = M nu whose products make Fossen's C(nu) nu = [n2 x a1 ; n1 x a1 + n2 x a2]
+# with n1, n2 (a1, a2) the linear and angular halves: cross(x, y)_i = x_i+1 y_i+2 - x_i+2 y_i+1.
+# The nine rows are n2 x a1, n1 x a1, n2 x a2, each as cross(x, y) = x[I1] y[I2] - x[I2] y[I1].
+_X1, _Y2 = np.array([4, 5, 3, 1, 2, 0, 4, 5, 3]), np.array([2, 0, 1, 2, 0, 1, 5, 3, 4])
+_X2, _Y1 = np.array([5, 3, 4, 2, 0, 1, 5, 3, 4]), np.array([1, 2, 0, 1, 2, 0, 4, 5, 3])
 
 
 def _coriolis_rows(plant: Plant, nu: np.ndarray) -> np.ndarray:
@@ -23,25 +25,24 @@ def _coriolis_rows(plant: Plant, nu: np.ndarray) -> np.ndarray:
     a1 = M11 n1 + M12 n2, a2 = M21 n1 + M22 n2;  C(nu) nu = [n2 x a1 ; n1 x a1 + n2 x a2].
     """
     a = mass_times(plant, nu)
-    n1, n2, a1, a2 = nu[:3], nu[3:], a[:3], a[3:]
-    c1, c2, c3 = _cross(n1, a1), _cross(n2, a2), _cross(n2, a1)
-    return np.array([*c3, c1[0] + c2[0], c1[1] + c2[1], c1[2] + c2[2]])
+    c = nu.take(_X1, axis=0) * a.take(_Y2, axis=0) - nu.take(_X2, axis=0) * a.take(_Y1, axis=0)
+    return np.concatenate([c[:3], c[3:6] + c[6:]])
 
 
 def _rhs_rows(s: np.ndarray, tau: np.ndarray, plant: Plant, v_c: np.ndarray) -> np.ndarray:
     """x_dot in rows (12, N) for state rows s (12, N), tau rows (6, N), current rows (3, N)."""
-    phi, theta, psi = s[3], s[4], s[5]
-    u, v, w, p, q, r = s[6], s[7], s[8], s[9], s[10], s[11]
-    cf, sf = np.cos(phi), np.sin(phi)
-    ct, st = np.cos(theta), np.sin(theta)
-    cp, sp = np.cos(psi), np.sin(psi)
+    (cf, ct, cp), (sf, st, sp) = np.cos(s[3:6]), np.sin(s[3:6])
+    u, v, w, p, q, r = s[6:]
     out = np.empty_like(s)
     # eta_dot = J(eta)(nu_r + nu_c); the position rate is R nu_r[:3] + v_c_n since nu_c = R^T v_c_n
-    out[0] = cp * ct * u + (cp * st * sf - sp * cf) * v + (sp * sf + cp * cf * st) * w + v_c[0]
-    out[1] = sp * ct * u + (cp * cf + sf * st * sp) * v + (st * sp * cf - cp * sf) * w + v_c[1]
-    out[2] = -st * u + ct * sf * v + ct * cf * w + v_c[2]
+    # R nu_r[:3] = R_z(psi) R_y(theta) R_x(phi) nu_r[:3], applied one rotation at a time
+    vw = sf * v + cf * w
+    A, B = ct * u + st * vw, cf * v - sf * w
+    out[0] = cp * A - sp * B + v_c[0]
+    out[1] = sp * A + cp * B + v_c[1]
+    out[2] = ct * vw - st * u + v_c[2]
     sq_cr = sf * q + cf * r
-    out[3] = p + sq_cr * st / ct
+    out[3] = p + sq_cr * (st / ct)
     out[4] = cf * q - sf * r
     out[5] = sq_cr / ct
     nu = s[6:]
@@ -71,10 +72,11 @@ def rk4_step(
 ) -> np.ndarray:
     """One classical RK4 step of every case, tau held over the step (zero-order hold), (N, 12)."""
     s, tr, vc = _rows3(x, tau, v_c_n)
-    h = np.asarray(dt, float) * np.ones(s.shape[1])
+    h = np.broadcast_to(np.asarray(dt, float), s.shape[1])
+    h2 = 0.5 * h
     k1 = _rhs_rows(s, tr, plant, vc)
-    k2 = _rhs_rows(s + (0.5 * h) * k1, tr, plant, vc)
-    k3 = _rhs_rows(s + (0.5 * h) * k2, tr, plant, vc)
+    k2 = _rhs_rows(s + h2 * k1, tr, plant, vc)
+    k3 = _rhs_rows(s + h2 * k2, tr, plant, vc)
     k4 = _rhs_rows(s + h * k3, tr, plant, vc)
     return (s + (h / 6.0) * (k1 + 2.0 * (k2 + k3) + k4)).T
 
