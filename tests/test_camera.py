@@ -66,7 +66,7 @@ def test_pixel_noise_gives_small_errors_and_a_residual():
     n = 200
     b = batch(n, pixel_noise_px=1.0)
     x = random_states(b, n, (1.0, 3.0))
-    noise = rng.standard_normal((n, b.cam.points_n.shape[1], 2))
+    noise = rng.standard_normal((n, 2, b.cam.points_n.shape[2]))
     e, seen, _, residual = measure(b, x, np.zeros(n), noise)
     err = np.abs(e - geometric(b, x))[seen]
     assert 0 < np.median(err) < 0.02

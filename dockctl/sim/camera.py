@@ -4,6 +4,9 @@ The homography is fitted by the normalised DLT with G_33 = 1 as an 8-unknown lea
 problem solved exactly through its normal equations, instead of a batched SVD of (N, 2P, 9):
 exact with noise-free pixels and as accurate with noise. The Euclidean
 homography's middle singular value comes from the closed-form eigenvalues of H^T H.
+
+Point sets are laid out (N, coordinate, P): each coordinate of all of a case's points is
+contiguous, which keeps the per-point arithmetic on long, unit-stride rows.
 """
 
 from __future__ import annotations
@@ -21,7 +24,7 @@ class CameraParams(NamedTuple):
     f: np.ndarray  # (N,) focal length [px]: K = [[f, 0, c_u], [0, f, c_v], [0, 0, 1]]
     centre: np.ndarray  # (N, 2) principal point (c_u, c_v) [px]
     size: np.ndarray  # (N, 2) width and height [px]
-    points_n: np.ndarray  # (N, P, 3) pattern points in NED [m]
+    points_n: np.ndarray  # (N, 3, P) pattern points in NED [m]
     points_valid: np.ndarray  # (N, P) False for padding
     features: np.ndarray  # (N, P, 5) plane_features of the pattern, platform-centred
     pixel_noise: np.ndarray  # (N,) [px]
@@ -45,17 +48,18 @@ def pattern_points(grid: int, span: float, nested_side: float) -> np.ndarray:
 def project(
     points_n: np.ndarray, R: np.ndarray, pos: np.ndarray, cam: CameraParams
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Pixels (N, P, 2) and visibility (N, P) of NED points seen from pose (R, pos).
+    """Pixels (N, 2, P) and visibility (N, P) of NED points (N, 3, P) seen from pose (R, pos).
 
     The camera frame is the body frame: X_c = R^T (X_n - pos). A point is visible when it is in
     front of the camera and inside the image.
     """
-    X = np.matmul(points_n - pos[:, None, :], R)
-    Z = X[..., 2:]
+    X = np.matmul(R.transpose(0, 2, 1), points_n - pos[:, :, None])
+    Z = X[:, 2]
     in_front = Z > 1e-6
-    uv = cam.f[:, None, None] * X[..., :2] / np.where(in_front, Z, 1.0) + cam.centre[:, None, :]
-    inside = ((uv >= 0) & (uv <= cam.size[:, None, :])).all(axis=2)
-    return uv, in_front[..., 0] & inside & cam.points_valid
+    f_z = cam.f[:, None] / np.where(in_front, Z, 1.0)
+    uv = X[:, :2] * f_z[:, None, :] + cam.centre[:, :, None]
+    inside = ((uv >= 0) & (uv <= cam.size[:, :, None])).all(axis=1)
+    return uv, in_front & inside & cam.points_valid
 
 
 def plane_features(pts: np.ndarray) -> np.ndarray:
@@ -95,12 +99,13 @@ class Normalised(NamedTuple):
 
 
 def _normalise(m: np.ndarray, w: np.ndarray, n: np.ndarray):
-    """Hartley normalisation: weighted centroid c (N, 2) to the origin, mean distance sqrt(2)."""
-    c = np.matmul(w[:, None, :], m)[:, 0, :] / n[:, None]
-    dx, dy = m[..., 0] - c[:, 0, None], m[..., 1] - c[:, 1, None]
-    d = np.sum(w * np.sqrt(dx * dx + dy * dy), axis=1) / n
-    s = np.sqrt(2.0) / np.maximum(d, 1e-12)
-    return s[:, None] * dx, s[:, None] * dy, c, s
+    """Hartley normalisation of points m (N, 2, P): weighted centroid c (N, 2) to the origin,
+    mean distance sqrt(2). Returns the normalised points (N, 2, P), c and the scale s (N,)."""
+    c = np.matmul(m, w[:, :, None])[:, :, 0] / n[:, None]
+    d = m - c[:, :, None]
+    mean = np.sum(w * np.sqrt(d[:, 0] * d[:, 0] + d[:, 1] * d[:, 1]), axis=1) / n
+    s = np.sqrt(2.0) / np.maximum(mean, 1e-12)
+    return d * s[:, None, None], c, s
 
 
 def _count(w: np.ndarray) -> np.ndarray:
@@ -108,12 +113,13 @@ def _count(w: np.ndarray) -> np.ndarray:
 
 
 def normalise(m: np.ndarray, w: np.ndarray) -> Normalised:
-    """The normalised reference side of the DLT for pixels m (N, P, 2) weighted by w (N, P).
+    """The normalised reference side of the DLT for pixels m (N, 2, P) weighted by w (N, P).
 
     It depends only on the reference image and the weights, so a caller may keep it for as
     long as the set of matched points does not change.
     """
-    x, y, c, s = _normalise(m, w, _count(w))
+    q, c, s = _normalise(m, w, _count(w))
+    x, y = q[:, 0], q[:, 1]
     return Normalised(np.stack([x * x, x * y, y * y, x, y, np.ones_like(x)], axis=2), c, s)
 
 
@@ -135,7 +141,7 @@ _Q = np.array([[18, 19], [19, 20]])
 
 
 def fit_homography(ref: Normalised, m_c: np.ndarray, w: np.ndarray, ok: np.ndarray) -> np.ndarray:
-    """Pixel homography G (N, 3, 3), m_c ~ G m_r, from weighted correspondences (N, P, 2).
+    """Pixel homography G (N, 3, 3), m_c ~ G m_r, from weighted correspondences (N, 2, P).
 
     ref is `normalise(m_r, w)`. Normalised DLT with G_33 = 1. With p = (x, y, 1), q = (x, y)
     in the normalised reference image and (x', y') in the normalised current one, the normal
@@ -146,9 +152,11 @@ def fit_homography(ref: Normalised, m_c: np.ndarray, w: np.ndarray, ok: np.ndarr
     d = sum (x'^2 + y'^2) q, solved exactly through S^-1 and the 2x2 Schur complement.
     Cases with ok False get G = I.
     """
-    xp, yp, c_c, s_c = _normalise(m_c, w, _count(w))
-    rr = xp * xp + yp * yp
-    V = np.stack([w, w * xp, w * yp, w * rr], axis=1)  # (N, 4, P)
+    q, c_c, s_c = _normalise(m_c, w, _count(w))
+    V = np.empty((len(ok), 4, w.shape[1]))  # weights w (1, x', y', x'^2 + y'^2)
+    V[:, 0] = w
+    V[:, 1:3] = q * w[:, None, :]
+    V[:, 3] = w * (q[:, 0] * q[:, 0] + q[:, 1] * q[:, 1])
     mom = np.matmul(V, ref.F).reshape(-1, 24)  # sums of {1, x', y', r} x {x^2, xy, y^2, x, y, 1}
     S = mom.take(_S, axis=1)
     fail = None if ok.all() else ~ok
@@ -177,11 +185,9 @@ def fit_homography(ref: Normalised, m_c: np.ndarray, w: np.ndarray, ok: np.ndarr
 
 def reprojection_rms(G: np.ndarray, m_r: np.ndarray, m_c: np.ndarray, w: np.ndarray) -> np.ndarray:
     """RMS distance [px] between m_c and the reference pixels m_r mapped by G, over w, (N,)."""
-    x, y = m_r[..., 0], m_r[..., 1]
-    den = G[:, 2, 0, None] * x + G[:, 2, 1, None] * y + G[:, 2, 2, None]
-    ex = (G[:, 0, 0, None] * x + G[:, 0, 1, None] * y + G[:, 0, 2, None]) / den - m_c[..., 0]
-    ey = (G[:, 1, 0, None] * x + G[:, 1, 1, None] * y + G[:, 1, 2, None]) / den - m_c[..., 1]
-    return np.sqrt(np.sum(w * (ex * ex + ey * ey), axis=1) / _count(w))
+    mapped = np.matmul(G, np.concatenate([m_r, np.ones_like(m_r[:, :1])], axis=1))
+    err = mapped[:, :2] / mapped[:, 2:] - m_c
+    return np.sqrt(np.sum(w * (err[:, 0] ** 2 + err[:, 1] ** 2), axis=1) / _count(w))
 
 
 def conjugate(

@@ -258,11 +258,11 @@ def build_batch(scenarios: Sequence[Scenario], seeds: Sequence[int]) -> Batch:
     )
     patterns = [_pattern(s) for s in S]
     P = max(len(p) for p in patterns)
-    points_n = np.zeros((n, P, 3))
+    points_n = np.zeros((n, 3, P))
     valid = np.zeros((n, P), bool)
     for i, pts in enumerate(patterns):
-        points_n[i, : len(pts), :2] = pts + platform[i, :2]
-        points_n[i, :, 2] = platform[i, 2]
+        points_n[i, :2, : len(pts)] = (pts + platform[i, :2]).T
+        points_n[i, 2, :] = platform[i, 2]
         valid[i, : len(pts)] = True
     size = np.stack(
         [_col(S, lambda s: s.camera.width_px), _col(S, lambda s: s.camera.height_px)], 1
@@ -273,7 +273,7 @@ def build_batch(scenarios: Sequence[Scenario], seeds: Sequence[int]) -> Batch:
         size=size,
         points_n=points_n,
         points_valid=valid,
-        features=camera.plane_features(points_n[:, :, :2] - platform[:, None, :2]),
+        features=camera.plane_features(points_n[:, :2].transpose(0, 2, 1) - platform[:, None, :2]),
         pixel_noise=_col(S, lambda s: s.camera.pixel_noise_px),
     )
     frame_rate = np.array([s.camera.frame_rate_hz or math.inf for s in S])
@@ -347,7 +347,7 @@ class _Noise:
         n, P = b.n, b.cam.points_valid.shape[1]
         # step-major, so that one step's noise of every case is one contiguous block
         self.nav = np.zeros((NOISE_CHUNK, n, 12)) if self.nav_on.any() else None
-        self.pix = np.zeros((NOISE_CHUNK, n, P, 2)) if self.pix_on.any() else None
+        self.pix = np.zeros((NOISE_CHUNK, n, 2, P)) if self.pix_on.any() else None
         self.pix_chunk = np.full(n, -1)
 
     def take(self, idx: np.ndarray) -> _Noise:
@@ -373,13 +373,14 @@ class _Noise:
         return self.nav[k % NOISE_CHUNK]
 
     def pixels(self, k: int, idx: np.ndarray) -> np.ndarray | None:
-        """Unit pixel noise of step k for the cases idx, (len(idx), P, 2), or None."""
+        """Unit pixel noise of step k for the cases idx, (len(idx), 2, P), or None."""
         if self.pix is None:
             return None
         chunk = k // NOISE_CHUNK
         for i in idx[self.pix_on[idx] & (self.pix_chunk[idx] != chunk)]:
             P = int(self.P[i])
-            self.pix[:, i, :P] = self._draw(i, 1, chunk, 2 * P).reshape(NOISE_CHUNK, P, 2)
+            draw = self._draw(i, 1, chunk, 2 * P).reshape(NOISE_CHUNK, P, 2)
+            self.pix[:, i, :, :P] = draw.transpose(0, 2, 1)
             self.pix_chunk[i] = chunk
         step = self.pix[k % NOISE_CHUNK]
         return step if len(idx) == len(step) else step[idx]
@@ -490,7 +491,7 @@ class _Loop:
     settle: np.ndarray  # time the switch condition has held [s]
     psi_ref: np.ndarray
     k2_start: np.ndarray  # step at which step 2 began
-    ref_uv: np.ndarray  # (N, P, 2) reference image
+    ref_uv: np.ndarray  # (N, 2, P) reference image
     ref_vis: np.ndarray
     e_est: np.ndarray  # (N, 3) visual error in use
     e_dot_prev: np.ndarray
@@ -523,8 +524,8 @@ class _Loop:
         N = b.n
         x = b.x0.copy()
         phase = np.where(b.steps_mode == 2, DOCKING, PREDOCK)
-        P = b.cam.points_n.shape[1]
-        ref_uv, ref_vis = np.zeros((N, P, 2)), np.zeros((N, P), bool)
+        P = b.cam.points_n.shape[2]
+        ref_uv, ref_vis = np.zeros((N, 2, P)), np.zeros((N, P), bool)
         d0 = np.flatnonzero(phase == DOCKING)
         if d0.size:
             ref_uv[d0], ref_vis[d0] = _reference_image(b, d0, x[d0, 5])
