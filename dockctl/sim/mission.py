@@ -325,10 +325,19 @@ def build_batch(scenarios: Sequence[Scenario], seeds: Sequence[int]) -> Batch:
 
 
 def _take(nt, idx):
-    """The cases idx of a NamedTuple of batched arrays (itself when idx is every case)."""
-    if len(idx) == len(nt[0]) and (len(idx) == 0 or idx[-1] == len(idx) - 1):
-        return nt
+    """The cases idx (indices, or a slice for views) of a NamedTuple of batched arrays."""
     return type(nt)(*(a[idx] for a in nt))
+
+
+def _span(mask: np.ndarray) -> slice:
+    """The shortest slice of rows that holds every True of mask (empty when there is none)."""
+    i = np.flatnonzero(mask)
+    return slice(int(i[0]), int(i[-1]) + 1) if i.size else slice(0, 0)
+
+
+def _where(rows, new: np.ndarray) -> np.ndarray:
+    """Indices of the rows (indices or a slice) selected by the mask new over them."""
+    return np.flatnonzero(new) + rows.start if isinstance(rows, slice) else rows[new]
 
 
 class _Noise:
@@ -340,23 +349,23 @@ class _Noise:
     """
 
     def __init__(self, b: Batch):
+        # Rows of the loop map to slots of the arrays below: reordering or dropping rows only
+        # remaps them, so the chunks already drawn are never copied.
+        self.slot = np.arange(b.n)
         self.seeds = list(b.seeds)
         self.nav_on = (b.nav_sigma > 0).any(axis=1)
         self.pix_on = b.cam.pixel_noise > 0
         self.P = b.cam.points_valid.sum(axis=1)
         n, P = b.n, b.cam.points_valid.shape[1]
-        # step-major, so that one step's noise of every case is one contiguous block
+        # step-major, so that one step's noise of every case is one block
         self.nav = np.zeros((NOISE_CHUNK, n, 12)) if self.nav_on.any() else None
         self.pix = np.zeros((NOISE_CHUNK, n, 2, P)) if self.pix_on.any() else None
         self.pix_chunk = np.full(n, -1)
 
     def take(self, idx: np.ndarray) -> _Noise:
         out = object.__new__(_Noise)
-        out.seeds = [self.seeds[i] for i in idx]
-        out.nav_on, out.pix_on, out.P = self.nav_on[idx], self.pix_on[idx], self.P[idx]
-        out.nav = None if self.nav is None else self.nav[:, idx]
-        out.pix = None if self.pix is None else self.pix[:, idx]
-        out.pix_chunk = self.pix_chunk[idx]
+        out.__dict__.update(self.__dict__)
+        out.slot = self.slot[idx]
         return out
 
     def _draw(self, i: int, stream: int, chunk: int, width: int) -> np.ndarray:
@@ -368,22 +377,22 @@ class _Noise:
         if self.nav is None:
             return None
         if k % NOISE_CHUNK == 0:
-            for i in np.flatnonzero(self.nav_on):
+            for i in self.slot[self.nav_on[self.slot]]:
                 self.nav[:, i] = self._draw(i, 0, k // NOISE_CHUNK, 12)
-        return self.nav[k % NOISE_CHUNK]
+        return self.nav[k % NOISE_CHUNK][self.slot]
 
-    def pixels(self, k: int, idx: np.ndarray) -> np.ndarray | None:
-        """Unit pixel noise of step k for the cases idx, (len(idx), 2, P), or None."""
+    def pixels(self, k: int, rows: np.ndarray | slice) -> np.ndarray | None:
+        """Unit pixel noise of step k for the given rows, (rows, 2, P), or None."""
         if self.pix is None:
             return None
         chunk = k // NOISE_CHUNK
-        for i in idx[self.pix_on[idx] & (self.pix_chunk[idx] != chunk)]:
+        slots = self.slot[rows]
+        for i in slots[self.pix_on[slots] & (self.pix_chunk[slots] != chunk)]:
             P = int(self.P[i])
             draw = self._draw(i, 1, chunk, 2 * P).reshape(NOISE_CHUNK, P, 2)
             self.pix[:, i, :, :P] = draw.transpose(0, 2, 1)
             self.pix_chunk[i] = chunk
-        step = self.pix[k % NOISE_CHUNK]
-        return step if len(idx) == len(step) else step[idx]
+        return self.pix[k % NOISE_CHUNK][slots]
 
 
 class _SeenCache(NamedTuple):
@@ -411,7 +420,7 @@ def _sees(b: Batch, idx: np.ndarray, vis: np.ndarray, cache: _SeenCache, key=Non
     key = _mask_key(vis) if key is None else key
     new = key != cache.key[idx]
     if new.any():
-        j = idx[new]
+        j = _where(idx, new)
         cache.ok[j] = camera.general_position(b.cam.features[j], vis[new].astype(float))
         cache.key[j] = key[new]
     return cache.ok[idx]
@@ -423,7 +432,7 @@ def _reference(
     """camera.normalise(ref_uv, w) of the cases idx, recomputed only where the mask changed."""
     new = key != cache.key[idx]
     if new.any():
-        j = idx[new]
+        j = _where(idx, new)
         cache.F[j], cache.c[j], cache.s[j] = camera.normalise(ref_uv[new], w[new])
         cache.key[j] = key[new]
     return camera.Normalised(*_take(cache, idx)[1:])
@@ -483,6 +492,7 @@ class _Loop:
     theta: np.ndarray  # (N, 6) theta^
     theta_v: np.ndarray  # (N, 8) theta^_v
     phase: np.ndarray
+    stage2: np.ndarray  # the case has entered step 2 (such rows come first, see _run)
     outcome: np.ndarray
     alpha1_prev: np.ndarray  # (alpha_u, alpha_r) of the previous step
     alpha2_prev: np.ndarray  # (alpha_u2, alpha_p, alpha_w)
@@ -539,6 +549,7 @@ class _Loop:
             theta=b.theta0.copy(),
             theta_v=b.theta_v0.copy(),
             phase=phase,
+            stage2=phase == DOCKING,
             outcome=np.zeros(N, int),
             alpha1_prev=np.zeros((N, 2)),
             alpha2_prev=np.zeros((N, 3)),
@@ -639,6 +650,10 @@ def _run(b: Batch, record: bool) -> list[CaseResult]:
             _collect(b, s, np.flatnonzero(~act), results)
             keep = np.flatnonzero(act)
             s, b, act = s.take(keep), _take_batch(b, keep), act[keep]
+        if not s.stage2[: np.count_nonzero(s.stage2)].all():
+            # cases in step 2 move to the front, so that each step's work is on a slice of rows
+            order = np.argsort(~s.stage2, kind="stable")
+            s, b, act = s.take(order), _take_batch(b, order), act[order]
         dt = b.dt
         t = k * dt
         nav = s.noise.navigation(k)
@@ -673,6 +688,7 @@ def _run(b: Batch, record: bool) -> list[CaseResult]:
         go = np.flatnonzero(ready & (b.steps_mode == 0))
         if go.size:
             s.phase[go] = DOCKING
+            s.stage2[go] = True
             s.switch_t[go] = t[go]
             s.psi_ref[go] = psi[go]
             s.theta_v[go] = b.theta_v0[go]
@@ -695,75 +711,116 @@ def _run(b: Batch, record: bool) -> list[CaseResult]:
             e_meas[g] = docking.geometric_error(Pc, b.Z_r[g])
         if record:
             s.n_vis[:], s.residual[:] = 0.0, 0.0
-        fi = np.flatnonzero(frame & b.cam_enabled)
-        if fi.size:
-            ix = slice(None) if fi.size == len(act) else fi  # no copies when every row looks
+        look = frame & b.cam_enabled
+        if look.any():
+            seen_rows = _span(look)  # one slice, with no copies, unless the seen_rows are scattered
+            if 2 * np.count_nonzero(look) < seen_rows.stop - seen_rows.start:
+                seen_rows = np.flatnonzero(look)
             e_c, seen_c, n_vis, residual = _measure_visual_error(
                 b,
-                fi,
-                s.x[ix],
-                s.ref_uv[ix],
-                s.ref_vis[ix],
-                s.noise.pixels(k, fi),
+                seen_rows,
+                s.x[seen_rows],
+                s.ref_uv[seen_rows],
+                s.ref_vis[seen_rows],
+                s.noise.pixels(k, seen_rows),
                 s.seen_cache,
                 s.ref_cache,
                 record,
             )
+            seen_c = seen_c & look[seen_rows]  # (a view of the cache for a slice)
             if record:
-                s.n_vis[ix], s.residual[ix] = n_vis, residual
-            got[fi] = seen_c
-            e_meas[fi] = np.where(seen_c[:, None], e_c, e_pred[fi])
+                s.n_vis[seen_rows] = np.where(look[seen_rows], n_vis, 0.0)
+                s.residual[seen_rows] = np.where(look[seen_rows], residual, 0.0)
+            got[seen_rows] |= seen_c
+            e_meas[seen_rows] = np.where(seen_c[:, None], e_c, e_meas[seen_rows])
         s.seen = np.where(in2, got | (s.seen & ~frame), s.seen)
         lost_frame = frame & ~got
         s.unseen = np.where(lost_frame, s.unseen + dt, np.where(got, 0.0, s.unseen))
         s.e_est = np.where(in2[:, None], e_meas, s.e_est)
 
-        # --- the control law of each case's step (a law no case is in is skipped) -----------
-        tau_cmd = np.zeros((len(act), 4))
-        zeros2, zeros3 = np.zeros((len(act), 2)), np.zeros((len(act), 3))
-        alpha1, z1, theta_dot = zeros2, zeros2, 0.0
-        alpha2, z2, theta_v_dot = zeros3, zeros3, 0.0
-        if in1.any():
-            alpha_u, alpha_r = predock.kinematic_law(eps, gamma, psi, v, V_hat, psi_w_hat, b.k1)
-            alpha1 = np.stack([alpha_u, alpha_r], axis=1)
-            a1_dot = (alpha1 - np.where(s.fresh1[:, None], alpha1, s.alpha1_prev)) / dt[:, None]
-            z_u, z_r = u - alpha_u, r - alpha_r
+        # --- the control law of each case's step, on the rows that span its cases ----------
+        # (and its controller states by forward Euler); a law no case is in is skipped
+        N = len(act)
+        tau_cmd = np.zeros((N, 4))
+        alpha1, z1, alpha2, z2 = (
+            np.zeros((N, 2)),
+            np.zeros((N, 2)),
+            np.zeros((N, 3)),
+            np.zeros((N, 3)),
+        )
+        r1 = _span(in1)
+        m1 = in1[r1, None]
+        if m1.size:
+            k1 = _take(b.k1, r1)
+            a1 = np.stack(
+                predock.kinematic_law(
+                    eps[r1], gamma[r1], psi[r1], v[r1], V_hat[r1], psi_w_hat[r1], k1
+                ),
+                axis=1,
+            )
+            a1_dot = (a1 - np.where(s.fresh1[r1, None], a1, s.alpha1_prev[r1])) / dt[r1, None]
+            z_u, z_r = u[r1] - a1[:, 0], r[r1] - a1[:, 1]
             tau_u1, tau_r1, theta_dot = predock.dynamic_law(
-                s.theta, a1_dot[:, 0], a1_dot[:, 1], u, v, r, z_u, z_r, eps, gamma, b.k1
+                s.theta[r1],
+                a1_dot[:, 0],
+                a1_dot[:, 1],
+                u[r1],
+                v[r1],
+                r[r1],
+                z_u,
+                z_r,
+                eps[r1],
+                gamma[r1],
+                k1,
             )
-            tau_w1, tau_p1 = predock.auxiliary_loops(zm, b.z_dp, w, phi, p, b.k1)
-            tau1 = np.stack([tau_u1, tau_w1, tau_p1, tau_r1], axis=1)
-            tau_cmd = np.where(in1[:, None], tau1, tau_cmd)
-            z1 = np.where(in1[:, None], np.stack([z_u, z_r], axis=1), 0.0)
-            s.alpha1_prev = np.where(in1[:, None], alpha1, s.alpha1_prev)
-            alpha1 = np.where(in1[:, None], alpha1, 0.0)
-        if in2.any():
-            alpha2 = np.stack(docking.kinematic_law(s.e_est, b.Z_r, v, p, u_w, v_w, b.k2), axis=1)
-            a2_dot = (alpha2 - np.where(s.fresh2[:, None], alpha2, s.alpha2_prev)) / dt[:, None]
-            z2 = np.stack([u - alpha2[:, 0], p - alpha2[:, 1], w - alpha2[:, 2]], axis=1)
+            tau_w1, tau_p1 = predock.auxiliary_loops(zm[r1], b.z_dp[r1], w[r1], phi[r1], p[r1], k1)
+            tau_cmd[r1] = np.where(m1, np.stack([tau_u1, tau_w1, tau_p1, tau_r1], axis=1), 0.0)
+            s.alpha1_prev[r1] = np.where(m1, a1, s.alpha1_prev[r1])
+            s.theta[r1] = np.where(m1, s.theta[r1] + dt[r1, None] * theta_dot, s.theta[r1])
+            if record:
+                alpha1[r1] = np.where(m1, a1, 0.0)
+                z1[r1] = np.where(m1, np.stack([z_u, z_r], axis=1), 0.0)
+        r2 = _span(in2)
+        m2 = in2[r2, None]
+        if m2.size:
+            k2 = _take(b.k2, r2)
+            e2 = s.e_est[r2]
+            a2 = np.stack(
+                docking.kinematic_law(e2, b.Z_r[r2], v[r2], p[r2], u_w[r2], v_w[r2], k2), axis=1
+            )
+            a2_dot = (a2 - np.where(s.fresh2[r2, None], a2, s.alpha2_prev[r2])) / dt[r2, None]
+            dz2 = (u[r2] - a2[:, 0], p[r2] - a2[:, 1], w[r2] - a2[:, 2])
             tau_u2, tau_w2, tau_p2, theta_v_dot = docking.dynamic_law(
-                s.theta_v, tuple(a2_dot.T), s.e_est, b.Z_r, u, v, w, p, phi, tuple(z2.T), b.k2
+                s.theta_v[r2],
+                tuple(a2_dot.T),
+                e2,
+                b.Z_r[r2],
+                u[r2],
+                v[r2],
+                w[r2],
+                p[r2],
+                phi[r2],
+                dz2,
+                k2,
             )
-            tau_r2 = docking.yaw_hold(psi, s.psi_ref, r, b.k2)
+            tau_r2 = docking.yaw_hold(psi[r2], s.psi_ref[r2], r[r2], k2)
             tau2 = np.stack([tau_u2, tau_w2, tau_p2, tau_r2], axis=1)
-            tau_cmd = np.where(in2[:, None], tau2, tau_cmd)
-            z2 = np.where(in2[:, None], z2, 0.0)
-            s.alpha2_prev = np.where(in2[:, None], alpha2, s.alpha2_prev)
-            alpha2 = np.where(in2[:, None], alpha2, 0.0)
+            tau_cmd[r2] = np.where(m2, tau2, tau_cmd[r2])
+            s.alpha2_prev[r2] = np.where(m2, a2, s.alpha2_prev[r2])
+            s.theta_v[r2] = np.where(m2, s.theta_v[r2] + dt[r2, None] * theta_v_dot, s.theta_v[r2])
+            if record:
+                alpha2[r2] = np.where(m2, a2, 0.0)
+                z2[r2] = np.where(m2, np.stack(dz2, axis=1), 0.0)
         tau_app = np.clip(tau_cmd, -TAU_MAX, TAU_MAX)
         saturated = np.abs(tau_cmd) > TAU_MAX
-
-        # --- controller states (forward Euler) -------------------------------------------------
-        s.theta = np.where(in1[:, None], s.theta + dt[:, None] * theta_dot, s.theta)
-        s.theta_v = np.where(in2[:, None], s.theta_v + dt[:, None] * theta_v_dot, s.theta_v)
         s.fresh1 = s.fresh1 & ~in1
         s.fresh2 = s.fresh2 & ~in2
         x_dot_r, y_dot_r = _horizontal_rate(R_m, u, v, w, psi, in2)
         # a finished case's state is frozen and its thrust zero, so the observer and the
         # running maxima below need no mask: nothing of a finished case is read again
         s.obs = predock.observer_step(s.obs, b.obs_gains, xm, ym, x_dot_r, y_dot_r, dt)
-        if in2.any():
-            s.e_dot_prev = docking.error_rate(s.e_est, b.Z_r, y[:, 6:], nu_c_hat)
+        if m2.size:
+            s.e_dot_prev[r2] = docking.error_rate(s.e_est[r2], b.Z_r[r2], y[r2, 6:], nu_c_hat[r2])
 
         # --- running metrics --------------------------------------------------------------------
         s.max_roll = np.maximum(s.max_roll, np.abs(s.x[:, 3]))
