@@ -90,7 +90,8 @@ def test_a_diverging_case_is_isolated_from_its_batch():
     D = b.plant.D.copy()
     D[0] = -200.0
     plant = b.plant._replace(D=D, D_rows=np.ascontiguousarray(D.T))
-    bad, good = _run(b._replace(plant=plant), record=True)
+    with np.errstate(all="ignore"):  # as simulate() runs it: the diverged row is frozen
+        bad, good = _run(b._replace(plant=plant), record=True)
     assert bad.outcome == "diverged" and not bad.success
     assert 0 < bad.diverged_step < 300
     assert np.isfinite(np.column_stack(list(bad.trajectory.values()))).all()

@@ -2,8 +2,8 @@
 
 The homography is fitted by the normalised DLT with G_33 = 1 as an 8-unknown least-squares
 problem solved exactly through its normal equations, instead of a batched SVD of (N, 2P, 9):
-exact with noise-free pixels and as accurate with noise. The Euclidean
-homography's middle singular value comes from the closed-form eigenvalues of H^T H.
+exact with noise-free pixels and as accurate with noise. The Euclidean homography's middle
+singular value comes from the closed-form eigenvalues of H^T H.
 
 Point sets are laid out (N, coordinate, P): each coordinate of all of a case's points is
 contiguous, which keeps the per-point arithmetic on long, unit-stride rows.
@@ -140,8 +140,19 @@ _B = np.array([[6, 7, 12, 13, 9, 15], [7, 8, 13, 14, 10, 16], [9, 10, 15, 16, 11
 _Q = np.array([[18, 19], [19, 20]])
 
 
-def fit_homography(ref: Normalised, m_c: np.ndarray, w: np.ndarray, ok: np.ndarray) -> np.ndarray:
-    """Pixel homography G (N, 3, 3), m_c ~ G m_r, from weighted correspondences (N, 2, P).
+class Homography(NamedTuple):
+    """A homography fitted between normalised point sets: m_c ~ T_c^-1 Gn T_r m_r, with the
+    similarities T = [[s, 0, -s c_0], [0, s, -s c_1], [0, 0, 1]] of the two normalisations."""
+
+    Gn: np.ndarray  # (N, 3, 3)
+    c_r: np.ndarray  # (N, 2)
+    s_r: np.ndarray  # (N,)
+    c_c: np.ndarray  # (N, 2)
+    s_c: np.ndarray  # (N,)
+
+
+def fit_homography(ref: Normalised, m_c: np.ndarray, w: np.ndarray, ok: np.ndarray) -> Homography:
+    """The homography m_c ~ G m_r from weighted pixel correspondences (N, 2, P).
 
     ref is `normalise(m_r, w)`. Normalised DLT with G_33 = 1. With p = (x, y, 1), q = (x, y)
     in the normalised reference image and (x', y') in the normalised current one, the normal
@@ -150,7 +161,7 @@ def fit_homography(ref: Normalised, m_c: np.ndarray, w: np.ndarray, ok: np.ndarr
         [[S, 0, -B1], [0, S, -B2], [-B1^T, -B2^T, Q]] (g1, g2, c) = (b1, b2, -d),
     S = sum p p^T, B1 = sum x' p q^T, Q = sum (x'^2 + y'^2) q q^T, b1 = sum x' p,
     d = sum (x'^2 + y'^2) q, solved exactly through S^-1 and the 2x2 Schur complement.
-    Cases with ok False get G = I.
+    Cases with ok False get some finite homography.
     """
     q, c_c, s_c = _normalise(m_c, w, _count(w))
     V = np.empty((len(ok), 4, w.shape[1]))  # weights w (1, x', y', x'^2 + y'^2)
@@ -176,11 +187,12 @@ def fit_homography(ref: Normalised, m_c: np.ndarray, w: np.ndarray, ok: np.ndarr
     Gn[:, :2, :] = (Y[:, :, 4:6] + Y[:, :, 0:4:2] * c0[:, None, None]).transpose(0, 2, 1)
     Gn[:, :2, :] += (Y[:, :, 1:4:2] * c1[:, None, None]).transpose(0, 2, 1)
     Gn[:, 2, 0], Gn[:, 2, 1], Gn[:, 2, 2] = c0, c1, 1.0
-    # G = T_c^-1 Gn T_r with the similarities T = [[s, 0, -s c], [0, s, -s c], [0, 0, 1]]
-    G = conjugate(1.0 / s_c, c_c, Gn, ref.s, -ref.s[:, None] * ref.c)
-    if fail is not None:
-        G[fail] = np.eye(3)
-    return G
+    return Homography(Gn, ref.c, ref.s, c_c, s_c)
+
+
+def pixel_homography(h: Homography) -> np.ndarray:
+    """G = T_c^-1 Gn T_r, (N, 3, 3)."""
+    return conjugate(1.0 / h.s_c, h.c_c, h.Gn, h.s_r, -h.s_r[:, None] * h.c_r)
 
 
 def reprojection_rms(G: np.ndarray, m_r: np.ndarray, m_c: np.ndarray, w: np.ndarray) -> np.ndarray:
@@ -193,42 +205,39 @@ def reprojection_rms(G: np.ndarray, m_r: np.ndarray, m_c: np.ndarray, w: np.ndar
 def conjugate(
     alpha: np.ndarray, a: np.ndarray, G: np.ndarray, beta: np.ndarray, b: np.ndarray
 ) -> np.ndarray:
-    """L G R for L = [[alpha, 0, a_0], [0, alpha, a_1], [0, 0, 1]] and R likewise (beta, b).
-
-    Scalings with a shift (Hartley normalisations, intrinsics) make every 3x3 product of the
-    homography pipeline; written out they cost a few elementwise operations, not a matmul.
-    """
-    top = alpha[:, None, None] * G[:, :2, :] + a[:, :, None] * G[:, 2:3, :]
-    LG = np.concatenate([top, G[:, 2:3, :]], axis=1)
-    out = np.empty_like(G)
-    out[:, :, :2] = beta[:, None, None] * LG[:, :, :2]
-    out[:, :, 2] = LG[:, :, 0] * b[:, None, 0] + LG[:, :, 1] * b[:, None, 1] + LG[:, :, 2]
-    return out
+    """L G R for L = [[alpha, 0, a_0], [0, alpha, a_1], [0, 0, 1]] and R likewise (beta, b)."""
+    L, R = np.zeros_like(G), np.zeros_like(G)
+    L[:, 0, 0], L[:, 1, 1], L[:, :2, 2], L[:, 2, 2] = alpha, alpha, a, 1.0
+    R[:, 0, 0], R[:, 1, 1], R[:, :2, 2], R[:, 2, 2] = beta, beta, b, 1.0
+    return L @ G @ R
 
 
 def middle_singular_value(H: np.ndarray) -> np.ndarray:
     """sigma_2 of H (N, 3, 3) from the closed-form eigenvalues of the symmetric A = H^T H."""
-    A = np.matmul(H.transpose(0, 2, 1), H)
-    a, b, c = A[:, 0, 0], A[:, 1, 1], A[:, 2, 2]
-    d, e, f = A[:, 0, 1], A[:, 0, 2], A[:, 1, 2]
+    A = np.matmul(H.transpose(0, 2, 1), H).reshape(-1, 9)
+    a, d, e, _, b, f, _, _, c = np.ascontiguousarray(A.T)
     q = (a + b + c) / 3.0
-    p2 = ((a - q) ** 2 + (b - q) ** 2 + (c - q) ** 2 + 2.0 * (d * d + e * e + f * f)) / 6.0
-    p = np.sqrt(p2)
+    a, b, c = a - q, b - q, c - q  # A - q I
+    p = np.sqrt((a * a + b * b + c * c + 2.0 * (d * d + e * e + f * f)) / 6.0)
     spread = p > 1e-12 * q  # otherwise all three eigenvalues equal q
     ps = np.where(spread, p, 1.0)
-    a, b, c, d, e, f = (a - q) / ps, (b - q) / ps, (c - q) / ps, d / ps, e / ps, f / ps
-    det_B = a * (b * c - f * f) - d * (d * c - f * e) + e * (d * f - b * e)
-    ang = np.arccos(np.clip(0.5 * det_B, -1.0, 1.0)) / 3.0
+    det = a * (b * c - f * f) - d * (d * c - f * e) + e * (d * f - b * e)
+    ang = np.arccos(np.clip(0.5 * det / (ps * ps * ps), -1.0, 1.0)) / 3.0
     lam1 = q + 2.0 * ps * np.cos(ang)
     lam3 = q + 2.0 * ps * np.cos(ang + 2.0 * np.pi / 3.0)
     lam2 = np.where(spread, 3.0 * q - lam1 - lam3, q)
     return np.sqrt(np.maximum(lam2, 0.0))
 
 
-def euclidean_homography(G: np.ndarray, cam: CameraParams) -> np.ndarray:
-    """H = K^-1 G K scaled to unit middle singular value, with positive depth of the centre."""
-    f, c = cam.f, cam.centre
-    H = conjugate(1.0 / f, -c / f[:, None], G, f, c)
+def euclidean_homography(h: Homography, cam: CameraParams) -> np.ndarray:
+    """H = K^-1 G K scaled to unit middle singular value, with positive depth of the centre.
+
+    K^-1 is a similarity too, so the normalisations of the calibrated points follow from
+    those of the pixels (scale s f, centroid (c - centre) / f): H = T'_c^-1 Gn T'_r directly.
+    """
+    f = cam.f
+    c_c, c_r = (h.c_c - cam.centre) / f[:, None], h.c_r - cam.centre
+    H = conjugate(1.0 / (f * h.s_c), c_c, h.Gn, f * h.s_r, -h.s_r[:, None] * c_r)
     s = middle_singular_value(H) * np.where(H[:, 2, 2] < 0, -1.0, 1.0)
     return H / s[:, None, None]
 

@@ -461,9 +461,13 @@ def _measure_visual_error(b, idx, x, ref_uv, ref_vis, pix_noise, seen_cache, ref
     key = _mask_key(w)
     seen = _sees(b, idx, w, seen_cache, key)
     wf = w.astype(float)
-    G = camera.fit_homography(_reference(idx, ref_uv, wf, key, ref_cache), uv, wf, seen)
-    e = camera.visual_error(camera.euclidean_homography(G, cam), b.Z_r[idx])
-    residual = np.where(seen, camera.reprojection_rms(G, ref_uv, uv, wf), 0.0) if rms else None
+    h = camera.fit_homography(_reference(idx, ref_uv, wf, key, ref_cache), uv, wf, seen)
+    e = camera.visual_error(camera.euclidean_homography(h, cam), b.Z_r[idx])
+    if rms:
+        G = camera.pixel_homography(h)
+        residual = np.where(seen, camera.reprojection_rms(G, ref_uv, uv, wf), 0.0)
+    else:
+        residual = None
     return e, seen, w.sum(axis=1), residual
 
 
