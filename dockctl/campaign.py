@@ -20,8 +20,6 @@ from typing import Annotated, Any, Literal, Union, get_args, get_origin
 import annotated_types as at
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
-from scipy import stats
-from scipy.stats import qmc
 
 from dockctl import yamlsrc
 from dockctl.errors import ScenarioError
@@ -370,6 +368,9 @@ def _draws(mc: MonteCarlo, seed: int) -> dict[str, list[Any]]:
     """Every Monte-Carlo draw, per path: mc.cases values each."""
     if not mc.params:
         return {}
+    from scipy import stats  # imported here: a third of a second, only Monte-Carlo needs it
+    from scipy.stats import qmc
+
     rng = np.random.default_rng(np.random.SeedSequence(seed, spawn_key=_SAMPLER_KEY))
     d = len(mc.params)
     with warnings.catch_warnings():

@@ -8,7 +8,6 @@ from __future__ import annotations
 from typing import NamedTuple
 
 import numpy as np
-from scipy.linalg import eigh
 
 G = 9.81  # gravity [m/s^2]
 MASS = 15.0  # m [kg]
@@ -59,7 +58,16 @@ class Plant(NamedTuple):
 
 M_RB_NOMINAL = rigid_body_mass()
 M_A_NOMINAL = added_mass()
-_LAM, _V = eigh(M_A_NOMINAL, M_RB_NOMINAL)
+
+
+def _joint_eigenvectors(A: np.ndarray, B: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(lam, V) with A V = B V diag(lam) and V^T B V = I, for symmetric A and SPD B."""
+    L_inv = np.linalg.inv(np.linalg.cholesky(B))
+    lam, U = np.linalg.eigh(L_inv @ A @ L_inv.T)
+    return lam, L_inv.T @ U
+
+
+_LAM, _V = _joint_eigenvectors(M_A_NOMINAL, M_RB_NOMINAL)
 _V_INV = np.linalg.inv(_V)
 
 

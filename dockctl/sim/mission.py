@@ -672,24 +672,30 @@ def _run(b: Batch, record: bool) -> list[CaseResult]:
         eps, gamma = predock.position_errors(xm, ym, psi, b.platform[:, 0], b.platform[:, 1])
 
         # --- switching (step 1 -> step 2 or positioned) --------------------------------------
-        cand = np.flatnonzero(act & (s.phase == PREDOCK) & (eps < b.eps_switch))
-        s.seen[s.phase == PREDOCK] = False  # step 2 keeps its last frame's verdict between frames
+        pre = act & (s.phase == PREDOCK)
+        sw = _span(pre)  # the rows that span the cases in step 1
+        pre = pre[sw]
+        near = pre & (eps[sw] < b.eps_switch[sw])
+        s.seen[sw][pre] = False  # step 2 keeps its last frame's verdict between frames
+        cand = np.flatnonzero(near) + sw.start
         if cand.size:
             R_c = rot_zyx(s.x[cand, 3], s.x[cand, 4], s.x[cand, 5])
             _, vis = camera.project(b.cam.points_n[cand], R_c, s.x[cand, :3], _take(b.cam, cand))
             s.seen[cand] = _sees(b, cand, vis, s.seen_cache) | ~b.cam_enabled[cand]
-        heading_ok = (np.abs(wrap(psi - psi_w_hat - np.pi)) < b.heading_tol) | (
-            V_hat < b.min_current
+        heading_ok = (np.abs(wrap(psi[sw] - psi_w_hat[sw] - np.pi)) < b.heading_tol[sw]) | (
+            V_hat[sw] < b.min_current[sw]
         )
-        cond = s.seen & (eps < b.eps_switch) & heading_ok & (s.phase == PREDOCK) & act
-        s.settle = np.where(cond, s.settle + dt, 0.0)
-        ready = cond & (s.settle >= b.settle - 1e-9)
-        s.positioned_t = np.where(ready & np.isnan(s.positioned_t), t, s.positioned_t)
-        stop = ready & (b.steps_mode == 1) & ~b.predock_hold
+        cond = s.seen[sw] & near & heading_ok
+        s.settle[sw] = np.where(cond, s.settle[sw] + dt[sw], 0.0)
+        ready = cond & (s.settle[sw] >= b.settle[sw] - 1e-9)
+        s.positioned_t[sw] = np.where(
+            ready & np.isnan(s.positioned_t[sw]), t[sw], s.positioned_t[sw]
+        )
+        stop = np.flatnonzero(ready & (b.steps_mode[sw] == 1) & ~b.predock_hold[sw]) + sw.start
         s.outcome[stop] = _O["positioned"]
         s.end_t[stop] = t[stop]
         s.phase[stop] = DONE
-        go = np.flatnonzero(ready & (b.steps_mode == 0))
+        go = np.flatnonzero(ready & (b.steps_mode[sw] == 0)) + sw.start
         if go.size:
             s.phase[go] = DOCKING
             s.stage2[go] = True
