@@ -48,8 +48,8 @@ _STEPS = {"both": 0, "predock": 1, "docking": 2}
 ABSURD_SPEED = 50.0  # |nu_r| component beyond which a case has diverged [m/s, rad/s]
 ABSURD_DISTANCE = 1e4  # distance from the platform beyond which a case has diverged [m]
 NOISE_CHUNK = 256
-COMPACT_EVERY = 50  # steps between checks for finished cases to drop
-COMPACT_BELOW = 0.75  # drop them once fewer than this share of the arrays is still running
+COMPACT_EVERY = 10  # steps between checks for finished cases to drop
+COMPACT_BELOW = 0.95  # drop them once fewer than this share of the arrays is still running
 PAPER_INITIAL_CURRENT = (
     0.2,
     0.2,
@@ -446,14 +446,17 @@ def _reference_image(b: Batch, idx: np.ndarray, psi_ref: np.ndarray):
     return camera.project(b.cam.points_n[idx], R, pos, _take(b.cam, idx))
 
 
-def _measure_visual_error(b, idx, x, ref_uv, ref_vis, pix_noise, seen_cache, ref_cache, rms):
+def _measure_visual_error(
+    b, idx, x, ref_uv, ref_vis, pix_noise, seen_cache, ref_cache, rms, R=None
+):
     """(e, seen, visible count, residual [px] or None) from the camera image of the cases idx.
 
-    x is the true state of those cases: the camera sees the world, not the navigation. The
-    reprojection residual is only computed when rms is set (it is only ever recorded).
+    x is the true state of those cases, R its rotation if known: the camera sees the world,
+    not the navigation. The visible count and the reprojection residual are only computed
+    when rms is set (they are only ever recorded).
     """
     cam = _take(b.cam, idx)
-    R = rot_zyx(x[:, 3], x[:, 4], x[:, 5])
+    R = rot_zyx(x[:, 3], x[:, 4], x[:, 5]) if R is None else R
     uv, vis = camera.project(cam.points_n, R, x[:, :3], cam)
     w = vis & ref_vis
     if pix_noise is not None:
@@ -463,12 +466,10 @@ def _measure_visual_error(b, idx, x, ref_uv, ref_vis, pix_noise, seen_cache, ref
     wf = w.astype(float)
     h = camera.fit_homography(_reference(idx, ref_uv, wf, key, ref_cache), uv, wf, seen)
     e = camera.visual_error(camera.euclidean_homography(h, cam), b.Z_r[idx])
-    if rms:
-        G = camera.pixel_homography(h)
-        residual = np.where(seen, camera.reprojection_rms(G, ref_uv, uv, wf), 0.0)
-    else:
-        residual = None
-    return e, seen, w.sum(axis=1), residual
+    if not rms:
+        return e, seen, None, None
+    G = camera.pixel_homography(h)
+    return e, seen, w.sum(axis=1), np.where(seen, camera.reprojection_rms(G, ref_uv, uv, wf), 0.0)
 
 
 def simulate(
@@ -736,6 +737,7 @@ def _run(b: Batch, record: bool) -> list[CaseResult]:
                 s.seen_cache,
                 s.ref_cache,
                 record,
+                None if nav is not None else R_m[seen_rows],  # without noise, R_m is the truth
             )
             seen_c = seen_c & look[seen_rows]  # (a view of the cache for a slice)
             if record:
