@@ -670,43 +670,48 @@ def _run(b: Batch, record: bool) -> list[CaseResult]:
         R_m = rot_zyx(phi, th, psi)
         nu_c_hat = R_m[:, 0, :] * s.obs.v_wx[:, None] + R_m[:, 1, :] * s.obs.v_wy[:, None]
         u_w, v_w = nu_c_hat[:, 0], nu_c_hat[:, 1]
-        eps, gamma = predock.position_errors(xm, ym, psi, b.platform[:, 0], b.platform[:, 1])
+        pre = act & (s.phase == PREDOCK)
+        eps = gamma = None  # step 1's position errors, needed by step 1 and by the records
+        if record or pre.any():
+            eps, gamma = predock.position_errors(xm, ym, psi, b.platform[:, 0], b.platform[:, 1])
 
         # --- switching (step 1 -> step 2 or positioned) --------------------------------------
-        pre = act & (s.phase == PREDOCK)
-        sw = _span(pre)  # the rows that span the cases in step 1
-        pre = pre[sw]
-        near = pre & (eps[sw] < b.eps_switch[sw])
-        s.seen[sw][pre] = False  # step 2 keeps its last frame's verdict between frames
-        cand = np.flatnonzero(near) + sw.start
-        if cand.size:
-            R_c = rot_zyx(s.x[cand, 3], s.x[cand, 4], s.x[cand, 5])
-            _, vis = camera.project(b.cam.points_n[cand], R_c, s.x[cand, :3], _take(b.cam, cand))
-            s.seen[cand] = _sees(b, cand, vis, s.seen_cache) | ~b.cam_enabled[cand]
-        heading_ok = (np.abs(wrap(psi[sw] - psi_w_hat[sw] - np.pi)) < b.heading_tol[sw]) | (
-            V_hat[sw] < b.min_current[sw]
-        )
-        cond = s.seen[sw] & near & heading_ok
-        s.settle[sw] = np.where(cond, s.settle[sw] + dt[sw], 0.0)
-        ready = cond & (s.settle[sw] >= b.settle[sw] - 1e-9)
-        s.positioned_t[sw] = np.where(
-            ready & np.isnan(s.positioned_t[sw]), t[sw], s.positioned_t[sw]
-        )
-        stop = np.flatnonzero(ready & (b.steps_mode[sw] == 1) & ~b.predock_hold[sw]) + sw.start
-        s.outcome[stop] = _O["positioned"]
-        s.end_t[stop] = t[stop]
-        s.phase[stop] = DONE
-        go = np.flatnonzero(ready & (b.steps_mode[sw] == 0)) + sw.start
-        if go.size:
-            s.phase[go] = DOCKING
-            s.stage2[go] = True
-            s.switch_t[go] = t[go]
-            s.psi_ref[go] = psi[go]
-            s.theta_v[go] = b.theta_v0[go]
-            s.fresh2[go] = True
-            s.k2_start[go] = k
-            s.ref_uv[go], s.ref_vis[go] = _reference_image(b, go, s.psi_ref[go])
-            s.ref_cache.key[go] = -1
+        if pre.any():
+            sw = _span(pre)  # the rows that span the cases in step 1
+            pre = pre[sw]
+            near = pre & (eps[sw] < b.eps_switch[sw])
+            s.seen[sw][pre] = False  # step 2 keeps its last frame's verdict between frames
+            cand = np.flatnonzero(near) + sw.start
+            if cand.size:
+                R_c = rot_zyx(s.x[cand, 3], s.x[cand, 4], s.x[cand, 5])
+                _, vis = camera.project(
+                    b.cam.points_n[cand], R_c, s.x[cand, :3], _take(b.cam, cand)
+                )
+                s.seen[cand] = _sees(b, cand, vis, s.seen_cache) | ~b.cam_enabled[cand]
+            heading_ok = (np.abs(wrap(psi[sw] - psi_w_hat[sw] - np.pi)) < b.heading_tol[sw]) | (
+                V_hat[sw] < b.min_current[sw]
+            )
+            cond = s.seen[sw] & near & heading_ok
+            s.settle[sw] = np.where(cond, s.settle[sw] + dt[sw], 0.0)
+            ready = cond & (s.settle[sw] >= b.settle[sw] - 1e-9)
+            s.positioned_t[sw] = np.where(
+                ready & np.isnan(s.positioned_t[sw]), t[sw], s.positioned_t[sw]
+            )
+            stop = np.flatnonzero(ready & (b.steps_mode[sw] == 1) & ~b.predock_hold[sw]) + sw.start
+            s.outcome[stop] = _O["positioned"]
+            s.end_t[stop] = t[stop]
+            s.phase[stop] = DONE
+            go = np.flatnonzero(ready & (b.steps_mode[sw] == 0)) + sw.start
+            if go.size:
+                s.phase[go] = DOCKING
+                s.stage2[go] = True
+                s.switch_t[go] = t[go]
+                s.psi_ref[go] = psi[go]
+                s.theta_v[go] = b.theta_v0[go]
+                s.fresh2[go] = True
+                s.k2_start[go] = k
+                s.ref_uv[go], s.ref_vis[go] = _reference_image(b, go, s.psi_ref[go])
+                s.ref_cache.key[go] = -1
         act = s.phase != DONE
         in1, in2 = act & (s.phase == PREDOCK), act & (s.phase == DOCKING)
 
