@@ -352,7 +352,7 @@ def _reason(r: CaseResult) -> str:
     if r.outcome == "target_lost":
         return "the platform was out of view too long above the blind height"
     if r.outcome == "diverged":
-        return f"non-finite or absurd state at step {r.diverged_step}"
+        return f"non-finite or absurd state (or a tumble) at step {r.diverged_step}"
     if r.outcome == "missed_platform":
         return f"landing offset {r.landing_offset_m:.3f} m above the threshold"
     if r.outcome == "hard_landing":

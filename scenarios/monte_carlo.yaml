@@ -19,10 +19,15 @@ monte_carlo:
     vehicle.mass_error: {dist: truncnormal, mean: 0, std: 0.05, low: -0.15, high: 0.15}
     vehicle.damping_error: {dist: truncnormal, mean: 0, std: 0.1, low: -0.3, high: 0.3}
     camera.pixel_noise_px: {dist: choice, values: [0.0, 0.5, 1.0]}
-# Measured: about 76% succeed. Most failures are tilted or missed landings under weak
-# currents: a lateral current left at the switch (the heading test is skipped below
-# 0.05 m/s and allows 0.15 rad) enters the roll law as (v_r + v_w) / h, which grows as the
-# height h goes to zero. The expectation guards against regressions from that level.
+# Measured: about 76% succeed. Two kinds of failure make the rest:
+# - tilted landings (15%) under weak currents: a lateral current left at the switch (the
+#   heading test is skipped below 0.05 m/s and allows 0.15 rad) enters the roll law as
+#   (v_r + v_w) / h, which grows as the height h goes to zero;
+# - tumbles in step 1 (9%) from far starts into strong currents: the surge demand k_u eps
+#   saturates the thruster and pitch, which no actuator holds, runs away within about 6 s
+#   (`diverged` at 90 deg of pitch, or `missed_platform` when the vehicle rolls over and
+#   sinks onto the platform plane).
+# The expectation guards against regressions from that level.
 expect:
   min_success_rate: 0.7
   max_p90_time_to_dock_s: 90

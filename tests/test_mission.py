@@ -83,6 +83,11 @@ def test_failure_reasons_at_touchdown():
     assert outcomes == ["missed_platform", "hard_landing", "tilted_landing", "timeout"]
 
 
+def simulate_batch(b, record=False):
+    with np.errstate(all="ignore"):  # as simulate() runs it: a diverged row is frozen
+        return _run(b, record)
+
+
 def test_a_diverging_case_is_isolated_from_its_batch():
     # valid scenarios cannot diverge (every actuator saturates), so give one case a plant
     # with negative damping, which no scenario can express
@@ -90,14 +95,24 @@ def test_a_diverging_case_is_isolated_from_its_batch():
     D = b.plant.D.copy()
     D[0] = -200.0
     plant = b.plant._replace(D=D, D_rows=np.ascontiguousarray(D.T))
-    with np.errstate(all="ignore"):  # as simulate() runs it: the diverged row is frozen
-        bad, good = _run(b._replace(plant=plant), record=True)
+    bad, good = simulate_batch(b._replace(plant=plant), record=True)
     assert bad.outcome == "diverged" and not bad.success
     assert 0 < bad.diverged_step < 300
     assert np.isfinite(np.column_stack(list(bad.trajectory.values()))).all()
     assert good.outcome == "docked"
     [alone] = simulate([PAPER_DOCKING], seeds=[1])
     assert good.time_to_dock_s == pytest.approx(alone.time_to_dock_s, rel=1e-9)
+
+
+def test_a_tumbling_vehicle_diverges_at_90_degrees_of_pitch():
+    # pitched up 89 deg and still pitching: the Euler angles reach their singularity
+    hold = Scenario(steps="predock", time_limit_s=5.0)
+    b = build_batch([hold, hold], [0, 1])
+    x0 = b.x0.copy()
+    x0[0, 4], x0[0, 10] = np.radians(89.0), 2.0
+    tumbler, steady = simulate_batch(b._replace(x0=x0))
+    assert tumbler.outcome == "diverged" and tumbler.diverged_step < 10
+    assert steady.outcome == "timeout" and steady.end_time_s == pytest.approx(5.0)
 
 
 def test_saturation_statistics():

@@ -47,6 +47,9 @@ _O = {name: i for i, name in enumerate(OUTCOMES)}
 _STEPS = {"both": 0, "predock": 1, "docking": 2}
 ABSURD_SPEED = 50.0  # |nu_r| component beyond which a case has diverged [m/s, rad/s]
 ABSURD_DISTANCE = 1e4  # distance from the platform beyond which a case has diverged [m]
+# The ZYX Euler kinematics is singular at 90 deg of pitch: a vehicle pitched that far has
+# tumbled, and its trajectory from there on depends on round-off, not on the model [rad].
+ABSURD_PITCH = 0.5 * math.pi
 NOISE_CHUNK = 256
 COMPACT_EVERY = 10  # steps between checks for finished cases to drop
 COMPACT_BELOW = 0.95  # drop them once fewer than this share of the arrays is still running
@@ -865,6 +868,7 @@ def _run(b: Batch, record: bool) -> list[CaseResult]:
             ~np.isfinite(x_new).all(axis=1)
             | (np.abs(x_new[:, 6:]) > ABSURD_SPEED).any(axis=1)
             | (dist > ABSURD_DISTANCE)
+            | (np.abs(x_new[:, 4]) >= ABSURD_PITCH)
         )
         s.outcome[bad] = _O["diverged"]
         s.diverged_step[bad] = k
