@@ -497,33 +497,35 @@ def _write_messages(w: Writer, tr: dict, ns: np.ndarray, s: Scenario, r: CaseRes
     changed = np.concatenate([[True], tr["phase"][1:] != tr["phase"][:-1]])
     scene_every = max(1, round(1.0 / (SCENE_RATE_HZ * np.median(np.diff(tr["t"])))) if T > 1 else 1)
     trail_every = max(1, round(1.0 / (TRAIL_RATE_HZ * np.median(np.diff(tr["t"])))) if T > 1 else 1)
-    trail = np.array(pos)
+    trail_points = [_POINT % tuple(q) for q in pos[::trail_every]]  # each formatted once
     scene_tmpl = scene_template(s, r.current_n)
     add = w.add_message  # positional: this loop writes about 20,000 messages a minute
     phase = tr["phase"].astype(int)
     in_phase = {t: phase == PHASE_TOPICS.get(t, 0) if t in PHASE_TOPICS else None for t in CUSTOM}
-    fast = [
-        (custom[t], tmpl, rows, stride[t], t == "/mission", in_phase[t])
-        for t, (tmpl, rows) in columns.items()
-    ]
-    for k in range(T):
-        t_ns = int(ns[k])
+    steps = np.arange(T)
+
+    def emitted(t: str) -> list[bool]:
+        """Whether topic t has a message at each record step, as a list for the loop below."""
+        due = (steps % stride[t] == 0) | (steps == T - 1)
+        if t == "/mission":
+            due |= changed
+        return (due if in_phase[t] is None else due & in_phase[t]).tolist()
+
+    fast = [(custom[t], tmpl, rows, emitted(t)) for t, (tmpl, rows) in columns.items()]
+    for k, t_ns in enumerate(ns.tolist()):
         p = (*divmod(t_ns, 1_000_000_000), *pos[k], *quat[k])
         add(tf, t_ns, (_TF % p).encode(), t_ns)
         add(pose, t_ns, (_POSE % p).encode(), t_ns)
         last = k == T - 1
-        for cid, tmpl, rows, every, is_mission, only in fast:
-            if only is not None and not only[k]:
-                continue
-            if k % every == 0 or last or (is_mission and changed[k]):
+        for cid, tmpl, rows, due in fast:
+            if due[k]:
                 add(cid, t_ns, (tmpl % rows[k]).encode(), t_ns)
         if k % scene_every == 0 or last:
             ts = _time(t_ns)
             put(tf, t_ns, _static_tf(ts))
-            sel = trail[: k + 1 : trail_every]
+            points = ",".join(trail_points[: k // trail_every + 1])
             if k % trail_every:
-                sel = np.vstack([sel, trail[k]])
-            points = ",".join(_POINT % tuple(q) for q in sel.tolist())
+                points += "," + _POINT % tuple(pos[k])
             stamp = '{"sec":%d,"nsec":%d}' % divmod(t_ns, 1_000_000_000)
             put(scene, t_ns, scene_tmpl % {"ts": stamp, "trail": points})
     for t_ns, level, msg in _events(tr, r, ns):
