@@ -190,16 +190,15 @@ def fit_homography(ref: Normalised, m_c: np.ndarray, w: np.ndarray, ok: np.ndarr
     return Homography(Gn, ref.c, ref.s, c_c, s_c)
 
 
-def pixel_homography(h: Homography) -> np.ndarray:
-    """G = T_c^-1 Gn T_r, (N, 3, 3)."""
-    return conjugate(1.0 / h.s_c, h.c_c, h.Gn, h.s_r, -h.s_r[:, None] * h.c_r)
+def reprojection_rms(h: Homography, ref: Normalised, m_c: np.ndarray, w: np.ndarray) -> np.ndarray:
+    """RMS distance [px] between m_c and the reference points mapped by the fit, over w, (N,).
 
-
-def reprojection_rms(G: np.ndarray, m_r: np.ndarray, m_c: np.ndarray, w: np.ndarray) -> np.ndarray:
-    """RMS distance [px] between m_c and the reference pixels m_r mapped by G, over w, (N,)."""
-    mapped = np.matmul(G, np.concatenate([m_r, np.ones_like(m_r[:, :1])], axis=1))
-    err = mapped[:, :2] / mapped[:, 2:] - m_c
-    return np.sqrt(np.sum(w * (err[:, 0] ** 2 + err[:, 1] ** 2), axis=1) / _count(w))
+    Measured between the normalised sets and scaled back by the current image's 1 / s_c.
+    """
+    q = (m_c - h.c_c[:, :, None]) * h.s_c[:, None, None]
+    mapped = np.matmul(h.Gn, ref.F[:, :, 3:].transpose(0, 2, 1))  # Gn (x, y, 1)
+    err = mapped[:, :2] / mapped[:, 2:] - q
+    return np.sqrt(np.sum(w * (err[:, 0] ** 2 + err[:, 1] ** 2), axis=1) / _count(w)) / h.s_c
 
 
 def conjugate(

@@ -467,12 +467,12 @@ def _measure_visual_error(
     key = _mask_key(w)
     seen = _sees(b, idx, w, seen_cache, key)
     wf = w.astype(float)
-    h = camera.fit_homography(_reference(idx, ref_uv, wf, key, ref_cache), uv, wf, seen)
+    ref = _reference(idx, ref_uv, wf, key, ref_cache)
+    h = camera.fit_homography(ref, uv, wf, seen)
     e = camera.visual_error(camera.euclidean_homography(h, cam), b.Z_r[idx])
     if not rms:
         return e, seen, None, None
-    G = camera.pixel_homography(h)
-    return e, seen, w.sum(axis=1), np.where(seen, camera.reprojection_rms(G, ref_uv, uv, wf), 0.0)
+    return e, seen, w.sum(axis=1), np.where(seen, camera.reprojection_rms(h, ref, uv, wf), 0.0)
 
 
 def simulate(
@@ -633,22 +633,17 @@ def _run(b: Batch, record: bool) -> list[CaseResult]:
     results: dict[int, CaseResult] = {}
     rows: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []  # (orig, row, mask) per record
 
-    def snapshot(t_now: np.ndarray, x_now: np.ndarray) -> np.ndarray:
-        """One record row per case (N, len(CHANNELS)) of the loop's current signals."""
-        R = rot_zyx(x_now[:, 3], x_now[:, 4], x_now[:, 5])
+    def snapshot(t_now: np.ndarray, x_now: np.ndarray, R: np.ndarray | None = None) -> np.ndarray:
+        """One record row per case (N, len(CHANNELS)) of the loop's current signals; R is the
+        rotation of x_now when known."""
+        R = rot_zyx(x_now[:, 3], x_now[:, 4], x_now[:, 5]) if R is None else R
         nu_c = np.matmul(b.v_c_n[:, None, :], R)[:, 0, :]  # R^T v_c_n
         blocks = [
             t_now, s.phase, x_now, x_now[:, 6:9] + nu_c, tau_cmd, tau_app, saturated,
-            eps, gamma, alpha1, z1, np.stack(s.obs, axis=1), V_hat, psi_w_hat, s.theta,
+            eps, gamma, alpha1, z1, *s.obs, V_hat, psi_w_hat, s.theta,
             s.theta_v, s.e_est, alpha2, z2, s.seen, s.n_vis, s.residual,
         ]  # fmt: skip
-        row = np.empty((len(s.phase), len(CHANNELS)))
-        c = 0
-        for blk in blocks:
-            w = 1 if np.ndim(blk) < 2 else blk.shape[1]
-            row[:, c : c + w] = blk if w > 1 else np.reshape(blk, (-1, 1))
-            c += w
-        return row
+        return np.concatenate([a if a.ndim == 2 else a[:, None] for a in blocks], axis=1)
 
     for k in range(int(b.n_steps.max())):
         act = s.phase != DONE
@@ -858,7 +853,7 @@ def _run(b: Batch, record: bool) -> list[CaseResult]:
         if record:
             rec = act & (k % b.record_every == 0)
             if rec.any():
-                rows.append((s.orig, snapshot(t, s.x), rec))
+                rows.append((s.orig, snapshot(t, s.x, R_m if nav is None else None), rec))
 
         # --- plant --------------------------------------------------------------------------------
         s.tau6[:, ACTUATED_DOF] = tau_app
@@ -940,12 +935,14 @@ def _horizontal_rate(R, u, v, w, psi, in2) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _attach_trajectories(results: dict[int, CaseResult], rows: list) -> None:
-    per_case: dict[int, list[np.ndarray]] = {i: [] for i in results}
-    for orig, row, mask in rows:
-        for j in np.flatnonzero(mask):
-            per_case[int(orig[j])].append(row[j])
+    """Give each result its recorded rows (in time order) as one array per channel."""
+    orig = np.concatenate([o[mask] for o, _, mask in rows] or [np.zeros(0, int)])
+    data = np.concatenate([r[mask] for _, r, mask in rows] or [np.zeros((0, len(CHANNELS)))])
+    order = np.argsort(orig, kind="stable")
+    bounds = np.searchsorted(orig[order], np.arange(len(results) + 1))
+    data = data[order]
     for i, r in results.items():
-        a = np.array(per_case[i]).reshape(-1, len(CHANNEL_NAMES))
+        a = data[bounds[i] : bounds[i + 1]]
         r.trajectory = {ch: a[:, j].copy() for j, ch in enumerate(CHANNEL_NAMES)}
 
 
