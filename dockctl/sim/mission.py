@@ -1,8 +1,9 @@
 """The two-step mission (model.md sec. 7): per-case phase, switching, touchdown and outcome,
 and the time loop that advances a whole batch of cases at once.
 
-`simulate(scenarios, seeds)` is the entry point. Finished cases are frozen by a mask; every
-array has the case axis first.
+`simulate(scenarios, seeds)` is the entry point. Every array has the case axis first. The
+loop keeps the cases in step 2 in the first rows, so that the camera and each step's law work
+on one slice of rows; finished cases are frozen by a mask until they are dropped.
 """
 
 from __future__ import annotations
@@ -50,13 +51,10 @@ ABSURD_DISTANCE = 1e4  # distance from the platform beyond which a case has dive
 # The ZYX Euler kinematics is singular at 90 deg of pitch: a vehicle pitched that far has
 # tumbled, and its trajectory from there on depends on round-off, not on the model [rad].
 ABSURD_PITCH = 0.5 * math.pi
-NOISE_CHUNK = 256
+NOISE_CHUNK = 256  # steps of measurement noise drawn at once per case
 COMPACT_EVERY = 10  # steps between checks for finished cases to drop
 COMPACT_BELOW = 0.95  # drop them once fewer than this share of the arrays is still running
-PAPER_INITIAL_CURRENT = (
-    0.2,
-    0.2,
-)  # v^_w(0) of the paper's step-1 run [m/s]  # steps of measurement noise drawn at once per case
+PAPER_INITIAL_CURRENT = (0.2, 0.2)  # v^_w(0) of the paper's step-1 run [m/s]
 
 CHANNELS = (
     ("t", "s"),
