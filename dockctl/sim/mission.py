@@ -725,27 +725,27 @@ def _run(b: Batch, record: bool) -> list[CaseResult]:
             s.n_vis[:], s.residual[:] = 0.0, 0.0
         look = frame & b.cam_enabled
         if look.any():
-            seen_rows = _span(look)  # one slice, with no copies, unless the seen_rows are scattered
-            if 2 * np.count_nonzero(look) < seen_rows.stop - seen_rows.start:
-                seen_rows = np.flatnonzero(look)
+            frame_rows = _span(look)  # one slice (views, no copies) unless these rows are scattered
+            if 2 * np.count_nonzero(look) < frame_rows.stop - frame_rows.start:
+                frame_rows = np.flatnonzero(look)
             e_c, seen_c, n_vis, residual = _measure_visual_error(
                 b,
-                seen_rows,
-                s.x[seen_rows],
-                s.ref_uv[seen_rows],
-                s.ref_vis[seen_rows],
-                s.noise.pixels(k, seen_rows),
+                frame_rows,
+                s.x[frame_rows],
+                s.ref_uv[frame_rows],
+                s.ref_vis[frame_rows],
+                s.noise.pixels(k, frame_rows),
                 s.seen_cache,
                 s.ref_cache,
                 record,
-                None if nav is not None else R_m[seen_rows],  # without noise, R_m is the truth
+                None if nav is not None else R_m[frame_rows],  # without noise, R_m is the truth
             )
-            seen_c = seen_c & look[seen_rows]  # (a view of the cache for a slice)
+            seen_c = seen_c & look[frame_rows]  # (a view of the cache for a slice)
             if record:
-                s.n_vis[seen_rows] = np.where(look[seen_rows], n_vis, 0.0)
-                s.residual[seen_rows] = np.where(look[seen_rows], residual, 0.0)
-            got[seen_rows] |= seen_c
-            e_meas[seen_rows] = np.where(seen_c[:, None], e_c, e_meas[seen_rows])
+                s.n_vis[frame_rows] = np.where(look[frame_rows], n_vis, 0.0)
+                s.residual[frame_rows] = np.where(look[frame_rows], residual, 0.0)
+            got[frame_rows] |= seen_c
+            e_meas[frame_rows] = np.where(seen_c[:, None], e_c, e_meas[frame_rows])
         s.seen = np.where(in2, got | (s.seen & ~frame), s.seen)
         lost_frame = frame & ~got
         s.unseen = np.where(lost_frame, s.unseen + dt, np.where(got, 0.0, s.unseen))
