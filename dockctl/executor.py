@@ -21,7 +21,7 @@ from pathlib import Path
 from typing import Any
 
 from dockctl import mcaplog
-from dockctl.campaign import Campaign, Cases
+from dockctl.campaign import Campaign, Case, Cases
 from dockctl.metrics import case_row, error_row
 from dockctl.sim.mission import simulate
 
@@ -83,19 +83,23 @@ def run_batch(indices: list[int]) -> Rows:
         return _simulate_and_log(plan, cases, specs)
     except Exception:  # noqa: BLE001 - isolate the failing case below
         if len(specs) == 1:
-            return [(specs[0].index, _error(specs[0], traceback.format_exc(limit=1)))]
+            return [(specs[0].index, _error(specs[0], _raised()))]
     out: Rows = []
     for c in specs:
         try:
             out += _simulate_and_log(plan, cases, [c])
         except Exception:  # noqa: BLE001
-            out.append((c.index, _error(c, traceback.format_exc(limit=1))))
+            out.append((c.index, _error(c, _raised())))
     return out
 
 
-def _error(c, tb: str) -> dict[str, Any]:
-    reason = tb.strip().splitlines()[-1]
-    return error_row(c.id, c.overrides, c.seed, f"the case raised {reason}")
+def _raised() -> str:
+    """Why the case being handled failed: the last line of its traceback."""
+    return "the case raised " + traceback.format_exc(limit=1).strip().splitlines()[-1]
+
+
+def _error(c: Case, why: str) -> dict[str, Any]:
+    return error_row(c.id, c.overrides, c.seed, why)
 
 
 def _simulate_and_log(plan: Plan, cases: Cases, specs) -> Rows:
@@ -200,12 +204,7 @@ def execute(
             else:
                 notify(f"{span}: {payload} again; recorded as error")
                 why = f"{payload}; its batch failed twice"
-                on_batch(
-                    [
-                        (i, error_row(cases[i].id, cases[i].overrides, cases[i].seed, why))
-                        for i in batch
-                    ]
-                )
+                on_batch([(i, _error(cases[i], why)) for i in batch])
 
     try:
         while (pending or running) and not stops():

@@ -45,15 +45,13 @@ def pattern_points(grid: int, span: float, nested_side: float) -> np.ndarray:
     return np.concatenate(pts)
 
 
-def project(
-    points_n: np.ndarray, R: np.ndarray, pos: np.ndarray, cam: CameraParams
-) -> tuple[np.ndarray, np.ndarray]:
-    """Pixels (N, 2, P) and visibility (N, P) of NED points (N, 3, P) seen from pose (R, pos).
+def project(cam: CameraParams, R: np.ndarray, pos: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Pixels (N, 2, P) and visibility (N, P) of the pattern points seen from pose (R, pos).
 
     The camera frame is the body frame: X_c = R^T (X_n - pos). A point is visible when it is in
     front of the camera and inside the image.
     """
-    X = np.matmul(R.transpose(0, 2, 1), points_n - pos[:, :, None])
+    X = np.matmul(R.transpose(0, 2, 1), cam.points_n - pos[:, :, None])
     Z = X[:, 2]
     in_front = Z > 1e-6
     f_z = cam.f[:, None] / np.where(in_front, Z, 1.0)

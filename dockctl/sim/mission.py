@@ -444,7 +444,7 @@ def _reference_image(b: Batch, idx: np.ndarray, psi_ref: np.ndarray):
     z = np.zeros(len(idx))
     R = rot_zyx(z, z, psi_ref)
     pos = np.stack([b.platform[idx, 0], b.platform[idx, 1], b.z_dp[idx]], axis=1)
-    return camera.project(b.cam.points_n[idx], R, pos, _take(b.cam, idx))
+    return camera.project(_take(b.cam, idx), R, pos)
 
 
 def _measure_visual_error(
@@ -458,7 +458,7 @@ def _measure_visual_error(
     """
     cam = _take(b.cam, idx)
     R = rot_zyx(x[:, 3], x[:, 4], x[:, 5]) if R is None else R
-    uv, vis = camera.project(cam.points_n, R, x[:, :3], cam)
+    uv, vis = camera.project(cam, R, x[:, :3])
     w = vis & ref_vis
     if pix_noise is not None:
         uv = uv + cam.pixel_noise[:, None, None] * pix_noise
@@ -498,7 +498,6 @@ class _Loop:
     theta: np.ndarray  # (N, 6) theta^
     theta_v: np.ndarray  # (N, 8) theta^_v
     phase: np.ndarray
-    stage2: np.ndarray  # the case has entered step 2 (such rows come first, see _run)
     outcome: np.ndarray
     alpha1_prev: np.ndarray  # (alpha_u, alpha_r) of the previous step
     alpha2_prev: np.ndarray  # (alpha_u2, alpha_p, alpha_w)
@@ -555,7 +554,6 @@ class _Loop:
             theta=b.theta0.copy(),
             theta_v=b.theta_v0.copy(),
             phase=phase,
-            stage2=phase == DOCKING,
             outcome=np.zeros(N, int),
             alpha1_prev=np.zeros((N, 2)),
             alpha2_prev=np.zeros((N, 3)),
@@ -596,7 +594,7 @@ class _Loop:
         )
 
     def take(self, idx: np.ndarray) -> _Loop:
-        """The state of rows idx only (dropping finished cases from every array)."""
+        """The state of rows idx only, in that order."""
         out = {}
         for f in fields(self):
             v = getattr(self, f.name)
@@ -629,7 +627,8 @@ def _run(b: Batch, record: bool) -> list[CaseResult]:
     """The time loop over a batch; finished cases are frozen, then dropped from the arrays."""
     s = _Loop.start(b)
     results: dict[int, CaseResult] = {}
-    rows: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []  # (orig, row, mask) per record
+    records: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []  # (orig, row, mask) each
+    reorder = True  # at the start and after each switch to step 2
 
     def snapshot(t_now: np.ndarray, x_now: np.ndarray, R: np.ndarray | None = None) -> np.ndarray:
         """One record row per case (N, len(CHANNELS)) of the loop's current signals; R is the
@@ -647,14 +646,20 @@ def _run(b: Batch, record: bool) -> list[CaseResult]:
         act = s.phase != DONE
         if not act.any():
             break
+        rows = None  # the rows to keep, in their new order, when they change
         if k % COMPACT_EVERY == 0 and act.sum() <= COMPACT_BELOW * len(act) - 4:
             _collect(b, s, np.flatnonzero(~act), results)
-            keep = np.flatnonzero(act)
-            s, b, act = s.take(keep), _take_batch(b, keep), act[keep]
-        if not s.stage2[: np.count_nonzero(s.stage2)].all():
-            # cases in step 2 move to the front, so that each step's work is on a slice of rows
-            order = np.argsort(~s.stage2, kind="stable")
-            s, b, act = s.take(order), _take_batch(b, order), act[order]
+            rows = np.flatnonzero(act)
+        if reorder:
+            # cases that have entered step 2 move to the front, so that each step's work is
+            # on a slice of rows
+            reorder = False
+            order = np.arange(len(act)) if rows is None else rows
+            later = ((b.steps_mode != 2) & np.isnan(s.switch_t))[order]  # not yet in step 2
+            if (later[:-1] > later[1:]).any():
+                rows = order[np.argsort(later, kind="stable")]
+        if rows is not None:
+            s, b, act = s.take(rows), _take_batch(b, rows), act[rows]
         dt = b.dt
         t = k * dt
         nav = s.noise.navigation(k)
@@ -680,9 +685,7 @@ def _run(b: Batch, record: bool) -> list[CaseResult]:
             cand = np.flatnonzero(near) + sw.start
             if cand.size:
                 R_c = rot_zyx(s.x[cand, 3], s.x[cand, 4], s.x[cand, 5])
-                _, vis = camera.project(
-                    b.cam.points_n[cand], R_c, s.x[cand, :3], _take(b.cam, cand)
-                )
+                _, vis = camera.project(_take(b.cam, cand), R_c, s.x[cand, :3])
                 s.seen[cand] = _sees(b, cand, vis, s.seen_cache) | ~b.cam_enabled[cand]
             heading_ok = (np.abs(wrap(psi[sw] - psi_w_hat[sw] - np.pi)) < b.heading_tol[sw]) | (
                 V_hat[sw] < b.min_current[sw]
@@ -700,7 +703,7 @@ def _run(b: Batch, record: bool) -> list[CaseResult]:
             go = np.flatnonzero(ready & (b.steps_mode[sw] == 0)) + sw.start
             if go.size:
                 s.phase[go] = DOCKING
-                s.stage2[go] = True
+                reorder = True
                 s.switch_t[go] = t[go]
                 s.psi_ref[go] = psi[go]
                 s.theta_v[go] = b.theta_v0[go]
@@ -851,7 +854,7 @@ def _run(b: Batch, record: bool) -> list[CaseResult]:
         if record:
             rec = act & (k % b.record_every == 0)
             if rec.any():
-                rows.append((s.orig, snapshot(t, s.x, R_m if nav is None else None), rec))
+                records.append((s.orig, snapshot(t, s.x, R_m if nav is None else None), rec))
 
         # --- plant --------------------------------------------------------------------------------
         s.tau6[:, ACTUATED_DOF] = tau_app
@@ -908,11 +911,11 @@ def _run(b: Batch, record: bool) -> list[CaseResult]:
         if record:
             finished = act & (s.phase == DONE)
             if finished.any():
-                rows.append((s.orig, snapshot(s.end_t, s.x), finished))
+                records.append((s.orig, snapshot(s.end_t, s.x), finished))
 
     _collect(b, s, np.arange(len(s.orig)), results)
     if record:
-        _attach_trajectories(results, rows)
+        _attach_trajectories(results, records)
     return [results[i] for i in range(len(results))]
 
 
