@@ -37,7 +37,7 @@ def _tree_rss_kib(pid: int) -> int:
 
 def run(campaign: Path, jobs: int, out: Path) -> tuple[float, int, float]:
     """(wall time [s], case-steps, peak tree RSS [MiB]) of one `dockctl run`."""
-    cmd = [sys.executable, "-m", "dockctl.cli", "run", str(campaign), "-o", str(out)]
+    cmd = [sys.executable, "-m", "dockctl", "run", str(campaign), "-o", str(out)]
     cmd += ["-j", str(jobs), "--logs", "none", "--force"]
     t0 = time.perf_counter()
     proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)

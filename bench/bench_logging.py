@@ -36,7 +36,7 @@ def write_one(tmp: Path, repeats: int = 5) -> tuple[float, float]:
 
 
 def sweep_wall(tmp: Path, logs: str) -> float:
-    cmd = [sys.executable, "-m", "dockctl.cli", "run", str(ROOT / "scenarios/current_sweep.yaml")]
+    cmd = [sys.executable, "-m", "dockctl", "run", str(ROOT / "scenarios/current_sweep.yaml")]
     cmd += ["-o", str(tmp / logs), "--logs", logs, "--force"]
     t0 = time.perf_counter()
     subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)

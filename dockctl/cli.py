@@ -453,7 +453,3 @@ def main() -> None:
             markup=False,
         )
         sys.exit(EXIT_INTERNAL)
-
-
-if __name__ == "__main__":
-    main()

@@ -8,7 +8,7 @@ import pytest
 
 def dockctl(*args, cwd=None):
     return subprocess.run(
-        [sys.executable, "-m", "dockctl.cli", *map(str, args)],
+        [sys.executable, "-m", "dockctl", *map(str, args)],
         capture_output=True,
         text=True,
         cwd=cwd,

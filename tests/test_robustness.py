@@ -166,7 +166,7 @@ def _wait_for_lines(path: Path, n: int, proc, timeout: float = 120.0) -> None:
 
 
 def _start(args):
-    cmd = [sys.executable, "-m", "dockctl.cli", *map(str, args)]
+    cmd = [sys.executable, "-m", "dockctl", *map(str, args)]
     return subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
 
 
