@@ -66,7 +66,7 @@ def test_pixel_noise_gives_small_errors_and_a_residual():
     n = 200
     b = batch(n, pixel_noise_px=1.0)
     x = random_states(b, n, (1.0, 3.0))
-    noise = rng.standard_normal((n, 2, b.cam.points_n.shape[2]))
+    noise = rng.standard_normal((2, b.cam.points_n.shape[2], n))
     e, seen, _, residual = measure(b, x, np.zeros(n), noise)
     err = np.abs(e - geometric(b, x))[seen]
     assert 0 < np.median(err) < 0.02
@@ -96,7 +96,7 @@ def test_middle_singular_value_matches_svd():
     H = rng.normal(size=(300, 3, 3))
     H[:5] = np.eye(3)  # the reference pose: all three singular values equal
     s = np.linalg.svd(H, compute_uv=False)[:, 1]
-    np.testing.assert_allclose(camera.middle_singular_value(H), s, rtol=1e-9)
+    np.testing.assert_allclose(camera.middle_singular_value(H.transpose(1, 2, 0)), s, rtol=1e-9)
 
 
 def test_pattern_has_grid_and_nested_square():

@@ -5,8 +5,11 @@ problem solved exactly through its normal equations, instead of a batched SVD of
 exact with noise-free pixels and as accurate with noise. The Euclidean homography's middle
 singular value comes from the closed-form eigenvalues of H^T H.
 
-Point sets are laid out (N, coordinate, P): each coordinate of all of a case's points is
-contiguous, which keeps the per-point arithmetic on long, unit-stride rows.
+The per-frame arithmetic works on component rows with the case axis last: image points
+(coordinate, P, N), weights (P, N), 3x3 matrices (3, 3, N). A pattern has a dozen points and a
+3x3 matrix nine entries, so with the case axis first numpy would loop over rows that short;
+with it last every operation runs along the N cases. The constants (CameraParams) and the
+cached reference side keep the case axis first, as everywhere else.
 """
 
 from __future__ import annotations
@@ -46,18 +49,19 @@ def pattern_points(grid: int, span: float, nested_side: float) -> np.ndarray:
 
 
 def project(cam: CameraParams, R: np.ndarray, pos: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Pixels (N, 2, P) and visibility (N, P) of the pattern points seen from pose (R, pos).
+    """Pixels (2, P, N) and visibility (P, N) of the pattern points seen from pose (R, pos).
 
     The camera frame is the body frame: X_c = R^T (X_n - pos). A point is visible when it is in
     front of the camera and inside the image.
     """
     X = np.matmul(R.transpose(0, 2, 1), cam.points_n - pos[:, :, None])
-    Z = X[:, 2]
-    in_front = Z > 1e-6
-    f_z = cam.f[:, None] / np.where(in_front, Z, 1.0)
-    uv = X[:, :2] * f_z[:, None, :] + cam.centre[:, :, None]
-    inside = ((uv >= 0) & (uv <= cam.size[:, :, None])).all(axis=1)
-    return uv, in_front & inside & cam.points_valid
+    X = np.ascontiguousarray(X.transpose(1, 2, 0))  # (3, P, N)
+    in_front = X[2] > 1e-6
+    f_z = cam.f / np.where(in_front, X[2], 1.0)
+    uv = X[:2] * f_z + cam.centre.T[:, None, :]
+    (u, v), (width, height) = uv, cam.size.T
+    vis = in_front & (u >= 0) & (u <= width) & (v >= 0) & (v <= height) & cam.points_valid.T
+    return uv, vis
 
 
 def plane_features(pts: np.ndarray) -> np.ndarray:
@@ -92,65 +96,69 @@ class Normalised(NamedTuple):
     """A Hartley-normalised point set: the DLT features of its points and its similarity."""
 
     F: np.ndarray  # (N, P, 6) (x^2, x y, y^2, x, y, 1) of the normalised points
-    c: np.ndarray  # (N, 2) weighted centroid [px]
+    c: np.ndarray  # (2, N) weighted centroid [px]
     s: np.ndarray  # (N,) scale
 
 
-def _normalise(m: np.ndarray, w: np.ndarray, n: np.ndarray):
-    """Hartley normalisation of points m (N, 2, P): weighted centroid c (N, 2) to the origin,
-    mean distance sqrt(2). Returns the normalised points (N, 2, P), c and the scale s (N,)."""
-    c = np.matmul(m, w[:, :, None])[:, :, 0] / n[:, None]
-    d = m - c[:, :, None]
-    mean = np.sum(w * np.sqrt(d[:, 0] * d[:, 0] + d[:, 1] * d[:, 1]), axis=1) / n
-    s = np.sqrt(2.0) / np.maximum(mean, 1e-12)
-    return d * s[:, None, None], c, s
-
-
 def _count(w: np.ndarray) -> np.ndarray:
-    return np.maximum(w.sum(axis=1), 1.0)
+    return np.maximum(w.sum(axis=0), 1.0)
+
+
+def _centred(m: np.ndarray, w: np.ndarray, n: np.ndarray):
+    """Hartley normalisation of points m (2, P, N) with weights w (P, N) and their count n:
+    the points about their weighted centroid c (2, N), d (2, P, N), their squared distances
+    from it dd (P, N), c, and the scale s (N,) that makes their mean distance sqrt(2)."""
+    c = (m * w).sum(axis=1) / n
+    d = m - c[:, None, :]
+    dd = d[0] * d[0] + d[1] * d[1]
+    mean = (w * np.sqrt(dd)).sum(axis=0) / n
+    return d, dd, c, np.sqrt(2.0) / np.maximum(mean, 1e-12)
 
 
 def normalise(m: np.ndarray, w: np.ndarray) -> Normalised:
-    """The normalised reference side of the DLT for pixels m (N, 2, P) weighted by w (N, P).
+    """The normalised reference side of the DLT for pixels m (2, P, N) weighted by w (P, N).
 
     It depends only on the reference image and the weights, so a caller may keep it for as
     long as the set of matched points does not change.
     """
-    q, c, s = _normalise(m, w, _count(w))
-    x, y = q[:, 0], q[:, 1]
-    return Normalised(np.stack([x * x, x * y, y * y, x, y, np.ones_like(x)], axis=2), c, s)
+    d, _, c, s = _centred(m, w, _count(w))
+    x, y = d * s
+    F = np.stack([x * x, x * y, y * y, x, y, np.ones_like(x)], axis=2)  # (P, N, 6)
+    return Normalised(np.ascontiguousarray(F.transpose(1, 0, 2)), c, s)
 
 
-def _inv_sym3(S: np.ndarray) -> np.ndarray:
-    """Inverse of symmetric 3x3 matrices (N, 3, 3) by cofactors."""
-    a, b, c = S[:, 0, 0], S[:, 0, 1], S[:, 0, 2]
-    d, e, f = S[:, 1, 1], S[:, 1, 2], S[:, 2, 2]
+def _inv_sym3(a, b, c, d, e, f) -> tuple[np.ndarray, ...]:
+    """The entries (a, b, c, d, e, f) of the inverse of symmetric 3x3 matrices with entries
+    [[a, b, c], [b, d, e], [c, e, f]], by cofactors."""
     A, B, C = d * f - e * e, c * e - b * f, b * e - c * d
     D, E, F = a * f - c * c, b * c - a * e, a * d - b * b
     inv_det = 1.0 / (a * A + b * B + c * C)
-    return np.stack([A, B, C, B, D, E, C, E, F], axis=1).reshape(-1, 3, 3) * inv_det[:, None, None]
+    return A * inv_det, B * inv_det, C * inv_det, D * inv_det, E * inv_det, F * inv_det
 
 
-# Where S, [B1 | B2 | b1 | b2] and Q sit in the flattened (4 x 6) moments of fit_homography:
-# row 0 weights 1, rows 1-3 weight x', y', x'^2 + y'^2; columns x^2, xy, y^2, x, y, 1.
-_S = np.array([[0, 1, 3], [1, 2, 4], [3, 4, 5]])
+# Where S, [B1 | B2 | b1 | b2], Q and d sit in the flattened (4 x 6) moments of fit_homography:
+# row 0 weights 1, rows 1-3 weight x', y', x'^2 + y'^2; columns x^2, xy, y^2, x, y, 1. For S
+# and Q their distinct entries (a, b, c, d, e, f as in _inv_sym3), for [B1 | B2 | b1 | b2]
+# its rows.
+_S = np.array([0, 1, 3, 2, 4, 5])
 _B = np.array([[6, 7, 12, 13, 9, 15], [7, 8, 13, 14, 10, 16], [9, 10, 15, 16, 11, 17]])
-_Q = np.array([[18, 19], [19, 20]])
+_Q = np.array([18, 19, 20])
+_D = np.array([21, 22])  # d
 
 
 class Homography(NamedTuple):
     """A homography fitted between normalised point sets: m_c ~ T_c^-1 Gn T_r m_r, with the
     similarities T = [[s, 0, -s c_0], [0, s, -s c_1], [0, 0, 1]] of the two normalisations."""
 
-    Gn: np.ndarray  # (N, 3, 3)
-    c_r: np.ndarray  # (N, 2)
+    Gn: np.ndarray  # (3, 3, N)
+    c_r: np.ndarray  # (2, N)
     s_r: np.ndarray  # (N,)
-    c_c: np.ndarray  # (N, 2)
+    c_c: np.ndarray  # (2, N)
     s_c: np.ndarray  # (N,)
 
 
 def fit_homography(ref: Normalised, m_c: np.ndarray, w: np.ndarray, ok: np.ndarray) -> Homography:
-    """The homography m_c ~ G m_r from weighted pixel correspondences (N, 2, P).
+    """The homography m_c ~ G m_r from weighted pixel correspondences m (2, P, N), w (P, N).
 
     ref is `normalise(m_r, w)`. Normalised DLT with G_33 = 1. With p = (x, y, 1), q = (x, y)
     in the normalised reference image and (x', y') in the normalised current one, the normal
@@ -161,30 +169,45 @@ def fit_homography(ref: Normalised, m_c: np.ndarray, w: np.ndarray, ok: np.ndarr
     d = sum (x'^2 + y'^2) q, solved exactly through S^-1 and the 2x2 Schur complement.
     Cases with ok False get some finite homography.
     """
-    q, c_c, s_c = _normalise(m_c, w, _count(w))
-    V = np.empty((len(ok), 4, w.shape[1]))  # weights w (1, x', y', x'^2 + y'^2)
-    V[:, 0] = w
-    V[:, 1:3] = q * w[:, None, :]
-    V[:, 3] = w * (q[:, 0] * q[:, 0] + q[:, 1] * q[:, 1])
-    mom = np.matmul(V, ref.F).reshape(-1, 24)  # sums of {1, x', y', r} x {x^2, xy, y^2, x, y, 1}
-    S = mom.take(_S, axis=1)
+    off, off2, c_c, s_c = _centred(m_c, w, _count(w))
+    P, N = w.shape
+    V = np.empty((4, P, N))  # weights w (1, x', y', x'^2 + y'^2)
+    V[0] = w
+    sw = s_c * w
+    np.multiply(off, sw, out=V[1:3])
+    np.multiply(off2, s_c * sw, out=V[3])
+    # the sums over the points as one batched product with the case axis first
+    mom = np.matmul(np.ascontiguousarray(V.transpose(2, 0, 1)), ref.F).reshape(N, 24)
+    mom = np.ascontiguousarray(mom.T)  # (24, N)
+    S = list(mom[_S])
     fail = None if ok.all() else ~ok
-    if fail is not None:
-        S[fail] = np.eye(3)
-    Bb = mom.take(_B, axis=1)  # (N, 3, 6) = [B1 | B2 | b1 | b2]
-    Y = np.matmul(_inv_sym3(S), Bb)
-    Z = np.matmul(Bb[:, :, :4].transpose(0, 2, 1), Y)  # (N, 4, 6)
-    A = mom.take(_Q, axis=1) - Z[:, 0:2, 0:2] - Z[:, 2:4, 2:4]
-    r = Z[:, 0:2, 4] + Z[:, 2:4, 5] - mom[:, 21:23]
-    if fail is not None:
-        A[fail] = np.eye(2)
-    det = A[:, 0, 0] * A[:, 1, 1] - A[:, 0, 1] * A[:, 1, 0]
-    c0 = (A[:, 1, 1] * r[:, 0] - A[:, 0, 1] * r[:, 1]) / det
-    c1 = (A[:, 0, 0] * r[:, 1] - A[:, 1, 0] * r[:, 0]) / det
-    Gn = np.empty((len(ok), 3, 3))
-    Gn[:, :2, :] = (Y[:, :, 4:6] + Y[:, :, 0:4:2] * c0[:, None, None]).transpose(0, 2, 1)
-    Gn[:, :2, :] += (Y[:, :, 1:4:2] * c1[:, None, None]).transpose(0, 2, 1)
-    Gn[:, 2, 0], Gn[:, 2, 1], Gn[:, 2, 2] = c0, c1, 1.0
+    if fail is not None:  # S = I
+        S = [np.where(fail, float(i in (0, 3, 5)), v) for i, v in enumerate(S)]
+    Si = _inv_sym3(*S)
+    (a, b, c, d, e, f), Bb = Si, mom[_B]  # Bb[k] (6, N): row k of [B1 | B2 | b1 | b2]
+    Y = np.stack(  # S^-1 [B1 | B2 | b1 | b2], (3, 6, N)
+        [
+            a * Bb[0] + b * Bb[1] + c * Bb[2],
+            b * Bb[0] + d * Bb[1] + e * Bb[2],
+            c * Bb[0] + e * Bb[1] + f * Bb[2],
+        ]
+    )
+    Z = [Bb[0, i] * Y[0] + Bb[1, i] * Y[1] + Bb[2, i] * Y[2] for i in range(4)]  # [B1|B2]^T Y
+    q00, q01, q11 = mom[_Q]
+    A00, A01 = q00 - Z[0][0] - Z[2][2], q01 - Z[0][1] - Z[2][3]
+    A10, A11 = q01 - Z[1][0] - Z[3][2], q11 - Z[1][1] - Z[3][3]
+    d0, d1 = mom[_D]
+    r0, r1 = Z[0][4] + Z[2][5] - d0, Z[1][4] + Z[3][5] - d1
+    if fail is not None:  # A = I
+        A00, A11 = np.where(fail, 1.0, A00), np.where(fail, 1.0, A11)
+        A01, A10 = np.where(fail, 0.0, A01), np.where(fail, 0.0, A10)
+    det = A00 * A11 - A01 * A10
+    c0 = (A11 * r0 - A01 * r1) / det
+    c1 = (A00 * r1 - A10 * r0) / det
+    Gn = np.empty((3, 3, N))
+    Gn[0] = Y[:, 4] + Y[:, 0] * c0 + Y[:, 1] * c1
+    Gn[1] = Y[:, 5] + Y[:, 2] * c0 + Y[:, 3] * c1
+    Gn[2, 0], Gn[2, 1], Gn[2, 2] = c0, c1, 1.0
     return Homography(Gn, ref.c, ref.s, c_c, s_c)
 
 
@@ -193,26 +216,31 @@ def reprojection_rms(h: Homography, ref: Normalised, m_c: np.ndarray, w: np.ndar
 
     Measured between the normalised sets and scaled back by the current image's 1 / s_c.
     """
-    q = (m_c - h.c_c[:, :, None]) * h.s_c[:, None, None]
-    mapped = np.matmul(h.Gn, ref.F[:, :, 3:].transpose(0, 2, 1))  # Gn (x, y, 1)
-    err = mapped[:, :2] / mapped[:, 2:] - q
-    return np.sqrt(np.sum(w * (err[:, 0] ** 2 + err[:, 1] ** 2), axis=1) / _count(w)) / h.s_c
+    q = (m_c - h.c_c[:, None, :]) * h.s_c
+    p = ref.F[:, :, 3:].transpose(2, 1, 0)  # (x, y, 1) of the normalised reference, (3, P, N)
+    mapped = [h.Gn[i, 0] * p[0] + h.Gn[i, 1] * p[1] + h.Gn[i, 2] for i in range(3)]  # Gn p
+    du, dv = mapped[0] / mapped[2] - q[0], mapped[1] / mapped[2] - q[1]
+    return np.sqrt((w * (du * du + dv * dv)).sum(axis=0) / _count(w)) / h.s_c
 
 
 def conjugate(
     alpha: np.ndarray, a: np.ndarray, G: np.ndarray, beta: np.ndarray, b: np.ndarray
 ) -> np.ndarray:
-    """L G R for L = [[alpha, 0, a_0], [0, alpha, a_1], [0, 0, 1]] and R likewise (beta, b)."""
-    L, R = np.zeros_like(G), np.zeros_like(G)
-    L[:, 0, 0], L[:, 1, 1], L[:, :2, 2], L[:, 2, 2] = alpha, alpha, a, 1.0
-    R[:, 0, 0], R[:, 1, 1], R[:, :2, 2], R[:, 2, 2] = beta, beta, b, 1.0
-    return L @ G @ R
+    """L G R (3, 3, N) for L = [[alpha, 0, a_0], [0, alpha, a_1], [0, 0, 1]] and R likewise
+    (beta, b), with a and b (2, N)."""
+    LG = np.empty_like(G)
+    LG[:2] = alpha * G[:2] + a[:, None, :] * G[2]
+    LG[2] = G[2]
+    H = np.empty_like(G)
+    H[:, :2] = beta * LG[:, :2]
+    H[:, 2] = b[0] * LG[:, 0] + b[1] * LG[:, 1] + LG[:, 2]
+    return H
 
 
 def middle_singular_value(H: np.ndarray) -> np.ndarray:
-    """sigma_2 of H (N, 3, 3) from the closed-form eigenvalues of the symmetric A = H^T H."""
-    A = np.matmul(H.transpose(0, 2, 1), H).reshape(-1, 9)
-    a, d, e, _, b, f, _, _, c = np.ascontiguousarray(A.T)
+    """sigma_2 of H (3, 3, N) from the closed-form eigenvalues of the symmetric A = H^T H."""
+    a, b, c = ((H[:, i] * H[:, i]).sum(axis=0) for i in range(3))
+    d, e, f = ((H[:, i] * H[:, j]).sum(axis=0) for i, j in ((0, 1), (0, 2), (1, 2)))
     q = (a + b + c) / 3.0
     a, b, c = a - q, b - q, c - q  # A - q I
     p = np.sqrt((a * a + b * b + c * c + 2.0 * (d * d + e * e + f * f)) / 6.0)
@@ -227,20 +255,21 @@ def middle_singular_value(H: np.ndarray) -> np.ndarray:
 
 
 def euclidean_homography(h: Homography, cam: CameraParams) -> np.ndarray:
-    """H = K^-1 G K scaled to unit middle singular value, with positive depth of the centre.
+    """H = K^-1 G K (3, 3, N) scaled to unit middle singular value, with positive depth of
+    the centre.
 
     K^-1 is a similarity too, so the normalisations of the calibrated points follow from
     those of the pixels (scale s f, centroid (c - centre) / f): H = T'_c^-1 Gn T'_r directly.
     """
-    f = cam.f
-    c_c, c_r = (h.c_c - cam.centre) / f[:, None], h.c_r - cam.centre
-    H = conjugate(1.0 / (f * h.s_c), c_c, h.Gn, f * h.s_r, -h.s_r[:, None] * c_r)
-    s = middle_singular_value(H) * np.where(H[:, 2, 2] < 0, -1.0, 1.0)
-    return H / s[:, None, None]
+    f, centre = cam.f, cam.centre.T
+    c_c, c_r = (h.c_c - centre) / f, h.c_r - centre
+    H = conjugate(1.0 / (f * h.s_c), c_c, h.Gn, f * h.s_r, -h.s_r * c_r)
+    s = middle_singular_value(H) * np.where(H[2, 2] < 0, -1.0, 1.0)
+    return H / s
 
 
 def visual_error(H: np.ndarray, Z_r: np.ndarray) -> np.ndarray:
-    """e = (I - H) P_r with P_r = (0, 0, Z_r), (N, 3)."""
-    e = -Z_r[:, None] * H[:, :, 2]
-    e[:, 2] += Z_r
-    return e
+    """e = (I - H) P_r with P_r = (0, 0, Z_r), (N, 3), for H (3, 3, N)."""
+    e = -Z_r * H[:, 2]
+    e[2] += Z_r
+    return e.T

@@ -383,7 +383,7 @@ class _Noise:
         return self.nav[k % NOISE_CHUNK][self.slot]
 
     def pixels(self, k: int, rows: np.ndarray | slice) -> np.ndarray | None:
-        """Unit pixel noise of step k for the given rows, (rows, 2, P), or None."""
+        """Unit pixel noise of step k for the given rows, (2, P, rows), or None."""
         if self.pix is None:
             return None
         chunk = k // NOISE_CHUNK
@@ -393,7 +393,7 @@ class _Noise:
             draw = self._draw(i, 1, chunk, 2 * P).reshape(NOISE_CHUNK, P, 2)
             self.pix[:, i, :, :P] = draw.transpose(0, 2, 1)
             self.pix_chunk[i] = chunk
-        return self.pix[k % NOISE_CHUNK][slots]
+        return np.ascontiguousarray(self.pix[k % NOISE_CHUNK][slots].transpose(1, 2, 0))
 
 
 class _SeenCache(NamedTuple):
@@ -413,16 +413,17 @@ class _RefCache(NamedTuple):
 
 
 def _mask_key(vis: np.ndarray) -> np.ndarray:
-    return vis @ (1 << np.arange(vis.shape[1], dtype=np.int64))
+    """The visibility masks (P, N) as bits, (N,)."""
+    return (1 << np.arange(len(vis), dtype=np.int64)) @ vis
 
 
 def _sees(b: Batch, idx: np.ndarray, vis: np.ndarray, cache: _SeenCache, key=None) -> np.ndarray:
-    """Target seen: the visible points contain 4 in general position (cached per mask)."""
+    """Target seen: the visible points (P, N) contain 4 in general position (cached per mask)."""
     key = _mask_key(vis) if key is None else key
     new = key != cache.key[idx]
     if new.any():
         j = _where(idx, new)
-        cache.ok[j] = camera.general_position(b.cam.features[j], vis[new].astype(float))
+        cache.ok[j] = camera.general_position(b.cam.features[j], vis[:, new].T.astype(float))
         cache.key[j] = key[new]
     return cache.ok[idx]
 
@@ -430,13 +431,15 @@ def _sees(b: Batch, idx: np.ndarray, vis: np.ndarray, cache: _SeenCache, key=Non
 def _reference(
     idx: np.ndarray, ref_uv: np.ndarray, w: np.ndarray, key: np.ndarray, cache: _RefCache
 ) -> camera.Normalised:
-    """camera.normalise(ref_uv, w) of the cases idx, recomputed only where the mask changed."""
+    """camera.normalise of the reference pixels ref_uv (N, 2, P) of the cases idx weighted by
+    w (P, N), recomputed only where the mask changed."""
     new = key != cache.key[idx]
     if new.any():
         j = _where(idx, new)
-        cache.F[j], cache.c[j], cache.s[j] = camera.normalise(ref_uv[new], w[new])
+        F, c, cache.s[j] = camera.normalise(ref_uv[new].transpose(1, 2, 0), w[:, new])
+        cache.F[j], cache.c[j] = F, c.T
         cache.key[j] = key[new]
-    return camera.Normalised(*_take(cache, idx)[1:])
+    return camera.Normalised(cache.F[idx], cache.c[idx].T, cache.s[idx])
 
 
 def _reference_image(b: Batch, idx: np.ndarray, psi_ref: np.ndarray):
@@ -444,7 +447,8 @@ def _reference_image(b: Batch, idx: np.ndarray, psi_ref: np.ndarray):
     z = np.zeros(len(idx))
     R = rot_zyx(z, z, psi_ref)
     pos = np.stack([b.platform[idx, 0], b.platform[idx, 1], b.z_dp[idx]], axis=1)
-    return camera.project(_take(b.cam, idx), R, pos)
+    uv, vis = camera.project(_take(b.cam, idx), R, pos)
+    return uv.transpose(2, 0, 1), vis.T  # stored with the case axis first
 
 
 def _measure_visual_error(
@@ -453,15 +457,15 @@ def _measure_visual_error(
     """(e, seen, visible count, residual [px] or None) from the camera image of the cases idx.
 
     x is the true state of those cases, R its rotation if known: the camera sees the world,
-    not the navigation. The visible count and the reprojection residual are only computed
-    when rms is set (they are only ever recorded).
+    not the navigation. pix_noise is unit pixel noise (2, P, N). The visible count and the
+    reprojection residual are only computed when rms is set (they are only ever recorded).
     """
     cam = _take(b.cam, idx)
     R = rot_zyx(x[:, 3], x[:, 4], x[:, 5]) if R is None else R
     uv, vis = camera.project(cam, R, x[:, :3])
-    w = vis & ref_vis
+    w = vis & ref_vis.T
     if pix_noise is not None:
-        uv = uv + cam.pixel_noise[:, None, None] * pix_noise
+        uv = uv + cam.pixel_noise * pix_noise
     key = _mask_key(w)
     seen = _sees(b, idx, w, seen_cache, key)
     wf = w.astype(float)
@@ -470,7 +474,7 @@ def _measure_visual_error(
     e = camera.visual_error(camera.euclidean_homography(h, cam), b.Z_r[idx])
     if not rms:
         return e, seen, None, None
-    return e, seen, w.sum(axis=1), np.where(seen, camera.reprojection_rms(h, ref, uv, wf), 0.0)
+    return e, seen, w.sum(axis=0), np.where(seen, camera.reprojection_rms(h, ref, uv, wf), 0.0)
 
 
 def simulate(
