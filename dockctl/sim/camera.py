@@ -5,11 +5,12 @@ problem solved exactly through its normal equations, instead of a batched SVD of
 exact with noise-free pixels and as accurate with noise. The Euclidean homography's middle
 singular value comes from the closed-form eigenvalues of H^T H.
 
-The per-frame arithmetic works on component rows with the case axis last: image points
-(coordinate, P, N), weights (P, N), 3x3 matrices (3, 3, N). A pattern has a dozen points and a
-3x3 matrix nine entries, so with the case axis first numpy would loop over rows that short;
-with it last every operation runs along the N cases. The constants (CameraParams) and the
-cached reference side keep the case axis first, as everywhere else.
+The per-point and per-entry arithmetic works on component rows with the case axis last:
+image points (coordinate, P, N), weights (P, N), 3x3 matrices (3, 3, N). A pattern has a dozen
+points and a 3x3 matrix nine entries, so with the case axis first numpy would loop over rows
+that short; with it last every operation runs along the N cases. Sums over the points and
+the small linear systems are batched matrix products, which want the case axis first; so do
+the constants (CameraParams) and the cached reference side, as everywhere else.
 """
 
 from __future__ import annotations
@@ -138,9 +139,9 @@ def _inv_sym3(a, b, c, d, e, f) -> tuple[np.ndarray, ...]:
 
 # Where S, [B1 | B2 | b1 | b2], Q and d sit in the flattened (4 x 6) moments of fit_homography:
 # row 0 weights 1, rows 1-3 weight x', y', x'^2 + y'^2; columns x^2, xy, y^2, x, y, 1. For S
-# and Q their distinct entries (a, b, c, d, e, f as in _inv_sym3), for [B1 | B2 | b1 | b2]
-# its rows.
+# and Q their distinct entries (a, b, c, d, e, f as in _inv_sym3).
 _S = np.array([0, 1, 3, 2, 4, 5])
+_SYM = np.array([0, 1, 2, 1, 3, 4, 2, 4, 5])  # the 3x3 matrix from (a, b, c, d, e, f)
 _B = np.array([[6, 7, 12, 13, 9, 15], [7, 8, 13, 14, 10, 16], [9, 10, 15, 16, 11, 17]])
 _Q = np.array([18, 19, 20])
 _D = np.array([21, 22])  # d
@@ -176,34 +177,29 @@ def fit_homography(ref: Normalised, m_c: np.ndarray, w: np.ndarray, ok: np.ndarr
     sw = s_c * w
     np.multiply(off, sw, out=V[1:3])
     np.multiply(off2, s_c * sw, out=V[3])
-    # the sums over the points as one batched product with the case axis first
+    # the sums over the points, and the small systems below, as batched matrix products with
+    # the case axis first: one product each instead of a dozen operations on rows
     mom = np.matmul(np.ascontiguousarray(V.transpose(2, 0, 1)), ref.F).reshape(N, 24)
-    mom = np.ascontiguousarray(mom.T)  # (24, N)
-    S = list(mom[_S])
+    S = list(mom.T[_S])
     fail = None if ok.all() else ~ok
     if fail is not None:  # S = I
         S = [np.where(fail, float(i in (0, 3, 5)), v) for i, v in enumerate(S)]
-    Si = _inv_sym3(*S)
-    (a, b, c, d, e, f), Bb = Si, mom[_B]  # Bb[k] (6, N): row k of [B1 | B2 | b1 | b2]
-    Y = np.stack(  # S^-1 [B1 | B2 | b1 | b2], (3, 6, N)
-        [
-            a * Bb[0] + b * Bb[1] + c * Bb[2],
-            b * Bb[0] + d * Bb[1] + e * Bb[2],
-            c * Bb[0] + e * Bb[1] + f * Bb[2],
-        ]
-    )
-    Z = [Bb[0, i] * Y[0] + Bb[1, i] * Y[1] + Bb[2, i] * Y[2] for i in range(4)]  # [B1|B2]^T Y
-    q00, q01, q11 = mom[_Q]
-    A00, A01 = q00 - Z[0][0] - Z[2][2], q01 - Z[0][1] - Z[2][3]
-    A10, A11 = q01 - Z[1][0] - Z[3][2], q11 - Z[1][1] - Z[3][3]
-    d0, d1 = mom[_D]
-    r0, r1 = Z[0][4] + Z[2][5] - d0, Z[1][4] + Z[3][5] - d1
+    Si = np.array(_inv_sym3(*S))[_SYM].T.reshape(N, 3, 3)
+    Bb = mom.take(_B, axis=1)  # (N, 3, 6) = [B1 | B2 | b1 | b2]
+    Y = np.matmul(Si, Bb)
+    Z = np.matmul(np.ascontiguousarray(Bb[:, :, :4].transpose(0, 2, 1)), Y)  # (N, 4, 6)
+    q00, q01, q11 = mom.T[_Q]
+    A00, A01 = q00 - Z[:, 0, 0] - Z[:, 2, 2], q01 - Z[:, 0, 1] - Z[:, 2, 3]
+    A10, A11 = q01 - Z[:, 1, 0] - Z[:, 3, 2], q11 - Z[:, 1, 1] - Z[:, 3, 3]
+    d0, d1 = mom.T[_D]
+    r0, r1 = Z[:, 0, 4] + Z[:, 2, 5] - d0, Z[:, 1, 4] + Z[:, 3, 5] - d1
     if fail is not None:  # A = I
         A00, A11 = np.where(fail, 1.0, A00), np.where(fail, 1.0, A11)
         A01, A10 = np.where(fail, 0.0, A01), np.where(fail, 0.0, A10)
     det = A00 * A11 - A01 * A10
     c0 = (A11 * r0 - A01 * r1) / det
     c1 = (A00 * r1 - A10 * r0) / det
+    Y = np.ascontiguousarray(Y.transpose(1, 2, 0))  # (3, 6, N)
     Gn = np.empty((3, 3, N))
     Gn[0] = Y[:, 4] + Y[:, 0] * c0 + Y[:, 1] * c1
     Gn[1] = Y[:, 5] + Y[:, 2] * c0 + Y[:, 3] * c1
@@ -237,10 +233,12 @@ def conjugate(
     return H
 
 
+_AI, _AJ = np.array([0, 1, 2, 0, 0, 1]), np.array([0, 1, 2, 1, 2, 2])  # entries a..f of H^T H
+
+
 def middle_singular_value(H: np.ndarray) -> np.ndarray:
     """sigma_2 of H (3, 3, N) from the closed-form eigenvalues of the symmetric A = H^T H."""
-    a, b, c = ((H[:, i] * H[:, i]).sum(axis=0) for i in range(3))
-    d, e, f = ((H[:, i] * H[:, j]).sum(axis=0) for i, j in ((0, 1), (0, 2), (1, 2)))
+    a, b, c, d, e, f = (H[:, _AI] * H[:, _AJ]).sum(axis=0)  # (H^T H)_ij = sum_k H_ki H_kj
     q = (a + b + c) / 3.0
     a, b, c = a - q, b - q, c - q  # A - q I
     p = np.sqrt((a * a + b * b + c * c + 2.0 * (d * d + e * e + f * f)) / 6.0)

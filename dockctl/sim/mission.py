@@ -355,12 +355,12 @@ class _Noise:
         self.slot = np.arange(b.n)
         self.seeds = list(b.seeds)
         self.nav_on = (b.nav_sigma > 0).any(axis=1)
-        self.pix_on = b.cam.pixel_noise > 0
+        self.pix_sigma = b.cam.pixel_noise
         self.P = b.cam.points_valid.sum(axis=1)
         n, P = b.n, b.cam.points_valid.shape[1]
         # step-major, so that one step's noise of every case is one block
         self.nav = np.zeros((NOISE_CHUNK, n, 12)) if self.nav_on.any() else None
-        self.pix = np.zeros((NOISE_CHUNK, n, 2, P)) if self.pix_on.any() else None
+        self.pix = np.zeros((NOISE_CHUNK, n, 2, P)) if (self.pix_sigma > 0).any() else None
         self.pix_chunk = np.full(n, -1)
 
     def take(self, idx: np.ndarray) -> _Noise:
@@ -383,17 +383,17 @@ class _Noise:
         return self.nav[k % NOISE_CHUNK][self.slot]
 
     def pixels(self, k: int, rows: np.ndarray | slice) -> np.ndarray | None:
-        """Unit pixel noise of step k for the given rows, (2, P, rows), or None."""
+        """Pixel noise [px] of step k for the given rows, (2, P, rows), or None."""
         if self.pix is None:
             return None
         chunk = k // NOISE_CHUNK
         slots = self.slot[rows]
-        for i in slots[self.pix_on[slots] & (self.pix_chunk[slots] != chunk)]:
+        for i in slots[(self.pix_sigma[slots] > 0) & (self.pix_chunk[slots] != chunk)]:
             P = int(self.P[i])
             draw = self._draw(i, 1, chunk, 2 * P).reshape(NOISE_CHUNK, P, 2)
-            self.pix[:, i, :, :P] = draw.transpose(0, 2, 1)
+            self.pix[:, i, :, :P] = self.pix_sigma[i] * draw.transpose(0, 2, 1)
             self.pix_chunk[i] = chunk
-        return np.ascontiguousarray(self.pix[k % NOISE_CHUNK][slots].transpose(1, 2, 0))
+        return self.pix[k % NOISE_CHUNK][slots].transpose(1, 2, 0)  # a view: the camera adds it
 
 
 class _SeenCache(NamedTuple):
@@ -457,7 +457,7 @@ def _measure_visual_error(
     """(e, seen, visible count, residual [px] or None) from the camera image of the cases idx.
 
     x is the true state of those cases, R its rotation if known: the camera sees the world,
-    not the navigation. pix_noise is unit pixel noise (2, P, N). The visible count and the
+    not the navigation. pix_noise is pixel noise [px] (2, P, N). The visible count and the
     reprojection residual are only computed when rms is set (they are only ever recorded).
     """
     cam = _take(b.cam, idx)
@@ -465,7 +465,7 @@ def _measure_visual_error(
     uv, vis = camera.project(cam, R, x[:, :3])
     w = vis & ref_vis.T
     if pix_noise is not None:
-        uv = uv + cam.pixel_noise * pix_noise
+        uv = uv + pix_noise
     key = _mask_key(w)
     seen = _sees(b, idx, w, seen_cache, key)
     wf = w.astype(float)
