@@ -38,9 +38,10 @@ def _rhs_rows(s: np.ndarray, tau: np.ndarray, plant: Plant, v_c: np.ndarray) -> 
     # R nu_r[:3] = R_z(psi) R_y(theta) R_x(phi) nu_r[:3], applied one rotation at a time
     vw = sf * v + cf * w
     A, B = ct * u + st * vw, cf * v - sf * w
-    out[0] = cp * A - sp * B + v_c[0]
-    out[1] = sp * A + cp * B + v_c[1]
-    out[2] = ct * vw - st * u + v_c[2]
+    out[0] = cp * A - sp * B
+    out[1] = sp * A + cp * B
+    out[2] = ct * vw - st * u
+    out[:3] += v_c
     sq_cr = sf * q + cf * r
     out[3] = p + sq_cr * (st / ct)
     out[4] = cf * q - sf * r
