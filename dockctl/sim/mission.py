@@ -831,7 +831,7 @@ def _run(b: Batch, record: bool) -> list[CaseResult]:
             if record:
                 alpha2[r2] = np.where(m2, a2, 0.0)
                 z2[r2] = np.where(m2, np.stack(dz2, axis=1), 0.0)
-        tau_app = np.clip(tau_cmd, -TAU_MAX, TAU_MAX)
+        tau_app = np.minimum(np.maximum(tau_cmd, -TAU_MAX), TAU_MAX)  # (np.clip is slower)
         saturated = np.abs(tau_cmd) > TAU_MAX
         s.fresh1 = s.fresh1 & ~in1
         s.fresh2 = s.fresh2 & ~in2

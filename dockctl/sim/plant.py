@@ -73,7 +73,7 @@ def rk4_step(
 ) -> np.ndarray:
     """One classical RK4 step of every case, tau held over the step (zero-order hold), (N, 12)."""
     s, tr, vc = _rows3(x, tau, v_c_n)
-    h = np.broadcast_to(np.asarray(dt, float), s.shape[1])
+    h = np.asarray(dt, float)  # (N,) or a scalar; broadcasts over the component rows
     h2 = 0.5 * h
     k1 = _rhs_rows(s, tr, plant, vc)
     k2 = _rhs_rows(s + h2 * k1, tr, plant, vc)
