@@ -141,6 +141,7 @@ def _inv_sym3(a, b, c, d, e, f) -> tuple[np.ndarray, ...]:
 # row 0 weights 1, rows 1-3 weight x', y', x'^2 + y'^2; columns x^2, xy, y^2, x, y, 1. For S
 # and Q their distinct entries (a, b, c, d, e, f as in _inv_sym3).
 _S = np.array([0, 1, 3, 2, 4, 5])
+_S_DIAG = (0, 3, 5)  # a, d, f: the diagonal among (a, b, c, d, e, f)
 _SYM = np.array([0, 1, 2, 1, 3, 4, 2, 4, 5])  # the 3x3 matrix from (a, b, c, d, e, f)
 _B = np.array([[6, 7, 12, 13, 9, 15], [7, 8, 13, 14, 10, 16], [9, 10, 15, 16, 11, 17]])
 _Q = np.array([18, 19, 20])
@@ -183,7 +184,7 @@ def fit_homography(ref: Normalised, m_c: np.ndarray, w: np.ndarray, ok: np.ndarr
     S = list(mom.T[_S])
     fail = None if ok.all() else ~ok
     if fail is not None:  # S = I
-        S = [np.where(fail, float(i in (0, 3, 5)), v) for i, v in enumerate(S)]
+        S = [np.where(fail, float(i in _S_DIAG), v) for i, v in enumerate(S)]
     Si = np.array(_inv_sym3(*S))[_SYM].T.reshape(N, 3, 3)
     Bb = mom.take(_B, axis=1)  # (N, 3, 6) = [B1 | B2 | b1 | b2]
     Y = np.matmul(Si, Bb)

@@ -762,12 +762,8 @@ def _run(b: Batch, record: bool) -> list[CaseResult]:
         # (and its controller states by forward Euler); a law no case is in is skipped
         N = len(act)
         tau_cmd = np.zeros((N, 4))
-        alpha1, z1, alpha2, z2 = (
-            np.zeros((N, 2)),
-            np.zeros((N, 2)),
-            np.zeros((N, 3)),
-            np.zeros((N, 3)),
-        )
+        if record:  # the laws' inner signals, only ever recorded
+            alpha1, z1, alpha2, z2 = (np.zeros((N, m)) for m in (2, 2, 3, 3))
         r1 = _span(in1)
         m1 = in1[r1, None]
         if m1.size:
