@@ -9,6 +9,7 @@ $(STAMP): pyproject.toml
 	test -d $(VENV) || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
 	$(BIN)/python -m pip install --quiet -e '.[dev]'
+	$(BIN)/python -m dockctl.sim  # compile the core into numba's cache once
 	touch $(STAMP)
 
 install: $(STAMP)

@@ -1,9 +1,11 @@
 """Run a campaign's cases in batches, each batch in a process of its own.
 
-The partition of cases into batches depends only on the campaign and on whether trajectories
-are recorded, never on the number of workers, so every -j gives the same bytes. A process that
-dies (killed, out of memory) loses only its batch, which is retried once in a fresh process
-and then recorded as `error`; a case that raises is recorded as `error` and its batch goes on.
+A case's result depends only on its scenario and seed (the core simulates each case on its
+own), so neither the batches nor the number of workers change a number; the partition only
+spreads the work, and depends on the campaign alone so that a resumed run redoes the same
+batches. A process that dies (killed, out of memory) loses only its batch, which is retried
+once in a fresh process and then recorded as `error`; a case that raises is recorded as
+`error` and its batch goes on.
 """
 
 from __future__ import annotations
@@ -23,10 +25,10 @@ from typing import Any
 from dockctl import mcaplog
 from dockctl.campaign import Campaign, Case, Cases
 from dockctl.metrics import case_row, error_row
-from dockctl.sim.mission import simulate
+from dockctl.sim.mission import simulate_case, warm
+from dockctl.sim.pack import pack
 
-BATCH = 500  # cases simulated together: large enough to amortise numpy's per-call cost
-BATCH_LOGGED = 32  # recorded trajectories cost ~1.8 MB per case-minute: keep a batch small
+BATCH = 50  # cases a batch: small enough to keep two workers evenly busy to the end
 LOG_MODES = ("all", "failures", "none")
 GRACE_S = 3.0  # on interruption, running batches get this long to finish
 POLL_S = 0.2  # how often the scheduler looks for finished batches and stop requests
@@ -42,14 +44,11 @@ class Plan:
     log_dir: Path | None
 
     def batch_size(self, n: int) -> int:
-        """Cases per batch for a campaign of n cases (never a function of the worker count).
-
-        Logged runs record every trajectory, so their batches stay small, and a logged
-        campaign is cut into at least two batches so that two workers share the writing.
-        """
+        """Cases per batch for a campaign of n cases (never a function of the worker count):
+        at most BATCH, and at least two batches so that two workers share a small campaign."""
         if self.campaign.batch_size:
             return self.campaign.batch_size
-        return BATCH if self.logs == "none" else max(1, min(BATCH_LOGGED, -(-n // 2)))
+        return max(1, min(BATCH, -(-n // 2)))
 
     def batches(self, n: int) -> list[list[int]]:
         """Index lists of every batch of a campaign of n cases."""
@@ -103,13 +102,17 @@ def _error(c: Case, why: str) -> dict[str, Any]:
 
 
 def _simulate_and_log(plan: Plan, cases: Cases, specs) -> Rows:
+    """Each case, then its log while its trajectory is in memory. With --logs failures a case
+    runs without recording first and, if it failed, once more recorded: the same bits."""
     scenarios = [cases.scenario(c) for c in specs]
-    record = plan.logs != "none"
-    results = simulate(scenarios, [c.seed for c in specs], record=record)
+    consts = pack(scenarios)
     out = []
-    for c, s, r in zip(specs, scenarios, results, strict=True):
+    for c, s, k in zip(specs, scenarios, consts, strict=True):
+        r = simulate_case(k, c.seed, record=plan.logs == "all")
         params = cases.params(c, s)
-        logged = record and (plan.logs == "all" or not r.success)
+        logged = plan.logs == "all" or (plan.logs == "failures" and not r.success)
+        if logged and r.trajectory is None:
+            r = simulate_case(k, c.seed, record=True)
         row = case_row(c.id, params, c.seed, r, f"logs/{c.id}.mcap" if logged else None)
         if logged:
             name = plan.campaign.name
@@ -172,6 +175,7 @@ def execute(
         for b in batches:
             on_batch(run_batch(b))
         return
+    warm()  # load the compiled core once, before the workers are forked from this process
     ctx = mp.get_context("fork" if "fork" in mp.get_all_start_methods() else "spawn")
     pending = deque((b, 0) for b in batches)
     running: dict[Any, tuple[Any, list[int], int]] = {}

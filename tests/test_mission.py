@@ -3,7 +3,8 @@ import pytest
 from conftest import PAPER_DOCKING
 
 from dockctl.scenario import Scenario, with_overrides
-from dockctl.sim.mission import CHANNEL_NAMES, _run, build_batch, simulate
+from dockctl.sim.mission import CHANNEL_NAMES, simulate, simulate_packed
+from dockctl.sim.pack import pack
 
 
 def mixed_batch(n=50):
@@ -33,16 +34,40 @@ def mixed_batch(n=50):
     return out
 
 
+def same_bits(a, b) -> None:
+    """Two CaseResults are identical to the bit, trajectories included."""
+    for name, va in vars(a).items():
+        vb = getattr(b, name)
+        if name == "trajectory":
+            if va is None or vb is None:
+                continue
+            for ch in CHANNEL_NAMES:
+                np.testing.assert_array_equal(va[ch], vb[ch], err_msg=ch)
+        elif isinstance(va, np.ndarray):
+            np.testing.assert_array_equal(va, vb, err_msg=name)
+        else:
+            assert va == vb, name
+
+
 def test_a_case_is_the_same_alone_and_inside_a_mixed_batch():
     cases = mixed_batch()
     seeds = list(range(100, 150))
     together = simulate(cases, seeds=seeds, record=True)
+    unrecorded = simulate(cases, seeds=seeds)
     for i in (0, 7, 20, 49):
         [alone] = simulate([cases[i]], seeds=[seeds[i]], record=True)
-        assert alone.outcome == together[i].outcome
-        for ch in CHANNEL_NAMES:
-            a, b = alone.trajectory[ch], together[i].trajectory[ch]
-            np.testing.assert_allclose(a, b, rtol=1e-9, atol=1e-12, err_msg=ch)
+        same_bits(alone, together[i])
+        same_bits(alone, unrecorded[i])  # recording changes no number
+
+
+def test_maxima_include_the_final_state():
+    """Running maxima see every state, the touchdown state included: with a record row every
+    step they equal the recorded trajectory's."""
+    s = Scenario(current={"speed": 0.2, "direction_deg": -30.0}, record_rate_hz=100.0)
+    [r] = simulate([s], record=True)
+    assert r.outcome == "docked"
+    phi = np.abs(r.trajectory["phi"])
+    assert r.max_roll_rad == phi.max() == phi[-1]  # the largest roll is at touchdown
 
 
 def test_same_seed_same_noise_other_seed_other_noise():
@@ -59,6 +84,7 @@ def test_finished_cases_are_frozen():
     assert r_short.outcome == "timeout" and r_short.end_time_s == pytest.approx(2.0)
     assert r_short.trajectory["t"][-1] == pytest.approx(2.0)
     assert r_long.trajectory["t"][-1] == pytest.approx(6.0)
+    assert len(r_short.trajectory["t"]) == 101  # 0..1.98 s at 50 Hz plus the final state
 
 
 def test_step1_only_ends_positioned_when_the_switch_condition_holds():
@@ -83,36 +109,27 @@ def test_failure_reasons_at_touchdown():
     assert outcomes == ["missed_platform", "hard_landing", "tilted_landing", "timeout"]
 
 
-def simulate_batch(b, record=False):
-    with np.errstate(all="ignore"):  # as simulate() runs it: a diverged row is frozen
-        return _run(b, record)
-
-
-def test_a_diverging_case_is_isolated_from_its_batch():
-    # valid scenarios cannot diverge (every actuator saturates), so give one case a plant
+def test_a_diverging_case_ends_with_its_last_finite_state():
+    # valid scenarios cannot diverge (every actuator saturates), so give the case a plant
     # with negative damping, which no scenario can express
-    b = build_batch([PAPER_DOCKING, PAPER_DOCKING], [0, 1])
-    D = b.plant.D.copy()
-    D[0] = -200.0
-    plant = b.plant._replace(D=D, D_rows=np.ascontiguousarray(D.T))
-    bad, good = simulate_batch(b._replace(plant=plant), record=True)
+    consts = pack([PAPER_DOCKING])
+    consts[0]["D"] = -200.0
+    [bad] = simulate_packed(consts, [0], record=True)
     assert bad.outcome == "diverged" and not bad.success
     assert 0 < bad.diverged_step < 300
+    assert bad.end_time_s == pytest.approx(bad.diverged_step * 0.01)
     assert np.isfinite(np.column_stack(list(bad.trajectory.values()))).all()
-    assert good.outcome == "docked"
-    [alone] = simulate([PAPER_DOCKING], seeds=[1])
-    assert good.time_to_dock_s == pytest.approx(alone.time_to_dock_s, rel=1e-9)
+    state = ("x", "y", "z", "phi", "theta", "psi", "u_r", "v_r", "w", "p", "q", "r")
+    last = [bad.trajectory[ch][-1] for ch in state]
+    np.testing.assert_array_equal(bad.final_state, last)  # the last row is the last state
 
 
 def test_a_tumbling_vehicle_diverges_at_90_degrees_of_pitch():
     # pitched up 89 deg and still pitching: the Euler angles reach their singularity
-    hold = Scenario(steps="predock", time_limit_s=5.0)
-    b = build_batch([hold, hold], [0, 1])
-    x0 = b.x0.copy()
-    x0[0, 4], x0[0, 10] = np.radians(89.0), 2.0
-    tumbler, steady = simulate_batch(b._replace(x0=x0))
+    consts = pack([Scenario(steps="predock", time_limit_s=5.0)])
+    consts[0]["x0"][4], consts[0]["x0"][10] = np.radians(89.0), 2.0
+    [tumbler] = simulate_packed(consts, [0], record=False)
     assert tumbler.outcome == "diverged" and tumbler.diverged_step < 10
-    assert steady.outcome == "timeout" and steady.end_time_s == pytest.approx(5.0)
 
 
 def test_saturation_statistics():
@@ -151,27 +168,3 @@ def test_slower_camera_frames_do_not_make_alpha_dot_spike():
 def test_lateral_deviation_and_roll_metrics(predock_run):
     assert predock_run.max_lateral_deviation_m == pytest.approx(1.06, abs=0.06)
     assert predock_run.max_roll_rad < 0.02
-
-
-def test_dropping_finished_cases_mid_run_changes_nothing_for_the_others():
-    # 40 cases stop after 1 s, so the arrays are compacted while 2 cases keep running
-    quick = [with_overrides(PAPER_DOCKING, {"time_limit_s": 1.0})] * 40
-    long_cases = [
-        with_overrides(PAPER_DOCKING, {"time_limit_s": 6.0, "camera.pixel_noise_px": 0.5}),
-        with_overrides(PAPER_DOCKING, {"time_limit_s": 5.0, "start.y": -0.3}),
-    ]
-    seeds = list(range(42))
-    together = simulate(
-        quick[:20] + long_cases[:1] + quick[20:] + long_cases[1:], seeds=seeds, record=True
-    )
-    alone = simulate(long_cases, seeds=[20, 41], record=True)
-    for r_batch, r_alone in zip((together[20], together[41]), alone, strict=True):
-        assert r_batch.end_time_s == pytest.approx(r_alone.end_time_s)
-        for ch in ("t", "x", "y", "z", "phi", "e_v", "tau_p"):
-            np.testing.assert_allclose(
-                r_batch.trajectory[ch], r_alone.trajectory[ch], rtol=1e-9, atol=1e-12
-            )
-    assert all(
-        r.end_time_s == pytest.approx(1.0) for i, r in enumerate(together) if i not in (20, 41)
-    )
-    assert len(together[0].trajectory["t"]) == 51  # 0..0.98 s at 50 Hz plus the final state

@@ -8,7 +8,6 @@ import sys
 import time
 from pathlib import Path
 
-import numpy as np
 import pytest
 from mcap.reader import make_reader
 from test_cli import dockctl, write
@@ -288,14 +287,14 @@ def test_a_batch_whose_worker_always_dies_is_recorded_as_error(tmp_path, monkeyp
 
 def test_a_case_that_raises_is_recorded_and_its_batch_goes_on(tmp_path, monkeypatch):
     plan, n = _plan(tmp_path, SLOW.replace("time_limit_s: 12", "time_limit_s: 0.5"))
-    real = executor.simulate
+    real = executor.simulate_case
 
-    def flaky(scenarios, seeds, record=False):
-        if any(s.start.x == 0.0 and s.start.y == 0.3 for s in scenarios):
+    def flaky(c, seed, record=False):
+        if tuple(c["x0"][:2]) == (0.0, 0.3):  # the case starting at x = 0, y = 0.3
             raise FloatingPointError("boom")
-        return real(scenarios, seeds, record=record)
+        return real(c, seed, record=record)
 
-    monkeypatch.setattr(executor, "simulate", flaky)
+    monkeypatch.setattr(executor, "simulate_case", flaky)
     rows = []
     execute(plan, plan.batches(n), 1, rows.extend)
     by_id = {r["id"]: r for _, r in rows}
@@ -310,13 +309,12 @@ def test_a_diverged_case_logs_finite_numbers_only(tmp_path):
 
     from dockctl import mcaplog
     from dockctl.metrics import case_row
-    from dockctl.sim.mission import _run, build_batch
+    from dockctl.sim.mission import simulate_packed
+    from dockctl.sim.pack import pack
 
-    b = build_batch([PAPER_DOCKING], [0])
-    D = np.full_like(b.plant.D, -300.0)
-    [r] = _run(
-        b._replace(plant=b.plant._replace(D=D, D_rows=np.ascontiguousarray(D.T))), record=True
-    )
+    consts = pack([PAPER_DOCKING])
+    consts[0]["D"] = -300.0
+    [r] = simulate_packed(consts, [0], record=True)
     assert r.outcome == "diverged"
     row = case_row("c0000", {}, 0, r, "x.mcap")
     json.dumps(row, allow_nan=False)

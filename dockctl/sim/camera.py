@@ -1,37 +1,21 @@
 """Downward pinhole camera, platform pattern and homography-based visual error (model.md sec. 6).
 
-The homography is fitted by the normalised DLT with G_33 = 1 as an 8-unknown least-squares
-problem solved exactly through its normal equations, instead of a batched SVD of (N, 2P, 9):
-exact with noise-free pixels and as accurate with noise. The Euclidean homography's middle
-singular value comes from the closed-form eigenvalues of H^T H.
-
-The per-point and per-entry arithmetic works on component rows with the case axis last:
-image points (coordinate, P, N), weights (P, N), 3x3 matrices (3, 3, N). A pattern has a dozen
-points and a 3x3 matrix nine entries, so with the case axis first numpy would loop over rows
-that short; with it last every operation runs along the N cases. Sums over the points and
-the small linear systems are batched matrix products, which want the case axis first; so do
-the constants (CameraParams) and the cached reference side, as everywhere else.
+One frame: project the pattern into the image (`project`), keep the points seen in both the
+reference and the current image, check that they hold 4 points in general position
+(`general_position`), fit the pixel homography G by the normalised DLT (`fit_homography`),
+turn it into the Euclidean homography H = K^-1 G K (`euclidean_homography`) and read
+e = (I - H) P_r off it (`visual_error`). c is the case's constants record.
 """
 
 from __future__ import annotations
 
-from typing import NamedTuple
+import math
 
 import numpy as np
+from numba import njit
 
-_COLLINEAR_TOL = 1e-9  # relative tolerance of the collinearity determinant
-
-
-class CameraParams(NamedTuple):
-    """Batched camera constants; P is the padded number of pattern points."""
-
-    f: np.ndarray  # (N,) focal length [px]: K = [[f, 0, c_u], [0, f, c_v], [0, 0, 1]]
-    centre: np.ndarray  # (N, 2) principal point (c_u, c_v) [px]
-    size: np.ndarray  # (N, 2) width and height [px]
-    points_n: np.ndarray  # (N, 3, P) pattern points in NED [m]
-    points_valid: np.ndarray  # (N, P) False for padding
-    features: np.ndarray  # (N, P, 5) plane_features of the pattern, platform-centred
-    pixel_noise: np.ndarray  # (N,) [px]
+COLLINEAR_TOL = 1e-9  # relative tolerance of the collinearity determinant
+IN_FRONT = 1e-6  # a point is in front of the camera beyond this depth [m]
 
 
 def focal_length(width: float, hfov_deg: float) -> float:
@@ -49,226 +33,249 @@ def pattern_points(grid: int, span: float, nested_side: float) -> np.ndarray:
     return np.concatenate(pts)
 
 
-def project(cam: CameraParams, R: np.ndarray, pos: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Pixels (2, P, N) and visibility (P, N) of the pattern points seen from pose (R, pos).
+@njit(cache=True)
+def project(c, R: np.ndarray, pos: np.ndarray, uv: np.ndarray, vis: np.ndarray) -> None:
+    """Pixels uv (P, 2) and visibility vis (P,) of the pattern seen from pose (R, pos).
 
     The camera frame is the body frame: X_c = R^T (X_n - pos). A point is visible when it is in
     front of the camera and inside the image.
     """
-    X = np.matmul(R.transpose(0, 2, 1), cam.points_n - pos[:, :, None])
-    X = np.ascontiguousarray(X.transpose(1, 2, 0))  # (3, P, N)
-    in_front = X[2] > 1e-6
-    f_z = cam.f / np.where(in_front, X[2], 1.0)
-    uv = X[:2] * f_z + cam.centre.T[:, None, :]
-    (u, v), (width, height) = uv, cam.size.T
-    vis = in_front & (u >= 0) & (u <= width) & (v >= 0) & (v <= height) & cam.points_valid.T
-    return uv, vis
+    for i in range(c.n_points):
+        d0 = c.pattern[i, 0] + c.platform[0] - pos[0]
+        d1 = c.pattern[i, 1] + c.platform[1] - pos[1]
+        d2 = c.platform[2] - pos[2]
+        X = R[0, 0] * d0 + R[1, 0] * d1 + R[2, 0] * d2
+        Y = R[0, 1] * d0 + R[1, 1] * d1 + R[2, 1] * d2
+        Z = R[0, 2] * d0 + R[1, 2] * d1 + R[2, 2] * d2
+        in_front = Z > IN_FRONT
+        f_z = c.f / Z if in_front else c.f
+        u, v = X * f_z + c.centre[0], Y * f_z + c.centre[1]
+        uv[i, 0], uv[i, 1] = u, v
+        vis[i] = in_front and 0.0 <= u <= c.size[0] and 0.0 <= v <= c.size[1]
 
 
-def plane_features(pts: np.ndarray) -> np.ndarray:
-    """(x, y, x^2, x y, y^2) of pattern points (N, P, 2) in the platform plane, (N, P, 5)."""
-    x, y = pts[..., 0], pts[..., 1]
-    return np.stack([x, y, x * x, x * y, y * y], axis=-1)
-
-
-def _collinear(n: np.ndarray, m: np.ndarray, scale2: np.ndarray) -> np.ndarray:
-    """True where a point set with count n and moments m = sums of plane_features is a line."""
-    sx, sy, sxx, sxy, syy = (m[..., i] for i in range(5))
+@njit(cache=True)
+def _collinear(n: float, sx, sy, sxx, sxy, syy, scale2: float) -> bool:
+    """True where a point set of count n and moments (sums of x, y, x^2, x y, y^2) is a line."""
     det = (n * sxx - sx * sx) * (n * syy - sy * sy) - (n * sxy - sx * sy) ** 2
-    return det <= _COLLINEAR_TOL * (n * n * scale2) ** 2
+    return det <= COLLINEAR_TOL * (n * n * scale2) ** 2
 
 
-def general_position(features: np.ndarray, w: np.ndarray) -> np.ndarray:
-    """True where the points with w = 1 contain 4 points no 3 of which are collinear, (N,).
+@njit(cache=True)
+def general_position(c, w: np.ndarray) -> bool:
+    """True when the pattern points with w hold 4 points no 3 of which are collinear.
 
-    features are plane_features of the points. A planar set of 4 or more points has that
-    property exactly when it is not contained in a line plus one point, so it suffices to test
-    the whole set and each leave-one-out subset for collinearity.
+    A planar set of 4 or more points has that property exactly when it is not contained in a
+    line plus one point, so it suffices to test the whole set and each leave-one-out subset.
     """
-    n = w.sum(axis=1)
-    m = np.matmul(w[:, None, :], features)[:, 0, :]
-    scale2 = np.max(w * (features[..., 2] + features[..., 4]), axis=1) + 1e-300
-    loo = m[:, None, :] - w[..., None] * features
-    bad_loo = _collinear(n[:, None] - w, loo, scale2[:, None]) & (w > 0)
-    return (n >= 4) & ~_collinear(n, m, scale2) & ~bad_loo.any(axis=1)
+    n = sx = sy = sxx = sxy = syy = scale2 = 0.0
+    for i in range(c.n_points):
+        if w[i]:
+            x, y = c.pattern[i, 0], c.pattern[i, 1]
+            n += 1.0
+            sx, sy, sxx, sxy, syy = sx + x, sy + y, sxx + x * x, sxy + x * y, syy + y * y
+            scale2 = max(scale2, x * x + y * y)
+    scale2 += 1e-300
+    if n < 4 or _collinear(n, sx, sy, sxx, sxy, syy, scale2):
+        return False
+    for i in range(c.n_points):
+        if w[i]:
+            x, y = c.pattern[i, 0], c.pattern[i, 1]
+            if _collinear(n - 1, sx - x, sy - y, sxx - x * x, sxy - x * y, syy - y * y, scale2):
+                return False
+    return True
 
 
-class Normalised(NamedTuple):
-    """A Hartley-normalised point set: the DLT features of its points and its similarity."""
-
-    F: np.ndarray  # (N, P, 6) (x^2, x y, y^2, x, y, 1) of the normalised points
-    c: np.ndarray  # (2, N) weighted centroid [px]
-    s: np.ndarray  # (N,) scale
-
-
-def _count(w: np.ndarray) -> np.ndarray:
-    return np.maximum(w.sum(axis=0), 1.0)
-
-
-def _centred(m: np.ndarray, w: np.ndarray, n: np.ndarray):
-    """Hartley normalisation of points m (2, P, N) with weights w (P, N) and their count n:
-    the points about their weighted centroid c (2, N), d (2, P, N), their squared distances
-    from it dd (P, N), c, and the scale s (N,) that makes their mean distance sqrt(2)."""
-    c = (m * w).sum(axis=1) / n
-    d = m - c[:, None, :]
-    dd = d[0] * d[0] + d[1] * d[1]
-    mean = (w * np.sqrt(dd)).sum(axis=0) / n
-    return d, dd, c, np.sqrt(2.0) / np.maximum(mean, 1e-12)
+@njit(cache=True)
+def normalisation(m: np.ndarray, w: np.ndarray, P: int) -> tuple[float, float, float]:
+    """Hartley normalisation (c_0, c_1, s) of the points m (P, 2) with w: their centroid and
+    the scale that makes their mean distance from it sqrt(2)."""
+    n = c0 = c1 = 0.0
+    for i in range(P):
+        if w[i]:
+            n += 1.0
+            c0 += m[i, 0]
+            c1 += m[i, 1]
+    n = max(n, 1.0)
+    c0, c1 = c0 / n, c1 / n
+    mean = 0.0
+    for i in range(P):
+        if w[i]:
+            mean += math.sqrt((m[i, 0] - c0) ** 2 + (m[i, 1] - c1) ** 2)
+    return c0, c1, math.sqrt(2.0) / max(mean / n, 1e-12)
 
 
-def normalise(m: np.ndarray, w: np.ndarray) -> Normalised:
-    """The normalised reference side of the DLT for pixels m (2, P, N) weighted by w (P, N).
-
-    It depends only on the reference image and the weights, so a caller may keep it for as
-    long as the set of matched points does not change.
-    """
-    d, _, c, s = _centred(m, w, _count(w))
-    x, y = d * s
-    F = np.stack([x * x, x * y, y * y, x, y, np.ones_like(x)], axis=2)  # (P, N, 6)
-    return Normalised(np.ascontiguousarray(F.transpose(1, 0, 2)), c, s)
-
-
-def _inv_sym3(a, b, c, d, e, f) -> tuple[np.ndarray, ...]:
-    """The entries (a, b, c, d, e, f) of the inverse of symmetric 3x3 matrices with entries
-    [[a, b, c], [b, d, e], [c, e, f]], by cofactors."""
-    A, B, C = d * f - e * e, c * e - b * f, b * e - c * d
-    D, E, F = a * f - c * c, b * c - a * e, a * d - b * b
-    inv_det = 1.0 / (a * A + b * B + c * C)
-    return A * inv_det, B * inv_det, C * inv_det, D * inv_det, E * inv_det, F * inv_det
-
-
-# Where S, [B1 | B2 | b1 | b2], Q and d sit in the flattened (4 x 6) moments of fit_homography:
-# row 0 weights 1, rows 1-3 weight x', y', x'^2 + y'^2; columns x^2, xy, y^2, x, y, 1. For S
-# and Q their distinct entries (a, b, c, d, e, f as in _inv_sym3).
-_S = np.array([0, 1, 3, 2, 4, 5])
-_S_DIAG = (0, 3, 5)  # a, d, f: the diagonal among (a, b, c, d, e, f)
-_SYM = np.array([0, 1, 2, 1, 3, 4, 2, 4, 5])  # the 3x3 matrix from (a, b, c, d, e, f)
-_B = np.array([[6, 7, 12, 13, 9, 15], [7, 8, 13, 14, 10, 16], [9, 10, 15, 16, 11, 17]])
-_Q = np.array([18, 19, 20])
-_D = np.array([21, 22])  # d
+@njit(cache=True)
+def _solve_spd(A: np.ndarray, b: np.ndarray) -> None:
+    """b = A^-1 b for a symmetric positive definite A, by Cholesky (A is overwritten)."""
+    n = b.shape[0]
+    for j in range(n):
+        d = A[j, j]
+        for k in range(j):
+            d -= A[j, k] * A[j, k]
+        d = math.sqrt(d)
+        A[j, j] = d
+        for i in range(j + 1, n):
+            s = A[i, j]
+            for k in range(j):
+                s -= A[i, k] * A[j, k]
+            A[i, j] = s / d
+    for i in range(n):  # L y = b
+        s = b[i]
+        for k in range(i):
+            s -= A[i, k] * b[k]
+        b[i] = s / A[i, i]
+    for i in range(n - 1, -1, -1):  # L^T x = y
+        s = b[i]
+        for k in range(i + 1, n):
+            s -= A[k, i] * b[k]
+        b[i] = s / A[i, i]
 
 
-class Homography(NamedTuple):
-    """A homography fitted between normalised point sets: m_c ~ T_c^-1 Gn T_r m_r, with the
-    similarities T = [[s, 0, -s c_0], [0, s, -s c_1], [0, 0, 1]] of the two normalisations."""
-
-    Gn: np.ndarray  # (3, 3, N)
-    c_r: np.ndarray  # (2, N)
-    s_r: np.ndarray  # (N,)
-    c_c: np.ndarray  # (2, N)
-    s_c: np.ndarray  # (N,)
-
-
-def fit_homography(ref: Normalised, m_c: np.ndarray, w: np.ndarray, ok: np.ndarray) -> Homography:
-    """The homography m_c ~ G m_r from weighted pixel correspondences m (2, P, N), w (P, N).
-
-    ref is `normalise(m_r, w)`. Normalised DLT with G_33 = 1. With p = (x, y, 1), q = (x, y)
-    in the normalised reference image and (x', y') in the normalised current one, the normal
-    equations of the unknowns (g1, g2, c) (the rows of G and its last row's first two entries)
-    are
-        [[S, 0, -B1], [0, S, -B2], [-B1^T, -B2^T, Q]] (g1, g2, c) = (b1, b2, -d),
-    S = sum p p^T, B1 = sum x' p q^T, Q = sum (x'^2 + y'^2) q q^T, b1 = sum x' p,
-    d = sum (x'^2 + y'^2) q, solved exactly through S^-1 and the 2x2 Schur complement.
-    Cases with ok False get some finite homography.
-    """
-    off, off2, c_c, s_c = _centred(m_c, w, _count(w))
-    P, N = w.shape
-    V = np.empty((4, P, N))  # weights w (1, x', y', x'^2 + y'^2)
-    V[0] = w
-    sw = s_c * w
-    np.multiply(off, sw, out=V[1:3])
-    np.multiply(off2, s_c * sw, out=V[3])
-    # the sums over the points, and the small systems below, as batched matrix products with
-    # the case axis first: one product each instead of a dozen operations on rows
-    mom = np.matmul(np.ascontiguousarray(V.transpose(2, 0, 1)), ref.F).reshape(N, 24)
-    S = list(mom.T[_S])
-    fail = None if ok.all() else ~ok
-    if fail is not None:  # S = I
-        S = [np.where(fail, float(i in _S_DIAG), v) for i, v in enumerate(S)]
-    Si = np.array(_inv_sym3(*S))[_SYM].T.reshape(N, 3, 3)
-    Bb = mom.take(_B, axis=1)  # (N, 3, 6) = [B1 | B2 | b1 | b2]
-    Y = np.matmul(Si, Bb)
-    Z = np.matmul(np.ascontiguousarray(Bb[:, :, :4].transpose(0, 2, 1)), Y)  # (N, 4, 6)
-    q00, q01, q11 = mom.T[_Q]
-    A00, A01 = q00 - Z[:, 0, 0] - Z[:, 2, 2], q01 - Z[:, 0, 1] - Z[:, 2, 3]
-    A10, A11 = q01 - Z[:, 1, 0] - Z[:, 3, 2], q11 - Z[:, 1, 1] - Z[:, 3, 3]
-    d0, d1 = mom.T[_D]
-    r0, r1 = Z[:, 0, 4] + Z[:, 2, 5] - d0, Z[:, 1, 4] + Z[:, 3, 5] - d1
-    if fail is not None:  # A = I
-        A00, A11 = np.where(fail, 1.0, A00), np.where(fail, 1.0, A11)
-        A01, A10 = np.where(fail, 0.0, A01), np.where(fail, 0.0, A10)
-    det = A00 * A11 - A01 * A10
-    c0 = (A11 * r0 - A01 * r1) / det
-    c1 = (A00 * r1 - A10 * r0) / det
-    Y = np.ascontiguousarray(Y.transpose(1, 2, 0))  # (3, 6, N)
-    Gn = np.empty((3, 3, N))
-    Gn[0] = Y[:, 4] + Y[:, 0] * c0 + Y[:, 1] * c1
-    Gn[1] = Y[:, 5] + Y[:, 2] * c0 + Y[:, 3] * c1
-    Gn[2, 0], Gn[2, 1], Gn[2, 2] = c0, c1, 1.0
-    return Homography(Gn, ref.c, ref.s, c_c, s_c)
-
-
-def reprojection_rms(h: Homography, ref: Normalised, m_c: np.ndarray, w: np.ndarray) -> np.ndarray:
-    """RMS distance [px] between m_c and the reference points mapped by the fit, over w, (N,).
-
-    Measured between the normalised sets and scaled back by the current image's 1 / s_c.
-    """
-    q = (m_c - h.c_c[:, None, :]) * h.s_c
-    p = ref.F[:, :, 3:].transpose(2, 1, 0)  # (x, y, 1) of the normalised reference, (3, P, N)
-    mapped = [h.Gn[i, 0] * p[0] + h.Gn[i, 1] * p[1] + h.Gn[i, 2] for i in range(3)]  # Gn p
-    du, dv = mapped[0] / mapped[2] - q[0], mapped[1] / mapped[2] - q[1]
-    return np.sqrt((w * (du * du + dv * dv)).sum(axis=0) / _count(w)) / h.s_c
-
-
-def conjugate(
-    alpha: np.ndarray, a: np.ndarray, G: np.ndarray, beta: np.ndarray, b: np.ndarray
+@njit(cache=True)
+def fit_homography(
+    ref: np.ndarray, cur: np.ndarray, w: np.ndarray, P: int, Tr: tuple, Tc: tuple
 ) -> np.ndarray:
-    """L G R (3, 3, N) for L = [[alpha, 0, a_0], [0, alpha, a_1], [0, 0, 1]] and R likewise
-    (beta, b), with a and b (2, N)."""
-    LG = np.empty_like(G)
-    LG[:2] = alpha * G[:2] + a[:, None, :] * G[2]
-    LG[2] = G[2]
-    H = np.empty_like(G)
-    H[:, :2] = beta * LG[:, :2]
-    H[:, 2] = b[0] * LG[:, 0] + b[1] * LG[:, 1] + LG[:, 2]
+    """Gn (3, 3), the homography between the normalised point sets: cur ~ G ref with
+    G = T_c^-1 Gn T_r, T = [[s, 0, -s c_0], [0, s, -s c_1], [0, 0, 1]] for T = (c_0, c_1, s).
+
+    Normalised DLT with Gn_33 = 1: each correspondence p = (x, y, 1) -> (x', y') gives the rows
+    [p, 0, -x' (x, y)] and [0, p, -y' (x, y)] of a linear least-squares problem in the other
+    eight entries, solved through its normal equations.
+    """
+    A = np.zeros((8, 8))
+    b = np.zeros(8)
+    row = np.zeros(8)
+    for i in range(P):
+        if not w[i]:
+            continue
+        x, y = Tr[2] * (ref[i, 0] - Tr[0]), Tr[2] * (ref[i, 1] - Tr[1])
+        X, Y = Tc[2] * (cur[i, 0] - Tc[0]), Tc[2] * (cur[i, 1] - Tc[1])
+        for target, off in ((X, 0), (Y, 3)):
+            row[:] = 0.0
+            row[off], row[off + 1], row[off + 2] = x, y, 1.0
+            row[6], row[7] = -target * x, -target * y
+            for j in range(8):
+                b[j] += row[j] * target
+                for k in range(8):
+                    A[j, k] += row[j] * row[k]
+    _solve_spd(A, b)
+    Gn = np.empty((3, 3))
+    Gn[0, 0], Gn[0, 1], Gn[0, 2] = b[0], b[1], b[2]
+    Gn[1, 0], Gn[1, 1], Gn[1, 2] = b[3], b[4], b[5]
+    Gn[2, 0], Gn[2, 1], Gn[2, 2] = b[6], b[7], 1.0
+    return Gn
+
+
+@njit(cache=True)
+def reprojection_rms(
+    Gn: np.ndarray, ref: np.ndarray, cur: np.ndarray, w: np.ndarray, P: int, Tr, Tc
+) -> float:
+    """RMS distance [px] between the current points and the reference points mapped by the
+    fit, measured between the normalised sets and scaled back by the current image's 1 / s."""
+    n = acc = 0.0
+    for i in range(P):
+        if w[i]:
+            x, y = Tr[2] * (ref[i, 0] - Tr[0]), Tr[2] * (ref[i, 1] - Tr[1])
+            X, Y = Tc[2] * (cur[i, 0] - Tc[0]), Tc[2] * (cur[i, 1] - Tc[1])
+            m0 = Gn[0, 0] * x + Gn[0, 1] * y + Gn[0, 2]
+            m1 = Gn[1, 0] * x + Gn[1, 1] * y + Gn[1, 2]
+            m2 = Gn[2, 0] * x + Gn[2, 1] * y + Gn[2, 2]
+            acc += (m0 / m2 - X) ** 2 + (m1 / m2 - Y) ** 2
+            n += 1.0
+    return math.sqrt(acc / max(n, 1.0)) / Tc[2]
+
+
+@njit(cache=True)
+def middle_singular_value(H: np.ndarray) -> float:
+    """sigma_2 of H (3, 3) from the closed-form eigenvalues of the symmetric A = H^T H."""
+    a = H[0, 0] ** 2 + H[1, 0] ** 2 + H[2, 0] ** 2
+    b = H[0, 1] ** 2 + H[1, 1] ** 2 + H[2, 1] ** 2
+    cc = H[0, 2] ** 2 + H[1, 2] ** 2 + H[2, 2] ** 2
+    d = H[0, 0] * H[0, 1] + H[1, 0] * H[1, 1] + H[2, 0] * H[2, 1]
+    e = H[0, 0] * H[0, 2] + H[1, 0] * H[1, 2] + H[2, 0] * H[2, 2]
+    f = H[0, 1] * H[0, 2] + H[1, 1] * H[1, 2] + H[2, 1] * H[2, 2]
+    q = (a + b + cc) / 3.0
+    a, b, cc = a - q, b - q, cc - q  # A - q I
+    p = math.sqrt((a * a + b * b + cc * cc + 2.0 * (d * d + e * e + f * f)) / 6.0)
+    if not p > 1e-12 * q:  # all three eigenvalues equal q
+        return math.sqrt(max(q, 0.0))
+    det = a * (b * cc - f * f) - d * (d * cc - f * e) + e * (d * f - b * e)
+    ang = math.acos(min(max(0.5 * det / (p * p * p), -1.0), 1.0)) / 3.0
+    lam1 = q + 2.0 * p * math.cos(ang)
+    lam3 = q + 2.0 * p * math.cos(ang + 2.0 * math.pi / 3.0)
+    return math.sqrt(max(3.0 * q - lam1 - lam3, 0.0))
+
+
+@njit(cache=True)
+def euclidean_homography(c, Gn: np.ndarray, Tr: tuple, Tc: tuple) -> np.ndarray:
+    """H = K^-1 G K (3, 3) with G = T_c^-1 Gn T_r, scaled to unit middle singular value, with
+    the sign that gives the platform centre positive depth."""
+    f, cu, cv = c.f, c.centre[0], c.centre[1]
+    L = np.array(  # K^-1 T_c^-1
+        [
+            [1.0 / (f * Tc[2]), 0.0, (Tc[0] - cu) / f],
+            [0.0, 1.0 / (f * Tc[2]), (Tc[1] - cv) / f],
+            [0.0, 0.0, 1.0],
+        ]
+    )
+    R = np.array(  # T_r K
+        [
+            [Tr[2] * f, 0.0, Tr[2] * (cu - Tr[0])],
+            [0.0, Tr[2] * f, Tr[2] * (cv - Tr[1])],
+            [0.0, 0.0, 1.0],
+        ]
+    )
+    H = _matmul3(_matmul3(L, Gn), R)
+    s = middle_singular_value(H)
+    if H[2, 2] < 0:
+        s = -s
+    for i in range(3):
+        for j in range(3):
+            H[i, j] /= s
     return H
 
 
-_AI, _AJ = np.array([0, 1, 2, 0, 0, 1]), np.array([0, 1, 2, 1, 2, 2])  # entries a..f of H^T H
+@njit(cache=True)
+def _matmul3(A: np.ndarray, B: np.ndarray) -> np.ndarray:
+    out = np.empty((3, 3))
+    for i in range(3):
+        for j in range(3):
+            out[i, j] = A[i, 0] * B[0, j] + A[i, 1] * B[1, j] + A[i, 2] * B[2, j]
+    return out
 
 
-def middle_singular_value(H: np.ndarray) -> np.ndarray:
-    """sigma_2 of H (3, 3, N) from the closed-form eigenvalues of the symmetric A = H^T H."""
-    a, b, c, d, e, f = (H[:, _AI] * H[:, _AJ]).sum(axis=0)  # (H^T H)_ij = sum_k H_ki H_kj
-    q = (a + b + c) / 3.0
-    a, b, c = a - q, b - q, c - q  # A - q I
-    p = np.sqrt((a * a + b * b + c * c + 2.0 * (d * d + e * e + f * f)) / 6.0)
-    spread = p > 1e-12 * q  # otherwise all three eigenvalues equal q
-    ps = np.where(spread, p, 1.0)
-    det = a * (b * c - f * f) - d * (d * c - f * e) + e * (d * f - b * e)
-    ang = np.arccos(np.clip(0.5 * det / (ps * ps * ps), -1.0, 1.0)) / 3.0
-    lam1 = q + 2.0 * ps * np.cos(ang)
-    lam3 = q + 2.0 * ps * np.cos(ang + 2.0 * np.pi / 3.0)
-    lam2 = np.where(spread, 3.0 * q - lam1 - lam3, q)
-    return np.sqrt(np.maximum(lam2, 0.0))
+@njit(cache=True)
+def visual_error(H: np.ndarray, Z_r: float, e: np.ndarray) -> None:
+    """e = (I - H) P_r with P_r = (0, 0, Z_r)."""
+    e[0] = -Z_r * H[0, 2]
+    e[1] = -Z_r * H[1, 2]
+    e[2] = Z_r - Z_r * H[2, 2]
 
 
-def euclidean_homography(h: Homography, cam: CameraParams) -> np.ndarray:
-    """H = K^-1 G K (3, 3, N) scaled to unit middle singular value, with positive depth of
-    the centre.
+@njit(cache=True)
+def frame(c, s, sig, noise: np.ndarray, with_residual: bool) -> bool:
+    """One camera frame from the true pose: True when the target is seen, and then the
+    measured visual error in s.e. noise (P, 2) is this frame's pixel noise [px] (or empty).
 
-    K^-1 is a similarity too, so the normalisations of the calibrated points follow from
-    those of the pixels (scale s f, centroid (c - centre) / f): H = T'_c^-1 Gn T'_r directly.
+    Sets sig.n_vis and, with with_residual, sig.residual (both only ever recorded).
     """
-    f, centre = cam.f, cam.centre.T
-    c_c, c_r = (h.c_c - centre) / f, h.c_r - centre
-    H = conjugate(1.0 / (f * h.s_c), c_c, h.Gn, f * h.s_r, -h.s_r * c_r)
-    s = middle_singular_value(H) * np.where(H[2, 2] < 0, -1.0, 1.0)
-    return H / s
-
-
-def visual_error(H: np.ndarray, Z_r: np.ndarray) -> np.ndarray:
-    """e = (I - H) P_r with P_r = (0, 0, Z_r), (N, 3), for H (3, 3, N)."""
-    e = -Z_r * H[:, 2]
-    e[2] += Z_r
-    return e.T
+    P = c.n_points
+    uv, w = sig.uv, sig.vis
+    project(c, sig.R_true, s.x[:3], uv, w)
+    n_vis = 0
+    for i in range(P):
+        w[i] = w[i] & s.ref_vis[i]
+        n_vis += w[i]
+        if noise.shape[0]:
+            uv[i, 0] += noise[i, 0]
+            uv[i, 1] += noise[i, 1]
+    sig.n_vis = n_vis
+    if not general_position(c, w):
+        return False
+    Tr, Tc = normalisation(s.ref_uv, w, P), normalisation(uv, w, P)
+    Gn = fit_homography(s.ref_uv, uv, w, P, Tr, Tc)
+    visual_error(euclidean_homography(c, Gn, Tr, Tc), c.Z_r, s.e)
+    if with_residual:
+        sig.residual = reprojection_rms(Gn, s.ref_uv, uv, w, P, Tr, Tc)
+    return True

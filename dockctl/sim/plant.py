@@ -1,92 +1,108 @@
 """Truth plant: HOME-I 6-DOF dynamics in relative-velocity form (model.md sec. 2), RK4 step.
 
-State x = [eta, nu_r] of shape (N, 12): eta = [x, y, z, phi, theta, psi] (NED, ZYX Euler),
-nu_r = [u_r, v_r, w, p, q, r] relative to the water, in the body frame. Inside, the right-hand
-side works on component rows (12, N), contiguous per component, which is what makes a batched
-step cheap; the public functions keep the case axis first.
+State x = [eta, nu_r] (12,): eta = [x, y, z, phi, theta, psi] (NED, ZYX Euler angles),
+nu_r = [u_r, v_r, w, p, q, r] relative to the water, in the body frame. c is the case's
+constants record (sim.layout.CONSTANTS): M, M_inv, D, zg_W, v_c_n.
 """
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
-
-from dockctl.vehicle import Plant, mass_solve, mass_times
-
-# Rows of nu and of a = M nu whose products make Fossen's C(nu) nu = [n2 x a1 ; n1 x a1 + n2 x a2]
-# with n1, n2 (a1, a2) the linear and angular halves: cross(x, y)_i = x_i+1 y_i+2 - x_i+2 y_i+1.
-# The nine rows are n2 x a1, n1 x a1, n2 x a2, each as cross(x, y) = x[I1] y[I2] - x[I2] y[I1].
-_X1, _Y2 = np.array([4, 5, 3, 1, 2, 0, 4, 5, 3]), np.array([2, 0, 1, 2, 0, 1, 5, 3, 4])
-_X2, _Y1 = np.array([5, 3, 4, 2, 0, 1, 5, 3, 4]), np.array([1, 2, 0, 1, 2, 0, 4, 5, 3])
+from numba import njit
 
 
-def _coriolis_rows(plant: Plant, nu: np.ndarray) -> np.ndarray:
-    """C(nu) nu of the total mass matrix in rows (6, N), Fossen's skew-symmetric form.
+@njit(cache=True)
+def _row_dot(A: np.ndarray, i: int, x: np.ndarray) -> float:
+    """(A x)_i."""
+    acc = 0.0
+    for j in range(x.shape[0]):
+        acc += A[i, j] * x[j]
+    return acc
+
+
+@njit(cache=True)
+def coriolis(M: np.ndarray, nu: np.ndarray, out: np.ndarray) -> None:
+    """out = C(nu) nu of the total mass matrix, Fossen's skew-symmetric form.
 
     a1 = M11 n1 + M12 n2, a2 = M21 n1 + M22 n2;  C(nu) nu = [n2 x a1 ; n1 x a1 + n2 x a2].
     """
-    a = mass_times(plant, nu)
-    c = nu.take(_X1, axis=0) * a.take(_Y2, axis=0) - nu.take(_X2, axis=0) * a.take(_Y1, axis=0)
-    return np.concatenate([c[:3], c[3:6] + c[6:]])
+    u, v, w, p, q, r = nu[0], nu[1], nu[2], nu[3], nu[4], nu[5]
+    a1u, a1v, a1w = _row_dot(M, 0, nu), _row_dot(M, 1, nu), _row_dot(M, 2, nu)
+    a2p, a2q, a2r = _row_dot(M, 3, nu), _row_dot(M, 4, nu), _row_dot(M, 5, nu)
+    out[0] = q * a1w - r * a1v
+    out[1] = r * a1u - p * a1w
+    out[2] = p * a1v - q * a1u
+    out[3] = v * a1w - w * a1v + q * a2r - r * a2q
+    out[4] = w * a1u - u * a1w + r * a2p - p * a2r
+    out[5] = u * a1v - v * a1u + p * a2q - q * a2p
 
 
-def _rhs_rows(s: np.ndarray, tau: np.ndarray, plant: Plant, v_c: np.ndarray) -> np.ndarray:
-    """x_dot in rows (12, N) for state rows s (12, N), tau rows (6, N), current rows (3, N)."""
-    (cf, ct, cp), (sf, st, sp) = np.cos(s[3:6]), np.sin(s[3:6])
-    u, v, w, p, q, r = s[6:]
-    out = np.empty_like(s)
-    # eta_dot = J(eta)(nu_r + nu_c); the position rate is R nu_r[:3] + v_c_n since nu_c = R^T v_c_n
-    # R nu_r[:3] = R_z(psi) R_y(theta) R_x(phi) nu_r[:3], applied one rotation at a time
+@njit(cache=True)
+def rhs(x: np.ndarray, tau: np.ndarray, c, out: np.ndarray) -> None:
+    """out = x_dot for state x and applied tau (6,):
+
+    eta_dot = J(eta) (nu_r + nu_c);  M nu_r_dot + C(nu_r) nu_r + D nu_r + g(eta) = tau.
+    """
+    cf, sf = math.cos(x[3]), math.sin(x[3])
+    ct, st = math.cos(x[4]), math.sin(x[4])
+    cp, sp = math.cos(x[5]), math.sin(x[5])
+    u, v, w, p, q, r = x[6], x[7], x[8], x[9], x[10], x[11]
+    # the position rate is R nu_r[:3] + v_c_n since nu_c = R^T v_c_n; R = R_z R_y R_x
     vw = sf * v + cf * w
     A, B = ct * u + st * vw, cf * v - sf * w
-    out[0] = cp * A - sp * B
-    out[1] = sp * A + cp * B
-    out[2] = ct * vw - st * u
-    out[:3] += v_c
+    out[0] = cp * A - sp * B + c.v_c_n[0]
+    out[1] = sp * A + cp * B + c.v_c_n[1]
+    out[2] = ct * vw - st * u + c.v_c_n[2]
     sq_cr = sf * q + cf * r
     out[3] = p + sq_cr * (st / ct)
     out[4] = cf * q - sf * r
     out[5] = sq_cr / ct
-    nu = s[6:]
-    force = tau - _coriolis_rows(plant, nu) - plant.D_rows * nu
+    nu = x[6:]
+    force = out[6:]  # C(nu) nu first, then the force, then M^-1 of it in place
+    coriolis(c.M, nu, force)
+    for i in range(6):
+        force[i] = tau[i] - force[i] - c.D[i] * nu[i]
     # g(eta) = [0, 0, 0, z_g W cos(theta) sin(phi), z_g W sin(theta), 0]
-    force[3] -= plant.zg_W * ct * sf
-    force[4] -= plant.zg_W * st
-    out[6:] = mass_solve(plant, force)
-    return out
+    force[3] -= c.zg_W * ct * sf
+    force[4] -= c.zg_W * st
+    f0, f1, f2, f3, f4, f5 = force[0], force[1], force[2], force[3], force[4], force[5]
+    Mi = c.M_inv
+    for i in range(6):
+        out[6 + i] = (
+            Mi[i, 0] * f0 + Mi[i, 1] * f1 + Mi[i, 2] * f2
+            + Mi[i, 3] * f3 + Mi[i, 4] * f4 + Mi[i, 5] * f5
+        )  # fmt: skip
 
 
-def rhs(x: np.ndarray, tau: np.ndarray, plant: Plant, v_c_n: np.ndarray) -> np.ndarray:
-    """x_dot (N, 12) for state x (N, 12), applied tau (N, 6), current v_c_n (N, 3) in NED.
+@njit(cache=True)
+def rk4_step(x: np.ndarray, tau: np.ndarray, c, dt: float, ws: np.ndarray, out: np.ndarray):
+    """out = one classical RK4 step from x, tau held over the step (zero-order hold).
 
-    M nu_r_dot + C(nu_r) nu_r + D nu_r + g(eta) = tau;  eta_dot = J(eta) (nu_r + nu_c).
+    ws (6, 12) is scratch: the four stages, the trial state.
     """
-    s, tr, vc = _rows3(x, tau, v_c_n)
-    return _rhs_rows(s, tr, plant, vc).T
+    k1, k2, k3, k4, xt = ws[0], ws[1], ws[2], ws[3], ws[4]
+    h2 = 0.5 * dt
+    rhs(x, tau, c, k1)
+    for i in range(12):
+        xt[i] = x[i] + h2 * k1[i]
+    rhs(xt, tau, c, k2)
+    for i in range(12):
+        xt[i] = x[i] + h2 * k2[i]
+    rhs(xt, tau, c, k3)
+    for i in range(12):
+        xt[i] = x[i] + dt * k3[i]
+    rhs(xt, tau, c, k4)
+    h6 = dt / 6.0
+    for i in range(12):
+        out[i] = x[i] + h6 * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i])
 
 
-def _rows3(x: np.ndarray, tau: np.ndarray, v_c_n: np.ndarray):
-    return (np.ascontiguousarray(a.T) for a in (x, tau, v_c_n))
-
-
-def rk4_step(
-    x: np.ndarray, tau: np.ndarray, plant: Plant, v_c_n: np.ndarray, dt: np.ndarray
-) -> np.ndarray:
-    """One classical RK4 step of every case, tau held over the step (zero-order hold), (N, 12)."""
-    s, tr, vc = _rows3(x, tau, v_c_n)
-    h = np.asarray(dt, float)  # (N,) or a scalar; broadcasts over the component rows
-    h2 = 0.5 * h
-    k1 = _rhs_rows(s, tr, plant, vc)
-    k2 = _rhs_rows(s + h2 * k1, tr, plant, vc)
-    k3 = _rhs_rows(s + h2 * k2, tr, plant, vc)
-    k4 = _rhs_rows(s + h * k3, tr, plant, vc)
-    return (s + (h / 6.0) * (k1 + 2.0 * (k2 + k3) + k4)).T
-
-
-def coriolis(plant: Plant, nu: np.ndarray) -> np.ndarray:
-    """C(nu) nu for velocities nu (N, 6), (N, 6)."""
-    return _coriolis_rows(plant, np.ascontiguousarray(nu.T)).T
-
-
-def kinetic_energy(M: np.ndarray, nu: np.ndarray) -> np.ndarray:
-    """T = 1/2 nu^T M nu for M (N, 6, 6) and nu (N, 6), (N,)."""
-    return 0.5 * np.einsum("ni,nij,nj->n", nu, M, nu)
+@njit(cache=True)
+def kinetic_energy(M: np.ndarray, nu: np.ndarray) -> float:
+    """T = 1/2 nu^T M nu."""
+    T = 0.0
+    for i in range(6):
+        T += nu[i] * _row_dot(M, i, nu)
+    return 0.5 * T

@@ -1,0 +1,189 @@
+"""The records the compiled core works on: per-case constants, the loop state, one step's signals.
+
+Each is a numpy structured dtype, so that a case's numbers travel into the compiled loop as one
+typed record (numba reads and writes the fields by name) and a batch of cases is one array.
+Units follow model.md; angles in radians.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+PMAX = 40  # pattern points at most: a 6 x 6 grid and the nested square
+NOISE_CHUNK = 256  # steps of measurement noise drawn at once (model.md sec. 3)
+
+# Mission phases, step modes and outcomes are small integers inside the loop.
+PREDOCK, DOCKING, DONE = 1, 2, 3
+BOTH, PREDOCK_ONLY, DOCKING_ONLY = 0, 1, 2
+STEP_MODES = {"both": BOTH, "predock": PREDOCK_ONLY, "docking": DOCKING_ONLY}
+OUTCOMES = (
+    "running",
+    "docked",
+    "positioned",
+    "timeout",
+    "target_lost",
+    "diverged",
+    "missed_platform",
+    "hard_landing",
+    "tilted_landing",
+)
+(RUNNING, DOCKED, POSITIONED, TIMEOUT, TARGET_LOST, DIVERGED, MISSED, HARD, TILTED) = range(9)
+
+CONSTANTS = np.dtype(
+    [
+        # time and mission (sec. 7)
+        ("dt", "f8"),  # control and integration step [s]
+        ("n_steps", "i8"),  # steps before the time limit
+        ("steps_mode", "i8"),  # BOTH, PREDOCK_ONLY or DOCKING_ONLY
+        ("predock_hold", "b1"),  # step 1 only: hold until the time limit
+        ("variant", "i8"),  # controller variant (sim.control.VARIANTS)
+        # truth plant (sec. 2)
+        ("M", "f8", (6, 6)),  # total mass M_RB + M_A
+        ("M_inv", "f8", (6, 6)),
+        ("D", "f8", (6,)),  # diagonal linear damping
+        ("zg_W", "f8"),  # z_g W [N m]
+        ("tau_max", "f8", (4,)),  # |tau_u|, |tau_w|, |tau_p|, |tau_r| bounds [N, N m]
+        ("v_c_n", "f8", (3,)),  # current in NED [m/s]
+        ("theta_true", "f8", (6,)),  # reduced model (12) of the truth, for the record
+        ("theta_v_true", "f8", (8,)),  # reduced model (13) of the truth
+        # platform (sec. 4, 5)
+        ("platform", "f8", (3,)),  # centre of the platform surface, NED [m]
+        ("Z_r", "f8"),  # DP-plane height above it [m]
+        ("z_dp", "f8"),  # depth of the DP plane [m]
+        # initial values
+        ("x0", "f8", (12,)),  # eta, nu_r
+        ("theta0", "f8", (6,)),  # theta^(0)
+        ("theta_v0", "f8", (8,)),  # theta^_v(0)
+        ("v_w0", "f8", (2,)),  # v^_w(0) [m/s]
+        # observer (19)
+        ("k_ox1", "f8"),
+        ("k_oy1", "f8"),
+        ("k_ox2", "f8"),
+        ("k_oy2", "f8"),
+        # step 1 (20), (25), (28) and the auxiliary loops
+        ("k_u", "f8"),
+        ("k_r", "f8"),
+        ("k_tu", "f8"),
+        ("k_tr", "f8"),
+        ("Gamma", "f8", (6,)),
+        ("k_z", "f8"),
+        ("k_w", "f8"),
+        ("k_phi", "f8"),
+        ("k_p", "f8"),
+        # step 2 (31), (38), (39) and the yaw hold
+        ("k_eu", "f8"),
+        ("k_ev", "f8"),
+        ("k_ew", "f8"),
+        ("k_tu2", "f8"),
+        ("k_tw", "f8"),
+        ("k_tp", "f8"),
+        ("w_0", "f8"),
+        ("Gamma_v", "f8", (8,)),
+        ("k_psi", "f8"),
+        ("k_rr", "f8"),
+        # navigation (sec. 3)
+        ("nav_sigma", "f8", (12,)),  # white noise per measured channel
+        # camera (sec. 6)
+        ("cam_enabled", "b1"),  # false: the geometric e of the true pose
+        ("dead_reckoning", "b1"),
+        ("f", "f8"),  # focal length [px]
+        ("centre", "f8", (2,)),  # principal point [px]
+        ("size", "f8", (2,)),  # width, height [px]
+        ("n_points", "i8"),  # pattern points
+        ("pattern", "f8", (PMAX, 2)),  # in the platform plane, platform-centred [m]
+        ("pixel_noise", "f8"),  # [px]
+        ("frame_every", "i8"),  # a camera frame every this many control steps
+        ("record_every", "i8"),  # a record row every this many control steps
+        # switching and touchdown (sec. 7)
+        ("eps_switch", "f8"),
+        ("heading_tol", "f8"),
+        ("min_current", "f8"),
+        ("settle", "f8"),
+        ("max_offset", "f8"),
+        ("max_speed", "f8"),
+        ("max_tilt", "f8"),
+        ("blind_height", "f8"),
+        ("lost_timeout", "f8"),
+    ],
+    align=True,
+)
+
+STATE = np.dtype(
+    [
+        ("k", "i8"),  # the step about to run; t = k dt
+        # truth (sec. 2)
+        ("x", "f8", (12,)),  # eta = [x, y, z, phi, theta, psi], nu_r = [u_r, v_r, w, p, q, r]
+        # estimators (sec. 4, 5)
+        ("x_hat", "f8"),  # observer (19) position [m]
+        ("y_hat", "f8"),
+        ("v_wx", "f8"),  # estimated current, NED [m/s]
+        ("v_wy", "f8"),
+        ("theta", "f8", (6,)),  # theta^
+        ("theta_v", "f8", (8,)),  # theta^_v
+        ("alpha1_prev", "f8", (2,)),  # (alpha_u, alpha_r) of the previous step
+        ("alpha2_prev", "f8", (3,)),  # (alpha_u2, alpha_p, alpha_w)
+        ("fresh1", "b1"),  # first step of step 1: alpha_dot = 0
+        ("fresh2", "b1"),
+        # mission phase (sec. 7)
+        ("phase", "i8"),  # PREDOCK, DOCKING or DONE
+        ("settle", "f8"),  # time the switch condition has held [s]
+        ("psi_ref", "f8"),  # heading of F_r [rad]
+        ("k2_start", "i8"),  # step at which step 2 began
+        ("positioned_t", "f8"),  # first time the switch condition held [s], NaN before
+        ("switch_t", "f8"),  # [s], NaN when step 2 was not reached from step 1
+        # vision (sec. 6)
+        ("ref_uv", "f8", (PMAX, 2)),  # reference image [px]
+        ("ref_vis", "u1", (PMAX,)),  # 1 where visible
+        ("e", "f8", (3,)),  # visual error in use (measured or dead-reckoned) [m]
+        ("e_dot", "f8", (3,)),  # its rate, for the prediction to the next step [m/s]
+        ("unseen", "f8"),  # time the target has not been seen [s]
+        ("seen", "b1"),
+        ("lost_frame", "b1"),  # this step had a frame that did not see the target
+        # metrics
+        ("max_roll", "f8"),  # [rad]
+        ("max_lat", "f8"),  # lateral deviation from the start-target line [m]
+        ("start_xy", "f8", (2,)),
+        ("line_dir", "f8", (2,)),  # unit vector start -> platform, 0 when they coincide
+        ("sat_steps", "f8", (4,)),  # control steps with |command| > bound
+        ("peak", "f8", (4,)),  # max |command|
+        ("ctl_steps", "f8"),
+        ("td_t", "f8"),  # touchdown time [s]
+        ("td_offset", "f8"),  # [m]
+        ("td_speed", "f8"),  # [m/s]
+        ("end_t", "f8"),  # [s]
+        ("outcome", "i8"),
+        ("diverged_step", "i8"),  # -1 unless diverged
+        ("n_rec", "i8"),  # record rows written
+    ],
+    align=True,
+)
+
+SIGNALS = np.dtype(
+    [
+        ("y", "f8", (12,)),  # measured eta, nu_r
+        ("R_m", "f8", (3, 3)),  # rotation of the measured attitude
+        ("R_true", "f8", (3, 3)),  # rotation of the true attitude (the camera's)
+        ("V_hat", "f8"),  # (V^_w, psi^_w) at the start of the step
+        ("psi_w_hat", "f8"),
+        ("nu_c_hat", "f8", (3,)),  # estimated current in the body frame [m/s]
+        ("eps", "f8"),
+        ("gamma", "f8"),
+        ("alpha1", "f8", (2,)),  # (alpha_u, alpha_r)
+        ("z1", "f8", (2,)),  # (z_u, z_r)
+        ("alpha2", "f8", (3,)),  # (alpha_u2, alpha_p, alpha_w)
+        ("z2", "f8", (3,)),  # (z_u2, z_p, z_w)
+        ("tau_cmd", "f8", (4,)),  # commanded (tau_u, tau_w, tau_p, tau_r)
+        ("tau", "f8", (4,)),  # applied (saturated)
+        ("saturated", "f8", (4,)),  # 1 where |commanded| > bound
+        ("n_vis", "f8"),  # visible points of this step's frame
+        ("residual", "f8"),  # reprojection RMS of this step's fit [px]
+        ("uv", "f8", (PMAX, 2)),  # this frame's pixels
+        ("vis", "u1", (PMAX,)),
+        ("theta_dot", "f8", (6,)),  # theta^_dot of this step
+        ("theta_v_dot", "f8", (8,)),
+        ("alpha2_dot", "f8", (3,)),
+        ("rk4", "f8", (6, 12)),  # RK4 stages and trial state
+        ("x_new", "f8", (12,)),
+    ],
+    align=True,
+)

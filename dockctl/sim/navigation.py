@@ -1,0 +1,45 @@
+"""Measurement noise (model.md secs. 3 and 6), by (case seed, stream, chunk of steps).
+
+Chunk j of a stream holds steps j NOISE_CHUNK to (j + 1) NOISE_CHUNK - 1 and comes from its own
+generator seeded by (case seed, stream, j): a step's noise depends only on the case's seed and
+the step index, and a chunk is drawn only when the case needs it.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from dockctl.sim.layout import NOISE_CHUNK, PMAX
+
+NAVIGATION, PIXELS = 0, 1  # streams
+
+
+class Noise:
+    """The unit navigation noise and the pixel noise [px] of one case."""
+
+    NONE_NAV = np.zeros((0, 12))
+    NONE_PIXELS = np.zeros((0, PMAX, 2))
+
+    def __init__(self, c: np.void, seed: int):
+        self.seed = seed
+        self.nav_on = bool((c["nav_sigma"] > 0).any())
+        self.sigma_px = float(c["pixel_noise"]) if c["cam_enabled"] else 0.0
+        self.P = int(c["n_points"])
+        self.any = self.nav_on or self.sigma_px > 0
+
+    def _draw(self, stream: int, chunk: int, width: int) -> np.ndarray:
+        rng = np.random.default_rng([self.seed, stream, chunk])
+        return rng.standard_normal((NOISE_CHUNK, width))
+
+    def navigation(self, chunk: int) -> np.ndarray:
+        """Unit navigation noise of the chunk's steps (NOISE_CHUNK, 12), or empty."""
+        return self._draw(NAVIGATION, chunk, 12) if self.nav_on else self.NONE_NAV
+
+    def pixels(self, chunk: int) -> np.ndarray:
+        """Pixel noise [px] of the chunk's steps (NOISE_CHUNK, PMAX, 2), or empty."""
+        if self.sigma_px == 0:
+            return self.NONE_PIXELS
+        out = np.zeros((NOISE_CHUNK, PMAX, 2))
+        draw = self._draw(PIXELS, chunk, 2 * self.P).reshape(NOISE_CHUNK, self.P, 2)
+        out[:, : self.P] = self.sigma_px * draw
+        return out

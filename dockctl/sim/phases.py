@@ -1,0 +1,255 @@
+"""The phases of one control step, in the order of the physics (model.md secs. 2-7).
+
+measure (sec. 3) -> switch (sec. 7) -> see (secs. 5, 6) -> control (secs. 4, 5, in
+sim.control) -> actuate (sec. 2) -> estimate (sec. 4 observer (19), sec. 5 e_dot) ->
+accumulate -> advance (sec. 2, RK4) -> judge (sec. 7). c is the case's constants record,
+s its loop state and sig this step's signals (sim.layout).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from dockctl.sim import camera, docking, predock
+from dockctl.sim.frames import rot_zyx, wrap
+from dockctl.sim.layout import (
+    BOTH,
+    DIVERGED,
+    DOCKED,
+    DOCKING,
+    DOCKING_ONLY,
+    DONE,
+    HARD,
+    MISSED,
+    POSITIONED,
+    PREDOCK,
+    PREDOCK_ONLY,
+    TARGET_LOST,
+    TILTED,
+    TIMEOUT,
+)
+from dockctl.sim.plant import rk4_step
+
+ABSURD_SPEED = 50.0  # |nu_r| component beyond which a case has diverged [m/s, rad/s]
+ABSURD_DISTANCE = 1e4  # distance from the platform beyond which a case has diverged [m]
+# The ZYX Euler kinematics is singular at 90 deg of pitch: a vehicle pitched that far has
+# tumbled, and its trajectory from there on depends on round-off, not on the model [rad].
+ABSURD_PITCH = 0.5 * math.pi
+SETTLE_TOL = 1e-9  # the switch condition has held long enough within this [s]
+
+
+@njit(cache=True)
+def start(c, s) -> None:
+    """The state at t = 0 (sec. 7): step 1 on the DP plane, or step 2 at the given offset."""
+    s.k = 0
+    s.x[:] = c.x0
+    s.x_hat, s.y_hat, s.v_wx, s.v_wy = c.x0[0], c.x0[1], c.v_w0[0], c.v_w0[1]
+    s.theta[:] = c.theta0
+    s.theta_v[:] = c.theta_v0
+    s.psi_ref = c.x0[5]
+    s.positioned_t, s.switch_t = np.nan, np.nan  # events that have not happened
+    s.td_t, s.td_offset, s.td_speed = np.nan, np.nan, np.nan
+    s.diverged_step = -1
+    s.start_xy[0], s.start_xy[1] = c.x0[0], c.x0[1]
+    d0, d1 = c.platform[0] - c.x0[0], c.platform[1] - c.x0[1]
+    line_len = math.hypot(d0, d1)
+    if line_len > 0:
+        s.line_dir[0], s.line_dir[1] = d0 / line_len, d1 / line_len
+    if c.steps_mode == DOCKING_ONLY:
+        s.phase, s.fresh2 = DOCKING, True
+        reference_image(c, s)
+    else:
+        s.phase, s.fresh1 = PREDOCK, True
+    accumulate_state(s)
+
+
+@njit(cache=True)
+def reference_image(c, s) -> None:
+    """Pattern pixels seen from F_r: level, on the DP plane above the platform, heading psi_ref."""
+    R = np.empty((3, 3))
+    rot_zyx(0.0, 0.0, s.psi_ref, R)
+    pos = np.array([c.platform[0], c.platform[1], c.z_dp])
+    camera.project(c, R, pos, s.ref_uv, s.ref_vis)
+
+
+@njit(cache=True)
+def measure(c, s, sig, nav: np.ndarray) -> None:
+    """Navigation (sec. 3): the measured state y, its rotation, the current estimate (V^_w,
+    psi^_w) and, by the full measured attitude, the estimated current in the body frame."""
+    for i in range(12):
+        sig.y[i] = s.x[i] + c.nav_sigma[i] * nav[i] if nav.shape[0] else s.x[i]
+    y = sig.y
+    rot_zyx(y[3], y[4], y[5], sig.R_m)
+    if nav.shape[0]:
+        rot_zyx(s.x[3], s.x[4], s.x[5], sig.R_true)  # the camera sees the world
+    else:
+        sig.R_true[:, :] = sig.R_m
+    sig.V_hat, sig.psi_w_hat = predock.current_estimate(s.v_wx, s.v_wy)
+    for j in range(3):
+        sig.nu_c_hat[j] = sig.R_m[0, j] * s.v_wx + sig.R_m[1, j] * s.v_wy
+    sig.eps, sig.gamma = predock.position_errors(y[0], y[1], y[5], c.platform[0], c.platform[1])
+
+
+@njit(cache=True)
+def switch(c, s, sig) -> None:
+    """Step 1 -> step 2 (sec. 7): target seen, eps < eps_switch and the heading antiparallel
+    to the estimated current (skipped under weak current), held for t_settle."""
+    if s.phase != PREDOCK:
+        return
+    near = sig.eps < c.eps_switch
+    s.seen = False
+    if near:
+        camera.project(c, sig.R_true, s.x[:3], sig.uv, sig.vis)
+        s.seen = camera.general_position(c, sig.vis) or not c.cam_enabled
+    heading_ok = abs(wrap(sig.y[5] - sig.psi_w_hat - math.pi)) < c.heading_tol
+    cond = s.seen and near and (heading_ok or sig.V_hat < c.min_current)
+    s.settle = s.settle + c.dt if cond else 0.0
+    if not (cond and s.settle >= c.settle - SETTLE_TOL):
+        return
+    t = s.k * c.dt
+    if math.isnan(s.positioned_t):
+        s.positioned_t = t
+    if c.steps_mode == PREDOCK_ONLY and not c.predock_hold:
+        finish(c, s, POSITIONED, t)
+    elif c.steps_mode == BOTH:
+        s.phase, s.switch_t, s.psi_ref = DOCKING, t, sig.y[5]
+        s.theta_v[:] = c.theta_v0
+        s.fresh2, s.k2_start = True, s.k
+        reference_image(c, s)
+
+
+@njit(cache=True)
+def may_switch_within(c, s, steps: int) -> bool:
+    """Whether the case can enter step 2 within the next steps (settle grows by dt a step)."""
+    return (
+        s.phase == PREDOCK
+        and c.steps_mode == BOTH
+        and s.settle + (steps + 1) * c.dt >= c.settle - SETTLE_TOL
+    )
+
+
+@njit(cache=True)
+def see(c, s, sig, pixel_noise: np.ndarray, with_residual: bool) -> None:
+    """Step 2's visual error (secs. 5, 6): a camera frame when one is due, else (and when it
+    does not see the target) the prediction by e's kinematics, dead reckoning."""
+    s.lost_frame = False
+    sig.n_vis = sig.residual = 0.0
+    if s.phase != DOCKING:
+        return
+    for i in range(3):
+        s.e[i] = 0.0 if s.fresh2 else s.e[i] + c.dt * s.e_dot[i]
+    if (s.k - s.k2_start) % c.frame_every:
+        return  # between frames the last frame's verdict holds
+    if c.cam_enabled:
+        got = camera.frame(c, s, sig, pixel_noise, with_residual)
+    else:
+        docking.geometric_error(c, s.x, sig.R_true, s.e)
+        got = True
+    s.seen = got
+    s.lost_frame = not got
+    s.unseen = 0.0 if got else s.unseen + c.dt
+
+
+@njit(cache=True)
+def actuate(c, sig) -> None:
+    """Saturation (sec. 2): the plant gets the bounded command."""
+    for i in range(4):
+        b, cmd = c.tau_max[i], sig.tau_cmd[i]
+        sig.tau[i] = min(max(cmd, -b), b)
+        sig.saturated[i] = 1.0 if abs(cmd) > b else 0.0
+
+
+@njit(cache=True)
+def estimate(c, s, sig) -> None:
+    """The observer (19) and, in step 2, e's rate for the next step's prediction."""
+    y = sig.y
+    u, v, w = y[6], y[7], y[8]
+    if s.phase == DOCKING:  # the full rotation of nu_r (see predock.observer_step)
+        R = sig.R_m
+        x_dot_r = R[0, 0] * u + R[0, 1] * v + R[0, 2] * w
+        y_dot_r = R[1, 0] * u + R[1, 1] * v + R[1, 2] * w
+    else:
+        cp, sp = math.cos(y[5]), math.sin(y[5])
+        x_dot_r, y_dot_r = u * cp - v * sp, u * sp + v * cp
+    predock.observer_step(s, c, y[0], y[1], x_dot_r, y_dot_r)
+    if s.phase == DOCKING:
+        docking.error_rate(s.e, c.Z_r, y[6:], sig.nu_c_hat, s.e_dot)
+
+
+@njit(cache=True)
+def accumulate(c, s, sig) -> None:
+    """This control step's share of the saturation metrics."""
+    s.ctl_steps += 1.0
+    for i in range(4):
+        s.sat_steps[i] += sig.saturated[i]
+        s.peak[i] = max(s.peak[i], abs(sig.tau_cmd[i]))
+
+
+@njit(cache=True)
+def accumulate_state(s) -> None:
+    """Running maxima over every state of the trajectory: roll and lateral deviation from the
+    line from the start to the platform."""
+    s.max_roll = max(s.max_roll, abs(s.x[3]))
+    r0, r1 = s.x[0] - s.start_xy[0], s.x[1] - s.start_xy[1]
+    if s.line_dir[0] != 0.0 or s.line_dir[1] != 0.0:
+        lat = abs(r0 * s.line_dir[1] - r1 * s.line_dir[0])
+    else:
+        lat = math.hypot(r0, r1)
+    s.max_lat = max(s.max_lat, lat)
+
+
+@njit(cache=True)
+def advance(c, s, sig) -> bool:
+    """RK4 over the step (sec. 2) with the applied thrust held; False (and the case ends
+    diverged, keeping its last finite state) when the new state is non-finite or absurd."""
+    tau6 = sig.rk4[5]
+    tau6[:] = 0.0
+    tau6[0], tau6[2], tau6[3], tau6[5] = sig.tau[0], sig.tau[1], sig.tau[2], sig.tau[3]
+    x_new = sig.x_new
+    rk4_step(s.x, tau6, c, c.dt, sig.rk4, x_new)
+    bad = math.hypot(x_new[0] - c.platform[0], x_new[1] - c.platform[1]) > ABSURD_DISTANCE
+    bad = bad or not abs(x_new[4]) < ABSURD_PITCH
+    for i in range(12):
+        bad = bad or not math.isfinite(x_new[i]) or (i >= 6 and abs(x_new[i]) > ABSURD_SPEED)
+    if bad:
+        s.diverged_step = s.k
+        finish(c, s, DIVERGED, s.k * c.dt)
+        return False
+    s.x[:] = x_new
+    accumulate_state(s)
+    return True
+
+
+@njit(cache=True)
+def judge(c, s, z_old: float) -> None:
+    """Touchdown with its verdict, loss of the target, the time limit (sec. 7)."""
+    t, z_plat = s.k * c.dt, c.platform[2]
+    z = s.x[2]
+    if z >= z_plat:
+        s.td_t = t + min(max((z_plat - z_old) / (z - z_old if z > z_old else 1.0), 0.0), 1.0) * c.dt
+        s.td_offset = math.hypot(s.x[0] - c.platform[0], s.x[1] - c.platform[1])
+        s.td_speed = (z - z_old) / c.dt
+        tilt = max(abs(s.x[3]), abs(s.x[4]))
+        verdict = DOCKED
+        if s.td_offset > c.max_offset:
+            verdict = MISSED
+        elif s.td_speed > c.max_speed:
+            verdict = HARD
+        elif tilt > c.max_tilt:
+            verdict = TILTED
+        finish(c, s, verdict, s.td_t)
+    elif s.phase == DOCKING and (
+        (s.unseen > c.lost_timeout + 1e-9 and z_plat - z > c.blind_height)
+        or (s.lost_frame and not c.dead_reckoning)
+    ):
+        finish(c, s, TARGET_LOST, t + c.dt)
+    elif s.k + 1 >= c.n_steps:
+        finish(c, s, TIMEOUT if math.isnan(s.positioned_t) else POSITIONED, t + c.dt)
+
+
+@njit(cache=True)
+def finish(c, s, outcome: int, t: float) -> None:
+    s.outcome, s.end_t, s.phase = outcome, t, DONE
