@@ -1,7 +1,8 @@
 """Case-steps per second of the simulation core on one core (whole missions, camera in the loop).
 
-One case-step is one control step of one case: plant (RK4), controllers and camera.
-The last line printed is a JSON object with the figures.
+One case-step is one control step of one case: plant (RK4), controllers and camera. The core is
+loaded (or compiled) before timing. N = 18 is the main job's size. The last line printed is a
+JSON object with the figures.
 """
 
 from __future__ import annotations
@@ -17,7 +18,7 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 import numpy as np  # noqa: E402
 
 from dockctl.scenario import Scenario  # noqa: E402
-from dockctl.sim.mission import simulate  # noqa: E402
+from dockctl.sim.mission import simulate, warm  # noqa: E402
 
 
 def missions(n: int, seed: int = 0) -> list[Scenario]:
@@ -46,7 +47,8 @@ def case_steps_per_s(n: int) -> tuple[float, float]:
 
 
 def main() -> None:
-    sizes = [int(a) for a in sys.argv[1:]] or [1, 100, 1000]
+    sizes = [int(a) for a in sys.argv[1:]] or [1, 18, 100, 1000]
+    warm()
     figures = {}
     for n in sizes:
         rate, wall = case_steps_per_s(n)

@@ -10,6 +10,7 @@ once in a fresh process and then recorded as `error`; a case that raises is reco
 
 from __future__ import annotations
 
+import contextlib
 import multiprocessing as mp
 import os
 import signal
@@ -28,7 +29,7 @@ from dockctl.metrics import case_row, error_row
 from dockctl.sim.mission import simulate_case, warm
 from dockctl.sim.pack import pack
 
-BATCH = 50  # cases a batch: small enough to keep two workers evenly busy to the end
+BATCH = 20  # cases a batch: small enough to keep the workers evenly busy to the end
 LOG_MODES = ("all", "failures", "none")
 GRACE_S = 3.0  # on interruption, running batches get this long to finish
 POLL_S = 0.2  # how often the scheduler looks for finished batches and stop requests
@@ -121,16 +122,46 @@ def _simulate_and_log(plan: Plan, cases: Cases, specs) -> Rows:
     return out
 
 
-def _child(plan: Plan, indices: list[int], conn) -> None:
+def _serve(plan: Plan, conn) -> None:
+    """A worker process: simulate each batch it is sent until it is sent None. A batch that
+    escapes run_batch's own error handling (MemoryError, ...) ends the process."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent decides when a run stops
     signal.signal(signal.SIGTERM, signal.SIG_DFL)
     try:
         _init_worker(plan)
-        conn.send(("ok", run_batch(indices)))
+        while (indices := conn.recv()) is not None:
+            conn.send(("ok", run_batch(indices)))
+    except EOFError:
+        pass
     except BaseException as exc:  # noqa: BLE001 - report, the parent decides
         conn.send(("failed", f"{type(exc).__name__}: {exc}"))
     finally:
         conn.close()
+
+
+class _Worker:
+    """A worker process and the batch it is running (None while idle)."""
+
+    def __init__(self, ctx: Any, plan: Plan):
+        self.conn, child = ctx.Pipe()
+        self.proc = ctx.Process(target=_serve, args=(plan, child), daemon=True)
+        self.proc.start()
+        child.close()
+        self.batch: list[int] | None = None
+        self.attempt = 0
+
+    def run(self, batch: list[int], attempt: int) -> None:
+        self.batch, self.attempt = batch, attempt
+        self.conn.send(batch)
+
+    def close(self, kill: bool = False) -> None:
+        if kill:
+            self.proc.kill()
+        else:
+            with contextlib.suppress(OSError):  # it may have died already
+                self.conn.send(None)
+        self.proc.join()
+        self.conn.close()
 
 
 class Interrupted(KeyboardInterrupt):  # noqa: N818 - an interruption, not an error
@@ -176,62 +207,86 @@ def execute(
             on_batch(run_batch(b))
         return
     warm()  # load the compiled core once, before the workers are forked from this process
-    ctx = mp.get_context("fork" if "fork" in mp.get_all_start_methods() else "spawn")
-    pending = deque((b, 0) for b in batches)
-    running: dict[Any, tuple[Any, list[int], int]] = {}
-
-    def start(batch: list[int], attempt: int) -> None:
-        r, w = ctx.Pipe(duplex=False)
-        p = ctx.Process(target=_child, args=(plan, batch, w), daemon=True)
-        p.start()
-        w.close()
-        running[r] = (p, batch, attempt)
-
-    def collect(timeout: float | None) -> None:
-        for conn in wait(list(running), timeout=timeout):
-            p, batch, attempt = running.pop(conn)
-            try:
-                status, payload = conn.recv()
-            except (EOFError, OSError):
-                p.join()
-                status, payload = "died", f"worker process died (exit code {p.exitcode})"
-            conn.close()
-            p.join()
-            if status == "ok":
-                on_batch(payload)
-                continue
-            cases: Cases = _WORKER["cases"]
-            span = f"cases {cases[batch[0]].id} to {cases[batch[-1]].id}"
-            if attempt == 0:
-                notify(f"{span}: {payload}; running them again in a fresh process")
-                pending.appendleft((batch, 1))
-            else:
-                notify(f"{span}: {payload} again; recorded as error")
-                why = f"{payload}; its batch failed twice"
-                on_batch([(i, _error(cases[i], why)) for i in batch])
-
+    pool = _Pool(plan, jobs, batches, on_batch, notify)
     try:
-        while (pending or running) and not stops():
-            while pending and len(running) < jobs:
-                start(*pending.popleft())
-            collect(timeout=POLL_S)
+        while pool.busy() and not stops():
+            pool.assign()
+            pool.collect(timeout=POLL_S)
         if not stops():
             return
         raise Interrupted()
     except KeyboardInterrupt:
-        pending.clear()
+        pool.pending.clear()
         deadline = time.monotonic() + GRACE_S
         try:
-            while running and time.monotonic() < deadline and stops() < 2:
-                collect(timeout=min(POLL_S, max(0.0, deadline - time.monotonic())))
+            while pool.busy() and time.monotonic() < deadline and stops() < 2:
+                pool.collect(timeout=min(POLL_S, max(0.0, deadline - time.monotonic())))
         finally:
-            for p, _, _ in running.values():
-                p.kill()
-                p.join()
-            running.clear()
+            pool.close(kill=True)
             if plan.log_dir is not None:
                 remove_partial_logs(plan.log_dir)
         raise
+    finally:
+        pool.close()
+
+
+class _Pool:
+    """Up to jobs worker processes and the batches still to run, each with its attempt."""
+
+    def __init__(self, plan: Plan, jobs: int, batches, on_batch, notify):
+        self.plan, self.jobs, self.on_batch, self.notify = plan, jobs, on_batch, notify
+        self.ctx = mp.get_context("fork" if "fork" in mp.get_all_start_methods() else "spawn")
+        self.pending = deque((b, 0) for b in batches)
+        self.workers: list[_Worker] = []
+
+    def busy(self) -> bool:
+        return bool(self.pending) or any(w.batch is not None for w in self.workers)
+
+    def assign(self) -> None:
+        """Hand pending batches to idle workers, starting workers up to jobs."""
+        for w in self.workers:
+            if self.pending and w.batch is None:
+                w.run(*self.pending.popleft())
+        while self.pending and len(self.workers) < self.jobs:
+            self.workers.append(_Worker(self.ctx, self.plan))
+            self.workers[-1].run(*self.pending.popleft())
+
+    def collect(self, timeout: float | None) -> None:
+        """Hand on the batches that finished; a worker that failed is replaced."""
+        busy = {w.conn: w for w in self.workers if w.batch is not None}
+        for conn in wait(list(busy), timeout=timeout):
+            w = busy[conn]
+            try:
+                status, payload = conn.recv()
+            except (EOFError, OSError):
+                status, payload = "died", None
+            batch, attempt = w.batch, w.attempt
+            w.batch = None
+            if status == "ok":
+                self.on_batch(payload)
+                continue
+            self.workers.remove(w)
+            w.close(kill=True)
+            if payload is None:
+                payload = f"worker process died (exit code {w.proc.exitcode})"
+            self.retry(batch, attempt, payload)
+
+    def retry(self, batch: list[int], attempt: int, why: str) -> None:
+        """A failed batch runs once more in a fresh process, then its cases are errors."""
+        cases: Cases = _WORKER["cases"]
+        span = f"cases {cases[batch[0]].id} to {cases[batch[-1]].id}"
+        if attempt == 0:
+            self.notify(f"{span}: {why}; running them again in a fresh process")
+            self.pending.appendleft((batch, 1))
+        else:
+            self.notify(f"{span}: {why} again; recorded as error")
+            rows = [(i, _error(cases[i], f"{why}; its batch failed twice")) for i in batch]
+            self.on_batch(rows)
+
+    def close(self, kill: bool = False) -> None:
+        for w in self.workers:
+            w.close(kill)
+        self.workers.clear()
 
 
 def remove_partial_logs(log_dir: Path) -> None:
