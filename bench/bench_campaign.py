@@ -1,7 +1,9 @@
 """Campaign throughput: the 1000-case Monte-Carlo campaign without logs at -j 1 and -j 2,
 and the peak memory (all processes together) of a 10,000-case campaign.
 
-Runs the real `dockctl run` command. The last line printed is a JSON object with the figures.
+Runs the real `dockctl run` command, -j 1 and -j 2 alternately REPEATS times, and keeps the
+best wall time of each (this machine's neighbours make single runs vary by 20% and more).
+The last line printed is a JSON object with the figures.
 """
 
 from __future__ import annotations
@@ -18,6 +20,7 @@ import yaml
 
 ROOT = Path(__file__).resolve().parent.parent
 MC = ROOT / "scenarios" / "monte_carlo.yaml"
+REPEATS = 3
 
 
 def _tree_rss_kib(pid: int) -> int:
@@ -64,10 +67,14 @@ def run(campaign: Path, jobs: int, out: Path) -> tuple[float, int, float]:
 def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
-        w1, steps, _ = run(MC, 1, tmp / "j1")
-        print(f"1000 cases, -j 1: {w1:7.1f} s  {steps / w1:10,.0f} case-steps/s")
-        w2, steps2, _ = run(MC, 2, tmp / "j2")
-        print(f"1000 cases, -j 2: {w2:7.1f} s  {steps2 / w2:10,.0f} case-steps/s")
+        w1 = w2 = float("inf")
+        for _ in range(REPEATS):
+            w, steps, _ = run(MC, 1, tmp / "j1")
+            w1 = min(w1, w)
+            w, steps2, _ = run(MC, 2, tmp / "j2")
+            w2 = min(w2, w)
+        print(f"1000 cases, -j 1: {w1:7.1f} s  {steps / w1:10,.0f} case-steps/s (best)")
+        print(f"1000 cases, -j 2: {w2:7.1f} s  {steps2 / w2:10,.0f} case-steps/s (best)")
         print(f"speed-up -j 2 over -j 1: {w1 / w2:.2f}x ({steps} case-steps)")
         big = yaml.safe_load(MC.read_text())
         big["name"] = "monte_carlo_10k"

@@ -26,7 +26,6 @@ from typing import Any
 from dockctl import mcaplog
 from dockctl.campaign import Campaign, Case, Cases
 from dockctl.metrics import case_row, error_row
-from dockctl.sim.mission import simulate_case, warm
 from dockctl.sim.pack import pack
 
 BATCH = 20  # cases a batch: small enough to keep the workers evenly busy to the end
@@ -105,6 +104,8 @@ def _error(c: Case, why: str) -> dict[str, Any]:
 def _simulate_and_log(plan: Plan, cases: Cases, specs) -> Rows:
     """Each case, then its log while its trajectory is in memory. With --logs failures a case
     runs without recording first and, if it failed, once more recorded: the same bits."""
+    from dockctl.sim.mission import simulate_case  # the compiled core, only where it runs
+
     scenarios = [cases.scenario(c) for c in specs]
     consts = pack(scenarios)
     out = []
@@ -128,7 +129,11 @@ def _serve(plan: Plan, conn) -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent decides when a run stops
     signal.signal(signal.SIGTERM, signal.SIG_DFL)
     try:
-        _init_worker(plan)
+        from dockctl.sim.mission import warm
+
+        warm()  # the compiled core, while the parent expands the campaign
+        if _WORKER.get("plan") is not plan:  # forked before the campaign was expanded
+            _WORKER.update(plan=plan, cases=conn.recv())
         while (indices := conn.recv()) is not None:
             conn.send(("ok", run_batch(indices)))
     except EOFError:
@@ -143,6 +148,7 @@ class _Worker:
     """A worker process and the batch it is running (None while idle)."""
 
     def __init__(self, ctx: Any, plan: Plan):
+        self.needs_cases = _WORKER.get("plan") is not plan  # as _serve sees it
         self.conn, child = ctx.Pipe()
         self.proc = ctx.Process(target=_serve, args=(plan, child), daemon=True)
         self.proc.start()
@@ -200,15 +206,17 @@ def execute(
     the first request the batches that finish within GRACE_S are handed to on_batch and
     Interrupted is raised; a second request ends the grace at once.
     """
-    _init_worker(plan)
     batches = list(batches)
     if jobs <= 1:
+        _init_worker(plan)
         for b in batches:
             on_batch(run_batch(b))
         return
-    warm()  # load the compiled core once, before the workers are forked from this process
+    # the workers load the compiled core while this process expands the campaign
     pool = _Pool(plan, jobs, batches, on_batch, notify)
     try:
+        _init_worker(plan)
+        pool.share(_WORKER["cases"])
         while pool.busy() and not stops():
             pool.assign()
             pool.collect(timeout=POLL_S)
@@ -237,7 +245,13 @@ class _Pool:
         self.plan, self.jobs, self.on_batch, self.notify = plan, jobs, on_batch, notify
         self.ctx = mp.get_context("fork" if "fork" in mp.get_all_start_methods() else "spawn")
         self.pending = deque((b, 0) for b in batches)
-        self.workers: list[_Worker] = []
+        self.workers = [_Worker(self.ctx, plan) for _ in range(min(jobs, len(self.pending)))]
+
+    def share(self, cases: Cases) -> None:
+        """Send the expanded campaign to the workers forked before it existed."""
+        for w in self.workers:
+            if w.needs_cases:
+                w.conn.send(cases)
 
     def busy(self) -> bool:
         return bool(self.pending) or any(w.batch is not None for w in self.workers)

@@ -23,8 +23,8 @@ from mcap.writer import CompressionType, IndexType, Writer
 from dockctl import __version__
 from dockctl.errors import LogError
 from dockctl.scenario import DOCKING_PARAMS, PREDOCK_PARAMS, Scenario
-from dockctl.sim import camera
-from dockctl.sim.mission import CHANNELS, CaseResult
+from dockctl.sim.pack import pattern_points
+from dockctl.sim.result import CHANNELS, CaseResult
 from dockctl.vehicle import ACTUATORS
 
 FOXGLOVE = json.loads(
@@ -213,7 +213,7 @@ def _scene(ts: Any, s: Scenario, current: np.ndarray, trail: Any) -> dict[str, A
     pf = s.platform
     dp = (pf.x, pf.y, pf.depth_m - pf.z_r)
     pat = s.camera.pattern
-    pts = camera.pattern_points(pat.grid, pat.span_m, pat.nested_side_m)
+    pts = pattern_points(pat.grid, pat.span_m, pat.nested_side_m)
     radius = max(0.6, 0.75 * pat.span_m)
     platform = _entity(
         ts,

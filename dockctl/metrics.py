@@ -8,7 +8,7 @@ from typing import Any
 
 import numpy as np
 
-from dockctl.sim.mission import OUTCOMES, CaseResult
+from dockctl.sim.result import OUTCOMES, CaseResult
 from dockctl.vehicle import ACTUATORS
 
 FLOAT_DIGITS = 12  # significant digits kept in summaries: far below any physical meaning

@@ -5,7 +5,7 @@ from dockctl.scenario import Scenario
 from dockctl.sim import camera, docking
 from dockctl.sim.frames import rot_zyx
 from dockctl.sim.layout import PMAX, SIGNALS, STATE
-from dockctl.sim.pack import pack
+from dockctl.sim.pack import pack, pattern_points
 from dockctl.sim.phases import reference_image
 
 rng = np.random.default_rng(7)
@@ -112,10 +112,10 @@ def test_middle_singular_value_matches_svd():
 
 
 def test_pattern_has_grid_and_nested_square():
-    pts = camera.pattern_points(3, 0.8, 0.12)
+    pts = pattern_points(3, 0.8, 0.12)
     assert pts.shape == (13, 2)
     assert np.abs(pts).max() == pytest.approx(0.4)
-    assert len(camera.pattern_points(3, 0.8, 0.0)) == 9
+    assert len(pattern_points(3, 0.8, 0.0)) == 9
 
 
 def test_outer_grid_leaves_the_view_low_down():

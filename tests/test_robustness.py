@@ -287,14 +287,16 @@ def test_a_batch_whose_worker_always_dies_is_recorded_as_error(tmp_path, monkeyp
 
 def test_a_case_that_raises_is_recorded_and_its_batch_goes_on(tmp_path, monkeypatch):
     plan, n = _plan(tmp_path, SLOW.replace("time_limit_s: 12", "time_limit_s: 0.5"))
-    real = executor.simulate_case
+    from dockctl.sim import mission
+
+    real = mission.simulate_case
 
     def flaky(c, seed, record=False):
         if tuple(c["x0"][:2]) == (0.0, 0.3):  # the case starting at x = 0, y = 0.3
             raise FloatingPointError("boom")
         return real(c, seed, record=record)
 
-    monkeypatch.setattr(executor, "simulate_case", flaky)
+    monkeypatch.setattr(mission, "simulate_case", flaky)
     rows = []
     execute(plan, plan.batches(n), 1, rows.extend)
     by_id = {r["id"]: r for _, r in rows}

@@ -12,28 +12,14 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+
+from dockctl.sim.jit import njit
 
 COLLINEAR_TOL = 1e-9  # relative tolerance of the collinearity determinant
 IN_FRONT = 1e-6  # a point is in front of the camera beyond this depth [m]
 
 
-def focal_length(width: float, hfov_deg: float) -> float:
-    """f [px] of a pinhole camera with horizontal field of view hfov_deg."""
-    return 0.5 * width / np.tan(0.5 * np.radians(hfov_deg))
-
-
-def pattern_points(grid: int, span: float, nested_side: float) -> np.ndarray:
-    """Pattern in the platform plane, centred on the platform, (P, 2) [m]: grid + nested square."""
-    g = np.linspace(-0.5 * span, 0.5 * span, grid)
-    pts = [np.array([(a, b) for a in g for b in g])]
-    if nested_side > 0:
-        s = 0.5 * nested_side
-        pts.append(np.array([(-s, -s), (-s, s), (s, -s), (s, s)]))
-    return np.concatenate(pts)
-
-
-@njit(cache=True)
+@njit
 def project(c, R: np.ndarray, pos: np.ndarray, uv: np.ndarray, vis: np.ndarray) -> None:
     """Pixels uv (P, 2) and visibility vis (P,) of the pattern seen from pose (R, pos).
 
@@ -54,14 +40,14 @@ def project(c, R: np.ndarray, pos: np.ndarray, uv: np.ndarray, vis: np.ndarray) 
         vis[i] = in_front and 0.0 <= u <= c.size[0] and 0.0 <= v <= c.size[1]
 
 
-@njit(cache=True)
+@njit
 def _collinear(n: float, sx, sy, sxx, sxy, syy, scale2: float) -> bool:
     """True where a point set of count n and moments (sums of x, y, x^2, x y, y^2) is a line."""
     det = (n * sxx - sx * sx) * (n * syy - sy * sy) - (n * sxy - sx * sy) ** 2
     return det <= COLLINEAR_TOL * (n * n * scale2) ** 2
 
 
-@njit(cache=True)
+@njit
 def general_position(c, w: np.ndarray) -> bool:
     """True when the pattern points with w hold 4 points no 3 of which are collinear.
 
@@ -86,7 +72,7 @@ def general_position(c, w: np.ndarray) -> bool:
     return True
 
 
-@njit(cache=True)
+@njit
 def normalisation(m: np.ndarray, w: np.ndarray, P: int) -> tuple[float, float, float]:
     """Hartley normalisation (c_0, c_1, s) of the points m (P, 2) with w: their centroid and
     the scale that makes their mean distance from it sqrt(2)."""
@@ -105,7 +91,7 @@ def normalisation(m: np.ndarray, w: np.ndarray, P: int) -> tuple[float, float, f
     return c0, c1, math.sqrt(2.0) / max(mean / n, 1e-12)
 
 
-@njit(cache=True)
+@njit
 def _solve_spd(A: np.ndarray, b: np.ndarray) -> None:
     """b = A^-1 b for a symmetric positive definite A, by Cholesky (A is overwritten)."""
     n = b.shape[0]
@@ -132,7 +118,7 @@ def _solve_spd(A: np.ndarray, b: np.ndarray) -> None:
         b[i] = s / A[i, i]
 
 
-@njit(cache=True)
+@njit
 def fit_homography(
     ref: np.ndarray, cur: np.ndarray, w: np.ndarray, P: int, Tr: tuple, Tc: tuple
 ) -> np.ndarray:
@@ -167,7 +153,7 @@ def fit_homography(
     return Gn
 
 
-@njit(cache=True)
+@njit
 def reprojection_rms(
     Gn: np.ndarray, ref: np.ndarray, cur: np.ndarray, w: np.ndarray, P: int, Tr, Tc
 ) -> float:
@@ -186,7 +172,7 @@ def reprojection_rms(
     return math.sqrt(acc / max(n, 1.0)) / Tc[2]
 
 
-@njit(cache=True)
+@njit
 def middle_singular_value(H: np.ndarray) -> float:
     """sigma_2 of H (3, 3) from the closed-form eigenvalues of the symmetric A = H^T H."""
     a = H[0, 0] ** 2 + H[1, 0] ** 2 + H[2, 0] ** 2
@@ -207,7 +193,7 @@ def middle_singular_value(H: np.ndarray) -> float:
     return math.sqrt(max(3.0 * q - lam1 - lam3, 0.0))
 
 
-@njit(cache=True)
+@njit
 def euclidean_homography(c, Gn: np.ndarray, Tr: tuple, Tc: tuple) -> np.ndarray:
     """H = K^-1 G K (3, 3) with G = T_c^-1 Gn T_r, scaled to unit middle singular value, with
     the sign that gives the platform centre positive depth."""
@@ -236,7 +222,7 @@ def euclidean_homography(c, Gn: np.ndarray, Tr: tuple, Tc: tuple) -> np.ndarray:
     return H
 
 
-@njit(cache=True)
+@njit
 def _matmul3(A: np.ndarray, B: np.ndarray) -> np.ndarray:
     out = np.empty((3, 3))
     for i in range(3):
@@ -245,7 +231,7 @@ def _matmul3(A: np.ndarray, B: np.ndarray) -> np.ndarray:
     return out
 
 
-@njit(cache=True)
+@njit
 def visual_error(H: np.ndarray, Z_r: float, e: np.ndarray) -> None:
     """e = (I - H) P_r with P_r = (0, 0, Z_r)."""
     e[0] = -Z_r * H[0, 2]
@@ -253,7 +239,7 @@ def visual_error(H: np.ndarray, Z_r: float, e: np.ndarray) -> None:
     e[2] = Z_r - Z_r * H[2, 2]
 
 
-@njit(cache=True)
+@njit
 def frame(c, s, sig, noise: np.ndarray, with_residual: bool) -> bool:
     """One camera frame from the true pose: True when the target is seen, and then the
     measured visual error in s.e. noise (P, 2) is this frame's pixel noise [px] (or empty).

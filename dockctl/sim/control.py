@@ -1,23 +1,19 @@
 """The controllers of each step, reached by variant (model.md secs. 4, 5).
 
-`VARIANTS` names the variants a scenario may choose (`control.variant`); `control` runs the
-chosen one's law for the case's current step. A new variant adds an entry and a branch here,
+`layout.VARIANTS` names the variants a scenario may choose; `control` runs the chosen
+one's law for the case's current step. A new variant adds an entry and a branch here,
 not a change to the mission loop. Each law writes the commanded thrust into sig.tau_cmd and
 advances its own states (alpha of the previous step, parameter estimates) by forward Euler.
 """
 
 from __future__ import annotations
 
-from numba import njit
-
 from dockctl.sim import docking, predock
-from dockctl.sim.layout import DOCKING, PREDOCK
-
-PAPER = 0
-VARIANTS = {"paper": PAPER}
+from dockctl.sim.jit import njit
+from dockctl.sim.layout import DOCKING, PAPER, PREDOCK
 
 
-@njit(cache=True)
+@njit
 def control(c, s, sig) -> None:
     """The control law of the case's step, or zero thrust once it is done."""
     sig.tau_cmd[:] = 0.0
@@ -25,13 +21,14 @@ def control(c, s, sig) -> None:
     sig.z1[:] = 0.0
     sig.alpha2[:] = 0.0
     sig.z2[:] = 0.0
-    if s.phase == PREDOCK:
-        paper_predock(c, s, sig)
-    elif s.phase == DOCKING:
-        paper_docking(c, s, sig)
+    if c.variant == PAPER:
+        if s.phase == PREDOCK:
+            paper_predock(c, s, sig)
+        elif s.phase == DOCKING:
+            paper_docking(c, s, sig)
 
 
-@njit(cache=True)
+@njit
 def paper_predock(c, s, sig) -> None:
     """Step 1: kinematic law (20), adaptive dynamic law (25)/(28), auxiliary loops.
 
@@ -58,7 +55,7 @@ def paper_predock(c, s, sig) -> None:
     sig.z1[0], sig.z1[1] = z_u, z_r
 
 
-@njit(cache=True)
+@njit
 def paper_docking(c, s, sig) -> None:
     """Step 2: kinematic law (31), adaptive dynamic law (38)/(39), yaw hold."""
     y = sig.y

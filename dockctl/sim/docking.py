@@ -10,15 +10,15 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 
 from dockctl.sim.frames import wrap
+from dockctl.sim.jit import njit
 from dockctl.vehicle import M_ZG, G
 
 H_FLOOR = 0.05  # h = max(Z_r - e_w, H_FLOOR) [m]
 
 
-@njit(cache=True)
+@njit
 def geometric_error(c, x: np.ndarray, R: np.ndarray, e: np.ndarray) -> None:
     """e = P_r - P of the true pose: P = R^T (platform - position), P_r = (0, 0, Z_r)."""
     d0, d1, d2 = c.platform[0] - x[0], c.platform[1] - x[1], c.platform[2] - x[2]
@@ -27,7 +27,7 @@ def geometric_error(c, x: np.ndarray, R: np.ndarray, e: np.ndarray) -> None:
     e[2] += c.Z_r
 
 
-@njit(cache=True)
+@njit
 def error_rate(e: np.ndarray, Z_r: float, nu: np.ndarray, nu_c: np.ndarray, out: np.ndarray):
     """out = e_dot, for dead reckoning, from velocities nu (6,) and the current nu_c (3,).
 
@@ -43,7 +43,7 @@ def error_rate(e: np.ndarray, Z_r: float, nu: np.ndarray, nu_c: np.ndarray, out:
     out[2] = w + nu_c[2] - p * e_v + q * e_u
 
 
-@njit(cache=True)
+@njit
 def kinematic_law(
     e: np.ndarray, v_r: float, p: float, u_w: float, v_w: float, c
 ) -> tuple[float, float, float]:
@@ -56,7 +56,7 @@ def kinematic_law(
     return alpha_u2, alpha_p, alpha_w
 
 
-@njit(cache=True)
+@njit
 def dynamic_law(
     theta_v_hat: np.ndarray,
     alpha_dot: np.ndarray,
@@ -100,7 +100,7 @@ def dynamic_law(
     return tau_u, tau_w, tau_p
 
 
-@njit(cache=True)
+@njit
 def yaw_hold(psi: float, psi_ref: float, r: float, c) -> float:
     """tau_r holding the heading of the switch (not in the paper)."""
     return -c.k_psi * wrap(psi - psi_ref) - c.k_rr * r

@@ -5,16 +5,17 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+
+from dockctl.sim.jit import njit
 
 
-@njit(cache=True)
+@njit
 def wrap(a: float) -> float:
     """Map an angle to (-pi, pi]."""
     return math.pi - (math.pi - a) % (2.0 * math.pi)
 
 
-@njit(cache=True)
+@njit
 def rot_zyx(phi: float, theta: float, psi: float, R: np.ndarray) -> None:
     """R = R_zyx(phi, theta, psi), body -> NED, into R (3, 3)."""
     cf, sf = math.cos(phi), math.sin(phi)

@@ -28,6 +28,9 @@ OUTCOMES = (
     "tilted_landing",
 )
 (RUNNING, DOCKED, POSITIONED, TIMEOUT, TARGET_LOST, DIVERGED, MISSED, HARD, TILTED) = range(9)
+# Controller variants a scenario may choose (sim.control has their laws).
+PAPER = 0
+VARIANTS = {"paper": PAPER}
 
 CONSTANTS = np.dtype(
     [
@@ -36,7 +39,7 @@ CONSTANTS = np.dtype(
         ("n_steps", "i8"),  # steps before the time limit
         ("steps_mode", "i8"),  # BOTH, PREDOCK_ONLY or DOCKING_ONLY
         ("predock_hold", "b1"),  # step 1 only: hold until the time limit
-        ("variant", "i8"),  # controller variant (sim.control.VARIANTS)
+        ("variant", "i8"),  # controller variant (VARIANTS)
         # truth plant (sec. 2)
         ("M", "f8", (6, 6)),  # total mass M_RB + M_A
         ("M_inv", "f8", (6, 6)),

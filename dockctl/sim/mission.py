@@ -11,15 +11,14 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass, field
 
 import numpy as np
-from numba import njit
 
-from dockctl.scenario import DOCKING_PARAMS, PREDOCK_PARAMS, Scenario
+from dockctl.scenario import Scenario
 from dockctl.sim import phases
 from dockctl.sim.control import control
 from dockctl.sim.frames import rot_zyx
+from dockctl.sim.jit import njit
 from dockctl.sim.layout import (
     DOCKING,
     DONE,
@@ -30,53 +29,19 @@ from dockctl.sim.layout import (
 )
 from dockctl.sim.navigation import Noise
 from dockctl.sim.pack import pack
+from dockctl.sim.result import (
+    CHANNEL_NAMES,
+    CHANNELS,
+    SUCCESS_OUTCOMES,
+    CaseResult,
+    Saturation,
+)
 from dockctl.vehicle import ACTUATORS
 
-SUCCESS_OUTCOMES = frozenset({"docked", "positioned"})
-
-CHANNELS = (
-    ("t", "s"),
-    ("phase", "1 pre-docking, 2 docking, 3 done"),
-    *((n, "m") for n in ("x", "y", "z")),
-    *((n, "rad") for n in ("phi", "theta", "psi")),
-    *((n, "m/s") for n in ("u_r", "v_r", "w")),
-    *((n, "rad/s") for n in ("p", "q", "r")),
-    *((n, "m/s") for n in ("u_g", "v_g", "w_g")),
-    *((f"{a}_cmd", "N or N m") for a in ACTUATORS),
-    *((a, "N or N m") for a in ACTUATORS),
-    *((f"{a}_saturated", "0/1") for a in ACTUATORS),
-    ("eps", "m"),
-    ("gamma", "rad"),
-    ("alpha_u", "m/s"),
-    ("alpha_r", "rad/s"),
-    ("z_u", "m/s"),
-    ("z_r", "rad/s"),
-    ("x_hat", "m"),
-    ("y_hat", "m"),
-    ("v_wx_hat", "m/s"),
-    ("v_wy_hat", "m/s"),
-    ("V_w_hat", "m/s"),
-    ("psi_w_hat", "rad"),
-    *((f"theta_hat_{p}", "SI") for p in PREDOCK_PARAMS),
-    *((f"theta_v_hat_{p}", "SI") for p in DOCKING_PARAMS),
-    ("e_u", "m"),
-    ("e_v", "m"),
-    ("e_w", "m"),
-    ("alpha_u2", "m/s"),
-    ("alpha_p", "rad/s"),
-    ("alpha_w", "m/s"),
-    ("z_u2", "m/s"),
-    ("z_p", "rad/s"),
-    ("z_w", "m/s"),
-    ("target_seen", "0/1"),
-    ("visible_points", "count"),
-    ("residual_px", "px"),
-)
-CHANNEL_NAMES = tuple(name for name, _ in CHANNELS)
 N_CHANNELS = len(CHANNELS)
 
 
-@njit(cache=True)
+@njit
 def step(c, s, sig, nav: np.ndarray, pixels: np.ndarray, rec: np.ndarray) -> None:
     """One control step of the mission, phase by phase (see sim.phases)."""
     record = rec.shape[0] > 0
@@ -100,7 +65,7 @@ def step(c, s, sig, nav: np.ndarray, pixels: np.ndarray, rec: np.ndarray) -> Non
         record_row(c, s, sig, s.end_t, R, rec)
 
 
-@njit(cache=True)
+@njit
 def run_steps(c, s, sig, nav: np.ndarray, pixels: np.ndarray, k_end: int, rec: np.ndarray):
     """Steps from s.k until k_end or the mission's end. nav (NOISE_CHUNK, 12) and pixels
     (NOISE_CHUNK, PMAX, 2) are the noise of the chunk that holds the steps (or empty)."""
@@ -118,7 +83,7 @@ def run_steps(c, s, sig, nav: np.ndarray, pixels: np.ndarray, k_end: int, rec: n
         s.k += 1
 
 
-@njit(cache=True)
+@njit
 def record_row(c, s, sig, t: float, R: np.ndarray, rec: np.ndarray) -> None:
     """One row of CHANNELS: the state x(t), this step's signals and the estimates."""
     row = rec[s.n_rec]
@@ -135,35 +100,6 @@ def record_row(c, s, sig, t: float, R: np.ndarray, rec: np.ndarray) -> None:
     row[41:47], row[47:55] = s.theta, s.theta_v
     row[55:58], row[58:61], row[61:64] = s.e, sig.alpha2, sig.z2
     row[64], row[65], row[66] = s.seen, sig.n_vis, sig.residual
-
-
-@dataclass
-class Saturation:
-    fraction: float  # of the case's control steps with |commanded| > bound
-    duration_s: float
-    peak_command: float  # max |commanded| [N or N m]
-
-
-@dataclass
-class CaseResult:
-    """Outcome, metrics and (when recorded) the trajectory of one case."""
-
-    outcome: str
-    success: bool
-    end_time_s: float
-    switch_time_s: float | None
-    time_to_dock_s: float | None
-    landing_offset_m: float | None
-    touchdown_speed_mps: float | None
-    max_roll_rad: float
-    max_lateral_deviation_m: float
-    saturation: dict[str, Saturation]
-    diverged_step: int | None
-    theta_true: np.ndarray  # (6,) step-1 reduced-model parameters of the truth
-    theta_v_true: np.ndarray  # (8,)
-    current_n: np.ndarray  # (2,) true current, NED [m/s]
-    final_state: np.ndarray  # (12,) the last (finite) state
-    trajectory: dict[str, np.ndarray] | None = field(default=None, repr=False)
 
 
 def simulate(

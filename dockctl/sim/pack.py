@@ -8,9 +8,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from dockctl.scenario import DOCKING_PARAMS, PREDOCK_PARAMS, Scenario
-from dockctl.sim import camera
-from dockctl.sim.control import VARIANTS
-from dockctl.sim.layout import CONSTANTS, PMAX, STEP_MODES
+from dockctl.sim.layout import CONSTANTS, PMAX, STEP_MODES, VARIANTS
 from dockctl.vehicle import (
     TAU_MAX,
     damping,
@@ -21,6 +19,21 @@ from dockctl.vehicle import (
 )
 
 PAPER_INITIAL_CURRENT = (0.2, 0.2)  # v^_w(0) of the paper's step-1 run [m/s]
+
+
+def focal_length(width: float, hfov_deg: float) -> float:
+    """f [px] of a pinhole camera with horizontal field of view hfov_deg."""
+    return 0.5 * width / np.tan(0.5 * np.radians(hfov_deg))
+
+
+def pattern_points(grid: int, span: float, nested_side: float) -> np.ndarray:
+    """Pattern in the platform plane, centred on the platform, (P, 2) [m]: grid + nested square."""
+    g = np.linspace(-0.5 * span, 0.5 * span, grid)
+    pts = [np.array([(a, b) for a in g for b in g])]
+    if nested_side > 0:
+        s = 0.5 * nested_side
+        pts.append(np.array([(-s, -s), (-s, s), (s, -s), (s, s)]))
+    return np.concatenate(pts)
 
 
 def pack(scenarios: Sequence[Scenario]) -> np.ndarray:
@@ -107,11 +120,11 @@ def _gains(c: np.void, s: Scenario) -> None:
 
 def _camera(c: np.void, s: Scenario) -> None:
     cam = s.camera
-    pts = camera.pattern_points(cam.pattern.grid, cam.pattern.span_m, cam.pattern.nested_side_m)
+    pts = pattern_points(cam.pattern.grid, cam.pattern.span_m, cam.pattern.nested_side_m)
     if len(pts) > PMAX:
         raise ValueError(f"a pattern of {len(pts)} points: at most {PMAX}")
     c["cam_enabled"], c["dead_reckoning"] = cam.enabled, cam.dead_reckoning
-    c["f"] = camera.focal_length(cam.width_px, cam.hfov_deg)
+    c["f"] = focal_length(cam.width_px, cam.hfov_deg)
     c["size"] = (cam.width_px, cam.height_px)
     c["centre"] = (0.5 * cam.width_px, 0.5 * cam.height_px)
     c["n_points"] = len(pts)

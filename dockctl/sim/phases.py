@@ -11,10 +11,10 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 
 from dockctl.sim import camera, docking, predock
 from dockctl.sim.frames import rot_zyx, wrap
+from dockctl.sim.jit import njit
 from dockctl.sim.layout import (
     BOTH,
     DIVERGED,
@@ -41,7 +41,7 @@ ABSURD_PITCH = 0.5 * math.pi
 SETTLE_TOL = 1e-9  # the switch condition has held long enough within this [s]
 
 
-@njit(cache=True)
+@njit
 def start(c, s) -> None:
     """The state at t = 0 (sec. 7): step 1 on the DP plane, or step 2 at the given offset."""
     s.k = 0
@@ -66,7 +66,7 @@ def start(c, s) -> None:
     accumulate_state(s)
 
 
-@njit(cache=True)
+@njit
 def reference_image(c, s) -> None:
     """Pattern pixels seen from F_r: level, on the DP plane above the platform, heading psi_ref."""
     R = np.empty((3, 3))
@@ -75,7 +75,7 @@ def reference_image(c, s) -> None:
     camera.project(c, R, pos, s.ref_uv, s.ref_vis)
 
 
-@njit(cache=True)
+@njit
 def measure(c, s, sig, nav: np.ndarray) -> None:
     """Navigation (sec. 3): the measured state y, its rotation, the current estimate (V^_w,
     psi^_w) and, by the full measured attitude, the estimated current in the body frame."""
@@ -93,7 +93,7 @@ def measure(c, s, sig, nav: np.ndarray) -> None:
     sig.eps, sig.gamma = predock.position_errors(y[0], y[1], y[5], c.platform[0], c.platform[1])
 
 
-@njit(cache=True)
+@njit
 def switch(c, s, sig) -> None:
     """Step 1 -> step 2 (sec. 7): target seen, eps < eps_switch and the heading antiparallel
     to the estimated current (skipped under weak current), held for t_settle."""
@@ -121,7 +121,7 @@ def switch(c, s, sig) -> None:
         reference_image(c, s)
 
 
-@njit(cache=True)
+@njit
 def may_switch_within(c, s, steps: int) -> bool:
     """Whether the case can enter step 2 within the next steps (settle grows by dt a step)."""
     return (
@@ -131,7 +131,7 @@ def may_switch_within(c, s, steps: int) -> bool:
     )
 
 
-@njit(cache=True)
+@njit
 def see(c, s, sig, pixel_noise: np.ndarray, with_residual: bool) -> None:
     """Step 2's visual error (secs. 5, 6): a camera frame when one is due, else (and when it
     does not see the target) the prediction by e's kinematics, dead reckoning."""
@@ -153,7 +153,7 @@ def see(c, s, sig, pixel_noise: np.ndarray, with_residual: bool) -> None:
     s.unseen = 0.0 if got else s.unseen + c.dt
 
 
-@njit(cache=True)
+@njit
 def actuate(c, sig) -> None:
     """Saturation (sec. 2): the plant gets the bounded command."""
     for i in range(4):
@@ -162,7 +162,7 @@ def actuate(c, sig) -> None:
         sig.saturated[i] = 1.0 if abs(cmd) > b else 0.0
 
 
-@njit(cache=True)
+@njit
 def estimate(c, s, sig) -> None:
     """The observer (19) and, in step 2, e's rate for the next step's prediction."""
     y = sig.y
@@ -179,7 +179,7 @@ def estimate(c, s, sig) -> None:
         docking.error_rate(s.e, c.Z_r, y[6:], sig.nu_c_hat, s.e_dot)
 
 
-@njit(cache=True)
+@njit
 def accumulate(c, s, sig) -> None:
     """This control step's share of the saturation metrics."""
     s.ctl_steps += 1.0
@@ -188,7 +188,7 @@ def accumulate(c, s, sig) -> None:
         s.peak[i] = max(s.peak[i], abs(sig.tau_cmd[i]))
 
 
-@njit(cache=True)
+@njit
 def accumulate_state(s) -> None:
     """Running maxima over every state of the trajectory: roll and lateral deviation from the
     line from the start to the platform."""
@@ -201,7 +201,7 @@ def accumulate_state(s) -> None:
     s.max_lat = max(s.max_lat, lat)
 
 
-@njit(cache=True)
+@njit
 def advance(c, s, sig) -> bool:
     """RK4 over the step (sec. 2) with the applied thrust held; False (and the case ends
     diverged, keeping its last finite state) when the new state is non-finite or absurd."""
@@ -223,7 +223,7 @@ def advance(c, s, sig) -> bool:
     return True
 
 
-@njit(cache=True)
+@njit
 def judge(c, s, z_old: float) -> None:
     """Touchdown with its verdict, loss of the target, the time limit (sec. 7)."""
     t, z_plat = s.k * c.dt, c.platform[2]
@@ -250,6 +250,6 @@ def judge(c, s, z_old: float) -> None:
         finish(c, s, TIMEOUT if math.isnan(s.positioned_t) else POSITIONED, t + c.dt)
 
 
-@njit(cache=True)
+@njit
 def finish(c, s, outcome: int, t: float) -> None:
     s.outcome, s.end_t, s.phase = outcome, t, DONE

@@ -10,10 +10,11 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+
+from dockctl.sim.jit import njit
 
 
-@njit(cache=True)
+@njit
 def _row_dot(A: np.ndarray, i: int, x: np.ndarray) -> float:
     """(A x)_i."""
     acc = 0.0
@@ -22,7 +23,7 @@ def _row_dot(A: np.ndarray, i: int, x: np.ndarray) -> float:
     return acc
 
 
-@njit(cache=True)
+@njit
 def coriolis(M: np.ndarray, nu: np.ndarray, out: np.ndarray) -> None:
     """out = C(nu) nu of the total mass matrix, Fossen's skew-symmetric form.
 
@@ -39,7 +40,7 @@ def coriolis(M: np.ndarray, nu: np.ndarray, out: np.ndarray) -> None:
     out[5] = u * a1v - v * a1u + p * a2q - q * a2p
 
 
-@njit(cache=True)
+@njit
 def rhs(x: np.ndarray, tau: np.ndarray, c, out: np.ndarray) -> None:
     """out = x_dot for state x and applied tau (6,):
 
@@ -76,7 +77,7 @@ def rhs(x: np.ndarray, tau: np.ndarray, c, out: np.ndarray) -> None:
         )  # fmt: skip
 
 
-@njit(cache=True)
+@njit
 def rk4_step(x: np.ndarray, tau: np.ndarray, c, dt: float, ws: np.ndarray, out: np.ndarray):
     """out = one classical RK4 step from x, tau held over the step (zero-order hold).
 
@@ -99,7 +100,7 @@ def rk4_step(x: np.ndarray, tau: np.ndarray, c, dt: float, ws: np.ndarray, out: 
         out[i] = x[i] + h6 * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i])
 
 
-@njit(cache=True)
+@njit
 def kinetic_energy(M: np.ndarray, nu: np.ndarray) -> float:
     """T = 1/2 nu^T M nu."""
     T = 0.0

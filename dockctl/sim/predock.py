@@ -9,14 +9,14 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 
 from dockctl.sim.frames import wrap
+from dockctl.sim.jit import njit
 
 EPS_FLOOR = 0.05  # 1/eps is evaluated as 1/max(eps, EPS_FLOOR) [m]
 
 
-@njit(cache=True)
+@njit
 def observer_step(s, c, x: float, y: float, x_dot_r: float, y_dot_r: float) -> None:
     """Advance the current observer (19) by one forward-Euler step.
 
@@ -35,19 +35,19 @@ def observer_step(s, c, x: float, y: float, x_dot_r: float, y_dot_r: float) -> N
     s.v_wy = s.v_wy + dt * c.k_oy2 * y_t
 
 
-@njit(cache=True)
+@njit
 def current_estimate(v_wx: float, v_wy: float) -> tuple[float, float]:
     """(V^_w, psi^_w): estimated current speed [m/s] and direction [rad]."""
     return math.hypot(v_wx, v_wy), math.atan2(v_wy, v_wx)
 
 
-@njit(cache=True)
+@njit
 def position_errors(x: float, y: float, psi: float, x_d: float, y_d: float) -> tuple[float, float]:
     """(eps, gamma): distance to the DP target and its bearing relative to the heading."""
     return math.hypot(x - x_d, y - y_d), wrap(math.atan2(y_d - y, x_d - x) - psi)
 
 
-@njit(cache=True)
+@njit
 def kinematic_law(
     eps: float, gamma: float, psi: float, v_r: float, V_hat: float, psi_w_hat: float, c
 ) -> tuple[float, float]:
@@ -64,7 +64,7 @@ def kinematic_law(
     return alpha_u, alpha_r
 
 
-@njit(cache=True)
+@njit
 def dynamic_law(
     theta_hat: np.ndarray,
     alpha_u_dot: float,
@@ -96,7 +96,7 @@ def dynamic_law(
     return tau_u, tau_r
 
 
-@njit(cache=True)
+@njit
 def auxiliary_loops(z: float, w: float, phi: float, p: float, c) -> tuple[float, float]:
     """(tau_w, tau_p): depth hold on the DP plane and roll damping (not in the paper)."""
     return -c.k_z * (z - c.z_dp) - c.k_w * w, -c.k_phi * phi - c.k_p * p

@@ -1,0 +1,87 @@
+"""What a simulated case gives back: its outcome, metrics and recorded trajectory.
+
+Plain Python, so that summaries and logs are built without loading the compiled core.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from dockctl.scenario import DOCKING_PARAMS, PREDOCK_PARAMS
+from dockctl.sim.layout import OUTCOMES
+from dockctl.vehicle import ACTUATORS
+
+__all__ = ["CHANNELS", "CHANNEL_NAMES", "OUTCOMES", "CaseResult", "Saturation"]
+
+SUCCESS_OUTCOMES = frozenset({"docked", "positioned"})
+
+CHANNELS = (
+    ("t", "s"),
+    ("phase", "1 pre-docking, 2 docking, 3 done"),
+    *((n, "m") for n in ("x", "y", "z")),
+    *((n, "rad") for n in ("phi", "theta", "psi")),
+    *((n, "m/s") for n in ("u_r", "v_r", "w")),
+    *((n, "rad/s") for n in ("p", "q", "r")),
+    *((n, "m/s") for n in ("u_g", "v_g", "w_g")),
+    *((f"{a}_cmd", "N or N m") for a in ACTUATORS),
+    *((a, "N or N m") for a in ACTUATORS),
+    *((f"{a}_saturated", "0/1") for a in ACTUATORS),
+    ("eps", "m"),
+    ("gamma", "rad"),
+    ("alpha_u", "m/s"),
+    ("alpha_r", "rad/s"),
+    ("z_u", "m/s"),
+    ("z_r", "rad/s"),
+    ("x_hat", "m"),
+    ("y_hat", "m"),
+    ("v_wx_hat", "m/s"),
+    ("v_wy_hat", "m/s"),
+    ("V_w_hat", "m/s"),
+    ("psi_w_hat", "rad"),
+    *((f"theta_hat_{p}", "SI") for p in PREDOCK_PARAMS),
+    *((f"theta_v_hat_{p}", "SI") for p in DOCKING_PARAMS),
+    ("e_u", "m"),
+    ("e_v", "m"),
+    ("e_w", "m"),
+    ("alpha_u2", "m/s"),
+    ("alpha_p", "rad/s"),
+    ("alpha_w", "m/s"),
+    ("z_u2", "m/s"),
+    ("z_p", "rad/s"),
+    ("z_w", "m/s"),
+    ("target_seen", "0/1"),
+    ("visible_points", "count"),
+    ("residual_px", "px"),
+)
+CHANNEL_NAMES = tuple(name for name, _ in CHANNELS)
+
+
+@dataclass
+class Saturation:
+    fraction: float  # of the case's control steps with |commanded| > bound
+    duration_s: float
+    peak_command: float  # max |commanded| [N or N m]
+
+
+@dataclass
+class CaseResult:
+    """Outcome, metrics and (when recorded) the trajectory of one case."""
+
+    outcome: str
+    success: bool
+    end_time_s: float
+    switch_time_s: float | None
+    time_to_dock_s: float | None
+    landing_offset_m: float | None
+    touchdown_speed_mps: float | None
+    max_roll_rad: float
+    max_lateral_deviation_m: float
+    saturation: dict[str, Saturation]
+    diverged_step: int | None
+    theta_true: np.ndarray  # (6,) step-1 reduced-model parameters of the truth
+    theta_v_true: np.ndarray  # (8,)
+    current_n: np.ndarray  # (2,) true current, NED [m/s]
+    final_state: np.ndarray  # (12,) the last (finite) state
+    trajectory: dict[str, np.ndarray] | None = field(default=None, repr=False)
