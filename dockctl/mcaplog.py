@@ -352,13 +352,15 @@ def _reason(r: CaseResult) -> str:
     if r.outcome == "target_lost":
         return "the platform was out of view too long above the blind height"
     if r.outcome == "diverged":
-        return f"non-finite or absurd state (or a tumble) at step {r.diverged_step}"
+        return f"non-finite or absurd state (or a pitch of 90 degrees) at step {r.diverged_step}"
     if r.outcome == "missed_platform":
         return f"landing offset {r.landing_offset_m:.3f} m above the threshold"
     if r.outcome == "hard_landing":
         return f"touchdown speed {r.touchdown_speed_mps:.3f} m/s above the threshold"
     if r.outcome == "tilted_landing":
         return "roll or pitch above the threshold at touchdown"
+    if r.outcome == "tumbled":
+        return f"roll or pitch left the safety envelope at {r.end_time_s:.2f} s"
     return r.outcome
 
 

@@ -37,6 +37,7 @@ def case_row(
         "landing_offset_m": _num(r.landing_offset_m),
         "touchdown_speed_mps": _num(r.touchdown_speed_mps),
         "max_roll_rad": _num(r.max_roll_rad),
+        "max_pitch_rad": _num(r.max_pitch_rad),
         "max_lateral_deviation_m": _num(r.max_lateral_deviation_m),
         "diverged_step": r.diverged_step,
         "saturation": {
@@ -77,6 +78,7 @@ ROW_NUMBERS = (
     "landing_offset_m",
     "touchdown_speed_mps",
     "max_roll_rad",
+    "max_pitch_rad",
     "max_lateral_deviation_m",
 )
 ROW_KEYS = (

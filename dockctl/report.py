@@ -115,6 +115,7 @@ CASE_COLUMNS = (
     ("landing offset [m]", "landing_offset_m"),
     ("touchdown speed [m/s]", "touchdown_speed_mps"),
     ("max roll [rad]", "max_roll_rad"),
+    ("max pitch [rad]", "max_pitch_rad"),
 )
 
 

@@ -227,6 +227,13 @@ class Success(_Model):
     lost_timeout_s: float = Field(
         2.0, ge=0, le=600, description="Target unseen this long above blind height: lost [s]."
     )
+    max_attitude_rad: float | None = Field(
+        0.785,
+        gt=0,
+        le=math.pi,
+        description="Safety envelope: the case ends `tumbled` once |phi| or |theta| exceeds it "
+        "(default 45 deg, where no docking vehicle may go); null for none [rad].",
+    )
 
 
 class Scenario(_Model):

@@ -1,6 +1,8 @@
 """The compiled core against the golden outputs of the numpy core it replaced (tests/golden/).
 
-Same outcomes, and numbers within 1e-6 relative, with two named exceptions:
+The numpy core had no safety envelope, so the comparison runs without it (a test below checks
+what the envelope changes). Same outcomes, and numbers within 1e-6 relative, with two named
+exceptions:
 - the old core's running maxima (max roll, max lateral deviation) missed a case's final
   state unless another case of its batch was still running; the new value is then the final
   state's, which the recorded trajectory shows;
@@ -35,10 +37,13 @@ MAXIMA = ("max_roll_rad", "max_lateral_deviation_m")
 TUMBLE_OUTCOMES = {"diverged", "missed_platform"}
 
 
-def rows_now(name: str) -> tuple[list[dict], list, list]:
+NO_ENVELOPE = {"success.max_attitude_rad": None}  # the numpy core had none
+
+
+def rows_now(name: str, change: dict = NO_ENVELOPE) -> tuple[list[dict], list, list]:
     cases = Cases(load(ROOT / "scenarios" / f"{name}.yaml").campaign)
     specs = list(cases)
-    scenarios = [cases.scenario(c) for c in specs]
+    scenarios = [with_overrides(cases.scenario(c), change) for c in specs]
     results = simulate(scenarios, [c.seed for c in specs])
     rows = [
         case_row(c.id, cases.params(c, s), c.seed, r, None)
@@ -122,10 +127,28 @@ TRAJECTORIES = np.load(GOLDEN / "trajectories.npz")
 def test_trajectories_match_the_golden_outputs(name, index):
     cases = Cases(load(ROOT / "scenarios" / f"{name}.yaml").campaign)
     c = cases[int(index)]
-    s = with_overrides(cases.scenario(c), {"record_rate_hz": 5.0})
+    s = with_overrides(cases.scenario(c), {"record_rate_hz": 5.0, **NO_ENVELOPE})
     [r] = simulate([s], [c.seed], record=True)
     for ch, new in r.trajectory.items():
         old = TRAJECTORIES[f"{name}/{index}/{ch}"]
         assert new.shape == old.shape, ch
         scale = max(np.abs(old).max(), 1e-3)  # relative to the channel's range
         np.testing.assert_allclose(new, old, rtol=RTOL, atol=RTOL * scale, err_msg=ch)
+
+
+def test_the_envelope_ends_exactly_the_cases_that_leave_it():
+    """With the default envelope (45 degrees), a case ends `tumbled` exactly when its roll or
+    pitch would pass 45 degrees; every other case is unchanged."""
+    free, _, _ = rows_now("monte_carlo")
+    enveloped, _, _ = rows_now("monte_carlo", {})
+    tumbled = 0
+    for a, b in zip(free, enveloped, strict=True):
+        left = max(a["max_roll_rad"], a["max_pitch_rad"]) > 0.785
+        assert (b["outcome"] == "tumbled") == left, a["id"]
+        if left:
+            tumbled += 1
+            assert b["end_time_s"] <= a["end_time_s"] and not b["success"]
+            assert max(b["max_roll_rad"], b["max_pitch_rad"]) > 0.785
+        else:
+            assert a == b
+    assert tumbled > 88  # the step-1 tumbles and the landings that rolled past 45 degrees

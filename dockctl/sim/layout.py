@@ -26,8 +26,11 @@ OUTCOMES = (
     "missed_platform",
     "hard_landing",
     "tilted_landing",
+    "tumbled",
 )
-(RUNNING, DOCKED, POSITIONED, TIMEOUT, TARGET_LOST, DIVERGED, MISSED, HARD, TILTED) = range(9)
+(RUNNING, DOCKED, POSITIONED, TIMEOUT, TARGET_LOST, DIVERGED, MISSED, HARD, TILTED, TUMBLED) = (
+    range(10)
+)
 # Controller variants a scenario may choose (sim.control has their laws).
 PAPER = 0
 VARIANTS = {"paper": PAPER}
@@ -107,6 +110,7 @@ CONSTANTS = np.dtype(
         ("max_tilt", "f8"),
         ("blind_height", "f8"),
         ("lost_timeout", "f8"),
+        ("max_attitude", "f8"),  # safety envelope on |phi|, |theta|; inf for none [rad]
     ],
     align=True,
 )
@@ -143,7 +147,8 @@ STATE = np.dtype(
         ("seen", "b1"),
         ("lost_frame", "b1"),  # this step had a frame that did not see the target
         # metrics
-        ("max_roll", "f8"),  # [rad]
+        ("max_roll", "f8"),  # max |wrap(phi)| [rad]
+        ("max_pitch", "f8"),  # max |theta| [rad]
         ("max_lat", "f8"),  # lateral deviation from the start-target line [m]
         ("start_xy", "f8", (2,)),
         ("line_dir", "f8", (2,)),  # unit vector start -> platform, 0 when they coincide

@@ -150,6 +150,7 @@ def _result(c: np.void, s: np.void, rows: np.ndarray | None) -> CaseResult:
         landing_offset_m=_opt(s["td_offset"]),
         touchdown_speed_mps=_opt(s["td_speed"]),
         max_roll_rad=float(s["max_roll"]),
+        max_pitch_rad=float(s["max_pitch"]),
         max_lateral_deviation_m=float(s["max_lat"]),
         saturation={
             a: Saturation(

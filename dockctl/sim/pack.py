@@ -70,6 +70,7 @@ def _mission(c: np.void, s: Scenario) -> None:
     c["max_offset"], c["max_speed"] = ok.landing_offset_m, ok.touchdown_speed_mps
     c["max_tilt"], c["blind_height"] = ok.tilt_rad, ok.blind_height_m
     c["lost_timeout"] = ok.lost_timeout_s
+    c["max_attitude"] = math.inf if ok.max_attitude_rad is None else ok.max_attitude_rad
     c["record_every"] = max(1, round(1.0 / (s.record_rate_hz * s.dt)))
 
 

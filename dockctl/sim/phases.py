@@ -30,6 +30,7 @@ from dockctl.sim.layout import (
     TARGET_LOST,
     TILTED,
     TIMEOUT,
+    TUMBLED,
 )
 from dockctl.sim.plant import rk4_step
 
@@ -189,10 +190,17 @@ def accumulate(c, s, sig) -> None:
 
 
 @njit
+def tilt(a: float) -> float:
+    """|a| as an angle in [0, pi] (a roll can wind up past pi when the vehicle rolls over)."""
+    return abs(a) if abs(a) <= math.pi else abs(wrap(a))
+
+
+@njit
 def accumulate_state(s) -> None:
-    """Running maxima over every state of the trajectory: roll and lateral deviation from the
-    line from the start to the platform."""
-    s.max_roll = max(s.max_roll, abs(s.x[3]))
+    """Running maxima over every state of the trajectory: roll and pitch (as angles in
+    (-pi, pi]) and lateral deviation from the line from the start to the platform."""
+    s.max_roll = max(s.max_roll, tilt(s.x[3]))
+    s.max_pitch = max(s.max_pitch, tilt(s.x[4]))
     r0, r1 = s.x[0] - s.start_xy[0], s.x[1] - s.start_xy[1]
     if s.line_dir[0] != 0.0 or s.line_dir[1] != 0.0:
         lat = abs(r0 * s.line_dir[1] - r1 * s.line_dir[0])
@@ -203,8 +211,9 @@ def accumulate_state(s) -> None:
 
 @njit
 def advance(c, s, sig) -> bool:
-    """RK4 over the step (sec. 2) with the applied thrust held; False (and the case ends
-    diverged, keeping its last finite state) when the new state is non-finite or absurd."""
+    """RK4 over the step (sec. 2) with the applied thrust held. False when the case ends:
+    diverged (keeping its last finite state) when the new state is non-finite or absurd,
+    tumbled when its roll or pitch leaves the safety envelope."""
     tau6 = sig.rk4[5]
     tau6[:] = 0.0
     tau6[0], tau6[2], tau6[3], tau6[5] = sig.tau[0], sig.tau[1], sig.tau[2], sig.tau[3]
@@ -220,6 +229,9 @@ def advance(c, s, sig) -> bool:
         return False
     s.x[:] = x_new
     accumulate_state(s)
+    if max(tilt(x_new[3]), tilt(x_new[4])) > c.max_attitude:
+        finish(c, s, TUMBLED, (s.k + 1) * c.dt)  # out of the safety envelope
+        return False
     return True
 
 

@@ -77,6 +77,7 @@ class CaseResult:
     landing_offset_m: float | None
     touchdown_speed_mps: float | None
     max_roll_rad: float
+    max_pitch_rad: float
     max_lateral_deviation_m: float
     saturation: dict[str, Saturation]
     diverged_step: int | None
