@@ -24,6 +24,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_valida
 from dockctl import yamlsrc
 from dockctl.errors import ScenarioError
 from dockctl.scenario import Scenario, set_path
+from dockctl.sim.layout import OUTCOMES
 
 MAX_CASES = 1_000_000
 _SAMPLER_KEY = (1 << 32,)  # spawn key of the sampler's stream, apart from the cases' (i,)
@@ -101,13 +102,30 @@ class MonteCarlo(_Model):
 class Expect(_Model):
     """Expectations a CI run gates on; each one that fails makes the exit code 1."""
 
-    min_success_rate: float | None = Field(None, ge=0, le=1)
-    max_p90_time_to_dock_s: float | None = Field(None, gt=0)
-    max_mean_time_to_dock_s: float | None = Field(None, gt=0)
+    min_success_rate: float | None = Field(None, ge=0, le=1, description="Share of cases.")
+    min_success_rate_ci95_low: float | None = Field(
+        None, ge=0, le=1, description="Lower end of the success rate's 95% Wilson interval."
+    )
+    max_p90_time_to_dock_s: float | None = Field(None, gt=0, description="Over docked cases [s].")
+    max_mean_time_to_dock_s: float | None = Field(None, gt=0, description="Over docked cases [s].")
     max_landing_offset_m: float | None = Field(None, gt=0, description="Over all docked cases.")
+    max_p99_landing_offset_m: float | None = Field(
+        None, gt=0, description="99th percentile over docked cases [m]."
+    )
     max_saturated_fraction: dict[Literal["tau_u", "tau_w", "tau_p", "tau_r"], float] | None = Field(
         None, description="Per actuator: max over cases of the saturated fraction."
     )
+    max_saturated_fraction_p95: float | None = Field(
+        None,
+        ge=0,
+        le=1,
+        description="95th percentile over cases of a case's largest saturated fraction (any "
+        "actuator): 0.05 means that in 95% of the cases no actuator saturated more than 5% "
+        "of the time.",
+    )
+    max_outcome_count: (
+        dict[Literal[(*OUTCOMES[1:], "error")], Annotated[int, Field(ge=0)]] | None
+    ) = Field(None, description="Per outcome: at most this many cases, e.g. {tumbled: 0}.")
 
 
 class Campaign(_Model):

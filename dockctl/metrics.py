@@ -107,18 +107,18 @@ def wilson_interval(k: int, n: int, z: float = 1.959963984540054) -> tuple[float
     return (max(0.0, centre - half), min(1.0, centre + half))
 
 
-def _stats(values: list[float]) -> dict[str, float | None]:
-    keys = ("mean", "p50", "p90", "p99", "max")
+def _stats(
+    values: list[float], keys: tuple[str, ...] = ("mean", "p50", "p90", "p99", "max")
+) -> dict[str, float | None]:
+    """mean, max and percentiles pNN of values (None each when there are none)."""
     if not values:
         return dict.fromkeys(keys)
     a = np.asarray(values)
-    return {
-        "mean": _num(float(a.mean())),
-        "p50": _num(float(np.percentile(a, 50))),
-        "p90": _num(float(np.percentile(a, 90))),
-        "p99": _num(float(np.percentile(a, 99))),
-        "max": _num(float(a.max())),
-    }
+    out = {}
+    for k in keys:
+        v = a.mean() if k == "mean" else a.max() if k == "max" else np.percentile(a, int(k[1:]))
+        out[k] = _num(float(v))
+    return out
 
 
 def aggregate(rows: list[dict[str, Any]]) -> dict[str, Any]:
@@ -140,6 +140,11 @@ def aggregate(rows: list[dict[str, Any]]) -> dict[str, Any]:
             "max_peak_command": _num(max(x["peak_command"] for x in s)) if s else None,
         }
     offsets = [r["landing_offset_m"] for r in rows if r["outcome"] == "docked"]
+    worst = [
+        max(r["saturation"][a]["fraction"] for a in ACTUATORS)
+        for r in rows
+        if r["saturation"]["tau_u"]["fraction"] is not None
+    ]
     return {
         "cases": n,
         "succeeded": k,
@@ -149,6 +154,7 @@ def aggregate(rows: list[dict[str, Any]]) -> dict[str, Any]:
         "landing_offset_m": _stats(offsets),
         "outcomes": {o: counts[o] for o in ALL_OUTCOMES if counts[o]},
         "saturation": sat,
+        "saturated_fraction_worst": _stats(worst, ("p50", "p95", "max")),
     }
 
 

@@ -21,7 +21,16 @@ _LIMITS = (
     ("min_success_rate", "success_rate", ("success_rate", None), True, ""),
     ("max_p90_time_to_dock_s", "p90_time_to_dock_s", ("time_to_dock_s", "p90"), False, " s"),
     ("max_mean_time_to_dock_s", "mean_time_to_dock_s", ("time_to_dock_s", "mean"), False, " s"),
+    ("min_success_rate_ci95_low", "success_rate_ci95_low", ("success_rate_ci95", 0), True, ""),
     ("max_landing_offset_m", "max_landing_offset_m", ("landing_offset_m", "max"), False, " m"),
+    ("max_p99_landing_offset_m", "p99_landing_offset_m", ("landing_offset_m", "p99"), False, " m"),
+    (
+        "max_saturated_fraction_p95",
+        "p95_worst_saturated_fraction",
+        ("saturated_fraction_worst", "p95"),
+        False,
+        "",
+    ),
 )
 
 
@@ -54,6 +63,8 @@ def check_expectations(expect: Expect | None, agg: dict[str, Any]) -> list[dict[
             add(name, limit, agg[key] if stat is None else agg[key][stat], at_least, unit)
     for a, limit in (expect.max_saturated_fraction or {}).items():
         add(f"{a}_saturated_fraction", limit, agg["saturation"][a]["max_fraction"], False)
+    for outcome, limit in (expect.max_outcome_count or {}).items():
+        add(f"{outcome}_cases", limit, agg["outcomes"].get(outcome, 0), False)
     return out
 
 

@@ -167,6 +167,116 @@ class Noise(_Model):
     rate_radps: float = Field(0.0, ge=0, le=1, description="p, q, r [rad/s].")
 
 
+class Usbl(_Model):
+    """Acoustic position fix relative to the platform (USBL), horizontal."""
+
+    rate_hz: float = Field(1.0, gt=0, le=100, description="Fixes per second [Hz].")
+    sigma_m: float = Field(0.05, ge=0, le=10, description="Noise per horizontal axis [m].")
+    latency_s: float = Field(0.2, ge=0, le=0.5, description="Age of a fix when it arrives [s].")
+
+
+class Dvl(_Model):
+    """Doppler velocity log: velocity over ground in the body frame."""
+
+    rate_hz: float = Field(5.0, gt=0, le=100, description="Samples per second [Hz].")
+    sigma_mps: float = Field(0.01, ge=0, le=1, description="Noise per axis [m/s].")
+
+
+class DepthSensor(_Model):
+    """Pressure depth sensor."""
+
+    rate_hz: float = Field(10.0, gt=0, le=100, description="Samples per second [Hz].")
+    sigma_m: float = Field(0.01, ge=0, le=1, description="Noise [m].")
+
+
+class Ahrs(_Model):
+    """Attitude and heading reference system."""
+
+    rate_hz: float = Field(50.0, gt=0, le=1000, description="Samples per second [Hz].")
+    sigma_roll_pitch_rad: float = Field(0.003, ge=0, le=0.5, description="Roll, pitch [rad].")
+    sigma_heading_rad: float = Field(0.01, ge=0, le=0.5, description="Heading noise [rad].")
+    heading_bias_rad: float = Field(
+        0.02, ge=0, le=0.5, description="Std. dev. of a heading bias drawn once per case [rad]."
+    )
+
+
+class Gyro(_Model):
+    """Rate gyros."""
+
+    rate_hz: float = Field(100.0, gt=0, le=1000, description="Samples per second [Hz].")
+    sigma_radps: float = Field(0.002, ge=0, le=0.5, description="Noise per axis [rad/s].")
+
+
+class Navigation(_Model):
+    """What the controllers are told of the state (model.md sec. 3).
+
+    white: the truth plus the `noise` section's white noise on every channel at every step
+    (no noise by default: the truth); ideal: the truth; filtered: the sensors below at their
+    own rates, fused by the navigation filter (sim/navfilter.py) into the state estimate.
+    """
+
+    mode: Literal["white", "ideal", "filtered"] = Field(
+        "white", description="white | ideal | filtered (see the section's description)."
+    )
+    usbl: Usbl = Usbl()
+    dvl: Dvl = Dvl()
+    depth: DepthSensor = DepthSensor()
+    ahrs: Ahrs = Ahrs()
+    gyro: Gyro = Gyro()
+
+
+class Control(_Model):
+    """Which laws steer the vehicle: the paper's (model.md secs. 4, 5) or the robust
+    variant (docs/robust.md)."""
+
+    variant: Literal["paper", "robust"] = Field(
+        "paper", description="paper: the paper's laws exactly; robust: docs/robust.md."
+    )
+    # the robust variant's own parameters (docs/robust.md, R1-R7); the paper's laws ignore them
+    surge_limit: float = Field(
+        0.75, gt=0, le=1, description="R1: surge demand at most this share of the Munk speed."
+    )
+    command_filter_rad_s: float = Field(
+        4.0, gt=0, le=100, description="R2: natural frequency of the command filters [rad/s]."
+    )
+    eps_floor_m: float = Field(0.5, gt=0, le=10, description="R3: 1/eps as 1/max(eps, this) [m].")
+    max_yaw_rate_rad_s: float = Field(
+        0.3, gt=0, le=5, description="R3: bound of the virtual yaw rate alpha_r [rad/s]."
+    )
+    near_distance_m: float = Field(
+        1.5, gt=0, le=100, description="R3: within this the bearing feedback fades out [m]."
+    )
+    k_x: float = Field(
+        0.1, gt=0, le=10, description="R3: surge gain on the along-heading error [1/s]."
+    )
+    k_i: float = Field(
+        0.005, ge=0, le=10, description="R3: integral gain on the along-heading error [1/s^2]."
+    )
+    k_lat: float = Field(
+        0.1, ge=0, le=10, description="R3: across-current correction near the target [1/s]."
+    )
+    estimate_bounds: tuple[float, float] = Field(
+        (0.25, 4.0), description="R4: estimates projected onto these multiples of the nominal."
+    )
+    h_floor_m: float = Field(0.4, gt=0, le=10, description="R5: 1/h as 1/max(h, this) [m].")
+    level_height_m: float = Field(
+        0.0, ge=0, le=10, description="R5: below this height the roll law levels the vehicle [m]."
+    )
+    max_roll_rad: float = Field(
+        0.25, gt=0, le=1.5, description="R5: roll beyond this is pushed back [rad]."
+    )
+    k_roll: float = Field(2.0, gt=0, le=100, description="R5: roll-angle feedback gain [1/s].")
+    switch_max_yaw_rate_rad_s: float = Field(
+        0.03, gt=0, le=5, description="R6: switch only below this yaw rate [rad/s]."
+    )
+    switch_max_eps_m: float = Field(
+        0.1, gt=0, le=10, description="R6: and closer than this to the DP target [m]."
+    )
+    switch_max_lateral_speed_mps: float = Field(
+        0.03, gt=0, le=5, description="R6: and below this lateral ground speed [m/s]."
+    )
+
+
 class Pattern(_Model):
     """Feature points on the platform top: a square grid plus an optional nested square."""
 
@@ -255,6 +365,8 @@ class Scenario(_Model):
     predock: PredockGains = PredockGains()
     docking: DockingGains = DockingGains()
     noise: Noise = Noise()
+    navigation: Navigation = Navigation()
+    control: Control = Control()
     camera: Camera = Camera()
     platform: Platform = Platform()
     success: Success = Success()

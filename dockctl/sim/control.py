@@ -8,9 +8,11 @@ advances its own states (alpha of the previous step, parameter estimates) by for
 
 from __future__ import annotations
 
-from dockctl.sim import docking, predock
+import math
+
+from dockctl.sim import docking, predock, robust
 from dockctl.sim.jit import njit
-from dockctl.sim.layout import DOCKING, PAPER, PREDOCK
+from dockctl.sim.layout import DOCKING, PAPER, PREDOCK, ROBUST
 
 
 @njit
@@ -26,6 +28,26 @@ def control(c, s, sig) -> None:
             paper_predock(c, s, sig)
         elif s.phase == DOCKING:
             paper_docking(c, s, sig)
+    elif c.variant == ROBUST:
+        if s.phase == PREDOCK:
+            robust.predock_law(c, s, sig)
+        elif s.phase == DOCKING:
+            robust.docking_law(c, s, sig)
+
+
+@njit
+def switch_heading(c, sig) -> float:
+    """psi_ref, the heading step 2 holds: the heading at the switch (sec. 7), or for the
+    robust variant the heading into the estimated current (R6)."""
+    if c.variant == ROBUST and sig.V_hat >= c.min_current:
+        return sig.psi_w_hat + math.pi
+    return sig.y[5]
+
+
+@njit
+def ready_to_switch(c, sig) -> bool:
+    """The variant's own condition for the switch to step 2, beside sec. 7's."""
+    return robust.still(c, sig) if c.variant == ROBUST else True
 
 
 @njit

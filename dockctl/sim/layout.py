@@ -32,8 +32,12 @@ OUTCOMES = (
     range(10)
 )
 # Controller variants a scenario may choose (sim.control has their laws).
-PAPER = 0
-VARIANTS = {"paper": PAPER}
+PAPER, ROBUST = 0, 1
+VARIANTS = {"paper": PAPER, "robust": ROBUST}
+# Navigation modes (sim.phases.measure): the truth plus white noise, the truth, the filter.
+NAV_WHITE, NAV_IDEAL, NAV_FILTERED = 0, 1, 2
+NAV_MODES = {"white": NAV_WHITE, "ideal": NAV_IDEAL, "filtered": NAV_FILTERED}
+NAV_HISTORY = 64  # steps of position estimates kept for delayed fixes (latency <= 0.5 s)
 
 CONSTANTS = np.dtype(
     [
@@ -87,8 +91,44 @@ CONSTANTS = np.dtype(
         ("Gamma_v", "f8", (8,)),
         ("k_psi", "f8"),
         ("k_rr", "f8"),
+        # the robust variant (docs/robust.md)
+        ("u_max", "f8"),  # R1: bound of alpha_u [m/s]
+        ("omega_f", "f8"),  # R2: command filter natural frequency [rad/s]
+        ("eps_floor", "f8"),  # R3 [m]
+        ("alpha_r_max", "f8"),  # R3 [rad/s]
+        ("eps_near", "f8"),  # R3 [m]
+        ("k_x", "f8"),  # R3 [1/s]
+        ("k_i", "f8"),  # R3 [1/s^2]
+        ("k_lat", "f8"),  # R3 [1/s]
+        ("theta_lo", "f8", (6,)),  # R4: projection bounds of theta^
+        ("theta_hi", "f8", (6,)),
+        ("theta_v_lo", "f8", (8,)),  # and of theta^_v
+        ("theta_v_hi", "f8", (8,)),
+        ("h_floor", "f8"),  # R5 [m]
+        ("level_height", "f8"),  # R5 [m]
+        ("phi_max", "f8"),  # R5 [rad]
+        ("k_roll", "f8"),  # R5 [1/s]
+        ("switch_r_max", "f8"),  # R6 [rad/s]
+        ("switch_v_max", "f8"),  # R6 [m/s]
+        ("switch_eps_max", "f8"),  # R6 [m]
         # navigation (sec. 3)
+        ("nav_mode", "i8"),  # NAV_MODES
         ("nav_sigma", "f8", (12,)),  # white noise per measured channel
+        # sensors of the filtered mode: a sample every *_every steps, noise sigma (1 std.)
+        ("usbl_every", "i8"),
+        ("usbl_delay", "i8"),  # steps between a fix's time and its arrival
+        ("usbl_sigma", "f8"),  # [m]
+        ("dvl_every", "i8"),
+        ("dvl_sigma", "f8"),  # [m/s]
+        ("depth_every", "i8"),
+        ("depth_sigma", "f8"),  # [m]
+        ("ahrs_every", "i8"),
+        ("ahrs_sigma", "f8", (3,)),  # roll, pitch, heading [rad]
+        ("heading_bias_sigma", "f8"),  # of the per-case AHRS heading bias [rad]
+        ("gyro_every", "i8"),
+        ("gyro_sigma", "f8"),  # [rad/s]
+        ("nav_m", "f8", (3,)),  # the filter's model: nominal m_u, m_v, m_w [kg]
+        ("nav_d", "f8", (3,)),  # nominal d_u, d_v, d_w [N s/m]
         # camera (sec. 6)
         ("cam_enabled", "b1"),  # false: the geometric e of the true pose
         ("dead_reckoning", "b1"),
@@ -129,6 +169,10 @@ STATE = np.dtype(
         ("theta_v", "f8", (8,)),  # theta^_v
         ("alpha1_prev", "f8", (2,)),  # (alpha_u, alpha_r) of the previous step
         ("alpha2_prev", "f8", (3,)),  # (alpha_u2, alpha_p, alpha_w)
+        ("alpha1_f", "f8", (2, 2)),  # command filters of (alpha_u, alpha_r): value, rate
+        ("alpha2_f", "f8", (3, 2)),  # of (alpha_u2, alpha_p, alpha_w)
+        ("xi", "f8"),  # integral of the along-heading error near the target [m s]
+        ("hold_f", "f8"),  # low-passed yaw rate demand of the hold near the target [rad/s]
         ("fresh1", "b1"),  # first step of step 1: alpha_dot = 0
         ("fresh2", "b1"),
         # mission phase (sec. 7)
@@ -162,6 +206,14 @@ STATE = np.dtype(
         ("outcome", "i8"),
         ("diverged_step", "i8"),  # -1 unless diverged
         ("n_rec", "i8"),  # record rows written
+        # navigation filter (sim/navfilter.py)
+        ("heading_bias", "f8"),  # of the AHRS, drawn once per case [rad]
+        ("nav_X", "f8", (8,)),  # x, y, z, u_r, v_r, w, current north, east
+        ("nav_P", "f8", (8, 8)),  # its covariance
+        ("nav_att", "f8", (3,)),  # attitude estimate phi, theta, psi [rad]
+        ("nav_rate", "f8", (3,)),  # last gyro sample p, q, r [rad/s]
+        ("nav_hist", "f8", (NAV_HISTORY, 2)),  # estimated x, y of recent steps [m]
+        ("true_hist", "f8", (NAV_HISTORY, 2)),  # true x, y of recent steps: what USBL saw
     ],
     align=True,
 )

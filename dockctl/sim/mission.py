@@ -122,10 +122,11 @@ def simulate_packed(consts: np.ndarray, seeds: Sequence[int], record: bool) -> l
 def simulate_case(c: np.void, seed: int, record: bool = False) -> CaseResult:
     """One mission from its packed constants c and its seed."""
     s, sig = np.zeros(1, STATE)[0], np.zeros(1, SIGNALS)[0]
+    noise = Noise(c, seed)
+    s["heading_bias"] = noise.heading_bias(c)
     phases.start(c, s)
     n_rows = int(c["n_steps"]) // int(c["record_every"]) + 2 if record else 0
     rec = np.zeros((n_rows, N_CHANNELS))
-    noise = Noise(c, seed)
     n_steps = int(c["n_steps"])
     if not noise.any:
         run_steps(c, s, sig, noise.NONE_NAV, noise.NONE_PIXELS, n_steps, rec)

@@ -9,9 +9,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from dockctl.sim.layout import NOISE_CHUNK, PMAX
+from dockctl.sim.layout import NAV_FILTERED, NAV_IDEAL, NOISE_CHUNK, PMAX
 
-NAVIGATION, PIXELS = 0, 1  # streams
+NAVIGATION, PIXELS, BIAS = 0, 1, 2  # streams
 
 
 class Noise:
@@ -22,7 +22,8 @@ class Noise:
 
     def __init__(self, c: np.void, seed: int):
         self.seed = seed
-        self.nav_on = bool((c["nav_sigma"] > 0).any())
+        mode = c["nav_mode"]
+        self.nav_on = mode == NAV_FILTERED or (mode != NAV_IDEAL and (c["nav_sigma"] > 0).any())
         self.sigma_px = float(c["pixel_noise"]) if c["cam_enabled"] else 0.0
         self.P = int(c["n_points"])
         self.any = self.nav_on or self.sigma_px > 0
@@ -43,3 +44,10 @@ class Noise:
         draw = self._draw(PIXELS, chunk, 2 * self.P).reshape(NOISE_CHUNK, self.P, 2)
         out[:, : self.P] = self.sigma_px * draw
         return out
+
+    def heading_bias(self, c: np.void) -> float:
+        """The AHRS heading bias of the case [rad]: one draw of N(0, sigma^2), filtered mode."""
+        sigma = float(c["heading_bias_sigma"])
+        if c["nav_mode"] != NAV_FILTERED or sigma == 0:
+            return 0.0
+        return sigma * float(np.random.default_rng([self.seed, BIAS, 0]).standard_normal())

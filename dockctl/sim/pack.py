@@ -8,7 +8,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from dockctl.scenario import DOCKING_PARAMS, PREDOCK_PARAMS, Scenario
-from dockctl.sim.layout import CONSTANTS, PMAX, STEP_MODES, VARIANTS
+from dockctl.sim.layout import CONSTANTS, NAV_HISTORY, NAV_MODES, PMAX, STEP_MODES, VARIANTS
 from dockctl.vehicle import (
     TAU_MAX,
     damping,
@@ -41,6 +41,7 @@ def pack(scenarios: Sequence[Scenario]) -> np.ndarray:
     out = np.zeros(len(scenarios), CONSTANTS)
     for rec, s in zip(out, scenarios, strict=True):
         _mission(rec, s)
+        _navigation(rec, s)
         _plant(rec, s)
         _estimates(rec, s)
         _gains(rec, s)
@@ -53,7 +54,7 @@ def _mission(c: np.void, s: Scenario) -> None:
     c["n_steps"] = math.ceil(s.time_limit_s / s.dt - 1e-9)
     c["steps_mode"] = STEP_MODES[s.steps]
     c["predock_hold"] = s.predock_hold
-    c["variant"] = VARIANTS["paper"]
+    c["variant"] = VARIANTS[s.control.variant]
     pf = s.platform
     c["platform"] = (pf.x, pf.y, pf.depth_m)
     c["Z_r"] = pf.z_r
@@ -71,7 +72,30 @@ def _mission(c: np.void, s: Scenario) -> None:
     c["max_tilt"], c["blind_height"] = ok.tilt_rad, ok.blind_height_m
     c["lost_timeout"] = ok.lost_timeout_s
     c["max_attitude"] = math.inf if ok.max_attitude_rad is None else ok.max_attitude_rad
-    c["record_every"] = max(1, round(1.0 / (s.record_rate_hz * s.dt)))
+    c["record_every"] = _every(s.record_rate_hz, s.dt)
+
+
+def _every(rate_hz: float, dt: float) -> int:
+    """Steps between samples of a sensor or camera of the given rate (at least one)."""
+    return max(1, round(1.0 / (rate_hz * dt)))
+
+
+def _navigation(c: np.void, s: Scenario) -> None:
+    """The navigation mode and, for the filtered one, its sensors and model (sec. 3)."""
+    nav = s.navigation
+    c["nav_mode"] = NAV_MODES[nav.mode]
+    c["usbl_every"], c["usbl_sigma"] = _every(nav.usbl.rate_hz, s.dt), nav.usbl.sigma_m
+    c["usbl_delay"] = min(round(nav.usbl.latency_s / s.dt), NAV_HISTORY - 1)
+    c["dvl_every"], c["dvl_sigma"] = _every(nav.dvl.rate_hz, s.dt), nav.dvl.sigma_mps
+    c["depth_every"], c["depth_sigma"] = _every(nav.depth.rate_hz, s.dt), nav.depth.sigma_m
+    a = nav.ahrs
+    c["ahrs_every"] = _every(a.rate_hz, s.dt)
+    c["ahrs_sigma"] = (a.sigma_roll_pitch_rad, a.sigma_roll_pitch_rad, a.sigma_heading_rad)
+    c["heading_bias_sigma"] = a.heading_bias_rad
+    c["gyro_every"], c["gyro_sigma"] = _every(nav.gyro.rate_hz, s.dt), nav.gyro.sigma_radps
+    M, D = mass_matrix(), damping()  # the filter knows the nominal vehicle only
+    c["nav_m"] = (M[0, 0], M[1, 1], M[2, 2])
+    c["nav_d"] = (D[0], D[1], D[2])
 
 
 def _plant(c: np.void, s: Scenario) -> None:
@@ -117,6 +141,31 @@ def _gains(c: np.void, s: Scenario) -> None:
     for name in ("k_eu", "k_ev", "k_ew", "k_tu2", "k_tw", "k_tp", "w_0", "k_psi", "k_rr"):
         c[name] = getattr(k2, name)
     c["Gamma_v"] = k2.adaptation
+    _robust(c, s)
+
+
+def _robust(c: np.void, s: Scenario) -> None:
+    """The robust variant's parameters (docs/robust.md), from the nominal vehicle: a
+    controller knows the nominal model, never the truth."""
+    r = s.control
+    M, D = mass_matrix(), damping()
+    # R1: above U = sqrt(z_g W / (m_w - m_u)) the Munk moment outgrows the restoring one
+    c["u_max"] = r.surge_limit * math.sqrt(restoring_scale() / (M[2, 2] - M[0, 0]))
+    c["omega_f"], c["eps_floor"], c["alpha_r_max"] = (
+        r.command_filter_rad_s,
+        r.eps_floor_m,
+        r.max_yaw_rate_rad_s,
+    )
+    c["eps_near"], c["k_x"], c["k_i"], c["k_lat"] = r.near_distance_m, r.k_x, r.k_i, r.k_lat
+    lo, hi = r.estimate_bounds
+    for name, theta in (("theta", true_predock_theta(M, D)), ("theta_v", true_docking_theta(M, D))):
+        a, b = lo * theta, hi * theta  # m_uv and m_vw have a sign: keep the interval ordered
+        c[f"{name}_lo"], c[f"{name}_hi"] = np.minimum(a, b), np.maximum(a, b)
+    c["h_floor"], c["level_height"] = r.h_floor_m, r.level_height_m
+    c["phi_max"], c["k_roll"] = r.max_roll_rad, r.k_roll
+    c["switch_r_max"] = r.switch_max_yaw_rate_rad_s
+    c["switch_v_max"] = r.switch_max_lateral_speed_mps
+    c["switch_eps_max"] = r.switch_max_eps_m
 
 
 def _camera(c: np.void, s: Scenario) -> None:
@@ -131,5 +180,4 @@ def _camera(c: np.void, s: Scenario) -> None:
     c["n_points"] = len(pts)
     c["pattern"][: len(pts)] = pts
     c["pixel_noise"] = cam.pixel_noise_px
-    rate = cam.frame_rate_hz or math.inf
-    c["frame_every"] = max(1, round(1.0 / (rate * s.dt)))
+    c["frame_every"] = _every(cam.frame_rate_hz or math.inf, s.dt)

@@ -12,7 +12,7 @@ import math
 
 import numpy as np
 
-from dockctl.sim import camera, docking, predock
+from dockctl.sim import camera, control, docking, navfilter, predock
 from dockctl.sim.frames import rot_zyx, wrap
 from dockctl.sim.jit import njit
 from dockctl.sim.layout import (
@@ -24,6 +24,8 @@ from dockctl.sim.layout import (
     DONE,
     HARD,
     MISSED,
+    NAV_FILTERED,
+    NAV_HISTORY,
     POSITIONED,
     PREDOCK,
     PREDOCK_ONLY,
@@ -64,6 +66,8 @@ def start(c, s) -> None:
         reference_image(c, s)
     else:
         s.phase, s.fresh1 = PREDOCK, True
+    if c.nav_mode == NAV_FILTERED:
+        navfilter.start(c, s)
     accumulate_state(s)
 
 
@@ -79,14 +83,22 @@ def reference_image(c, s) -> None:
 @njit
 def measure(c, s, sig, nav: np.ndarray) -> None:
     """Navigation (sec. 3): the measured state y, its rotation, the current estimate (V^_w,
-    psi^_w) and, by the full measured attitude, the estimated current in the body frame."""
-    for i in range(12):
-        sig.y[i] = s.x[i] + c.nav_sigma[i] * nav[i] if nav.shape[0] else s.x[i]
-    y = sig.y
-    rot_zyx(y[3], y[4], y[5], sig.R_m)
+    psi^_w) and, by the full measured attitude, the estimated current in the body frame.
+
+    nav is this step's unit navigation noise (empty without noise): white noise on every
+    channel, or the noise of the sensors of the filtered mode (sim.navfilter)."""
     if nav.shape[0]:
         rot_zyx(s.x[3], s.x[4], s.x[5], sig.R_true)  # the camera sees the world
+    if c.nav_mode == NAV_FILTERED:
+        j = s.k % NAV_HISTORY
+        s.true_hist[j, 0], s.true_hist[j, 1] = s.x[0], s.x[1]
+        navfilter.measure(c, s, sig, nav)
     else:
+        for i in range(12):
+            sig.y[i] = s.x[i] + c.nav_sigma[i] * nav[i] if nav.shape[0] else s.x[i]
+        rot_zyx(sig.y[3], sig.y[4], sig.y[5], sig.R_m)
+    y = sig.y
+    if not nav.shape[0]:
         sig.R_true[:, :] = sig.R_m
     sig.V_hat, sig.psi_w_hat = predock.current_estimate(s.v_wx, s.v_wy)
     for j in range(3):
@@ -107,6 +119,7 @@ def switch(c, s, sig) -> None:
         s.seen = camera.general_position(c, sig.vis) or not c.cam_enabled
     heading_ok = abs(wrap(sig.y[5] - sig.psi_w_hat - math.pi)) < c.heading_tol
     cond = s.seen and near and (heading_ok or sig.V_hat < c.min_current)
+    cond = cond and control.ready_to_switch(c, sig)
     s.settle = s.settle + c.dt if cond else 0.0
     if not (cond and s.settle >= c.settle - SETTLE_TOL):
         return
@@ -116,7 +129,7 @@ def switch(c, s, sig) -> None:
     if c.steps_mode == PREDOCK_ONLY and not c.predock_hold:
         finish(c, s, POSITIONED, t)
     elif c.steps_mode == BOTH:
-        s.phase, s.switch_t, s.psi_ref = DOCKING, t, sig.y[5]
+        s.phase, s.switch_t, s.psi_ref = DOCKING, t, control.switch_heading(c, sig)
         s.theta_v[:] = c.theta_v0
         s.fresh2, s.k2_start = True, s.k
         reference_image(c, s)

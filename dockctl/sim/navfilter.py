@@ -1,0 +1,188 @@
+"""The navigation filter of the filtered mode: sensors at their own rates fused into the state
+the controllers are given (model.md sec. 3, extended; the sensors are the scenario's
+`navigation` section).
+
+- Rates: the last gyro sample.
+- Attitude: the gyro rates integrated through the Euler kinematics between AHRS samples,
+  and pulled towards each AHRS sample (a complementary filter); the AHRS heading carries the
+  case's constant bias, which nothing here can observe.
+- Position, relative velocity and current: a Kalman filter on X = [x, y, z, u_r, v_r, w,
+  v_cx, v_cy] whose process model is the vehicle's own reduced model with the thrust it
+  applied (sway and surge as in model (12), heave as in (13) without its small couplings)
+  and a constant current, linear for the given attitude. The DVL measures the ground
+  velocity nu_r + R^T v_c: against the model's relative velocity that is what makes the
+  current observable. A USBL fix is compared with the estimate of the time it was taken
+  (kept for NAV_HISTORY steps) and corrects the present state with the present gain.
+
+The noise of a step is the NAVIGATION stream's 12 unit normals (sim.navigation), taken in the
+order of the state they measure: USBL x, y, depth, AHRS roll, pitch, heading, DVL u, v, w,
+gyro p, q, r.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from dockctl.sim.frames import rot_zyx
+from dockctl.sim.jit import njit
+from dockctl.sim.layout import NAV_HISTORY
+
+ATTITUDE_GAIN = 0.2  # share of an AHRS sample's difference taken at once
+COVARIANCE_EVERY = 5  # steps between propagations of P (its dynamics are slow)
+Q_POSITION = 1e-4  # process noise of the position [m^2/s]
+Q_VELOCITY = 2.5e-3  # of the relative velocity, the model's error [(m/s)^2/s]
+Q_CURRENT = 1e-5  # of the current, a slow random walk [(m/s)^2/s]
+P0 = (0.05**2, 0.05**2, 0.01**2, 0.01**2, 0.01**2, 0.01**2, 0.3**2, 0.3**2)
+
+
+@njit
+def start(c, s) -> None:
+    """The estimate at t = 0: the start pose and velocity, no current, P0."""
+    s.nav_X[:6] = (c.x0[0], c.x0[1], c.x0[2], c.x0[6], c.x0[7], c.x0[8])
+    s.nav_X[6:] = 0.0
+    s.nav_P[:, :] = 0.0
+    for i in range(8):
+        s.nav_P[i, i] = P0[i]
+    s.nav_att[:] = c.x0[3:6]
+    s.nav_att[2] += s.heading_bias
+    s.nav_rate[:] = c.x0[9:12]
+    for j in range(NAV_HISTORY):
+        s.nav_hist[j, 0], s.nav_hist[j, 1] = c.x0[0], c.x0[1]
+
+
+@njit
+def _model(c, X: np.ndarray, R: np.ndarray, r: float, tau_u: float, tau_w: float, A):
+    """X_dot of the process model, and its Jacobian into A (8, 8)."""
+    m_u, m_v, m_w = c.nav_m
+    d_u, d_v, d_w = c.nav_d
+    u, v, w = X[3], X[4], X[5]
+    X_dot = np.zeros(8)
+    for i in range(3):
+        X_dot[i] = R[i, 0] * u + R[i, 1] * v + R[i, 2] * w
+        for j in range(3):
+            A[i, 3 + j] = R[i, j]
+    X_dot[0] += X[6]
+    X_dot[1] += X[7]
+    A[0, 6] = A[1, 7] = 1.0
+    X_dot[3] = (tau_u + m_v * v * r - d_u * u) / m_u
+    X_dot[4] = (-m_u * u * r - d_v * v) / m_v
+    X_dot[5] = (tau_w - d_w * w) / m_w
+    A[3, 3], A[3, 4] = -d_u / m_u, m_v * r / m_u
+    A[4, 3], A[4, 4] = -m_u * r / m_v, -d_v / m_v
+    A[5, 5] = -d_w / m_w
+    return X_dot
+
+
+@njit
+def _propagate_covariance(P: np.ndarray, A: np.ndarray, h: float) -> None:
+    """P = F P F^T + Q h with F = I + A h."""
+    F = A * h
+    for i in range(8):
+        F[i, i] += 1.0
+    P[:, :] = F @ P @ F.T
+    for i, q in ((0, Q_POSITION), (1, Q_POSITION), (2, Q_POSITION)):
+        P[i, i] += q * h
+    for i in range(3, 6):
+        P[i, i] += Q_VELOCITY * h
+    P[6, 6] += Q_CURRENT * h
+    P[7, 7] += Q_CURRENT * h
+
+
+@njit
+def _update(X: np.ndarray, P: np.ndarray, H: np.ndarray, z: float, var: float) -> None:
+    """Kalman update by one scalar measurement z = H X + noise of variance var."""
+    PH = P @ H
+    S = H @ PH + var
+    K = PH / S
+    nu = z - H @ X
+    for i in range(8):
+        X[i] += K[i] * nu
+    P -= np.outer(K, PH)
+
+
+@njit
+def _attitude(c, s, n: np.ndarray) -> None:
+    """Gyro rates, and the attitude by integration and the AHRS's pull."""
+    x, k = s.x, s.k
+    if k % c.gyro_every == 0:
+        for i in range(3):
+            s.nav_rate[i] = x[9 + i] + c.gyro_sigma * n[9 + i]
+    phi, theta = s.nav_att[0], s.nav_att[1]
+    p, q, r = s.nav_rate
+    sq_cr = math.sin(phi) * q + math.cos(phi) * r
+    s.nav_att[0] += c.dt * (p + sq_cr * math.tan(theta))
+    s.nav_att[1] += c.dt * (math.cos(phi) * q - math.sin(phi) * r)
+    s.nav_att[2] += c.dt * sq_cr / math.cos(theta)
+    if k % c.ahrs_every == 0:
+        for i in range(3):
+            z = x[3 + i] + c.ahrs_sigma[i] * n[3 + i] + (s.heading_bias if i == 2 else 0.0)
+            d = z - s.nav_att[i]
+            d = d - 2.0 * math.pi * round(d / (2.0 * math.pi))  # the short way round
+            s.nav_att[i] += ATTITUDE_GAIN * d
+
+
+@njit
+def measure(c, s, sig, n: np.ndarray) -> None:
+    """This step's estimate into sig.y, from the sensors due at this step (n: their noise)."""
+    _attitude(c, s, n)
+    R = sig.R_m  # of the estimated attitude, for the model and the DVL
+    rot_zyx(s.nav_att[0], s.nav_att[1], s.nav_att[2], R)
+    X, P = s.nav_X, s.nav_P
+    A = np.zeros((8, 8))
+    X_dot = _model(c, X, R, s.nav_rate[2], sig.tau[0], sig.tau[1], A)
+    for i in range(8):
+        X[i] += c.dt * X_dot[i]
+    if s.k % COVARIANCE_EVERY == 0:
+        _propagate_covariance(P, A, COVARIANCE_EVERY * c.dt)
+    x, k = s.x, s.k
+    H = np.zeros(8)
+    if k % c.depth_every == 0:
+        H[2] = 1.0
+        _update(X, P, H, x[2] + c.depth_sigma * n[2], c.depth_sigma**2 + 1e-12)
+        H[2] = 0.0
+    if k % c.dvl_every == 0:
+        _dvl(c, s, sig.R_true, R, n, X, P, H)
+    if k >= c.usbl_delay and (k - c.usbl_delay) % c.usbl_every == 0:
+        _usbl(c, s, n, X, P, H)
+    j = k % NAV_HISTORY
+    s.nav_hist[j, 0], s.nav_hist[j, 1] = X[0], X[1]
+    y = sig.y
+    y[:3] = X[:3]
+    y[3:6] = s.nav_att
+    y[6:9] = X[3:6]
+    y[9:12] = s.nav_rate
+
+
+@njit
+def _dvl(c, s, R_true, R, n, X, P, H) -> None:
+    """Ground velocity in the body frame, nu_r + R^T v_c, one axis at a time."""
+    x = s.x
+    for i in range(3):
+        ground = x[6 + i] + R_true[0, i] * c.v_c_n[0] + R_true[1, i] * c.v_c_n[1]
+        H[:] = 0.0
+        H[3 + i], H[6], H[7] = 1.0, R[0, i], R[1, i]
+        _update(X, P, H, ground + c.dvl_sigma * n[6 + i], c.dvl_sigma**2 + 1e-12)
+    H[:] = 0.0
+
+
+@njit
+def _usbl(c, s, n, X, P, H) -> None:
+    """A fix of the position usbl_delay steps ago: its innovation against the estimate of
+    that time corrects the present state (the error moves little over the latency)."""
+    then = (s.k - c.usbl_delay) % NAV_HISTORY
+    fix_x = s.nav_hist[then, 0], s.nav_hist[then, 1]
+    for i in range(2):
+        z = _position_then(c, s, i) + c.usbl_sigma * n[i]
+        H[:] = 0.0
+        H[i] = 1.0
+        shift = X[i] - fix_x[i]  # the estimate's motion since the fix was taken
+        _update(X, P, H, z + shift, c.usbl_sigma**2 + 1e-12)
+    H[:] = 0.0
+
+
+@njit
+def _position_then(c, s, i: int) -> float:
+    """The true horizontal position usbl_delay steps ago (kept by phases.measure)."""
+    return s.true_hist[(s.k - c.usbl_delay) % NAV_HISTORY, i]

@@ -1,0 +1,163 @@
+"""The robust variant of both steps' laws (docs/robust.md, R1-R6).
+
+The paper's laws (sim.predock, sim.docking) with what they lack at sea: a surge demand below
+the Munk stability speed (R1), command filters for alpha and alpha_dot instead of a backward
+difference (R2), bounded 1/eps terms and yaw rate (R3), estimates projected onto physical
+bounds and frozen while an actuator saturates (R4), a roll law with roll-angle feedback, a
+bounded 1/h and a level final descent (R5), and a switch that waits for the vehicle to be
+still (R6). c is the case's constants record, s its state, sig this step's signals.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from dockctl.sim import docking, predock
+from dockctl.sim.frames import wrap
+from dockctl.sim.jit import njit
+
+COMMAND_ZETA = 1.0  # damping ratio of the command filters
+INTEGRAL_AUTHORITY = 0.05  # the integral term's share of the surge demand, at most [m/s]
+MAX_CRAB = 0.3  # heading off the current's to move across it near the target [rad]
+CRAB_SPEED = 0.2  # the crab angle is computed as if the current were at least this [m/s]
+# yaw gain of the heading hold near the target [1/s]: slow, as the estimated current's
+# direction is noisy when the current is weak
+HOLD_GAIN = 0.3
+TURN_DISTANCE = 0.2  # under a weak current, turn towards a target further than this [m]
+HOLD_TIME = 2.0  # time constant of the low-pass on the hold's yaw rate demand [s]
+
+
+@njit
+def command_filter(f: np.ndarray, alpha: float, c, fresh: bool) -> tuple[float, float]:
+    """R2: (alpha_f, alpha_f_dot) of the second-order filter
+    alpha_f_ddot = omega^2 (alpha - alpha_f) - 2 zeta omega alpha_f_dot, f = [alpha_f,
+    alpha_f_dot] advanced by one step (semi-implicit Euler); starts at rest on alpha."""
+    if fresh:
+        f[0], f[1] = alpha, 0.0
+    w = c.omega_f
+    f[1] += c.dt * (w * w * (alpha - f[0]) - 2.0 * COMMAND_ZETA * w * f[1])
+    f[0] += c.dt * f[1]
+    return f[0], f[1]
+
+
+@njit
+def adapt(theta: np.ndarray, rate: np.ndarray, lo: np.ndarray, hi: np.ndarray, c, sig) -> None:
+    """R4: theta += dt rate, projected onto [lo, hi]; frozen while an actuator saturates."""
+    for i in range(4):
+        if abs(sig.tau_cmd[i]) > c.tau_max[i]:
+            return
+    for i in range(theta.shape[0]):
+        theta[i] = min(max(theta[i] + c.dt * rate[i], lo[i]), hi[i])
+
+
+@njit
+def predock_law(c, s, sig) -> None:
+    """Step 1: law (20) with R1 and R3, (25)/(28) with R2 and R4, the auxiliary loops."""
+    y = sig.y
+    psi, u, v, w, p, r = y[5], y[6], y[7], y[8], y[9], y[11]
+    eps, gamma, V_hat, psi_w_hat = sig.eps, sig.gamma, sig.V_hat, sig.psi_w_hat
+    inv_eps = 1.0 / max(eps, c.eps_floor)
+    cg = math.cos(gamma)
+    e_x, e_y = eps * cg, eps * math.sin(gamma)  # R3: along and across the heading, signed
+    # 1 far out, 0 within a third of near_distance: the bearing flips by pi as the vehicle
+    # passes over the target, and position noise must not steer the yaw there
+    near = min(max(1.5 * eps / c.eps_near - 0.5, 0.0), 1.0)
+    xi_max = INTEGRAL_AUTHORITY / max(c.k_i, 1e-9)
+    if eps < c.eps_near:  # a bounded integral of e_x takes out a biased current estimate
+        s.xi = min(max(s.xi + c.dt * e_x, -xi_max), xi_max)
+    demand = c.k_x * e_x + c.k_i * s.xi - V_hat * math.cos(psi - psi_w_hat)
+    a_u = min(max(demand, -c.u_max), c.u_max)  # R1 (the command filter smooths the corner)
+    far = (  # law (20)'s: towards the target while far; its 1/eps terms bounded
+        c.k_r * gamma
+        + c.k_u * math.sin(gamma)
+        - v * cg * inv_eps
+        + V_hat * math.sin(psi - psi_w_hat) * cg * inv_eps
+    )
+    # R3: near the target, head into the current crabbing across it to correct e_y; under a
+    # weak current, whose direction is noise, turn the target onto the fore-aft axis
+    # (ahead or astern: e_x is signed) as long as it is further than position noise
+    crab = min(max(c.k_lat * e_y / max(V_hat, CRAB_SPEED), -MAX_CRAB), MAX_CRAB)
+    into_current = HOLD_GAIN * wrap(psi_w_hat + math.pi + crab - psi)
+    onto_axis = HOLD_GAIN * 0.5 * math.sin(2.0 * gamma) * min(eps / TURN_DISTANCE, 1.0)
+    weight = min(V_hat / (c.min_current + 1e-9), 1.0)  # full where the switch tests heading
+    hold = weight * into_current + (1.0 - weight) * onto_axis
+    s.hold_f += c.dt / HOLD_TIME * (hold - s.hold_f)  # slower than position noise
+    a_r = near * far + (1.0 - near) * s.hold_f
+    a_r = min(max(a_r, -c.alpha_r_max), c.alpha_r_max)
+    a_u, a_u_dot = command_filter(s.alpha1_f[0], a_u, c, s.fresh1)
+    a_r, a_r_dot = command_filter(s.alpha1_f[1], a_r, c, s.fresh1)
+    s.fresh1 = False
+    z_u, z_r = u - a_u, r - a_r
+    # the Lyapunov cross terms in gamma fade with the bearing feedback (R3)
+    tau_u, tau_r = predock.dynamic_law(
+        s.theta,
+        a_u_dot,
+        a_r_dot,
+        u,
+        v,
+        r,
+        z_u,
+        z_r,
+        max(eps, c.eps_floor),
+        near * gamma,
+        c,
+        sig.theta_dot,
+    )
+    tau_w, tau_p = predock.auxiliary_loops(y[2], w, y[3], p, c)
+    sig.tau_cmd[0], sig.tau_cmd[1], sig.tau_cmd[2], sig.tau_cmd[3] = tau_u, tau_w, tau_p, tau_r
+    adapt(s.theta, sig.theta_dot, c.theta_lo, c.theta_hi, c, sig)
+    sig.alpha1[0], sig.alpha1[1] = a_u, a_r
+    sig.z1[0], sig.z1[1] = z_u, z_r
+
+
+@njit
+def roll_rate_demand(c, s, sig, alpha_p: float) -> float:
+    """R5: law (31)'s roll rate with roll-angle feedback: roll beyond phi_max is pushed back,
+    and below level_height the vehicle levels out for a vertical final descent."""
+    phi = sig.y[3]
+    h = c.Z_r - s.e[2]
+    if h < c.level_height:
+        return -c.k_roll * phi
+    excess = phi - min(max(phi, -c.phi_max), c.phi_max)
+    return alpha_p - c.k_roll * excess
+
+
+@njit
+def docking_law(c, s, sig) -> None:
+    """Step 2: law (31) with R5 and a bounded 1/h, (38)/(39) with R2 and R4, yaw hold."""
+    y = sig.y
+    e = s.e
+    u_w, v_w = sig.nu_c_hat[0], sig.nu_c_hat[1]
+    h = max(c.Z_r - e[2], c.h_floor)
+    alpha = (
+        -c.k_eu * e[0] - u_w,
+        roll_rate_demand(c, s, sig, (y[7] + v_w) / h + c.k_ev * e[1]),
+        e[1] * y[9] - c.k_ew * (e[2] - c.Z_r) + c.w_0,
+    )
+    nu_of_alpha = (y[6], y[9], y[8])  # (u_r, p, w): what alpha_u2, alpha_p, alpha_w steer
+    for i in range(3):
+        a, a_dot = command_filter(s.alpha2_f[i], alpha[i], c, s.fresh2)
+        sig.alpha2[i], sig.alpha2_dot[i] = a, a_dot
+        sig.z2[i] = nu_of_alpha[i] - a
+    s.fresh2 = False
+    tau_u, tau_w, tau_p = docking.dynamic_law(
+        s.theta_v, sig.alpha2_dot, e, y[6:], y[3], sig.z2, c, sig.theta_v_dot
+    )
+    tau_r = docking.yaw_hold(y[5], s.psi_ref, y[11], c)
+    sig.tau_cmd[0], sig.tau_cmd[1], sig.tau_cmd[2], sig.tau_cmd[3] = tau_u, tau_w, tau_p, tau_r
+    adapt(s.theta_v, sig.theta_v_dot, c.theta_v_lo, c.theta_v_hi, c, sig)
+
+
+@njit
+def still(c, sig) -> bool:
+    """R6: the vehicle has stopped turning and drifting sideways (a switch made while still
+    turning lands tilted), close above the target (an offset left at the switch is what
+    the descent has to take out)."""
+    lateral = sig.y[7] + sig.nu_c_hat[1]  # sway over ground: v_r plus the current's
+    return (
+        abs(sig.y[11]) < c.switch_r_max
+        and abs(lateral) < c.switch_v_max
+        and sig.eps < c.switch_eps_max
+    )

@@ -1,0 +1,42 @@
+# Docking at sea: 1000 whole missions with a realistic sensor suite (navigation.mode:
+# filtered; sensors at their own rates: USBL fixes 1 Hz with 0.2 s latency, DVL 5 Hz, depth
+# 10 Hz, AHRS 50 Hz with a heading bias drawn per case, gyros 100 Hz, camera 15 Hz), the
+# dispersions of monte_carlo.yaml (current up to 0.5 m/s, starts 5-15 m out, estimate and
+# truth-model errors), and every sensor's noise drawn between half and twice its nominal level.
+# Under the robust controller (control.variant: robust, docs/robust.md).
+name: at_sea
+seed: 2025
+base:
+  time_limit_s: 300
+  control: {variant: robust}
+  docking: {k_ev: 1.0}
+  navigation: {mode: filtered}
+  camera: {frame_rate_hz: 15}
+monte_carlo:
+  cases: 1000
+  sampler: lhs
+  params:
+    current.speed: {dist: uniform, low: 0.0, high: 0.5}
+    current.direction_deg: {dist: uniform, low: -180, high: 180}
+    start.x: {dist: uniform, low: -15, high: -5}
+    start.y: {dist: uniform, low: -4, high: 4}
+    start.heading_deg: {dist: uniform, low: -45, high: 45}
+    estimates.predock_error.m_u: {dist: truncnormal, mean: 0, std: 0.3, low: -0.6, high: 0.6}
+    estimates.predock_error.d_u: {dist: truncnormal, mean: 0, std: 0.3, low: -0.6, high: 0.6}
+    estimates.docking_error.m_w: {dist: truncnormal, mean: 0, std: 0.3, low: -0.6, high: 0.6}
+    vehicle.mass_error: {dist: truncnormal, mean: 0, std: 0.05, low: -0.15, high: 0.15}
+    vehicle.damping_error: {dist: truncnormal, mean: 0, std: 0.1, low: -0.3, high: 0.3}
+    navigation.usbl.sigma_m: {dist: uniform, low: 0.025, high: 0.1}
+    navigation.dvl.sigma_mps: {dist: uniform, low: 0.005, high: 0.02}
+    navigation.depth.sigma_m: {dist: uniform, low: 0.005, high: 0.02}
+    navigation.ahrs.sigma_roll_pitch_rad: {dist: uniform, low: 0.0015, high: 0.006}
+    navigation.ahrs.sigma_heading_rad: {dist: uniform, low: 0.005, high: 0.02}
+    navigation.ahrs.heading_bias_rad: {dist: uniform, low: 0.01, high: 0.04}
+    navigation.gyro.sigma_radps: {dist: uniform, low: 0.001, high: 0.004}
+    camera.pixel_noise_px: {dist: uniform, low: 0.5, high: 2.0}
+expect:
+  min_success_rate: 0.99
+  min_success_rate_ci95_low: 0.98
+  max_p99_landing_offset_m: 0.10
+  max_outcome_count: {tumbled: 0, diverged: 0}
+  max_saturated_fraction_p95: 0.05
