@@ -20,6 +20,7 @@ import yaml
 
 ROOT = Path(__file__).resolve().parent.parent
 MC = ROOT / "scenarios" / "monte_carlo.yaml"
+AT_SEA = ROOT / "scenarios" / "at_sea.yaml"  # sensors, navigation filter, robust laws
 REPEATS = 3
 
 
@@ -67,15 +68,20 @@ def run(campaign: Path, jobs: int, out: Path) -> tuple[float, int, float]:
 def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
-        w1 = w2 = float("inf")
+        w1 = w2 = w_sea = float("inf")
         for _ in range(REPEATS):
             w, steps, _ = run(MC, 1, tmp / "j1")
             w1 = min(w1, w)
             w, steps2, _ = run(MC, 2, tmp / "j2")
             w2 = min(w2, w)
+            w, steps_sea, _ = run(AT_SEA, 2, tmp / "sea")
+            w_sea = min(w_sea, w)
         print(f"1000 cases, -j 1: {w1:7.1f} s  {steps / w1:10,.0f} case-steps/s (best)")
         print(f"1000 cases, -j 2: {w2:7.1f} s  {steps2 / w2:10,.0f} case-steps/s (best)")
         print(f"speed-up -j 2 over -j 1: {w1 / w2:.2f}x ({steps} case-steps)")
+        sea = steps_sea / w_sea
+        print(f"at_sea, -j 2: {w_sea:7.1f} s  {sea:10,.0f} case-steps/s (best),")
+        print(f"  {sea / (steps2 / w2):.2f} of monte_carlo's ({steps_sea} case-steps)")
         big = yaml.safe_load(MC.read_text())
         big["name"] = "monte_carlo_10k"
         big["monte_carlo"]["cases"] = 10_000
@@ -91,6 +97,8 @@ def main() -> None:
                 "wall_s_j2": round(w2, 2),
                 "case_steps_per_s_j2": round(steps2 / w2),
                 "speedup_j2": round(w1 / w2, 3),
+                "case_steps_per_s_at_sea_j2": round(sea),
+                "at_sea_vs_monte_carlo": round(sea / (steps2 / w2), 3),
                 "peak_rss_mib_10k": round(peak, 1),
             }
         )

@@ -139,8 +139,18 @@ class Campaign(_Model):
     )
     monte_carlo: MonteCarlo | None = None
     expect: Expect | None = None
+    common_random_numbers: bool = Field(
+        False,
+        description="With a sweep and Monte-Carlo draws: a case's seed follows its draw, not "
+        "its index, so that every grid point meets the same noise with the same draw "
+        "(common random numbers, for comparing grid points case by case).",
+    )
     batch_size: int | None = Field(
-        None, ge=1, le=4096, description="Cases simulated together (default: 500, 32 logged)."
+        None,
+        ge=1,
+        le=4096,
+        description="Cases a worker process takes at a time (default: up to 20); numbers do "
+        "not depend on it.",
     )
     max_cases: int = Field(MAX_CASES, ge=1, le=100 * MAX_CASES, description="Refuse larger.")
     case_seeds: list[Annotated[int, Field(ge=0, lt=2**64)]] | None = Field(
@@ -472,7 +482,8 @@ class Cases:
         overrides = {**swept, **{p: v[j] for p, v in self.draws.items()}}
         name = "_".join([f"c{i:0{self.width}d}", *(_id_part(p, v) for p, v in swept.items())])
         seeds = self.campaign.case_seeds
-        seed = seeds[i] if seeds is not None else case_seed(self.campaign.seed, i)
+        by = j if self.campaign.common_random_numbers else i
+        seed = seeds[i] if seeds is not None else case_seed(self.campaign.seed, by)
         return Case(i, name, seed, overrides)
 
     def __iter__(self) -> Iterator[Case]:

@@ -271,8 +271,9 @@ def judge(c, s, z_old: float) -> None:
         or (s.lost_frame and not c.dead_reckoning)
     ):
         finish(c, s, TARGET_LOST, t + c.dt)
-    elif s.k + 1 >= c.n_steps:
-        finish(c, s, TIMEOUT if math.isnan(s.positioned_t) else POSITIONED, t + c.dt)
+    elif s.k + 1 >= c.n_steps:  # a step-1-only mission that held its position succeeded
+        held = c.steps_mode == PREDOCK_ONLY and not math.isnan(s.positioned_t)
+        finish(c, s, POSITIONED if held else TIMEOUT, t + c.dt)
 
 
 @njit

@@ -1,0 +1,35 @@
+# The paper's laws against the robust variant on the at-sea draws (scenarios/at_sea.yaml):
+# every draw, with its own sensor noise, flown once by each controller (common random
+# numbers), so that the two are compared case by case. 2000 missions.
+name: paper_vs_robust
+seed: 2025
+common_random_numbers: true
+base:
+  time_limit_s: 300
+  navigation: {mode: filtered}
+  camera: {frame_rate_hz: 15}
+  docking: {k_ev: 1.0}
+sweep:
+  control.variant: [paper, robust]
+monte_carlo:
+  cases: 1000
+  sampler: lhs
+  params:
+    current.speed: {dist: uniform, low: 0.0, high: 0.5}
+    current.direction_deg: {dist: uniform, low: -180, high: 180}
+    start.x: {dist: uniform, low: -15, high: -5}
+    start.y: {dist: uniform, low: -4, high: 4}
+    start.heading_deg: {dist: uniform, low: -45, high: 45}
+    estimates.predock_error.m_u: {dist: truncnormal, mean: 0, std: 0.3, low: -0.6, high: 0.6}
+    estimates.predock_error.d_u: {dist: truncnormal, mean: 0, std: 0.3, low: -0.6, high: 0.6}
+    estimates.docking_error.m_w: {dist: truncnormal, mean: 0, std: 0.3, low: -0.6, high: 0.6}
+    vehicle.mass_error: {dist: truncnormal, mean: 0, std: 0.05, low: -0.15, high: 0.15}
+    vehicle.damping_error: {dist: truncnormal, mean: 0, std: 0.1, low: -0.3, high: 0.3}
+    navigation.usbl.sigma_m: {dist: uniform, low: 0.025, high: 0.1}
+    navigation.dvl.sigma_mps: {dist: uniform, low: 0.005, high: 0.02}
+    navigation.depth.sigma_m: {dist: uniform, low: 0.005, high: 0.02}
+    navigation.ahrs.sigma_roll_pitch_rad: {dist: uniform, low: 0.0015, high: 0.006}
+    navigation.ahrs.sigma_heading_rad: {dist: uniform, low: 0.005, high: 0.02}
+    navigation.ahrs.heading_bias_rad: {dist: uniform, low: 0.01, high: 0.04}
+    navigation.gyro.sigma_radps: {dist: uniform, low: 0.001, high: 0.004}
+    camera.pixel_noise_px: {dist: uniform, low: 0.5, high: 2.0}

@@ -1,0 +1,183 @@
+"""Docking at sea: the sensors of the filtered navigation, the navigation filter, the robust
+variant against the numbers the issue asks of it, and the campaign features they use."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+from test_cli import dockctl, write
+
+from dockctl.campaign import Cases, from_source
+from dockctl.report import check_expectations
+from dockctl.scenario import Scenario
+from dockctl.sim.mission import simulate
+from dockctl.sim.navigation import Noise
+from dockctl.sim.pack import pack
+from dockctl.yamlsrc import parse
+
+FILTERED = {"navigation": {"mode": "filtered"}}
+SCENARIOS = Path(__file__).resolve().parent.parent / "scenarios"
+
+
+def test_sensors_sample_at_their_own_rates():
+    c = pack([Scenario(**FILTERED)])[0]  # dt = 0.01 s
+    assert (c["usbl_every"], c["usbl_delay"], c["dvl_every"]) == (100, 20, 20)
+    assert (c["depth_every"], c["ahrs_every"], c["gyro_every"]) == (10, 2, 1)
+    np.testing.assert_allclose(c["ahrs_sigma"], [0.003, 0.003, 0.01])
+    assert (c["nav_m"] == [21.0, 33.0, 29.0]).all()  # the filter knows the nominal vehicle
+
+
+def test_the_heading_bias_is_drawn_once_per_case_from_its_seed():
+    c = pack([Scenario(**FILTERED)])[0]
+    biases = [Noise(c, seed).heading_bias(c) for seed in range(400)]
+    assert Noise(c, 7).heading_bias(c) == biases[7]
+    assert np.std(biases) == pytest.approx(0.02, rel=0.1)
+    white = pack([Scenario()])[0]
+    assert Noise(white, 7).heading_bias(white) == 0.0
+
+
+def test_the_filter_estimates_position_and_current_from_its_sensors():
+    """Step 1 alone against 0.4 m/s: the observer fed by the filter finds the current, and
+    the position it is given stays within a few USBL sigmas of the truth."""
+    s = Scenario(
+        steps="predock",
+        predock_hold=True,
+        time_limit_s=90.0,
+        current={"speed": 0.4, "direction_deg": 150.0},
+        **FILTERED,
+    )
+    [r] = simulate([s], seeds=[3], record=True)
+    tr = r.trajectory
+    late = tr["t"] > 60
+    V = np.hypot(tr["v_wx_hat"][late], tr["v_wy_hat"][late])
+    assert np.abs(V - 0.4).max() < 0.03
+    direction = np.arctan2(tr["v_wy_hat"][late], tr["v_wx_hat"][late])
+    assert np.abs(direction - np.radians(150)).max() < 0.1  # the heading bias, and noise
+    err = np.hypot(tr["x_hat"] - tr["x"], tr["y_hat"] - tr["y"])[late]
+    assert np.sqrt(np.mean(err**2)) < 0.1
+
+
+def test_noise_free_sensors_give_the_ideal_mission():
+    quiet = {
+        "mode": "filtered",
+        "usbl": {"sigma_m": 0.0, "latency_s": 0.0},
+        "dvl": {"sigma_mps": 0.0},
+        "depth": {"sigma_m": 0.0},
+        "ahrs": {"sigma_roll_pitch_rad": 0.0, "sigma_heading_rad": 0.0, "heading_bias_rad": 0.0},
+        "gyro": {"sigma_radps": 0.0},
+    }
+    base = {"current": {"speed": 0.2, "direction_deg": 150.0}, "time_limit_s": 150.0}
+    ideal, filtered = simulate([Scenario(**base), Scenario(**base, navigation=quiet)])
+    assert ideal.outcome == filtered.outcome == "docked"
+    assert filtered.time_to_dock_s == pytest.approx(ideal.time_to_dock_s, abs=1.0)
+    assert filtered.landing_offset_m < 0.02
+
+
+def test_under_the_paper_variant_the_scenario_fields_of_robust_change_nothing():
+    base = Scenario(current={"speed": 0.2, "direction_deg": 30.0}, time_limit_s=100.0)
+    tuned = Scenario(
+        current={"speed": 0.2, "direction_deg": 30.0},
+        time_limit_s=100.0,
+        control={"variant": "paper", "surge_limit": 0.3, "k_x": 1.0, "max_roll_rad": 0.1},
+    )
+    a, b = simulate([base, tuned])
+    assert (a.end_time_s, a.landing_offset_m, a.max_roll_rad) == (
+        b.end_time_s,
+        b.landing_offset_m,
+        b.max_roll_rad,
+    )
+
+
+def _run(tmp_path, name: str, text: str | None = None, *args):
+    f = write(tmp_path, text, f"{name}.yaml") if text else SCENARIOS / f"{name}.yaml"
+    out = tmp_path / name
+    r = dockctl("run", f, "-o", out, "--logs", "none", *args)
+    return r, json.loads((out / "summary.json").read_text())
+
+
+def _robust(name: str) -> str:
+    text = (SCENARIOS / f"{name}.yaml").read_text()
+    return text.replace("\nbase:\n", "\nbase:\n  control: {variant: robust}\n", 1)
+
+
+def test_robust_docks_the_main_job_within_2_cm(tmp_path):
+    r, summary = _run(tmp_path, "current_sweep", _robust("current_sweep"))
+    rows = summary["cases"]
+    assert len(rows) == 18 and all(c["outcome"] == "docked" for c in rows)
+    assert max(c["landing_offset_m"] for c in rows) <= 0.02
+
+
+def test_robust_docks_99_percent_of_monte_carlo(tmp_path):
+    _, summary = _run(tmp_path, "monte_carlo", _robust("monte_carlo"), "-j", "2")
+    assert summary["aggregate"]["success_rate"] >= 0.99
+    assert set(summary["aggregate"]["outcomes"]) <= {"docked", "timeout", "tilted_landing"}
+
+
+def test_at_sea_meets_its_expectations_under_robust(tmp_path):
+    r, summary = _run(tmp_path, "at_sea", None, "-j", "2")
+    agg = summary["aggregate"]
+    assert r.returncode == 0, r.stdout
+    assert agg["cases"] == 1000 and agg["success_rate"] >= 0.99
+    assert agg["success_rate_ci95"][0] >= 0.98
+    assert "tumbled" not in agg["outcomes"] and "diverged" not in agg["outcomes"]
+    assert agg["landing_offset_m"]["p99"] <= 0.10
+    assert agg["saturated_fraction_worst"]["p95"] <= 0.05
+    assert {e["name"] for e in summary["expectations"]} >= {
+        "success_rate",
+        "success_rate_ci95_low",
+        "p99_landing_offset_m",
+        "tumbled_cases",
+        "diverged_cases",
+        "p95_worst_saturated_fraction",
+    }
+    assert all(e["ok"] for e in summary["expectations"])
+
+
+def test_common_random_numbers_give_every_grid_point_the_same_draws_and_seeds():
+    text = """\
+name: crn
+seed: 4
+common_random_numbers: true
+sweep:
+  control.variant: [paper, robust]
+monte_carlo:
+  cases: 3
+  params:
+    start.y: {dist: uniform, low: -1, high: 1}
+"""
+    cases = list(Cases(from_source(parse(text), text).campaign))
+    assert [c.seed for c in cases[:3]] == [c.seed for c in cases[3:]]
+    assert [c.overrides["start.y"] for c in cases[:3]] == [
+        c.overrides["start.y"] for c in cases[3:]
+    ]
+    plain = text.replace("common_random_numbers: true\n", "")
+    seeds = [c.seed for c in Cases(from_source(parse(plain), plain).campaign)]
+    assert len(set(seeds)) == 6
+
+
+def test_the_new_expectations_say_by_how_much():
+    from dockctl.campaign import Expect
+
+    agg = {
+        "success_rate_ci95": [0.97, 1.0],
+        "landing_offset_m": {"p99": 0.12},
+        "saturated_fraction_worst": {"p95": 0.01},
+        "outcomes": {"docked": 10, "tumbled": 2},
+    }
+    e = Expect(
+        min_success_rate_ci95_low=0.98,
+        max_p99_landing_offset_m=0.1,
+        max_saturated_fraction_p95=0.05,
+        max_outcome_count={"tumbled": 0, "diverged": 0},
+    )
+    reasons = [x["reason"] for x in check_expectations(e, agg)]
+    assert reasons == [
+        "success_rate_ci95_low = 0.97 should be at least 0.98 (off by 0.01)",
+        "p99_landing_offset_m = 0.12 m should be at most 0.1 m (off by 0.02 m)",
+        "p95_worst_saturated_fraction = 0.01, at most 0.05: ok",
+        "tumbled_cases = 2 should be at most 0 (off by 2)",
+        "diverged_cases = 0, at most 0: ok",
+    ]
