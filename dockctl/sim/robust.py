@@ -53,57 +53,65 @@ def adapt(theta: np.ndarray, rate: np.ndarray, lo: np.ndarray, hi: np.ndarray, c
 
 
 @njit
-def predock_law(c, s, sig) -> None:
-    """Step 1: law (20) with R1 and R3, (25)/(28) with R2 and R4, the auxiliary loops."""
-    y = sig.y
-    psi, u, v, w, p, r = y[5], y[6], y[7], y[8], y[9], y[11]
-    eps, gamma, V_hat, psi_w_hat = sig.eps, sig.gamma, sig.V_hat, sig.psi_w_hat
-    inv_eps = 1.0 / max(eps, c.eps_floor)
-    cg = math.cos(gamma)
-    e_x, e_y = eps * cg, eps * math.sin(gamma)  # R3: along and across the heading, signed
-    # 1 far out, 0 within a third of near_distance: the bearing flips by pi as the vehicle
-    # passes over the target, and position noise must not steer the yaw there
-    near = min(max(1.5 * eps / c.eps_near - 0.5, 0.0), 1.0)
+def surge_demand(c, s, sig) -> float:
+    """R1 and R3: alpha_u from the signed error along the heading e_x = eps cos(gamma) (behind
+    the target it is negative: the vehicle backs rather than turns round), a bounded integral
+    of e_x near the target (it takes out what a biased current estimate leaves), the head
+    current, all below the Munk speed."""
+    e_x = sig.eps * math.cos(sig.gamma)
     xi_max = INTEGRAL_AUTHORITY / max(c.k_i, 1e-9)
-    if eps < c.eps_near:  # a bounded integral of e_x takes out a biased current estimate
+    if sig.eps < c.eps_near:
         s.xi = min(max(s.xi + c.dt * e_x, -xi_max), xi_max)
-    demand = c.k_x * e_x + c.k_i * s.xi - V_hat * math.cos(psi - psi_w_hat)
-    a_u = min(max(demand, -c.u_max), c.u_max)  # R1 (the command filter smooths the corner)
-    far = (  # law (20)'s: towards the target while far; its 1/eps terms bounded
+    demand = c.k_x * e_x + c.k_i * s.xi - sig.V_hat * math.cos(sig.y[5] - sig.psi_w_hat)
+    return min(max(demand, -c.u_max), c.u_max)  # (the command filter smooths the corner)
+
+
+@njit
+def bearing_weight(c, eps: float) -> float:
+    """R3: 1 far out, 0 within a third of near_distance: the bearing flips by pi as the
+    vehicle passes over the target, and position noise must not steer the yaw there."""
+    return min(max(1.5 * eps / c.eps_near - 0.5, 0.0), 1.0)
+
+
+@njit
+def yaw_rate_demand(c, s, sig) -> float:
+    """R3: law (20)'s alpha_r far out (its 1/eps terms bounded), blended near the target into
+    a hold: into the current, crabbing across it to take out the lateral error e_y; under a
+    weak current, whose direction is noise, turning the target onto the fore-aft axis (ahead
+    or astern) while it is further than position noise."""
+    eps, gamma, V_hat, psi_w_hat = sig.eps, sig.gamma, sig.V_hat, sig.psi_w_hat
+    psi, v = sig.y[5], sig.y[7]
+    inv_eps, cg = 1.0 / max(eps, c.eps_floor), math.cos(gamma)
+    far = (
         c.k_r * gamma
         + c.k_u * math.sin(gamma)
         - v * cg * inv_eps
         + V_hat * math.sin(psi - psi_w_hat) * cg * inv_eps
     )
-    # R3: near the target, head into the current crabbing across it to correct e_y; under a
-    # weak current, whose direction is noise, turn the target onto the fore-aft axis
-    # (ahead or astern: e_x is signed) as long as it is further than position noise
+    e_y = eps * math.sin(gamma)
     crab = min(max(c.k_lat * e_y / max(V_hat, CRAB_SPEED), -MAX_CRAB), MAX_CRAB)
     into_current = HOLD_GAIN * wrap(psi_w_hat + math.pi + crab - psi)
     onto_axis = HOLD_GAIN * 0.5 * math.sin(2.0 * gamma) * min(eps / TURN_DISTANCE, 1.0)
     weight = min(V_hat / (c.min_current + 1e-9), 1.0)  # full where the switch tests heading
     hold = weight * into_current + (1.0 - weight) * onto_axis
     s.hold_f += c.dt / HOLD_TIME * (hold - s.hold_f)  # slower than position noise
-    a_r = near * far + (1.0 - near) * s.hold_f
-    a_r = min(max(a_r, -c.alpha_r_max), c.alpha_r_max)
-    a_u, a_u_dot = command_filter(s.alpha1_f[0], a_u, c, s.fresh1)
-    a_r, a_r_dot = command_filter(s.alpha1_f[1], a_r, c, s.fresh1)
+    near = bearing_weight(c, eps)
+    return min(max(near * far + (1.0 - near) * s.hold_f, -c.alpha_r_max), c.alpha_r_max)
+
+
+@njit
+def predock_law(c, s, sig) -> None:
+    """Step 1: law (20) with R1 and R3, (25)/(28) with R2 and R4, the auxiliary loops."""
+    y = sig.y
+    u, v, w, p, r = y[6], y[7], y[8], y[9], y[11]
+    a_u, a_u_dot = command_filter(s.alpha1_f[0], surge_demand(c, s, sig), c, s.fresh1)
+    a_r, a_r_dot = command_filter(s.alpha1_f[1], yaw_rate_demand(c, s, sig), c, s.fresh1)
     s.fresh1 = False
     z_u, z_r = u - a_u, r - a_r
-    # the Lyapunov cross terms in gamma fade with the bearing feedback (R3)
+    eps = max(sig.eps, c.eps_floor)
+    gamma = bearing_weight(c, sig.eps) * sig.gamma  # (25)'s cross terms fade with it (R3)
     tau_u, tau_r = predock.dynamic_law(
-        s.theta,
-        a_u_dot,
-        a_r_dot,
-        u,
-        v,
-        r,
-        z_u,
-        z_r,
-        max(eps, c.eps_floor),
-        near * gamma,
-        c,
-        sig.theta_dot,
+        s.theta, a_u_dot, a_r_dot, u, v, r, z_u, z_r, eps, gamma, c, sig.theta_dot
     )
     tau_w, tau_p = predock.auxiliary_loops(y[2], w, y[3], p, c)
     sig.tau_cmd[0], sig.tau_cmd[1], sig.tau_cmd[2], sig.tau_cmd[3] = tau_u, tau_w, tau_p, tau_r
