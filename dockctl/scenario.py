@@ -9,7 +9,7 @@ from __future__ import annotations
 import math
 from typing import Literal
 
-from pydantic import BaseModel, ConfigDict, Field, create_model
+from pydantic import BaseModel, ConfigDict, Field, create_model, model_validator
 
 
 class _Model(BaseModel):
@@ -165,6 +165,9 @@ class Noise(_Model):
     attitude_rad: float = Field(0.0, ge=0, le=1, description="phi, theta, psi [rad].")
     velocity_mps: float = Field(0.0, ge=0, le=1, description="u_r, v_r, w [m/s].")
     rate_radps: float = Field(0.0, ge=0, le=1, description="p, q, r [rad/s].")
+
+
+USBL_MAX_DELAY_STEPS = 64  # the navigation filter's history (sim.layout.NAV_HISTORY)
 
 
 class Usbl(_Model):
@@ -373,6 +376,17 @@ class Scenario(_Model):
     dt: float = Field(0.01, gt=0, le=0.1, description="Control and integration step [s].")
     time_limit_s: float = Field(300.0, gt=0, le=36000, description="Mission time limit [s].")
     record_rate_hz: float = Field(50.0, gt=0, le=1000, description="Trajectory record rate.")
+
+    @model_validator(mode="after")
+    def _latency_fits_the_filter(self) -> Scenario:
+        steps = round(self.navigation.usbl.latency_s / self.dt)
+        if self.navigation.mode == "filtered" and steps >= USBL_MAX_DELAY_STEPS:
+            raise ValueError(
+                f"navigation.usbl.latency_s: {self.navigation.usbl.latency_s:g} s is {steps} "
+                f"steps of dt; the navigation filter keeps {USBL_MAX_DELAY_STEPS - 1} "
+                "(shorten the latency or lengthen dt)"
+            )
+        return self
 
 
 def set_path(doc: dict, path: str, value: object) -> dict:

@@ -181,3 +181,21 @@ def test_the_new_expectations_say_by_how_much():
         "tumbled_cases = 2 should be at most 0 (off by 2)",
         "diverged_cases = 0, at most 0: ok",
     ]
+
+
+def test_a_latency_longer_than_the_filter_keeps_is_a_located_error(tmp_path):
+    f = write(
+        tmp_path,
+        """\
+name: bad
+base:
+  dt: 0.001
+  navigation: {mode: filtered, usbl: {latency_s: 0.3}}
+""",
+    )
+    r = dockctl("validate", f)
+    assert r.returncode == 2 and r.stdout == ""
+    assert r.stderr.strip() == (
+        f"{f}:3:3: base: Value error, navigation.usbl.latency_s: 0.3 s is 300 steps of dt; "
+        "the navigation filter keeps 63 (shorten the latency or lengthen dt)"
+    )

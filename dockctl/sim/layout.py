@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from dockctl.scenario import USBL_MAX_DELAY_STEPS
+
 PMAX = 40  # pattern points at most: a 6 x 6 grid and the nested square
 NOISE_CHUNK = 256  # steps of measurement noise drawn at once (model.md sec. 3)
 
@@ -37,7 +39,7 @@ VARIANTS = {"paper": PAPER, "robust": ROBUST}
 # Navigation modes (sim.phases.measure): the truth plus white noise, the truth, the filter.
 NAV_WHITE, NAV_IDEAL, NAV_FILTERED = 0, 1, 2
 NAV_MODES = {"white": NAV_WHITE, "ideal": NAV_IDEAL, "filtered": NAV_FILTERED}
-NAV_HISTORY = 64  # steps of position estimates kept for delayed fixes (latency <= 0.5 s)
+NAV_HISTORY = USBL_MAX_DELAY_STEPS  # steps of position estimates kept for delayed fixes
 
 CONSTANTS = np.dtype(
     [

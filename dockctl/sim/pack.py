@@ -8,7 +8,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from dockctl.scenario import DOCKING_PARAMS, PREDOCK_PARAMS, Scenario
-from dockctl.sim.layout import CONSTANTS, NAV_HISTORY, NAV_MODES, PMAX, STEP_MODES, VARIANTS
+from dockctl.sim.layout import CONSTANTS, NAV_MODES, PMAX, STEP_MODES, VARIANTS
 from dockctl.vehicle import (
     TAU_MAX,
     damping,
@@ -85,7 +85,7 @@ def _navigation(c: np.void, s: Scenario) -> None:
     nav = s.navigation
     c["nav_mode"] = NAV_MODES[nav.mode]
     c["usbl_every"], c["usbl_sigma"] = _every(nav.usbl.rate_hz, s.dt), nav.usbl.sigma_m
-    c["usbl_delay"] = min(round(nav.usbl.latency_s / s.dt), NAV_HISTORY - 1)
+    c["usbl_delay"] = round(nav.usbl.latency_s / s.dt)  # below NAV_HISTORY (validated)
     c["dvl_every"], c["dvl_sigma"] = _every(nav.dvl.rate_hz, s.dt), nav.dvl.sigma_mps
     c["depth_every"], c["depth_sigma"] = _every(nav.depth.rate_hz, s.dt), nav.depth.sigma_m
     a = nav.ahrs
