@@ -31,7 +31,7 @@ _SAMPLER_KEY = (1 << 32,)  # spawn key of the sampler's stream, apart from the c
 
 
 class _Model(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False, strict=True)
 
 
 class _Range(_Model):
@@ -345,6 +345,9 @@ def _check_values(c: Campaign, src: yamlsrc.Source) -> list[str]:
             )
         else:
             problems += _support_problems(leaf, d, src, (*section, path))
+        if path in c.sweep:
+            msg = "swept and drawn: a field takes its values from sweep or from monte_carlo"
+            problems.append(src.locate((*section, path), msg, prefer_key=True))
     return problems
 
 

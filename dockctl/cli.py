@@ -177,31 +177,58 @@ class _Progress:
             self.bar.stop()
 
 
+def _table(
+    title: str,
+    headers: list[str],
+    rows: list[list[str]],
+    right_from: int,
+    failed: list[bool] | None = None,
+) -> None:
+    """A table on stdout: boxed on a terminal (failed rows red); off one (a CI log, a pipe, a
+    file) plain, at full width, columns from right_from on right-aligned."""
+    if out.is_terminal:
+        t = Table(title=title, title_justify="left")
+        for j, h in enumerate(headers):
+            t.add_column(escape(h), justify="right" if j >= right_from else "left", no_wrap=True)
+        for i, r in enumerate(rows):
+            t.add_row(*(escape(v) for v in r), style="red" if failed and failed[i] else None)
+        out.print(t)
+        return
+    widths = [max(len(x) for x in col) for col in zip(headers, *rows, strict=True)]
+
+    def line(cells: list[str]) -> str:
+        padded = [
+            c.rjust(w) if j >= right_from else c.ljust(w)
+            for j, (c, w) in enumerate(zip(cells, widths, strict=True))
+        ]
+        return "  ".join(padded).rstrip()
+
+    out.print(title, markup=False)
+    for cells in [headers, *rows]:
+        out.print(line(cells), markup=False)
+
+
 def _print_summary(summary: dict[str, Any], out_dir: Path) -> None:
     agg = summary["aggregate"]
     rows = summary["cases"]
     if 0 < len(rows) <= 60:
-        t = Table(title=summary["campaign"]["name"], title_justify="left")
-        t.add_column("case", no_wrap=True, min_width=max(len(r["id"]) for r in rows))
-        t.add_column("outcome", no_wrap=True)
-        for h in ("dock [s]", "switch [s]", "offset [m]", "speed [m/s]"):
-            t.add_column(escape(h), justify="right")
-        for r in rows:
-            t.add_row(
-                r["id"],
-                r["outcome"],
-                *(
-                    "-" if r[k] is None else f"{r[k]:.{d}f}"
-                    for k, d in (
-                        ("time_to_dock_s", 2),
-                        ("switch_time_s", 2),
-                        ("landing_offset_m", 4),
-                        ("touchdown_speed_mps", 3),
-                    )
-                ),
-                style=None if r["success"] else "red",
-            )
-        out.print(t)
+        numbers = (
+            ("time_to_dock_s", 2),
+            ("switch_time_s", 2),
+            ("landing_offset_m", 4),
+            ("touchdown_speed_mps", 3),
+        )
+        _table(
+            summary["campaign"]["name"],
+            ["case", "outcome", "dock [s]", "switch [s]", "offset [m]", "speed [m/s]"],
+            [
+                [r["id"], r["outcome"]]
+                + ["-" if r[k] is None else f"{r[k]:.{d}f}" for k, d in numbers]
+                for r in rows
+            ],
+            right_from=2,
+            failed=[not r["success"] for r in rows],
+        )
     lo, hi = agg["success_rate_ci95"]
     ttd = agg["time_to_dock_s"]
     rate = agg["success_rate"] or 0.0
@@ -385,16 +412,21 @@ def inspect(
         info = mcaplog.inspect(file)
     except LogError as exc:
         raise _fail(str(exc)) from None
-    t = Table(title=f"{file} ({info['messages']} messages)", title_justify="left")
-    for h in ("topic", "schema", "messages", "from [s]", "to [s]"):
-        t.add_column(
-            escape(h), justify="right" if h in ("messages", "from [s]", "to [s]") else "left"
-        )
-    for c in info["channels"]:
-        t.add_row(
-            c["topic"], c["schema"], str(c["messages"]), f"{c['start_s']:.2f}", f"{c['end_s']:.2f}"
-        )
-    out.print(t)
+    _table(
+        f"{file} ({info['messages']} messages)",
+        ["topic", "schema", "messages", "from [s]", "to [s]"],
+        [
+            [
+                c["topic"],
+                c["schema"],
+                str(c["messages"]),
+                f"{c['start_s']:.2f}",
+                f"{c['end_s']:.2f}",
+            ]
+            for c in info["channels"]
+        ],
+        right_from=2,
+    )
     outcome = {k: json.loads(v) for k, v in info["metadata"].get("outcome", {}).items()}
     case = info["metadata"].get("case", {})
     if outcome:
@@ -422,16 +454,24 @@ def inspect(
 
 @app.command()
 def report(
-    directory: Annotated[Path, typer.Argument(help="A finished run's output directory.")],
+    run_dir: Annotated[
+        Path, typer.Argument(help="A finished run's output directory, or its summary.json.")
+    ],
+    write: Annotated[
+        bool, typer.Option("--write", help="Also re-render summary.csv and summary.md.")
+    ] = False,
 ) -> None:
-    """Re-render a run's summary files and terminal summary from its summary.json."""
+    """Print a run's summary from its summary.json (the run's files are left as they are
+    unless --write)."""
+    directory = run_dir.parent if run_dir.name == "summary.json" else run_dir
     try:
         summary = read_summary(directory)
     except FileNotFoundError:
         raise _fail(f"{directory}: no summary.json (is it a dockctl run directory?)") from None
     except (OSError, json.JSONDecodeError) as exc:
         raise _fail(f"{directory / 'summary.json'}: cannot be read ({exc})") from None
-    write_summary(directory, summary)
+    if write:
+        write_summary(directory, summary)
     _print_summary(summary, directory)
     raise typer.Exit(_exit_code(summary))
 

@@ -15,13 +15,5 @@ class ScenarioError(DockctlError):
         super().__init__("\n".join(problems))
 
 
-class SimulationError(DockctlError):
-    """A simulation could not run."""
-
-
 class LogError(DockctlError):
     """An MCAP log could not be written or read."""
-
-
-class OutputError(DockctlError):
-    """The output directory cannot be used."""

@@ -7,10 +7,20 @@ import tempfile
 from pathlib import Path
 
 
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
 def atomic_write(path: Path, data: bytes) -> None:
-    """Write data to a temporary file in path's directory, fsync it, then rename it to path."""
+    """Write data to a temporary file in path's directory, fsync it, then rename it to path.
+
+    The file gets the usual mode of a new file under the user's umask (mkstemp's is 0600).
+    """
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     try:
+        os.fchmod(fd, 0o666 & ~_umask())
         with os.fdopen(fd, "wb") as f:
             f.write(data)
             f.flush()

@@ -548,10 +548,16 @@ def _write_messages(w: Writer, tr: dict, ns: np.ndarray, s: Scenario, r: CaseRes
 # --- reading -------------------------------------------------------------------------------
 
 
+MCAP_MAGIC = b"\x89MCAP0\r\n"
+
+
 def inspect(path: Path) -> dict[str, Any]:
     """Channels (topic, schema, message count, first and last time), metadata and attachments."""
     try:
         with open(path, "rb") as f:
+            if f.read(len(MCAP_MAGIC)) != MCAP_MAGIC:
+                raise LogError(f"{path}: not an MCAP file (it does not begin with MCAP's magic)")
+            f.seek(0)
             reader = make_reader(f)
             summary = reader.get_summary()
             if summary is None or summary.statistics is None:

@@ -42,12 +42,13 @@ def check_expectations(expect: Expect | None, agg: dict[str, Any]) -> list[dict[
 
     def add(name: str, limit: float, actual: float | None, at_least: bool, unit: str = "") -> None:
         if actual is None:
-            ok, reason = False, f"{name}: no value to compare (no case docked)"
+            none = "no case finished" if not agg["cases"] else "no case docked"
+            ok, reason = False, f"{name}: no value to compare ({none})"
         else:
             ok = actual >= limit if at_least else actual <= limit
             rel = "at least" if at_least else "at most"
             if ok:
-                reason = f"{name} = {actual:.4g}{unit}, {rel} {limit:g}{unit}: ok"
+                reason = f"{name} = {actual:.4g}{unit}, {rel} {limit:g}{unit}"
             else:
                 reason = (
                     f"{name} = {actual:.4g}{unit} should be {rel} {limit:g}{unit} "

@@ -7,13 +7,20 @@ Defaults are the paper's values (model.md secs. 4.1, 4.2). Angles a user types a
 from __future__ import annotations
 
 import math
-from typing import Literal
+from typing import Annotated, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, create_model, model_validator
+from pydantic import BaseModel, ConfigDict, Field, Strict, create_model, model_validator
+
+
+def Floats(n: int) -> object:  # noqa: N802 - a type
+    """A tuple of n numbers, written as a YAML list (a list is not a tuple in strict mode,
+    so the tuple is lax and its items strict)."""
+    return Annotated[tuple[(Annotated[float, Strict()],) * n], Field(strict=False)]
 
 
 class _Model(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
+    # strict: a string is not a number nor a boolean (as the JSON Schema says)
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False, strict=True)
 
 
 class Current(_Model):
@@ -115,7 +122,7 @@ class Observer(_Model):
     k_oy1: float = Field(2.0, gt=0, le=1e3, description="Position gain, y [1/s].")
     k_ox2: float = Field(1.0, gt=0, le=1e3, description="Current gain, x [1/s^2].")
     k_oy2: float = Field(1.0, gt=0, le=1e3, description="Current gain, y [1/s^2].")
-    initial_current: tuple[float, float] | None = Field(
+    initial_current: Floats(2) | None = Field(  # type: ignore[valid-type]
         None,
         description="Initial estimate (v^_wx, v^_wy), NED [m/s]. Default: the paper's (0.2, 0.2) "
         "when the mission starts in step 1; the true current for a step-2-only mission, which "
@@ -130,7 +137,7 @@ class PredockGains(_Model):
     k_r: float = Field(1.0, gt=0, le=100, description="Bearing gain k_r [1/s].")
     k_tu: float = Field(50.0, gt=0, le=1e4, description="Surge tracking gain k_tu [N s/m].")
     k_tr: float = Field(20.0, gt=0, le=1e4, description="Yaw tracking gain k_tr [N m s].")
-    adaptation: tuple[float, float, float, float, float, float] = Field(
+    adaptation: Floats(6) = Field(  # type: ignore[valid-type]
         (200.0, 500.0, 200.0, 100.0, 100.0, 100.0),
         description="Diagonal of Gamma for (m_u, m_v, d_u, m_r, m_uv, d_r).",
     )
@@ -150,7 +157,7 @@ class DockingGains(_Model):
     k_tw: float = Field(40.0, gt=0, le=1e4, description="Heave tracking gain k_tw [N s/m].")
     k_tp: float = Field(10.0, gt=0, le=1e4, description="Roll tracking gain k_tp [N m s].")
     w_0: float = Field(0.03, ge=0, le=1, description="Touchdown heave speed w_0 [m/s].")
-    adaptation: tuple[float, float, float, float, float, float, float, float] = Field(
+    adaptation: Floats(8) = Field(  # type: ignore[valid-type]
         (100.0, 100.0, 10.0, 10.0, 10.0, 50.0, 100.0, 100.0),
         description="Diagonal of Gamma_v for (m_u, d_u, m_p, m_vw, d_p, m_w, m_v, d_w).",
     )
@@ -258,7 +265,7 @@ class Control(_Model):
     k_lat: float = Field(
         0.1, ge=0, le=10, description="R3: across-current correction near the target [1/s]."
     )
-    estimate_bounds: tuple[float, float] = Field(
+    estimate_bounds: Floats(2) = Field(  # type: ignore[valid-type]
         (0.25, 4.0), description="R4: estimates projected onto these multiples of the nominal."
     )
     h_floor_m: float = Field(0.4, gt=0, le=10, description="R5: 1/h as 1/max(h, this) [m].")
@@ -379,10 +386,10 @@ class Scenario(_Model):
 
     @model_validator(mode="after")
     def _latency_fits_the_filter(self) -> Scenario:
-        steps = round(self.navigation.usbl.latency_s / self.dt)
-        if self.navigation.mode == "filtered" and steps >= USBL_MAX_DELAY_STEPS:
+        steps = self.navigation.usbl.latency_s / self.dt
+        if self.navigation.mode == "filtered" and steps >= USBL_MAX_DELAY_STEPS - 0.5:
             raise ValueError(
-                f"navigation.usbl.latency_s: {self.navigation.usbl.latency_s:g} s is {steps} "
+                f"navigation.usbl.latency_s: {self.navigation.usbl.latency_s:g} s is {steps:.0f} "
                 f"steps of dt; the navigation filter keeps {USBL_MAX_DELAY_STEPS - 1} "
                 "(shorten the latency or lengthen dt)"
             )

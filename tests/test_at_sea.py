@@ -162,6 +162,7 @@ def test_the_new_expectations_say_by_how_much():
     from dockctl.campaign import Expect
 
     agg = {
+        "cases": 12,
         "success_rate_ci95": [0.97, 1.0],
         "landing_offset_m": {"p99": 0.12},
         "saturated_fraction_worst": {"p95": 0.01},
@@ -177,9 +178,9 @@ def test_the_new_expectations_say_by_how_much():
     assert reasons == [
         "success_rate_ci95_low = 0.97 should be at least 0.98 (off by 0.01)",
         "p99_landing_offset_m = 0.12 m should be at most 0.1 m (off by 0.02 m)",
-        "p95_worst_saturated_fraction = 0.01, at most 0.05: ok",
+        "p95_worst_saturated_fraction = 0.01, at most 0.05",
         "tumbled_cases = 2 should be at most 0 (off by 2)",
-        "diverged_cases = 0, at most 0: ok",
+        "diverged_cases = 0, at most 0",
     ]
 
 

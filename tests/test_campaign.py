@@ -41,7 +41,7 @@ def test_five_mistakes_give_five_located_lines(tmp_path):
     p = problems(tmp_path, FIVE_MISTAKES)
     f = str(tmp_path / "c.yaml")
     assert p == [
-        f"{f}:4:12: base.current.speed: Input should be a valid number, unable to parse string as a number",
+        f"{f}:4:12: base.current.speed: Input should be a valid number",
         f"{f}:5:20: base.current.direction_deg: Input should be less than or equal to 360",
         f"{f}:7:3: base.platfrom: unknown key 'platfrom' (did you mean 'platform'?)",
         f"{f}:9:3: sweep.current.sped: unknown scenario field (did you mean 'current.speed'?)",
@@ -52,8 +52,7 @@ def test_five_mistakes_give_five_located_lines(tmp_path):
 def test_each_mistake_kind(tmp_path):
     f = str(tmp_path / "c.yaml")
     assert problems(tmp_path, "name: a\nbase: {current: {speed: fast}}\n") == [
-        f"{f}:2:25: base.current.speed: Input should be a valid number, "
-        "unable to parse string as a number"
+        f"{f}:2:25: base.current.speed: Input should be a valid number"
     ]
     assert problems(tmp_path, "name: a\nbase: {current: {speed: -1}}\n") == [
         f"{f}:2:25: base.current.speed: Input should be greater than or equal to 0"

@@ -149,9 +149,11 @@ def test_report_rerenders_a_finished_run(tmp_path):
     md = (out / "summary.md").read_text()
     (out / "summary.md").unlink()
     r = dockctl("report", out)
-    assert r.returncode == 0
+    assert r.returncode == 0 and "0/6 succeeded" in r.stdout
+    assert not (out / "summary.md").exists()  # read-only unless asked
+    r = dockctl("report", out / "summary.json", "--write")  # the file or its directory
+    assert r.returncode == 0 and "0/6 succeeded" in r.stdout
     assert (out / "summary.md").read_text() == md
-    assert "0/6 succeeded" in r.stdout
 
 
 def test_schema_is_json_schema_of_campaigns():

@@ -158,7 +158,7 @@ def test_inspect_rejects_a_non_mcap_file(tmp_path):
     bad.write_bytes(b"not an mcap file at all")
     r = dockctl("inspect", bad)
     assert r.returncode == 2
-    assert r.stderr.startswith(f"{bad}: not a readable MCAP file")
+    assert r.stderr.strip() == f"{bad}: not an MCAP file (it does not begin with MCAP's magic)"
     assert "Traceback" not in r.stderr
 
 

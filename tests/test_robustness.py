@@ -37,7 +37,7 @@ HOSTILE = {
     ),
     "huge_float": (
         b"name: a\nbase: {current: {speed: 1e999}}\n",
-        "{f}:2:25: base.current.speed: Input should be a finite number",
+        "{f}:2:25: base.current.speed: Input should be a valid number",  # YAML reads a string
     ),
     "huge_int": (
         b"name: a\nbase: {time_limit_s: 1" + b"0" * 400 + b"}\n",

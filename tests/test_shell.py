@@ -1,0 +1,118 @@
+"""The shell around the core: validation as strict as the JSON Schema, the usual file modes,
+output that reads well off a terminal, messages that say what they mean."""
+
+from __future__ import annotations
+
+import json
+import os
+import stat
+
+from test_cli import QUICK, dockctl, write
+
+from dockctl.report import check_expectations
+
+
+def test_a_field_both_swept_and_drawn_is_a_located_error(tmp_path):
+    f = write(
+        tmp_path,
+        """\
+name: both
+sweep:
+  start.x: [-8, -6]
+monte_carlo:
+  cases: 2
+  params:
+    start.x: {dist: uniform, low: -9, high: -5}
+""",
+    )
+    r = dockctl("validate", f)
+    assert r.returncode == 2 and r.stdout == ""
+    assert r.stderr.strip() == (
+        f"{f}:7:5: monte_carlo.params.start.x: swept and drawn: a field takes its values "
+        "from sweep or from monte_carlo"
+    )
+
+
+def test_a_string_is_not_a_number_nor_a_boolean(tmp_path):
+    f = write(
+        tmp_path,
+        """\
+name: quoted
+seed: "5"
+base:
+  start: {x: "1.5"}
+  camera: {enabled: "off"}
+  predock: {adaptation: [1, 2, 3, 4, 5, 6]}
+""",
+    )
+    r = dockctl("validate", f)
+    assert r.returncode == 2
+    assert r.stderr.splitlines() == [
+        f"{f}:2:7: seed: Input should be a valid integer",
+        f"{f}:4:14: base.start.x: Input should be a valid number",
+        f"{f}:5:21: base.camera.enabled: Input should be a valid boolean",
+    ]
+
+
+def test_run_files_get_the_usual_mode(tmp_path):
+    old = os.umask(0o022)
+    try:
+        out = tmp_path / "run"
+        assert dockctl("run", write(tmp_path, QUICK), "-o", out, "--logs", "all").returncode == 0
+    finally:
+        os.umask(old)
+    for name in ("campaign.yaml", "run.json", "summary.json", "summary.csv", "summary.md"):
+        assert stat.S_IMODE((out / name).stat().st_mode) == 0o644, name
+    for log in (out / "logs").iterdir():
+        assert stat.S_IMODE(log.stat().st_mode) == 0o644
+
+
+def test_off_a_terminal_the_case_table_is_plain_and_whole(tmp_path):
+    text = QUICK.replace("name: quick", "name: a_rather_long_campaign_name_for_the_table")
+    r = dockctl("run", write(tmp_path, text), "-o", tmp_path / "run", "--logs", "none")
+    lines = r.stdout.splitlines()
+    assert lines[0] == "a_rather_long_campaign_name_for_the_table"
+    assert lines[1].split() == ["case", "outcome", "dock", "[s]", "switch", "[s]"] + [
+        "offset",
+        "[m]",
+        "speed",
+        "[m/s]",
+    ]
+    assert lines[2].startswith("c0000_x-0.3  timeout") and "…" not in r.stdout
+    assert all("│" not in line and "┃" not in line for line in lines)
+
+
+def test_an_expectation_says_ok_once_and_names_what_is_missing():
+    from dockctl.campaign import Expect
+
+    agg = {"cases": 0, "success_rate": None, "time_to_dock_s": {"p90": None}}
+    e = Expect(max_p90_time_to_dock_s=10)
+    [x] = check_expectations(e, agg)
+    assert x["reason"] == "p90_time_to_dock_s: no value to compare (no case finished)"
+    agg = {"cases": 3, "success_rate": 1.0}
+    [x] = check_expectations(Expect(min_success_rate=1.0), agg)
+    assert x["ok"] and x["reason"] == "success_rate = 1, at least 1"
+
+
+def test_report_prints_without_touching_the_run(tmp_path):
+    out = tmp_path / "run"
+    assert dockctl("run", write(tmp_path, QUICK), "-o", out, "--logs", "none").returncode == 0
+    before = {p.name: p.stat().st_mtime_ns for p in out.iterdir()}
+    r = dockctl("report", out / "summary.json")
+    assert r.returncode == 0 and "0/6 succeeded" in r.stdout
+    assert {p.name: p.stat().st_mtime_ns for p in out.iterdir()} == before
+    assert json.loads((out / "summary.json").read_text())["campaign"]["name"] == "quick"
+
+
+def test_the_wilson_interval_is_scipys():
+    """The summary's interval is the Wilson score interval; it is written out by hand so that
+    writing a summary does not import scipy.stats (half a second), and checked here."""
+    from scipy.stats import binomtest
+
+    from dockctl.metrics import wilson_interval
+
+    for n in (1, 2, 7, 18, 100, 1000):
+        for k in sorted({0, 1, n // 3, n // 2, n - 1, n}):
+            ci = binomtest(k, n).proportion_ci(confidence_level=0.95, method="wilson")
+            lo, hi = wilson_interval(k, n)
+            assert abs(lo - ci.low) < 1e-12 and abs(hi - ci.high) < 1e-12, (k, n)
