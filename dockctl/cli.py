@@ -27,21 +27,40 @@ from dockctl import campaign as campaign_mod
 from dockctl.errors import DockctlError, LogError, ScenarioError
 from dockctl.executor import LOG_MODES, Plan, StopRequests, default_jobs, execute
 from dockctl.fsutil import atomic_write_text
-from dockctl.report import build_summary, read_summary, write_summary
+from dockctl.report import build_summary, read_summary, to_junit, write_summary
 
 EXIT_OK, EXIT_EXPECTATION, EXIT_INPUT, EXIT_INTERNAL, EXIT_INTERRUPTED = 0, 1, 2, 3, 130
 JOURNAL = "cases.jsonl"
 RESOLVED = "campaign.yaml"
 MANIFEST = "run.json"
 
+
+def _version(value: bool) -> None:
+    if value:
+        out.print(f"dockctl {__version__}", markup=False)
+        raise typer.Exit()
+
+
 app = typer.Typer(
-    add_completion=False,
+    add_completion=True,
     no_args_is_help=True,
     help="Batch scenario runner for the two-step planar docking of the HOME-I AUV.",
     pretty_exceptions_enable=False,
 )
 out = Console(highlight=False, soft_wrap=True)
 err = Console(stderr=True, highlight=False, soft_wrap=True)
+
+
+@app.callback()
+def _options(
+    version: Annotated[
+        bool,
+        typer.Option(
+            "--version", callback=_version, is_eager=True, help="Print the version and exit."
+        ),
+    ] = False,
+) -> None:
+    """Batch scenario runner for the two-step planar docking of the HOME-I AUV."""
 
 
 def _fail(lines: list[str] | str, code: int = EXIT_INPUT) -> typer.Exit:
@@ -301,6 +320,10 @@ def run(
     resume: Annotated[
         bool, typer.Option(help="Continue the interrupted run in -o DIR: only missing cases.")
     ] = False,
+    junit: Annotated[
+        Path | None,
+        typer.Option(help="Also write JUnit XML here: a test per case and per expectation."),
+    ] = None,
 ) -> None:
     """Run a campaign: simulate every case, write logs and summaries, judge expectations."""
     loaded = _load(file)
@@ -366,6 +389,8 @@ def run(
     ordered = [rows[i] for i in sorted(rows)]
     summary = build_summary(meta, ordered, list(c.sweep), c.expect)
     write_summary(out_dir, summary)
+    if junit is not None:
+        _write_junit(junit, summary)
     _print_summary(summary, out_dir)
     if code == EXIT_INTERRUPTED:
         err.print(
@@ -374,6 +399,13 @@ def run(
             markup=False,
         )
     raise typer.Exit(code or _exit_code(summary))
+
+
+def _write_junit(path: Path, summary: dict[str, Any]) -> None:
+    try:
+        atomic_write_text(path, to_junit(summary))
+    except OSError as exc:
+        raise _fail(f"{path}: cannot write the JUnit file ({exc.strerror})") from None
 
 
 def _notify(message: str) -> None:

@@ -22,6 +22,7 @@ from mcap.writer import CompressionType, IndexType, Writer
 
 from dockctl import __version__
 from dockctl.errors import LogError
+from dockctl.metrics import failure_reason
 from dockctl.scenario import DOCKING_PARAMS, PREDOCK_PARAMS, Scenario
 from dockctl.sim.pack import pattern_points
 from dockctl.sim.result import CHANNELS, CaseResult
@@ -307,7 +308,9 @@ def _scene(ts: Any, s: Scenario, current: np.ndarray, trail: Any) -> dict[str, A
     return {"deletions": [], "entities": [platform, vehicle, current_e, target, trajectory]}
 
 
-def _events(tr: dict[str, np.ndarray], r: CaseResult, ns: np.ndarray) -> list[tuple[int, int, str]]:
+def _events(
+    tr: dict[str, np.ndarray], r: CaseResult, row: dict[str, Any], ns: np.ndarray
+) -> list[tuple[int, int, str]]:
     """(log time [ns], level, message) of the case's events."""
     out = [(0, 2, "start")]
     if r.switch_time_s is not None:
@@ -342,26 +345,9 @@ def _events(tr: dict[str, np.ndarray], r: CaseResult, ns: np.ndarray) -> list[tu
             )
         )
     level = 2 if r.success else 4
-    out.append((end, level, f"outcome: {r.outcome}{'' if r.success else ' (' + _reason(r) + ')'}"))
+    why = "" if r.success else f" ({failure_reason(row)})"
+    out.append((end, level, f"outcome: {r.outcome}{why}"))
     return sorted(out, key=lambda e: e[0])
-
-
-def _reason(r: CaseResult) -> str:
-    if r.outcome == "timeout":
-        return f"time limit reached at {r.end_time_s:.2f} s"
-    if r.outcome == "target_lost":
-        return "the platform was out of view too long above the blind height"
-    if r.outcome == "diverged":
-        return f"non-finite or absurd state (or a pitch of 90 degrees) at step {r.diverged_step}"
-    if r.outcome == "missed_platform":
-        return f"landing offset {r.landing_offset_m:.3f} m above the threshold"
-    if r.outcome == "hard_landing":
-        return f"touchdown speed {r.touchdown_speed_mps:.3f} m/s above the threshold"
-    if r.outcome == "tilted_landing":
-        return "roll or pitch above the threshold at touchdown"
-    if r.outcome == "tumbled":
-        return f"roll or pitch left the safety envelope at {r.end_time_s:.2f} s"
-    return r.outcome
 
 
 def _template(fields: list[_F]) -> str:
@@ -412,7 +398,7 @@ def write(
                 enable_data_crcs=True,
             )
             w.start(profile="", library=f"dockctl {__version__}")
-            _write_messages(w, tr, ns, scenario, r)
+            _write_messages(w, tr, ns, scenario, r, row)
             w.add_metadata("scenario", _flat(scenario.model_dump(mode="json")))
             w.add_metadata(
                 "case",
@@ -455,7 +441,9 @@ _POSE = (
 )
 
 
-def _write_messages(w: Writer, tr: dict, ns: np.ndarray, s: Scenario, r: CaseResult) -> None:
+def _write_messages(
+    w: Writer, tr: dict, ns: np.ndarray, s: Scenario, r: CaseResult, row: dict[str, Any]
+) -> None:
     def channel(topic: str, schema_name: str, schema: dict) -> int:
         sid = w.register_schema(schema_name, "jsonschema", json.dumps(schema).encode())
         return w.register_channel(topic, "json", sid)
@@ -530,7 +518,7 @@ def _write_messages(w: Writer, tr: dict, ns: np.ndarray, s: Scenario, r: CaseRes
                 points += "," + _POINT % tuple(pos[k])
             stamp = '{"sec":%d,"nsec":%d}' % divmod(t_ns, 1_000_000_000)
             put(scene, t_ns, scene_tmpl % {"ts": stamp, "trail": points})
-    for t_ns, level, msg in _events(tr, r, ns):
+    for t_ns, level, msg in _events(tr, r, row, ns):
         put(
             events,
             t_ns,

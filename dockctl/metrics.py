@@ -53,6 +53,29 @@ def case_row(
     }
 
 
+def failure_reason(row: dict[str, Any]) -> str:
+    """Why a case failed, in a sentence (the log's /events, JUnit, the failed-case lists)."""
+    o = row["outcome"]
+    if o == "timeout":
+        return f"time limit reached at {row['end_time_s']:.2f} s"
+    if o == "target_lost":
+        return "the platform was out of view too long above the blind height"
+    if o == "diverged":
+        step = row["diverged_step"]
+        return f"non-finite or absurd state (or a pitch of 90 degrees) at step {step}"
+    if o == "missed_platform":
+        return f"landing offset {row['landing_offset_m']:.3f} m above the threshold"
+    if o == "hard_landing":
+        return f"touchdown speed {row['touchdown_speed_mps']:.3f} m/s above the threshold"
+    if o == "tilted_landing":
+        return "roll or pitch above the threshold at touchdown"
+    if o == "tumbled":
+        return f"roll or pitch left the safety envelope at {row['end_time_s']:.2f} s"
+    if o == "error":
+        return row["error"] or "error"
+    return o
+
+
 def error_row(case_id: str, params: dict[str, Any], seed: int, reason: str) -> dict[str, Any]:
     """The summary row of a case that could not be simulated (outcome `error`)."""
     empty = dict.fromkeys(("fraction", "duration_s", "peak_command"))

@@ -10,7 +10,7 @@ from typing import Any
 
 from dockctl.campaign import Expect
 from dockctl.fsutil import atomic_write_text
-from dockctl.metrics import aggregate, by_axis
+from dockctl.metrics import aggregate, by_axis, failure_reason
 from dockctl.vehicle import ACTUATORS
 
 SUMMARY_FILES = ("summary.json", "summary.csv", "summary.md")
@@ -80,6 +80,41 @@ def build_summary(
         "cases": rows,
         "expectations": check_expectations(expect, agg),
     }
+
+
+def to_junit(summary: dict[str, Any]) -> str:
+    """JUnit XML of a run, as CI systems read it: one test case per case (failed with its
+    reason) and one per expectation (failed with how far off it is)."""
+    from xml.etree import ElementTree as ET
+
+    name = summary["campaign"]["name"]
+    cases, expectations = summary["cases"], summary["expectations"]
+    suites = ET.Element("testsuites", name=name)
+    for suite_name, items in (("cases", cases), ("expectations", expectations)):
+        failed = [not (x["success"] if suite_name == "cases" else x["ok"]) for x in items]
+        suite = ET.SubElement(
+            suites,
+            "testsuite",
+            name=f"{name}.{suite_name}",
+            tests=str(len(items)),
+            failures=str(sum(failed)),
+            errors="0",
+        )
+        for x, bad in zip(items, failed, strict=True):
+            test = ET.SubElement(suite, "testcase", classname=f"{name}.{suite_name}")
+            if suite_name == "cases":
+                test.set("name", x["id"])
+                test.set("time", f"{x['end_time_s'] or 0:.3f}")
+                message = f"{x['outcome']}: {failure_reason(x)}" if bad else ""
+            else:
+                test.set("name", x["name"])
+                message = x["reason"]
+            if bad:
+                ET.SubElement(
+                    test, "failure", message=message, type=x.get("outcome", "expectation")
+                )
+    ET.indent(suites)
+    return '<?xml version="1.0" encoding="utf-8"?>\n' + ET.tostring(suites, "unicode") + "\n"
 
 
 def _flat(row: dict[str, Any]) -> dict[str, Any]:

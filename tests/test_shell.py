@@ -116,3 +116,35 @@ def test_the_wilson_interval_is_scipys():
             ci = binomtest(k, n).proportion_ci(confidence_level=0.95, method="wilson")
             lo, hi = wilson_interval(k, n)
             assert abs(lo - ci.low) < 1e-12 and abs(hi - ci.high) < 1e-12, (k, n)
+
+
+def test_version():
+    from dockctl import __version__
+
+    r = dockctl("--version")
+    assert r.returncode == 0 and r.stdout.strip() == f"dockctl {__version__}"
+
+
+def test_shell_completion_is_offered():
+    r = dockctl("--help")
+    assert "--install-completion" in r.stdout and "--show-completion" in r.stdout
+
+
+def test_junit_has_a_test_per_case_and_per_expectation(tmp_path):
+    from xml.etree import ElementTree as ET
+
+    text = QUICK + "expect:\n  min_success_rate: 0.5\n  max_outcome_count: {timeout: 6}\n"
+    junit = tmp_path / "junit.xml"
+    r = dockctl(
+        "run", write(tmp_path, text), "-o", tmp_path / "run", "--logs", "none", "--junit", junit
+    )
+    assert r.returncode == 1  # every case times out in 1 s: success rate 0
+    root = ET.parse(junit).getroot()
+    cases, expectations = root.findall("testsuite")
+    assert (cases.get("tests"), cases.get("failures")) == ("6", "6")
+    first = cases.find("testcase")
+    assert first.get("name").startswith("c0000_x-0.3_")
+    assert first.find("failure").get("message") == "timeout: time limit reached at 1.00 s"
+    assert (expectations.get("tests"), expectations.get("failures")) == ("2", "1")
+    messages = [f.get("message") for f in expectations.iter("failure")]
+    assert messages == ["success_rate = 0 should be at least 0.5 (off by 0.5)"]
