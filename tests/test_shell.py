@@ -143,7 +143,7 @@ def test_junit_has_a_test_per_case_and_per_expectation(tmp_path):
     cases, expectations = root.findall("testsuite")
     assert (cases.get("tests"), cases.get("failures")) == ("6", "6")
     first = cases.find("testcase")
-    assert first.get("name").startswith("c0000_x-0.3_")
+    assert first.get("name") == "c0000_x-0.3"
     assert first.find("failure").get("message") == "timeout: time limit reached at 1.00 s"
     assert (expectations.get("tests"), expectations.get("failures")) == ("2", "1")
     messages = [f.get("message") for f in expectations.iter("failure")]
