@@ -62,6 +62,8 @@ def valid_documents(draw):
     if draw(st.booleans()):
         params = {}
         for p in draw(st.lists(paths, max_size=2, unique=True)):
+            if p in swept:
+                continue  # a field takes its values from the sweep or from the draws
             a, b = sorted(draw(st.lists(value_for(p), min_size=2, max_size=2, unique=True)))
             if a < b:
                 params[p] = {"dist": "uniform", "low": a, "high": b}

@@ -2,7 +2,9 @@
 
 Chunk j of a stream holds steps j NOISE_CHUNK to (j + 1) NOISE_CHUNK - 1 and comes from its own
 generator seeded by (case seed, stream, j): a step's noise depends only on the case's seed and
-the step index, and a chunk is drawn only when the case needs it.
+the step index, and a chunk is drawn only when the case needs it. Streams: NAVIGATION (12
+unit normals a step: white noise, or the sensors of the filtered mode), PIXELS (two a pattern
+point, scaled by the pixel noise), BIAS (the AHRS heading bias, one draw a case).
 """
 
 from __future__ import annotations

@@ -76,8 +76,9 @@ def _mission(c: np.void, s: Scenario) -> None:
 
 
 def _every(rate_hz: float, dt: float) -> int:
-    """Steps between samples of a sensor or camera of the given rate (at least one)."""
-    return max(1, round(1.0 / (rate_hz * dt)))
+    """Steps between samples of a sensor or camera of the given rate (at least one; a rate so
+    low that it never samples stays within the record's integer)."""
+    return max(1, min(round(1.0 / (rate_hz * dt)), 2**62))
 
 
 def _navigation(c: np.void, s: Scenario) -> None:
