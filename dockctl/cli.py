@@ -76,21 +76,32 @@ def _load(file: Path) -> campaign_mod.Loaded:
         raise _fail(exc.problems) from None
 
 
+JSON_HELP = "Print one JSON document on stdout instead, for scripts."
+
+
 @app.command()
-def validate(files: Annotated[list[Path], typer.Argument(help="Campaign YAML files.")]) -> None:
+def validate(
+    files: Annotated[list[Path], typer.Argument(help="Campaign YAML files.")],
+    as_json: Annotated[bool, typer.Option("--json", help=JSON_HELP)] = False,
+) -> None:
     """Check campaign files; print every problem with its file, line and field."""
-    bad = False
+    report_ = []
     for f in files:
         try:
             loaded = campaign_mod.load(f)
         except ScenarioError as exc:
-            bad = True
-            for line in exc.problems:
-                err.print(line, markup=False)
+            report_.append({"file": str(f), "ok": False, "cases": None, "problems": exc.problems})
+            if not as_json:
+                for line in exc.problems:
+                    err.print(line, markup=False)
             continue
         n = campaign_mod.case_count(loaded.campaign)
-        out.print(f"{f}: ok, {n} case{'s' if n != 1 else ''}", markup=False)
-    if bad:
+        report_.append({"file": str(f), "ok": True, "cases": n, "problems": []})
+        if not as_json:
+            out.print(f"{f}: ok, {n} case{'s' if n != 1 else ''}", markup=False)
+    if as_json:
+        typer.echo(json.dumps({"files": report_}, indent=1))
+    if not all(r["ok"] for r in report_):
         raise typer.Exit(EXIT_INPUT)
 
 
@@ -102,11 +113,21 @@ def schema() -> None:
 
 
 @app.command()
-def cases(file: Annotated[Path, typer.Argument(help="Campaign YAML file.")]) -> None:
+def cases(
+    file: Annotated[Path, typer.Argument(help="Campaign YAML file.")],
+    as_json: Annotated[bool, typer.Option("--json", help=JSON_HELP)] = False,
+) -> None:
     """List the expanded cases, tab-separated: id, seed and the swept and drawn values."""
     loaded = _load(file)
     table = campaign_mod.Cases(loaded.campaign)
     paths = list(loaded.campaign.sweep) + list(table.draws)
+    if as_json:
+        rows = [
+            {"id": c.id, "seed": c.seed, "values": {p: c.overrides[p] for p in paths}}
+            for c in table
+        ]
+        typer.echo(json.dumps({"paths": paths, "cases": rows}, indent=1))
+        return
     typer.echo("\t".join(["id", "seed", *paths]))
     for c in table:
         typer.echo("\t".join([c.id, str(c.seed), *(_short(c.overrides[p]) for p in paths)]))
@@ -438,12 +459,23 @@ def inspect(
         Path | None,
         typer.Option(help="Write the embedded reproduction file (a one-case campaign) here."),
     ] = None,
+    as_json: Annotated[bool, typer.Option("--json", help=JSON_HELP)] = False,
 ) -> None:
     """Show a log's channels (message counts, time range) and outcome."""
     try:
         info = mcaplog.inspect(file)
     except LogError as exc:
         raise _fail(str(exc)) from None
+    if as_json:
+        doc = {"file": str(file), **info, "attachments": sorted(info["attachments"])}
+        typer.echo(json.dumps(doc, indent=1))
+    else:
+        _print_log(file, info)
+    if extract_scenario is not None:
+        _extract(file, info, extract_scenario, quiet=as_json)
+
+
+def _print_log(file: Path, info: dict[str, Any]) -> None:
     _table(
         f"{file} ({info['messages']} messages)",
         ["topic", "schema", "messages", "from [s]", "to [s]"],
@@ -473,15 +505,18 @@ def inspect(
             ),
             markup=False,
         )
-    if extract_scenario is not None:
-        data = info["attachments"].get(mcaplog.ATTACHMENT)
-        if data is None:
-            raise _fail(f"{file}: has no {mcaplog.ATTACHMENT} attachment")
-        try:
-            atomic_write_text(extract_scenario, data.decode("utf-8"))
-        except OSError as exc:
-            raise _fail(f"{extract_scenario}: cannot write ({exc.strerror})") from None
-        out.print(f"scenario written to {extract_scenario}", markup=False)
+
+
+def _extract(file: Path, info: dict[str, Any], to: Path, quiet: bool) -> None:
+    data = info["attachments"].get(mcaplog.ATTACHMENT)
+    if data is None:
+        raise _fail(f"{file}: has no {mcaplog.ATTACHMENT} attachment")
+    try:
+        atomic_write_text(to, data.decode("utf-8"))
+    except OSError as exc:
+        raise _fail(f"{to}: cannot write ({exc.strerror})") from None
+    if not quiet:
+        out.print(f"scenario written to {to}", markup=False)
 
 
 @app.command()

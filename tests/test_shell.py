@@ -148,3 +148,33 @@ def test_junit_has_a_test_per_case_and_per_expectation(tmp_path):
     assert (expectations.get("tests"), expectations.get("failures")) == ("2", "1")
     messages = [f.get("message") for f in expectations.iter("failure")]
     assert messages == ["success_rate = 0 should be at least 0.5 (off by 0.5)"]
+
+
+def test_json_output_of_validate_cases_and_inspect(tmp_path):
+    good = write(tmp_path, QUICK)
+    bad = write(tmp_path, 'name: q\nseed: "5"\n', "bad.yaml")
+    r = dockctl("validate", good, bad, "--json")
+    assert r.returncode == 2 and r.stderr == ""
+    assert json.loads(r.stdout) == {
+        "files": [
+            {"file": str(good), "ok": True, "cases": 6, "problems": []},
+            {
+                "file": str(bad),
+                "ok": False,
+                "cases": None,
+                "problems": [f"{bad}:2:7: seed: Input should be a valid integer"],
+            },
+        ]
+    }
+    r = dockctl("cases", good, "--json")
+    doc = json.loads(r.stdout)
+    assert r.returncode == 0 and doc["paths"] == ["start.x", "start.y"]
+    assert len(doc["cases"]) == 6 and doc["cases"][0]["values"]["start.x"] == -0.3
+    out = tmp_path / "run"
+    assert dockctl("run", good, "-o", out).returncode == 0
+    log = next((out / "logs").iterdir())
+    r = dockctl("inspect", log, "--json", "--extract-scenario", tmp_path / "one.yaml")
+    doc = json.loads(r.stdout)  # one document, nothing else
+    assert doc["attachments"] == ["scenario.yaml"] and doc["messages"] > 100
+    assert {c["topic"] for c in doc["channels"]} >= {"/tf", "/scene", "/events"}
+    assert (tmp_path / "one.yaml").exists()
