@@ -358,13 +358,7 @@ def run(
         out_dir, logs, rows = _resume(file, c, output, logs)
     else:
         logs = logs or ("all" if n <= 100 else "failures")
-        out_dir = _output_dir(c.name, output, force)
-        resolved = yaml.safe_dump(c.model_dump(mode="json"), sort_keys=False)
-        atomic_write_text(out_dir / RESOLVED, resolved)
-        manifest = {"campaign_sha256": _campaign_hash(c), "logs": logs, "cases": n}
-        atomic_write_text(out_dir / MANIFEST, json.dumps(manifest, indent=1) + "\n")
-        (out_dir / JOURNAL).unlink(missing_ok=True)
-        rows = {}
+        out_dir, rows = _new_run(c, output, force, logs, n), {}
     plan = Plan(campaign=c, logs=logs, log_dir=out_dir / "logs")
     if logs != "none":
         plan.log_dir.mkdir(exist_ok=True)
@@ -393,18 +387,10 @@ def run(
         os.fsync(journal.fileno())
         progress.update([r for _, r in batch])
 
-    code = EXIT_OK
-    jobs = jobs or default_jobs()
-    stops = StopRequests(immediate=jobs <= 1)
-    previous = {sig: signal.signal(sig, stops) for sig in (signal.SIGINT, signal.SIGTERM)}
     try:
-        execute(plan, todo, jobs, on_batch, _notify, lambda: stops.count)
+        code = _execute(plan, todo, jobs or default_jobs(), on_batch)
         meta["complete"] = len(rows) == n
-    except KeyboardInterrupt:
-        code = EXIT_INTERRUPTED
     finally:
-        for sig, handler in previous.items():
-            signal.signal(sig, handler)
         progress.stop()
         journal.close()
     ordered = [rows[i] for i in sorted(rows)]
@@ -420,6 +406,32 @@ def run(
             markup=False,
         )
     raise typer.Exit(code or _exit_code(summary))
+
+
+def _new_run(c: campaign_mod.Campaign, output: Path | None, force: bool, logs: str, n: int):
+    """A fresh run directory with the resolved campaign and the manifest that --resume checks."""
+    out_dir = _output_dir(c.name, output, force)
+    resolved = yaml.safe_dump(c.model_dump(mode="json"), sort_keys=False)
+    atomic_write_text(out_dir / RESOLVED, resolved)
+    manifest = {"campaign_sha256": _campaign_hash(c), "logs": logs, "cases": n}
+    atomic_write_text(out_dir / MANIFEST, json.dumps(manifest, indent=1) + "\n")
+    (out_dir / JOURNAL).unlink(missing_ok=True)
+    return out_dir
+
+
+def _execute(plan: Plan, todo: list[list[int]], jobs: int, on_batch) -> int:
+    """Run the batches with SIGINT and SIGTERM counted as requests to stop: EXIT_OK, or
+    EXIT_INTERRUPTED when the run was stopped."""
+    stops = StopRequests(immediate=jobs <= 1)
+    previous = {sig: signal.signal(sig, stops) for sig in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        execute(plan, todo, jobs, on_batch, _notify, lambda: stops.count)
+        return EXIT_OK
+    except KeyboardInterrupt:
+        return EXIT_INTERRUPTED
+    finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
 
 
 def _write_junit(path: Path, summary: dict[str, Any]) -> None:
