@@ -362,12 +362,7 @@ def run(
     plan = Plan(campaign=c, logs=logs, log_dir=out_dir / "logs")
     if logs != "none":
         plan.log_dir.mkdir(exist_ok=True)
-    # a batch counts as finished only when all its cases are: a partly journalled batch runs
-    # again whole, so that its cases come out exactly as in an uninterrupted run
-    todo = [b for b in plan.batches(n) if not all(i in rows for i in b)]
-    for b in todo:
-        for i in b:
-            rows.pop(i, None)
+    todo = _pending_batches(plan, n, rows)
     meta = {
         "name": c.name,
         "file": str(file),
@@ -376,23 +371,8 @@ def run(
         "case_count": n,
         "complete": False,
     }
-    progress = _Progress(n, already=len(rows), succeeded=sum(r["success"] for r in rows.values()))
-    journal = open(out_dir / JOURNAL, "a", encoding="utf-8")  # noqa: SIM115 - closed below
-
-    def on_batch(batch: list[tuple[int, dict[str, Any]]]) -> None:
-        for i, row in batch:
-            rows[i] = row
-            journal.write(json.dumps({"index": i, **row}, allow_nan=False) + "\n")
-        journal.flush()
-        os.fsync(journal.fileno())
-        progress.update([r for _, r in batch])
-
-    try:
-        code = _execute(plan, todo, jobs or default_jobs(), on_batch)
-        meta["complete"] = len(rows) == n
-    finally:
-        progress.stop()
-        journal.close()
+    code = _journalled(plan, todo, jobs or default_jobs(), rows, out_dir / JOURNAL, n)
+    meta["complete"] = len(rows) == n
     ordered = [rows[i] for i in sorted(rows)]
     summary = build_summary(meta, ordered, list(c.sweep), c.expect)
     write_summary(out_dir, summary)
@@ -406,6 +386,38 @@ def run(
             markup=False,
         )
     raise typer.Exit(code or _exit_code(summary))
+
+
+def _pending_batches(plan: Plan, n: int, rows: dict[int, Any]) -> list[list[int]]:
+    """The batches still to run. A batch counts as finished only when all its cases are: a
+    partly journalled batch runs again whole (its rows are dropped), as after a crash."""
+    todo = [b for b in plan.batches(n) if not all(i in rows for i in b)]
+    for b in todo:
+        for i in b:
+            rows.pop(i, None)
+    return todo
+
+
+def _journalled(
+    plan: Plan, todo: list[list[int]], jobs: int, rows: dict[int, Any], path: Path, n: int
+) -> int:
+    """Run the batches, each finished batch's rows into rows and fsynced to the journal at
+    path, with the progress shown; the exit code of _execute."""
+    progress = _Progress(n, already=len(rows), succeeded=sum(r["success"] for r in rows.values()))
+    with open(path, "a", encoding="utf-8") as journal:
+
+        def on_batch(batch: list[tuple[int, dict[str, Any]]]) -> None:
+            for i, row in batch:
+                rows[i] = row
+                journal.write(json.dumps({"index": i, **row}, allow_nan=False) + "\n")
+            journal.flush()
+            os.fsync(journal.fileno())
+            progress.update([r for _, r in batch])
+
+        try:
+            return _execute(plan, todo, jobs, on_batch)
+        finally:
+            progress.stop()
 
 
 def _new_run(c: campaign_mod.Campaign, output: Path | None, force: bool, logs: str, n: int):
