@@ -30,7 +30,8 @@ def write_one(tmp: Path, repeats: int = 5) -> tuple[float, float]:
     path = tmp / "c0000.mcap"
     for _ in range(repeats):
         t0 = time.perf_counter()
-        mcaplog.write(path, "c0000", 0, "bench", {}, s, r, row)
+        with mcaplog.CaseLog(path, mcaplog.LoggedCase("c0000", 0, "bench", {}, s)) as log:
+            log.write(r, row)
         best = min(best, time.perf_counter() - t0)
     return best, path.stat().st_size / 1e6
 

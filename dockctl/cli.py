@@ -6,18 +6,17 @@ usage, 3 an internal error (or a case ended in error), 130 interrupted.
 
 from __future__ import annotations
 
-import datetime as dt
-import hashlib
+import enum
 import json
 import os
 import signal
 import sys
 import time
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Annotated, Any
 
 import typer
-import yaml
 from rich.console import Console
 from rich.markup import escape
 from rich.table import Table
@@ -25,14 +24,13 @@ from rich.table import Table
 from dockctl import __version__, mcaplog
 from dockctl import campaign as campaign_mod
 from dockctl.errors import DockctlError, LogError, ScenarioError
-from dockctl.executor import LOG_MODES, Plan, StopRequests, default_jobs, execute
+from dockctl.executor import LOG_MODES, StopRequests, default_jobs
 from dockctl.fsutil import atomic_write_text
-from dockctl.report import build_summary, read_summary, to_junit, write_summary
+from dockctl.metrics import CaseRow
+from dockctl.report import read_summary, to_junit, write_summary
+from dockctl.runs import AUTO_LOGS_UP_TO, RESOLVED, Run, RunError, select_failed, select_ids
 
 EXIT_OK, EXIT_EXPECTATION, EXIT_INPUT, EXIT_INTERNAL, EXIT_INTERRUPTED = 0, 1, 2, 3, 130
-JOURNAL = "cases.jsonl"
-RESOLVED = "campaign.yaml"
-MANIFEST = "run.json"
 
 
 def _version(value: bool) -> None:
@@ -46,6 +44,7 @@ app = typer.Typer(
     no_args_is_help=True,
     help="Batch scenario runner for the two-step planar docking of the HOME-I AUV.",
     pretty_exceptions_enable=False,
+    rich_markup_mode=None,  # click's plain help and one-line usage errors, also off a terminal
 )
 out = Console(highlight=False, soft_wrap=True)
 err = Console(stderr=True, highlight=False, soft_wrap=True)
@@ -137,41 +136,13 @@ def _short(v: Any) -> str:
     return f"{v:.6g}" if isinstance(v, float) else str(v)
 
 
-def _output_dir(name: str, output: Path | None, force: bool) -> Path:
-    """The run's directory, created and proven writable before anything is simulated."""
-    if output is None:
-        stamp = dt.datetime.now().strftime("%Y%m%d-%H%M%S")
-        output = Path("runs") / f"{name}-{stamp}"
-    if output.exists() and not output.is_dir():
-        raise _fail(f"{output}: exists and is not a directory")
-    if output.is_dir() and any(output.iterdir()) and not force:
-        raise _fail(f"{output}: not empty; use --force to write into it")
-    try:
-        output.mkdir(parents=True, exist_ok=True)
-        probe_write(output)
-    except OSError as exc:
-        raise _fail(f"{output}: cannot write there ({exc.strerror})") from None
-    return output
-
-
-def probe_write(directory: Path) -> None:
-    """Write and remove a small file: a full or read-only disk shows before any simulation."""
-    probe = directory / ".dockctl-write-test"
-    try:
-        with open(probe, "wb") as f:
-            f.write(b"x" * 65536)
-            f.flush()
-            os.fsync(f.fileno())
-    finally:
-        probe.unlink(missing_ok=True)
-
-
 class _Progress:
-    """A live bar on a terminal; plain periodic lines otherwise (CI logs)."""
+    """A live bar on a terminal; plain periodic lines otherwise (CI logs; every batch with -v)."""
 
-    def __init__(self, total: int, already: int = 0, succeeded: int = 0):
+    def __init__(self, total: int, already: int = 0, succeeded: int = 0, every_s: float = 5.0):
         self.total, self.done, self.ok = total, already, succeeded
         self.t0, self.last, self.start_done = time.monotonic(), 0.0, already
+        self.every_s = every_s
         self.bar = None
         if err.is_terminal:
             from rich.progress import (
@@ -194,14 +165,14 @@ class _Progress:
             self.task = self.bar.add_task("run", total=total, ok=succeeded, completed=already)
             self.bar.start()
 
-    def update(self, rows: list[dict]) -> None:
+    def update(self, rows: list[CaseRow]) -> None:
         self.done += len(rows)
         self.ok += sum(r["success"] for r in rows)
         if self.bar is not None:
             self.bar.update(self.task, completed=self.done, ok=self.ok)
             return
         now = time.monotonic()
-        if now - self.last >= 5.0 or self.done == self.total:
+        if now - self.last >= self.every_s or self.done == self.total:
             self.last = now
             el = now - self.t0
             ran = self.done - self.start_done
@@ -248,10 +219,13 @@ def _table(
         out.print(line(cells), markup=False)
 
 
-def _print_summary(summary: dict[str, Any], out_dir: Path) -> None:
+TABLE_UP_TO = 60  # the case table is printed for runs up to this many cases (all with -v)
+
+
+def _print_summary(summary: dict[str, Any], out_dir: Path, verbose: bool = False) -> None:
     agg = summary["aggregate"]
     rows = summary["cases"]
-    if 0 < len(rows) <= 60:
+    if rows and (len(rows) <= TABLE_UP_TO or verbose):
         numbers = (
             ("time_to_dock_s", 2),
             ("switch_time_s", 2),
@@ -302,178 +276,254 @@ def _exit_code(summary: dict[str, Any]) -> int:
     return EXIT_EXPECTATION if any(not e["ok"] for e in summary["expectations"]) else EXIT_OK
 
 
-def _campaign_hash(c: campaign_mod.Campaign) -> str:
-    return hashlib.sha256(c.model_dump_json().encode()).hexdigest()
+LogMode = enum.Enum("LogMode", {m: m for m in LOG_MODES}, type=str)  # choices, completed
 
 
-def read_journal(out_dir: Path) -> dict[int, dict[str, Any]]:
-    """Rows of the cases a run finished, by index; a line cut off by a crash is skipped."""
-    rows: dict[int, dict[str, Any]] = {}
-    try:
-        lines = (out_dir / JOURNAL).read_text(encoding="utf-8").splitlines()
-    except FileNotFoundError:
-        return rows
-    for line in lines:
-        try:
-            row = json.loads(line)
-            rows[int(row.pop("index"))] = row
-        except (ValueError, KeyError, TypeError):
-            continue
-    return rows
+def _seed_range(value: int | None) -> int | None:
+    if value is not None and not 0 <= value < 2**63:
+        raise typer.BadParameter(f"{value} is not in 0 to 2^63-1")
+    return value
 
 
 @app.command()
 def run(
-    file: Annotated[Path, typer.Argument(help="Campaign YAML file.")],
-    output: Annotated[Path | None, typer.Option("-o", "--output", help="Output directory.")] = None,
+    files: Annotated[
+        list[Path] | None,
+        typer.Argument(
+            metavar="FILE...",
+            help="Campaign YAML files, each run into its own directory (optional with "
+            "--failed-from).",
+            show_default=False,
+        ),
+    ] = None,
+    output: Annotated[
+        Path | None,
+        typer.Option("-o", "--output", metavar="DIR", help="Output directory (one FILE)."),
+    ] = None,
     jobs: Annotated[
         int | None,
-        typer.Option("-j", "--jobs", min=1, help="Worker processes (default: all cores)."),
+        typer.Option(
+            "-j", "--jobs", metavar="N", help="Worker processes (default: all cores).", min=1
+        ),
     ] = None,
     logs: Annotated[
-        str | None,
-        typer.Option(help="MCAP logs: all | failures | none (default: all up to 100 cases)."),
+        LogMode | None,
+        typer.Option(
+            help="MCAP logs of every case, of the failed ones, or none (default: all up to "
+            f"{AUTO_LOGS_UP_TO} cases, failures above).",
+            show_default=False,
+        ),
     ] = None,
     seed: Annotated[
-        int | None, typer.Option(min=0, max=2**63 - 1, help="Override the campaign seed.")
+        int | None,
+        typer.Option(
+            metavar="N", help="Override the campaign seed (0 to 2^63-1).", callback=_seed_range
+        ),
     ] = None,
-    force: Annotated[bool, typer.Option(help="Write into a non-empty output directory.")] = False,
+    set_: Annotated[
+        list[str] | None,
+        typer.Option(
+            "--set",
+            metavar="PATH=VALUE",
+            help="Override a field for this run: a scenario field (current.speed=0.3) or a "
+            "campaign field (seed=3, expect.min_success_rate=0.9); VALUE is YAML. Repeatable.",
+            show_default=False,
+        ),
+    ] = None,
+    only: Annotated[
+        list[str] | None,
+        typer.Option(
+            metavar="ID",
+            help="Run only these cases: ids or their cNNNN prefix; repeatable, or comma-separated.",
+            show_default=False,
+        ),
+    ] = None,
+    failed_from: Annotated[
+        Path | None,
+        typer.Option(
+            metavar="DIR",
+            help="Rerun the failed cases of an earlier run with their seeds (its campaign.yaml "
+            "unless FILE is given).",
+            show_default=False,
+        ),
+    ] = None,
+    force: Annotated[
+        bool, typer.Option("--force", help="Write into a non-empty output directory.")
+    ] = False,
     resume: Annotated[
-        bool, typer.Option(help="Continue the interrupted run in -o DIR: only missing cases.")
+        bool,
+        typer.Option(
+            "--resume", help="Continue the interrupted run in -o DIR: only missing cases."
+        ),
     ] = False,
     junit: Annotated[
         Path | None,
-        typer.Option(help="Also write JUnit XML here: a test per case and per expectation."),
+        typer.Option(
+            metavar="FILE",
+            help="Also write JUnit XML here: a test per case and per expectation.",
+            show_default=False,
+        ),
     ] = None,
+    as_json: Annotated[bool, typer.Option("--json", help=JSON_HELP)] = False,
+    quiet: Annotated[
+        bool, typer.Option("-q", "--quiet", help="Print nothing but problems.")
+    ] = False,
+    verbose: Annotated[
+        bool,
+        typer.Option(
+            "-v", "--verbose", help="Also the run's set-up, every batch and every case's row."
+        ),
+    ] = False,
 ) -> None:
-    """Run a campaign: simulate every case, write logs and summaries, judge expectations."""
-    loaded = _load(file)
-    c = loaded.campaign
-    if seed is not None:
-        c = c.model_copy(update={"seed": seed})
-    n = campaign_mod.case_count(c)
-    if logs is not None and logs not in LOG_MODES:
-        raise _fail(f"--logs: {logs!r} is not one of {', '.join(LOG_MODES)}")
-    if resume:
-        out_dir, logs, rows = _resume(file, c, output, logs)
-    else:
-        logs = logs or ("all" if n <= 100 else "failures")
-        out_dir, rows = _new_run(c, output, force, logs, n), {}
-    plan = Plan(campaign=c, logs=logs, log_dir=out_dir / "logs")
-    if logs != "none":
-        plan.log_dir.mkdir(exist_ok=True)
-    todo = _pending_batches(plan, n, rows)
-    meta = {
-        "name": c.name,
-        "file": str(file),
-        "seed": c.seed,
-        "dockctl_version": __version__,
-        "case_count": n,
-        "complete": False,
-    }
-    code = _journalled(plan, todo, jobs or default_jobs(), rows, out_dir / JOURNAL, n)
-    meta["complete"] = len(rows) == n
-    ordered = [rows[i] for i in sorted(rows)]
-    summary = build_summary(meta, ordered, list(c.sweep), c.expect)
-    write_summary(out_dir, summary)
+    """Run campaigns: simulate every case, write logs and summaries, judge expectations.
+
+    The exit code is the worst of the runs'."""
+    requests = _requests(files, output, failed_from, set_ or [], only or [], resume)
+    runs = []
+    for file, loaded, selected in requests:
+        c = loaded.campaign
+        if seed is not None:
+            c = c.model_copy(update={"seed": seed})
+        runs.append(_prepared(file, c, output, logs and logs.value, force, resume, selected))
+    show = _Show(quiet=quiet or as_json, verbose=verbose)
+    results, code = [], EXIT_OK
+    for run_ in runs:
+        summary, run_code = _run_one(run_, jobs or default_jobs(), show)
+        results.append((run_, summary, run_code))
+        code = max(code, run_code)
+        if run_code == EXIT_INTERRUPTED:
+            break
     if junit is not None:
-        _write_junit(junit, summary)
-    _print_summary(summary, out_dir)
-    if code == EXIT_INTERRUPTED:
+        _write_junit(junit, [s for _, s, _ in results])
+    if as_json:
+        doc = [
+            {"file": r.file, "run_dir": str(r.dir), "exit_code": c_, "summary": s}
+            for r, s, c_ in results
+        ]
+        typer.echo(json.dumps({"exit_code": code, "runs": doc}, indent=1, allow_nan=False))
+    raise typer.Exit(code)
+
+
+@dataclass(frozen=True)
+class _Show:
+    quiet: bool
+    verbose: bool
+
+
+Request = tuple[str, campaign_mod.Loaded, list[int] | None]
+
+
+def _requests(
+    files: list[Path] | None,
+    output: Path | None,
+    failed_from: Path | None,
+    sets: list[str],
+    only: list[str],
+    resume: bool,
+) -> list[Request]:
+    """Every file loaded and every selection resolved before anything runs: a mistake in the
+    last file stops the whole command, with nothing written."""
+    files = list(files or [])
+    if not files and failed_from is None:
+        raise _fail("run: name a campaign FILE (or an earlier run with --failed-from DIR)")
+    if not files:
+        files = [failed_from / RESOLVED]
+    if len(files) > 1 and (output is not None or resume or failed_from or only):
+        raise _fail("-o, --resume, --only and --failed-from name one run: give one FILE")
+    problems: list[str] = []
+    loaded = []
+    for f in files:
+        try:
+            loaded.append(campaign_mod.load(f, sets))
+        except ScenarioError as exc:
+            problems += [p for p in exc.problems if p not in problems]  # --set lines once
+    if problems:
+        raise _fail(problems)
+    out_ = []
+    for f, ld in zip(files, loaded, strict=True):
+        selected = None
+        try:
+            if failed_from is not None:
+                selected = select_failed(failed_from, ld.campaign)
+            if only:
+                chosen = select_ids(ld.campaign, only)
+                selected = chosen if selected is None else sorted(set(selected) & set(chosen))
+        except DockctlError as exc:
+            raise _fail(str(exc)) from None
+        out_.append((str(f), ld, selected))
+    return out_
+
+
+def _prepared(
+    file: str,
+    c: campaign_mod.Campaign,
+    output: Path | None,
+    logs: str | None,
+    force: bool,
+    resume: bool,
+    selected: list[int] | None,
+) -> Run:
+    try:
+        if resume:
+            if output is None:
+                raise RunError("--resume: name the run's directory with -o DIR")
+            return Run.resume(c, file, output, logs, selected)
+        return Run.create(c, file, output, logs, force, selected)
+    except RunError as exc:
+        raise _fail(str(exc)) from None
+
+
+def _run_one(run_: Run, jobs: int, show: _Show) -> tuple[dict[str, Any], int]:
+    """Execute a prepared run with its progress shown and signals counted as stop requests,
+    write its summary and print it: (summary, exit code)."""
+    n = run_.case_count
+    if show.verbose and not show.quiet:
         err.print(
-            f"interrupted: {len(rows)} of {n} cases finished; continue with "
-            f"dockctl run {file} -o {out_dir} --resume",
+            f"{run_.file}: {n} cases into {run_.dir} (logs: {run_.logs}, {jobs} workers, "
+            f"{len(run_.rows)} already finished)",
             markup=False,
         )
-    raise typer.Exit(code or _exit_code(summary))
-
-
-def _pending_batches(plan: Plan, n: int, rows: dict[int, Any]) -> list[list[int]]:
-    """The batches still to run. A batch counts as finished only when all its cases are: a
-    partly journalled batch runs again whole (its rows are dropped), as after a crash."""
-    todo = [b for b in plan.batches(n) if not all(i in rows for i in b)]
-    for b in todo:
-        for i in b:
-            rows.pop(i, None)
-    return todo
-
-
-def _journalled(
-    plan: Plan, todo: list[list[int]], jobs: int, rows: dict[int, Any], path: Path, n: int
-) -> int:
-    """Run the batches, each finished batch's rows into rows and fsynced to the journal at
-    path, with the progress shown; the exit code of _execute."""
-    progress = _Progress(n, already=len(rows), succeeded=sum(r["success"] for r in rows.values()))
-    with open(path, "a", encoding="utf-8") as journal:
-
-        def on_batch(batch: list[tuple[int, dict[str, Any]]]) -> None:
-            for i, row in batch:
-                rows[i] = row
-                journal.write(json.dumps({"index": i, **row}, allow_nan=False) + "\n")
-            journal.flush()
-            os.fsync(journal.fileno())
-            progress.update([r for _, r in batch])
-
-        try:
-            return _execute(plan, todo, jobs, on_batch)
-        finally:
-            progress.stop()
-
-
-def _new_run(c: campaign_mod.Campaign, output: Path | None, force: bool, logs: str, n: int):
-    """A fresh run directory with the resolved campaign and the manifest that --resume checks."""
-    out_dir = _output_dir(c.name, output, force)
-    resolved = yaml.safe_dump(c.model_dump(mode="json"), sort_keys=False)
-    atomic_write_text(out_dir / RESOLVED, resolved)
-    manifest = {"campaign_sha256": _campaign_hash(c), "logs": logs, "cases": n}
-    atomic_write_text(out_dir / MANIFEST, json.dumps(manifest, indent=1) + "\n")
-    (out_dir / JOURNAL).unlink(missing_ok=True)
-    return out_dir
-
-
-def _execute(plan: Plan, todo: list[list[int]], jobs: int, on_batch) -> int:
-    """Run the batches with SIGINT and SIGTERM counted as requests to stop: EXIT_OK, or
-    EXIT_INTERRUPTED when the run was stopped."""
+    progress = None
+    if not show.quiet:
+        ok = sum(r["success"] for r in run_.rows.values())
+        progress = _Progress(n, len(run_.rows), ok, every_s=0.0 if show.verbose else 5.0)
     stops = StopRequests(immediate=jobs <= 1)
     previous = {sig: signal.signal(sig, stops) for sig in (signal.SIGINT, signal.SIGTERM)}
     try:
-        execute(plan, todo, jobs, on_batch, _notify, lambda: stops.count)
-        return EXIT_OK
-    except KeyboardInterrupt:
-        return EXIT_INTERRUPTED
+        run_.execute(jobs, progress.update if progress else None, _notify, lambda: stops.count)
     finally:
         for sig, handler in previous.items():
             signal.signal(sig, handler)
+        if progress is not None:
+            progress.stop()
+    summary = run_.finish()
+    if not show.quiet:
+        _print_summary(summary, run_.dir, show.verbose)
+    else:
+        for e in summary["expectations"]:
+            if not e["ok"]:
+                err.print(f"{run_.file}: expectation FAILED: {e['reason']}", markup=False)
+    if run_.interrupted:
+        err.print(
+            f"interrupted: {len(run_.rows)} of {n} cases finished; continue with "
+            f"dockctl run {run_.file} -o {run_.dir} --resume",
+            markup=False,
+        )
+        return summary, EXIT_INTERRUPTED
+    return summary, _exit_code(summary)
 
 
-def _write_junit(path: Path, summary: dict[str, Any]) -> None:
+def _write_junit(path: Path, summaries: list[dict[str, Any]]) -> None:
+    if not summaries:
+        return
     try:
-        atomic_write_text(path, to_junit(summary))
+        atomic_write_text(path, to_junit(summaries))
     except OSError as exc:
         raise _fail(f"{path}: cannot write the JUnit file ({exc.strerror})") from None
 
 
 def _notify(message: str) -> None:
     err.print(message, markup=False)
-
-
-def _resume(file: Path, c: campaign_mod.Campaign, output: Path | None, logs: str | None):
-    if output is None:
-        raise _fail("--resume: name the run's directory with -o DIR")
-    try:
-        manifest = json.loads((output / MANIFEST).read_text())
-    except FileNotFoundError:
-        raise _fail(f"{output}: no run to resume (no {MANIFEST})") from None
-    except (OSError, ValueError) as exc:
-        raise _fail(f"{output / MANIFEST}: cannot be read ({exc})") from None
-    if manifest.get("campaign_sha256") != _campaign_hash(c):
-        raise _fail(
-            f"{file}: not the campaign of the run in {output} (its content hash differs); "
-            "resume with the same file and --seed"
-        )
-    if logs is not None and logs != manifest.get("logs"):
-        raise _fail(f"--logs: the run in {output} was started with --logs {manifest.get('logs')}")
-    return output, manifest["logs"], read_journal(output)
 
 
 @app.command()
@@ -569,8 +619,21 @@ def report(
 
 def main() -> None:
     """Console entry point: user mistakes exit 2 with a message, bugs exit 3."""
+    command = typer.main.get_command(app)
     try:
-        app()
+        code = command.main(prog_name="dockctl", standalone_mode=False)
+        sys.exit(code or 0)
+    except typer.TyperException as exc:  # a usage error: one line, the usage a --help away
+        ctx = getattr(exc, "ctx", None)
+        message = exc.format_message().replace("Value error, ", "")  # typer's choice check
+        if ctx is not None and message == ctx.get_help():  # no arguments: the help
+            err.print(message, markup=False)
+        else:
+            hint = f" (see {ctx.command_path} --help)" if ctx is not None else ""
+            err.print(f"{message}{hint}", markup=False)
+        sys.exit(EXIT_INPUT)
+    except typer.Abort:
+        sys.exit(EXIT_INTERRUPTED)
     except DockctlError as exc:
         err.print(str(exc), markup=False)
         sys.exit(EXIT_INPUT)

@@ -117,8 +117,9 @@ def _simulate_and_log(plan: Plan, cases: Cases, specs) -> Rows:
             r = simulate_case(k, c.seed, record=True)
         row = case_row(c.id, params, c.seed, r, f"logs/{c.id}.mcap" if logged else None)
         if logged:
-            name = plan.campaign.name
-            mcaplog.write(plan.log_dir / f"{c.id}.mcap", c.id, c.seed, name, params, s, r, row)
+            case = mcaplog.LoggedCase(c.id, c.seed, plan.campaign.name, params, s)
+            with mcaplog.CaseLog(plan.log_dir / f"{c.id}.mcap", case) as log:
+                log.write(r, row)
         out.append((c.index, row))
     return out
 
@@ -305,5 +306,5 @@ class _Pool:
 
 def remove_partial_logs(log_dir: Path) -> None:
     """Temporary files of logs whose writing was cut off (no complete log is touched)."""
-    for tmp in log_dir.glob(".*.mcap.tmp"):
+    for tmp in log_dir.glob(".*.mcap.*.tmp"):
         tmp.unlink(missing_ok=True)

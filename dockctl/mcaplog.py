@@ -2,15 +2,16 @@
 
 Foxglove's well-known channels use the official JSON Schemas (embedded from @foxglove/schemas);
 the custom channels have flat numeric fields so that each one plots. Messages are JSON with
-finite numbers only. A file is written under a temporary name and renamed when complete.
+finite numbers only. A file appears under its name only when complete (fsutil.atomic_file).
 """
 
 from __future__ import annotations
 
+import contextlib
 import json
 import math
-import os
-from collections.abc import Iterable
+from collections.abc import Iterable, Iterator
+from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
 from typing import Any
@@ -22,6 +23,7 @@ from mcap.writer import CompressionType, IndexType, Writer
 
 from dockctl import __version__
 from dockctl.errors import LogError
+from dockctl.fsutil import atomic_file
 from dockctl.metrics import failure_reason
 from dockctl.scenario import DOCKING_PARAMS, PREDOCK_PARAMS, Scenario
 from dockctl.sim.pack import pattern_points
@@ -373,61 +375,82 @@ def _flat(d: dict[str, Any], prefix: str = "") -> dict[str, str]:
     return out
 
 
-def write(
-    path: Path,
-    case_id: str,
-    seed: int,
-    campaign_name: str,
-    params: dict[str, Any],
-    scenario: Scenario,
-    r: CaseResult,
-    row: dict[str, Any],
-) -> None:
-    """Write the case's MCAP log to path (via a temporary name in the same directory)."""
-    tr = {k: _finite(v) for k, v in r.trajectory.items()}
-    ns = np.round(tr["t"] * 1e9).astype(np.int64)
-    tmp = path.with_name(f".{path.name}.tmp")
-    try:
-        with open(tmp, "wb") as f:
-            w = Writer(
-                f,
-                compression=CompressionType.ZSTD,
-                index_types=IndexType.ALL,
-                use_statistics=True,
-                enable_crcs=True,
-                enable_data_crcs=True,
-            )
-            w.start(profile="", library=f"dockctl {__version__}")
-            _write_messages(w, tr, ns, scenario, r, row)
-            w.add_metadata("scenario", _flat(scenario.model_dump(mode="json")))
-            w.add_metadata(
-                "case",
-                {
-                    "id": case_id,
-                    "seed": str(seed),
-                    "campaign": campaign_name,
-                    "params": json.dumps(params),
-                },
-            )
-            w.add_metadata("dockctl", {"version": __version__})
-            w.add_metadata("outcome", _flat({k: v for k, v in row.items() if k != "log"}))
-            w.add_attachment(
-                create_time=0,
-                log_time=0,
-                name=ATTACHMENT,
-                media_type="application/yaml",
-                data=reproduction_yaml(case_id, seed, scenario).encode(),
-            )
-            w.finish()
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    except OSError as exc:
-        tmp.unlink(missing_ok=True)
-        raise LogError(f"{path}: cannot write the log ({exc.strerror})") from None
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
+@dataclass(frozen=True)
+class LoggedCase:
+    """Who a log belongs to: the case, its seed, its campaign and the scenario it ran."""
+
+    id: str
+    seed: int
+    campaign: str
+    params: dict[str, Any]  # swept and drawn values, by dotted path
+    scenario: Scenario
+
+
+class CaseLog:
+    """One case's MCAP log, a context manager: the file appears under its name (atomically,
+    fsynced) only when the with block ends without an exception, and never half-written.
+
+        with CaseLog(path, case) as log:
+            log.write(result, row)
+    """
+
+    def __init__(self, path: Path, case: LoggedCase):
+        self.path, self.case = path, case
+        self._writer: Writer | None = None
+
+    def __enter__(self) -> CaseLog:
+        self._open = self._opened()
+        return self._open.__enter__()
+
+    def __exit__(self, *exc: Any) -> bool | None:
+        return self._open.__exit__(*exc)
+
+    @contextlib.contextmanager
+    def _opened(self) -> Iterator[CaseLog]:
+        try:
+            with atomic_file(self.path) as f:
+                self._writer = Writer(
+                    f,
+                    compression=CompressionType.ZSTD,
+                    index_types=IndexType.ALL,
+                    use_statistics=True,
+                    enable_crcs=True,
+                    enable_data_crcs=True,
+                )
+                self._writer.start(profile="", library=f"dockctl {__version__}")
+                yield self
+                self._writer.finish()
+        except OSError as exc:
+            raise LogError(f"{self.path}: cannot write the log ({exc.strerror})") from None
+        finally:
+            self._writer = None
+
+    def write(self, r: CaseResult, row: dict[str, Any]) -> None:
+        """The case's messages, metadata and reproduction attachment."""
+        w, case = self._writer, self.case
+        assert w is not None, "CaseLog.write outside its with block"
+        tr = {k: _finite(v) for k, v in r.trajectory.items()}
+        ns = np.round(tr["t"] * 1e9).astype(np.int64)
+        _write_messages(w, tr, ns, case.scenario, r, row)
+        w.add_metadata("scenario", _flat(case.scenario.model_dump(mode="json")))
+        w.add_metadata(
+            "case",
+            {
+                "id": case.id,
+                "seed": str(case.seed),
+                "campaign": case.campaign,
+                "params": json.dumps(case.params),
+            },
+        )
+        w.add_metadata("dockctl", {"version": __version__})
+        w.add_metadata("outcome", _flat({k: v for k, v in row.items() if k != "log"}))
+        w.add_attachment(
+            create_time=0,
+            log_time=0,
+            name=ATTACHMENT,
+            media_type="application/yaml",
+            data=reproduction_yaml(case.id, case.seed, case.scenario).encode(),
+        )
 
 
 _POINT = '{"x":%.9g,"y":%.9g,"z":%.9g}'

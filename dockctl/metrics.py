@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 from collections import Counter
-from typing import Any
+from typing import Any, TypedDict
 
 import numpy as np
 
@@ -21,9 +21,40 @@ def _num(v: float | None) -> float | None:
     return float(f"{v:.{FLOAT_DIGITS}g}")
 
 
+class Saturation(TypedDict):
+    """One actuator's saturation in one case."""
+
+    fraction: float | None  # share of the mission's steps at the bound
+    duration_s: float | None  # longest stretch at the bound [s]
+    peak_command: float | None  # largest |command| before the clip [N or N m]
+
+
+class CaseRow(TypedDict):
+    """One case's summary row, from the simulation's result to summary.json, cases.jsonl, the
+    CSV, JUnit and the terminal (the keys and their order are the JSON written)."""
+
+    id: str
+    params: dict[str, Any]  # the swept and drawn values the case used, by dotted path
+    seed: int
+    success: bool
+    outcome: str  # one of sim.result.OUTCOMES, or "error"
+    time_to_dock_s: float | None
+    switch_time_s: float | None
+    end_time_s: float | None
+    landing_offset_m: float | None
+    touchdown_speed_mps: float | None
+    max_roll_rad: float | None
+    max_pitch_rad: float | None
+    max_lateral_deviation_m: float | None
+    diverged_step: int | None
+    saturation: dict[str, Saturation]  # by actuator
+    log: str | None  # the log's path in the run directory
+    error: str | None  # why a case ended in error
+
+
 def case_row(
     case_id: str, params: dict[str, Any], seed: int, r: CaseResult, log: str | None
-) -> dict[str, Any]:
+) -> CaseRow:
     """The summary row of one case, as written to summary.json and cases.jsonl."""
     return {
         "id": case_id,
@@ -53,7 +84,7 @@ def case_row(
     }
 
 
-def failure_reason(row: dict[str, Any]) -> str:
+def failure_reason(row: CaseRow) -> str:
     """Why a case failed, in a sentence (the log's /events, JUnit, the failed-case lists)."""
     o = row["outcome"]
     if o == "timeout":
@@ -76,46 +107,15 @@ def failure_reason(row: dict[str, Any]) -> str:
     return o
 
 
-def error_row(case_id: str, params: dict[str, Any], seed: int, reason: str) -> dict[str, Any]:
+def error_row(case_id: str, params: dict[str, Any], seed: int, reason: str) -> CaseRow:
     """The summary row of a case that could not be simulated (outcome `error`)."""
-    empty = dict.fromkeys(("fraction", "duration_s", "peak_command"))
-    row = dict.fromkeys(ROW_NUMBERS)
-    row.update(
-        id=case_id,
-        params=params,
-        seed=seed,
-        success=False,
-        outcome="error",
-        diverged_step=None,
-        saturation={a: dict(empty) for a in ACTUATORS},
-        log=None,
-        error=reason,
-    )
-    return {k: row[k] for k in ROW_KEYS}
+    row = dict.fromkeys(CaseRow.__annotations__)  # every key, in order, None
+    empty = Saturation(fraction=None, duration_s=None, peak_command=None)
+    row.update(id=case_id, params=params, seed=seed, success=False, outcome="error")
+    row.update(saturation={a: dict(empty) for a in ACTUATORS}, error=reason)
+    return CaseRow(**row)
 
 
-ROW_NUMBERS = (
-    "time_to_dock_s",
-    "switch_time_s",
-    "end_time_s",
-    "landing_offset_m",
-    "touchdown_speed_mps",
-    "max_roll_rad",
-    "max_pitch_rad",
-    "max_lateral_deviation_m",
-)
-ROW_KEYS = (
-    "id",
-    "params",
-    "seed",
-    "success",
-    "outcome",
-    *ROW_NUMBERS,
-    "diverged_step",
-    "saturation",
-    "log",
-    "error",
-)
 ALL_OUTCOMES = (*OUTCOMES, "error")
 
 
@@ -144,7 +144,7 @@ def _stats(
     return out
 
 
-def aggregate(rows: list[dict[str, Any]]) -> dict[str, Any]:
+def aggregate(rows: list[CaseRow]) -> dict[str, Any]:
     """Campaign-level statistics of case rows."""
     n = len(rows)
     k = sum(r["success"] for r in rows)
@@ -185,7 +185,7 @@ def _label(v: Any) -> str:
     return f"{v:g}" if isinstance(v, float) else str(v)
 
 
-def by_axis(rows: list[dict[str, Any]], axes: list[str]) -> dict[str, dict[str, Any]]:
+def by_axis(rows: list[CaseRow], axes: list[str]) -> dict[str, dict[str, Any]]:
     """The aggregate grouped by each swept axis: {path: {value: aggregate}}."""
     out: dict[str, dict[str, Any]] = {}
     for path in axes:

@@ -82,14 +82,23 @@ def build_summary(
     }
 
 
-def to_junit(summary: dict[str, Any]) -> str:
-    """JUnit XML of a run, as CI systems read it: one test case per case (failed with its
-    reason) and one per expectation (failed with how far off it is)."""
+def to_junit(summaries: list[dict[str, Any]]) -> str:
+    """JUnit XML of one or more runs, as CI systems read it: for each run one test case per
+    case (failed with its reason) and one per expectation (failed with how far off it is)."""
+    from xml.etree import ElementTree as ET
+
+    suites = ET.Element("testsuites", name=summaries[0]["campaign"]["name"])
+    for summary in summaries:
+        _junit_suites(suites, summary)
+    ET.indent(suites)
+    return '<?xml version="1.0" encoding="utf-8"?>\n' + ET.tostring(suites, "unicode") + "\n"
+
+
+def _junit_suites(suites: Any, summary: dict[str, Any]) -> None:
     from xml.etree import ElementTree as ET
 
     name = summary["campaign"]["name"]
     cases, expectations = summary["cases"], summary["expectations"]
-    suites = ET.Element("testsuites", name=name)
     for suite_name, items in (("cases", cases), ("expectations", expectations)):
         failed = [not (x["success"] if suite_name == "cases" else x["ok"]) for x in items]
         suite = ET.SubElement(
@@ -113,8 +122,6 @@ def to_junit(summary: dict[str, Any]) -> str:
                 ET.SubElement(
                     test, "failure", message=message, type=x.get("outcome", "expectation")
                 )
-    ET.indent(suites)
-    return '<?xml version="1.0" encoding="utf-8"?>\n' + ET.tostring(suites, "unicode") + "\n"
 
 
 def _flat(row: dict[str, Any]) -> dict[str, Any]:

@@ -36,6 +36,9 @@ class Source:
     data: Any
     values: dict[Path_, tuple[int, int]] = field(default_factory=dict)
     keys: dict[Path_, tuple[int, int]] = field(default_factory=dict)
+    text: str = ""
+    # values set from the command line (--set PATH=VALUE): the path and its label
+    overrides: dict[Path_, str] = field(default_factory=dict)
 
     def where(self, path: Path_, prefer_key: bool = False) -> tuple[int, int]:
         """(line, column), 1-based, of path or of its nearest ancestor that has one."""
@@ -49,6 +52,10 @@ class Source:
         return (1, 1)
 
     def locate(self, path: Path_, message: str, prefer_key: bool = False) -> str:
+        for k in range(len(path), 0, -1):
+            label = self.overrides.get(tuple(path[:k]))
+            if label is not None:
+                return f"{label}: {format_path(path)}: {message}"
         line, col = self.where(path, prefer_key)
         return f"{self.file}:{line}:{col}: {format_path(path)}: {message}"
 
@@ -100,7 +107,7 @@ def parse(text: str, name: str = "<string>") -> Source:
         raise ScenarioError([f"{name}: YAML syntax error: {exc}"]) from None
     if node is None:
         raise ScenarioError([f"{name}: the file is empty"])
-    src = Source(name, None)
+    src = Source(name, None, text=text)
     problems: list[str] = []
     src.data = _build(node, (), src, problems, [0], loader)
     loader.dispose()

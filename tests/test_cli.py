@@ -131,8 +131,15 @@ def test_non_empty_output_directory_is_refused_without_force(tmp_path):
         (("run", "missing.yaml"), "missing.yaml: no such file"),
         (
             ("run", "scenarios/smoke.yaml", "--logs", "some"),
-            "--logs: 'some' is not one of all, failures, none",
+            "Invalid value for '--logs': 'some' is not one of 'all', 'failures', 'none'. "
+            "(see dockctl run --help)",
         ),
+        (
+            ("run", "--seed", "-3", "scenarios/smoke.yaml"),
+            "Invalid value for '--seed': -3 is not in 0 to 2^63-1 (see dockctl run --help)",
+        ),
+        (("run",), "run: name a campaign FILE (or an earlier run with --failed-from DIR)"),
+        (("nope",), "No such command 'nope'. (see dockctl --help)"),
     ],
 )
 def test_bad_usage_exits_2_without_a_traceback(tmp_path, args, message):

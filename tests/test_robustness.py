@@ -126,17 +126,16 @@ def test_an_unwritable_output_directory_is_detected_before_simulating(tmp_path):
 
 
 def test_a_full_disk_is_detected_before_simulating(tmp_path, monkeypatch):
-    from typer.testing import CliRunner
-
-    from dockctl import cli
+    from dockctl import runs
 
     def full(directory):
         raise OSError(28, "No space left on device")
 
-    monkeypatch.setattr(cli, "probe_write", full)
-    r = CliRunner().invoke(cli.app, ["run", "scenarios/smoke.yaml", "-o", str(tmp_path / "out")])
-    assert r.exit_code == 2
-    assert f"{tmp_path / 'out'}: cannot write there (No space left on device)" in r.output
+    monkeypatch.setattr(runs, "probe_write", full)
+    loaded = campaign.load("scenarios/smoke.yaml")
+    with pytest.raises(runs.RunError) as exc:
+        runs.Run.create(loaded.campaign, "scenarios/smoke.yaml", tmp_path / "out")
+    assert str(exc.value) == f"{tmp_path / 'out'}: cannot write there (No space left on device)"
     assert not any((tmp_path / "out").iterdir())
 
 
@@ -230,7 +229,7 @@ def test_resume_refuses_another_campaign(tmp_path):
     r = dockctl("run", f, "-o", out, "--resume")
     assert r.returncode == 2
     assert r.stderr.strip() == (
-        f"{f}: not the campaign of the run in {out} (its content hash differs); resume with the same file and --seed"
+        f"{f}: not the campaign of the run in {out} (its content hash differs); resume with the same file, --seed and --set"
     )
     r = dockctl("run", f, "-o", tmp_path / "nothing", "--resume")
     assert (
@@ -321,7 +320,8 @@ def test_a_diverged_case_logs_finite_numbers_only(tmp_path):
     row = case_row("c0000", {}, 0, r, "x.mcap")
     json.dumps(row, allow_nan=False)
     path = tmp_path / "d.mcap"
-    mcaplog.write(path, "c0000", 0, "d", {}, PAPER_DOCKING, r, row)
+    with mcaplog.CaseLog(path, mcaplog.LoggedCase("c0000", 0, "d", {}, PAPER_DOCKING)) as log:
+        log.write(r, row)
     with open(path, "rb") as f:
         for _, _, m in make_reader(f).iter_messages():
             json.loads(m.data, parse_constant=lambda c: pytest.fail(f"non-finite {c}"))

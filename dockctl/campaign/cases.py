@@ -1,0 +1,143 @@
+"""Expanding a campaign into cases.
+
+Case i of a campaign with G grid points and D draws per point is grid point i // D with draw
+i % D (every grid point gets the same draws: common random numbers make grid points
+comparable). Its noise seed is spawned from the campaign seed by case index (or by draw, with
+common_random_numbers).
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+import re
+import warnings
+from collections.abc import Iterator
+from dataclasses import dataclass
+from typing import Any, get_args
+
+import numpy as np
+
+from dockctl.campaign.models import Campaign, MonteCarlo, Normal, TruncNormal, Uniform
+from dockctl.scenario import SCENARIO_LEAVES, Scenario, get_path, set_path
+
+_SAMPLER_KEY = (1 << 32,)  # spawn key of the sampler's stream, apart from the cases' (i,)
+
+
+def case_count(c: Campaign) -> int:
+    grid = math.prod(len(v) for v in c.sweep.values())
+    return grid * (c.monte_carlo.cases if c.monte_carlo else 1)
+
+
+def case_seed(campaign_seed: int, index: int) -> int:
+    """The case's seed: SeedSequence(campaign_seed).spawn(...)[index], as a 64-bit integer."""
+    ss = np.random.SeedSequence(campaign_seed, spawn_key=(index,))
+    return int(ss.generate_state(1, np.uint64)[0])
+
+
+def _draws(mc: MonteCarlo, seed: int) -> dict[str, list[Any]]:
+    """Every Monte-Carlo draw, per path: mc.cases values each."""
+    if not mc.params:
+        return {}
+    from scipy import stats  # imported here: a third of a second, only Monte-Carlo needs it
+    from scipy.stats import qmc
+
+    rng = np.random.default_rng(np.random.SeedSequence(seed, spawn_key=_SAMPLER_KEY))
+    d = len(mc.params)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # Sobol balance warning for non-powers of two
+        if mc.sampler == "sobol":
+            u = qmc.Sobol(d, scramble=True, rng=rng).random(mc.cases)
+        elif mc.sampler == "lhs":
+            u = qmc.LatinHypercube(d, rng=rng).random(mc.cases)
+        else:
+            u = rng.random((mc.cases, d))
+    out = {}
+    for j, (path, dist) in enumerate(mc.params.items()):
+        uj = np.clip(u[:, j], 1e-12, 1 - 1e-12)
+        if isinstance(dist, Uniform):
+            vals = dist.low + uj * (dist.high - dist.low)
+        elif isinstance(dist, Normal):
+            vals = stats.norm.ppf(uj, loc=dist.mean, scale=dist.std)
+        elif isinstance(dist, TruncNormal):
+            a, b = (dist.low - dist.mean) / dist.std, (dist.high - dist.mean) / dist.std
+            vals = stats.truncnorm.ppf(uj, a, b, loc=dist.mean, scale=dist.std)
+            vals = np.clip(vals, dist.low, dist.high)
+        else:
+            w = np.ones(len(dist.values)) if dist.weights is None else np.array(dist.weights)
+            edges = np.cumsum(w / w.sum())
+            idx = np.minimum(np.searchsorted(edges, uj, side="right"), len(dist.values) - 1)
+            out[path] = [dist.values[i] for i in idx]
+            continue
+        leaf = SCENARIO_LEAVES[path]
+        vals = _clip_to(vals, leaf.bounds)
+        if int in get_args(leaf.annotation) or leaf.annotation is int:
+            vals = np.round(vals)
+            out[path] = [int(v) for v in vals]
+        else:
+            out[path] = [float(v) for v in vals]
+    return out
+
+
+def _clip_to(vals: np.ndarray, bounds: tuple) -> np.ndarray:
+    """Keep draws inside a field's bounds (open bounds: the nearest float inside)."""
+    lo, hi, lo_open, hi_open = bounds
+    if lo is not None:
+        vals = np.maximum(vals, np.nextafter(lo, np.inf) if lo_open else lo)
+    if hi is not None:
+        vals = np.minimum(vals, np.nextafter(hi, -np.inf) if hi_open else hi)
+    return vals
+
+
+def _id_part(path: str, value: Any) -> str:
+    leaf = path.rsplit(".", 1)[-1]
+    text = f"{value:g}" if isinstance(value, float) else str(value)
+    return re.sub(r"[^A-Za-z0-9._+-]", "", f"{leaf}{text}")
+
+
+@dataclass(frozen=True)
+class Case:
+    index: int
+    id: str
+    seed: int
+    overrides: dict[str, Any]  # swept and drawn values, by dotted path
+
+
+class Cases:
+    """The expanded cases of a campaign, built on demand so that memory stays bounded."""
+
+    def __init__(self, campaign: Campaign):
+        self.campaign = campaign
+        self.grid = list(itertools.product(*campaign.sweep.values()))
+        self.per_point = campaign.monte_carlo.cases if campaign.monte_carlo else 1
+        self.draws = _draws(campaign.monte_carlo, campaign.seed) if campaign.monte_carlo else {}
+        self.width = max(4, len(str(len(self) - 1)))
+        self._base = campaign.base.model_dump()
+
+    def __len__(self) -> int:
+        return len(self.grid) * self.per_point
+
+    def __getitem__(self, i: int) -> Case:
+        if not 0 <= i < len(self):
+            raise IndexError(i)
+        g, j = divmod(i, self.per_point)
+        swept = dict(zip(self.campaign.sweep, self.grid[g], strict=True))
+        overrides = {**swept, **{p: v[j] for p, v in self.draws.items()}}
+        name = "_".join([f"c{i:0{self.width}d}", *(_id_part(p, v) for p, v in swept.items())])
+        seeds = self.campaign.case_seeds
+        by = j if self.campaign.common_random_numbers else i
+        seed = seeds[i] if seeds is not None else case_seed(self.campaign.seed, by)
+        return Case(i, name, seed, overrides)
+
+    def __iter__(self) -> Iterator[Case]:
+        return (self[i] for i in range(len(self)))
+
+    def scenario(self, case: Case) -> Scenario:
+        doc = self._base
+        for path, value in case.overrides.items():
+            doc = set_path(doc, path, value)
+        return Scenario.model_validate(doc)
+
+    def params(self, case: Case, scenario: Scenario) -> dict[str, Any]:
+        """The values the case uses for its swept and drawn paths, as validated and applied."""
+        return {p: get_path(scenario, p) for p in case.overrides}

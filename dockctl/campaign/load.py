@@ -1,0 +1,254 @@
+"""Loading a campaign file: YAML with positions, pydantic validation, and the checks that
+pydantic cannot make (dotted paths, sweep values and draws against the fields they set, the
+case count). Every problem is one located line, all of them at once.
+"""
+
+from __future__ import annotations
+
+import difflib
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, get_args
+
+from pydantic import BaseModel, ValidationError
+
+from dockctl import yamlsrc
+from dockctl.campaign.cases import case_count
+from dockctl.campaign.models import Campaign, Choice, Normal
+from dockctl.errors import ScenarioError
+from dockctl.scenario import SCENARIO_LEAVES, Leaf, Scenario, set_path
+
+
+def _suggest(word: str, options: list[str]) -> str:
+    close = difflib.get_close_matches(word, options, n=1, cutoff=0.6)
+    return f" (did you mean {close[0]!r}?)" if close else ""
+
+
+@dataclass(frozen=True)
+class Loaded:
+    campaign: Campaign
+    source: yamlsrc.Source
+    text: str
+
+
+def _data_path(data: Any, loc: tuple) -> tuple:
+    """The part of a pydantic error location that exists in the data (drops union tags)."""
+    out, node = [], data
+    for part in loc:
+        in_dict = isinstance(node, dict) and part in node
+        in_list = isinstance(node, list) and isinstance(part, int) and 0 <= part < len(node)
+        if in_dict or in_list:
+            out.append(part)
+            node = node[part]
+    return tuple(out)
+
+
+def _model_at(loc: tuple) -> type[BaseModel] | None:
+    """The pydantic model whose fields live at loc inside a Campaign document."""
+    model: Any = Campaign
+    for part in loc:
+        if not (isinstance(model, type) and issubclass(model, BaseModel)):
+            return None
+        f = model.model_fields.get(part) if isinstance(part, str) else None
+        if f is None:
+            continue  # a union tag or a dict key
+        ann = f.annotation
+        candidates = [ann, *get_args(ann)]
+        model = next(
+            (c for c in candidates if isinstance(c, type) and issubclass(c, BaseModel)), None
+        )
+    return model if isinstance(model, type) and issubclass(model, BaseModel) else None
+
+
+def validation_problems(exc: ValidationError, src: yamlsrc.Source, prefix: tuple = ()) -> list[str]:
+    """One located line per pydantic error."""
+    lines = []
+    for err in exc.errors(include_url=False):
+        loc = (*prefix, *err["loc"])
+        path = _data_path(src.data, loc)
+        if err["type"] == "extra_forbidden":
+            key = str(loc[-1])
+            parent = _model_at(loc[:-1])
+            options = list(parent.model_fields) if parent else []
+            msg = f"unknown key {key!r}{_suggest(key, options)}"
+            lines.append(src.locate(path, msg, prefer_key=True))
+            continue
+        msg = err["msg"]
+        if err["type"] == "missing":
+            path = _data_path(src.data, loc[:-1])
+            msg = f"missing required key {loc[-1]!r}"
+            lines.append(src.locate(path, msg) if path else f"{src.file}:1:1: {msg}")
+            continue
+        lines.append(src.locate(path, msg))
+    return lines
+
+
+def load(file: str | Path, overrides: Sequence[str] = ()) -> Loaded:
+    """Load and fully validate a campaign file, with PATH=VALUE overrides (--set) applied;
+    raises ScenarioError with every problem, located in the file or at its --set."""
+    src = yamlsrc.load(file)
+    if overrides:
+        apply_overrides(src, overrides)
+    return from_source(src, src.text)
+
+
+_WHOLE_KEY = {("sweep",): 1, ("monte_carlo", "params"): 2}  # the dotted scenario path is one key
+
+
+def apply_overrides(src: yamlsrc.Source, overrides: Sequence[str]) -> None:
+    """Set each PATH=VALUE in src.data, VALUE read as YAML (0.3, true, [1, 2], {dist: ...}).
+    PATH is a campaign field (seed, expect.min_success_rate, sweep.current.speed,
+    monte_carlo.params.start.y) or a scenario field under base (current.speed)."""
+    if not isinstance(src.data, dict):
+        return  # the file's own problem is reported by from_source
+    problems = []
+    for arg in overrides:
+        label = f"--set {arg}"
+        path_text, eq, value_text = arg.partition("=")
+        if not eq or not path_text:
+            problems.append(f"{label}: expected PATH=VALUE, e.g. current.speed=0.3")
+            continue
+        path, problem = _override_path(path_text.strip())
+        if problem:
+            problems.append(f"{label}: {problem}")
+            continue
+        try:
+            value = yamlsrc.parse(value_text, label).data if value_text.strip() else None
+        except ScenarioError as exc:
+            problems += exc.problems
+            continue
+        problems += _set(src, path, value, label)
+    if problems:
+        raise ScenarioError(problems)
+
+
+def _override_path(text: str) -> tuple[tuple[str, ...], str | None]:
+    parts = tuple(text.split("."))
+    if parts[0] not in Campaign.model_fields:
+        leaves = list(SCENARIO_LEAVES)
+        if not any(p == text or p.startswith(text + ".") for p in leaves):
+            return (), f"unknown scenario field{_suggest(text, leaves)}"
+        return ("base", *parts), None
+    for section, n in _WHOLE_KEY.items():
+        if parts[:n] == section and len(parts) > n:
+            key = ".".join(parts[n:])
+            if key not in SCENARIO_LEAVES:
+                return (), f"unknown scenario field{_suggest(key, list(SCENARIO_LEAVES))}"
+            return (*section, key), None
+    return parts, None
+
+
+def _set(src: yamlsrc.Source, path: tuple[str, ...], value: Any, label: str) -> list[str]:
+    node = src.data
+    for k, key in enumerate(path[:-1]):
+        if key not in node:
+            node[key] = {}
+            src.overrides.setdefault(path[: k + 1], label)  # created here: problems in it too
+        node = node[key]
+        if not isinstance(node, dict):
+            where = yamlsrc.format_path(path[: k + 1])
+            return [f"{label}: {where} is not a mapping in {src.file}"]
+    node[path[-1]] = value
+    src.overrides[path] = label
+    return []
+
+
+def from_source(src: yamlsrc.Source, text: str) -> Loaded:
+    if not isinstance(src.data, dict):
+        raise ScenarioError([f"{src.file}:1:1: a campaign file must be a mapping of keys"])
+    problems = _unknown_paths(src)
+    try:
+        campaign = Campaign.model_validate(src.data)
+    except ValidationError as exc:
+        raise ScenarioError(_in_file_order(validation_problems(exc, src) + problems, src)) from None
+    problems += _check_values(campaign, src)
+    if problems:
+        raise ScenarioError(_in_file_order(problems, src))
+    n = case_count(campaign)
+    if campaign.case_seeds is not None and len(campaign.case_seeds) != n:
+        msg = f"{len(campaign.case_seeds)} seeds for {n} cases"
+        raise ScenarioError([src.locate(("case_seeds",), msg)])
+    if n > campaign.max_cases:
+        where = ("sweep",) if campaign.sweep else ("monte_carlo",)
+        msg = f"{n:,} cases is more than max_cases ({campaign.max_cases:,})"
+        raise ScenarioError([src.locate(where, msg)])
+    return Loaded(campaign, src, text)
+
+
+def _in_file_order(problems: list[str], src: yamlsrc.Source) -> list[str]:
+    def key(line: str) -> tuple[int, int]:
+        parts = line[len(src.file) + 1 :].split(":")
+        try:
+            return int(parts[0]), int(parts[1])
+        except (ValueError, IndexError):
+            return (0, 0)
+
+    return sorted(problems, key=key)
+
+
+def _unknown_paths(src: yamlsrc.Source) -> list[str]:
+    """Sweep and Monte-Carlo keys that name no scenario field, with the closest one."""
+    leaves = list(SCENARIO_LEAVES)
+    sections = [("sweep",), ("monte_carlo", "params")]
+    out = []
+    for section in sections:
+        node: Any = src.data
+        for key in section:
+            node = node.get(key) if isinstance(node, dict) else None
+        for path in node if isinstance(node, dict) else ():
+            if path not in SCENARIO_LEAVES:
+                msg = f"unknown scenario field{_suggest(str(path), leaves)}"
+                out.append(src.locate((*section, path), msg, prefer_key=True))
+    return out
+
+
+def _check_values(c: Campaign, src: yamlsrc.Source) -> list[str]:
+    """Sweep values and Monte-Carlo distributions are valid for the fields they set."""
+    problems: list[str] = []
+    base = c.base.model_dump()
+    for path, values in c.sweep.items():
+        if path in SCENARIO_LEAVES:
+            for i, v in enumerate(values):
+                problems += _value_problems(base, path, v, src, ("sweep", path, i))
+    for path, d in (c.monte_carlo.params if c.monte_carlo else {}).items():
+        section = ("monte_carlo", "params")
+        leaf = SCENARIO_LEAVES.get(path)
+        if leaf is None:
+            continue
+        if isinstance(d, Choice):
+            for i, v in enumerate(d.values):
+                problems += _value_problems(base, path, v, src, (*section, path, "values", i))
+        elif not leaf.numeric:
+            problems.append(
+                src.locate((*section, path), f"{d.dist} needs a numeric field; use choice")
+            )
+        else:
+            problems += _support_problems(leaf, d, src, (*section, path))
+        if path in c.sweep:
+            msg = "swept and drawn: a field takes its values from sweep or from monte_carlo"
+            problems.append(src.locate((*section, path), msg, prefer_key=True))
+    return problems
+
+
+def _value_problems(base: dict, path: str, value: Any, src, at_: tuple) -> list[str]:
+    try:
+        Scenario.model_validate(set_path(base, path, value))
+    except ValidationError as exc:
+        return [src.locate(at_, e["msg"]) for e in exc.errors(include_url=False)]
+    return []
+
+
+def _support_problems(leaf: Leaf, d, src, at_: tuple) -> list[str]:
+    """A bounded distribution must stay inside the field's bounds."""
+    lo, hi, lo_open, hi_open = leaf.bounds
+    if isinstance(d, Normal):
+        return []  # draws are clipped to the field's bounds; params report the applied value
+    a, b = d.low, d.high
+    if lo is not None and (a < lo or (lo_open and a == lo)):
+        sign = ">" if lo_open else ">="
+        return [src.locate(at_, f"low {a} is outside the field's range ({sign} {lo})")]
+    if hi is not None and (b > hi or (hi_open and b == hi)):
+        sign = "<" if hi_open else "<="
+        return [src.locate(at_, f"high {b} is outside the field's range ({sign} {hi})")]
+    return []

@@ -1,0 +1,144 @@
+"""Campaign files as pydantic models: a base scenario, a grid sweep, Monte-Carlo draws and
+the expectations a run is judged by. Strict: a string is not a number (as the JSON Schema says).
+"""
+
+from __future__ import annotations
+
+from typing import Annotated, Any, Literal, Union
+
+from pydantic import BaseModel, ConfigDict, Field, model_validator
+
+from dockctl.scenario import Scenario
+from dockctl.sim.layout import OUTCOMES
+
+MAX_CASES = 1_000_000
+
+
+class _Model(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False, strict=True)
+
+
+class _Range(_Model):
+    low: float
+    high: float
+
+    @model_validator(mode="after")
+    def _ordered(self) -> _Range:
+        if not self.low < self.high:
+            raise ValueError(f"low ({self.low}) must be below high ({self.high})")
+        return self
+
+
+class Uniform(_Range):
+    """Uniform on [low, high]."""
+
+    dist: Literal["uniform"]
+
+
+class Normal(_Model):
+    """Normal with mean and standard deviation std."""
+
+    dist: Literal["normal"]
+    mean: float
+    std: float = Field(gt=0)
+
+
+class TruncNormal(_Range):
+    """Normal(mean, std) truncated to [low, high]."""
+
+    dist: Literal["truncnormal"]
+    mean: float
+    std: float = Field(gt=0)
+
+
+class Choice(_Model):
+    """One of values, with optional weights (normalised)."""
+
+    dist: Literal["choice"]
+    values: list[Any] = Field(min_length=1)
+    weights: list[float] | None = None
+
+    @model_validator(mode="after")
+    def _weights(self) -> Choice:
+        if self.weights is not None:
+            if len(self.weights) != len(self.values):
+                raise ValueError("weights must have one entry per value")
+            if min(self.weights) < 0 or sum(self.weights) <= 0:
+                raise ValueError("weights must be non-negative with a positive sum")
+        return self
+
+
+Distribution = Annotated[Union[Uniform, Normal, TruncNormal, Choice], Field(discriminator="dist")]  # noqa: UP007
+
+
+class MonteCarlo(_Model):
+    """Random draws of scenario fields, by dotted path."""
+
+    cases: int = Field(ge=1, le=MAX_CASES, description="Draws per grid point.")
+    sampler: Literal["random", "sobol", "lhs"] = Field(
+        "random", description="Pseudo-random, scrambled Sobol or Latin hypercube."
+    )
+    params: dict[str, Distribution] = Field(
+        default_factory=dict, description="Dotted scenario path -> distribution."
+    )
+
+
+class Expect(_Model):
+    """Expectations a CI run gates on; each one that fails makes the exit code 1."""
+
+    min_success_rate: float | None = Field(None, ge=0, le=1, description="Share of cases.")
+    min_success_rate_ci95_low: float | None = Field(
+        None, ge=0, le=1, description="Lower end of the success rate's 95% Wilson interval."
+    )
+    max_p90_time_to_dock_s: float | None = Field(None, gt=0, description="Over docked cases [s].")
+    max_mean_time_to_dock_s: float | None = Field(None, gt=0, description="Over docked cases [s].")
+    max_landing_offset_m: float | None = Field(None, gt=0, description="Over all docked cases.")
+    max_p99_landing_offset_m: float | None = Field(
+        None, gt=0, description="99th percentile over docked cases [m]."
+    )
+    max_saturated_fraction: dict[Literal["tau_u", "tau_w", "tau_p", "tau_r"], float] | None = Field(
+        None, description="Per actuator: max over cases of the saturated fraction."
+    )
+    max_saturated_fraction_p95: float | None = Field(
+        None,
+        ge=0,
+        le=1,
+        description="95th percentile over cases of a case's largest saturated fraction (any "
+        "actuator): 0.05 means that in 95% of the cases no actuator saturated more than 5% "
+        "of the time.",
+    )
+    max_outcome_count: (
+        dict[Literal[(*OUTCOMES[1:], "error")], Annotated[int, Field(ge=0)]] | None
+    ) = Field(None, description="Per outcome: at most this many cases, e.g. {tumbled: 0}.")
+
+
+class Campaign(_Model):
+    """A set of cases: base scenario x sweep grid x Monte-Carlo draws."""
+
+    name: str = Field(pattern=r"^[A-Za-z0-9][A-Za-z0-9_.-]{0,63}$", description="Run name.")
+    seed: int = Field(0, ge=0, lt=2**63, description="Campaign seed; case seeds spawn from it.")
+    base: Scenario = Scenario()
+    sweep: dict[str, Annotated[list[Any], Field(min_length=1)]] = Field(
+        default_factory=dict, description="Dotted scenario path -> values (full grid)."
+    )
+    monte_carlo: MonteCarlo | None = None
+    expect: Expect | None = None
+    common_random_numbers: bool = Field(
+        False,
+        description="With a sweep and Monte-Carlo draws: a case's seed follows its draw, not "
+        "its index, so that every grid point meets the same noise with the same draw "
+        "(common random numbers, for comparing grid points case by case).",
+    )
+    batch_size: int | None = Field(
+        None,
+        ge=1,
+        le=4096,
+        description="Cases a worker process takes at a time (default: up to 20); numbers do "
+        "not depend on it.",
+    )
+    max_cases: int = Field(MAX_CASES, ge=1, le=100 * MAX_CASES, description="Refuse larger.")
+    case_seeds: list[Annotated[int, Field(ge=0, lt=2**64)]] | None = Field(
+        None,
+        description="Explicit seed of every case instead of spawning them from seed "
+        "(reproduction files of single cases use it).",
+    )

@@ -1,0 +1,355 @@
+"""A run's lifetime on disk: its directory, the manifest that --resume checks, the fsynced
+journal of finished cases, the cases still pending and the summary.
+
+The CLI, the tests and a Python user drive a run alike:
+
+    run = Run.create(loaded.campaign, file="scenarios/smoke.yaml", output=Path("out"))
+    run.execute(jobs=2)
+    summary = run.finish()          # summary.json, .csv and .md written
+
+or in one call, `run_campaign(...)`. Nothing here prints or picks exit codes; problems a user
+can act on raise RunError.
+"""
+
+from __future__ import annotations
+
+import datetime as dt
+import hashlib
+import json
+import os
+import re
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from dockctl import __version__
+from dockctl.campaign import Campaign, Cases, case_count
+from dockctl.errors import DockctlError
+from dockctl.executor import LOG_MODES, Plan, default_jobs, execute
+from dockctl.fsutil import atomic_write_text
+from dockctl.metrics import CaseRow
+from dockctl.report import build_summary, read_summary, write_summary
+
+JOURNAL = "cases.jsonl"
+RESOLVED = "campaign.yaml"
+MANIFEST = "run.json"
+RUNS = Path("runs")  # where runs go without -o
+AUTO_LOGS_UP_TO = 100  # campaigns up to this many cases log every case by default
+
+OnBatch = Callable[[list[CaseRow]], None]
+
+
+class RunError(DockctlError):
+    """A run directory that cannot be used as asked (exists, not writable, not resumable)."""
+
+
+def campaign_hash(c: Campaign) -> str:
+    """The content hash that ties a run directory to its campaign (after --seed and --set)."""
+    return hashlib.sha256(c.model_dump_json().encode()).hexdigest()
+
+
+def default_logs(n: int) -> str:
+    return "all" if n <= AUTO_LOGS_UP_TO else "failures"
+
+
+@dataclass
+class Run:
+    """A run directory and the cases it has finished (by index)."""
+
+    dir: Path
+    campaign: Campaign
+    file: str
+    logs: str
+    selected: list[int] | None = None  # a subset of the campaign's cases (--only); None: all
+    rows: dict[int, CaseRow] = field(default_factory=dict)
+    interrupted: bool = False
+
+    # --- creating and resuming ------------------------------------------------------------
+
+    @classmethod
+    def create(
+        cls,
+        campaign: Campaign,
+        file: str | Path,
+        output: Path | None = None,
+        logs: str | None = None,
+        force: bool = False,
+        selected: list[int] | None = None,
+    ) -> Run:
+        """A fresh run directory with the resolved campaign and the manifest."""
+        n = len(selected) if selected is not None else case_count(campaign)
+        logs = _checked_logs(logs) or default_logs(n)
+        run = cls(_fresh_dir(campaign.name, output, force), campaign, str(file), logs, selected)
+        resolved = yaml.safe_dump(campaign.model_dump(mode="json"), sort_keys=False)
+        atomic_write_text(run.dir / RESOLVED, resolved)
+        atomic_write_text(run.dir / MANIFEST, json.dumps(run._manifest(), indent=1) + "\n")
+        (run.dir / JOURNAL).unlink(missing_ok=True)
+        return run
+
+    @classmethod
+    def resume(
+        cls,
+        campaign: Campaign,
+        file: str | Path,
+        output: Path,
+        logs: str | None = None,
+        selected: list[int] | None = None,
+    ) -> Run:
+        """The interrupted run in output, if it was started from this campaign."""
+        path = output / MANIFEST
+        try:
+            manifest = json.loads(path.read_text(encoding="utf-8"))
+        except FileNotFoundError:
+            raise RunError(f"{output}: no run to resume (no {MANIFEST})") from None
+        except (OSError, ValueError) as exc:
+            raise RunError(f"{path}: cannot be read ({exc})") from None
+        if not isinstance(manifest, dict) or manifest.get("logs") not in LOG_MODES:
+            raise RunError(f"{path}: not a dockctl run manifest")
+        if manifest.get("campaign_sha256") != campaign_hash(campaign):
+            raise RunError(
+                f"{file}: not the campaign of the run in {output} (its content hash differs); "
+                "resume with the same file, --seed and --set"
+            )
+        if manifest.get("selected") != selected:
+            raise RunError(
+                f"{output}: the run was started with other cases selected (--only, "
+                "--failed-from); resume with the same selection"
+            )
+        if _checked_logs(logs) not in (None, manifest["logs"]):
+            raise RunError(
+                f"--logs: the run in {output} was started with --logs {manifest['logs']}"
+            )
+        run = cls(output, campaign, str(file), manifest["logs"], selected)
+        run.rows = read_journal(output)
+        return run
+
+    def _manifest(self) -> dict[str, Any]:
+        out = {"campaign_sha256": campaign_hash(self.campaign), "logs": self.logs}
+        out["cases"] = self.case_count
+        if self.selected is not None:
+            out["selected"] = self.selected
+        return out
+
+    # --- running ----------------------------------------------------------------------------
+
+    @property
+    def case_count(self) -> int:
+        return len(self.selected) if self.selected is not None else case_count(self.campaign)
+
+    @property
+    def plan(self) -> Plan:
+        log_dir = None if self.logs == "none" else self.dir / "logs"
+        return Plan(campaign=self.campaign, logs=self.logs, log_dir=log_dir)
+
+    def pending(self) -> list[list[int]]:
+        """The batches still to run. The partition is the whole campaign's (so that numbers
+        and batches do not depend on a selection); a batch counts as finished only when all
+        its cases are: a partly journalled batch runs again whole (its rows are dropped), as
+        after a crash."""
+        batches = self.plan.batches(case_count(self.campaign))
+        if self.selected is not None:
+            keep = set(self.selected)
+            batches = [[i for i in b if i in keep] for b in batches]
+        todo = [b for b in batches if b and not all(i in self.rows for i in b)]
+        for b in todo:
+            for i in b:
+                self.rows.pop(i, None)
+        return todo
+
+    def execute(
+        self,
+        jobs: int | None = None,
+        on_batch: OnBatch | None = None,
+        notify: Callable[[str], None] | None = None,
+        stop_requests: Callable[[], int] = lambda: 0,
+    ) -> bool:
+        """Run the pending batches, each finished batch's rows fsynced to the journal; True when
+        every case finished, False when the run was interrupted (KeyboardInterrupt, or
+        stop_requests() above zero)."""
+        plan, todo = self.plan, self.pending()
+        if plan.log_dir is not None:
+            plan.log_dir.mkdir(exist_ok=True)
+        with open(self.dir / JOURNAL, "a", encoding="utf-8") as journal:
+
+            def journalled(batch: list[tuple[int, CaseRow]]) -> None:
+                for i, row in batch:
+                    self.rows[i] = row
+                    journal.write(json.dumps({"index": i, **row}, allow_nan=False) + "\n")
+                journal.flush()
+                os.fsync(journal.fileno())
+                if on_batch is not None:
+                    on_batch([r for _, r in batch])
+
+            try:
+                execute(
+                    plan, todo, jobs or default_jobs(), journalled, notify or _quiet, stop_requests
+                )
+            except KeyboardInterrupt:
+                self.interrupted = True
+        return not self.interrupted
+
+    # --- the summary ------------------------------------------------------------------------
+
+    @property
+    def complete(self) -> bool:
+        return len(self.rows) == self.case_count
+
+    def summary(self) -> dict[str, Any]:
+        meta = {
+            "name": self.campaign.name,
+            "file": self.file,
+            "seed": self.campaign.seed,
+            "dockctl_version": __version__,
+            "case_count": self.case_count,
+            "complete": self.complete,
+        }
+        ordered = [self.rows[i] for i in sorted(self.rows)]
+        return build_summary(meta, ordered, list(self.campaign.sweep), self.campaign.expect)
+
+    def finish(self) -> dict[str, Any]:
+        """Write summary.json, .csv and .md (marked incomplete if cases are missing)."""
+        summary = self.summary()
+        write_summary(self.dir, summary)
+        return summary
+
+
+def run_campaign(
+    campaign: Campaign,
+    file: str | Path,
+    output: Path | None = None,
+    jobs: int | None = None,
+    logs: str | None = None,
+    resume: bool = False,
+    force: bool = False,
+    selected: list[int] | None = None,
+    on_batch: OnBatch | None = None,
+) -> tuple[Run, dict[str, Any]]:
+    """Create (or resume) a run, execute it and write its summary: one call for scripts."""
+    if resume:
+        if output is None:
+            raise RunError("--resume: name the run's directory with -o DIR")
+        run = Run.resume(campaign, file, output, logs, selected)
+    else:
+        run = Run.create(campaign, file, output, logs, force, selected)
+    run.execute(jobs, on_batch)
+    return run, run.finish()
+
+
+def select_ids(campaign: Campaign, ids: list[str]) -> list[int]:
+    """Indices of the cases named by id or by their cNNNN prefix (repeated or comma-separated
+    arguments), in campaign order."""
+    cases = Cases(campaign)
+    wanted = [w.strip() for arg in ids for w in arg.split(",") if w.strip()]
+    out = set()
+    for w in wanted:
+        m = re.fullmatch(r"c(\d+)(_.*)?", w)
+        i = int(m.group(1)) if m else -1
+        if not 0 <= i < len(cases) or (m.group(2) and cases[i].id != w):
+            last = cases[len(cases) - 1].id.split("_")[0]
+            raise RunError(
+                f"--only {w}: no such case in {campaign.name} (ids c{0:0{cases.width}d} to {last}, "
+                "see dockctl cases)"
+            )
+        out.add(i)
+    return sorted(out)
+
+
+def select_failed(run_dir: Path, campaign: Campaign) -> list[int]:
+    """Indices of the cases that failed in the run in run_dir, checked to be the same cases
+    (id and seed) in campaign, so that they rerun with their exact seeds."""
+    try:
+        summary = read_summary(run_dir)
+        rows = summary["cases"]
+        failed = [(r["id"], r["seed"]) for r in rows if not r["success"]]
+    except FileNotFoundError:
+        raise RunError(f"--failed-from {run_dir}: no summary.json (not a run directory?)") from None
+    except (OSError, ValueError, KeyError, TypeError) as exc:
+        raise RunError(f"--failed-from {run_dir}: summary.json cannot be read ({exc})") from None
+    cases = Cases(campaign)
+    out = []
+    for case_id, seed in failed:
+        m = re.fullmatch(r"c(\d+)(_.*)?", str(case_id))
+        i = int(m.group(1)) if m else -1
+        here = cases[i] if 0 <= i < len(cases) else None
+        if here is None or here.id != case_id or here.seed != seed:
+            raise RunError(
+                f"--failed-from {run_dir}: case {case_id} (seed {seed}) is not a case of "
+                f"{campaign.name} (another campaign or seed); rerun with the run's {RESOLVED}"
+            )
+        out.append(i)
+    return sorted(out)
+
+
+def read_journal(out_dir: Path) -> dict[int, CaseRow]:
+    """Rows of the cases a run finished, by index; a line cut off by a crash is skipped."""
+    rows: dict[int, CaseRow] = {}
+    try:
+        lines = (out_dir / JOURNAL).read_text(encoding="utf-8").splitlines()
+    except FileNotFoundError:
+        return rows
+    for line in lines:
+        try:
+            row = json.loads(line)
+            rows[int(row.pop("index"))] = row
+        except (ValueError, KeyError, TypeError, AttributeError):
+            continue
+    return rows
+
+
+def _checked_logs(logs: str | None) -> str | None:
+    if logs is not None and logs not in LOG_MODES:
+        raise RunError(f"--logs: {logs!r} is not one of {', '.join(LOG_MODES)}")
+    return logs
+
+
+def _fresh_dir(name: str, output: Path | None, force: bool) -> Path:
+    """The run's directory, created and proven writable before anything is simulated. Without
+    output: runs/<name>-<timestamp>, made unique by a suffix (created exclusively, so two runs
+    started in the same second get two directories)."""
+    if output is None:
+        return _unique_dir(RUNS / f"{name}-{dt.datetime.now():%Y%m%d-%H%M%S}")
+    if output.exists() and not output.is_dir():
+        raise RunError(f"{output}: exists and is not a directory")
+    if output.is_dir() and any(output.iterdir()) and not force:
+        raise RunError(f"{output}: not empty; use --force to write into it")
+    try:
+        output.mkdir(parents=True, exist_ok=True)
+        probe_write(output)
+    except OSError as exc:
+        raise RunError(f"{output}: cannot write there ({exc.strerror})") from None
+    return output
+
+
+def _unique_dir(stem: Path) -> Path:
+    try:
+        stem.parent.mkdir(parents=True, exist_ok=True)
+        for k in range(1, 1000):
+            path = stem if k == 1 else stem.with_name(f"{stem.name}-{k}")
+            try:
+                path.mkdir()
+            except FileExistsError:
+                continue
+            probe_write(path)
+            return path
+    except OSError as exc:
+        raise RunError(f"{stem.parent}: cannot write there ({exc.strerror})") from None
+    raise RunError(f"{stem}: 999 runs of that name started in one second")
+
+
+def probe_write(directory: Path) -> None:
+    """Write and remove a small file: a full or read-only disk shows before any simulation."""
+    probe = directory / ".dockctl-write-test"
+    try:
+        with open(probe, "wb") as f:
+            f.write(b"x" * 65536)
+            f.flush()
+            os.fsync(f.fileno())
+    finally:
+        probe.unlink(missing_ok=True)
+
+
+def _quiet(message: str) -> None:
+    pass
