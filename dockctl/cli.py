@@ -378,13 +378,13 @@ def run(
     """Run campaigns: simulate every case, write logs and summaries, judge expectations.
 
     The exit code is the worst of the runs'."""
-    requests = _requests(files, output, failed_from, set_ or [], only or [], resume)
-    runs = []
-    for file, loaded, selected in requests:
-        c = loaded.campaign
-        if seed is not None:
-            c = c.model_copy(update={"seed": seed})
-        runs.append(_prepared(file, c, output, logs and logs.value, force, resume, selected))
+    requests = _requests(files, output, failed_from, set_ or [], only or [], resume, seed)
+    if failed_from is not None and not requests[0][2]:
+        if not quiet:
+            err.print(f"{failed_from}: no failed cases to rerun", markup=False)
+        raise typer.Exit(EXIT_OK)
+    mode = logs and logs.value
+    runs = [_prepared(f, c, output, mode, force, resume, sel) for f, c, sel in requests]
     show = _Show(quiet=quiet or as_json, verbose=verbose)
     results, code = [], EXIT_OK
     for run_ in runs:
@@ -410,7 +410,7 @@ class _Show:
     verbose: bool
 
 
-Request = tuple[str, campaign_mod.Loaded, list[int] | None]
+Request = tuple[str, campaign_mod.Campaign, list[int] | None]  # file, campaign, selection
 
 
 def _requests(
@@ -420,6 +420,7 @@ def _requests(
     sets: list[str],
     only: list[str],
     resume: bool,
+    seed: int | None,
 ) -> list[Request]:
     """Every file loaded and every selection resolved before anything runs: a mistake in the
     last file stops the whole command, with nothing written."""
@@ -441,16 +442,17 @@ def _requests(
         raise _fail(problems)
     out_ = []
     for f, ld in zip(files, loaded, strict=True):
+        c = ld.campaign if seed is None else ld.campaign.model_copy(update={"seed": seed})
         selected = None
         try:
             if failed_from is not None:
-                selected = select_failed(failed_from, ld.campaign)
+                selected = select_failed(failed_from, c)
             if only:
-                chosen = select_ids(ld.campaign, only)
+                chosen = select_ids(c, only)
                 selected = chosen if selected is None else sorted(set(selected) & set(chosen))
         except DockctlError as exc:
             raise _fail(str(exc)) from None
-        out_.append((str(f), ld, selected))
+        out_.append((str(f), c, selected))
     return out_
 
 

@@ -6,6 +6,10 @@ from __future__ import annotations
 import json
 import os
 import stat
+import subprocess
+import sys
+
+import yaml
 
 from test_cli import QUICK, dockctl, write
 
@@ -178,3 +182,124 @@ def test_json_output_of_validate_cases_and_inspect(tmp_path):
     assert doc["attachments"] == ["scenario.yaml"] and doc["messages"] > 100
     assert {c["topic"] for c in doc["channels"]} >= {"/tf", "/scene", "/events"}
     assert (tmp_path / "one.yaml").exists()
+
+
+def test_logs_choices_are_completed_by_the_shell():
+    env = {**os.environ, "_DOCKCTL_COMPLETE": "complete_bash"}
+    env.update(COMP_WORDS="dockctl run --logs ", COMP_CWORD="3")
+    r = subprocess.run(
+        [sys.executable, "-m", "dockctl"], env=env, capture_output=True, text=True, timeout=60
+    )
+    assert r.returncode == 0 and r.stdout.split() == ["all", "failures", "none"]
+
+
+def test_help_is_plain_and_shows_the_choices():
+    r = dockctl("run", "--help")
+    assert r.returncode == 0
+    assert "--logs [all|failures|none]" in " ".join(r.stdout.split()).replace("<", "[").replace(
+        ">", "]"
+    )
+    for noise in ("<bool>", "{file}", "<str>", "│", "9223372036854775807"):
+        assert noise not in r.stdout, noise
+
+
+MIXED = """\
+name: mixed
+seed: 3
+base:
+  steps: docking
+  time_limit_s: 18.5
+sweep:
+  start.x: [-0.4, 2.5]
+"""
+
+
+def test_set_overrides_a_field_and_its_mistakes_are_located(tmp_path):
+    f = write(tmp_path, MIXED)
+    out = tmp_path / "run"
+    r = dockctl("run", f, "-o", out, "-q", "--set", "current.speed=0.1", "--set", "seed=9")
+    assert r.returncode == 0 and r.stdout == ""
+    resolved = yaml.safe_load((out / "campaign.yaml").read_text())
+    assert resolved["base"]["current"]["speed"] == 0.1 and resolved["seed"] == 9
+    args = ["--set", "curent.speed=1", "--set", "start.x=abc", "--set", "seed=-1"]
+    args += ["--set", "expect.min_sucess_rate=1", "--set", "oops"]
+    r = dockctl("run", f, "-o", tmp_path / "bad", *args)
+    assert r.returncode == 2 and r.stdout == "" and not (tmp_path / "bad").exists()
+    assert sorted(r.stderr.splitlines()) == [
+        "--set curent.speed=1: unknown scenario field (did you mean 'current.speed'?)",
+        "--set expect.min_sucess_rate=1: expect.min_sucess_rate: unknown key "
+        "'min_sucess_rate' (did you mean 'min_success_rate'?)",
+        "--set oops: expected PATH=VALUE, e.g. current.speed=0.3",
+        "--set seed=-1: seed: Input should be greater than or equal to 0",
+        "--set start.x=abc: base.start.x: Input should be a valid number",
+    ]
+
+
+def test_only_and_failed_from_rerun_cases_with_their_seeds(tmp_path):
+    f = write(tmp_path, MIXED)
+    first = tmp_path / "first"
+    assert dockctl("run", f, "-o", first, "--logs", "none", "-q").returncode == 0
+    rows = json.loads((first / "summary.json").read_text())["cases"]
+    assert [r["outcome"] for r in rows] == ["docked", "timeout"]
+    again = tmp_path / "again"
+    r = dockctl("run", "--failed-from", first, "-o", again, "--logs", "none")
+    assert r.returncode == 0, r.stderr
+    assert json.loads((again / "summary.json").read_text())["cases"] == rows[1:]
+    r = dockctl("run", f, "--only", "c0000", "-o", tmp_path / "one", "--logs", "none")
+    assert r.returncode == 0
+    assert json.loads((tmp_path / "one/summary.json").read_text())["cases"] == rows[:1]
+    r = dockctl("run", f, "--only", "c0002", "-o", tmp_path / "none")
+    assert r.returncode == 2
+    assert (
+        r.stderr.strip()
+        == "--only c0002: no such case in mixed (ids c0000 to c0001, see dockctl cases)"
+    )
+    r = dockctl("run", f, "--failed-from", first, "--seed", "4", "-o", tmp_path / "other")
+    assert r.returncode == 2 and not (tmp_path / "other").exists()
+    assert r.stderr.strip() == (
+        f"--failed-from {first}: case c0001_x2.5 (seed {rows[1]['seed']}) is not a case of "
+        "mixed (another campaign or seed); rerun with the run's campaign.yaml"
+    )
+
+
+def test_several_files_run_each_into_its_own_directory_with_the_worst_exit_code(tmp_path):
+    ok = write(tmp_path, MIXED, "ok.yaml")
+    failing = write(tmp_path, MIXED + "expect: {min_success_rate: 1}\n", "failing.yaml")
+    junit = tmp_path / "junit.xml"
+    r = dockctl("run", ok, failing, "--logs", "none", "--json", "--junit", junit, cwd=tmp_path)
+    assert r.returncode == 1
+    doc = json.loads(r.stdout)  # one document, nothing else
+    assert doc["exit_code"] == 1 and [x["exit_code"] for x in doc["runs"]] == [0, 1]
+    dirs = [tmp_path / x["run_dir"] for x in doc["runs"]]
+    assert dirs[0] != dirs[1] and all((d / "summary.json").exists() for d in dirs)
+    assert all(d.parent == tmp_path / "runs" and d.name.startswith("mixed-") for d in dirs)
+    assert doc["runs"][1]["summary"]["expectations"][0]["ok"] is False
+    from xml.etree import ElementTree as ET
+
+    assert len(ET.parse(junit).getroot().findall("testsuite")) == 4
+    bad = write(tmp_path, "name: x\nseed: [1]\n", "bad.yaml")
+    r = dockctl("run", ok, bad, cwd=tmp_path)
+    assert (
+        r.returncode == 2
+        and r.stderr.strip() == f"{bad}:2:7: seed: Input should be a valid integer"
+    )
+    assert len(list((tmp_path / "runs").iterdir())) == 2  # nothing ran
+    r = dockctl("run", ok, failing, "-o", tmp_path / "x")
+    assert r.returncode == 2
+    assert r.stderr.strip() == "-o, --resume, --only and --failed-from name one run: give one FILE"
+
+
+def test_quiet_prints_nothing_and_verbose_prints_the_set_up(tmp_path):
+    f = write(tmp_path, MIXED + "expect: {min_success_rate: 1}\n")
+    r = dockctl("run", f, "-o", tmp_path / "q", "-q", "--logs", "none")
+    assert r.returncode == 1 and r.stdout == ""
+    assert r.stderr.strip() == (
+        f"{f}: expectation FAILED: success_rate = 0.5 should be at least 1 (off by 0.5)"
+    )
+    r = dockctl("run", f, "-o", tmp_path / "v", "-v", "-j", "1", "--logs", "none")
+    first = r.stderr.splitlines()[0]
+    assert (
+        first == f"{f}: 2 cases into {tmp_path / 'v'} (logs: none, 1 workers, 0 already finished)"
+    )
+    assert r.stderr.count("succeeded,") == 2  # a progress line per batch
+    assert ["c0001_x2.5", "timeout"] in [line.split()[:2] for line in r.stdout.splitlines()]

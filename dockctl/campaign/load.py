@@ -88,20 +88,19 @@ def load(file: str | Path, overrides: Sequence[str] = ()) -> Loaded:
     """Load and fully validate a campaign file, with PATH=VALUE overrides (--set) applied;
     raises ScenarioError with every problem, located in the file or at its --set."""
     src = yamlsrc.load(file)
-    if overrides:
-        apply_overrides(src, overrides)
-    return from_source(src, src.text)
+    return from_source(src, src.text, apply_overrides(src, overrides))
 
 
 _WHOLE_KEY = {("sweep",): 1, ("monte_carlo", "params"): 2}  # the dotted scenario path is one key
 
 
-def apply_overrides(src: yamlsrc.Source, overrides: Sequence[str]) -> None:
+def apply_overrides(src: yamlsrc.Source, overrides: Sequence[str]) -> list[str]:
     """Set each PATH=VALUE in src.data, VALUE read as YAML (0.3, true, [1, 2], {dist: ...}).
     PATH is a campaign field (seed, expect.min_success_rate, sweep.current.speed,
-    monte_carlo.params.start.y) or a scenario field under base (current.speed)."""
+    monte_carlo.params.start.y) or a scenario field under base (current.speed). The problems
+    of the arguments themselves, located at their --set."""
     if not isinstance(src.data, dict):
-        return  # the file's own problem is reported by from_source
+        return []  # the file's own problem is reported by from_source
     problems = []
     for arg in overrides:
         label = f"--set {arg}"
@@ -119,8 +118,7 @@ def apply_overrides(src: yamlsrc.Source, overrides: Sequence[str]) -> None:
             problems += exc.problems
             continue
         problems += _set(src, path, value, label)
-    if problems:
-        raise ScenarioError(problems)
+    return problems
 
 
 def _override_path(text: str) -> tuple[tuple[str, ...], str | None]:
@@ -154,10 +152,12 @@ def _set(src: yamlsrc.Source, path: tuple[str, ...], value: Any, label: str) -> 
     return []
 
 
-def from_source(src: yamlsrc.Source, text: str) -> Loaded:
+def from_source(src: yamlsrc.Source, text: str, problems: Sequence[str] = ()) -> Loaded:
+    """Validate parsed data; problems found before (in --set arguments) are reported with
+    the file's, all at once."""
     if not isinstance(src.data, dict):
         raise ScenarioError([f"{src.file}:1:1: a campaign file must be a mapping of keys"])
-    problems = _unknown_paths(src)
+    problems = [*problems, *_unknown_paths(src)]
     try:
         campaign = Campaign.model_validate(src.data)
     except ValidationError as exc:
