@@ -105,10 +105,26 @@ def validate(
 
 
 @app.command()
-def schema() -> None:
-    """Print the JSON Schema of campaign files (every field, its units and default)."""
-    doc = campaign_mod.Campaign.model_json_schema()
-    out.print(json.dumps(doc, indent=1), markup=False)
+def schema(
+    output: Annotated[
+        Path | None,
+        typer.Option(
+            "-o", "--output", metavar="FILE", help="Write it to FILE instead.", show_default=False
+        ),
+    ] = None,
+) -> None:
+    """Print the JSON Schema of campaign files, for editors: every field with its units,
+    range and default, and the dotted paths sweep and monte_carlo.params take."""
+    from dockctl.campaign.schema import schema_text
+
+    text = schema_text()
+    if output is None:
+        typer.echo(text, nl=False)
+        return
+    try:
+        atomic_write_text(output, text)
+    except OSError as exc:
+        raise _fail(f"{output}: cannot write ({exc.strerror})") from None
 
 
 @app.command()

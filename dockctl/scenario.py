@@ -113,8 +113,12 @@ class Estimates(_Model):
 
     predock: PredockEstimates = PredockEstimates()
     docking: DockingEstimates = DockingEstimates()
-    predock_error: PredockErrors = PredockErrors()  # type: ignore[valid-type]
-    docking_error: DockingErrors = DockingErrors()  # type: ignore[valid-type]
+    predock_error: PredockErrors = Field(  # type: ignore[valid-type]
+        PredockErrors(), description="Step-1 estimates as relative errors of the truth."
+    )
+    docking_error: DockingErrors = Field(  # type: ignore[valid-type]
+        DockingErrors(), description="Step-2 estimates as relative errors of the truth."
+    )
 
 
 class Observer(_Model):

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../schema/campaign.schema.json
 # Docking at sea: 1000 whole missions with a realistic sensor suite (navigation.mode:
 # filtered; sensors at their own rates: USBL fixes 1 Hz with 0.2 s latency, DVL 5 Hz, depth
 # 10 Hz, AHRS 50 Hz with a heading bias drawn per case, gyros 100 Hz, camera 15 Hz), the

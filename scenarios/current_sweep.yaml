@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../schema/campaign.schema.json
 # The main job: whole two-step missions from (-10, 0) with heading 0.2 rad, across current
 # speeds and directions (direction = where the water flows towards, clockwise from north).
 name: current_sweep

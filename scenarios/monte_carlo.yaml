@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../schema/campaign.schema.json
 # Robustness campaign: 1000 whole missions over current, start offset, parameter-estimate
 # errors, truth-model dispersion and camera noise (Latin hypercube).
 name: monte_carlo

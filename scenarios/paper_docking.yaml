@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../schema/campaign.schema.json
 # Paper sec. 4.2: step 2 alone from a 0.5 m x 0.5 m positioning error, no current.
 name: paper_docking
 base:

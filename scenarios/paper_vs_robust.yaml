@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../schema/campaign.schema.json
 # The paper's laws against the robust variant on the at-sea draws (scenarios/at_sea.yaml):
 # every draw, with its own sensor noise, flown once by each controller (common random
 # numbers), so that the two are compared case by case. 2000 missions.

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../schema/campaign.schema.json
 # CI smoke run (a few seconds): the visual-servo landing from four positioning errors.
 name: smoke
 seed: 7

@@ -163,14 +163,6 @@ def test_report_rerenders_a_finished_run(tmp_path):
     assert (out / "summary.md").read_text() == md
 
 
-def test_schema_is_json_schema_of_campaigns():
-    r = dockctl("schema")
-    doc = json.loads(r.stdout)
-    assert doc["title"] == "Campaign"
-    speed = doc["$defs"]["Current"]["properties"]["speed"]
-    assert "m/s" in speed["description"] and speed["minimum"] == 0.0
-
-
 def test_cases_lists_ids_seeds_and_values(tmp_path):
     r = dockctl("cases", write(tmp_path, QUICK))
     lines = r.stdout.splitlines()

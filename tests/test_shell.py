@@ -10,7 +10,6 @@ import subprocess
 import sys
 
 import yaml
-
 from test_cli import QUICK, dockctl, write
 
 from dockctl.report import check_expectations

@@ -77,7 +77,10 @@ def validation_problems(exc: ValidationError, src: yamlsrc.Source, prefix: tuple
         msg = err["msg"]
         if err["type"] == "missing":
             path = _data_path(src.data, loc[:-1])
-            msg = f"missing required key {loc[-1]!r}"
+            if isinstance(loc[-1], int):  # a fixed-length list that is too short
+                msg = f"too few items (item {loc[-1]} is missing)"
+            else:
+                msg = f"missing required key {loc[-1]!r}"
             lines.append(src.locate(path, msg) if path else f"{src.file}:1:1: {msg}")
             continue
         lines.append(src.locate(path, msg))

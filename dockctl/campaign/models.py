@@ -19,8 +19,8 @@ class _Model(BaseModel):
 
 
 class _Range(_Model):
-    low: float
-    high: float
+    low: float = Field(description="Lower end (within the field's range).")
+    high: float = Field(description="Upper end, above low (within the field's range).")
 
     @model_validator(mode="after")
     def _ordered(self) -> _Range:
@@ -32,39 +32,41 @@ class _Range(_Model):
 class Uniform(_Range):
     """Uniform on [low, high]."""
 
-    dist: Literal["uniform"]
+    dist: Literal["uniform"] = Field(description="uniform on [low, high].")
 
 
 class Normal(_Model):
     """Normal with mean and standard deviation std."""
 
-    dist: Literal["normal"]
-    mean: float
-    std: float = Field(gt=0)
+    dist: Literal["normal"] = Field(description="normal(mean, std), clipped to the field's range.")
+    mean: float = Field(description="Mean, in the field's unit.")
+    std: float = Field(gt=0, description="Standard deviation, in the field's unit.")
 
 
 class TruncNormal(_Range):
     """Normal(mean, std) truncated to [low, high]."""
 
-    dist: Literal["truncnormal"]
-    mean: float
-    std: float = Field(gt=0)
+    dist: Literal["truncnormal"] = Field(description="normal(mean, std) truncated to [low, high].")
+    mean: float = Field(description="Mean of the untruncated normal.")
+    std: float = Field(gt=0, description="Standard deviation of the untruncated normal.")
 
 
 class Choice(_Model):
     """One of values, with optional weights (normalised)."""
 
-    dist: Literal["choice"]
-    values: list[Any] = Field(min_length=1)
-    weights: list[float] | None = None
+    dist: Literal["choice"] = Field(description="one of values, by weight.")
+    values: list[Any] = Field(min_length=1, description="Values of the field to pick from.")
+    weights: list[Annotated[float, Field(ge=0)]] | None = Field(
+        None, description="One weight per value, non-negative (normalised); default equal."
+    )
 
     @model_validator(mode="after")
     def _weights(self) -> Choice:
         if self.weights is not None:
             if len(self.weights) != len(self.values):
                 raise ValueError("weights must have one entry per value")
-            if min(self.weights) < 0 or sum(self.weights) <= 0:
-                raise ValueError("weights must be non-negative with a positive sum")
+            if sum(self.weights) <= 0:
+                raise ValueError("weights must have a positive sum")
         return self
 
 
@@ -121,8 +123,12 @@ class Campaign(_Model):
     sweep: dict[str, Annotated[list[Any], Field(min_length=1)]] = Field(
         default_factory=dict, description="Dotted scenario path -> values (full grid)."
     )
-    monte_carlo: MonteCarlo | None = None
-    expect: Expect | None = None
+    monte_carlo: MonteCarlo | None = Field(
+        None, description="Monte-Carlo draws: every grid point gets the same draws."
+    )
+    expect: Expect | None = Field(
+        None, description="Expectations the run is judged by (exit code 1 when one fails)."
+    )
     common_random_numbers: bool = Field(
         False,
         description="With a sweep and Monte-Carlo draws: a case's seed follows its draw, not "

@@ -1,0 +1,3 @@
+name: q
+base:
+  current: {speed: true}

@@ -1,0 +1,3 @@
+name: q
+base:
+  camera: {width_px: 640.5}

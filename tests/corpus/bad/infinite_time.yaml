@@ -1,0 +1,2 @@
+name: q
+base: {time_limit_s: .inf}

@@ -1,0 +1,3 @@
+name: q
+sweep:
+  current.speed: [-1]

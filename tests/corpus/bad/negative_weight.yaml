@@ -1,0 +1,5 @@
+name: q
+monte_carlo:
+  cases: 2
+  params:
+    start.x: {dist: choice, values: [1, 2], weights: [1, -1]}

@@ -1,0 +1,2 @@
+name: q
+monte_carlo: {cases: 0}

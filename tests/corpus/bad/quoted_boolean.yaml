@@ -1,0 +1,3 @@
+name: q
+base:
+  camera: {enabled: "off"}

@@ -1,0 +1,3 @@
+name: q
+base:
+  start: {x: "1.5"}

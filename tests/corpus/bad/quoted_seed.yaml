@@ -1,0 +1,2 @@
+name: q
+seed: "5"

@@ -1,0 +1,2 @@
+name: q
+expect: {min_success_rate: 1.5}

@@ -1,0 +1,2 @@
+name: q
+base: 3

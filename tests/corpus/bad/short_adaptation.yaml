@@ -1,0 +1,3 @@
+name: q
+base:
+  predock: {adaptation: [1, 2, 3, 4, 5]}

@@ -1,0 +1,3 @@
+name: q
+expect:
+  max_saturated_fraction: {tau_x: 0.1}

@@ -1,0 +1,3 @@
+name: q
+base:
+  curent: {speed: 0.2}

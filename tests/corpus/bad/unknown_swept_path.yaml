@@ -1,0 +1,3 @@
+name: q
+sweep:
+  current.sped: [0.1]

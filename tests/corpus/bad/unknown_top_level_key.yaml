@@ -1,0 +1,3 @@
+name: q
+sweeps:
+  start.x: [1]

@@ -1,0 +1,2 @@
+name: q
+case_seeds: [1, 2, 3]

@@ -1,0 +1,3 @@
+name: q
+max_cases: 10
+monte_carlo: {cases: 11}

@@ -1,0 +1,3 @@
+name: q
+expect:
+  max_outcome_count: {docked: 1}

@@ -1,0 +1,3 @@
+name: no_envelope
+base:
+  success: {max_attitude_rad: null}

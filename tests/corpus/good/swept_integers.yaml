@@ -1,0 +1,4 @@
+name: swept_integers
+sweep:
+  camera.width_px: [320, 640]
+  camera.pattern.grid: [2, 3, 4]

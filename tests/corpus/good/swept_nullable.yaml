@@ -1,0 +1,3 @@
+name: nullable
+sweep:
+  camera.frame_rate_hz: [null, 10, 30]
