@@ -1,0 +1,54 @@
+"""The run's lifetime as a Python user drives it (runs.py), and the log writer's guarantee."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+from test_cli import QUICK, dockctl, write
+
+from dockctl import campaign, mcaplog, runs
+
+
+def test_run_campaign_gives_the_cli_s_result(tmp_path):
+    f = write(tmp_path, QUICK)
+    c = campaign.load(f).campaign
+    run, summary = runs.run_campaign(c, f, tmp_path / "py", jobs=1, logs="none")
+    assert run.complete and summary["campaign"]["complete"] and len(summary["cases"]) == 6
+    assert dockctl("run", f, "-o", tmp_path / "cli", "--logs", "none").returncode == 0
+    on_disk = json.loads((tmp_path / "cli/summary.json").read_text())
+    assert on_disk["cases"] == summary["cases"]
+    assert on_disk == json.loads((tmp_path / "py/summary.json").read_text())
+
+
+def test_a_resumed_run_redoes_only_the_batches_it_had_not_finished(tmp_path):
+    f = write(tmp_path, QUICK)
+    c = campaign.load(f).campaign
+    run = runs.Run.create(c, f, tmp_path / "r", logs="none")
+    assert run.pending() == [[0, 1], [2, 3], [4, 5]]  # batch_size 2
+    run.execute(jobs=1)
+    lines = (tmp_path / "r" / runs.JOURNAL).read_text().splitlines()
+    (tmp_path / "r" / runs.JOURNAL).write_text("\n".join(lines[:3]) + "\n")  # c0003 lost
+    again = runs.Run.resume(c, f, tmp_path / "r")
+    assert again.pending() == [[2, 3], [4, 5]] and sorted(again.rows) == [0, 1]
+    with pytest.raises(runs.RunError, match="content hash differs"):
+        runs.Run.resume(c.model_copy(update={"seed": 9}), f, tmp_path / "r")
+    with pytest.raises(runs.RunError, match="other cases selected"):
+        runs.Run.resume(c, f, tmp_path / "r", selected=[1])
+
+
+def test_default_run_directories_are_unique(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    c = campaign.load(write(tmp_path, QUICK)).campaign
+    dirs = {runs.Run.create(c, "c.yaml").dir for _ in range(3)}
+    assert len(dirs) == 3 and all(d.parent.name == "runs" for d in dirs)
+
+
+def test_a_log_cut_off_by_an_exception_leaves_nothing(tmp_path):
+    from conftest import PAPER_DOCKING
+
+    path = tmp_path / "c0000.mcap"
+    case = mcaplog.LoggedCase("c0000", 0, "t", {}, PAPER_DOCKING)
+    with pytest.raises(RuntimeError), mcaplog.CaseLog(path, case):
+        raise RuntimeError("stopped")
+    assert list(tmp_path.iterdir()) == []
