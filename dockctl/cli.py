@@ -46,6 +46,32 @@ app = typer.Typer(
     pretty_exceptions_enable=False,
     rich_markup_mode=None,  # click's plain help and one-line usage errors, also off a terminal
 )
+
+
+class _Command(typer.core.TyperCommand):
+    """click's conventions for a command's help: FILE in the usage line (not {FILE}), and no
+    type label beside an argument, whose name says what it is."""
+
+    def collect_usage_pieces(self, ctx: Any) -> list[str]:
+        pieces = super().collect_usage_pieces(ctx)
+        return [p.replace("{", "").replace("}", "") for p in pieces]
+
+    def format_options(self, ctx: Any, formatter: Any) -> None:
+        args, opts = [], []
+        for param in self.get_params(ctx):
+            record = param.get_help_record(ctx)
+            if record is None:
+                continue
+            if param.param_type_name == "argument":
+                args.append((record[0].split(" <")[0], record[1]))
+            else:
+                opts.append(record)
+        for title, rows in (("Arguments", args), ("Options", opts)):
+            if rows:
+                with formatter.section(title):
+                    formatter.write_dl(rows)
+
+
 out = Console(highlight=False, soft_wrap=True)
 err = Console(stderr=True, highlight=False, soft_wrap=True)
 
@@ -78,9 +104,9 @@ def _load(file: Path) -> campaign_mod.Loaded:
 JSON_HELP = "Print one JSON document on stdout instead, for scripts."
 
 
-@app.command()
+@app.command(cls=_Command)
 def validate(
-    files: Annotated[list[Path], typer.Argument(help="Campaign YAML files.")],
+    files: Annotated[list[Path], typer.Argument(metavar="FILE", help="Campaign YAML files.")],
     as_json: Annotated[bool, typer.Option("--json", help=JSON_HELP)] = False,
 ) -> None:
     """Check campaign files; print every problem with its file, line and field."""
@@ -104,7 +130,7 @@ def validate(
         raise typer.Exit(EXIT_INPUT)
 
 
-@app.command()
+@app.command(cls=_Command)
 def schema(
     output: Annotated[
         Path | None,
@@ -127,9 +153,9 @@ def schema(
         raise _fail(f"{output}: cannot write ({exc.strerror})") from None
 
 
-@app.command()
+@app.command(cls=_Command)
 def cases(
-    file: Annotated[Path, typer.Argument(help="Campaign YAML file.")],
+    file: Annotated[Path, typer.Argument(metavar="FILE", help="Campaign YAML file.")],
     as_json: Annotated[bool, typer.Option("--json", help=JSON_HELP)] = False,
 ) -> None:
     """List the expanded cases, tab-separated: id, seed and the swept and drawn values."""
@@ -301,12 +327,12 @@ def _seed_range(value: int | None) -> int | None:
     return value
 
 
-@app.command()
+@app.command(cls=_Command)
 def run(
     files: Annotated[
         list[Path] | None,
         typer.Argument(
-            metavar="FILE...",
+            metavar="FILE",
             help="Campaign YAML files, each run into its own directory (optional with "
             "--failed-from).",
             show_default=False,
@@ -544,12 +570,16 @@ def _notify(message: str) -> None:
     err.print(message, markup=False)
 
 
-@app.command()
+@app.command(cls=_Command)
 def inspect(
-    file: Annotated[Path, typer.Argument(help="A case's MCAP log.")],
+    file: Annotated[Path, typer.Argument(metavar="LOG.mcap", help="A case's MCAP log.")],
     extract_scenario: Annotated[
         Path | None,
-        typer.Option(help="Write the embedded reproduction file (a one-case campaign) here."),
+        typer.Option(
+            metavar="OUT",
+            help="Write the embedded reproduction file (a one-case campaign) here.",
+            show_default=False,
+        ),
     ] = None,
     as_json: Annotated[bool, typer.Option("--json", help=JSON_HELP)] = False,
 ) -> None:
@@ -611,10 +641,13 @@ def _extract(file: Path, info: dict[str, Any], to: Path, quiet: bool) -> None:
         out.print(f"scenario written to {to}", markup=False)
 
 
-@app.command()
+@app.command(cls=_Command)
 def report(
     run_dir: Annotated[
-        Path, typer.Argument(help="A finished run's output directory, or its summary.json.")
+        Path,
+        typer.Argument(
+            metavar="DIR", help="A finished run's output directory, or its summary.json."
+        ),
     ],
     write: Annotated[
         bool, typer.Option("--write", help="Also re-render summary.csv and summary.md.")

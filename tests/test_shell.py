@@ -195,11 +195,13 @@ def test_logs_choices_are_completed_by_the_shell():
 def test_help_is_plain_and_shows_the_choices():
     r = dockctl("run", "--help")
     assert r.returncode == 0
-    assert "--logs [all|failures|none]" in " ".join(r.stdout.split()).replace("<", "[").replace(
-        ">", "]"
-    )
-    for noise in ("<bool>", "{file}", "<str>", "│", "9223372036854775807"):
-        assert noise not in r.stdout, noise
+    assert r.stdout.startswith("Usage: dockctl run [OPTIONS] [FILE]...\n")
+    assert "--logs <all|failures|none>" in r.stdout
+    for command in ("run", "validate", "cases", "inspect", "report", "schema"):
+        text = dockctl(command, "--help").stdout
+        for noise in ("<bool>", "{", "<path>", "<list", "<str>", "│", "9223372036854775807"):
+            assert noise not in text, (command, noise)
+    assert "Usage: dockctl inspect [OPTIONS] LOG.mcap" in dockctl("inspect", "--help").stdout
 
 
 MIXED = """\
