@@ -26,9 +26,19 @@ from dockctl import campaign as campaign_mod
 from dockctl.errors import DockctlError, LogError, ScenarioError
 from dockctl.executor import LOG_MODES, StopRequests, default_jobs
 from dockctl.fsutil import atomic_write_text
+from dockctl.htmlreport import REPORT, write_report
 from dockctl.metrics import CaseRow
-from dockctl.report import read_summary, to_junit, write_summary
-from dockctl.runs import AUTO_LOGS_UP_TO, RESOLVED, Run, RunError, select_failed, select_ids
+from dockctl.report import FAILED_SHOWN, failed_cases, read_summary, to_junit, write_summary
+from dockctl.runs import (
+    AUTO_LOGS_UP_TO,
+    RESOLVED,
+    TRACKS,
+    Run,
+    RunError,
+    read_journal,
+    select_failed,
+    select_ids,
+)
 
 EXIT_OK, EXIT_EXPECTATION, EXIT_INPUT, EXIT_INTERNAL, EXIT_INTERRUPTED = 0, 1, 2, 3, 130
 
@@ -264,7 +274,9 @@ def _table(
 TABLE_UP_TO = 60  # the case table is printed for runs up to this many cases (all with -v)
 
 
-def _print_summary(summary: dict[str, Any], out_dir: Path, verbose: bool = False) -> None:
+def _print_summary(
+    summary: dict[str, Any], out_dir: Path, verbose: bool = False, report: bool = False
+) -> None:
     agg = summary["aggregate"]
     rows = summary["cases"]
     if rows and (len(rows) <= TABLE_UP_TO or verbose):
@@ -309,7 +321,28 @@ def _print_summary(summary: dict[str, Any], out_dir: Path, verbose: bool = False
         out.print(f"expectation {'ok' if e['ok'] else 'FAILED'}: {e['reason']}", markup=False)
     if not summary["campaign"]["complete"]:
         out.print("INCOMPLETE: the summary covers the cases that finished", markup=False)
+    _print_failed(summary, out_dir, verbose)
     out.print(f"summary: {out_dir / 'summary.md'}", markup=False)
+    if report:
+        out.print(f"report: {out_dir / REPORT}", markup=False)
+
+
+def _print_failed(summary: dict[str, Any], out_dir: Path, verbose: bool) -> None:
+    """The failed cases, each with its values, reason, log and rerun command (the first
+    FAILED_SHOWN, all with -v)."""
+    failed = failed_cases(summary, out_dir)
+    shown = failed if verbose else failed[:FAILED_SHOWN]
+    if failed:
+        out.print(f"failed cases ({len(failed)}):", markup=False)
+    for f in shown:
+        out.print(f"  {f['id']} {f['outcome']}: {f['reason']}", markup=False)
+        if f["values"]:
+            out.print(f"    values: {f['values']}", markup=False)
+        if f["log"]:
+            out.print(f"    log: {f['log']}", markup=False)
+        out.print(f"    rerun: {f['command']}", markup=False)
+    if len(failed) > len(shown):
+        out.print(f"  and {len(failed) - len(shown)} more (summary.csv lists all)", markup=False)
 
 
 def _exit_code(summary: dict[str, Any]) -> int:
@@ -406,6 +439,9 @@ def run(
             show_default=False,
         ),
     ] = None,
+    no_report: Annotated[
+        bool, typer.Option("--no-report", help="Do not write report.html (the figures).")
+    ] = False,
     as_json: Annotated[bool, typer.Option("--json", help=JSON_HELP)] = False,
     quiet: Annotated[
         bool, typer.Option("-q", "--quiet", help="Print nothing but problems.")
@@ -427,7 +463,7 @@ def run(
         raise typer.Exit(EXIT_OK)
     mode = logs and logs.value
     runs = [_prepared(f, c, output, mode, force, resume, sel) for f, c, sel in requests]
-    show = _Show(quiet=quiet or as_json, verbose=verbose)
+    show = _Show(quiet=quiet or as_json, verbose=verbose, report=not no_report)
     results, code = [], EXIT_OK
     for run_ in runs:
         summary, run_code = _run_one(run_, jobs or default_jobs(), show)
@@ -450,6 +486,7 @@ def run(
 class _Show:
     quiet: bool
     verbose: bool
+    report: bool
 
 
 Request = tuple[str, campaign_mod.Campaign, list[int] | None]  # file, campaign, selection
@@ -540,9 +577,9 @@ def _run_one(run_: Run, jobs: int, show: _Show) -> tuple[dict[str, Any], int]:
             signal.signal(sig, handler)
         if progress is not None:
             progress.stop()
-    summary = run_.finish()
+    summary = run_.finish(report=show.report)
     if not show.quiet:
-        _print_summary(summary, run_.dir, show.verbose)
+        _print_summary(summary, run_.dir, show.verbose, show.report)
     else:
         for e in summary["expectations"]:
             if not e["ok"]:
@@ -649,12 +686,25 @@ def report(
             metavar="DIR", help="A finished run's output directory, or its summary.json."
         ),
     ],
+    output: Annotated[
+        Path | None,
+        typer.Option(
+            "-o",
+            "--output",
+            metavar="FILE",
+            help="Write the HTML report here (the run directory is left as it is).",
+            show_default=False,
+        ),
+    ] = None,
     write: Annotated[
-        bool, typer.Option("--write", help="Also re-render summary.csv and summary.md.")
+        bool,
+        typer.Option(
+            "--write", help="Re-render summary.csv, summary.md and report.html in the run."
+        ),
     ] = False,
 ) -> None:
-    """Print a run's summary from its summary.json (the run's files are left as they are
-    unless --write)."""
+    """Print a run's summary from its summary.json; write its HTML report with -o (the run's
+    files are left as they are unless --write)."""
     directory = run_dir.parent if run_dir.name == "summary.json" else run_dir
     try:
         summary = read_summary(directory)
@@ -662,9 +712,19 @@ def report(
         raise _fail(f"{directory}: no summary.json (is it a dockctl run directory?)") from None
     except (OSError, json.JSONDecodeError) as exc:
         raise _fail(f"{directory / 'summary.json'}: cannot be read ({exc})") from None
-    if write:
-        write_summary(directory, summary)
+    tracks = read_journal(directory, TRACKS)
+    tracks_ = [tracks[i] for i in sorted(tracks)]
+    try:
+        if write:
+            write_summary(directory, summary)
+            write_report(directory, summary, tracks_)
+        if output is not None:
+            write_report(directory, summary, tracks_, to=output)
+    except OSError as exc:
+        raise _fail(f"{exc.filename or directory}: cannot write ({exc.strerror})") from None
     _print_summary(summary, directory)
+    if output is not None:
+        out.print(f"report: {output}", markup=False)
     raise typer.Exit(_exit_code(summary))
 
 

@@ -21,18 +21,32 @@ from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 from multiprocessing.connection import wait
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
+
+import numpy as np
 
 from dockctl import mcaplog
 from dockctl.campaign import Campaign, Case, Cases
-from dockctl.metrics import case_row, error_row
+from dockctl.metrics import CaseRow, case_row, error_row
 from dockctl.sim.pack import pack
 
 BATCH = 20  # cases a batch: small enough to keep the workers evenly busy to the end
 LOG_MODES = ("all", "failures", "none")
 GRACE_S = 3.0  # on interruption, running batches get this long to finish
 POLL_S = 0.2  # how often the scheduler looks for finished batches and stop requests
-Rows = list[tuple[int, dict[str, Any]]]
+TRACK_RATE_HZ = 2.0  # points per second of a logged case's plan-view track
+
+
+class Finished(NamedTuple):
+    """A case done: its index, its summary row and, if it was logged, its plan-view track
+    (x, y, psi at TRACK_RATE_HZ, its current and platform) for the report."""
+
+    index: int
+    row: CaseRow
+    track: dict[str, Any] | None = None
+
+
+Rows = list[Finished]
 
 
 @dataclass(frozen=True)
@@ -82,13 +96,13 @@ def run_batch(indices: list[int]) -> Rows:
         return _simulate_and_log(plan, cases, specs)
     except Exception:  # noqa: BLE001 - isolate the failing case below
         if len(specs) == 1:
-            return [(specs[0].index, _error(specs[0], _raised()))]
+            return [Finished(specs[0].index, _error(specs[0], _raised()))]
     out: Rows = []
     for c in specs:
         try:
             out += _simulate_and_log(plan, cases, [c])
         except Exception:  # noqa: BLE001
-            out.append((c.index, _error(c, _raised())))
+            out.append(Finished(c.index, _error(c, _raised())))
     return out
 
 
@@ -97,7 +111,7 @@ def _raised() -> str:
     return "the case raised " + traceback.format_exc(limit=1).strip().splitlines()[-1]
 
 
-def _error(c: Case, why: str) -> dict[str, Any]:
+def _error(c: Case, why: str) -> CaseRow:
     return error_row(c.id, c.overrides, c.seed, why)
 
 
@@ -116,12 +130,32 @@ def _simulate_and_log(plan: Plan, cases: Cases, specs) -> Rows:
         if logged and r.trajectory is None:
             r = simulate_case(k, c.seed, record=True)
         row = case_row(c.id, params, c.seed, r, f"logs/{c.id}.mcap" if logged else None)
+        track = None
         if logged:
             case = mcaplog.LoggedCase(c.id, c.seed, plan.campaign.name, params, s)
             with mcaplog.CaseLog(plan.log_dir / f"{c.id}.mcap", case) as log:
                 log.write(r, row)
-        out.append((c.index, row))
+            track = plan_track(r, s)
+        out.append(Finished(c.index, row, track))
     return out
+
+
+def plan_track(r: Any, s: Any) -> dict[str, Any]:
+    """The x-y path and heading of a recorded case, thinned to TRACK_RATE_HZ (mm, mrad)."""
+    tr = r.trajectory
+    t = tr["t"]
+    every = max(1, round(1.0 / (TRACK_RATE_HZ * (t[1] - t[0])))) if len(t) > 1 else 1
+    keep = sorted({*range(0, len(t), every), len(t) - 1})
+    finite = np.isfinite(tr["x"]) & np.isfinite(tr["y"]) & np.isfinite(tr["psi"])
+    keep = [k for k in keep if finite[k]]  # a diverged case's last steps may not be
+    return {
+        "t": [round(float(t[k]), 3) for k in keep],
+        "x": [round(float(tr["x"][k]), 3) for k in keep],
+        "y": [round(float(tr["y"][k]), 3) for k in keep],
+        "psi": [round(float(tr["psi"][k]), 3) for k in keep],
+        "current": [round(float(v), 4) for v in r.current_n],
+        "platform": [s.platform.x, s.platform.y],
+    }
 
 
 def _serve(plan: Plan, conn) -> None:
@@ -199,13 +233,15 @@ def execute(
     on_batch: Callable[[Rows], None],
     notify: Callable[[str], None] = lambda message: None,
     stops: Callable[[], int] = lambda: 0,
+    meanwhile: Callable[[], None] = lambda: None,
 ) -> None:
     """Run batches on up to jobs processes (in this process for jobs = 1); on_batch gets each.
 
     notify hears of worker processes that died and batches that are run again. stops tells
     how often the run has been asked to stop (signal handlers count; see StopRequests): after
     the first request the batches that finish within GRACE_S are handed to on_batch and
-    Interrupted is raised; a second request ends the grace at once.
+    Interrupted is raised; a second request ends the grace at once. meanwhile is called
+    once while the workers simulate their first batches (this process is idle then).
     """
     batches = list(batches)
     if jobs <= 1:
@@ -218,6 +254,8 @@ def execute(
     try:
         _init_worker(plan)
         pool.share(_WORKER["cases"])
+        pool.assign()
+        meanwhile()
         while pool.busy() and not stops():
             pool.assign()
             pool.collect(timeout=POLL_S)
@@ -295,7 +333,7 @@ class _Pool:
             self.pending.appendleft((batch, 1))
         else:
             self.notify(f"{span}: {why} again; recorded as error")
-            rows = [(i, _error(cases[i], f"{why}; its batch failed twice")) for i in batch]
+            rows = [Finished(i, _error(cases[i], f"{why}; its batch failed twice")) for i in batch]
             self.on_batch(rows)
 
     def close(self, kill: bool = False) -> None:

@@ -5,15 +5,28 @@ from __future__ import annotations
 import csv
 import io
 import json
+import shlex
 from pathlib import Path
 from typing import Any
 
 from dockctl.campaign import Expect
+from dockctl.drivers import failure_drivers
 from dockctl.fsutil import atomic_write_text
-from dockctl.metrics import aggregate, by_axis, failure_reason
+from dockctl.metrics import CaseRow, aggregate, by_axis, failure_reason
 from dockctl.vehicle import ACTUATORS
 
 SUMMARY_FILES = ("summary.json", "summary.csv", "summary.md")
+RESOLVED = "campaign.yaml"  # the resolved campaign in a run directory
+FAILED_SHOWN = 20  # failed cases listed on the terminal and in summary.md
+
+
+DRIVERS_NOTE = (
+    "D is the two-sample Kolmogorov-Smirnov distance between a drawn parameter's values in "
+    "the failed and the successful cases (total variation for parameters drawn from a set): "
+    "0 when they are alike, 1 when they do not overlap. Its 95% interval is a bootstrap "
+    "over the cases; chance 95% is the D that 95% of random relabellings of which cases "
+    "failed stay below, so a D under it is what a parameter with no effect would show."
+)
 
 
 # Expect field, reported name, (aggregate key, statistic), a minimum (not a maximum)?, unit
@@ -70,10 +83,17 @@ def check_expectations(expect: Expect | None, agg: dict[str, Any]) -> list[dict[
 
 
 def build_summary(
-    meta: dict[str, Any], rows: list[dict[str, Any]], axes: list[str], expect: Expect | None
+    meta: dict[str, Any],
+    rows: list[CaseRow],
+    axes: list[str],
+    expect: Expect | None,
+    drawn: list[str] = (),
 ) -> dict[str, Any]:
+    """The summary of a run: its rows, their aggregate (by swept axis too), the failure
+    drivers among the drawn parameters, and the expectations judged."""
     agg = aggregate(rows)
     agg["by_axis"] = by_axis(rows, axes)
+    agg["drivers"] = failure_drivers(rows, list(drawn))
     return {
         "campaign": meta,
         "aggregate": agg,
@@ -173,7 +193,28 @@ CASE_COLUMNS = (
 )
 
 
-def to_markdown(summary: dict[str, Any]) -> str:
+def failed_cases(summary: dict[str, Any], run_dir: Path) -> list[dict[str, Any]]:
+    """The failed cases with what a user needs to act: values, reason, log, the command that
+    reruns the case alone (the run's resolved campaign, so its seed and overrides hold)."""
+    out = []
+    for r in summary["cases"]:
+        if r["success"]:
+            continue
+        rerun = ["dockctl", "run", str(run_dir / RESOLVED), "--only", r["id"].split("_")[0]]
+        out.append(
+            {
+                "id": r["id"],
+                "values": ", ".join(f"{p}={_fmt(v, 6)}" for p, v in r["params"].items()),
+                "outcome": r["outcome"],
+                "reason": failure_reason(r),
+                "log": str(run_dir / r["log"]) if r["log"] else None,
+                "command": shlex.join(rerun),
+            }
+        )
+    return out
+
+
+def to_markdown(summary: dict[str, Any], run_dir: Path = Path(".")) -> str:
     c, agg = summary["campaign"], summary["aggregate"]
     lo, hi = agg["success_rate_ci95"]
     t = agg["time_to_dock_s"]
@@ -225,6 +266,32 @@ def to_markdown(summary: dict[str, Any]) -> str:
         lines += [
             f"- {'ok' if e['ok'] else 'FAILED'}: {e['reason']}" for e in summary["expectations"]
         ]
+    drivers = summary["aggregate"].get("drivers") or []
+    if drivers:
+        lines += ["", "## Failure drivers", "", DRIVERS_NOTE, ""]
+        lines += _md_table(
+            ["parameter", "measure", "D", "95% CI", "chance 95%"],
+            [
+                [
+                    d["param"],
+                    d["measure"],
+                    d["distance"],
+                    f"{_fmt(d['ci95'][0])} - {_fmt(d['ci95'][1])}",
+                    d["chance95"],
+                ]
+                for d in drivers
+            ],
+        )
+    failed = failed_cases(summary, run_dir)
+    if failed:
+        lines += ["", f"## Failed cases ({len(failed)})", ""]
+        for f in failed[:FAILED_SHOWN]:
+            lines.append(f"- `{f['id']}` {f['outcome']}: {f['reason']} ({f['values'] or 'base'})")
+            if f["log"]:
+                lines.append(f"  log `{f['log']}`")
+            lines.append(f"  rerun `{f['command']}`")
+        if len(failed) > FAILED_SHOWN:
+            lines.append(f"- and {len(failed) - FAILED_SHOWN} more (summary.csv lists all)")
     lines += ["", "## Cases", ""]
     lines += _md_table(
         [h for h, _ in CASE_COLUMNS], [[r[k] for _, k in CASE_COLUMNS] for r in summary["cases"]]
@@ -238,7 +305,7 @@ def write_summary(out_dir: Path, summary: dict[str, Any]) -> None:
         out_dir / "summary.json", json.dumps(summary, indent=1, allow_nan=False) + "\n"
     )
     atomic_write_text(out_dir / "summary.csv", to_csv(summary["cases"]))
-    atomic_write_text(out_dir / "summary.md", to_markdown(summary))
+    atomic_write_text(out_dir / "summary.md", to_markdown(summary, out_dir))
 
 
 def read_summary(out_dir: Path) -> dict[str, Any]:

@@ -28,13 +28,14 @@ import yaml
 from dockctl import __version__
 from dockctl.campaign import Campaign, Cases, case_count
 from dockctl.errors import DockctlError
-from dockctl.executor import LOG_MODES, Plan, default_jobs, execute
+from dockctl.executor import LOG_MODES, Finished, Plan, default_jobs, execute
 from dockctl.fsutil import atomic_write_text
+from dockctl.htmlreport import preload, write_report
 from dockctl.metrics import CaseRow
-from dockctl.report import build_summary, read_summary, write_summary
+from dockctl.report import RESOLVED, build_summary, read_summary, write_summary
 
 JOURNAL = "cases.jsonl"
-RESOLVED = "campaign.yaml"
+TRACKS = "tracks.jsonl"  # plan-view tracks of the logged cases, for the report
 MANIFEST = "run.json"
 RUNS = Path("runs")  # where runs go without -o
 AUTO_LOGS_UP_TO = 100  # campaigns up to this many cases log every case by default
@@ -65,6 +66,7 @@ class Run:
     logs: str
     selected: list[int] | None = None  # a subset of the campaign's cases (--only); None: all
     rows: dict[int, CaseRow] = field(default_factory=dict)
+    tracks: dict[int, dict[str, Any]] = field(default_factory=dict)
     interrupted: bool = False
 
     # --- creating and resuming ------------------------------------------------------------
@@ -87,6 +89,7 @@ class Run:
         atomic_write_text(run.dir / RESOLVED, resolved)
         atomic_write_text(run.dir / MANIFEST, json.dumps(run._manifest(), indent=1) + "\n")
         (run.dir / JOURNAL).unlink(missing_ok=True)
+        (run.dir / TRACKS).unlink(missing_ok=True)
         return run
 
     @classmethod
@@ -124,6 +127,7 @@ class Run:
             )
         run = cls(output, campaign, str(file), manifest["logs"], selected)
         run.rows = read_journal(output)
+        run.tracks = read_journal(output, TRACKS)
         return run
 
     def _manifest(self) -> dict[str, Any]:
@@ -157,6 +161,7 @@ class Run:
         for b in todo:
             for i in b:
                 self.rows.pop(i, None)
+                self.tracks.pop(i, None)
         return todo
 
     def execute(
@@ -172,20 +177,33 @@ class Run:
         plan, todo = self.plan, self.pending()
         if plan.log_dir is not None:
             plan.log_dir.mkdir(exist_ok=True)
-        with open(self.dir / JOURNAL, "a", encoding="utf-8") as journal:
+        with (
+            open(self.dir / JOURNAL, "a", encoding="utf-8") as journal,
+            open(self.dir / TRACKS, "a", encoding="utf-8") as tracks,
+        ):
 
-            def journalled(batch: list[tuple[int, CaseRow]]) -> None:
-                for i, row in batch:
+            def journalled(batch: list[Finished]) -> None:
+                for i, row, track in batch:
                     self.rows[i] = row
                     journal.write(json.dumps({"index": i, **row}, allow_nan=False) + "\n")
-                journal.flush()
-                os.fsync(journal.fileno())
+                    if track is not None:
+                        self.tracks[i] = {"id": row["id"], **track}
+                        tracks.write(json.dumps({"index": i, **self.tracks[i]}) + "\n")
+                for f in (tracks, journal):  # the journal last: a row implies its track
+                    f.flush()
+                    os.fsync(f.fileno())
                 if on_batch is not None:
-                    on_batch([r for _, r in batch])
+                    on_batch([f.row for f in batch])
 
             try:
                 execute(
-                    plan, todo, jobs or default_jobs(), journalled, notify or _quiet, stop_requests
+                    plan,
+                    todo,
+                    jobs or default_jobs(),
+                    journalled,
+                    notify or _quiet,
+                    stop_requests,
+                    meanwhile=preload,
                 )
             except KeyboardInterrupt:
                 self.interrupted = True
@@ -207,12 +225,17 @@ class Run:
             "complete": self.complete,
         }
         ordered = [self.rows[i] for i in sorted(self.rows)]
-        return build_summary(meta, ordered, list(self.campaign.sweep), self.campaign.expect)
+        c = self.campaign
+        drawn = list(c.monte_carlo.params) if c.monte_carlo else []
+        return build_summary(meta, ordered, list(c.sweep), c.expect, drawn)
 
-    def finish(self) -> dict[str, Any]:
-        """Write summary.json, .csv and .md (marked incomplete if cases are missing)."""
+    def finish(self, report: bool = True) -> dict[str, Any]:
+        """Write summary.json, .csv, .md and (unless report is False) report.html, marked
+        incomplete if cases are missing."""
         summary = self.summary()
         write_summary(self.dir, summary)
+        if report:
+            write_report(self.dir, summary, [self.tracks[i] for i in sorted(self.tracks)])
         return summary
 
 
@@ -283,11 +306,12 @@ def select_failed(run_dir: Path, campaign: Campaign) -> list[int]:
     return sorted(out)
 
 
-def read_journal(out_dir: Path) -> dict[int, CaseRow]:
-    """Rows of the cases a run finished, by index; a line cut off by a crash is skipped."""
-    rows: dict[int, CaseRow] = {}
+def read_journal(out_dir: Path, name: str = JOURNAL) -> dict[int, Any]:
+    """Rows (or tracks) of the cases a run finished, by index; a line cut off by a crash is
+    skipped, and a later line for the same case replaces an earlier one."""
+    rows: dict[int, Any] = {}
     try:
-        lines = (out_dir / JOURNAL).read_text(encoding="utf-8").splitlines()
+        lines = (out_dir / name).read_text(encoding="utf-8").splitlines()
     except FileNotFoundError:
         return rows
     for line in lines:

@@ -275,8 +275,8 @@ def test_a_batch_whose_worker_always_dies_is_recorded_as_error(tmp_path, monkeyp
     )  # forked workers inherit it
     rows, notes = [], []
     execute(plan, plan.batches(n)[:2], 2, rows.extend, notes.append)
-    assert sorted(i for i, _ in rows) == [0, 1, 2, 3]
-    assert {r["outcome"] for _, r in rows} == {"error"}
+    assert sorted(f.index for f in rows) == [0, 1, 2, 3]
+    assert {f.row["outcome"] for f in rows} == {"error"}
     assert rows[0][1]["error"] == "worker process died (exit code 7); its batch failed twice"
     assert (
         sum("running them again" in m for m in notes) == 2
@@ -298,7 +298,7 @@ def test_a_case_that_raises_is_recorded_and_its_batch_goes_on(tmp_path, monkeypa
     monkeypatch.setattr(mission, "simulate_case", flaky)
     rows = []
     execute(plan, plan.batches(n), 1, rows.extend)
-    by_id = {r["id"]: r for _, r in rows}
+    by_id = {f.row["id"]: f.row for f in rows}
     bad = by_id["c0008_x0_y0.3"]
     assert bad["outcome"] == "error" and bad["error"] == "the case raised FloatingPointError: boom"
     assert by_id["c0009_x0.2_y-0.3"]["outcome"] == "timeout"

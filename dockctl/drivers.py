@@ -1,0 +1,115 @@
+"""Failure drivers: which drawn parameter explains the failures of a Monte-Carlo campaign.
+
+The measure is the two-sample Kolmogorov-Smirnov distance D between a parameter's values in
+the failed and in the successful cases (0: the same distribution, 1: fully separated). For a
+parameter drawn from a finite set (choice), D is the total-variation distance between its
+value frequencies in the two groups, which is what KS becomes on categories. Two numbers
+give its sampling uncertainty:
+
+- ci95: the 95% bootstrap interval of D (cases resampled with replacement);
+- chance95: the 95th percentile of D under random relabelling of which cases failed: a D
+  below it is what a parameter with no effect on the outcome would show with this many cases.
+
+Every resampling uses a fixed seed, so a summary is the same bytes each time it is written.
+"""
+
+from __future__ import annotations
+
+import json
+from typing import Any
+
+import numpy as np
+
+from dockctl.metrics import CaseRow, _num, wilson_interval
+
+RESAMPLES = 200
+BINS = 5  # quantile bins of the failure rate, per numeric parameter
+
+
+def failure_drivers(rows: list[CaseRow], drawn: list[str]) -> list[dict[str, Any]]:
+    """Each drawn parameter with its measure, ranked by D (largest first); none when every
+    case succeeded or every case failed (nothing to tell apart)."""
+    failed = np.array([not r["success"] for r in rows])
+    n = len(failed)
+    if not drawn or failed.all() or not failed.any():
+        return []
+    rng = np.random.default_rng(0)
+    # one set of resamples for every parameter: bootstrap weights (how often each case is
+    # drawn) and relabellings (which cases fail, at random, as many as did)
+    weights = rng.multinomial(n, np.full(n, 1.0 / n), size=RESAMPLES).astype(float)
+    relabelled = failed[np.argsort(rng.random((RESAMPLES, n)), axis=1)]
+    out = []
+    for path in drawn:
+        values = [r["params"].get(path) for r in rows]
+        numeric = all(isinstance(v, int | float) and not isinstance(v, bool) for v in values)
+        if numeric and len(set(values)) > BINS:
+            measure = _numeric(np.asarray(values, dtype=float), failed, weights, relabelled)
+        else:
+            measure = _categorical(values, failed, weights, relabelled)
+        out.append({"param": path, **measure})
+    out.sort(key=lambda d: (-d["distance"], d["param"]))
+    return out
+
+
+def _numeric(x, failed, weights, relabelled) -> dict[str, Any]:
+    order = np.argsort(x, kind="stable")
+    xs, fs, w = x[order], failed[order], weights[:, order]
+    step_end = np.append(xs[1:] != xs[:-1], True)  # the ECDFs are compared where x changes
+    d = _ks(fs[None, :].astype(float), (~fs)[None, :].astype(float), step_end)[0]
+    d_boot = _ks(w * fs, w * ~fs, step_end)
+    d_null = _ks(relabelled.astype(float), (~relabelled).astype(float), step_end)
+    edges = np.unique(np.quantile(x, np.linspace(0, 1, BINS + 1)))
+    which = np.clip(np.searchsorted(edges, x, side="right") - 1, 0, len(edges) - 2)
+    bins = [
+        _bin(failed[which == b], low=_num(float(edges[b])), high=_num(float(edges[b + 1])))
+        for b in range(len(edges) - 1)
+    ]
+    return _measure("ks", d, d_boot, d_null, failed, bins)
+
+
+def _categorical(values, failed, weights, relabelled) -> dict[str, Any]:
+    seen: dict[str, int] = {}
+    codes = np.array([seen.setdefault(json.dumps(v), len(seen)) for v in values])
+    onehot = np.eye(len(seen))[codes]  # (cases, categories)
+    d = _tv(failed[None, :] @ onehot, (~failed)[None, :] @ onehot)[0]
+    d_boot = _tv((weights * failed) @ onehot, (weights * ~failed) @ onehot)
+    d_null = _tv(relabelled @ onehot, (~relabelled) @ onehot)
+    first = {int(c): values[i] for i, c in reversed(list(enumerate(codes)))}
+    bins = [_bin(failed[codes == c], value=first[c]) for c in range(len(seen))]
+    return _measure("tv", d, d_boot, d_null, failed, bins)
+
+
+def _ks(in_failed: np.ndarray, in_rest: np.ndarray, step_end: np.ndarray) -> np.ndarray:
+    """KS distance per row between two weighted samples over the same sorted values."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        f = np.cumsum(in_failed, axis=1) / in_failed.sum(axis=1, keepdims=True)
+        s = np.cumsum(in_rest, axis=1) / in_rest.sum(axis=1, keepdims=True)
+    return np.nan_to_num(np.abs(f - s)[:, step_end].max(axis=1))
+
+
+def _tv(counts_failed: np.ndarray, counts_rest: np.ndarray) -> np.ndarray:
+    """Total-variation distance per row between two category count vectors."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        f = counts_failed / counts_failed.sum(axis=1, keepdims=True)
+        s = counts_rest / counts_rest.sum(axis=1, keepdims=True)
+    return np.nan_to_num(0.5 * np.abs(f - s).sum(axis=1))
+
+
+def _measure(measure, d, d_boot, d_null, failed, bins) -> dict[str, Any]:
+    lo, hi = np.percentile(d_boot, [2.5, 97.5])
+    return {
+        "measure": measure,
+        "distance": _num(float(d)),
+        "ci95": [_num(float(lo)), _num(float(hi))],
+        "chance95": _num(float(np.percentile(d_null, 95))),
+        "failed": int(failed.sum()),
+        "succeeded": int((~failed).sum()),
+        "bins": bins,
+    }
+
+
+def _bin(failed: np.ndarray, **where: Any) -> dict[str, Any]:
+    n, k = len(failed), int(failed.sum())
+    lo, hi = wilson_interval(k, n)
+    rate = _num(k / n) if n else None
+    return {**where, "cases": n, "failed": k, "failure_rate": rate, "ci95": [_num(lo), _num(hi)]}

@@ -1,0 +1,223 @@
+"""report.html: one self-contained page per run (figures inline as PNG, no script, no network)
+that shows a campaign's result: verdict, outcomes, the swept space, the failure drivers, the
+distributions, the plan view of the logged cases and the failed cases with their reruns.
+"""
+
+from __future__ import annotations
+
+import base64
+import html
+import multiprocessing as mp
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from dockctl import figures
+from dockctl.fsutil import atomic_write_text
+from dockctl.report import DRIVERS_NOTE, failed_cases
+
+REPORT = "report.html"
+MAX_TRACKS = 100  # trajectories in the plan view
+MAX_FAILED_ROWS = 1000  # rows of the failed-case table (the CSV has them all)
+
+_CSS = """
+body{font:14px/1.45 system-ui,sans-serif;margin:2em auto;max-width:1100px;padding:0 1em;
+  color:#222}
+h1{font-size:1.6em;margin-bottom:.2em}
+h2{font-size:1.2em;margin-top:1.8em;border-bottom:1px solid #ddd}
+table{border-collapse:collapse;margin:.6em 0;font-size:13px}
+td,th{padding:3px 8px;border-bottom:1px solid #eee;text-align:left;vertical-align:top}
+th{background:#f4f4f4}.ok{color:#1e7b3c;font-weight:600}.bad{color:#b0281a;font-weight:600}
+.badge{display:inline-block;padding:2px 8px;border-radius:4px;font-weight:600}
+.incomplete{background:#fbe3b5;color:#7a4b00}.complete{background:#d7f0dc;color:#1e5b2c}
+img{max-width:100%;height:auto;display:block;margin:.6em 0}
+code{font-size:12px;background:#f6f6f6;padding:1px 3px}.note{color:#555;max-width:60em}
+"""
+
+
+def preload() -> None:
+    figures.preload()
+
+
+def write_report(
+    run_dir: Path, summary: dict[str, Any], tracks: list[dict[str, Any]], to: Path | None = None
+) -> Path:
+    """Write the run's report (to run_dir/report.html unless to is given); its path."""
+    path = to if to is not None else run_dir / REPORT
+    atomic_write_text(path, render(summary, tracks, run_dir))
+    return path
+
+
+@dataclass(frozen=True)
+class _Figure:
+    """A figure still to draw: figures.<name>(*args), shown with alt text."""
+
+    name: str
+    args: tuple = field(hash=False, compare=False)
+    alt: str = ""
+
+
+Part = str | _Figure
+
+
+def render(summary: dict[str, Any], tracks: list[dict[str, Any]], run_dir: Path) -> str:
+    c, agg, rows = summary["campaign"], summary["aggregate"], summary["cases"]
+    parts: list[Part] = [_header(c, agg), _expectations(summary["expectations"])]
+    if rows:
+        parts.append(_Figure("outcomes", (agg,), "Outcome counts"))
+        parts += _sweep(agg["by_axis"], rows)
+        parts += _drivers(agg.get("drivers") or [], rows)
+        parts.append("<h2>Distributions</h2>")
+        parts.append(_Figure("distributions", (rows,), "Time to dock, landing offset, saturation"))
+        parts += _plan_view(tracks, rows)
+        parts.append(_failed(summary, run_dir))
+    todo = [p for p in parts if isinstance(p, _Figure)]
+    drawn = dict(zip((f.name for f in todo), _draw(todo), strict=True))
+    body = "\n".join(p if isinstance(p, str) else _img(drawn[p.name], p.alt) for p in parts)
+    title = html.escape(f"{c['name']} - dockctl report")
+    return (
+        f'<!DOCTYPE html>\n<html lang="en"><head><meta charset="utf-8">'
+        f'<meta name="viewport" content="width=device-width,initial-scale=1">'
+        f"<title>{title}</title><style>{_CSS}</style></head><body>\n{body}\n</body></html>\n"
+    )
+
+
+def _e(v: Any) -> str:
+    return html.escape(str(v))
+
+
+def _draw(todo: list[_Figure]) -> list[bytes]:
+    """Each figure's PNG. On a machine with several cores the figures are drawn in forked
+    processes at once (matplotlib is imported here already: forking costs milliseconds)."""
+    procs = min(len(todo), len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else 1)
+    if procs < 2 or "fork" not in mp.get_all_start_methods():
+        return [_draw_one(f.name, f.args) for f in todo]
+    with mp.get_context("fork").Pool(procs) as pool:
+        return pool.starmap(_draw_one, [(f.name, f.args) for f in todo], chunksize=1)
+
+
+def _draw_one(name: str, args: tuple) -> bytes:
+    return getattr(figures, name)(*args)
+
+
+def _img(data: bytes, alt: str) -> str:
+    b64 = base64.b64encode(data).decode("ascii")
+    return f'<img alt="{_e(alt)}" src="data:image/png;base64,{b64}">'
+
+
+def _pct(v: float | None) -> str:
+    return "-" if v is None else f"{100 * v:.1f}%"
+
+
+def _header(c: dict[str, Any], agg: dict[str, Any]) -> str:
+    state = "complete" if c["complete"] else "incomplete"
+    label = "complete" if c["complete"] else "INCOMPLETE: the report covers the cases that finished"
+    lo, hi = agg["success_rate_ci95"]
+    ttd = agg["time_to_dock_s"]
+    lines = [
+        f"<h1>{_e(c['name'])}</h1>",
+        f'<p><span class="badge {state}">{_e(label)}</span> '
+        f"<code>{_e(c['file'])}</code>, seed {_e(c['seed'])}, {agg['cases']} of "
+        f"{c['case_count']} cases, dockctl {_e(c['dockctl_version'])}.</p>",
+        f"<p><b>{agg['succeeded']}/{agg['cases']} succeeded</b> ({_pct(agg['success_rate'])}, "
+        f"95% Wilson interval {_pct(lo)} to {_pct(hi)})",
+    ]
+    if ttd["p50"] is not None:
+        lines[-1] += (
+            f"; time to dock p50 {ttd['p50']:.2f} s, p90 {ttd['p90']:.2f} s, max {ttd['max']:.2f} s"
+        )
+    lines[-1] += ".</p>"
+    return "\n".join(lines)
+
+
+def _expectations(expectations: list[dict[str, Any]]) -> str:
+    if not expectations:
+        return "<p>No expectations: the exit code does not judge this campaign.</p>"
+    rows = []
+    for e in expectations:
+        verdict = '<td class="ok">ok</td>' if e["ok"] else '<td class="bad">FAILED</td>'
+        actual = "-" if e["actual"] is None else f"{e['actual']:.4g}"
+        margin = "-"
+        if e["actual"] is not None:
+            margin = f"{abs(e['actual'] - e['limit']):.4g}"
+        rows.append(
+            f"<tr>{verdict}<td>{_e(e['name'])}</td><td>{e['limit']:g}</td><td>{actual}</td>"
+            f"<td>{margin}</td><td>{_e(e['reason'])}</td></tr>"
+        )
+    head = "<tr><th></th><th>expectation</th><th>limit</th><th>actual</th><th>margin</th>"
+    return f"<h2>Expectations</h2><table>{head}<th>reason</th></tr>{''.join(rows)}</table>"
+
+
+def _sweep(by_axis: dict[str, Any], rows: list[dict[str, Any]]) -> list[Part]:
+    if not by_axis:
+        return []
+    out: list[Part] = ["<h2>Across the swept space</h2>"]
+    if len(by_axis) == 2:
+        out.append(_Figure("sweep_heatmaps", (rows, list(by_axis)), "Sweep heat maps"))
+    out.append(_Figure("sweep_lines", (by_axis,), "Success rate and time to dock per axis"))
+    return out
+
+
+def _drivers(drivers: list[dict[str, Any]], rows: list[dict[str, Any]]) -> list[Part]:
+    if not drivers:
+        return []
+    table = [
+        "<tr><th>rank</th><th>drawn parameter</th><th>measure</th><th>D</th><th>95% CI</th>"
+        "<th>chance 95%</th><th></th></tr>"
+    ]
+    for k, d in enumerate(drivers, 1):
+        above = d["distance"] > d["chance95"]
+        verdict = "explains failures" if above else "within chance"
+        table.append(
+            f"<tr><td>{k}</td><td>{_e(d['param'])}</td><td>{d['measure'].upper()}</td>"
+            f"<td>{d['distance']:.3f}</td><td>{d['ci95'][0]:.3f} - {d['ci95'][1]:.3f}</td>"
+            f'<td>{d["chance95"]:.3f}</td><td class="{"bad" if above else ""}">{verdict}</td>'
+            "</tr>"
+        )
+    out: list[Part] = [
+        "<h2>Failure drivers</h2>",
+        f'<p class="note">{_e(DRIVERS_NOTE)}</p>',
+        f"<table>{''.join(table)}</table>",
+        _Figure("driver_bins", (drivers,), "Failure rate by bin of the top drivers"),
+    ]
+    if len(drivers) >= 2:
+        out.append(_Figure("driver_scatter", (rows, drivers[:2]), "Top two drivers"))
+    return out
+
+
+def _plan_view(tracks: list[dict[str, Any]], rows: list[dict[str, Any]]) -> list[Part]:
+    if not tracks:
+        return [
+            "<h2>Plan view</h2><p>No case was logged (<code>--logs none</code>), so there "
+            "are no trajectories to draw.</p>"
+        ]
+    shown = tracks[:MAX_TRACKS]
+    more = len(tracks) - len(shown)
+    note = f" (the first {MAX_TRACKS} of {len(tracks)} logged cases)" if more else ""
+    outcome = {r["id"]: r["outcome"] for r in rows}
+    return [f"<h2>Plan view{note}</h2>", _Figure("plan_view", (shown, outcome), "Plan view")]
+
+
+def _failed(summary: dict[str, Any], run_dir: Path) -> str:
+    failed = failed_cases(summary, run_dir)
+    if not failed:
+        return "<h2>Failed cases</h2><p>None.</p>"
+    head = (
+        "<tr><th>case</th><th>values</th><th>outcome</th><th>reason</th><th>log</th>"
+        "<th>rerun</th></tr>"
+    )
+    rows = []
+    for f in failed[:MAX_FAILED_ROWS]:
+        log = "-"
+        if f["log"]:
+            href = Path(f["log"]).relative_to(run_dir).as_posix()
+            log = f'<a href="{_e(href)}">{_e(href)}</a>'
+        rows.append(
+            f"<tr><td>{_e(f['id'])}</td><td>{_e(f['values'] or 'base')}</td>"
+            f"<td>{_e(f['outcome'])}</td><td>{_e(f['reason'])}</td><td>{log}</td>"
+            f"<td><code>{_e(f['command'])}</code></td></tr>"
+        )
+    more = len(failed) - MAX_FAILED_ROWS
+    tail = f"<p>and {more} more (summary.csv lists every case).</p>" if more > 0 else ""
+    return f"<h2>Failed cases ({len(failed)})</h2><table>{head}{''.join(rows)}</table>{tail}"
