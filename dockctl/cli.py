@@ -17,6 +17,7 @@ from pathlib import Path
 from typing import Annotated, Any
 
 import typer
+import yaml
 from rich.console import Console
 from rich.markup import escape
 from rich.table import Table
@@ -352,6 +353,7 @@ def _exit_code(summary: dict[str, Any]) -> int:
 
 
 LogMode = enum.Enum("LogMode", {m: m for m in LOG_MODES}, type=str)  # choices, completed
+PlotFormat = enum.Enum("PlotFormat", {"png": "png", "svg": "svg"}, type=str)
 
 
 def _seed_range(value: int | None) -> int | None:
@@ -634,6 +636,38 @@ def inspect(
         _extract(file, info, extract_scenario, quiet=as_json)
 
 
+@app.command(cls=_Command)
+def plot(
+    file: Annotated[Path, typer.Argument(metavar="LOG.mcap", help="A case's MCAP log.")],
+    output: Annotated[
+        Path | None,
+        typer.Option(
+            "-o",
+            "--output",
+            metavar="DIR",
+            help="Directory for the figures (default: next to the log, <log name>-figures).",
+            show_default=False,
+        ),
+    ] = None,
+    fmt: Annotated[PlotFormat, typer.Option("--format", help="Image format.")] = "png",
+) -> None:
+    """Draw one case's figures from its log, in the style of the paper's figures 7 to 12:
+    positions and heading, velocities, eps and gamma, forces with their bounds, estimates
+    against the truth, visual errors, roll and height in step 2."""
+    from dockctl.caseplots import plot_log
+
+    out_dir = output if output is not None else file.with_name(f"{file.stem}-figures")
+    try:
+        out_dir.mkdir(parents=True, exist_ok=True)
+        written = plot_log(file, out_dir, fmt.value)
+    except LogError as exc:
+        raise _fail(str(exc)) from None
+    except OSError as exc:
+        raise _fail(f"{out_dir}: cannot write there ({exc.strerror})") from None
+    for path in written:
+        out.print(str(path), markup=False)
+
+
 def _print_log(file: Path, info: dict[str, Any]) -> None:
     _table(
         f"{file} ({info['messages']} messages)",
@@ -714,18 +748,28 @@ def report(
         raise _fail(f"{directory / 'summary.json'}: cannot be read ({exc})") from None
     tracks = read_journal(directory, TRACKS)
     tracks_ = [tracks[i] for i in sorted(tracks)]
+    detail = _detail_cases(directory)
     try:
         if write:
             write_summary(directory, summary)
-            write_report(directory, summary, tracks_)
+            write_report(directory, summary, tracks_, detail)
         if output is not None:
-            write_report(directory, summary, tracks_, to=output)
+            write_report(directory, summary, tracks_, detail, to=output)
     except OSError as exc:
         raise _fail(f"{exc.filename or directory}: cannot write ({exc.strerror})") from None
     _print_summary(summary, directory)
     if output is not None:
         out.print(f"report: {output}", markup=False)
     raise typer.Exit(_exit_code(summary))
+
+
+def _detail_cases(directory: Path) -> list[str]:
+    """The cases a run's report details, from its resolved campaign (none if unreadable)."""
+    try:
+        doc = yaml.safe_load((directory / RESOLVED).read_text(encoding="utf-8"))
+        return list(doc["report"]["detail_cases"])
+    except (OSError, yaml.YAMLError, KeyError, TypeError):
+        return []
 
 
 def main() -> None:

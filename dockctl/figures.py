@@ -78,28 +78,30 @@ def outcomes(agg: dict[str, Any]) -> bytes:
 
 
 def distributions(rows: list[dict[str, Any]]) -> bytes:
-    """Time to dock (ECDF), landing offset (histogram), saturated fraction per actuator."""
-    fig, ax = figure(9.5, 2.9, 1, 3)
+    """Time to dock (ECDF) and landing offset (histogram) when cases docked; the saturated
+    fraction per actuator."""
     ttd = np.sort([r["time_to_dock_s"] for r in rows if r["time_to_dock_s"] is not None])
+    off = [1000 * r["landing_offset_m"] for r in rows if r["outcome"] == "docked"]
+    n = 3 if len(ttd) else 1
+    fig, ax = figure(3.2 * n, 2.9, 1, n, squeeze=False)
+    ax = ax[0]
     if len(ttd):
         ax[0].step(ttd, np.arange(1, len(ttd) + 1) / len(rows), where="post", color="#2a9d55")
-    ax[0].set(xlabel="time to dock [s]", ylabel="share of all cases", ylim=(0, 1.02))
-    ax[0].set_title("Time to dock (ECDF)", loc="left", fontsize=10)
-    off = [1000 * r["landing_offset_m"] for r in rows if r["outcome"] == "docked"]
-    if off:
+        ax[0].set(xlabel="time to dock [s]", ylabel="share of all cases", ylim=(0, 1.02))
+        ax[0].set_title("Time to dock (ECDF)", loc="left", fontsize=10)
         ax[1].hist(off, bins=min(30, max(5, len(off) // 5)), color="#4c72b0")
-    ax[1].set(xlabel="landing offset [mm]", ylabel="docked cases")
-    ax[1].set_title("Landing offset", loc="left", fontsize=10)
+        ax[1].set(xlabel="landing offset [mm]", ylabel="docked cases")
+        ax[1].set_title("Landing offset", loc="left", fontsize=10)
     sat = [
         [100 * (r["saturation"][a]["fraction"] or 0) for r in rows if r["saturation"][a]]
         for a in ACTUATORS
     ]
-    ax[2].boxplot(sat, tick_labels=list(ACTUATORS), showfliers=True, flierprops={"ms": 3})
-    ax[2].set(ylabel="time saturated [%]")
-    ax[2].set_title("Saturation per actuator", loc="left", fontsize=10)
+    ax[-1].boxplot(sat, tick_labels=list(ACTUATORS), showfliers=True, flierprops={"ms": 3})
+    ax[-1].set(ylabel="time saturated [%]")
+    ax[-1].set_title("Saturation per actuator", loc="left", fontsize=10)
     for a in ax:
         _tidy(a)
-    fig.subplots_adjust(left=0.07, right=0.98, bottom=0.18, top=0.88, wspace=0.35)
+    fig.subplots_adjust(left=0.22 / n, right=0.98, bottom=0.18, top=0.88, wspace=0.35)
     return png(fig)
 
 
@@ -119,7 +121,11 @@ def _axis_values(by_value: dict[str, Any]) -> tuple[list[str], np.ndarray | None
 def sweep_lines(by_axis: dict[str, dict[str, Any]]) -> bytes:
     """Success rate (Wilson 95% interval) and time to dock along each swept axis."""
     axes_ = list(by_axis)
-    fig, ax = figure(4.2 * len(axes_), 5.0, 2, len(axes_), squeeze=False)
+    docked = any(
+        a["time_to_dock_s"]["p50"] is not None for g in by_axis.values() for a in g.values()
+    )
+    nrows = 2 if docked else 1
+    fig, ax = figure(4.2 * len(axes_), 2.6 * nrows, nrows, len(axes_), squeeze=False)
     for j, path in enumerate(axes_):
         labels, x = _axis_values(by_axis[path])
         pos = x if x is not None else np.arange(len(labels))
@@ -128,18 +134,21 @@ def sweep_lines(by_axis: dict[str, dict[str, Any]]) -> bytes:
         lo = np.array([a["success_rate_ci95"][0] for a in aggs])
         hi = np.array([a["success_rate_ci95"][1] for a in aggs])
         ax[0, j].errorbar(pos, rate, yerr=_bars(rate, lo, hi), marker="o", capsize=3)
-        ax[0, j].set(ylim=(-0.03, 1.03), ylabel="success rate")
-        for key, style in (("p50", "o-"), ("max", "^--")):
+        ax[0, j].set(ylim=(-0.03, 1.03), ylabel="success rate", xlabel=path)
+        for key, style in (("p50", "o-"), ("max", "^--")) if docked else ():
             ttd = [a["time_to_dock_s"][key] for a in aggs]
             ttd = [np.nan if v is None else v for v in ttd]
             ax[1, j].plot(pos, ttd, style, label=key)
-        ax[1, j].set(xlabel=path, ylabel="time to dock [s]")
-        ax[1, j].legend(fontsize=8, frameon=False)
+        if docked:
+            ax[1, j].set(xlabel=path, ylabel="time to dock [s]")
+            ax[1, j].legend(fontsize=8, frameon=False)
         for a in ax[:, j]:
             if x is None:
                 a.set_xticks(pos, labels)
             _tidy(a)
-    fig.subplots_adjust(left=0.08, right=0.98, bottom=0.1, top=0.96, hspace=0.3, wspace=0.3)
+    fig.subplots_adjust(
+        left=0.08, right=0.98, bottom=0.22 / nrows, top=0.96, hspace=0.35, wspace=0.3
+    )
     return png(fig)
 
 
@@ -157,13 +166,12 @@ def sweep_heatmaps(rows: list[dict[str, Any]], axes_: list[str]) -> bytes:
                 ok[i, j] = np.mean([r["success"] for r in cell])
                 t = [r["time_to_dock_s"] for r in cell if r["time_to_dock_s"] is not None]
                 ttd[i, j] = np.mean(t) if t else np.nan
-    fig, ax = figure(10.0, 0.9 + 0.45 * len(v0) + 1.2, 1, 2)
-    for k, (data, title, cmap, fmt) in enumerate(
-        (
-            (ok, "success rate", "RdYlGn", "{:.2f}"),
-            (ttd, "mean time to dock [s]", "viridis", "{:.1f}"),
-        )
-    ):
+    maps = [(ok, "success rate", "RdYlGn", "{:.2f}")]
+    if not np.isnan(ttd).all():
+        maps.append((ttd, "mean time to dock [s]", "viridis", "{:.1f}"))
+    fig, ax = figure(5.0 * len(maps), 0.9 + 0.45 * len(v0) + 1.2, 1, len(maps), squeeze=False)
+    ax = ax[0]
+    for k, (data, title, cmap, fmt) in enumerate(maps):
         im = ax[k].imshow(data, cmap=cmap, aspect="auto", vmin=0 if k == 0 else None)
         if k == 0:
             im.set_clim(0, 1)
@@ -171,9 +179,12 @@ def sweep_heatmaps(rows: list[dict[str, Any]], axes_: list[str]) -> bytes:
         ax[k].set_yticks(range(len(v0)), v0, fontsize=8)
         ax[k].set(xlabel=a1, ylabel=a0)
         ax[k].set_title(title, loc="left", fontsize=10)
+        lo, hi = im.get_clim()
         for (i, j), v in np.ndenumerate(data):
             text = "-" if math.isnan(v) else fmt.format(v)
-            ax[k].text(j, i, text, ha="center", va="center", fontsize=8, color="white")
+            light = not math.isnan(v) and (v - lo) / ((hi - lo) or 1) > 0.6 and k == 1
+            colour = "black" if light else "white"
+            ax[k].text(j, i, text, ha="center", va="center", fontsize=8, color=colour)
         fig.colorbar(im, ax=ax[k], fraction=0.05)
     fig.subplots_adjust(left=0.08, right=0.97, bottom=0.2, top=0.88, wspace=0.3)
     return png(fig)

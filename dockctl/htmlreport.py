@@ -9,7 +9,7 @@ import base64
 import html
 import multiprocessing as mp
 import os
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -41,27 +41,43 @@ def preload() -> None:
 
 
 def write_report(
-    run_dir: Path, summary: dict[str, Any], tracks: list[dict[str, Any]], to: Path | None = None
+    run_dir: Path,
+    summary: dict[str, Any],
+    tracks: list[dict[str, Any]],
+    detail: list[str] = (),
+    to: Path | None = None,
 ) -> Path:
-    """Write the run's report (to run_dir/report.html unless to is given); its path."""
+    """Write the run's report (to run_dir/report.html unless to is given); its path. detail
+    names the cases (ids or cNNNN) whose own figures it shows, from their logs."""
     path = to if to is not None else run_dir / REPORT
-    atomic_write_text(path, render(summary, tracks, run_dir))
+    atomic_write_text(path, render(summary, tracks, run_dir, list(detail)))
     return path
 
 
-@dataclass(frozen=True)
+def detail_rows(rows: list[dict[str, Any]], detail: list[str]) -> list[dict[str, Any]]:
+    """The logged cases named in detail (every case of a one-case campaign)."""
+    named = set(detail)
+    chosen = [r for r in rows if r["id"] in named or r["id"].split("_")[0] in named]
+    if len(rows) == 1:
+        chosen = rows
+    return [r for r in chosen if r["log"]]
+
+
+@dataclass(frozen=True, eq=False)
 class _Figure:
     """A figure still to draw: figures.<name>(*args), shown with alt text."""
 
     name: str
-    args: tuple = field(hash=False, compare=False)
+    args: tuple
     alt: str = ""
 
 
 Part = str | _Figure
 
 
-def render(summary: dict[str, Any], tracks: list[dict[str, Any]], run_dir: Path) -> str:
+def render(
+    summary: dict[str, Any], tracks: list[dict[str, Any]], run_dir: Path, detail: list[str] = ()
+) -> str:
     c, agg, rows = summary["campaign"], summary["aggregate"], summary["cases"]
     parts: list[Part] = [_header(c, agg), _expectations(summary["expectations"])]
     if rows:
@@ -71,10 +87,13 @@ def render(summary: dict[str, Any], tracks: list[dict[str, Any]], run_dir: Path)
         parts.append("<h2>Distributions</h2>")
         parts.append(_Figure("distributions", (rows,), "Time to dock, landing offset, saturation"))
         parts += _plan_view(tracks, rows)
+        for r in detail_rows(rows, list(detail)):
+            parts.append(f"<h2>Case {_e(r['id'])}</h2>")
+            parts.append(_Figure("case_figures", (str(run_dir / r["log"]),), r["id"]))
         parts.append(_failed(summary, run_dir))
     todo = [p for p in parts if isinstance(p, _Figure)]
-    drawn = dict(zip((f.name for f in todo), _draw(todo), strict=True))
-    body = "\n".join(p if isinstance(p, str) else _img(drawn[p.name], p.alt) for p in parts)
+    drawn = dict(zip((id(f) for f in todo), _draw(todo), strict=True))
+    body = "\n".join(p if isinstance(p, str) else _imgs(drawn[id(p)], p.alt) for p in parts)
     title = html.escape(f"{c['name']} - dockctl report")
     return (
         f'<!DOCTYPE html>\n<html lang="en"><head><meta charset="utf-8">'
@@ -97,8 +116,18 @@ def _draw(todo: list[_Figure]) -> list[bytes]:
         return pool.starmap(_draw_one, [(f.name, f.args) for f in todo], chunksize=1)
 
 
-def _draw_one(name: str, args: tuple) -> bytes:
+def _draw_one(name: str, args: tuple) -> bytes | list[tuple[str, bytes]]:
+    if name == "case_figures":
+        from dockctl.caseplots import case_pngs
+
+        return case_pngs(Path(args[0]))
     return getattr(figures, name)(*args)
+
+
+def _imgs(drawn: bytes | list[tuple[str, bytes]], alt: str) -> str:
+    if isinstance(drawn, bytes):
+        return _img(drawn, alt)
+    return "\n".join(_img(png, f"{alt}: {name}") for name, png in drawn)
 
 
 def _img(data: bytes, alt: str) -> str:

@@ -603,3 +603,40 @@ def inspect(path: Path) -> dict[str, Any]:
         "metadata": metadata,
         "attachments": attachments,
     }
+
+
+def read_series(path: Path) -> tuple[dict[str, dict[str, np.ndarray]], dict[str, Any]]:
+    """The custom channels of a log as arrays ({topic: {field: values}}, with "t") and its
+    scenario (from the metadata), for plotting a case from its log alone."""
+    try:
+        with open(path, "rb") as f:
+            if f.read(len(MCAP_MAGIC)) != MCAP_MAGIC:
+                raise LogError(f"{path}: not an MCAP file (it does not begin with MCAP's magic)")
+            f.seek(0)
+            reader = make_reader(f)
+            columns: dict[str, dict[str, list]] = {t: {} for t in CUSTOM}
+            for _, channel, message in reader.iter_messages(topics=list(CUSTOM)):
+                cols = columns[channel.topic]
+                for k, v in json.loads(message.data).items():
+                    cols.setdefault(k, []).append(v)
+            metadata = {m.name: dict(m.metadata) for m in reader.iter_metadata()}
+    except FileNotFoundError:
+        raise LogError(f"{path}: no such file") from None
+    except LogError:
+        raise
+    except Exception as exc:  # noqa: BLE001 - any decoding problem means a bad file
+        raise LogError(f"{path}: not a readable MCAP file ({type(exc).__name__}: {exc})") from None
+    series = {t: {k: np.asarray(v, dtype=float) for k, v in c.items()} for t, c in columns.items()}
+    scenario = _unflat({k: json.loads(v) for k, v in metadata.get("scenario", {}).items()})
+    return series, scenario
+
+
+def _unflat(flat: dict[str, Any]) -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    for key, v in flat.items():
+        *parents, leaf = key.split(".")
+        node = out
+        for p in parents:
+            node = node.setdefault(p, {})
+        node[leaf] = v
+    return out

@@ -235,7 +235,8 @@ class Run:
         summary = self.summary()
         write_summary(self.dir, summary)
         if report:
-            write_report(self.dir, summary, [self.tracks[i] for i in sorted(self.tracks)])
+            tracks = [self.tracks[i] for i in sorted(self.tracks)]
+            write_report(self.dir, summary, tracks, self.campaign.report.detail_cases)
         return summary
 
 

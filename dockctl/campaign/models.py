@@ -114,6 +114,17 @@ class Expect(_Model):
     ) = Field(None, description="Per outcome: at most this many cases, e.g. {tumbled: 0}.")
 
 
+class ReportOptions(_Model):
+    """What report.html shows beyond the campaign's own figures."""
+
+    detail_cases: list[Annotated[str, Field(pattern=r"^c[0-9]+(_.*)?$")]] = Field(
+        default_factory=list,
+        description="Cases (ids or their cNNNN prefix) whose own figures the report shows, "
+        "drawn from their logs as `dockctl plot` draws them (the paper's figures 7 to 12); "
+        "a campaign of one case shows its case without naming it.",
+    )
+
+
 class Campaign(_Model):
     """A set of cases: base scenario x sweep grid x Monte-Carlo draws."""
 
@@ -147,4 +158,7 @@ class Campaign(_Model):
         None,
         description="Explicit seed of every case instead of spawning them from seed "
         "(reproduction files of single cases use it).",
+    )
+    report: ReportOptions = Field(
+        default_factory=ReportOptions, description="What report.html shows beyond the rest."
     )

@@ -28,7 +28,7 @@ SCENARIOS = ("current_sweep", "paper_predock", "paper_docking", "smoke", "monte_
 # mission with pixel noise and dispersed estimates
 TRAJECTORIES = (
     ("current_sweep", 14),
-    ("paper_predock", 0),
+    ("paper_predock", 6),
     ("paper_docking", 0),
     ("smoke", 1),
     ("monte_carlo", 3),
