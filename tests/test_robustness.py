@@ -203,6 +203,9 @@ def test_sigint_leaves_valid_files_and_resume_gives_the_uninterrupted_cases(
     summary = json.loads((out / "summary.json").read_text())
     assert summary["campaign"]["complete"] is False
     assert 2 <= len(summary["cases"]) < 12
+    assert (
+        "INCOMPLETE: the report covers the cases that finished" in (out / "report.html").read_text()
+    )
     logs = sorted((out / "logs").iterdir())
     assert logs and all(p.suffix == ".mcap" for p in logs)  # no temporary leftovers
     for p in logs:
@@ -213,6 +216,7 @@ def test_sigint_leaves_valid_files_and_resume_gives_the_uninterrupted_cases(
     assert resumed["campaign"]["complete"] is True
     assert json.dumps(resumed["cases"]) == json.dumps(uninterrupted["cases"])
     assert len(list((out / "logs").glob("*.mcap"))) == 12
+    assert sorted(json.loads(x)["index"] for x in (out / "tracks.jsonl").open()) == list(range(12))
 
 
 def test_sigterm_is_handled_like_sigint(tmp_path):
