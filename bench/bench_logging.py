@@ -1,5 +1,7 @@
 """MCAP logging cost: writing one 60 s whole mission at the default 50 Hz record rate, its size,
-and the wall-time overhead of logging every case of scenarios/current_sweep.yaml.
+the wall-time overhead of logging every case of scenarios/current_sweep.yaml (both runs
+without report.html, alternating, best of 5), and the main job as a whole process
+(`dockctl run scenarios/current_sweep.yaml`, default logs and report, cache warm, best of 5).
 
 The last line printed is a JSON object with the figures.
 """
@@ -36,9 +38,11 @@ def write_one(tmp: Path, repeats: int = 5) -> tuple[float, float]:
     return best, path.stat().st_size / 1e6
 
 
-def sweep_wall(tmp: Path, logs: str) -> float:
+def sweep_wall(tmp: Path, logs: str | None) -> float:
     cmd = [sys.executable, "-m", "dockctl", "run", str(ROOT / "scenarios/current_sweep.yaml")]
-    cmd += ["-o", str(tmp / logs), "--logs", logs, "--force"]
+    cmd += ["-o", str(tmp / str(logs)), "--force"]
+    if logs is not None:
+        cmd += ["--logs", logs, "--no-report"]
     t0 = time.perf_counter()
     subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     return time.perf_counter() - t0
@@ -49,17 +53,21 @@ def main() -> None:
         tmp = Path(tmp)
         w, mb = write_one(tmp)
         print(f"one 60 s mission at 50 Hz: {w:.3f} s to write, {mb:.2f} MB")
-        plain = min(sweep_wall(tmp, "none") for _ in range(3))
-        logged = min(sweep_wall(tmp, "all") for _ in range(3))
+        walls: dict[str | None, list[float]] = {"none": [], "all": [], None: []}
+        for _ in range(5):
+            for logs in walls:
+                walls[logs].append(sweep_wall(tmp, logs))
+        plain, logged, main_job = (min(walls[k]) for k in ("none", "all", None))
         overhead = logged / plain - 1
         print(f"current_sweep: {plain:.1f} s without logs, {logged:.1f} s with all logs")
-        print(f"logging overhead: +{100 * overhead:.0f}%")
+        print(f"logging overhead: +{100 * overhead:.0f}%; the main job: {main_job:.2f} s")
     print(
         json.dumps(
             {
                 "write_s_per_case": round(w, 4),
                 "mb_per_case": round(mb, 3),
                 "sweep_logging_overhead": round(overhead, 3),
+                "main_job_wall_s": round(main_job, 3),
             }
         )
     )

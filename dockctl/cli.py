@@ -573,7 +573,8 @@ def _run_one(run_: Run, jobs: int, show: _Show) -> tuple[dict[str, Any], int]:
     stops = StopRequests(immediate=jobs <= 1)
     previous = {sig: signal.signal(sig, stops) for sig in (signal.SIGINT, signal.SIGTERM)}
     try:
-        run_.execute(jobs, progress.update if progress else None, _notify, lambda: stops.count)
+        on_batch = progress.update if progress else None
+        run_.execute(jobs, on_batch, _notify, lambda: stops.count, report=show.report)
     finally:
         for sig, handler in previous.items():
             signal.signal(sig, handler)

@@ -1,16 +1,18 @@
 """One MCAP file per case, ready for Foxglove: 3D scene, every signal, events and the scenario.
 
-Foxglove's well-known channels use the official JSON Schemas (embedded from @foxglove/schemas);
-the custom channels have flat numeric fields so that each one plots. Messages are JSON with
-finite numbers only. A file appears under its name only when complete (fsutil.atomic_file).
+Every channel is built for all its messages at once: the pose channels in the ROS 2 form of
+Foxglove's FrameTransform and PoseInFrame and the plot channels as flat ROS 2 messages (CDR,
+numpy arrays, cdr.py), the scene and the events as JSON under Foxglove's official JSON Schemas
+(embedded from @foxglove/schemas). Numbers are finite. mcapfile.py assembles the file, which
+appears under its name only when complete (fsutil.atomic_write). Log times are EPOCH_NS plus
+the time since the mission's start.
 """
 
 from __future__ import annotations
 
-import contextlib
 import json
 import math
-from collections.abc import Iterable, Iterator
+from collections.abc import Iterable
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
@@ -19,11 +21,11 @@ from typing import Any
 import numpy as np
 import yaml
 from mcap.reader import make_reader
-from mcap.writer import CompressionType, IndexType, Writer
 
-from dockctl import __version__
+from dockctl import __version__, cdr
 from dockctl.errors import LogError
-from dockctl.fsutil import atomic_file
+from dockctl.fsutil import atomic_write
+from dockctl.mcapfile import McapFile
 from dockctl.metrics import failure_reason
 from dockctl.scenario import DOCKING_PARAMS, PREDOCK_PARAMS, Scenario
 from dockctl.sim.pack import pattern_points
@@ -36,6 +38,9 @@ FOXGLOVE = json.loads(
 SCENE_RATE_HZ = 2.0  # the scene carries the growing trajectory line: a few Hz is enough
 TRAIL_RATE_HZ = 5.0  # points per second of the trajectory line
 ATTACHMENT = "scenario.yaml"
+# Log times are the time since the mission's start from this epoch, 2024-01-01T00:00:00Z, so
+# that Foxglove shows a plausible date and the mission clock in its seconds.
+EPOCH_NS = 1_704_067_200 * 1_000_000_000
 # Slowly varying signals are published at a lower rate (Hz); /mission also at every change.
 SLOW_TOPICS = {"/observer": 10.0, "/estimates": 10.0, "/mission": 1.0}
 # A step's own signals are published while the mission is in that step (they are zero outside).
@@ -54,36 +59,39 @@ def _fields(names: Iterable[str], kind: str = "number") -> list[_F]:
 
 CUSTOM: dict[str, tuple[str, str, list[_F]]] = {
     "/vehicle/state": (
-        "dockctl.VehicleState",
+        "dockctl/msg/VehicleState",
         "Pose eta (NED, ZYX Euler), velocity relative to the water nu_r, ground velocity (body).",
         _fields(("x", "y", "z", "phi", "theta", "psi", "u_r", "v_r", "w", "p", "q", "r"))
         + _fields(("u_g", "v_g", "w_g")),
     ),
     "/control/forces": (
-        "dockctl.Forces",
+        "dockctl/msg/Forces",
         "Commanded and applied (saturated) thrust; saturated flags are 1 while |command| > bound.",
         _fields(f"{a}_cmd" for a in ACTUATORS)
         + _fields(ACTUATORS)
         + _fields((f"{a}_saturated" for a in ACTUATORS), "integer"),
     ),
     "/predock": (
-        "dockctl.Predock",
+        "dockctl/msg/Predock",
         "Step 1: distance and bearing errors, virtual controls and tracking errors.",
         _fields(("eps", "gamma", "alpha_u", "alpha_r", "z_u", "z_r")),
     ),
     "/observer": (
-        "dockctl.Observer",
+        "dockctl/msg/Observer",
         "Current observer (19) and the true current beside it.",
-        _fields(("x_hat", "y_hat", "v_wx_hat", "v_wy_hat", "V_w_hat", "psi_w_hat"))
+        _fields(("x_hat", "y_hat", "v_wx_hat", "v_wy_hat"))
+        # ROS 2 field names are lower case: V_w is v_w in the log
+        + [("v_w_hat", "V_w_hat", "number", _UNITS["V_w_hat"])]
+        + _fields(("psi_w_hat",))
         + [
             ("v_wx", None, "number", "true current, north [m/s]"),
             ("v_wy", None, "number", "true current, east [m/s]"),
-            ("V_w", None, "number", "true current speed [m/s]"),
+            ("v_w", None, "number", "true current speed [m/s]"),
             ("psi_w", None, "number", "true current direction [rad]"),
         ],
     ),
     "/estimates": (
-        "dockctl.Estimates",
+        "dockctl/msg/Estimates",
         "Adaptive parameter estimates theta^ (step 1) and theta^_v (step 2) with the truth.",
         [(f"theta_hat_{p}", f"theta_hat_{p}", "number", "step-1 estimate") for p in PREDOCK_PARAMS]
         + [(f"theta_true_{p}", None, "number", "step-1 truth") for p in PREDOCK_PARAMS]
@@ -94,33 +102,38 @@ CUSTOM: dict[str, tuple[str, str, list[_F]]] = {
         + [(f"theta_v_true_{p}", None, "number", "step-2 truth") for p in DOCKING_PARAMS],
     ),
     "/docking": (
-        "dockctl.Docking",
+        "dockctl/msg/Docking",
         "Step 2: visual error e = P_r - P, virtual controls, tracking errors and the camera fit.",
         _fields(("e_u", "e_v", "e_w", "alpha_u2", "alpha_p", "alpha_w", "z_u2", "z_p", "z_w"))
         + _fields(("target_seen", "visible_points"), "integer")
         + _fields(("residual_px",)),
     ),
     "/mission": (
-        "dockctl.Mission",
+        "dockctl/msg/Mission",
         "Mission phase: 1 pre-docking, 2 visual-servo docking, 3 done.",
         _fields(("phase",), "integer"),
     ),
 }
 
 
-def custom_schema(topic: str) -> dict[str, Any]:
-    name, description, fields = CUSTOM[topic]
-    props: dict[str, Any] = {"t": {"type": "number", "description": "time since start [s]"}}
-    for f, _, kind, desc in fields:
-        props[f] = {"type": kind, "description": desc}
-    return {
-        "title": name,
-        "description": description,
-        "type": "object",
-        "properties": props,
-        "required": list(props),
-        "additionalProperties": False,
-    }
+def custom_msgdef(topic: str) -> str:
+    """The channel's ros2msg definition: a flat message of numbers, one line a field."""
+    _, description, fields = CUSTOM[topic]
+    lines = [f"# {description}", "float64 t  # time since the mission's start [s]"]
+    lines += [f"{_ROS[kind]} {f}  # {desc}" for f, _, kind, desc in fields]
+    return "\n".join(lines) + "\n"
+
+
+# float32: seven digits are far below what a plot shows, and half the bytes of float64 (which
+# zstd barely compresses); t stays float64
+_ROS = {"number": "float32", "integer": "int32"}
+_NUMPY = {"number": "<f4", "integer": "<i4"}
+
+
+def cdr_dtype(topic: str) -> np.dtype:
+    """The CDR layout of the channel's messages (cdr.layout): t, then each field."""
+    fields = CUSTOM[topic][2]
+    return cdr.layout([("t", "<f8")] + [(f, _NUMPY[kind]) for f, _, kind, _ in fields])
 
 
 def _time(ns: int) -> dict[str, int]:
@@ -186,17 +199,6 @@ def _entity(ts: dict, frame: str, eid: str, locked: bool = False, **prims) -> di
 
 # NED below an ENU display frame: the 3D panel shows the seabed down and the vehicle upright.
 _NED_IN_WORLD = (math.sqrt(0.5), math.sqrt(0.5), 0.0, 0.0)
-
-
-def _static_tf(ts: dict) -> dict[str, Any]:
-    x, y, z, w = _NED_IN_WORLD
-    return {
-        "timestamp": ts,
-        "parent_frame_id": "world",
-        "child_frame_id": "ned",
-        "translation": {"x": 0.0, "y": 0.0, "z": 0.0},
-        "rotation": {"x": x, "y": y, "z": z, "w": w},
-    }
 
 
 _TS, _TRAIL = "__timestamp__", "__trail__"
@@ -352,17 +354,11 @@ def _events(
     return sorted(out, key=lambda e: e[0])
 
 
-def _template(fields: list[_F]) -> str:
-    parts = ['"t":%.9g'] + [
-        f'"{f}":{"%d" if kind == "integer" else "%.9g"}' for f, _, kind, _ in fields
-    ]
-    return "{" + ",".join(parts) + "}"
-
-
 def reproduction_yaml(case_id: str, seed: int, scenario: Scenario) -> str:
     """A campaign of this one case with its own seed: `dockctl run` on it reproduces the case."""
     doc = {"name": case_id, "case_seeds": [seed], "base": scenario.model_dump(mode="json")}
-    return "# dockctl reproduction of one case\n" + yaml.safe_dump(doc, sort_keys=False)
+    dumper = getattr(yaml, "CSafeDumper", yaml.SafeDumper)  # libyaml: the same text, faster
+    return "# dockctl reproduction of one case\n" + yaml.dump(doc, Dumper=dumper, sort_keys=False)
 
 
 def _flat(d: dict[str, Any], prefix: str = "") -> dict[str, str]:
@@ -396,38 +392,24 @@ class CaseLog:
 
     def __init__(self, path: Path, case: LoggedCase):
         self.path, self.case = path, case
-        self._writer: Writer | None = None
+        self._file: McapFile | None = None
 
     def __enter__(self) -> CaseLog:
-        self._open = self._opened()
-        return self._open.__enter__()
+        self._file = McapFile(profile="", library=f"dockctl {__version__}")
+        return self
 
-    def __exit__(self, *exc: Any) -> bool | None:
-        return self._open.__exit__(*exc)
-
-    @contextlib.contextmanager
-    def _opened(self) -> Iterator[CaseLog]:
+    def __exit__(self, kind: type | None, exc: BaseException | None, tb: Any) -> None:
+        data, self._file = (self._file.bytes() if kind is None else None), None
+        if data is None:
+            return
         try:
-            with atomic_file(self.path) as f:
-                self._writer = Writer(
-                    f,
-                    compression=CompressionType.ZSTD,
-                    index_types=IndexType.ALL,
-                    use_statistics=True,
-                    enable_crcs=True,
-                    enable_data_crcs=True,
-                )
-                self._writer.start(profile="", library=f"dockctl {__version__}")
-                yield self
-                self._writer.finish()
-        except OSError as exc:
-            raise LogError(f"{self.path}: cannot write the log ({exc.strerror})") from None
-        finally:
-            self._writer = None
+            atomic_write(self.path, data)
+        except OSError as e:
+            raise LogError(f"{self.path}: cannot write the log ({e.strerror})") from None
 
     def write(self, r: CaseResult, row: dict[str, Any]) -> None:
         """The case's messages, metadata and reproduction attachment."""
-        w, case = self._writer, self.case
+        w, case = self._file, self.case
         assert w is not None, "CaseLog.write outside its with block"
         tr = {k: _finite(v) for k, v in r.trajectory.items()}
         ns = np.round(tr["t"] * 1e9).astype(np.int64)
@@ -442,49 +424,94 @@ class CaseLog:
                 "params": json.dumps(case.params),
             },
         )
-        w.add_metadata("dockctl", {"version": __version__})
+        w.add_metadata("dockctl", {"version": __version__, "epoch_ns": str(EPOCH_NS)})
         w.add_metadata("outcome", _flat({k: v for k, v in row.items() if k != "log"}))
-        w.add_attachment(
-            create_time=0,
-            log_time=0,
-            name=ATTACHMENT,
-            media_type="application/yaml",
-            data=reproduction_yaml(case.id, case.seed, case.scenario).encode(),
-        )
+        data = reproduction_yaml(case.id, case.seed, case.scenario).encode()
+        w.add_attachment(ATTACHMENT, "application/yaml", data, log_time=EPOCH_NS)
 
 
 _POINT = '{"x":%.9g,"y":%.9g,"z":%.9g}'
-_TF = (
-    '{"timestamp":{"sec":%d,"nsec":%d},"parent_frame_id":"ned","child_frame_id":"vehicle",'
-    '"translation":{"x":%.9g,"y":%.9g,"z":%.9g},"rotation":{"x":%.9g,"y":%.9g,"z":%.9g,"w":%.9g}}'
-)
-_POSE = (
-    '{"timestamp":{"sec":%d,"nsec":%d},"frame_id":"ned","pose":{"position":'
-    '{"x":%.9g,"y":%.9g,"z":%.9g},"orientation":{"x":%.9g,"y":%.9g,"z":%.9g,"w":%.9g}}}'
-)
 
 
 def _write_messages(
-    w: Writer, tr: dict, ns: np.ndarray, s: Scenario, r: CaseResult, row: dict[str, Any]
+    w: McapFile, tr: dict, ns: np.ndarray, s: Scenario, r: CaseResult, row: dict[str, Any]
 ) -> None:
-    def channel(topic: str, schema_name: str, schema: dict) -> int:
-        sid = w.register_schema(schema_name, "jsonschema", json.dumps(schema).encode())
-        return w.register_channel(topic, "json", sid)
+    """Every channel's messages at once: the plot channels as CDR arrays, the Foxglove ones
+    as JSON. Log times are EPOCH_NS plus the time since the mission's start."""
 
-    def put(cid: int, t_ns: int, msg: dict | str) -> None:
-        data = (
-            msg if isinstance(msg, str) else json.dumps(msg, allow_nan=False, separators=(",", ":"))
+    def json_channel(topic: str, schema_name: str) -> int:
+        schema = _FOXGLOVE_TEXT[schema_name]
+        return w.channel(topic, "json", w.schema(schema_name, "jsonschema", schema))
+
+    def cdr_channel(topic: str, msgdef: tuple[str, str]) -> int:
+        return w.channel(topic, "cdr", w.schema(msgdef[0], "ros2msg", msgdef[1].encode()))
+
+    T = len(ns)
+    log = ns + EPOCH_NS
+    steps = np.arange(T)
+    dt_rec = float(np.median(np.diff(tr["t"]))) if T > 1 else 1.0
+    _plot_channels(w, tr, log, r, steps, dt_rec)
+
+    quat = _quaternions(tr["phi"], tr["theta"], tr["psi"])
+    xyz = np.stack([tr["x"], tr["y"], tr["z"]], axis=1)
+    tf = cdr_channel("/tf", cdr.FRAME_TRANSFORM)
+    w.fixed_messages(tf, log, cdr.frame_transforms(log, "ned", "vehicle", xyz, quat))
+    pose = cdr_channel("/vehicle/pose", cdr.POSE_IN_FRAME)
+    w.fixed_messages(pose, log, cdr.poses_in_frame(log, "ned", xyz, quat))
+    pos = xyz.tolist()
+    sec_nsec = [divmod(t, 1_000_000_000) for t in log.tolist()]
+
+    scene_every = max(1, round(1.0 / (SCENE_RATE_HZ * dt_rec)))
+    trail_every = max(1, round(1.0 / (TRAIL_RATE_HZ * dt_rec)))
+    trail_points = [_POINT % tuple(q) for q in pos[::trail_every]]  # each formatted once
+    scene_tmpl = scene_template(s, r.current_n)
+    at = np.flatnonzero((steps % scene_every == 0) | (steps == T - 1))
+    scene = []
+    for k in at.tolist():
+        points = ",".join(trail_points[: k // trail_every + 1])
+        if k % trail_every:
+            points += "," + _POINT % tuple(pos[k])
+        stamp = '{"sec":%d,"nsec":%d}' % sec_nsec[k]
+        scene.append((scene_tmpl % {"ts": stamp, "trail": points}).encode())
+    w.messages(json_channel("/scene", "foxglove.SceneUpdate"), log[at], scene)
+    x, y, z, qw = _NED_IN_WORLD
+    ned = np.tile([[x, y, z, qw]], (len(at), 1))
+    w.fixed_messages(
+        tf, log[at], cdr.frame_transforms(log[at], "world", "ned", 0 * ned[:, :3], ned)
+    )
+
+    events = _events(tr, r, row, ns)
+    times = np.array([t for t, _, _ in events], dtype=np.int64) + EPOCH_NS
+    logs = [
+        _json(
+            {
+                "timestamp": _time(int(t)),
+                "level": level,
+                "message": msg,
+                "name": "dockctl",
+                "file": "",
+                "line": 0,
+            }
         )
-        w.add_message(cid, log_time=t_ns, data=data.encode(), publish_time=t_ns)
+        for t, (_, level, msg) in zip(times.tolist(), events, strict=True)
+    ]
+    w.messages(json_channel("/events", "foxglove.Log"), times, logs)
 
-    tf = channel("/tf", "foxglove.FrameTransform", FOXGLOVE["foxglove.FrameTransform"])
-    pose = channel("/vehicle/pose", "foxglove.PoseInFrame", FOXGLOVE["foxglove.PoseInFrame"])
-    scene = channel("/scene", "foxglove.SceneUpdate", FOXGLOVE["foxglove.SceneUpdate"])
-    events = channel("/events", "foxglove.Log", FOXGLOVE["foxglove.Log"])
-    custom = {t: channel(t, CUSTOM[t][0], custom_schema(t)) for t in CUSTOM}
 
+_FOXGLOVE_TEXT = {name: json.dumps(schema).encode() for name, schema in FOXGLOVE.items()}
+
+
+def _json(msg: dict) -> bytes:
+    return json.dumps(msg, allow_nan=False, separators=(",", ":")).encode()
+
+
+def _plot_channels(
+    w: McapFile, tr: dict, log: np.ndarray, r: CaseResult, steps: np.ndarray, dt_rec: float
+) -> None:
+    """The plot channels (CUSTOM): each built for all its messages at once with numpy."""
+    T = len(log)
     constants = {"v_wx": r.current_n[0], "v_wy": r.current_n[1]}
-    constants["V_w"] = float(np.hypot(*r.current_n))
+    constants["v_w"] = float(np.hypot(*r.current_n))
     constants["psi_w"] = float(math.atan2(r.current_n[1], r.current_n[0]))
     constants.update(
         {f"theta_true_{p}": v for p, v in zip(PREDOCK_PARAMS, r.theta_true, strict=True)}
@@ -492,68 +519,22 @@ def _write_messages(
     constants.update(
         {f"theta_v_true_{p}": v for p, v in zip(DOCKING_PARAMS, r.theta_v_true, strict=True)}
     )
-    T = len(ns)
-
-    def column(f: str, ch: str | None, kind: str) -> np.ndarray:
-        if ch is None:
-            return np.full(T, float(constants[f]))
-        return tr[ch].astype(int) if kind == "integer" else tr[ch]
-
-    columns = {}
-    for topic, (_, _, fields) in CUSTOM.items():
-        cols = [tr["t"]] + [column(f, ch, kind) for f, ch, kind, _ in fields]
-        columns[topic] = (_template(fields), list(zip(*(c.tolist() for c in cols), strict=True)))
-    quat = _quaternions(tr["phi"], tr["theta"], tr["psi"]).tolist()
-    pos = np.stack([tr["x"], tr["y"], tr["z"]], axis=1).tolist()
-    dt_rec = float(np.median(np.diff(tr["t"]))) if T > 1 else 1.0
-    stride = {t: max(1, round(1.0 / (SLOW_TOPICS.get(t, math.inf) * dt_rec))) for t in CUSTOM}
-    changed = np.concatenate([[True], tr["phase"][1:] != tr["phase"][:-1]])
-    scene_every = max(1, round(1.0 / (SCENE_RATE_HZ * np.median(np.diff(tr["t"])))) if T > 1 else 1)
-    trail_every = max(1, round(1.0 / (TRAIL_RATE_HZ * np.median(np.diff(tr["t"])))) if T > 1 else 1)
-    trail_points = [_POINT % tuple(q) for q in pos[::trail_every]]  # each formatted once
-    scene_tmpl = scene_template(s, r.current_n)
-    add = w.add_message  # positional: this loop writes about 20,000 messages a minute
     phase = tr["phase"].astype(int)
-    in_phase = {t: phase == PHASE_TOPICS.get(t, 0) if t in PHASE_TOPICS else None for t in CUSTOM}
-    steps = np.arange(T)
-
-    def emitted(t: str) -> list[bool]:
-        """Whether topic t has a message at each record step, as a list for the loop below."""
-        due = (steps % stride[t] == 0) | (steps == T - 1)
-        if t == "/mission":
+    changed = np.concatenate([[True], phase[1:] != phase[:-1]])
+    for topic, (name, _, fields) in CUSTOM.items():
+        stride = max(1, round(1.0 / (SLOW_TOPICS.get(topic, math.inf) * dt_rec)))
+        due = (steps % stride == 0) | (steps == T - 1)
+        if topic == "/mission":
             due |= changed
-        return (due if in_phase[t] is None else due & in_phase[t]).tolist()
-
-    fast = [(custom[t], tmpl, rows, emitted(t)) for t, (tmpl, rows) in columns.items()]
-    for k, t_ns in enumerate(ns.tolist()):
-        p = (*divmod(t_ns, 1_000_000_000), *pos[k], *quat[k])
-        add(tf, t_ns, (_TF % p).encode(), t_ns)
-        add(pose, t_ns, (_POSE % p).encode(), t_ns)
-        last = k == T - 1
-        for cid, tmpl, rows, due in fast:
-            if due[k]:
-                add(cid, t_ns, (tmpl % rows[k]).encode(), t_ns)
-        if k % scene_every == 0 or last:
-            ts = _time(t_ns)
-            put(tf, t_ns, _static_tf(ts))
-            points = ",".join(trail_points[: k // trail_every + 1])
-            if k % trail_every:
-                points += "," + _POINT % tuple(pos[k])
-            stamp = '{"sec":%d,"nsec":%d}' % divmod(t_ns, 1_000_000_000)
-            put(scene, t_ns, scene_tmpl % {"ts": stamp, "trail": points})
-    for t_ns, level, msg in _events(tr, r, row, ns):
-        put(
-            events,
-            t_ns,
-            {
-                "timestamp": _time(t_ns),
-                "level": level,
-                "message": msg,
-                "name": "dockctl",
-                "file": "",
-                "line": 0,
-            },
-        )
+        if topic in PHASE_TOPICS:
+            due &= phase == PHASE_TOPICS[topic]
+        msgs = np.zeros(int(due.sum()), cdr_dtype(topic))
+        msgs["cdr_header"] = cdr.HEADER
+        msgs["t"] = tr["t"][due]
+        for f, ch, _, _ in fields:
+            msgs[f] = constants[f] if ch is None else tr[ch][due]
+        sid = w.schema(name, "ros2msg", custom_msgdef(topic).encode())
+        w.fixed_messages(w.channel(topic, "cdr", sid), log[due], msgs)
 
 
 # --- reading -------------------------------------------------------------------------------
@@ -584,8 +565,8 @@ def inspect(path: Path) -> dict[str, Any]:
                     "topic": c.topic,
                     "schema": summary.schemas[c.schema_id].name,
                     "messages": stats.channel_message_counts.get(c.id, 0),
-                    "start_s": first.get(c.id, 0) / 1e9,
-                    "end_s": last.get(c.id, 0) / 1e9,
+                    "start_s": (first.get(c.id, EPOCH_NS) - EPOCH_NS) / 1e9,
+                    "end_s": (last.get(c.id, EPOCH_NS) - EPOCH_NS) / 1e9,
                 }
                 for c in sorted(summary.channels.values(), key=lambda c: c.topic)
             ]
@@ -614,11 +595,9 @@ def read_series(path: Path) -> tuple[dict[str, dict[str, np.ndarray]], dict[str,
                 raise LogError(f"{path}: not an MCAP file (it does not begin with MCAP's magic)")
             f.seek(0)
             reader = make_reader(f)
-            columns: dict[str, dict[str, list]] = {t: {} for t in CUSTOM}
+            data: dict[str, list[bytes]] = {t: [] for t in CUSTOM}
             for _, channel, message in reader.iter_messages(topics=list(CUSTOM)):
-                cols = columns[channel.topic]
-                for k, v in json.loads(message.data).items():
-                    cols.setdefault(k, []).append(v)
+                data[channel.topic].append(message.data)
             metadata = {m.name: dict(m.metadata) for m in reader.iter_metadata()}
     except FileNotFoundError:
         raise LogError(f"{path}: no such file") from None
@@ -626,7 +605,10 @@ def read_series(path: Path) -> tuple[dict[str, dict[str, np.ndarray]], dict[str,
         raise
     except Exception as exc:  # noqa: BLE001 - any decoding problem means a bad file
         raise LogError(f"{path}: not a readable MCAP file ({type(exc).__name__}: {exc})") from None
-    series = {t: {k: np.asarray(v, dtype=float) for k, v in c.items()} for t, c in columns.items()}
+    series = {}
+    for topic, messages in data.items():
+        a = np.frombuffer(b"".join(messages), dtype=cdr_dtype(topic))
+        series[topic] = {k: a[k].astype(float) for k in a.dtype.names if k != "cdr_header"}
     scenario = _unflat({k: json.loads(v) for k, v in metadata.get("scenario", {}).items()})
     return series, scenario
 

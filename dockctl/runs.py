@@ -170,6 +170,7 @@ class Run:
         on_batch: OnBatch | None = None,
         notify: Callable[[str], None] | None = None,
         stop_requests: Callable[[], int] = lambda: 0,
+        report: bool = True,
     ) -> bool:
         """Run the pending batches, each finished batch's rows fsynced to the journal; True when
         every case finished, False when the run was interrupted (KeyboardInterrupt, or
@@ -203,7 +204,7 @@ class Run:
                     journalled,
                     notify or _quiet,
                     stop_requests,
-                    meanwhile=preload,
+                    meanwhile=preload if report else _quiet_none,
                 )
             except KeyboardInterrupt:
                 self.interrupted = True
@@ -377,4 +378,8 @@ def probe_write(directory: Path) -> None:
 
 
 def _quiet(message: str) -> None:
+    pass
+
+
+def _quiet_none() -> None:
     pass

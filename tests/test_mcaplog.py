@@ -2,12 +2,14 @@
 
 import json
 import math
+from collections import Counter
 from pathlib import Path
 
 import jsonschema
 import pytest
 import yaml
 from mcap.reader import make_reader
+from mcap.stream_reader import StreamReader
 from test_cli import dockctl, write
 
 from dockctl import mcaplog
@@ -44,34 +46,81 @@ def _no_nan(text: str) -> None:
     json.loads(text, parse_constant=bad)
 
 
-def test_one_valid_mcap_per_case_and_every_message_matches_its_schema(run_dir):
+def decoded(path):
+    """(topic, schema name, log time, decoded message as a dict) for every message of a log,
+    in log-time order, each decoded by its channel's encoding with a decoder independent of
+    dockctl's writer: mcap's ROS 2 decoder for CDR, json for JSON (checked by jsonschema
+    against the official Foxglove schema); the reader checks every CRC on the way."""
+    from mcap_ros2.decoder import DecoderFactory
+
+    out = []
+    with open(path, "rb") as f:
+        reader = make_reader(f, validate_crcs=True, decoder_factories=[DecoderFactory()])
+        validators = {}
+        for schema, channel, message in reader.iter_messages(log_time_order=True):
+            if channel.message_encoding == "cdr":
+                assert schema.encoding == "ros2msg"
+                decode = DECODE.setdefault(schema.id, DecoderFactory().decoder_for("cdr", schema))
+                doc = _as_dict(decode(message.data))
+                if schema.name.startswith("foxglove_msgs/msg/"):  # Foxglove's, in ROS 2 form
+                    name = "foxglove." + schema.name.rsplit("/", 1)[1]
+                    if name not in validators:
+                        validators[name] = jsonschema.Draft202012Validator(mcaplog.FOXGLOVE[name])
+                    validators[name].validate(_ros_time_as_foxglove(doc))
+            else:
+                assert (schema.encoding, channel.message_encoding) == ("jsonschema", "json")
+                if schema.name not in validators:
+                    official = json.loads(schema.data)
+                    assert official == mcaplog.FOXGLOVE[schema.name]
+                    validators[schema.name] = jsonschema.Draft202012Validator(official)
+                _no_nan(message.data.decode())
+                doc = json.loads(message.data)
+                validators[schema.name].validate(doc)
+            out.append((channel.topic, schema.name, message.log_time, doc))
+    DECODE.clear()
+    return out
+
+
+DECODE: dict = {}
+
+
+def _as_dict(msg):
+    if hasattr(msg, "__slots__"):
+        return {k: _as_dict(getattr(msg, k)) for k in msg.__slots__}
+    return [_as_dict(m) for m in msg] if isinstance(msg, list) else msg
+
+
+def _ros_time_as_foxglove(doc):
+    """builtin_interfaces/Time says nanosec where Foxglove's JSON schema says nsec."""
+    if isinstance(doc, dict):
+        return {("nsec" if k == "nanosec" else k): _ros_time_as_foxglove(v) for k, v in doc.items()}
+    return doc
+
+
+def test_one_valid_mcap_per_case_and_every_message_decodes(run_dir):
     summary = json.loads((run_dir / "summary.json").read_text())
     logs = [run_dir / c["log"] for c in summary["cases"]]
     assert len(logs) == 2 and all(p.is_file() for p in logs)
     assert not list((run_dir / "logs").glob(".*tmp"))
     for path in logs:
         with open(path, "rb") as f:
-            reader = make_reader(f)
-            summary_section = reader.get_summary()
-            assert summary_section.statistics.message_count > 1000
-            assert summary_section.chunk_indexes  # indexed, chunked
-            validators = {}
-            counts: dict[str, int] = {}
-            for schema, channel, message in reader.iter_messages():
-                assert schema.encoding == "jsonschema" and channel.message_encoding == "json"
-                if schema.name not in validators:
-                    doc = json.loads(schema.data)
-                    if schema.name.startswith("foxglove."):
-                        assert doc == mcaplog.FOXGLOVE[schema.name]  # the official schema, exactly
-                    validators[schema.name] = jsonschema.Draft202012Validator(doc)
-                text = message.data.decode()
-                _no_nan(text)
-                validators[schema.name].validate(json.loads(text))
-                counts[channel.topic] = counts.get(channel.topic, 0) + 1
+            summary_section = make_reader(f).get_summary()
+        assert summary_section.statistics.message_count > 1000
+        assert summary_section.chunk_indexes and summary_section.attachment_indexes
+        with open(path, "rb") as f:  # a linear read checks the data section's CRC too
+            records = list(StreamReader(f, validate_crcs=True).records)
+        assert type(records[-1]).__name__ == "Footer"
+        messages = decoded(path)
+        counts = Counter(t for t, _, _, _ in messages)
         expected = {"/tf", "/vehicle/pose", "/scene", "/events", *mcaplog.CUSTOM}
         assert set(counts) == expected
+        assert counts.total() == summary_section.statistics.message_count
+        for topic, (_, _, fields) in mcaplog.CUSTOM.items():
+            doc = next(d for t, _, _, d in messages if t == topic)
+            assert list(doc) == ["t", *(f for f, _, _, _ in fields)]
+            assert all(math.isfinite(v) for v in doc.values())
         n = counts["/vehicle/pose"]
-        phases = [json.loads(m.data)["phase"] for m in _messages(path, "/mission")]
+        phases = [d["phase"] for t, _, _, d in messages if t == "/mission"]
         assert counts["/vehicle/state"] == counts["/control/forces"] == n
         assert counts["/observer"] == counts["/estimates"] == pytest.approx(n / 5, abs=2)  # 10 Hz
         assert counts["/predock"] + counts["/docking"] == n - 1  # each while its step runs
@@ -79,14 +128,40 @@ def test_one_valid_mcap_per_case_and_every_message_matches_its_schema(run_dir):
         assert counts["/tf"] == n + counts["/scene"]  # static world->ned with every scene
 
 
-def test_custom_schemas_describe_every_field_and_forbid_others():
-    for topic in mcaplog.CUSTOM:
-        s = mcaplog.custom_schema(topic)
-        assert s["additionalProperties"] is False
-        assert set(s["required"]) == set(s["properties"])
-        assert all(p["description"] for p in s["properties"].values())
-        with pytest.raises(jsonschema.ValidationError):
-            jsonschema.validate({"t": 0.0}, s)
+def test_log_times_are_mission_time_after_the_epoch_and_events_interleave(run_dir):
+    messages = decoded(run_dir / "logs" / "c0000_direction_deg150.mcap")
+    times = [t for _, _, t, _ in messages]
+    assert times == sorted(times) and times[0] == mcaplog.EPOCH_NS  # 2024-01-01T00:00:00Z
+    state = [(t, d["t"]) for topic, _, t, d in messages if topic == "/vehicle/state"]
+    assert all(abs((t - mcaplog.EPOCH_NS) / 1e9 - sim_t) < 1e-6 for t, sim_t in state)
+    order = [topic for topic, _, _, _ in messages]
+    switch = next(
+        i
+        for i, (tp, _, _, d) in enumerate(messages)
+        if tp == "/events" and "switch" in d["message"]
+    )
+    assert "/vehicle/state" in order[:switch] and "/vehicle/state" in order[switch:]
+
+
+def test_the_foxglove_layout_s_plot_paths_resolve_in_decoded_messages(run_dir):
+    fields: dict[str, set] = {}
+    for topic, _, _, doc in decoded(run_dir / "logs" / "c0000_direction_deg150.mcap"):
+        fields.setdefault(topic, set(doc))
+    layout = json.loads(Path("foxglove/dockctl-layout.json").read_text())
+    paths = [p["value"] for panel in layout["configById"].values() for p in panel.get("paths", [])]
+    assert paths
+    for path in paths:
+        topic, field = path.rsplit(".", 1)
+        assert field in fields[topic], path
+
+
+def test_custom_message_definitions_describe_every_field():
+    for topic, (name, _, fields) in mcaplog.CUSTOM.items():
+        lines = [x for x in mcaplog.custom_msgdef(topic).splitlines() if not x.startswith("#")]
+        assert [x.split()[1] for x in lines] == ["t", *(f for f, _, _, _ in fields)]
+        assert all("  # " in x for x in lines) and name.startswith("dockctl/msg/")
+        # 4-byte CDR header, float64 t, then 4-byte numbers: no padding
+        assert mcaplog.cdr_dtype(topic).itemsize == 4 + 8 + 4 * len(fields)
 
 
 def test_events_metadata_and_scene(run_dir):
@@ -98,7 +173,8 @@ def test_events_metadata_and_scene(run_dir):
         ]
         meta = {m.name: m.metadata for m in reader.iter_metadata()}
         scenes = [json.loads(m.data) for _, _, m in reader.iter_messages(topics=["/scene"])]
-        poses = [json.loads(m.data) for _, _, m in reader.iter_messages(topics=["/vehicle/pose"])]
+
+    poses = [d for topic, _, _, d in decoded(path) if topic == "/vehicle/pose"]
     assert events[0] == "start"
     assert "switch to step 2 (visual-servo docking)" in events
     assert any(e.startswith("touchdown: offset") for e in events)
@@ -162,11 +238,13 @@ def test_inspect_rejects_a_non_mcap_file(tmp_path):
     assert "Traceback" not in r.stderr
 
 
-def test_layout_file_names_existing_topics():
-    layout = json.loads(Path("foxglove/dockctl-layout.json").read_text())
-    topics = {"/tf", "/vehicle/pose", "/scene", "/events", *mcaplog.CUSTOM}
-    for panel in layout["configById"].values():
-        for p in panel.get("paths", []):
-            topic, field = p["value"].rsplit(".", 1)
-            assert topic in topics
-            assert field in mcaplog.custom_schema(topic)["properties"]
+@pytest.mark.parametrize("scenario", ["current_sweep", "paper_docking"])
+def test_every_message_of_the_shipped_scenarios_logs_decodes(scenario, tmp_path):
+    out = tmp_path / "run"
+    assert dockctl("run", f"scenarios/{scenario}.yaml", "-o", out, "--no-report").returncode == 0
+    logs = sorted((out / "logs").glob("*.mcap"))
+    assert len(logs) == {"current_sweep": 18, "paper_docking": 1}[scenario]
+    for log in logs:
+        messages = decoded(log)
+        with open(log, "rb") as f:
+            assert len(messages) == make_reader(f).get_summary().statistics.message_count

@@ -1,6 +1,7 @@
 """Nothing lost: hostile input, interruption, resume, dead workers and failing cases."""
 
 import json
+import math
 import os
 import signal
 import subprocess
@@ -326,6 +327,8 @@ def test_a_diverged_case_logs_finite_numbers_only(tmp_path):
     path = tmp_path / "d.mcap"
     with mcaplog.CaseLog(path, mcaplog.LoggedCase("c0000", 0, "d", {}, PAPER_DOCKING)) as log:
         log.write(r, row)
-    with open(path, "rb") as f:
-        for _, _, m in make_reader(f).iter_messages():
-            json.loads(m.data, parse_constant=lambda c: pytest.fail(f"non-finite {c}"))
+    from test_mcaplog import decoded  # JSON is checked for non-finite numbers as it decodes
+
+    for _, _, _, doc in decoded(path):
+        numbers = [v for v in doc.values() if isinstance(v, float)]
+        assert all(math.isfinite(v) for v in numbers)
