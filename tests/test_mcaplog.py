@@ -248,3 +248,27 @@ def test_every_message_of_the_shipped_scenarios_logs_decodes(scenario, tmp_path)
         messages = decoded(log)
         with open(log, "rb") as f:
             assert len(messages) == make_reader(f).get_summary().statistics.message_count
+
+
+def test_every_message_index_points_at_its_message(run_dir):
+    """Read linearly: each chunk's CRC, and every message index entry names the time of the
+    message record at its offset in the chunk."""
+    import struct
+
+    import zstandard
+
+    path = run_dir / "logs" / "c0000_direction_deg150.mcap"
+    with open(path, "rb") as f:
+        records = list(StreamReader(f, validate_crcs=True, emit_chunks=True).records)
+    chunk, entries = None, 0
+    for rec in records:
+        kind = type(rec).__name__
+        if kind == "Chunk":
+            chunk = zstandard.ZstdDecompressor().decompress(rec.data, rec.uncompressed_size)
+        elif kind == "MessageIndex":
+            for log_time, offset in rec.records:
+                op, _, channel, _, t = struct.unpack_from("<BQHIQ", chunk, offset)
+                assert (op, channel, t) == (0x05, rec.channel_id, log_time)
+                entries += 1
+    with open(path, "rb") as f:
+        assert entries == make_reader(f).get_summary().statistics.message_count > 1000
