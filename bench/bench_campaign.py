@@ -1,5 +1,6 @@
-"""Campaign throughput: the 1000-case Monte-Carlo campaign without logs at -j 1 and -j 2,
-and the peak memory (all processes together) of a 10,000-case campaign.
+"""Campaign throughput: the 1000-case Monte-Carlo campaign without logs at -j 1 and -j 2 and
+on a Dask LocalCluster of 2 workers (if the dask extra is installed), and the peak memory (all
+processes together) of a 10,000-case campaign.
 
 Runs the real `dockctl run` command, -j 1 and -j 2 alternately REPEATS times, and keeps the
 best wall time of each (this machine's neighbours make single runs vary by 20% and more).
@@ -39,10 +40,10 @@ def _tree_rss_kib(pid: int) -> int:
     return total
 
 
-def run(campaign: Path, jobs: int, out: Path) -> tuple[float, int, float]:
+def run(campaign: Path, jobs: int, out: Path, *extra: str) -> tuple[float, int, float]:
     """(wall time [s], case-steps, peak tree RSS [MiB]) of one `dockctl run`."""
     cmd = [sys.executable, "-m", "dockctl", "run", str(campaign), "-o", str(out)]
-    cmd += ["-j", str(jobs), "--logs", "none", "--force"]
+    cmd += ["-j", str(jobs), "--logs", "none", "--force", *extra]
     t0 = time.perf_counter()
     proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     peak = [0]
@@ -68,7 +69,13 @@ def run(campaign: Path, jobs: int, out: Path) -> tuple[float, int, float]:
 def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
-        w1 = w2 = w_sea = float("inf")
+        w1 = w2 = w_sea = w_dask = float("inf")
+        try:
+            import distributed  # noqa: F401
+
+            dask = True
+        except ImportError:
+            dask = False
         for _ in range(REPEATS):
             w, steps, _ = run(MC, 1, tmp / "j1")
             w1 = min(w1, w)
@@ -76,9 +83,14 @@ def main() -> None:
             w2 = min(w2, w)
             w, steps_sea, _ = run(AT_SEA, 2, tmp / "sea")
             w_sea = min(w_sea, w)
+            if dask:
+                w, _, _ = run(MC, 2, tmp / "dask", "--executor", "dask")
+                w_dask = min(w_dask, w)
         print(f"1000 cases, -j 1: {w1:7.1f} s  {steps / w1:10,.0f} case-steps/s (best)")
         print(f"1000 cases, -j 2: {w2:7.1f} s  {steps2 / w2:10,.0f} case-steps/s (best)")
         print(f"speed-up -j 2 over -j 1: {w1 / w2:.2f}x ({steps} case-steps)")
+        if dask:
+            print(f"1000 cases, Dask LocalCluster of 2: {w_dask:7.1f} s ({w_dask / w2 - 1:+.1%})")
         sea = steps_sea / w_sea
         print(f"at_sea, -j 2: {w_sea:7.1f} s  {sea:10,.0f} case-steps/s (best),")
         print(f"  {sea / (steps2 / w2):.2f} of monte_carlo's ({steps_sea} case-steps)")
@@ -95,6 +107,8 @@ def main() -> None:
             {
                 "wall_s_j1": round(w1, 2),
                 "wall_s_j2": round(w2, 2),
+                "wall_s_dask_j2": round(w_dask, 2) if dask else None,
+                "dask_overhead": round(w_dask / w2 - 1, 3) if dask else None,
                 "case_steps_per_s_j2": round(steps2 / w2),
                 "speedup_j2": round(w1 / w2, 3),
                 "case_steps_per_s_at_sea_j2": round(sea),

@@ -354,6 +354,18 @@ def _exit_code(summary: dict[str, Any]) -> int:
 
 LogMode = enum.Enum("LogMode", {m: m for m in LOG_MODES}, type=str)  # choices, completed
 PlotFormat = enum.Enum("PlotFormat", {"png": "png", "svg": "svg"}, type=str)
+Executor = enum.Enum("Executor", {"local": "local", "dask": "dask"}, type=str)
+LogsVia = enum.Enum("LogsVia", {m: m for m in ("auto", "worker", "scheduler")}, type=str)
+
+
+def _need_dask() -> None:
+    """Before anything is written: the Dask executor needs its optional extra."""
+    try:
+        import distributed  # noqa: F401
+    except ImportError:
+        from dockctl.daskexec import MISSING
+
+        raise _fail(MISSING) from None
 
 
 def _seed_range(value: int | None) -> int | None:
@@ -441,6 +453,26 @@ def run(
             show_default=False,
         ),
     ] = None,
+    executor: Annotated[
+        Executor,
+        typer.Option(help="Where the cases run: local processes, or a Dask cluster."),
+    ] = "local",
+    scheduler: Annotated[
+        str | None,
+        typer.Option(
+            metavar="ADDRESS",
+            help="With --executor dask: a running scheduler (tcp://host:8786); without, a "
+            "local cluster of -j workers.",
+            show_default=False,
+        ),
+    ] = None,
+    logs_via: Annotated[
+        LogsVia,
+        typer.Option(
+            help="With --executor dask: workers write the logs into the run directory, or "
+            "return them for dockctl to write; auto: workers write when they see it.",
+        ),
+    ] = "auto",
     no_report: Annotated[
         bool, typer.Option("--no-report", help="Do not write report.html (the figures).")
     ] = False,
@@ -458,6 +490,8 @@ def run(
     """Run campaigns: simulate every case, write logs and summaries, judge expectations.
 
     The exit code is the worst of the runs'."""
+    if executor.value == "dask":
+        _need_dask()
     requests = _requests(files, output, failed_from, set_ or [], only or [], resume, seed)
     if failed_from is not None and not requests[0][2]:
         if not quiet:
@@ -465,7 +499,10 @@ def run(
         raise typer.Exit(EXIT_OK)
     mode = logs and logs.value
     runs = [_prepared(f, c, output, mode, force, resume, sel) for f, c, sel in requests]
-    show = _Show(quiet=quiet or as_json, verbose=verbose, report=not no_report)
+    if scheduler is not None and executor.value != "dask":
+        raise _fail("--scheduler: only with --executor dask")
+    dask = (executor.value, scheduler, logs_via.value)
+    show = _Show(quiet=quiet or as_json, verbose=verbose, report=not no_report, dask=dask)
     results, code = [], EXIT_OK
     for run_ in runs:
         summary, run_code = _run_one(run_, jobs or default_jobs(), show)
@@ -489,6 +526,7 @@ class _Show:
     quiet: bool
     verbose: bool
     report: bool
+    dask: tuple[str, str | None, str] = ("local", None, "auto")  # executor, scheduler, logs via
 
 
 Request = tuple[str, campaign_mod.Campaign, list[int] | None]  # file, campaign, selection
@@ -574,7 +612,20 @@ def _run_one(run_: Run, jobs: int, show: _Show) -> tuple[dict[str, Any], int]:
     previous = {sig: signal.signal(sig, stops) for sig in (signal.SIGINT, signal.SIGTERM)}
     try:
         on_batch = progress.update if progress else None
-        run_.execute(jobs, on_batch, _notify, lambda: stops.count, report=show.report)
+        executor, scheduler, via = show.dask
+        try:
+            run_.execute(
+                jobs,
+                on_batch,
+                _notify,
+                lambda: stops.count,
+                report=show.report,
+                executor=executor,
+                scheduler=scheduler,
+                logs_via=via,
+            )
+        except DockctlError as exc:
+            raise _fail(str(exc)) from None
     finally:
         for sig, handler in previous.items():
             signal.signal(sig, handler)

@@ -39,11 +39,16 @@ TRACK_RATE_HZ = 2.0  # points per second of a logged case's plan-view track
 
 class Finished(NamedTuple):
     """A case done: its index, its summary row and, if it was logged, its plan-view track
-    (x, y, psi at TRACK_RATE_HZ, its current and platform) for the report."""
+    (x, y, psi at TRACK_RATE_HZ, its current and platform) for the report and, when the
+    caller writes the logs (Plan.logs_via), the log's bytes."""
 
     index: int
     row: CaseRow
     track: dict[str, Any] | None = None
+    log: bytes | None = None
+
+
+TOKEN_FILE = ".dockctl-run"  # in the log directory: proves a worker sees the run's directory
 
 
 Rows = list[Finished]
@@ -56,6 +61,11 @@ class Plan:
     campaign: Campaign
     logs: str  # all | failures | none
     log_dir: Path | None
+    # where the logs are written: in log_dir by the process that simulates ("worker"), or
+    # returned as bytes with the rows for the caller to write ("scheduler": Dask workers that
+    # do not see the run directory); "auto" is "worker" when log_dir holds the run's token
+    logs_via: str = "worker"
+    token: str = ""  # the content of log_dir/TOKEN_FILE, for logs_via auto
 
     def batch_size(self, n: int) -> int:
         """Cases per batch for a campaign of n cases (never a function of the worker count):
@@ -81,6 +91,16 @@ def _init_worker(plan: Plan) -> None:
     if _WORKER.get("plan") is not plan:
         _WORKER["plan"] = plan
         _WORKER["cases"] = Cases(plan.campaign)
+
+
+def _writes_logs_here(plan: Plan) -> bool:
+    """Whether this process writes the logs itself (else it returns their bytes)."""
+    if plan.logs_via != "auto":
+        return plan.logs_via == "worker"
+    try:
+        return (plan.log_dir / TOKEN_FILE).read_text() == plan.token
+    except (OSError, TypeError):
+        return False
 
 
 def run_batch(indices: list[int]) -> Rows:
@@ -122,6 +142,7 @@ def _simulate_and_log(plan: Plan, cases: Cases, specs) -> Rows:
 
     scenarios = [cases.scenario(c) for c in specs]
     consts = pack(scenarios)
+    here = plan.logs == "none" or _writes_logs_here(plan)
     out = []
     for c, s, k in zip(specs, scenarios, consts, strict=True):
         r = simulate_case(k, c.seed, record=plan.logs == "all")
@@ -130,13 +151,13 @@ def _simulate_and_log(plan: Plan, cases: Cases, specs) -> Rows:
         if logged and r.trajectory is None:
             r = simulate_case(k, c.seed, record=True)
         row = case_row(c.id, params, c.seed, r, f"logs/{c.id}.mcap" if logged else None)
-        track = None
+        track = data = None
         if logged:
             case = mcaplog.LoggedCase(c.id, c.seed, plan.campaign.name, params, s)
-            with mcaplog.CaseLog(plan.log_dir / f"{c.id}.mcap", case) as log:
+            with mcaplog.CaseLog(plan.log_dir / f"{c.id}.mcap" if here else None, case) as log:
                 log.write(r, row)
-            track = plan_track(r, s)
-        out.append(Finished(c.index, row, track))
+            track, data = plan_track(r, s), None if here else log.data
+        out.append(Finished(c.index, row, track, data))
     return out
 
 

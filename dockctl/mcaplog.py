@@ -390,9 +390,10 @@ class CaseLog:
             log.write(result, row)
     """
 
-    def __init__(self, path: Path, case: LoggedCase):
-        self.path, self.case = path, case
+    def __init__(self, path: Path | None, case: LoggedCase):
+        self.path, self.case = path, case  # path None: the bytes stay in .data
         self._file: McapFile | None = None
+        self.data: bytes | None = None
 
     def __enter__(self) -> CaseLog:
         self._file = McapFile(profile="", library=f"dockctl {__version__}")
@@ -401,6 +402,9 @@ class CaseLog:
     def __exit__(self, kind: type | None, exc: BaseException | None, tb: Any) -> None:
         data, self._file = (self._file.bytes() if kind is None else None), None
         if data is None:
+            return
+        if self.path is None:
+            self.data = data
             return
         try:
             atomic_write(self.path, data)

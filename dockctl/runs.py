@@ -13,11 +13,14 @@ can act on raise RunError.
 
 from __future__ import annotations
 
+import dataclasses
 import datetime as dt
+import functools
 import hashlib
 import json
 import os
 import re
+import uuid
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -28,8 +31,8 @@ import yaml
 from dockctl import __version__
 from dockctl.campaign import Campaign, Cases, case_count
 from dockctl.errors import DockctlError
-from dockctl.executor import LOG_MODES, Finished, Plan, default_jobs, execute
-from dockctl.fsutil import atomic_write_text
+from dockctl.executor import LOG_MODES, TOKEN_FILE, Finished, Plan, default_jobs, execute
+from dockctl.fsutil import atomic_write, atomic_write_text
 from dockctl.htmlreport import preload, write_report
 from dockctl.metrics import CaseRow
 from dockctl.report import RESOLVED, build_summary, read_summary, write_summary
@@ -171,6 +174,9 @@ class Run:
         notify: Callable[[str], None] | None = None,
         stop_requests: Callable[[], int] = lambda: 0,
         report: bool = True,
+        executor: str = "local",
+        scheduler: str | None = None,
+        logs_via: str = "auto",
     ) -> bool:
         """Run the pending batches, each finished batch's rows fsynced to the journal; True when
         every case finished, False when the run was interrupted (KeyboardInterrupt, or
@@ -178,13 +184,21 @@ class Run:
         plan, todo = self.plan, self.pending()
         if plan.log_dir is not None:
             plan.log_dir.mkdir(exist_ok=True)
+        if plan.log_dir is not None and executor != "local":
+            # a remote worker writes logs only where it finds this run's token
+            token = f"{campaign_hash(self.campaign)}:{uuid.uuid4()}"
+            atomic_write_text(self.dir / TOKEN_FILE, token)
+            log_dir = plan.log_dir.resolve()
+            plan = dataclasses.replace(plan, log_dir=log_dir, logs_via=logs_via, token=token)
         with (
             open(self.dir / JOURNAL, "a", encoding="utf-8") as journal,
             open(self.dir / TRACKS, "a", encoding="utf-8") as tracks,
         ):
 
             def journalled(batch: list[Finished]) -> None:
-                for i, row, track in batch:
+                for i, row, track, log in batch:
+                    if log is not None:  # returned by a worker that does not see this directory
+                        atomic_write(self.dir / row["log"], log)
                     self.rows[i] = row
                     journal.write(json.dumps({"index": i, **row}, allow_nan=False) + "\n")
                     if track is not None:
@@ -196,8 +210,13 @@ class Run:
                 if on_batch is not None:
                     on_batch([f.row for f in batch])
 
+            run_batches = execute
+            if executor == "dask":
+                from dockctl.daskexec import execute_dask
+
+                run_batches = functools.partial(execute_dask, scheduler=scheduler)
             try:
-                execute(
+                run_batches(
                     plan,
                     todo,
                     jobs or default_jobs(),

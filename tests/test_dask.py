@@ -1,0 +1,175 @@
+"""The Dask executor against the local one: same bytes, a killed worker, interruptions
+resumed across executors. A real scheduler and worker processes on 127.0.0.1."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import socket
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+from test_cli import dockctl, write
+
+distributed = pytest.importorskip("distributed", reason="the dask extra is not installed")
+
+DASK = Path(sys.executable).with_name("dask")
+CAMPAIGN = """\
+name: spread
+seed: 5
+batch_size: 2
+base:
+  steps: docking
+  time_limit_s: 25
+  camera: {pixel_noise_px: 0.5}
+monte_carlo:
+  cases: 24
+  params:
+    start.x: {dist: uniform, low: -0.5, high: 0.5}
+    start.y: {dist: uniform, low: -0.5, high: 0.5}
+"""
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+@pytest.fixture
+def cluster():
+    """A scheduler and two single-thread worker processes, started by their commands."""
+    port = _free_port()
+    address = f"tcp://127.0.0.1:{port}"
+    quiet = {"stdout": subprocess.DEVNULL, "stderr": subprocess.DEVNULL}
+    procs = [
+        subprocess.Popen(
+            [DASK, "scheduler", "--host", "127.0.0.1", "--port", str(port), "--no-dashboard"],
+            **quiet,
+        )
+    ]
+    for _ in range(2):
+        worker = [DASK, "worker", address, "--nthreads", "1", "--no-dashboard"]
+        procs.append(subprocess.Popen(worker, **quiet))
+    with distributed.Client(address, timeout="30s") as client:
+        client.wait_for_workers(2, timeout=60)
+    yield address, procs[1:]
+    for p in procs:
+        p.kill()
+        p.wait()
+
+
+def _cases(run: Path) -> str:
+    return json.dumps(json.loads((run / "summary.json").read_text())["cases"])
+
+
+@pytest.fixture(scope="module")
+def local(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("local")
+    f = write(tmp, CAMPAIGN)
+    out = {}
+    for j in (1, 2):
+        out[j] = tmp / f"j{j}"
+        assert dockctl("run", f, "-o", out[j], "-j", j, "--logs", "none").returncode == 0
+    assert _cases(out[1]) == _cases(out[2])
+    return f, _cases(out[1])
+
+
+def test_a_dask_run_gives_the_local_cases_byte_for_byte(cluster, local, tmp_path):
+    address, _ = cluster
+    f, expected = local
+    out = tmp_path / "dask"
+    r = dockctl("run", f, "-o", out, "--executor", "dask", "--scheduler", address, "--logs", "none")
+    assert r.returncode == 0, r.stderr
+    assert _cases(out) == expected
+
+
+def test_logs_returned_through_the_scheduler_are_the_logs_written_by_workers(cluster, tmp_path):
+    address, _ = cluster
+    f = write(tmp_path, CAMPAIGN.replace("cases: 24", "cases: 4"))
+    runs = {}
+    for via in ("worker", "scheduler"):
+        runs[via] = tmp_path / via
+        args = ["--executor", "dask", "--scheduler", address, "--logs-via", via]
+        assert dockctl("run", f, "-o", runs[via], "--logs", "all", *args).returncode == 0
+    names = sorted(p.name for p in (runs["worker"] / "logs").glob("*.mcap"))
+    assert len(names) == 4
+    for n in names:
+        assert (runs["worker"] / "logs" / n).read_bytes() == (
+            runs["scheduler"] / "logs" / n
+        ).read_bytes()
+
+
+def _start(f, out, *args):
+    cmd = [sys.executable, "-m", "dockctl", "run", str(f), "-o", str(out), "--logs", "none"]
+    return subprocess.Popen([*cmd, *map(str, args)], stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+
+
+def _wait_rows(out: Path, n: int, timeout: float = 120) -> None:
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        journal = out / "cases.jsonl"
+        if journal.exists() and len(journal.read_text().splitlines()) >= n:
+            return
+        time.sleep(0.05)
+    raise AssertionError("the run did not progress")
+
+
+def test_a_killed_worker_loses_nothing(cluster, local, tmp_path):
+    address, workers = cluster
+    f, expected = local
+    out = tmp_path / "dask"
+    p = _start(f, out, "--executor", "dask", "--scheduler", address)
+    _wait_rows(out, 2)
+    os.kill(workers[0].pid, signal.SIGKILL)
+    _, err = p.communicate(timeout=300)
+    assert p.returncode == 0, err.decode()
+    assert _cases(out) == expected
+
+
+@pytest.mark.parametrize("first, then", [("dask", "local"), ("local", "dask")])
+def test_an_interrupted_run_resumes_on_the_other_executor(cluster, local, tmp_path, first, then):
+    address, _ = cluster
+    f, expected = local
+    out = tmp_path / "run"
+    dask = ["--executor", "dask", "--scheduler", address]
+    p = _start(f, out, *(dask if first == "dask" else ["-j", "2"]))
+    _wait_rows(out, 2)
+    p.send_signal(signal.SIGINT)
+    _, err = p.communicate(timeout=120)
+    assert p.returncode == 130, err.decode()
+    assert json.loads((out / "summary.json").read_text())["campaign"]["complete"] is False
+    r = dockctl("run", f, "-o", out, "--resume", *(dask if then == "dask" else []))
+    assert r.returncode == 0, r.stderr
+    assert _cases(out) == expected
+
+
+def test_a_local_cluster_is_started_without_a_scheduler(local, tmp_path):
+    f, expected = local
+    out = tmp_path / "lc"
+    r = dockctl("run", f, "-o", out, "--executor", "dask", "-j", "2", "--logs", "none")
+    assert r.returncode == 0, r.stderr
+    assert "dask: local cluster of 2 workers, dashboard http" in r.stderr
+    assert _cases(out) == expected
+
+
+def test_without_the_extra_dask_is_a_clear_exit_2_and_nothing_is_written(tmp_path):
+    f = write(tmp_path, CAMPAIGN)
+    code = (
+        "import sys; sys.modules['distributed'] = None; sys.argv = ['dockctl'] + sys.argv[1:];"
+        "from dockctl.__main__ import main; main()"
+    )
+    out = tmp_path / "run"
+    r = subprocess.run(
+        [sys.executable, "-c", code, "run", str(f), "-o", str(out), "--executor", "dask"],
+        capture_output=True,
+        text=True,
+    )
+    assert r.returncode == 2 and not out.exists()
+    assert r.stderr.strip() == (
+        "--executor dask needs dask and distributed: pip install 'dockctl[dask]'"
+    )
