@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import dataclasses
 import datetime as dt
+import fcntl
 import functools
 import hashlib
 import json
@@ -41,6 +42,7 @@ JOURNAL = "cases.jsonl"
 TRACKS = "tracks.jsonl"  # plan-view tracks of the logged cases, for the report
 MANIFEST = "run.json"
 RUNS = Path("runs")  # where runs go without -o
+LOCK = ".dockctl-lock"  # locked by the run writing a directory
 AUTO_LOGS_UP_TO = 100  # campaigns up to this many cases log every case by default
 
 OnBatch = Callable[[list[CaseRow]], None]
@@ -71,6 +73,7 @@ class Run:
     rows: dict[int, CaseRow] = field(default_factory=dict)
     tracks: dict[int, dict[str, Any]] = field(default_factory=dict)
     interrupted: bool = False
+    lock_fd: int | None = field(default=None, repr=False)  # see lock()
 
     # --- creating and resuming ------------------------------------------------------------
 
@@ -87,7 +90,8 @@ class Run:
         """A fresh run directory with the resolved campaign and the manifest."""
         n = len(selected) if selected is not None else case_count(campaign)
         logs = _checked_logs(logs) or default_logs(n)
-        run = cls(_fresh_dir(campaign.name, output, force), campaign, str(file), logs, selected)
+        path, held = _fresh_dir(campaign.name, output, force)
+        run = cls(path, campaign, str(file), logs, selected, lock_fd=held)
         resolved = yaml.safe_dump(campaign.model_dump(mode="json"), sort_keys=False)
         atomic_write_text(run.dir / RESOLVED, resolved)
         atomic_write_text(run.dir / MANIFEST, json.dumps(run._manifest(), indent=1) + "\n")
@@ -106,29 +110,15 @@ class Run:
     ) -> Run:
         """The interrupted run in output, if it was started from this campaign."""
         path = output / MANIFEST
+        if not path.exists():
+            raise RunError(f"{output}: no run to resume (no {MANIFEST})")
+        held = lock(output)
         try:
-            manifest = json.loads(path.read_text(encoding="utf-8"))
-        except FileNotFoundError:
-            raise RunError(f"{output}: no run to resume (no {MANIFEST})") from None
-        except (OSError, ValueError) as exc:
-            raise RunError(f"{path}: cannot be read ({exc})") from None
-        if not isinstance(manifest, dict) or manifest.get("logs") not in LOG_MODES:
-            raise RunError(f"{path}: not a dockctl run manifest")
-        if manifest.get("campaign_sha256") != campaign_hash(campaign):
-            raise RunError(
-                f"{file}: not the campaign of the run in {output} (its content hash differs); "
-                "resume with the same file, --seed and --set"
-            )
-        if manifest.get("selected") != selected:
-            raise RunError(
-                f"{output}: the run was started with other cases selected (--only, "
-                "--failed-from); resume with the same selection"
-            )
-        if _checked_logs(logs) not in (None, manifest["logs"]):
-            raise RunError(
-                f"--logs: the run in {output} was started with --logs {manifest['logs']}"
-            )
-        run = cls(output, campaign, str(file), manifest["logs"], selected)
+            manifest = _checked_manifest(output, campaign, file, logs, selected)
+        except RunError:
+            os.close(held)  # refused: the directory is free again
+            raise
+        run = cls(output, campaign, str(file), manifest["logs"], selected, lock_fd=held)
         run.rows = read_journal(output)
         run.tracks = read_journal(output, TRACKS)
         return run
@@ -257,7 +247,42 @@ class Run:
         if report:
             tracks = [self.tracks[i] for i in sorted(self.tracks)]
             write_report(self.dir, summary, tracks, self.campaign.report.detail_cases)
+        self.close()
         return summary
+
+    def close(self) -> None:
+        """Release the directory's lock (finish does; so does the process's end)."""
+        if self.lock_fd is not None:
+            os.close(self.lock_fd)
+            self.lock_fd = None
+
+
+def _checked_manifest(
+    output: Path, campaign: Campaign, file: str | Path, logs: str | None, selected: list[int] | None
+) -> dict[str, Any]:
+    """The manifest of the run in output, if it was started from this campaign and selection."""
+    path = output / MANIFEST
+    try:
+        manifest = json.loads(path.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise RunError(f"{output}: no run to resume (no {MANIFEST})") from None
+    except (OSError, ValueError) as exc:
+        raise RunError(f"{path}: cannot be read ({exc})") from None
+    if not isinstance(manifest, dict) or manifest.get("logs") not in LOG_MODES:
+        raise RunError(f"{path}: not a dockctl run manifest")
+    if manifest.get("campaign_sha256") != campaign_hash(campaign):
+        raise RunError(
+            f"{file}: not the campaign of the run in {output} (its content hash differs); "
+            "resume with the same file, --seed and --set"
+        )
+    if manifest.get("selected") != selected:
+        raise RunError(
+            f"{output}: the run was started with other cases selected (--only, "
+            "--failed-from); resume with the same selection"
+        )
+    if _checked_logs(logs) not in (None, manifest["logs"]):
+        raise RunError(f"--logs: the run in {output} was started with --logs {manifest['logs']}")
+    return manifest
 
 
 def run_campaign(
@@ -350,22 +375,46 @@ def _checked_logs(logs: str | None) -> str | None:
     return logs
 
 
-def _fresh_dir(name: str, output: Path | None, force: bool) -> Path:
-    """The run's directory, created and proven writable before anything is simulated. Without
-    output: runs/<name>-<timestamp>, made unique by a suffix (created exclusively, so two runs
-    started in the same second get two directories)."""
+def _fresh_dir(name: str, output: Path | None, force: bool) -> tuple[Path, int]:
+    """The run's directory, created, locked (see lock) and proven writable before anything is
+    simulated, and its lock. Without output: runs/<name>-<timestamp>, made unique by a suffix
+    (created exclusively, so two runs started in the same second get two directories)."""
     if output is None:
-        return _unique_dir(RUNS / f"{name}-{dt.datetime.now():%Y%m%d-%H%M%S}")
+        path = _unique_dir(RUNS / f"{name}-{dt.datetime.now():%Y%m%d-%H%M%S}")
+        return path, lock(path)
     if output.exists() and not output.is_dir():
         raise RunError(f"{output}: exists and is not a directory")
-    if output.is_dir() and any(output.iterdir()) and not force:
-        raise RunError(f"{output}: not empty; use --force to write into it")
     try:
         output.mkdir(parents=True, exist_ok=True)
-        probe_write(output)
     except OSError as exc:
         raise RunError(f"{output}: cannot write there ({exc.strerror})") from None
-    return output
+    held = lock(output)
+    try:
+        if any(p.name != LOCK for p in output.iterdir()) and not force:
+            raise RunError(f"{output}: not empty; use --force to write into it")
+        probe_write(output)
+    except (RunError, OSError) as exc:
+        (output / LOCK).unlink(missing_ok=True)  # ours: refused, the directory is as it was
+        os.close(held)
+        if isinstance(exc, RunError):
+            raise
+        raise RunError(f"{output}: cannot write there ({exc.strerror})") from None
+    return output, held
+
+
+def lock(directory: Path) -> int:
+    """An exclusive advisory lock on directory/LOCK, held by the returned descriptor for the
+    run's lifetime (the process's, at most): a second dockctl writing there is refused."""
+    try:
+        fd = os.open(directory / LOCK, os.O_RDWR | os.O_CREAT, 0o666)
+    except OSError as exc:
+        raise RunError(f"{directory}: cannot write there ({exc.strerror})") from None
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except OSError:
+        os.close(fd)
+        raise RunError(f"{directory}: another dockctl run is writing there") from None
+    return fd
 
 
 def _unique_dir(stem: Path) -> Path:

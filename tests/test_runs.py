@@ -27,10 +27,14 @@ def test_a_resumed_run_redoes_only_the_batches_it_had_not_finished(tmp_path):
     run = runs.Run.create(c, f, tmp_path / "r", logs="none")
     assert run.pending() == [[0, 1], [2, 3], [4, 5]]  # batch_size 2
     run.execute(jobs=1)
+    with pytest.raises(runs.RunError, match="another dockctl run is writing there"):
+        runs.Run.resume(c, f, tmp_path / "r")  # while the first one holds it
+    run.close()
     lines = (tmp_path / "r" / runs.JOURNAL).read_text().splitlines()
     (tmp_path / "r" / runs.JOURNAL).write_text("\n".join(lines[:3]) + "\n")  # c0003 lost
     again = runs.Run.resume(c, f, tmp_path / "r")
     assert again.pending() == [[2, 3], [4, 5]] and sorted(again.rows) == [0, 1]
+    again.close()
     with pytest.raises(runs.RunError, match="content hash differs"):
         runs.Run.resume(c.model_copy(update={"seed": 9}), f, tmp_path / "r")
     with pytest.raises(runs.RunError, match="other cases selected"):
@@ -52,3 +56,23 @@ def test_a_log_cut_off_by_an_exception_leaves_nothing(tmp_path):
     with pytest.raises(RuntimeError), mcaplog.CaseLog(path, case):
         raise RuntimeError("stopped")
     assert list(tmp_path.iterdir()) == []
+
+
+def test_two_runs_cannot_write_one_directory(tmp_path):
+    """Two real processes started together on one -o DIR: one runs, the other is refused
+    with exit 2 and touches nothing; the result is a clean run's."""
+    import subprocess
+    import sys
+
+    f = write(tmp_path, QUICK.replace("time_limit_s: 1.0", "time_limit_s: 6.0"))
+    out = tmp_path / "run"
+    cmd = [sys.executable, "-m", "dockctl", "run", str(f), "-o", str(out), "--force"]
+    cmd += ["--logs", "none", "-j", "1"]
+    procs = [subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE) for _ in "ab"]
+    results = sorted((p.wait(timeout=300), p.stderr.read().decode()) for p in procs)
+    assert [code for code, _ in results] == [0, 2]
+    assert results[1][1].strip() == f"{out}: another dockctl run is writing there"
+    clean = tmp_path / "clean"
+    assert dockctl("run", f, "-o", clean, "--logs", "none").returncode == 0
+    cases = json.loads((out / "summary.json").read_text())["cases"]
+    assert cases == json.loads((clean / "summary.json").read_text())["cases"]
