@@ -10,9 +10,10 @@ the time since the mission's start.
 
 from __future__ import annotations
 
+import contextlib
 import json
 import math
-from collections.abc import Iterable
+from collections.abc import Iterable, Iterator
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
@@ -547,41 +548,47 @@ def _plot_channels(
 MCAP_MAGIC = b"\x89MCAP0\r\n"
 
 
-def inspect(path: Path) -> dict[str, Any]:
-    """Channels (topic, schema, message count, first and last time), metadata and attachments."""
+@contextlib.contextmanager
+def _reading(path: Path) -> Iterator[Any]:
+    """An MCAP reader of path; every way the file can be bad becomes a LogError naming it."""
     try:
         with open(path, "rb") as f:
             if f.read(len(MCAP_MAGIC)) != MCAP_MAGIC:
                 raise LogError(f"{path}: not an MCAP file (it does not begin with MCAP's magic)")
             f.seek(0)
-            reader = make_reader(f)
-            summary = reader.get_summary()
-            if summary is None or summary.statistics is None:
-                raise LogError(f"{path}: no summary section (an unfinished file?)")
-            stats = summary.statistics
-            first: dict[int, int] = {}
-            last: dict[int, int] = {}
-            for _, channel, message in reader.iter_messages():
-                first.setdefault(channel.id, message.log_time)
-                last[channel.id] = message.log_time
-            channels = [
-                {
-                    "topic": c.topic,
-                    "schema": summary.schemas[c.schema_id].name,
-                    "messages": stats.channel_message_counts.get(c.id, 0),
-                    "start_s": (first.get(c.id, EPOCH_NS) - EPOCH_NS) / 1e9,
-                    "end_s": (last.get(c.id, EPOCH_NS) - EPOCH_NS) / 1e9,
-                }
-                for c in sorted(summary.channels.values(), key=lambda c: c.topic)
-            ]
-            metadata = {m.name: dict(m.metadata) for m in reader.iter_metadata()}
-            attachments = {a.name: a.data for a in reader.iter_attachments()}
+            yield make_reader(f)
     except FileNotFoundError:
         raise LogError(f"{path}: no such file") from None
     except LogError:
         raise
     except Exception as exc:  # noqa: BLE001 - any decoding problem means a bad file
         raise LogError(f"{path}: not a readable MCAP file ({type(exc).__name__}: {exc})") from None
+
+
+def inspect(path: Path) -> dict[str, Any]:
+    """Channels (topic, schema, message count, first and last time), metadata and attachments."""
+    with _reading(path) as reader:
+        summary = reader.get_summary()
+        if summary is None or summary.statistics is None:
+            raise LogError(f"{path}: no summary section (an unfinished file?)")
+        stats = summary.statistics
+        first: dict[int, int] = {}
+        last: dict[int, int] = {}
+        for _, channel, message in reader.iter_messages():
+            first.setdefault(channel.id, message.log_time)
+            last[channel.id] = message.log_time
+        channels = [
+            {
+                "topic": c.topic,
+                "schema": summary.schemas[c.schema_id].name,
+                "messages": stats.channel_message_counts.get(c.id, 0),
+                "start_s": (first.get(c.id, EPOCH_NS) - EPOCH_NS) / 1e9,
+                "end_s": (last.get(c.id, EPOCH_NS) - EPOCH_NS) / 1e9,
+            }
+            for c in sorted(summary.channels.values(), key=lambda c: c.topic)
+        ]
+        metadata = {m.name: dict(m.metadata) for m in reader.iter_metadata()}
+        attachments = {a.name: a.data for a in reader.iter_attachments()}
     return {
         "messages": stats.message_count,
         "channels": channels,
@@ -593,22 +600,11 @@ def inspect(path: Path) -> dict[str, Any]:
 def read_series(path: Path) -> tuple[dict[str, dict[str, np.ndarray]], dict[str, Any]]:
     """The custom channels of a log as arrays ({topic: {field: values}}, with "t") and its
     scenario (from the metadata), for plotting a case from its log alone."""
-    try:
-        with open(path, "rb") as f:
-            if f.read(len(MCAP_MAGIC)) != MCAP_MAGIC:
-                raise LogError(f"{path}: not an MCAP file (it does not begin with MCAP's magic)")
-            f.seek(0)
-            reader = make_reader(f)
-            data: dict[str, list[bytes]] = {t: [] for t in CUSTOM}
-            for _, channel, message in reader.iter_messages(topics=list(CUSTOM)):
-                data[channel.topic].append(message.data)
-            metadata = {m.name: dict(m.metadata) for m in reader.iter_metadata()}
-    except FileNotFoundError:
-        raise LogError(f"{path}: no such file") from None
-    except LogError:
-        raise
-    except Exception as exc:  # noqa: BLE001 - any decoding problem means a bad file
-        raise LogError(f"{path}: not a readable MCAP file ({type(exc).__name__}: {exc})") from None
+    with _reading(path) as reader:
+        data: dict[str, list[bytes]] = {t: [] for t in CUSTOM}
+        for _, channel, message in reader.iter_messages(topics=list(CUSTOM)):
+            data[channel.topic].append(message.data)
+        metadata = {m.name: dict(m.metadata) for m in reader.iter_metadata()}
     series = {}
     for topic, messages in data.items():
         a = np.frombuffer(b"".join(messages), dtype=cdr_dtype(topic))

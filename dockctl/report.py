@@ -266,37 +266,40 @@ def to_markdown(summary: dict[str, Any], run_dir: Path = Path(".")) -> str:
         lines += [
             f"- {'ok' if e['ok'] else 'FAILED'}: {e['reason']}" for e in summary["expectations"]
         ]
-    drivers = summary["aggregate"].get("drivers") or []
-    if drivers:
-        lines += ["", "## Failure drivers", "", DRIVERS_NOTE, ""]
-        lines += _md_table(
-            ["parameter", "measure", "D", "95% CI", "chance 95%"],
-            [
-                [
-                    d["param"],
-                    d["measure"],
-                    d["distance"],
-                    f"{_fmt(d['ci95'][0])} - {_fmt(d['ci95'][1])}",
-                    d["chance95"],
-                ]
-                for d in drivers
-            ],
-        )
-    failed = failed_cases(summary, run_dir)
-    if failed:
-        lines += ["", f"## Failed cases ({len(failed)})", ""]
-        for f in failed[:FAILED_SHOWN]:
-            lines.append(f"- `{f['id']}` {f['outcome']}: {f['reason']} ({f['values'] or 'base'})")
-            if f["log"]:
-                lines.append(f"  log `{f['log']}`")
-            lines.append(f"  rerun `{f['command']}`")
-        if len(failed) > FAILED_SHOWN:
-            lines.append(f"- and {len(failed) - FAILED_SHOWN} more (summary.csv lists all)")
+    lines += _md_drivers(summary["aggregate"].get("drivers") or [])
+    lines += _md_failed(failed_cases(summary, run_dir))
     lines += ["", "## Cases", ""]
     lines += _md_table(
         [h for h, _ in CASE_COLUMNS], [[r[k] for _, k in CASE_COLUMNS] for r in summary["cases"]]
     )
     return "\n".join(lines) + "\n"
+
+
+def _md_drivers(drivers: list[dict[str, Any]]) -> list[str]:
+    if not drivers:
+        return []
+    rows = [
+        [d["param"], d["measure"], d["distance"], f"{_fmt(d['ci95'][0])} - {_fmt(d['ci95'][1])}"]
+        + [d["chance95"]]
+        for d in drivers
+    ]
+    header = ["parameter", "measure", "D", "95% CI", "chance 95%"]
+    return ["", "## Failure drivers", "", DRIVERS_NOTE, "", *_md_table(header, rows)]
+
+
+def _md_failed(failed: list[dict[str, Any]]) -> list[str]:
+    """The first FAILED_SHOWN failed cases with reason, log and rerun command."""
+    if not failed:
+        return []
+    lines = ["", f"## Failed cases ({len(failed)})", ""]
+    for f in failed[:FAILED_SHOWN]:
+        lines.append(f"- `{f['id']}` {f['outcome']}: {f['reason']} ({f['values'] or 'base'})")
+        if f["log"]:
+            lines.append(f"  log `{f['log']}`")
+        lines.append(f"  rerun `{f['command']}`")
+    if len(failed) > FAILED_SHOWN:
+        lines.append(f"- and {len(failed) - FAILED_SHOWN} more (summary.csv lists all)")
+    return lines
 
 
 def write_summary(out_dir: Path, summary: dict[str, Any]) -> None:

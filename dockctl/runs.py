@@ -25,7 +25,7 @@ import uuid
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import IO, Any
 
 import yaml
 
@@ -171,46 +171,23 @@ class Run:
         """Run the pending batches, each finished batch's rows fsynced to the journal; True when
         every case finished, False when the run was interrupted (KeyboardInterrupt, or
         stop_requests() above zero)."""
-        plan, todo = self.plan, self.pending()
-        if plan.log_dir is not None:
-            plan.log_dir.mkdir(exist_ok=True)
-        if plan.log_dir is not None and executor != "local":
-            # a remote worker writes logs only where it finds this run's token
-            token = f"{campaign_hash(self.campaign)}:{uuid.uuid4()}"
-            atomic_write_text(self.dir / TOKEN_FILE, token)
-            log_dir = plan.log_dir.resolve()
-            plan = dataclasses.replace(plan, log_dir=log_dir, logs_via=logs_via, token=token)
+        plan, todo = self._plan_for(executor, logs_via), self.pending()
+        run_batches = execute
+        if executor == "dask":
+            from dockctl.daskexec import execute_dask
+
+            run_batches = functools.partial(execute_dask, scheduler=scheduler)
         with (
             open(self.dir / JOURNAL, "a", encoding="utf-8") as journal,
             open(self.dir / TRACKS, "a", encoding="utf-8") as tracks,
         ):
-
-            def journalled(batch: list[Finished]) -> None:
-                for i, row, track, log in batch:
-                    if log is not None:  # returned by a worker that does not see this directory
-                        atomic_write(self.dir / row["log"], log)
-                    self.rows[i] = row
-                    journal.write(json.dumps({"index": i, **row}, allow_nan=False) + "\n")
-                    if track is not None:
-                        self.tracks[i] = {"id": row["id"], **track}
-                        tracks.write(json.dumps({"index": i, **self.tracks[i]}) + "\n")
-                for f in (tracks, journal):  # the journal last: a row implies its track
-                    f.flush()
-                    os.fsync(f.fileno())
-                if on_batch is not None:
-                    on_batch([f.row for f in batch])
-
-            run_batches = execute
-            if executor == "dask":
-                from dockctl.daskexec import execute_dask
-
-                run_batches = functools.partial(execute_dask, scheduler=scheduler)
+            record = functools.partial(self._record, journal=journal, tracks=tracks, then=on_batch)
             try:
                 run_batches(
                     plan,
                     todo,
                     jobs or default_jobs(),
-                    journalled,
+                    record,
                     notify or _quiet,
                     stop_requests,
                     meanwhile=preload if report else _quiet_none,
@@ -218,6 +195,39 @@ class Run:
             except KeyboardInterrupt:
                 self.interrupted = True
         return not self.interrupted
+
+    def _plan_for(self, executor: str, logs_via: str) -> Plan:
+        """The plan, its log directory made; on Dask, with this run's token for the workers
+        (a remote worker writes logs only where it finds the token)."""
+        plan = self.plan
+        if plan.log_dir is None:
+            return plan
+        plan.log_dir.mkdir(exist_ok=True)
+        if executor == "local":
+            return plan
+        token = f"{campaign_hash(self.campaign)}:{uuid.uuid4()}"
+        atomic_write_text(self.dir / TOKEN_FILE, token)
+        log_dir = plan.log_dir.resolve()
+        return dataclasses.replace(plan, log_dir=log_dir, logs_via=logs_via, token=token)
+
+    def _record(
+        self, batch: list[Finished], journal: IO[str], tracks: IO[str], then: OnBatch | None
+    ) -> None:
+        """A finished batch: logs returned by workers written, rows and tracks journalled and
+        fsynced (the journal last: a row implies its track and log), then handed on."""
+        for i, row, track, log in batch:
+            if log is not None:
+                atomic_write(self.dir / row["log"], log)
+            self.rows[i] = row
+            journal.write(json.dumps({"index": i, **row}, allow_nan=False) + "\n")
+            if track is not None:
+                self.tracks[i] = {"id": row["id"], **track}
+                tracks.write(json.dumps({"index": i, **self.tracks[i]}) + "\n")
+        for f in (tracks, journal):
+            f.flush()
+            os.fsync(f.fileno())
+        if then is not None:
+            then([f.row for f in batch])
 
     # --- the summary ------------------------------------------------------------------------
 
