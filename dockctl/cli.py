@@ -22,24 +22,15 @@ from rich.console import Console
 from rich.markup import escape
 from rich.table import Table
 
-from dockctl import __version__, mcaplog
+from dockctl import __version__, mcaplog, state, yamlsrc
 from dockctl import campaign as campaign_mod
 from dockctl.errors import DockctlError, LogError, ScenarioError
 from dockctl.executor import LOG_MODES, StopRequests, default_jobs
-from dockctl.fsutil import atomic_write_text
+from dockctl.fsutil import atomic_write_text, read_bounded
 from dockctl.htmlreport import REPORT, write_report
 from dockctl.metrics import CaseRow
-from dockctl.report import FAILED_SHOWN, failed_cases, read_summary, to_junit, write_summary
-from dockctl.runs import (
-    AUTO_LOGS_UP_TO,
-    RESOLVED,
-    TRACKS,
-    Run,
-    RunError,
-    read_journal,
-    select_failed,
-    select_ids,
-)
+from dockctl.report import FAILED_SHOWN, failed_cases, to_junit, write_summary
+from dockctl.runs import AUTO_LOGS_UP_TO, RESOLVED, Run, RunError, select_failed, select_ids
 
 EXIT_OK, EXIT_EXPECTATION, EXIT_INPUT, EXIT_INTERNAL, EXIT_INTERRUPTED = 0, 1, 2, 3, 130
 
@@ -347,9 +338,14 @@ def _print_failed(summary: dict[str, Any], out_dir: Path, verbose: bool) -> None
 
 
 def _exit_code(summary: dict[str, Any]) -> int:
-    if any(r["outcome"] == "error" for r in summary["cases"]):
-        return EXIT_INTERNAL
-    return EXIT_EXPECTATION if any(not e["ok"] for e in summary["expectations"]) else EXIT_OK
+    """The worst of: a case in error (3), a log that could not be written (2), an expectation
+    that failed (1)."""
+    rows = summary["cases"]
+    return max(
+        EXIT_INTERNAL * any(r["outcome"] == "error" for r in rows),
+        EXIT_INPUT * any(r["log_error"] for r in rows),
+        EXIT_EXPECTATION * any(not e["ok"] for e in summary["expectations"]),
+    )
 
 
 LogMode = enum.Enum("LogMode", {m: m for m in LOG_MODES}, type=str)  # choices, completed
@@ -445,6 +441,10 @@ def run(
             "--resume", help="Continue the interrupted run in -o DIR: only missing cases."
         ),
     ] = False,
+    retry_errors: Annotated[
+        bool,
+        typer.Option("--retry-errors", help="With --resume: run the cases in error again."),
+    ] = False,
     junit: Annotated[
         Path | None,
         typer.Option(
@@ -498,7 +498,11 @@ def run(
             err.print(f"{failed_from}: no failed cases to rerun", markup=False)
         raise typer.Exit(EXIT_OK)
     mode = logs and logs.value
+    if retry_errors and not resume:
+        raise _fail("--retry-errors: only with --resume")
     runs = [_prepared(f, c, output, mode, force, resume, sel) for f, c, sel in requests]
+    for run_ in runs:
+        run_.retry_errors = retry_errors
     if scheduler is not None and executor.value != "dask":
         raise _fail("--scheduler: only with --executor dask")
     dask = (executor.value, scheduler, logs_via.value)
@@ -590,7 +594,7 @@ def _prepared(
                 raise RunError("--resume: name the run's directory with -o DIR")
             return Run.resume(c, file, output, logs, selected)
         return Run.create(c, file, output, logs, force, selected)
-    except RunError as exc:
+    except DockctlError as exc:
         raise _fail(str(exc)) from None
 
 
@@ -604,11 +608,14 @@ def _run_one(run_: Run, jobs: int, show: _Show) -> tuple[dict[str, Any], int]:
             f"{len(run_.rows)} already finished)",
             markup=False,
         )
+    for notice in run_.notices:
+        err.print(notice, markup=False)
     progress = None
     if not show.quiet:
         ok = sum(r["success"] for r in run_.rows.values())
         progress = _Progress(n, len(run_.rows), ok, every_s=0.0 if show.verbose else 5.0)
     stops = StopRequests(immediate=jobs <= 1)
+    failed: DockctlError | None = None
     previous = {sig: signal.signal(sig, stops) for sig in (signal.SIGINT, signal.SIGTERM)}
     try:
         on_batch = progress.update if progress else None
@@ -625,13 +632,16 @@ def _run_one(run_: Run, jobs: int, show: _Show) -> tuple[dict[str, Any], int]:
                 logs_via=via,
             )
         except DockctlError as exc:
-            raise _fail(str(exc)) from None
+            failed = exc
     finally:
         for sig, handler in previous.items():
             signal.signal(sig, handler)
         if progress is not None:
             progress.stop()
-    summary = run_.finish(report=show.report)
+    if failed is not None:  # the run could not go on (a full disk): keep what finished
+        _finish(run_, report=False)
+        raise _fail(str(failed))
+    summary = _finish(run_, show.report)
     if not show.quiet:
         _print_summary(summary, run_.dir, show.verbose, show.report)
     else:
@@ -646,6 +656,20 @@ def _run_one(run_: Run, jobs: int, show: _Show) -> tuple[dict[str, Any], int]:
         )
         return summary, EXIT_INTERRUPTED
     return summary, _exit_code(summary)
+
+
+def _finish(run_: Run, report: bool) -> dict[str, Any]:
+    """The run's summary written (and its report); a file that cannot be written is named
+    with the cause and how to write it again (exit 2)."""
+    try:
+        return run_.finish(report=report)
+    except OSError as exc:
+        run_.close()
+        raise _fail(
+            f"{exc.filename or run_.dir}: cannot write ({exc.strerror}); the finished cases "
+            f"are in {run_.dir / 'cases.jsonl'}: free space, then dockctl run {run_.file} "
+            f"-o {run_.dir} --resume"
+        ) from None
 
 
 def _write_junit(path: Path, summaries: list[dict[str, Any]]) -> None:
@@ -793,13 +817,12 @@ def report(
     files are left as they are unless --write)."""
     directory = run_dir.parent if run_dir.name == "summary.json" else run_dir
     try:
-        summary = read_summary(directory)
+        summary = state.read_summary(directory)
+        tracks_ = state.read_report_tracks(directory, summary["cases"])
     except FileNotFoundError:
         raise _fail(f"{directory}: no summary.json (is it a dockctl run directory?)") from None
-    except (OSError, json.JSONDecodeError) as exc:
-        raise _fail(f"{directory / 'summary.json'}: cannot be read ({exc})") from None
-    tracks = read_journal(directory, TRACKS)
-    tracks_ = [tracks[i] for i in sorted(tracks)]
+    except state.StateError as exc:
+        raise _fail(str(exc)) from None
     detail = _detail_cases(directory)
     try:
         if write:
@@ -818,9 +841,9 @@ def report(
 def _detail_cases(directory: Path) -> list[str]:
     """The cases a run's report details, from its resolved campaign (none if unreadable)."""
     try:
-        doc = yaml.safe_load((directory / RESOLVED).read_text(encoding="utf-8"))
-        return list(doc["report"]["detail_cases"])
-    except (OSError, yaml.YAMLError, KeyError, TypeError):
+        doc = yaml.safe_load(read_bounded(directory / RESOLVED, yamlsrc.MAX_BYTES))
+        return [str(c) for c in doc["report"]["detail_cases"]]
+    except (OSError, ValueError, yaml.YAMLError, KeyError, TypeError):
         return []
 
 

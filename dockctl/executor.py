@@ -27,6 +27,7 @@ import numpy as np
 
 from dockctl import mcaplog
 from dockctl.campaign import Campaign, Case, Cases
+from dockctl.errors import LogError
 from dockctl.metrics import CaseRow, case_row, error_row
 from dockctl.sim.pack import pack
 
@@ -154,11 +155,21 @@ def _simulate_and_log(plan: Plan, cases: Cases, specs) -> Rows:
         track = data = None
         if logged:
             case = mcaplog.LoggedCase(c.id, c.seed, plan.campaign.name, params, s)
-            with mcaplog.CaseLog(plan.log_dir / f"{c.id}.mcap" if here else None, case) as log:
-                log.write(r, row)
-            track, data = plan_track(r, s), None if here else log.data
+            track, data = plan_track(r, s), None
+            try:
+                with mcaplog.CaseLog(plan.log_dir / f"{c.id}.mcap" if here else None, case) as log:
+                    log.write(r, row)
+                data = None if here else log.data
+            except LogError as exc:  # a full disk: the case's result stands without its log
+                unwritten(row, str(exc))
         out.append(Finished(c.index, row, track, data))
     return out
+
+
+def unwritten(row: CaseRow, why: str) -> None:
+    """A case whose log could not be written: its row keeps the result and says why the log
+    is missing (a resumed run simulates the case again to write it)."""
+    row["log_error"], row["log"] = why, None
 
 
 def plan_track(r: Any, s: Any) -> dict[str, Any]:
@@ -293,6 +304,9 @@ def execute(
             pool.close(kill=True)
             if plan.log_dir is not None:
                 remove_partial_logs(plan.log_dir)
+        raise
+    except BaseException:  # on_batch could not record (a full disk): stop the workers now
+        pool.close(kill=True)
         raise
     finally:
         pool.close()

@@ -430,11 +430,12 @@ class CaseLog:
             },
         )
         w.add_metadata("dockctl", {"version": __version__, "epoch_ns": str(EPOCH_NS)})
-        w.add_metadata("outcome", _flat({k: v for k, v in row.items() if k != "log"}))
+        w.add_metadata("outcome", _flat({k: v for k, v in row.items() if k not in _NOT_OUTCOME}))
         data = reproduction_yaml(case.id, case.seed, case.scenario).encode()
         w.add_attachment(ATTACHMENT, "application/yaml", data, log_time=EPOCH_NS)
 
 
+_NOT_OUTCOME = ("log", "log_error")  # where the log is, not how the case ended
 _POINT = '{"x":%.9g,"y":%.9g,"z":%.9g}'
 
 

@@ -4,9 +4,11 @@ from __future__ import annotations
 
 import math
 from collections import Counter
-from typing import Any, TypedDict
+from typing import Any
 
 import numpy as np
+from pydantic import ConfigDict
+from typing_extensions import TypedDict  # pydantic checks these on Python 3.11 (state.py)
 
 from dockctl.sim.result import OUTCOMES, CaseResult
 from dockctl.vehicle import ACTUATORS
@@ -24,6 +26,8 @@ def _num(v: float | None) -> float | None:
 class Saturation(TypedDict):
     """One actuator's saturation in one case."""
 
+    __pydantic_config__ = ConfigDict(strict=True, extra="forbid")  # rows read back: exact
+
     fraction: float | None  # share of the mission's steps at the bound
     duration_s: float | None  # longest stretch at the bound [s]
     peak_command: float | None  # largest |command| before the clip [N or N m]
@@ -32,6 +36,8 @@ class Saturation(TypedDict):
 class CaseRow(TypedDict):
     """One case's summary row, from the simulation's result to summary.json, cases.jsonl, the
     CSV, JUnit and the terminal (the keys and their order are the JSON written)."""
+
+    __pydantic_config__ = ConfigDict(strict=True, extra="forbid")
 
     id: str
     params: dict[str, Any]  # the swept and drawn values the case used, by dotted path
@@ -50,6 +56,7 @@ class CaseRow(TypedDict):
     saturation: dict[str, Saturation]  # by actuator
     log: str | None  # the log's path in the run directory
     error: str | None  # why a case ended in error
+    log_error: str | None  # why its log could not be written (the result stands)
 
 
 def case_row(
@@ -81,6 +88,7 @@ def case_row(
         },
         "log": log,
         "error": None,
+        "log_error": None,
     }
 
 

@@ -309,7 +309,3 @@ def write_summary(out_dir: Path, summary: dict[str, Any]) -> None:
     )
     atomic_write_text(out_dir / "summary.csv", to_csv(summary["cases"]))
     atomic_write_text(out_dir / "summary.md", to_markdown(summary, out_dir))
-
-
-def read_summary(out_dir: Path) -> dict[str, Any]:
-    return json.loads((out_dir / "summary.json").read_text())

@@ -29,14 +29,22 @@ from typing import IO, Any
 
 import yaml
 
-from dockctl import __version__
+from dockctl import __version__, state
 from dockctl.campaign import Campaign, Cases, case_count
 from dockctl.errors import DockctlError
-from dockctl.executor import LOG_MODES, TOKEN_FILE, Finished, Plan, default_jobs, execute
+from dockctl.executor import (
+    LOG_MODES,
+    TOKEN_FILE,
+    Finished,
+    Plan,
+    default_jobs,
+    execute,
+    unwritten,
+)
 from dockctl.fsutil import atomic_write, atomic_write_text
 from dockctl.htmlreport import preload, write_report
 from dockctl.metrics import CaseRow
-from dockctl.report import RESOLVED, build_summary, read_summary, write_summary
+from dockctl.report import RESOLVED, build_summary, write_summary
 
 JOURNAL = "cases.jsonl"
 TRACKS = "tracks.jsonl"  # plan-view tracks of the logged cases, for the report
@@ -74,6 +82,14 @@ class Run:
     tracks: dict[int, dict[str, Any]] = field(default_factory=dict)
     interrupted: bool = False
     lock_fd: int | None = field(default=None, repr=False)  # see lock()
+    notices: list[str] = field(default_factory=list)  # what resuming skipped, for the user
+    retry_errors: bool = False  # resuming: cases recorded as `error` run again
+    notify: Callable[[str], None] = field(default=lambda message: None, repr=False)
+
+    @functools.cached_property
+    def hash(self) -> str:
+        """The campaign's hash, which every journal line carries (state.Owner)."""
+        return campaign_hash(self.campaign)
 
     # --- creating and resuming ------------------------------------------------------------
 
@@ -109,22 +125,31 @@ class Run:
         selected: list[int] | None = None,
     ) -> Run:
         """The interrupted run in output, if it was started from this campaign."""
-        path = output / MANIFEST
-        if not path.exists():
+        if not (output / MANIFEST).exists():
             raise RunError(f"{output}: no run to resume (no {MANIFEST})")
         held = lock(output)
         try:
             manifest = _checked_manifest(output, campaign, file, logs, selected)
-        except RunError:
+            run = cls(output, campaign, str(file), manifest["logs"], selected, lock_fd=held)
+            run._read_state()
+        except DockctlError:
             os.close(held)  # refused: the directory is free again
             raise
-        run = cls(output, campaign, str(file), manifest["logs"], selected, lock_fd=held)
-        run.rows = read_journal(output)
-        run.tracks = read_journal(output, TRACKS)
         return run
 
+    def _read_state(self) -> None:
+        """The journalled rows and tracks of this run (lines of any other skipped, a line cut
+        off by a crash dropped), with a notice for each thing skipped or dropped."""
+        owner = state.Owner.of(self.hash, Cases(self.campaign), self.selected)
+        for name in (JOURNAL, TRACKS):
+            cut = state.drop_cut_line(self.dir / name)
+            self.notices += [cut] if cut else []
+        self.rows, skipped = state.read_lines(self.dir / JOURNAL, owner, check_row=True)
+        self.tracks, skipped_tracks = state.read_lines(self.dir / TRACKS, owner, check_row=False)
+        self.notices += skipped + skipped_tracks
+
     def _manifest(self) -> dict[str, Any]:
-        out = {"campaign_sha256": campaign_hash(self.campaign), "logs": self.logs}
+        out = {"campaign_sha256": self.hash, "logs": self.logs}
         out["cases"] = self.case_count
         if self.selected is not None:
             out["selected"] = self.selected
@@ -150,12 +175,20 @@ class Run:
         if self.selected is not None:
             keep = set(self.selected)
             batches = [[i for i in b if i in keep] for b in batches]
-        todo = [b for b in batches if b and not all(i in self.rows for i in b)]
+        todo = [b for b in batches if b and not all(self._finished(i) for i in b)]
         for b in todo:
             for i in b:
                 self.rows.pop(i, None)
                 self.tracks.pop(i, None)
         return todo
+
+    def _finished(self, i: int) -> bool:
+        """Whether case i needs no simulation: journalled, with its log (a full disk may have
+        kept it from being written), and not an error to retry."""
+        row = self.rows.get(i)
+        if row is None or row["log_error"]:
+            return False
+        return not (self.retry_errors and row["outcome"] == "error")
 
     def execute(
         self,
@@ -171,6 +204,7 @@ class Run:
         """Run the pending batches, each finished batch's rows fsynced to the journal; True when
         every case finished, False when the run was interrupted (KeyboardInterrupt, or
         stop_requests() above zero)."""
+        self.notify = notify or _quiet
         plan, todo = self._plan_for(executor, logs_via), self.pending()
         run_batches = execute
         if executor == "dask":
@@ -188,12 +222,12 @@ class Run:
                     todo,
                     jobs or default_jobs(),
                     record,
-                    notify or _quiet,
+                    self.notify,
                     stop_requests,
                     meanwhile=preload if report else _quiet_none,
                 )
-            except KeyboardInterrupt:
-                self.interrupted = True
+            except KeyboardInterrupt:  # the cases that finished in the grace may be all
+                self.interrupted = not self.complete
         return not self.interrupted
 
     def _plan_for(self, executor: str, logs_via: str) -> Plan:
@@ -214,18 +248,35 @@ class Run:
         self, batch: list[Finished], journal: IO[str], tracks: IO[str], then: OnBatch | None
     ) -> None:
         """A finished batch: logs returned by workers written, rows and tracks journalled and
-        fsynced (the journal last: a row implies its track and log), then handed on."""
+        fsynced (the journal last: a row implies its track and log), then handed on. A log
+        that cannot be written leaves its case's result standing (log_error); a journal that
+        cannot be written ends the run (RunError, saying how to resume)."""
+        rows, track_lines = [], []
         for i, row, track, log in batch:
             if log is not None:
-                atomic_write(self.dir / row["log"], log)
-            self.rows[i] = row
-            journal.write(json.dumps({"index": i, **row}, allow_nan=False) + "\n")
+                try:
+                    atomic_write(self.dir / row["log"], log)
+                except OSError as exc:
+                    unwritten(row, f"{exc.filename}: cannot write the log ({exc.strerror})")
+            if row["log_error"]:
+                self.notify(f"{row['id']}: {row['log_error']}; its result is kept")
+            tie = {"index": i, "run": self.hash}
+            rows.append(json.dumps({**tie, **row}, allow_nan=False) + "\n")
             if track is not None:
                 self.tracks[i] = {"id": row["id"], **track}
-                tracks.write(json.dumps({"index": i, **self.tracks[i]}) + "\n")
-        for f in (tracks, journal):
-            f.flush()
-            os.fsync(f.fileno())
+                entry = {**tie, "id": row["id"], "seed": row["seed"], **track}
+                track_lines.append(json.dumps(entry) + "\n")
+        for f, lines in ((tracks, track_lines), (journal, rows)):
+            try:
+                f.writelines(lines)
+                f.flush()
+                os.fsync(f.fileno())
+            except OSError as exc:
+                raise RunError(
+                    f"{f.name}: cannot write ({exc.strerror}); the cases journalled before "
+                    f"are kept: free space, then dockctl run {self.file} -o {self.dir} --resume"
+                ) from None
+        self.rows.update((f.index, f.row) for f in batch)
         if then is not None:
             then([f.row for f in batch])
 
@@ -271,16 +322,11 @@ def _checked_manifest(
     output: Path, campaign: Campaign, file: str | Path, logs: str | None, selected: list[int] | None
 ) -> dict[str, Any]:
     """The manifest of the run in output, if it was started from this campaign and selection."""
-    path = output / MANIFEST
     try:
-        manifest = json.loads(path.read_text(encoding="utf-8"))
+        manifest = state.read_manifest(output, LOG_MODES)
     except FileNotFoundError:
         raise RunError(f"{output}: no run to resume (no {MANIFEST})") from None
-    except (OSError, ValueError) as exc:
-        raise RunError(f"{path}: cannot be read ({exc})") from None
-    if not isinstance(manifest, dict) or manifest.get("logs") not in LOG_MODES:
-        raise RunError(f"{path}: not a dockctl run manifest")
-    if manifest.get("campaign_sha256") != campaign_hash(campaign):
+    if manifest["campaign_sha256"] != campaign_hash(campaign):
         raise RunError(
             f"{file}: not the campaign of the run in {output} (its content hash differs); "
             "resume with the same file, --seed and --set"
@@ -340,13 +386,12 @@ def select_failed(run_dir: Path, campaign: Campaign) -> list[int]:
     """Indices of the cases that failed in the run in run_dir, checked to be the same cases
     (id and seed) in campaign, so that they rerun with their exact seeds."""
     try:
-        summary = read_summary(run_dir)
-        rows = summary["cases"]
-        failed = [(r["id"], r["seed"]) for r in rows if not r["success"]]
+        summary = state.read_summary(run_dir)
     except FileNotFoundError:
         raise RunError(f"--failed-from {run_dir}: no summary.json (not a run directory?)") from None
-    except (OSError, ValueError, KeyError, TypeError) as exc:
-        raise RunError(f"--failed-from {run_dir}: summary.json cannot be read ({exc})") from None
+    except state.StateError as exc:
+        raise RunError(f"--failed-from: {exc}") from None
+    failed = [(r["id"], r["seed"]) for r in summary["cases"] if not r["success"]]
     cases = Cases(campaign)
     out = []
     for case_id, seed in failed:
@@ -360,23 +405,6 @@ def select_failed(run_dir: Path, campaign: Campaign) -> list[int]:
             )
         out.append(i)
     return sorted(out)
-
-
-def read_journal(out_dir: Path, name: str = JOURNAL) -> dict[int, Any]:
-    """Rows (or tracks) of the cases a run finished, by index; a line cut off by a crash is
-    skipped, and a later line for the same case replaces an earlier one."""
-    rows: dict[int, Any] = {}
-    try:
-        lines = (out_dir / name).read_text(encoding="utf-8").splitlines()
-    except FileNotFoundError:
-        return rows
-    for line in lines:
-        try:
-            row = json.loads(line)
-            rows[int(row.pop("index"))] = row
-        except (ValueError, KeyError, TypeError, AttributeError):
-            continue
-    return rows
 
 
 def _checked_logs(logs: str | None) -> str | None:

@@ -14,6 +14,7 @@ from typing import Any
 import yaml
 
 from dockctl.errors import ScenarioError
+from dockctl.fsutil import RefusedError, read_bounded
 
 MAX_NODES = 200_000  # values in one document, aliases expanded
 MAX_DEPTH = 64
@@ -70,17 +71,14 @@ def format_path(path: Path_) -> str:
 def load(file: str | Path) -> Source:
     """Read and parse a YAML file; every problem becomes a located ScenarioError."""
     name = str(file)
-    path = Path(file)
-    if path.is_dir():
-        raise ScenarioError([f"{name}: is a directory, not a YAML file"])
     try:
-        raw = path.read_bytes()
+        raw = read_bounded(Path(file), MAX_BYTES)
     except FileNotFoundError:
         raise ScenarioError([f"{name}: no such file"]) from None
+    except RefusedError as exc:
+        raise ScenarioError([str(exc)]) from None
     except OSError as exc:
         raise ScenarioError([f"{name}: cannot be read ({exc.strerror})"]) from None
-    if len(raw) > MAX_BYTES:
-        raise ScenarioError([f"{name}: {len(raw):,} bytes is larger than {MAX_BYTES:,}"])
     if b"\x00" in raw:
         raise ScenarioError([f"{name}: binary data, not a YAML file"])
     try:

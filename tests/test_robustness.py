@@ -114,7 +114,7 @@ def test_a_directory_or_a_missing_file_is_refused(tmp_path, what):
     r = dockctl("validate", f)
     assert r.returncode == 2
     assert r.stderr.strip() == (
-        f"{f}: is a directory, not a YAML file" if what == "directory" else f"{f}: no such file"
+        f"{f}: is a directory, not a regular file" if what == "directory" else f"{f}: no such file"
     )
 
 

@@ -1,0 +1,270 @@
+"""Reading a run directory's state back, checked: nothing in it is trusted.
+
+runs.py writes these files; this module reads them for --resume, --failed-from and report:
+
+- run.json, the manifest: the campaign's hash, the log mode, the case count, the selection;
+- cases.jsonl, the journal: a line per finished case, tied to its run by the campaign's hash
+  (`run`), and to its case by index, id and seed;
+- tracks.jsonl, the logged cases' plan-view tracks, tied the same way;
+- summary.json.
+
+Each is read from a regular file only and at most its bound. A malformed manifest or summary
+is a StateError naming the file (exit 2). A journal line that does not belong to the run is
+skipped with a notice naming its line, and its case runs again.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from pydantic import TypeAdapter, ValidationError
+
+from dockctl.campaign import Cases
+from dockctl.errors import DockctlError
+from dockctl.fsutil import RefusedError, open_regular, read_bounded
+from dockctl.metrics import ALL_OUTCOMES, CaseRow
+
+MANIFEST_BYTES = 10_000_000  # run.json: a selection of a million cases fits
+SUMMARY_BYTES = 1 << 30  # summary.json of a campaign of max_cases (about 1 kB a case)
+LINE_BYTES = 1 << 20  # one journal line
+NOTICES_SHOWN = 5  # skipped journal lines named one by one; the rest are counted
+
+_ROW = TypeAdapter(CaseRow)
+
+
+class StateError(DockctlError):
+    """A run directory's state file that cannot be used (malformed, too large, not a file)."""
+
+
+def read_json(path: Path, limit: int) -> Any:
+    """A JSON document from a regular file of at most limit bytes; StateError otherwise."""
+    try:
+        return json.loads(read_bounded(path, limit))
+    except FileNotFoundError:
+        raise
+    except RefusedError as exc:
+        raise StateError(str(exc)) from None
+    except OSError as exc:
+        raise StateError(f"{path}: cannot be read ({exc.strerror})") from None
+    except ValueError as exc:  # JSON, or UTF-8
+        raise StateError(f"{path}: not valid JSON ({exc})") from None
+
+
+def read_manifest(out_dir: Path, log_modes: tuple[str, ...]) -> dict[str, Any]:
+    path = out_dir / "run.json"
+    m = read_json(path, MANIFEST_BYTES)
+    problem = None
+    if not isinstance(m, dict):
+        problem = f"a {type(m).__name__}, not an object"
+    elif not isinstance(m.get("campaign_sha256"), str):
+        problem = "no campaign_sha256"
+    elif m.get("logs") not in log_modes:
+        problem = f"logs is {m.get('logs')!r}, not one of {', '.join(log_modes)}"
+    elif type(m.get("cases")) is not int:
+        problem = "no case count"
+    elif "selected" in m and not _int_list(m["selected"]):
+        problem = "selected is not a list of case indices"
+    if problem:
+        raise StateError(f"{path}: not a dockctl run manifest ({problem})")
+    return m
+
+
+def _int_list(v: Any) -> bool:
+    return isinstance(v, list) and all(type(i) is int for i in v)
+
+
+@dataclass(frozen=True)
+class Owner:
+    """What a journal line must carry to count: its run's campaign hash (unless run is None)
+    and the id and seed of the case at its index; case(i) is (id, seed) of this run's case i,
+    None if it has no such case."""
+
+    run: str | None
+    case: Callable[[int], tuple[str, int] | None]
+
+    @classmethod
+    def of(cls, run: str, cases: Cases, selected: list[int] | None = None) -> Owner:
+        keep = None if selected is None else frozenset(selected)
+
+        def case(i: int) -> tuple[str, int] | None:
+            if not 0 <= i < len(cases) or (keep is not None and i not in keep):
+                return None
+            c = cases[i]
+            return c.id, c.seed
+
+        return cls(run, case)
+
+    def problem(self, entry: Any) -> str | None:
+        if not isinstance(entry, dict):
+            return f"a JSON {type(entry).__name__}, not an object"
+        i = entry.get("index")
+        if type(i) is not int:
+            return f"index {i!r} is not a case index"
+        if self.run is not None and entry.get("run") != self.run:
+            return "written by another run (its campaign, --seed or --set differ)"
+        expected = self.case(i)
+        if expected is None:
+            return f"index {i} is not a case of this run"
+        if (entry.get("id"), entry.get("seed")) != expected:
+            return f"not case {expected[0]} (seed {expected[1]}), which has index {i}"
+        return None
+
+
+def read_lines(path: Path, owner: Owner, check_row: bool) -> tuple[dict[int, Any], list[str]]:
+    """The entries of a journal (check_row: of cases.jsonl, each a summary row) that belong to
+    owner's run, by index (a later line for a case replaces an earlier one), and a notice for
+    the lines skipped."""
+    entries: dict[int, Any] = {}
+    skipped: list[str] = []
+    try:
+        for n, line in _lines(path):
+            why = f"longer than {LINE_BYTES:,} bytes" if line is None else None
+            entry = None
+            if why is None:
+                try:
+                    entry = json.loads(line)
+                except ValueError:
+                    why = "not JSON (cut off by a crash?)"
+            why = why or owner.problem(entry)
+            if why is None:
+                entry = dict(entry)
+                i = entry.pop("index")
+                entry.pop("run", None)
+                if not check_row:
+                    entry.pop("seed")  # a track is stored as {"id": ..., **track}
+                why = _row_problem(entry) if check_row else _track_problem(entry)
+            if why is not None:
+                skipped.append(f"{path}:{n}: skipped, {why}")
+                continue
+            entries[i] = entry
+    except FileNotFoundError:
+        pass
+    except RefusedError as exc:
+        raise StateError(str(exc)) from None
+    except OSError as exc:
+        raise StateError(f"{path}: cannot be read ({exc.strerror})") from None
+    return entries, _summarised(skipped)
+
+
+def _lines(path: Path) -> Iterator[tuple[int, bytes | None]]:
+    """(line number, line) of a file, None for a line over LINE_BYTES (read no further)."""
+    with open_regular(path) as f:
+        n = 0
+        while line := f.readline(LINE_BYTES + 1):
+            n += 1
+            if len(line) > LINE_BYTES:
+                while line and not line.endswith(b"\n"):  # the rest of it
+                    line = f.readline(LINE_BYTES)
+                yield n, None
+                continue
+            yield n, line
+
+
+def _summarised(skipped: list[str]) -> list[str]:
+    if not skipped:
+        return []
+    more = len(skipped) - NOTICES_SHOWN
+    tail = [f"... and {more} more lines skipped"] if more > 0 else []
+    return [*skipped[:NOTICES_SHOWN], *tail, "the cases of skipped lines run again"]
+
+
+def _row_problem(row: dict[str, Any]) -> str | None:
+    try:
+        _ROW.validate_python(row)
+    except ValidationError as exc:
+        e = exc.errors(include_url=False)[0]
+        return f"not a summary row ({'.'.join(map(str, e['loc']))}: {e['msg']})"
+    if row["outcome"] not in ALL_OUTCOMES:
+        return f"not a summary row (outcome {row['outcome']!r})"
+    return None
+
+
+def _any_row(row: Any) -> str | None:
+    return _row_problem(row) if isinstance(row, dict) else "not a summary row (not an object)"
+
+
+def _track_problem(track: dict[str, Any]) -> str | None:
+    keys = ("t", "x", "y", "psi", "current", "platform")
+    for k in keys:
+        v = track.get(k)
+        if not isinstance(v, list) or not all(type(a) in (int, float) for a in v):
+            return f"not a track ({k} is not a list of numbers)"
+    if len({len(track[k]) for k in keys[:4]}) != 1:
+        return "not a track (t, x, y and psi differ in length)"
+    return None
+
+
+def drop_cut_line(path: Path) -> str | None:
+    """Truncate a journal whose last line was cut off by a crash (no final newline) to its
+    last whole line, so that the next row is not glued onto it; a notice if it was."""
+    try:
+        with open_regular(path) as f:
+            size = os.fstat(f.fileno()).st_size
+            if size == 0:
+                return None
+            f.seek(size - 1)
+            if f.read(1) == b"\n":
+                return None
+            end = size
+            while end > 0:  # back to the last newline, a block at a time
+                start = max(0, end - 65536)
+                f.seek(start)
+                k = f.read(end - start).rfind(b"\n")
+                if k >= 0:
+                    end = start + k + 1
+                    break
+                end = start
+    except FileNotFoundError:
+        return None
+    except RefusedError as exc:
+        raise StateError(str(exc)) from None
+    except OSError as exc:
+        raise StateError(f"{path}: cannot be read ({exc.strerror})") from None
+    os.truncate(path, end)
+    return f"{path}: its last line was cut off (a crash while writing); dropped"
+
+
+def read_summary(out_dir: Path) -> dict[str, Any]:
+    """summary.json, checked to have the shape dockctl wrote (its rows included)."""
+    path = out_dir / "summary.json"
+    s = read_json(path, SUMMARY_BYTES)
+    problem = None
+    if not isinstance(s, dict):
+        problem = f"a {type(s).__name__}, not an object"
+    else:
+        meta, rows = s.get("campaign"), s.get("cases")
+        if not isinstance(meta, dict) or not isinstance(meta.get("name"), str):
+            problem = "no campaign name"
+        elif not isinstance(rows, list):
+            problem = "no list of cases"
+        elif not isinstance(s.get("aggregate"), dict):
+            problem = "no aggregate"
+        elif not isinstance(s.get("expectations"), list):
+            problem = "no list of expectations"
+        else:
+            for r in rows:  # summaries of dockctl before log_error
+                if isinstance(r, dict):
+                    r.setdefault("log_error", None)
+            bad = ((k, _any_row(r)) for k, r in enumerate(rows))
+            problem = next((f"case {k}: {p}" for k, p in bad if p), None)
+    if problem:
+        raise StateError(f"{path}: not a dockctl summary ({problem})")
+    return s
+
+
+def read_report_tracks(out_dir: Path, rows: list[CaseRow]) -> list[dict[str, Any]]:
+    """The tracks of a finished run's summary rows, in index order, for `dockctl report`
+    (lines that match no row are left out)."""
+    by_index = {}
+    for r in rows:
+        m = re.match(r"c(\d+)", r["id"])
+        if m:
+            by_index[int(m.group(1))] = (r["id"], r["seed"])
+    tracks, _ = read_lines(out_dir / "tracks.jsonl", Owner(None, by_index.get), check_row=False)
+    return [tracks[i] for i in sorted(tracks)]
