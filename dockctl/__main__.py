@@ -7,11 +7,26 @@ variables to override.
 """
 
 import os
+import signal
 
 for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_var, "1")
 
-from dockctl.cli import main  # noqa: E402 - after the thread limits, which numpy reads once
+
+def _quit(signum: int, frame: object) -> None:
+    os._exit(130)  # nothing is written yet, and a KeyboardInterrupt inside an import can
+    # still end Python with a traceback or killed by the signal
+
+
+def main() -> None:
+    """The console entry point. Loading the CLI imports numpy, pydantic and the compiled core
+    (a third of a second or more): a Ctrl-C meanwhile ends the command quietly with 130."""
+    signal.signal(signal.SIGINT, _quit)
+    from dockctl.cli import main as cli_main  # after the thread limits: numpy reads them
+
+    signal.signal(signal.SIGINT, signal.default_int_handler)
+    cli_main()
+
 
 if __name__ == "__main__":
     main()

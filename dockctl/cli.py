@@ -6,6 +6,7 @@ usage, 3 an internal error (or a case ended in error), 130 interrupted.
 
 from __future__ import annotations
 
+import contextlib
 import enum
 import json
 import os
@@ -24,9 +25,9 @@ from rich.table import Table
 
 from dockctl import __version__, mcaplog, state, yamlsrc
 from dockctl import campaign as campaign_mod
-from dockctl.errors import DockctlError, LogError, ScenarioError
+from dockctl.errors import DockctlError, LogError, ScenarioError, printable
 from dockctl.executor import LOG_MODES, StopRequests, default_jobs
-from dockctl.fsutil import atomic_write_text, read_bounded
+from dockctl.fsutil import RefusedError, atomic_write_text, check_output, read_bounded
 from dockctl.htmlreport import REPORT, write_report
 from dockctl.metrics import CaseRow
 from dockctl.report import FAILED_SHOWN, failed_cases, to_junit, write_summary
@@ -74,8 +75,16 @@ class _Command(typer.core.TyperCommand):
                     formatter.write_dl(rows)
 
 
-out = Console(highlight=False, soft_wrap=True)
-err = Console(stderr=True, highlight=False, soft_wrap=True)
+class _Console(Console):
+    """A console that prints text with its control characters escaped (errors.printable):
+    messages quote the user's files, and a file's bytes must not drive the terminal."""
+
+    def print(self, *objects: Any, **kwargs: Any) -> None:
+        super().print(*(printable(o) if isinstance(o, str) else o for o in objects), **kwargs)
+
+
+out = _Console(highlight=False, soft_wrap=True)
+err = _Console(stderr=True, highlight=False, soft_wrap=True)
 
 
 @app.callback()
@@ -149,10 +158,7 @@ def schema(
     if output is None:
         typer.echo(text, nl=False)
         return
-    try:
-        atomic_write_text(output, text)
-    except OSError as exc:
-        raise _fail(f"{output}: cannot write ({exc.strerror})") from None
+    _write_output(output, text)
 
 
 @app.command(cls=_Command)
@@ -173,7 +179,8 @@ def cases(
         return
     typer.echo("\t".join(["id", "seed", *paths]))
     for c in table:
-        typer.echo("\t".join([c.id, str(c.seed), *(_short(c.overrides[p]) for p in paths)]))
+        values = (_short(c.overrides[p]) for p in paths)
+        typer.echo("\t".join(printable(v) for v in [c.id, str(c.seed), *values]))
 
 
 def _short(v: Any) -> str:
@@ -242,11 +249,12 @@ def _table(
     """A table on stdout: boxed on a terminal (failed rows red); off one (a CI log, a pipe, a
     file) plain, at full width, columns from right_from on right-aligned."""
     if out.is_terminal:
-        t = Table(title=title, title_justify="left")
+        t = Table(title=escape(printable(title)), title_justify="left")
         for j, h in enumerate(headers):
             t.add_column(escape(h), justify="right" if j >= right_from else "left", no_wrap=True)
         for i, r in enumerate(rows):
-            t.add_row(*(escape(v) for v in r), style="red" if failed and failed[i] else None)
+            cells = (escape(printable(v)) for v in r)
+            t.add_row(*cells, style="red" if failed and failed[i] else None)
         out.print(t)
         return
     widths = [max(len(x) for x in col) for col in zip(headers, *rows, strict=True)]
@@ -500,6 +508,8 @@ def run(
     mode = logs and logs.value
     if retry_errors and not resume:
         raise _fail("--retry-errors: only with --resume")
+    if junit is not None:
+        _check_output(junit)
     runs = [_prepared(f, c, output, mode, force, resume, sel) for f, c, sel in requests]
     for run_ in runs:
         run_.retry_errors = retry_errors
@@ -568,11 +578,15 @@ def _requests(
         c = ld.campaign if seed is None else ld.campaign.model_copy(update={"seed": seed})
         selected = None
         try:
+            if seed is not None:
+                campaign_mod.check_draws(c, ld.source)  # other draws
             if failed_from is not None:
                 selected = select_failed(failed_from, c)
             if only:
                 chosen = select_ids(c, only)
                 selected = chosen if selected is None else sorted(set(selected) & set(chosen))
+        except ScenarioError as exc:
+            raise _fail(exc.problems) from None
         except DockctlError as exc:
             raise _fail(str(exc)) from None
         out_.append((str(f), c, selected))
@@ -639,8 +653,9 @@ def _run_one(run_: Run, jobs: int, show: _Show) -> tuple[dict[str, Any], int]:
         if progress is not None:
             progress.stop()
     if failed is not None:  # the run could not go on (a full disk): keep what finished
+        err.print(str(failed), markup=False)
         _finish(run_, report=False)
-        raise _fail(str(failed))
+        raise typer.Exit(EXIT_INPUT)
     summary = _finish(run_, show.report)
     if not show.quiet:
         _print_summary(summary, run_.dir, show.verbose, show.report)
@@ -673,12 +688,25 @@ def _finish(run_: Run, report: bool) -> dict[str, Any]:
 
 
 def _write_junit(path: Path, summaries: list[dict[str, Any]]) -> None:
-    if not summaries:
-        return
+    if summaries:
+        _write_output(path, to_junit(summaries))
+
+
+def _check_output(path: Path, replace: bool = True) -> None:
     try:
-        atomic_write_text(path, to_junit(summaries))
+        check_output(path, replace)
+    except RefusedError as exc:
+        raise _fail(str(exc)) from None
+
+
+def _write_output(path: Path, text: str, replace: bool = True) -> None:
+    """A file a command was asked to write: a new path, or an existing regular file when
+    replace (never a device, a pipe, a directory or a symbolic link), with the usual mode."""
+    _check_output(path, replace)
+    try:
+        atomic_write_text(path, text)
     except OSError as exc:
-        raise _fail(f"{path}: cannot write the JUnit file ({exc.strerror})") from None
+        raise _fail(f"{path}: cannot write ({exc.strerror})") from None
 
 
 def _notify(message: str) -> None:
@@ -696,6 +724,9 @@ def inspect(
             show_default=False,
         ),
     ] = None,
+    force: Annotated[
+        bool, typer.Option("--force", help="With --extract-scenario: replace an existing file.")
+    ] = False,
     as_json: Annotated[bool, typer.Option("--json", help=JSON_HELP)] = False,
 ) -> None:
     """Show a log's channels (message counts, time range) and outcome."""
@@ -709,7 +740,7 @@ def inspect(
     else:
         _print_log(file, info)
     if extract_scenario is not None:
-        _extract(file, info, extract_scenario, quiet=as_json)
+        _extract(file, info, extract_scenario, quiet=as_json, force=force)
 
 
 @app.command(cls=_Command)
@@ -776,14 +807,11 @@ def _print_log(file: Path, info: dict[str, Any]) -> None:
         )
 
 
-def _extract(file: Path, info: dict[str, Any], to: Path, quiet: bool) -> None:
+def _extract(file: Path, info: dict[str, Any], to: Path, quiet: bool, force: bool) -> None:
     data = info["attachments"].get(mcaplog.ATTACHMENT)
     if data is None:
         raise _fail(f"{file}: has no {mcaplog.ATTACHMENT} attachment")
-    try:
-        atomic_write_text(to, data.decode("utf-8"))
-    except OSError as exc:
-        raise _fail(f"{to}: cannot write ({exc.strerror})") from None
+    _write_output(to, data.decode("utf-8"), replace=force)
     if not quiet:
         out.print(f"scenario written to {to}", markup=False)
 
@@ -825,14 +853,21 @@ def report(
         raise _fail(str(exc)) from None
     detail = _detail_cases(directory)
     try:
+        if output is not None:
+            check_output(output)
         if write:
             write_summary(directory, summary)
             write_report(directory, summary, tracks_, detail)
         if output is not None:
             write_report(directory, summary, tracks_, detail, to=output)
+        _print_summary(summary, directory)
+    except RefusedError as exc:
+        raise _fail(str(exc)) from None
     except OSError as exc:
         raise _fail(f"{exc.filename or directory}: cannot write ({exc.strerror})") from None
-    _print_summary(summary, directory)
+    except (KeyError, TypeError, ValueError) as exc:  # an aggregate edited by hand
+        what = f"{type(exc).__name__}: {exc}"
+        raise _fail(f"{directory / 'summary.json'}: not a dockctl summary ({what})") from None
     if output is not None:
         out.print(f"report: {output}", markup=False)
     raise typer.Exit(_exit_code(summary))
@@ -849,9 +884,11 @@ def _detail_cases(directory: Path) -> list[str]:
 
 def main() -> None:
     """Console entry point: user mistakes exit 2 with a message, bugs exit 3."""
-    command = typer.main.get_command(app)
     try:
+        command = typer.main.get_command(app)
         code = command.main(prog_name="dockctl", standalone_mode=False)
+        if code == EXIT_INTERRUPTED:
+            _interrupted_exit()
         sys.exit(code or 0)
     except typer.TyperException as exc:  # a usage error: one line, the usage a --help away
         ctx = getattr(exc, "ctx", None)
@@ -862,14 +899,14 @@ def main() -> None:
             hint = f" (see {ctx.command_path} --help)" if ctx is not None else ""
             err.print(f"{message}{hint}", markup=False)
         sys.exit(EXIT_INPUT)
-    except typer.Abort:
-        sys.exit(EXIT_INTERRUPTED)
+    except (typer.Abort, KeyboardInterrupt):
+        _interrupted_exit()
     except DockctlError as exc:
         err.print(str(exc), markup=False)
         sys.exit(EXIT_INPUT)
-    except KeyboardInterrupt:
-        sys.exit(EXIT_INTERRUPTED)
     except Exception as exc:  # noqa: BLE001 - the boundary: a bug, reported briefly
+        if _caused_by_interrupt(exc):  # a Ctrl-C inside an extension's import
+            _interrupted_exit()
         if os.environ.get("DOCKCTL_DEBUG"):
             raise
         err.print(
@@ -877,3 +914,20 @@ def main() -> None:
             markup=False,
         )
         sys.exit(EXIT_INTERNAL)
+
+
+def _caused_by_interrupt(exc: BaseException | None) -> bool:
+    while exc is not None:
+        if isinstance(exc, KeyboardInterrupt):
+            return True
+        exc = exc.__cause__ or exc.__context__
+    return False
+
+
+def _interrupted_exit() -> None:
+    """Exit 130 at once. A KeyboardInterrupt raised inside an extension module's import
+    leaves Python 3.11 to end itself by SIGINT at its exit, and the code would be lost."""
+    for stream in (sys.stdout, sys.stderr):
+        with contextlib.suppress(Exception):
+            stream.flush()
+    os._exit(EXIT_INTERRUPTED)

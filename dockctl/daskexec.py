@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable, Iterable
+from typing import Any
 
 from dockctl.errors import DockctlError
 from dockctl.executor import (
@@ -22,6 +23,7 @@ from dockctl.executor import (
     Rows,
     _error,
     _init_worker,
+    die_with_parent,
     remove_partial_logs,
     run_batch,
 )
@@ -31,6 +33,22 @@ MISSING = "--executor dask needs dask and distributed: pip install 'dockctl[dask
 
 class DaskError(DockctlError):
     """dask or distributed is not installed, or the scheduler cannot be reached."""
+
+
+try:
+    from distributed import WorkerPlugin
+except ImportError:  # the optional extra is missing: execute_dask says so
+    WorkerPlugin = object
+
+
+class _DieWithParent(WorkerPlugin):
+    """A local cluster's workers die with the dockctl that started them (never set on a
+    cluster's own workers: their lifetime is theirs)."""
+
+    name = "dockctl-die-with-parent"
+
+    def setup(self, worker: Any) -> None:
+        die_with_parent()
 
 
 def batch_task(plan: Plan, indices: list[int]) -> Rows:
@@ -71,6 +89,7 @@ def execute_dask(
                     n_workers=jobs, threads_per_worker=1, processes=True, dashboard_address=":0"
                 )
                 client = Client(cluster)
+                client.register_plugin(_DieWithParent())  # workers restarted later too
                 notify(f"dask: local cluster of {jobs} workers, dashboard {client.dashboard_link}")
             else:
                 client = Client(scheduler, timeout="10s")

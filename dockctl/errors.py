@@ -17,3 +17,12 @@ class ScenarioError(DockctlError):
 
 class LogError(DockctlError):
     """An MCAP log could not be written or read."""
+
+
+def printable(text: str) -> str:
+    """text with every character that would act on a terminal (escape sequences, newlines,
+    carriage returns, bidirectional overrides) written as its Python escape: a value from a
+    file cannot move the cursor, recolour the terminal or forge another message line."""
+    if text.isprintable():
+        return text
+    return "".join(c if c.isprintable() else c.encode("unicode_escape").decode() for c in text)

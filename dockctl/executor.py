@@ -11,9 +11,11 @@ once in a fresh process and then recorded as `error`; a case that raises is reco
 from __future__ import annotations
 
 import contextlib
+import ctypes
 import multiprocessing as mp
 import os
 import signal
+import sys
 import time
 import traceback
 from collections import deque
@@ -26,7 +28,7 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from dockctl import mcaplog
-from dockctl.campaign import Campaign, Case, Cases
+from dockctl.campaign import Campaign, Case, Cases, field_range
 from dockctl.errors import LogError
 from dockctl.metrics import CaseRow, case_row, error_row
 from dockctl.sim.pack import pack
@@ -36,6 +38,11 @@ LOG_MODES = ("all", "failures", "none")
 GRACE_S = 3.0  # on interruption, running batches get this long to finish
 POLL_S = 0.2  # how often the scheduler looks for finished batches and stop requests
 TRACK_RATE_HZ = 2.0  # points per second of a logged case's plan-view track
+# A batch not finished within DEADLINE_S plus S_PER_STEP for each step of its cases (the
+# longest time limit over the shortest dt) is taken from its worker (stopped, hung), which is
+# killed, and runs again: ten times a recorded and logged step's cost, with room for a start.
+DEADLINE_S = 120.0
+S_PER_STEP = 5e-4
 
 
 class Finished(NamedTuple):
@@ -190,9 +197,24 @@ def plan_track(r: Any, s: Any) -> dict[str, Any]:
     }
 
 
-def _serve(plan: Plan, conn) -> None:
+def die_with_parent(parent: int | None = None) -> None:
+    """Have the kernel kill this process when its parent dies (Linux's PR_SET_PDEATHSIG): a
+    worker of a killed dockctl must not go on writing into a run directory that a resumed
+    run now owns. parent: the parent's pid, if known, to catch a parent that died first."""
+    if sys.platform.startswith("linux"):
+        with contextlib.suppress(OSError, AttributeError):
+            ctypes.CDLL(None, use_errno=True).prctl(_PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0)
+    if parent is not None and os.getppid() != parent:
+        os._exit(1)
+
+
+_PR_SET_PDEATHSIG = 1
+
+
+def _serve(plan: Plan, conn, parent: int) -> None:
     """A worker process: simulate each batch it is sent until it is sent None. A batch that
     escapes run_batch's own error handling (MemoryError, ...) ends the process."""
+    die_with_parent(parent)
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent decides when a run stops
     signal.signal(signal.SIGTERM, signal.SIG_DFL)
     try:
@@ -217,14 +239,16 @@ class _Worker:
     def __init__(self, ctx: Any, plan: Plan):
         self.needs_cases = _WORKER.get("plan") is not plan  # as _serve sees it
         self.conn, child = ctx.Pipe()
-        self.proc = ctx.Process(target=_serve, args=(plan, child), daemon=True)
+        self.proc = ctx.Process(target=_serve, args=(plan, child, os.getpid()), daemon=True)
         self.proc.start()
         child.close()
         self.batch: list[int] | None = None
         self.attempt = 0
+        self.limit_s, self.due = 0.0, 0.0  # the running batch's deadline (see run)
 
-    def run(self, batch: list[int], attempt: int) -> None:
+    def run(self, batch: list[int], attempt: int, limit_s: float) -> None:
         self.batch, self.attempt = batch, attempt
+        self.limit_s, self.due = limit_s, time.monotonic() + limit_s
         self.conn.send(batch)
 
     def close(self, kill: bool = False) -> None:
@@ -320,6 +344,8 @@ class _Pool:
         self.ctx = mp.get_context("fork" if "fork" in mp.get_all_start_methods() else "spawn")
         self.pending = deque((b, 0) for b in batches)
         self.workers = [_Worker(self.ctx, plan) for _ in range(min(jobs, len(self.pending)))]
+        c = plan.campaign
+        self.case_steps = field_range(c, "time_limit_s")[1] / field_range(c, "dt")[0]
 
     def share(self, cases: Cases) -> None:
         """Send the expanded campaign to the workers forked before it existed."""
@@ -334,10 +360,14 @@ class _Pool:
         """Hand pending batches to idle workers, starting workers up to jobs."""
         for w in self.workers:
             if self.pending and w.batch is None:
-                w.run(*self.pending.popleft())
+                self._start(w)
         while self.pending and len(self.workers) < self.jobs:
             self.workers.append(_Worker(self.ctx, self.plan))
-            self.workers[-1].run(*self.pending.popleft())
+            self._start(self.workers[-1])
+
+    def _start(self, w: _Worker) -> None:
+        batch, attempt = self.pending.popleft()
+        w.run(batch, attempt, DEADLINE_S + S_PER_STEP * self.case_steps * len(batch))
 
     def collect(self, timeout: float | None) -> None:
         """Hand on the batches that finished; a worker that failed is replaced."""
@@ -358,6 +388,12 @@ class _Pool:
             if payload is None:
                 payload = f"worker process died (exit code {w.proc.exitcode})"
             self.retry(batch, attempt, payload)
+        now = time.monotonic()
+        for w in [w for w in self.workers if w.batch is not None and now > w.due]:
+            self.workers.remove(w)
+            w.close(kill=True)
+            why = f"no result within the batch's deadline of {w.limit_s:.0f} s (a stopped worker?)"
+            self.retry(w.batch, w.attempt, why)
 
     def retry(self, batch: list[int], attempt: int, why: str) -> None:
         """A failed batch runs once more in a fresh process, then its cases are errors."""

@@ -16,6 +16,7 @@ import operator
 import struct
 import zlib
 from dataclasses import dataclass, field
+from typing import BinaryIO
 
 import numpy as np
 import zstandard
@@ -255,3 +256,83 @@ class McapFile:
         out += _record("attachment", body + struct.pack("<I", zlib.crc32(body)))
         idx = struct.pack("<QQQQQ", offset, len(out) - offset, log_time, create_time, len(data))
         return _record("attachment_index", idx + _str(name) + _str(media_type))
+
+
+# --- checking ---------------------------------------------------------------------------------
+
+MAX_CHUNK_INFLATED = 64 << 20  # a chunk that inflates to more is refused (ours: CHUNK_BYTES)
+MAX_INFLATED = 2 << 30  # all chunks together
+_FOOTER = 1 + 8 + 20  # opcode, length, summary start, summary offset start, summary CRC
+
+
+def verify(f: BinaryIO) -> None:
+    """Check an MCAP file before it is decoded: both magics, every record inside the file,
+    the data section's and the summary's CRCs, and the size every chunk declares it inflates
+    to (and its zstd frame's), within bounds. ValueError says what is wrong; the chunks' own
+    CRCs are checked as they are read (mcap's validate_crcs)."""
+    size = f.seek(0, 2)
+    if size < 2 * len(MAGIC) + _FOOTER:
+        raise ValueError("too short for an MCAP file")
+    f.seek(size - len(MAGIC) - _FOOTER)
+    footer = f.read(_FOOTER + len(MAGIC))
+    op, length, summary_start, _, summary_crc = struct.unpack("<BQQQI", footer[:_FOOTER])
+    if footer[_FOOTER:] != MAGIC or op != OP["footer"] or length != 20:
+        raise ValueError("no MCAP footer at its end (a file cut short?)")
+    f.seek(0)
+    if f.read(len(MAGIC)) != MAGIC:
+        raise ValueError("no MCAP magic at its start")
+    crc = zlib.crc32(MAGIC)
+    pos, inflated = len(MAGIC), 0
+    while True:
+        head = f.read(9)
+        if len(head) < 9:
+            raise ValueError(f"no data end record (records run past the end at byte {pos})")
+        op, length = struct.unpack("<BQ", head)
+        if pos + 9 + length > size - _FOOTER - len(MAGIC):
+            raise ValueError(f"record at byte {pos} runs past the end of the file")
+        if op == OP["data_end"]:
+            (stored,) = struct.unpack("<I", f.read(4))
+            if stored and stored != crc:
+                raise ValueError("data section CRC mismatch (the file is damaged)")
+            break
+        crc = zlib.crc32(head, crc)
+        body_crc, declared = _read_body(f, length, op == OP["chunk"], crc)
+        crc = body_crc
+        if op == OP["chunk"]:
+            inflated += declared
+            if declared > MAX_CHUNK_INFLATED or inflated > MAX_INFLATED:
+                raise ValueError(f"chunk at byte {pos} would inflate to {declared:,} bytes")
+        pos += 9 + length
+    if summary_crc and summary_start < size:
+        f.seek(summary_start)
+        body = f.read(size - len(MAGIC) - 4 - summary_start)
+        if zlib.crc32(body) != summary_crc:
+            raise ValueError("summary CRC mismatch (the file is damaged)")
+
+
+def _read_body(f: BinaryIO, length: int, chunk: bool, crc: int) -> tuple[int, int]:
+    """A record's body read through the running CRC; for a chunk, the size it declares it
+    inflates to, checked against its zstd frame's own."""
+    declared = 0
+    if chunk:
+        head = f.read(min(length, 28))
+        crc = zlib.crc32(head, crc)
+        length -= len(head)
+        if len(head) < 28:
+            raise ValueError("chunk record too short")
+        declared = struct.unpack("<Q", head[16:24])[0]
+        (n,) = struct.unpack("<I", head[24:28])
+        rest = f.read(min(length, n + 8 + 32))
+        crc = zlib.crc32(rest, crc)
+        length -= len(rest)
+        if rest[:n] == b"zstd" and len(rest) >= n + 8 + 18:
+            frame = zstandard.frame_content_size(rest[n + 8 :])
+            if frame > declared:
+                raise ValueError(f"a chunk's zstd frame holds {frame:,} bytes, not {declared:,}")
+    while length > 0:
+        block = f.read(min(length, 1 << 20))
+        if not block:
+            raise ValueError("file cut short")
+        crc = zlib.crc32(block, crc)
+        length -= len(block)
+    return crc, declared

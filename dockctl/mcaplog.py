@@ -23,9 +23,9 @@ import numpy as np
 import yaml
 from mcap.reader import make_reader
 
-from dockctl import __version__, cdr
+from dockctl import __version__, cdr, mcapfile
 from dockctl.errors import LogError
-from dockctl.fsutil import atomic_write
+from dockctl.fsutil import RefusedError, atomic_write, open_regular
 from dockctl.mcapfile import McapFile
 from dockctl.metrics import failure_reason
 from dockctl.scenario import DOCKING_PARAMS, PREDOCK_PARAMS, Scenario
@@ -38,6 +38,10 @@ FOXGLOVE = json.loads(
 )["schemas"]
 SCENE_RATE_HZ = 2.0  # the scene carries the growing trajectory line: a few Hz is enough
 TRAIL_RATE_HZ = 5.0  # points per second of the trajectory line
+# at most this many points in one scene's line (a longer line is thinned evenly): each scene
+# carries the line so far, so without a bound a long mission's log grows as its square
+MAX_TRAIL_POINTS = 500
+LOG_BYTES_PER_SAMPLE = 330  # a recorded sample's share of a log, measured (3600 s at 50 Hz)
 ATTACHMENT = "scenario.yaml"
 # Log times are the time since the mission's start from this epoch, 2024-01-01T00:00:00Z, so
 # that Foxglove shows a plausible date and the mission clock in its seconds.
@@ -474,7 +478,7 @@ def _write_messages(
     at = np.flatnonzero((steps % scene_every == 0) | (steps == T - 1))
     scene = []
     for k in at.tolist():
-        points = ",".join(trail_points[: k // trail_every + 1])
+        points = ",".join(_thinned(trail_points[: k // trail_every + 1]))
         if k % trail_every:
             points += "," + _POINT % tuple(pos[k])
         stamp = '{"sec":%d,"nsec":%d}' % sec_nsec[k]
@@ -505,6 +509,15 @@ def _write_messages(
 
 
 _FOXGLOVE_TEXT = {name: json.dumps(schema).encode() for name, schema in FOXGLOVE.items()}
+
+
+def _thinned(points: list[str]) -> list[str]:
+    """The trajectory line's points, at most about MAX_TRAIL_POINTS of them, the last kept."""
+    if len(points) <= MAX_TRAIL_POINTS:
+        return points
+    stride = -(-len(points) // MAX_TRAIL_POINTS)
+    kept = points[::stride]
+    return kept if (len(points) - 1) % stride == 0 else [*kept, points[-1]]
 
 
 def _json(msg: dict) -> bytes:
@@ -551,15 +564,22 @@ MCAP_MAGIC = b"\x89MCAP0\r\n"
 
 @contextlib.contextmanager
 def _reading(path: Path) -> Iterator[Any]:
-    """An MCAP reader of path; every way the file can be bad becomes a LogError naming it."""
+    """An MCAP reader of path, checked whole first (mcapfile.verify: CRCs, bounds); every way
+    the file can be bad becomes a LogError naming it."""
     try:
-        with open(path, "rb") as f:
+        with open_regular(path) as f:
             if f.read(len(MCAP_MAGIC)) != MCAP_MAGIC:
                 raise LogError(f"{path}: not an MCAP file (it does not begin with MCAP's magic)")
+            try:
+                mcapfile.verify(f)
+            except ValueError as exc:
+                raise LogError(f"{path}: damaged MCAP file ({exc})") from None
             f.seek(0)
-            yield make_reader(f)
+            yield make_reader(f, validate_crcs=True)
     except FileNotFoundError:
         raise LogError(f"{path}: no such file") from None
+    except RefusedError as exc:
+        raise LogError(str(exc)) from None
     except LogError:
         raise
     except Exception as exc:  # noqa: BLE001 - any decoding problem means a bad file

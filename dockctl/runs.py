@@ -19,6 +19,7 @@ import fcntl
 import functools
 import hashlib
 import json
+import math
 import os
 import re
 import uuid
@@ -29,8 +30,8 @@ from typing import IO, Any
 
 import yaml
 
-from dockctl import __version__, state
-from dockctl.campaign import Campaign, Cases, case_count
+from dockctl import __version__, mcaplog, state
+from dockctl.campaign import Campaign, Cases, case_count, field_range
 from dockctl.errors import DockctlError
 from dockctl.executor import (
     LOG_MODES,
@@ -45,6 +46,7 @@ from dockctl.fsutil import atomic_write, atomic_write_text
 from dockctl.htmlreport import preload, write_report
 from dockctl.metrics import CaseRow
 from dockctl.report import RESOLVED, build_summary, write_summary
+from dockctl.sim.pack import MAX_RECORDED_SAMPLES, record_every
 
 JOURNAL = "cases.jsonl"
 TRACKS = "tracks.jsonl"  # plan-view tracks of the logged cases, for the report
@@ -63,6 +65,40 @@ class RunError(DockctlError):
 def campaign_hash(c: Campaign) -> str:
     """The content hash that ties a run directory to its campaign (after --seed and --set)."""
     return hashlib.sha256(c.model_dump_json().encode()).hexdigest()
+
+
+LARGE_LOG_BYTES = 50_000_000  # a log above this size, or logs above 100 times it, are named
+LARGE_LOGS_BYTES = 100 * LARGE_LOG_BYTES
+
+
+def recording_notices(c: Campaign, logs: str, n: int) -> list[str]:
+    """What a campaign's recording will be, said before anything runs when it is not what
+    was asked (a rate above 1/dt, a mission too long to record in full) or its logs will be
+    large; from the longest time limit, the shortest dt and the highest rate it sweeps."""
+    if logs == "none":
+        return []
+    longest, dt = field_range(c, "time_limit_s")[1], field_range(c, "dt")[0]
+    asked = field_range(c, "record_rate_hz")[1]
+    steps = math.ceil(longest / dt - 1e-9)
+    rate = 1.0 / (record_every(asked, dt, steps) * dt)
+    out = []
+    if rate < asked * (1 - 1e-9):
+        why = (
+            f"above 1/dt = {1 / dt:g} Hz"
+            if asked * dt > 1
+            else f"more than {MAX_RECORDED_SAMPLES:,} samples a case in {longest:g} s"
+        )
+        out.append(f"{c.name}: record_rate_hz {asked:g} Hz is {why}; recorded at {rate:.4g} Hz")
+    each = (steps * dt * rate + 1) * mcaplog.LOG_BYTES_PER_SAMPLE
+    total = each * (n if logs == "all" else 0)
+    if each >= LARGE_LOG_BYTES or total >= LARGE_LOGS_BYTES:
+        out.append(
+            f"{c.name}: a case's log may take up to {each / 1e6:,.0f} MB ({longest:g} s recorded "
+            f"at {rate:.4g} Hz)"
+            + (f", {total / 1e9:,.1f} GB for {n} cases" if total else "")
+            + "; a lower record_rate_hz, or --logs failures, keeps them smaller"
+        )
+    return out
 
 
 def default_logs(n: int) -> str:
@@ -108,11 +144,11 @@ class Run:
         logs = _checked_logs(logs) or default_logs(n)
         path, held = _fresh_dir(campaign.name, output, force)
         run = cls(path, campaign, str(file), logs, selected, lock_fd=held)
+        run.notices += recording_notices(campaign, logs, n)
         resolved = yaml.safe_dump(campaign.model_dump(mode="json"), sort_keys=False)
+        _clear_previous(run.dir)
         atomic_write_text(run.dir / RESOLVED, resolved)
         atomic_write_text(run.dir / MANIFEST, json.dumps(run._manifest(), indent=1) + "\n")
-        (run.dir / JOURNAL).unlink(missing_ok=True)
-        (run.dir / TRACKS).unlink(missing_ok=True)
         return run
 
     @classmethod
@@ -212,8 +248,8 @@ class Run:
 
             run_batches = functools.partial(execute_dask, scheduler=scheduler)
         with (
-            open(self.dir / JOURNAL, "a", encoding="utf-8") as journal,
-            open(self.dir / TRACKS, "a", encoding="utf-8") as tracks,
+            open(self.dir / JOURNAL, "ab", buffering=0) as journal,  # nothing left buffered
+            open(self.dir / TRACKS, "ab", buffering=0) as tracks,  # if a write fails
         ):
             record = functools.partial(self._record, journal=journal, tracks=tracks, then=on_batch)
             try:
@@ -245,7 +281,7 @@ class Run:
         return dataclasses.replace(plan, log_dir=log_dir, logs_via=logs_via, token=token)
 
     def _record(
-        self, batch: list[Finished], journal: IO[str], tracks: IO[str], then: OnBatch | None
+        self, batch: list[Finished], journal: IO[bytes], tracks: IO[bytes], then: OnBatch | None
     ) -> None:
         """A finished batch: logs returned by workers written, rows and tracks journalled and
         fsynced (the journal last: a row implies its track and log), then handed on. A log
@@ -268,9 +304,7 @@ class Run:
                 track_lines.append(json.dumps(entry) + "\n")
         for f, lines in ((tracks, track_lines), (journal, rows)):
             try:
-                f.writelines(lines)
-                f.flush()
-                os.fsync(f.fileno())
+                _append(f, "".join(lines).encode())
             except OSError as exc:
                 raise RunError(
                     f"{f.name}: cannot write ({exc.strerror}); the cases journalled before "
@@ -316,6 +350,14 @@ class Run:
         if self.lock_fd is not None:
             os.close(self.lock_fd)
             self.lock_fd = None
+
+
+def _append(f: IO[bytes], data: bytes) -> None:
+    """data appended to an unbuffered file and fsynced (a short write goes on)."""
+    view = memoryview(data)
+    while view:
+        view = view[f.write(view) :]
+    os.fsync(f.fileno())
 
 
 def _checked_manifest(
@@ -438,6 +480,21 @@ def _fresh_dir(name: str, output: Path | None, force: bool) -> tuple[Path, int]:
             raise
         raise RunError(f"{output}: cannot write there ({exc.strerror})") from None
     return output, held
+
+
+PREVIOUS = (MANIFEST, RESOLVED, JOURNAL, TRACKS, TOKEN_FILE, "report.html")
+PREVIOUS += tuple(f"summary.{ext}" for ext in ("json", "csv", "md"))
+
+
+def _clear_previous(directory: Path) -> None:
+    """The files of an earlier run in directory (--force), and only those: its logs too, so
+    that none is taken for one of this run's."""
+    for name in PREVIOUS:
+        (directory / name).unlink(missing_ok=True)
+    logs = directory / "logs"
+    if logs.is_dir() and not logs.is_symlink():
+        for p in [*logs.glob("*.mcap"), *logs.glob(".*.mcap.*.tmp")]:
+            p.unlink(missing_ok=True)
 
 
 def lock(directory: Path) -> int:

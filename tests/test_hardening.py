@@ -5,8 +5,14 @@ from __future__ import annotations
 
 import json
 import os
+import shlex
 import shutil
+import signal
+import stat
+import subprocess
+import sys
 import threading
+import time
 
 import pytest
 from test_cli import QUICK, dockctl, write
@@ -212,3 +218,393 @@ def test_fifo_state_file_does_not_hang(tmp_path, finished):
         2,
         f"{d / runs.TRACKS}: is a named pipe, not a regular file\n",
     )
+
+
+# --- --extract-scenario writes a new file, or replaces a regular one with --force -----------
+
+
+def test_extract_scenario_refuses_devices_links_and_existing_files(tmp_path, finished_logged):
+    log = finished_logged
+    existing = tmp_path / "mine.yaml"
+    existing.write_text("my notes\n")
+    link = tmp_path / "link.yaml"
+    link.symlink_to(existing)
+    r = dockctl("inspect", log, "--extract-scenario", existing)
+    assert (r.returncode, r.stderr) == (2, f"{existing}: exists; use --force to replace it\n")
+    assert existing.read_text() == "my notes\n"
+    r = dockctl("inspect", log, "--extract-scenario", link, "--force")
+    assert (r.returncode, r.stderr) == (
+        2,
+        f"{link}: is a symbolic link; refused (name the file it points to)\n",
+    )
+    r = dockctl("inspect", log, "--extract-scenario", "/dev/null", "--force")
+    assert (r.returncode, r.stderr) == (2, "/dev/null: is a character device; refused\n")
+    assert os.path.exists("/dev/null") and not os.path.isfile("/dev/null")
+    r = dockctl("inspect", log, "--extract-scenario", existing, "--force", "--json")
+    assert r.returncode == 0
+    assert existing.read_text().startswith("# dockctl reproduction of one case\n")
+    new = tmp_path / "new.yaml"
+    assert dockctl("inspect", log, "--extract-scenario", new).returncode == 0
+    assert stat.S_IMODE(new.stat().st_mode) == 0o666 & ~_umask()
+
+
+def _umask():
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
+@pytest.fixture(scope="module")
+def finished_logged(tmp_path_factory):
+    """A log of a finished QUICK case."""
+    tmp = tmp_path_factory.mktemp("logged")
+    f = write(tmp, QUICK)
+    assert dockctl("run", f, "-o", tmp / "run", "--only", "c0000", "-j", "1").returncode == 0
+    [log] = (tmp / "run" / "logs").iterdir()
+    return log
+
+
+# --- draws that are not numbers ---------------------------------------------------------------
+
+
+def test_draws_beyond_floating_point_are_a_located_validation_error(tmp_path):
+    f = write(
+        tmp_path,
+        """\
+        name: tn
+        base: {steps: docking, time_limit_s: 1.0}
+        monte_carlo:
+          cases: 4
+          params:
+            start.y: {dist: truncnormal, mean: 1.0e+300, std: 1.0e-300, low: -1, high: 1}
+        """,
+    )
+    message = (
+        f"{f}:6:14: monte_carlo.params.start.y: 4 of 4 draws are not finite numbers (the "
+        "first: nan); the distribution is beyond floating point\n"
+    )
+    for command in ("validate", "cases", "run"):
+        r = dockctl(command, f, *(["-o", tmp_path / "out"] if command == "run" else []))
+        assert (r.returncode, r.stderr) == (2, message), command
+    assert not (tmp_path / "out").exists()
+
+
+# --- control characters from a file never reach the terminal raw ----------------------------
+
+
+def test_control_characters_in_a_key_are_escaped_and_cannot_forge_a_line(tmp_path):
+    f = tmp_path / "c.yaml"
+    f.write_text('name: a\nbase:\n  "cur\\x1b[2J\\nx.yaml:1:1: forged": 1\n')
+    r = dockctl("validate", f)
+    assert r.returncode == 2
+    assert r.stderr == (
+        f"{f}:3:3: base.cur\\x1b[2J\\nx.yaml:1:1: forged: unknown key "
+        "'cur\\x1b[2J\\nx.yaml:1:1: forged'\n"
+    )
+    r = dockctl("run", f, "--set", "current.speed=\x1b[31m\u202e")
+    assert r.returncode == 2 and "\x1b" not in r.stderr and "\u202e" not in r.stderr
+    assert r.stderr.startswith("--set current.speed=\\x1b[31m\\u202e: ")
+
+
+# --- workers die with their parent ----------------------------------------------------------
+
+
+def _children(pid):
+    with open(f"/proc/{pid}/task/{pid}/children") as f:
+        return [int(p) for p in f.read().split()]
+
+
+def _alive(pid):
+    try:
+        with open(f"/proc/{pid}/stat") as f:
+            return f.read().rsplit(")", 1)[1].split()[0] != "Z"  # a zombie is dead
+    except FileNotFoundError:
+        return False
+
+
+@pytest.mark.skipif(not os.path.exists("/proc/self/task"), reason="needs Linux /proc")
+def test_workers_of_a_killed_dockctl_die_with_it(tmp_path):
+    f = write(tmp_path, QUICK.replace("time_limit_s: 1.0", "time_limit_s: 60.0"))
+    cmd = [sys.executable, "-m", "dockctl", "run", str(f), "-o", str(tmp_path / "r"), "-j", "2"]
+    p = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        deadline = time.monotonic() + 60
+        while len(_children(p.pid)) < 2 and time.monotonic() < deadline:
+            time.sleep(0.1)
+        workers = _children(p.pid)
+        assert len(workers) == 2
+        p.kill()
+        p.wait()
+        deadline = time.monotonic() + 10
+        while any(_alive(w) for w in workers) and time.monotonic() < deadline:
+            time.sleep(0.05)
+        assert not any(_alive(w) for w in workers)
+    finally:
+        p.kill()
+    r = dockctl("run", f, "-o", tmp_path / "r", "--resume", "-q", "--logs", "all")
+    assert r.returncode == 0, r.stderr  # the lock died with them too
+
+
+# --- a full disk --------------------------------------------------------------------------------
+
+
+def _in_small_filesystem(tmp_path, kib, script):
+    """Run a shell script with $M a fresh tmpfs of kib KiB (in a private mount namespace)."""
+    m = tmp_path / "m"
+    m.mkdir()
+    full = f'mount -t tmpfs -o size={kib}k tmpfs "{m}" && export M="{m}" && {script}'
+    r = subprocess.run(
+        ["unshare", "--mount", "--map-root-user", "sh", "-c", full],
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
+    if "mount" in r.stderr and "permission denied" in r.stderr.lower():
+        pytest.skip("no mount namespace here")
+    return r
+
+
+@pytest.mark.skipif(shutil.which("unshare") is None, reason="needs unshare (util-linux)")
+def test_a_full_disk_names_the_file_keeps_results_and_resumes_to_the_same_cases(tmp_path):
+    f = write(tmp_path, QUICK.replace("time_limit_s: 1.0", "time_limit_s: 4.0"))
+    clean = tmp_path / "clean"
+    assert dockctl("run", f, "-o", clean, "--no-report", "-j", "1").returncode == 0
+    logs = sorted(p.stat().st_size for p in (clean / "logs").iterdir())
+    kib = (sum(logs[:2]) + 120_000) // 1024  # room for the run's files and two logs at most
+    out = tmp_path / "keep"
+    py = shlex.quote(sys.executable)
+    r = _in_small_filesystem(
+        tmp_path,
+        kib,
+        f'{py} -m dockctl run {f} -o "$M/run" --no-report -j 1; echo "exit $?"; '
+        f'cp -a "$M/run" {out}',
+    )
+    assert r.stdout.splitlines()[-1] == "exit 2", r.stderr
+    assert "Traceback" not in r.stderr and "internal error" not in r.stderr
+    unwritten = [line for line in r.stderr.splitlines() if "No space left on device" in line]
+    assert unwritten and all("/run/logs/c00" in line for line in unwritten)
+    assert all(line.endswith("(No space left on device); its result is kept") for line in unwritten)
+    rows = {row["id"]: row for row in _cases(out)}
+    expected = {row["id"]: row for row in _cases(clean)}
+    missing = [i for i, row in rows.items() if row["log_error"]]
+    assert missing and all(rows[i]["outcome"] == expected[i]["outcome"] for i in missing)
+    (out / runs.LOCK).unlink(missing_ok=True)
+    r = dockctl("run", f, "-o", out, "--resume", "--no-report", "-q")  # space again
+    assert r.returncode == 0, r.stderr
+    assert _cases(out) == [{**row, "log": row["log"]} for row in _cases(clean)]
+    for row in _cases(out):
+        assert (out / row["log"]).read_bytes() == (clean / row["log"]).read_bytes()
+
+
+@pytest.mark.skipif(shutil.which("unshare") is None, reason="needs unshare (util-linux)")
+def test_a_journal_that_cannot_be_written_says_how_to_resume(tmp_path):
+    f = write(tmp_path, QUICK)
+    py = shlex.quote(sys.executable)
+    fill = 'dd if=/dev/zero of="$M/fill" bs=4k 2>/dev/null; '  # after the run's own files
+    r = _in_small_filesystem(
+        tmp_path,
+        200,
+        f'{py} -c "import dockctl.cli" && '  # warm
+        f'( {py} -m dockctl run {f} -o "$M/run" --logs none --no-report -j 1 & '
+        f'sleep 0; while [ ! -e "$M/run/run.json" ]; do sleep 0.01; done; {fill} wait $!; '
+        f'echo "exit $?" )',
+    )
+    assert r.stdout.splitlines()[-1] == "exit 2", r.stderr
+    assert "Traceback" not in r.stderr and "internal error" not in r.stderr
+    last = r.stderr.splitlines()[-1]
+    assert "No space left on device" in last and f"dockctl run {f} -o " in last, r.stderr
+
+
+# --- smaller ones -------------------------------------------------------------------------------
+
+
+def test_force_into_an_earlier_run_leaves_none_of_its_files(tmp_path, finished):
+    f, _ = finished
+    out = tmp_path / "r"
+    assert dockctl("run", f, "-o", out, "-j", "1").returncode == 0
+    assert len(list((out / "logs").iterdir())) == 6
+    (out / "notes.txt").write_text("mine\n")
+    assert dockctl("run", f, "-o", out, "--force", "--only", "c0001", "-j", "1").returncode == 0
+    assert [p.name for p in (out / "logs").iterdir()] == [_cases(out)[0]["log"][5:]]
+    assert (out / "notes.txt").read_text() == "mine\n"  # not dockctl's: kept
+
+
+def test_a_record_rate_above_one_per_step_is_announced(tmp_path):
+    f = write(tmp_path, "name: a\nbase: {dt: 0.01, record_rate_hz: 200, time_limit_s: 0.5}\n")
+    r = dockctl("run", f, "-o", tmp_path / "r", "-q")
+    assert r.returncode == 0 and r.stderr == (
+        "a: record_rate_hz 200 Hz is above 1/dt = 100 Hz; recorded at 100 Hz\n"
+    )
+    assert dockctl("run", f, "-o", tmp_path / "n", "-q", "--logs", "none").stderr == ""
+
+
+def test_a_long_recording_is_thinned_to_bound_memory_and_a_large_one_is_announced(tmp_path):
+    from dockctl.scenario import Scenario
+    from dockctl.sim.pack import MAX_RECORDED_SAMPLES, pack
+
+    [k] = pack([Scenario(time_limit_s=36000.0, record_rate_hz=100.0)])
+    assert int(k["n_steps"]) // int(k["record_every"]) + 2 <= MAX_RECORDED_SAMPLES + 2
+    [k] = pack([Scenario(time_limit_s=300.0, record_rate_hz=100.0)])
+    assert int(k["record_every"]) == 1  # what was asked, when it fits
+    c = campaign.load(write(tmp_path, "name: a\nbase: {time_limit_s: 3600}\n")).campaign
+    assert runs.recording_notices(c, "all", 10) == [
+        "a: a case's log may take up to 59 MB (3600 s recorded at 50 Hz), 0.6 GB for 10 "
+        "cases; a lower record_rate_hz, or --logs failures, keeps them smaller"
+    ]
+    assert runs.recording_notices(c, "none", 10) == []
+    long = c.model_copy(update={"base": c.base.model_copy(update={"record_rate_hz": 100.0})})
+    assert runs.recording_notices(long, "failures", 10)[0] == (
+        "a: record_rate_hz 100 Hz is more than 200,000 samples a case in 3600 s; recorded at 50 Hz"
+    )
+    short = c.model_copy(update={"base": c.base.model_copy(update={"time_limit_s": 300.0})})
+    assert runs.recording_notices(short, "all", 10) == []
+
+
+def test_the_scene_line_of_a_long_mission_is_bounded():
+    from dockctl import mcaplog
+
+    points = [str(k) for k in range(100_000)]
+    thin = mcaplog._thinned(points)
+    assert len(thin) <= mcaplog.MAX_TRAIL_POINTS + 1 and thin[0] == "0" and thin[-1] == "99999"
+    assert mcaplog._thinned(points[:300]) == points[:300]  # short missions: every point
+
+
+def test_a_long_recorded_mission_s_log_grows_linearly(tmp_path):
+    sizes = {}
+    for t in (200, 400):
+        f = write(
+            tmp_path,
+            f"name: a\nbase: {{steps: predock, predock_hold: true, "
+            f"time_limit_s: {t}, record_rate_hz: 10, current: {{speed: 0.1}}}}\n",
+            f"c{t}.yaml",
+        )
+        assert dockctl("run", f, "-o", tmp_path / str(t), "-j", "1", "-q").returncode == 0
+        [log] = (tmp_path / str(t) / "logs").iterdir()
+        sizes[t] = log.stat().st_size
+    assert sizes[400] < 2.3 * sizes[200]  # the scene's line no longer grows with the mission
+
+
+def test_ctrl_c_during_start_up_exits_130_without_a_traceback(tmp_path):
+    f = write(tmp_path, QUICK)
+    for delay in (0.05, 0.2, 0.4, 0.8):
+        p = subprocess.Popen(
+            [sys.executable, "-m", "dockctl", "run", str(f), "-o", str(tmp_path / f"r{delay}")],
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
+        )
+        time.sleep(delay)
+        p.send_signal(signal.SIGINT)
+        _, stderr = p.communicate(timeout=120)
+        assert "Traceback" not in stderr, (delay, stderr)
+        assert p.returncode in (130, 0), (delay, p.returncode, stderr)
+
+
+def test_cases_that_all_finish_in_the_grace_of_a_ctrl_c_make_a_complete_run(tmp_path):
+    f = write(tmp_path, QUICK)
+    c = campaign.load(f).campaign.model_copy(update={"batch_size": 3})  # 2 batches, 2 workers
+    run = runs.Run.create(c, f, tmp_path / "r", logs="none")
+    finished = []
+    # a stop request once the first batch is in: the second, already running, ends in the grace
+    run.execute(jobs=2, on_batch=finished.append, stop_requests=lambda: len(finished))
+    assert len(finished) == 2 and run.complete and not run.interrupted
+    summary = run.finish()
+    assert summary["campaign"]["complete"] is True and len(summary["cases"]) == 6
+
+
+def test_a_stopped_worker_s_batch_is_retried_after_its_deadline(tmp_path, monkeypatch):
+    from dockctl import executor
+
+    f = write(tmp_path, QUICK)
+    c = campaign.load(f).campaign
+    plan = executor.Plan(campaign=c, logs="none", log_dir=None)
+    monkeypatch.setattr(executor, "DEADLINE_S", 3.0)
+    monkeypatch.setattr(executor, "S_PER_STEP", 0.0)
+    rows, notes, stopped = [], [], []
+
+    def on_batch(batch):
+        rows.extend(batch)
+        if not stopped:  # stop the other worker, mid-batch
+            busy = [w for w in pool_workers() if w.batch is not None]
+            for w in busy[:1]:
+                os.kill(w.proc.pid, signal.SIGSTOP)
+                stopped.append(w.proc.pid)
+
+    pools = []
+    real = executor._Pool
+
+    def spy(*a, **k):
+        pools.append(real(*a, **k))
+        return pools[-1]
+
+    def pool_workers():
+        return pools[-1].workers
+
+    monkeypatch.setattr(executor, "_Pool", spy)
+    t0 = time.monotonic()
+    executor.execute(plan, plan.batches(6), 2, on_batch, notes.append)
+    assert time.monotonic() - t0 < 60
+    assert stopped and sorted(r.index for r in rows) == list(range(6))
+    assert all(r.row["outcome"] != "error" for r in rows)
+    assert any("no result within the batch's deadline of 3 s" in m for m in notes), notes
+    assert not _alive(stopped[0])
+
+
+def test_inspect_finds_every_flipped_bit_and_refuses_a_chunk_bomb(tmp_path, finished_logged):
+    import random
+
+    from dockctl import mcapfile, mcaplog
+    from dockctl.errors import LogError
+
+    data = finished_logged.read_bytes()
+    rng = random.Random(7)
+    bad = tmp_path / "bad.mcap"
+    for _ in range(40):
+        b = bytearray(data)
+        i = rng.randrange(len(b))
+        b[i] ^= 1 << rng.randrange(8)
+        bad.write_bytes(b)
+        with pytest.raises(LogError, match=f"^{bad}: "):
+            mcaplog.inspect(bad)
+    # a chunk that says it inflates to 256 MiB, from a few hundred bytes
+    import struct
+    import zlib
+
+    import zstandard
+
+    packed = zstandard.ZstdCompressor().compress(bytes(256 << 20))
+    chunk = struct.pack("<QQQI", 0, 0, 256 << 20, 0) + struct.pack("<I", 4) + b"zstd"
+    chunk += struct.pack("<Q", len(packed)) + packed
+    out = bytearray(mcapfile.MAGIC)
+    out += mcapfile._record("header", mcapfile._str("") + mcapfile._str(""))
+    out += mcapfile._record("chunk", chunk)
+    out += mcapfile._record("data_end", struct.pack("<I", 0))
+    out += struct.pack("<BQQQI", 2, 20, 0, 0, 0) + mcapfile.MAGIC
+    bomb = tmp_path / "bomb.mcap"
+    bomb.write_bytes(out)
+    assert len(out) < 20_000
+    r = dockctl("inspect", bomb)
+    assert (r.returncode, r.stderr) == (
+        2,
+        f"{bomb}: damaged MCAP file (chunk at byte 25 would inflate to 268,435,456 bytes)\n",
+    )
+    assert zlib  # the CRCs above are zero: not checked, as MCAP allows
+
+
+def test_resume_retries_cases_in_error_when_asked(tmp_path, finished):
+    f, run_dir = finished
+    d = _copy(run_dir, tmp_path / "r")
+    lines = (d / runs.JOURNAL).read_text().splitlines()
+    row = json.loads(lines[3])
+    row.update(success=False, outcome="error", error="the case raised MemoryError")
+    for k in ("time_to_dock_s", "switch_time_s", "end_time_s"):
+        row[k] = None
+    lines[3] = json.dumps(row)
+    (d / runs.JOURNAL).write_text("\n".join(lines) + "\n")
+    r = dockctl("run", f, "-o", d, "--resume", "-q")
+    assert r.returncode == 3  # an error stays an error on a plain resume
+    r = dockctl("run", f, "-o", d, "--resume", "--retry-errors", "-q")
+    assert r.returncode == 0, r.stderr
+    assert _cases(d) == _cases(run_dir)
+    r = dockctl("run", f, "-o", tmp_path / "x", "--retry-errors")
+    assert (r.returncode, r.stderr) == (2, "--retry-errors: only with --resume\n")

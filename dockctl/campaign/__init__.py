@@ -1,8 +1,8 @@
 """Campaign files: models (models.py), loading and checks (load.py), expansion into cases
 (cases.py). The names a caller needs are here."""
 
-from dockctl.campaign.cases import Case, Cases, case_count, case_seed
-from dockctl.campaign.load import Loaded, from_source, load, validation_problems
+from dockctl.campaign.cases import Case, Cases, case_count, case_seed, field_range
+from dockctl.campaign.load import Loaded, check_draws, from_source, load, validation_problems
 from dockctl.campaign.models import (
     MAX_CASES,
     Campaign,
@@ -30,6 +30,8 @@ __all__ = [
     "Uniform",
     "case_count",
     "case_seed",
+    "check_draws",
+    "field_range",
     "from_source",
     "get_path",
     "load",

@@ -29,13 +29,35 @@ def case_count(c: Campaign) -> int:
     return grid * (c.monte_carlo.cases if c.monte_carlo else 1)
 
 
+def field_range(c: Campaign, path: str) -> tuple[float, float]:
+    """The least and the greatest value a numeric scenario field can take in c's cases: the
+    base's, the sweep's, and the distribution's bounds (a normal's mean and 6 std)."""
+    vals = [get_path(c.base, path), *c.sweep.get(path, [])]
+    d = c.monte_carlo.params.get(path) if c.monte_carlo else None
+    if isinstance(d, Uniform | TruncNormal):
+        vals += [d.low, d.high]
+    elif isinstance(d, Normal):
+        vals += [d.mean - 6 * d.std, d.mean + 6 * d.std]
+    elif d is not None:
+        vals += list(d.values)
+    return min(vals), max(vals)
+
+
 def case_seed(campaign_seed: int, index: int) -> int:
     """The case's seed: SeedSequence(campaign_seed).spawn(...)[index], as a 64-bit integer."""
     ss = np.random.SeedSequence(campaign_seed, spawn_key=(index,))
     return int(ss.generate_state(1, np.uint64)[0])
 
 
-def _draws(mc: MonteCarlo, seed: int) -> dict[str, list[Any]]:
+class DrawError(ValueError):
+    """A distribution whose draws are not numbers (mean 1e300 with std 1e-300, ...)."""
+
+    def __init__(self, path: str, message: str):
+        self.path, self.message = path, message
+        super().__init__(f"{path}: {message}")
+
+
+def draws(mc: MonteCarlo, seed: int) -> dict[str, list[Any]]:
     """Every Monte-Carlo draw, per path: mc.cases values each."""
     if not mc.params:
         return {}
@@ -52,31 +74,42 @@ def _draws(mc: MonteCarlo, seed: int) -> dict[str, list[Any]]:
             u = qmc.LatinHypercube(d, rng=rng).random(mc.cases)
         else:
             u = rng.random((mc.cases, d))
-    out = {}
-    for j, (path, dist) in enumerate(mc.params.items()):
-        uj = np.clip(u[:, j], 1e-12, 1 - 1e-12)
-        if isinstance(dist, Uniform):
-            vals = dist.low + uj * (dist.high - dist.low)
-        elif isinstance(dist, Normal):
-            vals = stats.norm.ppf(uj, loc=dist.mean, scale=dist.std)
-        elif isinstance(dist, TruncNormal):
-            a, b = (dist.low - dist.mean) / dist.std, (dist.high - dist.mean) / dist.std
-            vals = stats.truncnorm.ppf(uj, a, b, loc=dist.mean, scale=dist.std)
-            vals = np.clip(vals, dist.low, dist.high)
-        else:
-            w = np.ones(len(dist.values)) if dist.weights is None else np.array(dist.weights)
-            edges = np.cumsum(w / w.sum())
-            idx = np.minimum(np.searchsorted(edges, uj, side="right"), len(dist.values) - 1)
-            out[path] = [dist.values[i] for i in idx]
-            continue
-        leaf = SCENARIO_LEAVES[path]
-        vals = _clip_to(vals, leaf.bounds)
-        if int in get_args(leaf.annotation) or leaf.annotation is int:
-            vals = np.round(vals)
-            out[path] = [int(v) for v in vals]
-        else:
-            out[path] = [float(v) for v in vals]
-    return out
+    with warnings.catch_warnings(), np.errstate(all="ignore"):  # overflow: checked by value
+        warnings.simplefilter("ignore")
+        return {
+            path: _values(path, dist, u[:, j], stats)
+            for j, (path, dist) in enumerate(mc.params.items())
+        }
+
+
+def _values(path: str, dist: Any, u: np.ndarray, stats: Any) -> list[Any]:
+    """One parameter's draws from its uniform numbers u, clipped to the field's bounds."""
+    uj = np.clip(u, 1e-12, 1 - 1e-12)
+    if isinstance(dist, Uniform):
+        vals = dist.low + uj * (dist.high - dist.low)
+    elif isinstance(dist, Normal):
+        vals = stats.norm.ppf(uj, loc=dist.mean, scale=dist.std)
+    elif isinstance(dist, TruncNormal):
+        a, b = (dist.low - dist.mean) / dist.std, (dist.high - dist.mean) / dist.std
+        vals = stats.truncnorm.ppf(uj, a, b, loc=dist.mean, scale=dist.std)
+        vals = np.clip(vals, dist.low, dist.high)
+    else:
+        w = np.ones(len(dist.values)) if dist.weights is None else np.array(dist.weights)
+        edges = np.cumsum(w / w.sum())
+        idx = np.minimum(np.searchsorted(edges, uj, side="right"), len(dist.values) - 1)
+        return [dist.values[i] for i in idx]
+    bad = ~np.isfinite(vals)
+    if bad.any():
+        raise DrawError(
+            path,
+            f"{int(bad.sum())} of {len(vals)} draws are not finite numbers (the first: "
+            f"{vals[bad][0]}); the distribution is beyond floating point",
+        )
+    leaf = SCENARIO_LEAVES[path]
+    vals = _clip_to(vals, leaf.bounds)
+    if int in get_args(leaf.annotation) or leaf.annotation is int:
+        return [int(v) for v in np.round(vals)]
+    return [float(v) for v in vals]
 
 
 def _clip_to(vals: np.ndarray, bounds: tuple) -> np.ndarray:
@@ -110,7 +143,7 @@ class Cases:
         self.campaign = campaign
         self.grid = list(itertools.product(*campaign.sweep.values()))
         self.per_point = campaign.monte_carlo.cases if campaign.monte_carlo else 1
-        self.draws = _draws(campaign.monte_carlo, campaign.seed) if campaign.monte_carlo else {}
+        self.draws = draws(campaign.monte_carlo, campaign.seed) if campaign.monte_carlo else {}
         self.width = max(4, len(str(len(self) - 1)))
         self._base = campaign.base.model_dump()
 

@@ -14,7 +14,7 @@ from typing import Any, get_args
 from pydantic import BaseModel, ValidationError
 
 from dockctl import yamlsrc
-from dockctl.campaign.cases import case_count
+from dockctl.campaign.cases import DrawError, case_count, draws
 from dockctl.campaign.models import Campaign, Choice, Normal
 from dockctl.errors import ScenarioError
 from dockctl.scenario import SCENARIO_LEAVES, Leaf, Scenario, set_path
@@ -168,6 +168,7 @@ def from_source(src: yamlsrc.Source, text: str, problems: Sequence[str] = ()) ->
     problems += _check_values(campaign, src)
     if problems:
         raise ScenarioError(_in_file_order(problems, src))
+    check_draws(campaign, src)
     n = case_count(campaign)
     if campaign.case_seeds is not None and len(campaign.case_seeds) != n:
         msg = f"{len(campaign.case_seeds)} seeds for {n} cases"
@@ -177,6 +178,18 @@ def from_source(src: yamlsrc.Source, text: str, problems: Sequence[str] = ()) ->
         msg = f"{n:,} cases is more than max_cases ({campaign.max_cases:,})"
         raise ScenarioError([src.locate(where, msg)])
     return Loaded(campaign, src, text)
+
+
+def check_draws(c: Campaign, src: yamlsrc.Source) -> None:
+    """Every Monte-Carlo draw of c (with its seed) is a finite number: a distribution beyond
+    floating point is a located ScenarioError, found before any case runs."""
+    if c.monte_carlo is None:
+        return
+    try:
+        draws(c.monte_carlo, c.seed)
+    except DrawError as exc:
+        where = ("monte_carlo", "params", exc.path)
+        raise ScenarioError([src.locate(where, exc.message)]) from None
 
 
 def _in_file_order(problems: list[str], src: yamlsrc.Source) -> list[str]:

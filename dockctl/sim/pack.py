@@ -72,7 +72,16 @@ def _mission(c: np.void, s: Scenario) -> None:
     c["max_tilt"], c["blind_height"] = ok.tilt_rad, ok.blind_height_m
     c["lost_timeout"] = ok.lost_timeout_s
     c["max_attitude"] = math.inf if ok.max_attitude_rad is None else ok.max_attitude_rad
-    c["record_every"] = _every(s.record_rate_hz, s.dt)
+    c["record_every"] = record_every(s.record_rate_hz, s.dt, int(c["n_steps"]))
+
+
+MAX_RECORDED_SAMPLES = 200_000  # a recorded case's rows: its log costs ~5 kB each to write
+
+
+def record_every(rate_hz: float, dt: float, n_steps: int) -> int:
+    """Steps between record rows: record_rate_hz's (every step at most), fewer if the mission
+    would record more than MAX_RECORDED_SAMPLES rows, so that memory stays bounded."""
+    return max(_every(rate_hz, dt), -(-n_steps // MAX_RECORDED_SAMPLES))
 
 
 def _every(rate_hz: float, dt: float) -> int:
