@@ -7,12 +7,14 @@ usage, 3 an internal error (or a case ended in error), 130 interrupted.
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import enum
 import json
 import os
 import signal
 import sys
 import time
+from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Annotated, Any
@@ -498,32 +500,32 @@ def run(
     """Run campaigns: simulate every case, write logs and summaries, judge expectations.
 
     The exit code is the worst of the runs'."""
-    if executor.value == "dask":
-        _need_dask()
-    requests = _requests(files, output, failed_from, set_ or [], only or [], resume, seed)
-    if failed_from is not None and not requests[0][2]:
-        if not quiet:
-            err.print(f"{failed_from}: no failed cases to rerun", markup=False)
-        raise typer.Exit(EXIT_OK)
-    mode = logs and logs.value
-    if retry_errors and not resume:
-        raise _fail("--retry-errors: only with --resume")
-    if junit is not None:
-        _check_output(junit)
-    runs = [_prepared(f, c, output, mode, force, resume, sel) for f, c, sel in requests]
-    for run_ in runs:
-        run_.retry_errors = retry_errors
     if scheduler is not None and executor.value != "dask":
         raise _fail("--scheduler: only with --executor dask")
-    dask = (executor.value, scheduler, logs_via.value)
-    show = _Show(quiet=quiet or as_json, verbose=verbose, report=not no_report, dask=dask)
-    results, code = [], EXIT_OK
-    for run_ in runs:
-        summary, run_code = _run_one(run_, jobs or default_jobs(), show)
-        results.append((run_, summary, run_code))
-        code = max(code, run_code)
-        if run_code == EXIT_INTERRUPTED:
-            break
+    if retry_errors and not resume:
+        raise _fail("--retry-errors: only with --resume")
+    if executor.value == "dask":
+        _need_dask()
+    if junit is not None:
+        _check_output(junit)
+    show = _Show(quiet=quiet or as_json, verbose=verbose, report=not no_report)
+    with _dask_scheduler(executor.value, scheduler, jobs or default_jobs(), show) as address:
+        show = dataclasses.replace(show, dask=(executor.value, address, logs_via.value))
+        requests = _requests(files, output, failed_from, set_ or [], only or [], resume, seed)
+        if failed_from is not None and not requests[0][2]:
+            if not quiet:
+                err.print(f"{failed_from}: no failed cases to rerun", markup=False)
+            raise typer.Exit(EXIT_OK)
+        mode = logs and logs.value
+        runs = [_prepared(f, c, output, mode, force, resume, sel) for f, c, sel in requests]
+        results, code = [], EXIT_OK
+        for run_ in runs:
+            run_.retry_errors = retry_errors
+            summary, run_code = _run_one(run_, jobs or default_jobs(), show)
+            results.append((run_, summary, run_code))
+            code = max(code, run_code)
+            if run_code == EXIT_INTERRUPTED:
+                break
     if junit is not None:
         _write_junit(junit, [s for _, s, _ in results])
     if as_json:
@@ -533,6 +535,25 @@ def run(
         ]
         typer.echo(json.dumps({"exit_code": code, "runs": doc}, indent=1, allow_nan=False))
     raise typer.Exit(code)
+
+
+@contextlib.contextmanager
+def _dask_scheduler(
+    executor: str, scheduler: str | None, jobs: int, show: _Show
+) -> Iterator[str | None]:
+    """The Dask scheduler's address: --scheduler's, or a local cluster's, started before the
+    campaign files are read so that its workers load the core meanwhile; None locally."""
+    if executor != "dask" or scheduler is not None:
+        yield scheduler
+        return
+    from dockctl.daskexec import local_cluster
+
+    notify = _quiet_notify if show.quiet else _notify
+    try:
+        with local_cluster(jobs, notify) as address:
+            yield address
+    except DockctlError as exc:
+        raise _fail(str(exc)) from None
 
 
 @dataclass(frozen=True)
@@ -711,6 +732,10 @@ def _write_output(path: Path, text: str, replace: bool = True) -> None:
 
 def _notify(message: str) -> None:
     err.print(message, markup=False)
+
+
+def _quiet_notify(message: str) -> None:
+    pass
 
 
 @app.command(cls=_Command)

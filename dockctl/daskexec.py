@@ -9,10 +9,13 @@ once retried, or its workers dying) makes its cases `error` with the reason, as 
 
 from __future__ import annotations
 
+import contextlib
+import logging
 import time
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Iterator
 from typing import Any
 
+from dockctl.campaign import Cases
 from dockctl.errors import DockctlError
 from dockctl.executor import (
     _WORKER,
@@ -28,6 +31,15 @@ from dockctl.executor import (
     run_batch,
 )
 
+# A worker's own monitors share the cores with the simulation: the statistical profiler (a
+# stack sample every 10 ms), the event loop's tick check and memory and system sampling. A
+# local cluster runs a batch a task, seconds long, and needs none of them that often.
+QUIET = {
+    "distributed.worker.profile.enabled": False,
+    "distributed.admin.tick.interval": "1s",
+    "distributed.worker.memory.monitor-interval": "1s",
+    "distributed.admin.system-monitor.interval": "2s",
+}
 MISSING = "--executor dask needs dask and distributed: pip install 'dockctl[dask]'"
 
 
@@ -51,11 +63,58 @@ class _DieWithParent(WorkerPlugin):
         die_with_parent()
 
 
-def batch_task(plan: Plan, indices: list[int]) -> Rows:
-    """One batch in a Dask worker: the local worker's code, the expanded campaign kept per
-    worker for the plan it was given (the scattered plan is one object per worker)."""
-    _init_worker(plan)
+def batch_task(shared: tuple[Plan, Cases], indices: list[int]) -> Rows:
+    """One batch in a Dask worker: the local worker's code, with the campaign expanded once
+    by the client (the scattered pair is one object per worker)."""
+    plan, cases = shared
+    if _WORKER.get("plan") is not plan:
+        _WORKER.update(plan=plan, cases=cases)
     return run_batch(indices)
+
+
+def _warm() -> None:
+    from dockctl.sim.mission import warm
+
+    warm()
+
+
+def _config() -> Any:
+    import dask
+
+    # fork: a local worker starts with this process's modules imported, as local workers do
+    config = {
+        "distributed.scheduler.allowed-failures": 1,
+        "distributed.worker.multiprocessing-method": "fork",
+        **QUIET,
+    }
+    return dask.config.set(config)
+
+
+@contextlib.contextmanager
+def local_cluster(jobs: int, notify: Callable[[str], None]) -> Iterator[str]:
+    """A LocalCluster of jobs worker processes (a thread each) for the time of the with
+    block, its scheduler's address yielded. The workers load the compiled core at once, while
+    the caller goes on (loading the campaign, say): start it as early as possible."""
+    try:
+        from distributed import Client, LocalCluster, fire_and_forget
+    except ImportError:
+        raise DaskError(MISSING) from None
+    # a warm-up still running when the cluster closes (a campaign file with a mistake) is
+    # cancelled, which is nothing to warn about
+    logging.getLogger("distributed.worker.state_machine").setLevel(logging.ERROR)
+    with _config():
+        cluster = LocalCluster(
+            n_workers=jobs, threads_per_worker=1, processes=True, dashboard_address=":0"
+        )
+    try:
+        with Client(cluster) as client:
+            client.register_plugin(_DieWithParent())  # workers restarted later too
+            for w in client.scheduler_info()["workers"]:  # while the caller goes on
+                fire_and_forget(client.submit(_warm, workers=[w], pure=False))
+            notify(f"dask: local cluster of {jobs} workers, dashboard {client.dashboard_link}")
+        yield cluster.scheduler_address
+    finally:
+        cluster.close(timeout=2)
 
 
 def execute_dask(
@@ -68,36 +127,26 @@ def execute_dask(
     meanwhile: Callable[[], None],
     scheduler: str | None = None,
 ) -> None:
-    """Run the batches on Dask; on_batch gets each batch's rows as it finishes. A stop
-    request cancels what has not finished and raises Interrupted."""
+    """Run the batches on Dask, at scheduler (or on a local cluster of jobs workers started
+    for them); on_batch gets each batch's rows as it finishes. A stop request cancels what
+    has not finished and raises Interrupted."""
+    if scheduler is None:
+        with local_cluster(jobs, notify) as address:
+            return execute_dask(plan, batches, jobs, on_batch, notify, stops, meanwhile, address)
     try:
-        import dask
-        from distributed import Client, LocalCluster, as_completed
+        from distributed import Client, as_completed
     except ImportError:
         raise DaskError(MISSING) from None
     batches = list(batches)
-    cluster = None
-    # fork: a local worker starts with this process's modules imported, as local workers do
-    config = {
-        "distributed.scheduler.allowed-failures": 1,
-        "distributed.worker.multiprocessing-method": "fork",
-    }
-    with dask.config.set(config):
+    with _config():
         try:
-            if scheduler is None:
-                cluster = LocalCluster(
-                    n_workers=jobs, threads_per_worker=1, processes=True, dashboard_address=":0"
-                )
-                client = Client(cluster)
-                client.register_plugin(_DieWithParent())  # workers restarted later too
-                notify(f"dask: local cluster of {jobs} workers, dashboard {client.dashboard_link}")
-            else:
-                client = Client(scheduler, timeout="10s")
+            client = Client(scheduler, timeout="10s")
         except OSError as exc:
             raise DaskError(f"--scheduler {scheduler}: cannot connect ({exc})") from None
+    futures = {}
     try:
-        _init_worker(plan)  # the cases, for the rows of tasks that fail
-        shared = client.scatter(plan, broadcast=True)
+        _init_worker(plan)  # the cases: shipped to the workers, and for the rows of failed tasks
+        shared = client.scatter((plan, _WORKER["cases"]), broadcast=True)
         futures = {client.submit(batch_task, shared, b, retries=1, pure=False): b for b in batches}
         meanwhile()
         pending = as_completed(list(futures))
@@ -114,8 +163,6 @@ def execute_dask(
         raise
     finally:
         client.close()
-        if cluster is not None:
-            cluster.close(timeout=2)
 
 
 def _rows(fut, batch: list[int]) -> Rows:
