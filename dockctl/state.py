@@ -15,6 +15,7 @@ skipped with a notice naming its line, and its case runs again.
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import re
@@ -42,16 +43,26 @@ class StateError(DockctlError):
     """A run directory's state file that cannot be used (malformed, too large, not a file)."""
 
 
-def read_json(path: Path, limit: int) -> Any:
-    """A JSON document from a regular file of at most limit bytes; StateError otherwise."""
+@contextlib.contextmanager
+def _reading(path: Path) -> Iterator[None]:
+    """Reading path: a file that cannot be read (or is refused) is a StateError naming it; a
+    missing file is the caller's to handle (FileNotFoundError)."""
     try:
-        return json.loads(read_bounded(path, limit))
+        yield
     except FileNotFoundError:
         raise
     except RefusedError as exc:
         raise StateError(str(exc)) from None
     except OSError as exc:
         raise StateError(f"{path}: cannot be read ({exc.strerror})") from None
+
+
+def read_json(path: Path, limit: int) -> Any:
+    """A JSON document from a regular file of at most limit bytes; StateError otherwise."""
+    with _reading(path):
+        data = read_bounded(path, limit)
+    try:
+        return json.loads(data)
     except ValueError as exc:  # JSON, or UTF-8
         raise StateError(f"{path}: not valid JSON ({exc})") from None
 
@@ -123,33 +134,36 @@ def read_lines(path: Path, owner: Owner, check_row: bool) -> tuple[dict[int, Any
     entries: dict[int, Any] = {}
     skipped: list[str] = []
     try:
-        for n, line in _lines(path):
-            why = f"longer than {LINE_BYTES:,} bytes" if line is None else None
-            entry = None
-            if why is None:
-                try:
-                    entry = json.loads(line)
-                except ValueError:
-                    why = "not JSON (cut off by a crash?)"
-            why = why or owner.problem(entry)
-            if why is None:
-                entry = dict(entry)
-                i = entry.pop("index")
-                entry.pop("run", None)
-                if not check_row:
-                    entry.pop("seed")  # a track is stored as {"id": ..., **track}
-                why = _row_problem(entry) if check_row else _track_problem(entry)
-            if why is not None:
-                skipped.append(f"{path}:{n}: skipped, {why}")
-                continue
-            entries[i] = entry
+        with _reading(path):
+            for n, line in _lines(path):
+                got = _entry(line, owner, check_row)
+                if isinstance(got, str):
+                    skipped.append(f"{path}:{n}: skipped, {got}")
+                else:
+                    entries[got[0]] = got[1]
     except FileNotFoundError:
         pass
-    except RefusedError as exc:
-        raise StateError(str(exc)) from None
-    except OSError as exc:
-        raise StateError(f"{path}: cannot be read ({exc.strerror})") from None
     return entries, _summarised(skipped)
+
+
+def _entry(line: bytes | None, owner: Owner, check_row: bool) -> tuple[int, dict] | str:
+    """A journal line's (index, entry), or why it does not count."""
+    if line is None:
+        return f"longer than {LINE_BYTES:,} bytes"
+    try:
+        entry = json.loads(line)
+    except ValueError:
+        return "not JSON (cut off by a crash?)"
+    why = owner.problem(entry)
+    if why is not None:
+        return why
+    entry = dict(entry)
+    i = entry.pop("index")
+    entry.pop("run", None)
+    if not check_row:
+        entry.pop("seed")  # a track is stored as {"id": ..., **track}
+    why = _row_problem(entry) if check_row else _track_problem(entry)
+    return (i, entry) if why is None else why
 
 
 def _lines(path: Path) -> Iterator[tuple[int, bytes | None]]:
@@ -204,7 +218,7 @@ def drop_cut_line(path: Path) -> str | None:
     """Truncate a journal whose last line was cut off by a crash (no final newline) to its
     last whole line, so that the next row is not glued onto it; a notice if it was."""
     try:
-        with open_regular(path) as f:
+        with _reading(path), open_regular(path) as f:
             size = os.fstat(f.fileno()).st_size
             if size == 0:
                 return None
@@ -222,10 +236,6 @@ def drop_cut_line(path: Path) -> str | None:
                 end = start
     except FileNotFoundError:
         return None
-    except RefusedError as exc:
-        raise StateError(str(exc)) from None
-    except OSError as exc:
-        raise StateError(f"{path}: cannot be read ({exc.strerror})") from None
     os.truncate(path, end)
     return f"{path}: its last line was cut off (a crash while writing); dropped"
 
