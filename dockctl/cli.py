@@ -518,14 +518,10 @@ def run(
             raise typer.Exit(EXIT_OK)
         mode = logs and logs.value
         runs = [_prepared(f, c, output, mode, force, resume, sel) for f, c, sel in requests]
-        results, code = [], EXIT_OK
         for run_ in runs:
             run_.retry_errors = retry_errors
-            summary, run_code = _run_one(run_, jobs or default_jobs(), show)
-            results.append((run_, summary, run_code))
-            code = max(code, run_code)
-            if run_code == EXIT_INTERRUPTED:
-                break
+        results = _run_all(runs, jobs or default_jobs(), show)
+    code = max((c_ for _, _, c_ in results), default=EXIT_OK)
     if junit is not None:
         _write_junit(junit, [s for _, s, _ in results])
     if as_json:
@@ -535,6 +531,17 @@ def run(
         ]
         typer.echo(json.dumps({"exit_code": code, "runs": doc}, indent=1, allow_nan=False))
     raise typer.Exit(code)
+
+
+def _run_all(runs: list[Run], jobs: int, show: _Show) -> list[tuple[Run, dict[str, Any], int]]:
+    """Each prepared run in turn, (run, summary, exit code) each; an interruption ends all."""
+    results = []
+    for run_ in runs:
+        summary, code = _run_one(run_, jobs, show)
+        results.append((run_, summary, code))
+        if code == EXIT_INTERRUPTED:
+            break
+    return results
 
 
 @contextlib.contextmanager
