@@ -3,9 +3,10 @@
 A case's result depends only on its scenario and seed (the core simulates each case on its
 own), so neither the batches nor the number of workers change a number; the partition only
 spreads the work, and depends on the campaign alone so that a resumed run redoes the same
-batches. A process that dies (killed, out of memory) loses only its batch, which is retried
-once in a fresh process and then recorded as `error`; a case that raises is recorded as
-`error` and its batch goes on.
+batches. A process that dies (killed, out of memory), or that has not finished its batch by
+the batch's deadline (stopped, hung), loses only its batch, which is retried once in a fresh
+process and then recorded as `error`; a case that raises is recorded as `error` and its batch
+goes on. Workers die with the parent process.
 """
 
 from __future__ import annotations
@@ -197,6 +198,9 @@ def plan_track(r: Any, s: Any) -> dict[str, Any]:
     }
 
 
+_PR_SET_PDEATHSIG = 1  # prctl's option, from <linux/prctl.h>
+
+
 def die_with_parent(parent: int | None = None) -> None:
     """Have the kernel kill this process when its parent dies (Linux's PR_SET_PDEATHSIG): a
     worker of a killed dockctl must not go on writing into a run directory that a resumed
@@ -206,9 +210,6 @@ def die_with_parent(parent: int | None = None) -> None:
             ctypes.CDLL(None, use_errno=True).prctl(_PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0)
     if parent is not None and os.getppid() != parent:
         os._exit(1)
-
-
-_PR_SET_PDEATHSIG = 1
 
 
 def _serve(plan: Plan, conn, parent: int) -> None:
