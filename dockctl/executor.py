@@ -15,7 +15,9 @@ import contextlib
 import ctypes
 import multiprocessing as mp
 import os
+import pickle
 import signal
+import struct
 import sys
 import time
 import traceback
@@ -212,9 +214,10 @@ def die_with_parent(parent: int | None = None) -> None:
         os._exit(1)
 
 
-def _serve(plan: Plan, conn, parent: int) -> None:
-    """A worker process: simulate each batch it is sent until it is sent None. A batch that
-    escapes run_batch's own error handling (MemoryError, ...) ends the process."""
+def _serve(plan: Plan, conn, out, parent: int) -> None:
+    """A worker process: simulate each batch it is sent on conn until it is sent None, each
+    result written to out (see _send). A batch that escapes run_batch's own error handling
+    (MemoryError, ...) ends the process."""
     die_with_parent(parent)
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent decides when a run stops
     signal.signal(signal.SIGTERM, signal.SIG_DFL)
@@ -225,24 +228,40 @@ def _serve(plan: Plan, conn, parent: int) -> None:
         if _WORKER.get("plan") is not plan:  # forked before the campaign was expanded
             _WORKER.update(plan=plan, cases=conn.recv())
         while (indices := conn.recv()) is not None:
-            conn.send(("ok", run_batch(indices)))
+            _send(out, ("ok", run_batch(indices)))
     except EOFError:
         pass
     except BaseException as exc:  # noqa: BLE001 - report, the parent decides
-        conn.send(("failed", f"{type(exc).__name__}: {exc}"))
+        _send(out, ("failed", f"{type(exc).__name__}: {exc}"))
     finally:
         conn.close()
+        out.close()
+
+
+def _send(out: Any, message: Any) -> None:
+    """A message to the parent, framed by its length. The parent reads it without blocking
+    (_Worker.receive): a worker stopped halfway through writing cannot hang the run."""
+    data = pickle.dumps(message, protocol=pickle.HIGHEST_PROTOCOL)
+    view = memoryview(struct.pack("<Q", len(data)) + data)
+    while view:
+        view = view[os.write(out.fileno(), view) :]
 
 
 class _Worker:
-    """A worker process and the batch it is running (None while idle)."""
+    """A worker process and the batch it is running (None while idle): batches go to it on
+    conn, results come back on results, read without blocking."""
 
     def __init__(self, ctx: Any, plan: Plan):
         self.needs_cases = _WORKER.get("plan") is not plan  # as _serve sees it
         self.conn, child = ctx.Pipe()
-        self.proc = ctx.Process(target=_serve, args=(plan, child, os.getpid()), daemon=True)
+        self.results, child_out = ctx.Pipe(duplex=False)
+        args = (plan, child, child_out, os.getpid())
+        self.proc = ctx.Process(target=_serve, args=args, daemon=True)
         self.proc.start()
         child.close()
+        child_out.close()
+        os.set_blocking(self.results.fileno(), False)
+        self.received = bytearray()
         self.batch: list[int] | None = None
         self.attempt = 0
         self.limit_s, self.due = 0.0, 0.0  # the running batch's deadline (see run)
@@ -252,14 +271,33 @@ class _Worker:
         self.limit_s, self.due = limit_s, time.monotonic() + limit_s
         self.conn.send(batch)
 
+    def receive(self) -> Any:
+        """The worker's message if it has arrived whole, else None (EOFError: it is gone)."""
+        try:
+            chunk = os.read(self.results.fileno(), 1 << 20)
+        except BlockingIOError:
+            return None
+        if not chunk:
+            raise EOFError
+        self.received += chunk
+        if len(self.received) < 8:
+            return None
+        (n,) = struct.unpack("<Q", self.received[:8])
+        if len(self.received) < 8 + n:
+            return None
+        message = pickle.loads(self.received[8 : 8 + n])
+        del self.received[: 8 + n]
+        return message
+
     def close(self, kill: bool = False) -> None:
-        if kill:
-            self.proc.kill()
-        else:
+        if not kill:
             with contextlib.suppress(OSError):  # it may have died already
                 self.conn.send(None)
+            self.proc.join(timeout=GRACE_S)  # a stopped worker does not end by itself
+        self.proc.kill()
         self.proc.join()
         self.conn.close()
+        self.results.close()
 
 
 class Interrupted(KeyboardInterrupt):  # noqa: N818 - an interruption, not an error
@@ -372,13 +410,16 @@ class _Pool:
 
     def collect(self, timeout: float | None) -> None:
         """Hand on the batches that finished; a worker that failed is replaced."""
-        busy = {w.conn: w for w in self.workers if w.batch is not None}
+        busy = {w.results: w for w in self.workers if w.batch is not None}
         for conn in wait(list(busy), timeout=timeout):
             w = busy[conn]
             try:
-                status, payload = conn.recv()
+                message = w.receive()
             except (EOFError, OSError):
-                status, payload = "died", None
+                message = ("died", None)
+            if message is None:
+                continue  # part of it: the rest comes later (or the deadline does)
+            status, payload = message
             batch, attempt = w.batch, w.attempt
             w.batch = None
             if status == "ok":

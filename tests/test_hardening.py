@@ -608,3 +608,35 @@ def test_resume_retries_cases_in_error_when_asked(tmp_path, finished):
     assert _cases(d) == _cases(run_dir)
     r = dockctl("run", f, "-o", tmp_path / "x", "--retry-errors")
     assert (r.returncode, r.stderr) == (2, "--retry-errors: only with --resume\n")
+
+
+def test_a_worker_stopped_halfway_through_sending_its_result_cannot_hang_the_run(
+    tmp_path, monkeypatch
+):
+    from dockctl import executor
+
+    f = write(tmp_path, QUICK)
+    c = campaign.load(f).campaign
+    plan = executor.Plan(campaign=c, logs="none", log_dir=None)
+    monkeypatch.setattr(executor, "DEADLINE_S", 3.0)
+    monkeypatch.setattr(executor, "S_PER_STEP", 0.0)
+    real, flag = executor._send, tmp_path / "stopped-once"
+
+    def half_then_stop(out, message):  # in the forked worker
+        try:
+            fd = os.open(flag, os.O_CREAT | os.O_EXCL | os.O_WRONLY)  # the first result only
+        except FileExistsError:
+            return real(out, message)
+        os.close(fd)
+        data = executor.pickle.dumps(message)
+        os.write(out.fileno(), executor.struct.pack("<Q", len(data)) + data[: len(data) // 2])
+        os.kill(os.getpid(), signal.SIGSTOP)
+
+    monkeypatch.setattr(executor, "_send", half_then_stop)
+    rows, notes = [], []
+    t0 = time.monotonic()
+    executor.execute(plan, plan.batches(6), 2, rows.extend, notes.append)
+    assert time.monotonic() - t0 < 60
+    assert sorted(r.index for r in rows) == list(range(6))
+    assert all(r.row["outcome"] != "error" for r in rows)
+    assert any("deadline of 3 s" in m for m in notes), notes
