@@ -115,6 +115,7 @@ def _load(file: Path) -> campaign_mod.Loaded:
 
 
 JSON_HELP = "Print one JSON document on stdout instead, for scripts."
+LogFile = Annotated[Path, typer.Argument(metavar="LOG.mcap", help="A case's MCAP log.")]
 
 
 @app.command(cls=_Command)
@@ -747,7 +748,7 @@ def _quiet_notify(message: str) -> None:
 
 @app.command(cls=_Command)
 def inspect(
-    file: Annotated[Path, typer.Argument(metavar="LOG.mcap", help="A case's MCAP log.")],
+    file: LogFile,
     extract_scenario: Annotated[
         Path | None,
         typer.Option(
@@ -777,7 +778,7 @@ def inspect(
 
 @app.command(cls=_Command)
 def plot(
-    file: Annotated[Path, typer.Argument(metavar="LOG.mcap", help="A case's MCAP log.")],
+    file: LogFile,
     output: Annotated[
         Path | None,
         typer.Option(

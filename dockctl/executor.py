@@ -34,7 +34,7 @@ from dockctl import mcaplog
 from dockctl.campaign import Campaign, Case, Cases, field_range
 from dockctl.errors import LogError
 from dockctl.metrics import CaseRow, case_row, error_row
-from dockctl.sim.pack import pack
+from dockctl.sim.pack import pack, step_count
 
 BATCH = 20  # cases a batch: small enough to keep the workers evenly busy to the end
 LOG_MODES = ("all", "failures", "none")
@@ -384,7 +384,7 @@ class _Pool:
         self.pending = deque((b, 0) for b in batches)
         self.workers = [_Worker(self.ctx, plan) for _ in range(min(jobs, len(self.pending)))]
         c = plan.campaign
-        self.case_steps = field_range(c, "time_limit_s")[1] / field_range(c, "dt")[0]
+        self.case_steps = step_count(field_range(c, "time_limit_s")[1], field_range(c, "dt")[0])
 
     def share(self, cases: Cases) -> None:
         """Send the expanded campaign to the workers forked before it existed."""

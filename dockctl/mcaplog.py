@@ -222,87 +222,83 @@ def scene_template(s: Scenario, current: np.ndarray) -> str:
 def _scene(ts: Any, s: Scenario, current: np.ndarray, trail: Any) -> dict[str, Any]:
     pf = s.platform
     dp = (pf.x, pf.y, pf.depth_m - pf.z_r)
-    pat = s.camera.pattern
-    pts = pattern_points(pat.grid, pat.span_m, pat.nested_side_m)
+    entities = [
+        _platform(ts, s),
+        _vehicle(ts),
+        _entity(ts, "ned", "current", arrows=_current_arrow(dp, current)),
+        _entity(ts, "ned", "dp_target", spheres=[_sphere(dp, 0.1, _color(0.1, 0.9, 0.3))]),
+        _trajectory(ts, trail),
+    ]
+    return {"deletions": [], "entities": entities}
+
+
+def _cylinder(pose: dict, x: float, y: float, z: float, color: dict) -> dict[str, Any]:
+    size = {"x": x, "y": y, "z": z}
+    return {"pose": pose, "size": size, "bottom_scale": 1.0, "top_scale": 1.0, "color": color}
+
+
+def _sphere(at: Iterable[float], d: float, color: dict) -> dict[str, Any]:
+    return {"pose": _pose(at), "size": {"x": d, "y": d, "z": d}, "color": color}
+
+
+def _arrow(pose: dict, shaft: tuple[float, float], head: tuple[float, float], color: dict) -> dict:
+    """An arrow: shaft (length, diameter), head (length, diameter)."""
+    return {
+        "pose": pose,
+        "shaft_length": shaft[0],
+        "shaft_diameter": shaft[1],
+        "head_length": head[0],
+        "head_diameter": head[1],
+        "color": color,
+    }
+
+
+def _platform(ts: Any, s: Scenario) -> dict[str, Any]:
+    """The charging platform: a disc with the camera pattern's points on it."""
+    pf, pat = s.platform, s.camera.pattern
     radius = max(0.6, 0.75 * pat.span_m)
-    platform = _entity(
-        ts,
-        "ned",
-        "platform",
-        cylinders=[
-            {
-                "pose": _pose((pf.x, pf.y, pf.depth_m + 0.025)),
-                "size": {"x": 2 * radius, "y": 2 * radius, "z": 0.05},
-                "bottom_scale": 1.0,
-                "top_scale": 1.0,
-                "color": _color(0.55, 0.55, 0.6),
-            }
-        ],
-        spheres=[
-            {
-                "pose": _pose((pf.x + a, pf.y + b, pf.depth_m - 0.01)),
-                "size": {"x": 0.04, "y": 0.04, "z": 0.04},
-                "color": _color(0.05, 0.05, 0.05),
-            }
-            for a, b in pts
-        ],
+    disc = _cylinder(
+        _pose((pf.x, pf.y, pf.depth_m + 0.025)),
+        2 * radius,
+        2 * radius,
+        0.05,
+        _color(0.55, 0.55, 0.6),
     )
+    dots = [
+        _sphere((pf.x + a, pf.y + b, pf.depth_m - 0.01), 0.04, _color(0.05, 0.05, 0.05))
+        for a, b in pattern_points(pat.grid, pat.span_m, pat.nested_side_m)
+    ]
+    return _entity(ts, "ned", "platform", cylinders=[disc], spheres=dots)
+
+
+def _vehicle(ts: Any) -> dict[str, Any]:
+    """The hull along x_b (a cylinder's axis is its z) and the camera's optical axis, +z_b."""
     half = math.sqrt(0.5)
-    vehicle = _entity(
-        ts,
-        "vehicle",
-        "vehicle",
-        locked=True,
-        cylinders=[
-            {  # the hull along x_b (a cylinder's axis is its z)
-                "pose": _pose((0.0, 0.0, 0.0), (0.0, half, 0.0, half)),
-                "size": {"x": 0.22, "y": 0.22, "z": 0.9},
-                "bottom_scale": 1.0,
-                "top_scale": 1.0,
-                "color": _color(0.95, 0.75, 0.1),
-            }
-        ],
-        arrows=[
-            {  # the camera's optical axis, +z_b
-                "pose": _pose((0.0, 0.0, 0.1), (0.0, -half, 0.0, half)),
-                "shaft_length": 0.3,
-                "shaft_diameter": 0.02,
-                "head_length": 0.08,
-                "head_diameter": 0.05,
-                "color": _color(0.2, 0.8, 1.0),
-            }
-        ],
+    hull = _cylinder(
+        _pose((0.0, 0.0, 0.0), (0.0, half, 0.0, half)), 0.22, 0.22, 0.9, _color(0.95, 0.75, 0.1)
     )
+    axis = _arrow(
+        _pose((0.0, 0.0, 0.1), (0.0, -half, 0.0, half)),
+        (0.3, 0.02),
+        (0.08, 0.05),
+        _color(0.2, 0.8, 1.0),
+    )
+    return _entity(ts, "vehicle", "vehicle", locked=True, cylinders=[hull], arrows=[axis])
+
+
+def _current_arrow(dp: tuple[float, float, float], current: np.ndarray) -> list[dict]:
+    """The current, an arrow 1 m above the hold point, 4 m long per m/s (none if still)."""
     speed = float(np.hypot(*current))
+    if speed <= 0:
+        return []
     heading = math.atan2(current[1], current[0])
-    arrows = []
-    if speed > 0:
-        arrows.append(
-            {
-                "pose": _pose(
-                    (dp[0], dp[1], dp[2] - 1.0),
-                    (0.0, 0.0, math.sin(heading / 2), math.cos(heading / 2)),
-                ),
-                "shaft_length": 4.0 * speed,
-                "shaft_diameter": 0.05,
-                "head_length": 0.25,
-                "head_diameter": 0.15,
-                "color": _color(0.1, 0.4, 1.0),
-            }
-        )
-    current_e = _entity(ts, "ned", "current", arrows=arrows)
-    target = _entity(
-        ts,
-        "ned",
-        "dp_target",
-        spheres=[
-            {
-                "pose": _pose(dp),
-                "size": {"x": 0.1, "y": 0.1, "z": 0.1},
-                "color": _color(0.1, 0.9, 0.3),
-            }
-        ],
+    pose = _pose(
+        (dp[0], dp[1], dp[2] - 1.0), (0.0, 0.0, math.sin(heading / 2), math.cos(heading / 2))
     )
+    return [_arrow(pose, (4.0 * speed, 0.05), (0.25, 0.15), _color(0.1, 0.4, 1.0))]
+
+
+def _trajectory(ts: Any, trail: Any) -> dict[str, Any]:
     line = {
         "type": 0,
         "pose": _pose((0.0, 0.0, 0.0)),
@@ -313,8 +309,7 @@ def _scene(ts: Any, s: Scenario, current: np.ndarray, trail: Any) -> dict[str, A
         "colors": [],
         "indices": [],
     }
-    trajectory = _entity(ts, "ned", "trajectory", lines=[line])
-    return {"deletions": [], "entities": [platform, vehicle, current_e, target, trajectory]}
+    return _entity(ts, "ned", "trajectory", lines=[line])
 
 
 def _events(
@@ -448,29 +443,50 @@ def _write_messages(
 ) -> None:
     """Every channel's messages at once: the plot channels as CDR arrays, the Foxglove ones
     as JSON. Log times are EPOCH_NS plus the time since the mission's start."""
-
-    def json_channel(topic: str, schema_name: str) -> int:
-        schema = _FOXGLOVE_TEXT[schema_name]
-        return w.channel(topic, "json", w.schema(schema_name, "jsonschema", schema))
-
-    def cdr_channel(topic: str, msgdef: tuple[str, str]) -> int:
-        return w.channel(topic, "cdr", w.schema(msgdef[0], "ros2msg", msgdef[1].encode()))
-
-    T = len(ns)
     log = ns + EPOCH_NS
-    steps = np.arange(T)
-    dt_rec = float(np.median(np.diff(tr["t"]))) if T > 1 else 1.0
+    steps = np.arange(len(ns))
+    dt_rec = float(np.median(np.diff(tr["t"]))) if len(ns) > 1 else 1.0
     _plot_channels(w, tr, log, r, steps, dt_rec)
-
-    quat = _quaternions(tr["phi"], tr["theta"], tr["psi"])
     xyz = np.stack([tr["x"], tr["y"], tr["z"]], axis=1)
-    tf = cdr_channel("/tf", cdr.FRAME_TRANSFORM)
+    tf = _pose_channels(w, tr, log, xyz)
+    _scene_channel(w, tf, log, xyz, s, r, dt_rec)
+    _event_channel(w, tr, r, row, ns)
+
+
+def _json_channel(w: McapFile, topic: str, schema_name: str) -> int:
+    schema = _FOXGLOVE_TEXT[schema_name]
+    return w.channel(topic, "json", w.schema(schema_name, "jsonschema", schema))
+
+
+def _cdr_channel(w: McapFile, topic: str, msgdef: tuple[str, str]) -> int:
+    return w.channel(topic, "cdr", w.schema(msgdef[0], "ros2msg", msgdef[1].encode()))
+
+
+def _pose_channels(w: McapFile, tr: dict, log: np.ndarray, xyz: np.ndarray) -> int:
+    """/tf (ned to vehicle) and /vehicle/pose at every record; the /tf channel's id."""
+    quat = _quaternions(tr["phi"], tr["theta"], tr["psi"])
+    tf = _cdr_channel(w, "/tf", cdr.FRAME_TRANSFORM)
     w.fixed_messages(tf, log, cdr.frame_transforms(log, "ned", "vehicle", xyz, quat))
-    pose = cdr_channel("/vehicle/pose", cdr.POSE_IN_FRAME)
+    pose = _cdr_channel(w, "/vehicle/pose", cdr.POSE_IN_FRAME)
     w.fixed_messages(pose, log, cdr.poses_in_frame(log, "ned", xyz, quat))
+    return tf
+
+
+def _scene_channel(
+    w: McapFile,
+    tf: int,
+    log: np.ndarray,
+    xyz: np.ndarray,
+    s: Scenario,
+    r: CaseResult,
+    dt_rec: float,
+) -> None:
+    """/scene at SCENE_RATE_HZ (and the last record), each with the trajectory line so far,
+    and the world to ned transform on /tf at the same times."""
+    T = len(log)
+    steps = np.arange(T)
     pos = xyz.tolist()
     sec_nsec = [divmod(t, 1_000_000_000) for t in log.tolist()]
-
     scene_every = max(1, round(1.0 / (SCENE_RATE_HZ * dt_rec)))
     trail_every = max(1, round(1.0 / (TRAIL_RATE_HZ * dt_rec)))
     trail_points = [_POINT % tuple(q) for q in pos[::trail_every]]  # each formatted once
@@ -483,13 +499,18 @@ def _write_messages(
             points += "," + _POINT % tuple(pos[k])
         stamp = '{"sec":%d,"nsec":%d}' % sec_nsec[k]
         scene.append((scene_tmpl % {"ts": stamp, "trail": points}).encode())
-    w.messages(json_channel("/scene", "foxglove.SceneUpdate"), log[at], scene)
+    w.messages(_json_channel(w, "/scene", "foxglove.SceneUpdate"), log[at], scene)
     x, y, z, qw = _NED_IN_WORLD
     ned = np.tile([[x, y, z, qw]], (len(at), 1))
     w.fixed_messages(
         tf, log[at], cdr.frame_transforms(log[at], "world", "ned", 0 * ned[:, :3], ned)
     )
 
+
+def _event_channel(
+    w: McapFile, tr: dict, r: CaseResult, row: dict[str, Any], ns: np.ndarray
+) -> None:
+    """/events: the case's events as foxglove.Log messages."""
     events = _events(tr, r, row, ns)
     times = np.array([t for t, _, _ in events], dtype=np.int64) + EPOCH_NS
     logs = [
@@ -505,7 +526,7 @@ def _write_messages(
         )
         for t, (_, level, msg) in zip(times.tolist(), events, strict=True)
     ]
-    w.messages(json_channel("/events", "foxglove.Log"), times, logs)
+    w.messages(_json_channel(w, "/events", "foxglove.Log"), times, logs)
 
 
 _FOXGLOVE_TEXT = {name: json.dumps(schema).encode() for name, schema in FOXGLOVE.items()}

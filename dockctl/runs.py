@@ -19,9 +19,7 @@ import fcntl
 import functools
 import hashlib
 import json
-import math
 import os
-import re
 import uuid
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -31,7 +29,7 @@ from typing import IO, Any
 import yaml
 
 from dockctl import __version__, mcaplog, state
-from dockctl.campaign import Campaign, Cases, case_count, field_range
+from dockctl.campaign import Campaign, Cases, case_count, case_index, field_range
 from dockctl.errors import DockctlError
 from dockctl.executor import (
     LOG_MODES,
@@ -46,7 +44,7 @@ from dockctl.fsutil import atomic_write, atomic_write_text
 from dockctl.htmlreport import preload, write_report
 from dockctl.metrics import CaseRow
 from dockctl.report import RESOLVED, build_summary, write_summary
-from dockctl.sim.pack import MAX_RECORDED_SAMPLES, record_every
+from dockctl.sim.pack import MAX_RECORDED_SAMPLES, record_every, step_count
 
 JOURNAL = "cases.jsonl"
 TRACKS = "tracks.jsonl"  # plan-view tracks of the logged cases, for the report
@@ -79,7 +77,7 @@ def recording_notices(c: Campaign, logs: str, n: int) -> list[str]:
         return []
     longest, dt = field_range(c, "time_limit_s")[1], field_range(c, "dt")[0]
     asked = field_range(c, "record_rate_hz")[1]
-    steps = math.ceil(longest / dt - 1e-9)
+    steps = step_count(longest, dt)
     rate = 1.0 / (record_every(asked, dt, steps) * dt)
     out = []
     if rate < asked * (1 - 1e-9):
@@ -412,9 +410,8 @@ def select_ids(campaign: Campaign, ids: list[str]) -> list[int]:
     wanted = [w.strip() for arg in ids for w in arg.split(",") if w.strip()]
     out = set()
     for w in wanted:
-        m = re.fullmatch(r"c(\d+)(_.*)?", w)
-        i = int(m.group(1)) if m else -1
-        if not 0 <= i < len(cases) or (m.group(2) and cases[i].id != w):
+        i = case_index(w)
+        if not 0 <= i < len(cases) or ("_" in w and cases[i].id != w):
             last = cases[len(cases) - 1].id.split("_")[0]
             raise RunError(
                 f"--only {w}: no such case in {campaign.name} (ids c{0:0{cases.width}d} to {last}, "
@@ -437,8 +434,7 @@ def select_failed(run_dir: Path, campaign: Campaign) -> list[int]:
     cases = Cases(campaign)
     out = []
     for case_id, seed in failed:
-        m = re.fullmatch(r"c(\d+)(_.*)?", str(case_id))
-        i = int(m.group(1)) if m else -1
+        i = case_index(str(case_id))
         here = cases[i] if 0 <= i < len(cases) else None
         if here is None or here.id != case_id or here.seed != seed:
             raise RunError(

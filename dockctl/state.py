@@ -18,7 +18,6 @@ from __future__ import annotations
 import contextlib
 import json
 import os
-import re
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
@@ -26,7 +25,7 @@ from typing import Any
 
 from pydantic import TypeAdapter, ValidationError
 
-from dockctl.campaign import Cases
+from dockctl.campaign import Cases, case_index
 from dockctl.errors import DockctlError
 from dockctl.fsutil import RefusedError, open_regular, read_bounded
 from dockctl.metrics import ALL_OUTCOMES, CaseRow
@@ -271,10 +270,6 @@ def read_summary(out_dir: Path) -> dict[str, Any]:
 def read_report_tracks(out_dir: Path, rows: list[CaseRow]) -> list[dict[str, Any]]:
     """The tracks of a finished run's summary rows, in index order, for `dockctl report`
     (lines that match no row are left out)."""
-    by_index = {}
-    for r in rows:
-        m = re.match(r"c(\d+)", r["id"])
-        if m:
-            by_index[int(m.group(1))] = (r["id"], r["seed"])
+    by_index = {case_index(r["id"]): (r["id"], r["seed"]) for r in rows}
     tracks, _ = read_lines(out_dir / "tracks.jsonl", Owner(None, by_index.get), check_row=False)
     return [tracks[i] for i in sorted(tracks)]

@@ -1,7 +1,14 @@
 """Campaign files: models (models.py), loading and checks (load.py), expansion into cases
 (cases.py). The names a caller needs are here."""
 
-from dockctl.campaign.cases import Case, Cases, case_count, case_seed, field_range
+from dockctl.campaign.cases import (
+    Case,
+    Cases,
+    case_count,
+    case_index,
+    case_seed,
+    field_range,
+)
 from dockctl.campaign.load import Loaded, check_draws, from_source, load, validation_problems
 from dockctl.campaign.models import (
     MAX_CASES,
@@ -29,6 +36,7 @@ __all__ = [
     "TruncNormal",
     "Uniform",
     "case_count",
+    "case_index",
     "case_seed",
     "check_draws",
     "field_range",

@@ -122,6 +122,12 @@ def _clip_to(vals: np.ndarray, bounds: tuple) -> np.ndarray:
     return vals
 
 
+def case_index(case_id: str) -> int:
+    """The index a case id starts with (c0042_speed0.2 is 42); -1 if it is not a case id."""
+    m = re.fullmatch(r"c(\d+)(_.*)?", case_id)
+    return int(m.group(1)) if m else -1
+
+
 def _id_part(path: str, value: Any) -> str:
     leaf = path.rsplit(".", 1)[-1]
     text = f"{value:g}" if isinstance(value, float) else str(value)

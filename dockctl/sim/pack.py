@@ -51,7 +51,7 @@ def pack(scenarios: Sequence[Scenario]) -> np.ndarray:
 
 def _mission(c: np.void, s: Scenario) -> None:
     c["dt"] = s.dt
-    c["n_steps"] = math.ceil(s.time_limit_s / s.dt - 1e-9)
+    c["n_steps"] = step_count(s.time_limit_s, s.dt)
     c["steps_mode"] = STEP_MODES[s.steps]
     c["predock_hold"] = s.predock_hold
     c["variant"] = VARIANTS[s.control.variant]
@@ -73,6 +73,11 @@ def _mission(c: np.void, s: Scenario) -> None:
     c["lost_timeout"] = ok.lost_timeout_s
     c["max_attitude"] = math.inf if ok.max_attitude_rad is None else ok.max_attitude_rad
     c["record_every"] = record_every(s.record_rate_hz, s.dt, int(c["n_steps"]))
+
+
+def step_count(time_limit_s: float, dt: float) -> int:
+    """Control steps before the time limit."""
+    return math.ceil(time_limit_s / dt - 1e-9)
 
 
 MAX_RECORDED_SAMPLES = 200_000  # a recorded case's rows: its log costs ~5 kB each to write
