@@ -14,7 +14,7 @@ import os
 import signal
 import sys
 import time
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Annotated, Any
@@ -511,12 +511,12 @@ def run(
         _check_output(junit)
     show = _Show(quiet=quiet or as_json, verbose=verbose, report=not no_report)
     with _dask_scheduler(executor.value, scheduler, jobs or default_jobs(), show) as address:
-        show = dataclasses.replace(show, dask=(executor.value, address, logs_via.value))
         requests = _requests(files, output, failed_from, set_ or [], only or [], resume, seed)
         if failed_from is not None and not requests[0][2]:
             if not quiet:
                 err.print(f"{failed_from}: no failed cases to rerun", markup=False)
             raise typer.Exit(EXIT_OK)
+        show = dataclasses.replace(show, dask=(executor.value, address(), logs_via.value))
         mode = logs and logs.value
         runs = [_prepared(f, c, output, mode, force, resume, sel) for f, c, sel in requests]
         for run_ in runs:
@@ -548,20 +548,25 @@ def _run_all(runs: list[Run], jobs: int, show: _Show) -> list[tuple[Run, dict[st
 @contextlib.contextmanager
 def _dask_scheduler(
     executor: str, scheduler: str | None, jobs: int, show: _Show
-) -> Iterator[str | None]:
-    """The Dask scheduler's address: --scheduler's, or a local cluster's, started before the
-    campaign files are read so that its workers load the core meanwhile; None locally."""
+) -> Iterator[Callable[[], str | None]]:
+    """A function giving the Dask scheduler's address: --scheduler's, or a local cluster's
+    (waited for), started before the campaign files are read so that it starts and its
+    workers load the core meanwhile; None locally."""
     if executor != "dask" or scheduler is not None:
-        yield scheduler
+        yield lambda: scheduler
         return
     from dockctl.daskexec import local_cluster
 
     notify = _quiet_notify if show.quiet else _notify
-    try:
-        with local_cluster(jobs, notify) as address:
-            yield address
-    except DockctlError as exc:
-        raise _fail(str(exc)) from None
+
+    def address() -> str:
+        try:
+            return wait()
+        except DockctlError as exc:
+            raise _fail(str(exc)) from None
+
+    with local_cluster(jobs, notify) as wait:
+        yield address
 
 
 @dataclass(frozen=True)

@@ -3,17 +3,23 @@ running scheduler (tcp://host:8786). The partition into batches is the local exe
 each batch is one task running the same code as a local worker process, so the cases are the
 same bytes whichever executor ran them.
 
-A task whose worker dies is rerun by the scheduler; a task that fails twice (its own error
-once retried, or its workers dying) makes its cases `error` with the reason, as locally.
+A local cluster runs in a child process of its own (_Host), so that it starts while dockctl
+loads the campaign. A task whose worker dies is rerun by the scheduler; a task that fails
+twice (its own error once retried, or its workers dying) makes its cases `error` with the
+reason, as locally.
 """
 
 from __future__ import annotations
 
 import contextlib
-import logging
+import json
+import os
+import select
+import signal
+import sys
 import time
 from collections.abc import Callable, Iterable, Iterator
-from typing import Any
+from typing import Any, NoReturn
 
 from dockctl.campaign import Cases
 from dockctl.errors import DockctlError
@@ -40,6 +46,8 @@ QUIET = {
     "distributed.worker.memory.monitor-interval": "1s",
     "distributed.admin.system-monitor.interval": "2s",
 }
+START_S = 60.0  # a local cluster not started by then is an error
+CLOSE_S = 2.0  # a local cluster's workers get this long to close
 MISSING = "--executor dask needs dask and distributed: pip install 'dockctl[dask]'"
 
 
@@ -54,8 +62,8 @@ except ImportError:  # the optional extra is missing: execute_dask says so
 
 
 class _DieWithParent(WorkerPlugin):
-    """A local cluster's workers die with the dockctl that started them (never set on a
-    cluster's own workers: their lifetime is theirs)."""
+    """A local cluster's workers die with its host process, which dies with dockctl (never
+    set on a cluster's own workers: their lifetime is theirs)."""
 
     name = "dockctl-die-with-parent"
 
@@ -79,9 +87,11 @@ def _warm() -> None:
 
 
 def _config() -> Any:
+    """Dask's configuration for dockctl's clients and local clusters (a context manager, or
+    set for good when not used as one)."""
     import dask
 
-    # fork: a local worker starts with this process's modules imported, as local workers do
+    # fork: a local worker starts with dockctl's modules imported, as local workers do
     config = {
         "distributed.scheduler.allowed-failures": 1,
         "distributed.worker.multiprocessing-method": "fork",
@@ -91,30 +101,120 @@ def _config() -> Any:
 
 
 @contextlib.contextmanager
-def local_cluster(jobs: int, notify: Callable[[str], None]) -> Iterator[str]:
+def local_cluster(jobs: int, notify: Callable[[str], None]) -> Iterator[Callable[[], str]]:
     """A LocalCluster of jobs worker processes (a thread each) for the time of the with
-    block, its scheduler's address yielded. The workers load the compiled core at once, while
-    the caller goes on (loading the campaign, say): start it as early as possible."""
+    block, hosted by a child process; yields a function that waits for its scheduler's
+    address (and notifies its dashboard). Start it as early as possible: the host loads the
+    compiled core once and starts the cluster, whose workers are forked from it with the core
+    loaded, while this process goes on (loading the campaign, say) on the other core."""
+    host = _Host(jobs)
+    address: list[str] = []
+
+    def wait_address() -> str:
+        if not address:
+            message = host.message()
+            address.append(message["address"])
+            notify(f"dask: local cluster of {jobs} workers, dashboard {message['dashboard']}")
+        return address[0]
+
     try:
-        from distributed import Client, LocalCluster, fire_and_forget
-    except ImportError:
-        raise DaskError(MISSING) from None
-    # a warm-up still running when the cluster closes (a campaign file with a mistake) is
-    # cancelled, which is nothing to warn about
-    logging.getLogger("distributed.worker.state_machine").setLevel(logging.ERROR)
-    with _config():
+        yield wait_address
+    finally:
+        host.close()
+
+
+class _Host:
+    """The child process that hosts a local cluster, and the two pipes to it: up, for its one
+    message (a JSON line: the address, or why it failed), and life, whose closing tells it to
+    close the cluster and end. The workers inherit up's writing end, so its closing is not
+    waited for: the message ends with its line, and a host that failed shows by ending."""
+
+    def __init__(self, jobs: int) -> None:
+        up_r, up_w = os.pipe()
+        life_r, self.life = os.pipe()
+        sys.stdout.flush()
+        sys.stderr.flush()
+        parent = os.getpid()
+        self.pid = os.fork()
+        if self.pid == 0:
+            os.close(up_r)
+            os.close(self.life)
+            _host(jobs, up_w, life_r, parent)
+        os.close(up_w)
+        os.close(life_r)
+        self.up = os.fdopen(up_r, "rb", buffering=0)
+        self.status: int | None = None
+
+    def ended(self) -> bool:
+        if self.status is None:
+            pid, status = os.waitpid(self.pid, os.WNOHANG)
+            if pid:
+                self.status = status
+        return self.status is not None
+
+    def message(self) -> dict[str, str]:
+        """The host's message, waited for at most START_S."""
+        line, deadline = b"", time.monotonic() + START_S
+        while not line.endswith(b"\n"):
+            if time.monotonic() > deadline:
+                raise DaskError(f"the local Dask cluster did not start within {START_S:.0f} s")
+            ready = select.select([self.up], [], [], 0.05)[0]
+            chunk = self.up.read(65536) if ready else b""
+            if chunk:
+                line += chunk
+            elif self.ended():
+                code = os.waitstatus_to_exitcode(self.status)
+                line = json.dumps({"error": f"its process ended ({code})"}).encode() + b"\n"
+            elif ready:  # the pipe closed: the host is ending
+                time.sleep(0.05)
+        message = json.loads(line)
+        if "error" in message:
+            raise DaskError(f"the local Dask cluster did not start: {message['error']}")
+        return message
+
+    def close(self) -> None:
+        """Tell the host to close its cluster and wait, at most CLOSE_S and a second; then
+        kill it (its workers die with it)."""
+        os.close(self.life)
+        self.up.close()
+        deadline = time.monotonic() + CLOSE_S + 1.0
+        while not self.ended() and time.monotonic() < deadline:
+            time.sleep(0.01)
+        if not self.ended():
+            os.kill(self.pid, signal.SIGKILL)
+            os.waitpid(self.pid, 0)
+
+
+def _host(jobs: int, up: int, life: int, parent: int) -> NoReturn:
+    """The local cluster's process: start the cluster, send its address up, keep it until
+    the life pipe closes (dockctl is done, or died), close it. A stop request is dockctl's to
+    handle (it cancels the tasks), so this process and its workers ignore SIGINT and SIGTERM."""
+    code = 0
+    try:
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(sig, signal.SIG_IGN)
+        die_with_parent(parent)
+        _warm()  # once, here: the workers are forked from this process
+        from distributed import Client, LocalCluster
+
+        _config()  # for good in this process: for workers restarted later too
         cluster = LocalCluster(
             n_workers=jobs, threads_per_worker=1, processes=True, dashboard_address=":0"
         )
-    try:
         with Client(cluster) as client:
-            client.register_plugin(_DieWithParent())  # workers restarted later too
-            for w in client.scheduler_info()["workers"]:  # while the caller goes on
-                fire_and_forget(client.submit(_warm, workers=[w], pure=False))
-            notify(f"dask: local cluster of {jobs} workers, dashboard {client.dashboard_link}")
-        yield cluster.scheduler_address
+            client.register_plugin(_DieWithParent())
+            message = {"address": cluster.scheduler_address, "dashboard": client.dashboard_link}
+        os.write(up, json.dumps(message).encode() + b"\n")
+        os.close(up)
+        os.read(life, 1)  # returns when dockctl closes its end or dies
+        cluster.close(timeout=CLOSE_S)
+    except BaseException as exc:  # noqa: BLE001 - said to dockctl, which reports it
+        code = 1
+        with contextlib.suppress(OSError):
+            error = {"error": f"{type(exc).__name__}: {exc}"}
+            os.write(up, json.dumps(error).encode() + b"\n")
     finally:
-        cluster.close(timeout=2)
+        os._exit(code)
 
 
 def execute_dask(
@@ -132,7 +232,8 @@ def execute_dask(
     has not finished and raises Interrupted."""
     if scheduler is None:
         with local_cluster(jobs, notify) as address:
-            return execute_dask(plan, batches, jobs, on_batch, notify, stops, meanwhile, address)
+            scheduler = address()
+            return execute_dask(plan, batches, jobs, on_batch, notify, stops, meanwhile, scheduler)
     try:
         from distributed import Client, as_completed
     except ImportError:

@@ -157,6 +157,63 @@ def test_a_local_cluster_is_started_without_a_scheduler(local, tmp_path):
     assert _cases(out) == expected
 
 
+def _descendants(pid: int) -> list[int]:
+    """Every process below pid (a child forked by any of a process's threads counts)."""
+    found, stack = [], [pid]
+    while stack:
+        for task in Path(f"/proc/{stack.pop()}/task").glob("*"):
+            try:
+                kids = [int(c) for c in (task / "children").read_text().split()]
+            except OSError:
+                continue
+            found += kids
+            stack += kids
+    return found
+
+
+def _alive(pid: int) -> bool:
+    try:
+        stat = Path(f"/proc/{pid}/stat").read_text()
+    except FileNotFoundError:
+        return False
+    return stat.rsplit(")", 1)[1].split()[0] != "Z"  # a zombie is dead
+
+
+@pytest.mark.skipif(not Path("/proc/self/task").exists(), reason="needs Linux /proc")
+def test_a_local_cluster_dies_with_a_killed_dockctl(local, tmp_path):
+    f, _ = local
+    long_ = write(tmp_path, Path(f).read_text().replace("cases: 24", "cases: 4000"))
+    out = tmp_path / "lc"
+    p = _start(long_, out, "--executor", "dask", "-j", "2")
+    try:
+        _wait_rows(out, 2)
+        tree = _descendants(p.pid)
+        assert len(tree) >= 3, tree  # the cluster's process and its two workers
+        p.kill()
+        p.wait()
+        deadline = time.monotonic() + 10
+        while any(map(_alive, tree)) and time.monotonic() < deadline:
+            time.sleep(0.05)
+        assert not any(map(_alive, tree))
+    finally:
+        p.kill()
+        p.communicate()
+
+
+def test_a_local_cluster_that_cannot_start_is_one_clear_error(monkeypatch):
+    from dockctl import daskexec
+
+    def refuse(*args, **kwargs):
+        raise OSError("no port is free")
+
+    monkeypatch.setattr(distributed, "LocalCluster", refuse)
+    said = []
+    expected = "the local Dask cluster did not start: OSError: no port is free"
+    with pytest.raises(daskexec.DaskError) as raised, daskexec.local_cluster(2, said.append) as at:
+        at()
+    assert str(raised.value) == expected and said == []
+
+
 def test_without_the_extra_dask_is_a_clear_exit_2_and_nothing_is_written(tmp_path):
     f = write(tmp_path, CAMPAIGN)
     code = (
