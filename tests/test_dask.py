@@ -200,6 +200,30 @@ def test_a_local_cluster_dies_with_a_killed_dockctl(local, tmp_path):
         p.communicate()
 
 
+@pytest.mark.skipif(not Path("/proc/self/task").exists(), reason="needs Linux /proc")
+def test_a_ctrl_c_in_the_terminal_stops_a_local_cluster_run_as_a_local_one(local, tmp_path):
+    f, expected = local
+    long_ = write(tmp_path, Path(f).read_text().replace("cases: 24", "cases: 4000"))
+    out = tmp_path / "lc"
+    cmd = [sys.executable, "-m", "dockctl", "run", str(long_), "-o", str(out), "--logs", "none"]
+    cmd += ["--executor", "dask", "-j", "2"]
+    # its own process group, as a terminal's: the Ctrl-C reaches the cluster's processes too
+    p = subprocess.Popen(cmd, stderr=subprocess.PIPE, start_new_session=True)
+    try:
+        _wait_rows(out, 2)
+        tree = _descendants(p.pid)
+        os.killpg(p.pid, signal.SIGINT)
+        _, err = p.communicate(timeout=120)
+    finally:
+        p.kill()
+    assert p.returncode == 130, err.decode()
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["campaign"]["complete"] is False
+    assert len(summary["cases"]) == len((out / "cases.jsonl").read_text().splitlines()) < 4000
+    assert not any(r["error"] for r in summary["cases"])  # no task was lost
+    assert not any(map(_alive, tree))
+
+
 def test_a_local_cluster_that_cannot_start_is_one_clear_error(monkeypatch):
     from dockctl import daskexec
 
