@@ -13,6 +13,7 @@ import time
 from pathlib import Path
 
 import pytest
+from procs import HAS_PROC, alive, descendants
 from test_cli import dockctl, write
 
 distributed = pytest.importorskip("distributed", reason="the dask extra is not installed")
@@ -157,29 +158,7 @@ def test_a_local_cluster_is_started_without_a_scheduler(local, tmp_path):
     assert _cases(out) == expected
 
 
-def _descendants(pid: int) -> list[int]:
-    """Every process below pid (a child forked by any of a process's threads counts)."""
-    found, stack = [], [pid]
-    while stack:
-        for task in Path(f"/proc/{stack.pop()}/task").glob("*"):
-            try:
-                kids = [int(c) for c in (task / "children").read_text().split()]
-            except OSError:
-                continue
-            found += kids
-            stack += kids
-    return found
-
-
-def _alive(pid: int) -> bool:
-    try:
-        stat = Path(f"/proc/{pid}/stat").read_text()
-    except FileNotFoundError:
-        return False
-    return stat.rsplit(")", 1)[1].split()[0] != "Z"  # a zombie is dead
-
-
-@pytest.mark.skipif(not Path("/proc/self/task").exists(), reason="needs Linux /proc")
+@pytest.mark.skipif(not HAS_PROC, reason="needs Linux /proc")
 def test_a_local_cluster_dies_with_a_killed_dockctl(local, tmp_path):
     f, _ = local
     long_ = write(tmp_path, Path(f).read_text().replace("cases: 24", "cases: 4000"))
@@ -187,20 +166,20 @@ def test_a_local_cluster_dies_with_a_killed_dockctl(local, tmp_path):
     p = _start(long_, out, "--executor", "dask", "-j", "2")
     try:
         _wait_rows(out, 2)
-        tree = _descendants(p.pid)
+        tree = descendants(p.pid)
         assert len(tree) >= 3, tree  # the cluster's process and its two workers
         p.kill()
         p.wait()
         deadline = time.monotonic() + 10
-        while any(map(_alive, tree)) and time.monotonic() < deadline:
+        while any(map(alive, tree)) and time.monotonic() < deadline:
             time.sleep(0.05)
-        assert not any(map(_alive, tree))
+        assert not any(map(alive, tree))
     finally:
         p.kill()
         p.communicate()
 
 
-@pytest.mark.skipif(not Path("/proc/self/task").exists(), reason="needs Linux /proc")
+@pytest.mark.skipif(not HAS_PROC, reason="needs Linux /proc")
 def test_a_ctrl_c_in_the_terminal_stops_a_local_cluster_run_as_a_local_one(local, tmp_path):
     f, expected = local
     long_ = write(tmp_path, Path(f).read_text().replace("cases: 24", "cases: 4000"))
@@ -211,7 +190,7 @@ def test_a_ctrl_c_in_the_terminal_stops_a_local_cluster_run_as_a_local_one(local
     p = subprocess.Popen(cmd, stderr=subprocess.PIPE, start_new_session=True)
     try:
         _wait_rows(out, 2)
-        tree = _descendants(p.pid)
+        tree = descendants(p.pid)
         os.killpg(p.pid, signal.SIGINT)
         _, err = p.communicate(timeout=120)
     finally:
@@ -221,7 +200,7 @@ def test_a_ctrl_c_in_the_terminal_stops_a_local_cluster_run_as_a_local_one(local
     assert summary["campaign"]["complete"] is False
     assert len(summary["cases"]) == len((out / "cases.jsonl").read_text().splitlines()) < 4000
     assert not any(r["error"] for r in summary["cases"])  # no task was lost
-    assert not any(map(_alive, tree))
+    assert not any(map(alive, tree))
 
 
 def test_a_local_cluster_that_cannot_start_is_one_clear_error(monkeypatch):

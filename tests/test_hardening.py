@@ -15,6 +15,7 @@ import threading
 import time
 
 import pytest
+from procs import HAS_PROC, alive, children
 from test_cli import QUICK, dockctl, write
 
 from dockctl import campaign, runs
@@ -309,36 +310,23 @@ def test_control_characters_in_a_key_are_escaped_and_cannot_forge_a_line(tmp_pat
 # --- workers die with their parent ----------------------------------------------------------
 
 
-def _children(pid):
-    with open(f"/proc/{pid}/task/{pid}/children") as f:
-        return [int(p) for p in f.read().split()]
-
-
-def _alive(pid):
-    try:
-        with open(f"/proc/{pid}/stat") as f:
-            return f.read().rsplit(")", 1)[1].split()[0] != "Z"  # a zombie is dead
-    except FileNotFoundError:
-        return False
-
-
-@pytest.mark.skipif(not os.path.exists("/proc/self/task"), reason="needs Linux /proc")
+@pytest.mark.skipif(not HAS_PROC, reason="needs Linux /proc")
 def test_workers_of_a_killed_dockctl_die_with_it(tmp_path):
     f = write(tmp_path, QUICK.replace("time_limit_s: 1.0", "time_limit_s: 60.0"))
     cmd = [sys.executable, "-m", "dockctl", "run", str(f), "-o", str(tmp_path / "r"), "-j", "2"]
     p = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     try:
         deadline = time.monotonic() + 60
-        while len(_children(p.pid)) < 2 and time.monotonic() < deadline:
+        while len(children(p.pid)) < 2 and time.monotonic() < deadline:
             time.sleep(0.1)
-        workers = _children(p.pid)
+        workers = children(p.pid)
         assert len(workers) == 2
         p.kill()
         p.wait()
         deadline = time.monotonic() + 10
-        while any(_alive(w) for w in workers) and time.monotonic() < deadline:
+        while any(alive(w) for w in workers) and time.monotonic() < deadline:
             time.sleep(0.05)
-        assert not any(_alive(w) for w in workers)
+        assert not any(alive(w) for w in workers)
     finally:
         p.kill()
     r = dockctl("run", f, "-o", tmp_path / "r", "--resume", "-q", "--logs", "all")
@@ -520,34 +508,27 @@ def test_a_stopped_worker_s_batch_is_retried_after_its_deadline(tmp_path, monkey
     plan = executor.Plan(campaign=c, logs="none", log_dir=None)
     monkeypatch.setattr(executor, "DEADLINE_S", 3.0)
     monkeypatch.setattr(executor, "S_PER_STEP", 0.0)
-    rows, notes, stopped = [], [], []
+    real, flag = executor.run_batch, tmp_path / "stopped-once"
 
-    def on_batch(batch):
-        rows.extend(batch)
-        if not stopped:  # stop the other worker, mid-batch
-            busy = [w for w in pool_workers() if w.batch is not None]
-            for w in busy[:1]:
-                os.kill(w.proc.pid, signal.SIGSTOP)
-                stopped.append(w.proc.pid)
+    def stop_once(indices):  # in the forked worker: the first batch stops it, mid-batch
+        try:
+            fd = os.open(flag, os.O_CREAT | os.O_EXCL | os.O_WRONLY)
+        except FileExistsError:
+            return real(indices)
+        os.write(fd, str(os.getpid()).encode())
+        os.close(fd)
+        os.kill(os.getpid(), signal.SIGSTOP)
+        return real(indices)
 
-    pools = []
-    real = executor._Pool
-
-    def spy(*a, **k):
-        pools.append(real(*a, **k))
-        return pools[-1]
-
-    def pool_workers():
-        return pools[-1].workers
-
-    monkeypatch.setattr(executor, "_Pool", spy)
+    monkeypatch.setattr(executor, "run_batch", stop_once)
+    rows, notes = [], []
     t0 = time.monotonic()
-    executor.execute(plan, plan.batches(6), 2, on_batch, notes.append)
+    executor.execute(plan, plan.batches(6), 2, rows.extend, notes.append)
     assert time.monotonic() - t0 < 60
-    assert stopped and sorted(r.index for r in rows) == list(range(6))
+    assert sorted(r.index for r in rows) == list(range(6))
     assert all(r.row["outcome"] != "error" for r in rows)
     assert any("no result within the batch's deadline of 3 s" in m for m in notes), notes
-    assert not _alive(stopped[0])
+    assert not alive(int(flag.read_text()))
 
 
 def test_inspect_finds_every_flipped_bit_and_refuses_a_chunk_bomb(tmp_path, finished_logged):

@@ -11,6 +11,7 @@ from pathlib import Path
 
 import pytest
 from mcap.reader import make_reader
+from procs import children
 from test_cli import dockctl, write
 
 from dockctl import campaign, executor
@@ -244,23 +245,16 @@ def test_resume_refuses_another_campaign(tmp_path):
     )
 
 
-def _children(pid: int) -> list[int]:
-    out = []
-    for task in Path(f"/proc/{pid}/task").iterdir():
-        out += [int(c) for c in (task / "children").read_text().split()]
-    return out
-
-
 def test_a_killed_worker_loses_only_its_batch_which_runs_again(tmp_path, uninterrupted):
     f = write(tmp_path, SLOW)
     out = tmp_path / "run"
     proc = _start(["run", f, "-o", out, "--logs", "all", "-j", 2])
     t0 = time.monotonic()
-    while not _children(proc.pid):
+    while not children(proc.pid):
         assert time.monotonic() - t0 < 60 and proc.poll() is None
         time.sleep(0.02)
     time.sleep(0.3)
-    os.kill(_children(proc.pid)[0], signal.SIGKILL)
+    os.kill(children(proc.pid)[0], signal.SIGKILL)
     stdout, stderr = proc.communicate(timeout=300)
     assert proc.returncode == 0, stderr
     assert "worker process died (exit code -9); running them again in a fresh process" in stderr
