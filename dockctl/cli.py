@@ -115,13 +115,14 @@ def _load(file: Path) -> campaign_mod.Loaded:
 
 
 JSON_HELP = "Print one JSON document on stdout instead, for scripts."
+JsonOption = Annotated[bool, typer.Option("--json", help=JSON_HELP)]
 LogFile = Annotated[Path, typer.Argument(metavar="LOG.mcap", help="A case's MCAP log.")]
 
 
 @app.command(cls=_Command)
 def validate(
     files: Annotated[list[Path], typer.Argument(metavar="FILE", help="Campaign YAML files.")],
-    as_json: Annotated[bool, typer.Option("--json", help=JSON_HELP)] = False,
+    as_json: JsonOption = False,
 ) -> None:
     """Check campaign files; print every problem with its file, line and field."""
     report_ = []
@@ -167,7 +168,7 @@ def schema(
 @app.command(cls=_Command)
 def cases(
     file: Annotated[Path, typer.Argument(metavar="FILE", help="Campaign YAML file.")],
-    as_json: Annotated[bool, typer.Option("--json", help=JSON_HELP)] = False,
+    as_json: JsonOption = False,
 ) -> None:
     """List the expanded cases, tab-separated: id, seed and the swept and drawn values."""
     loaded = _load(file)
@@ -381,122 +382,134 @@ def _seed_range(value: int | None) -> int | None:
     return value
 
 
+# run's arguments and options
+_Files = Annotated[
+    list[Path] | None,
+    typer.Argument(
+        metavar="FILE",
+        help="Campaign YAML files, each run into its own directory (optional with --failed-from).",
+        show_default=False,
+    ),
+]
+_Output = Annotated[
+    Path | None,
+    typer.Option("-o", "--output", metavar="DIR", help="Output directory (one FILE)."),
+]
+_Jobs = Annotated[
+    int | None,
+    typer.Option("-j", "--jobs", metavar="N", help="Worker processes (default: all cores).", min=1),
+]
+_Logs = Annotated[
+    LogMode | None,
+    typer.Option(
+        help="MCAP logs of every case, of the failed ones, or none (default: all up to "
+        f"{AUTO_LOGS_UP_TO} cases, failures above).",
+        show_default=False,
+    ),
+]
+_Seed = Annotated[
+    int | None,
+    typer.Option(
+        metavar="N", help="Override the campaign seed (0 to 2^63-1).", callback=_seed_range
+    ),
+]
+_Sets = Annotated[
+    list[str] | None,
+    typer.Option(
+        "--set",
+        metavar="PATH=VALUE",
+        help="Override a field for this run: a scenario field (current.speed=0.3) or a "
+        "campaign field (seed=3, expect.min_success_rate=0.9); VALUE is YAML. Repeatable.",
+        show_default=False,
+    ),
+]
+_Only = Annotated[
+    list[str] | None,
+    typer.Option(
+        metavar="ID",
+        help="Run only these cases: ids or their cNNNN prefix; repeatable, or comma-separated.",
+        show_default=False,
+    ),
+]
+_FailedFrom = Annotated[
+    Path | None,
+    typer.Option(
+        metavar="DIR",
+        help="Rerun the failed cases of an earlier run with their seeds (its campaign.yaml "
+        "unless FILE is given).",
+        show_default=False,
+    ),
+]
+_Force = Annotated[bool, typer.Option("--force", help="Write into a non-empty output directory.")]
+_Resume = Annotated[
+    bool,
+    typer.Option("--resume", help="Continue the interrupted run in -o DIR: only missing cases."),
+]
+_RetryErrors = Annotated[
+    bool,
+    typer.Option("--retry-errors", help="With --resume: run the cases in error again."),
+]
+_Junit = Annotated[
+    Path | None,
+    typer.Option(
+        metavar="FILE",
+        help="Also write JUnit XML here: a test per case and per expectation.",
+        show_default=False,
+    ),
+]
+_ExecutorOption = Annotated[
+    Executor,
+    typer.Option(help="Where the cases run: local processes, or a Dask cluster."),
+]
+_Scheduler = Annotated[
+    str | None,
+    typer.Option(
+        metavar="ADDRESS",
+        help="With --executor dask: a running scheduler (tcp://host:8786); without, a "
+        "local cluster of -j workers.",
+        show_default=False,
+    ),
+]
+_LogsVia = Annotated[
+    LogsVia,
+    typer.Option(
+        help="With --executor dask: workers write the logs into the run directory, or "
+        "return them for dockctl to write; auto: workers write when they see it.",
+    ),
+]
+_NoReport = Annotated[
+    bool, typer.Option("--no-report", help="Do not write report.html (the figures).")
+]
+_Quiet = Annotated[bool, typer.Option("-q", "--quiet", help="Print nothing but problems.")]
+_Verbose = Annotated[
+    bool,
+    typer.Option(
+        "-v", "--verbose", help="Also the run's set-up, every batch and every case's row."
+    ),
+]
+
+
 @app.command(cls=_Command)
 def run(
-    files: Annotated[
-        list[Path] | None,
-        typer.Argument(
-            metavar="FILE",
-            help="Campaign YAML files, each run into its own directory (optional with "
-            "--failed-from).",
-            show_default=False,
-        ),
-    ] = None,
-    output: Annotated[
-        Path | None,
-        typer.Option("-o", "--output", metavar="DIR", help="Output directory (one FILE)."),
-    ] = None,
-    jobs: Annotated[
-        int | None,
-        typer.Option(
-            "-j", "--jobs", metavar="N", help="Worker processes (default: all cores).", min=1
-        ),
-    ] = None,
-    logs: Annotated[
-        LogMode | None,
-        typer.Option(
-            help="MCAP logs of every case, of the failed ones, or none (default: all up to "
-            f"{AUTO_LOGS_UP_TO} cases, failures above).",
-            show_default=False,
-        ),
-    ] = None,
-    seed: Annotated[
-        int | None,
-        typer.Option(
-            metavar="N", help="Override the campaign seed (0 to 2^63-1).", callback=_seed_range
-        ),
-    ] = None,
-    set_: Annotated[
-        list[str] | None,
-        typer.Option(
-            "--set",
-            metavar="PATH=VALUE",
-            help="Override a field for this run: a scenario field (current.speed=0.3) or a "
-            "campaign field (seed=3, expect.min_success_rate=0.9); VALUE is YAML. Repeatable.",
-            show_default=False,
-        ),
-    ] = None,
-    only: Annotated[
-        list[str] | None,
-        typer.Option(
-            metavar="ID",
-            help="Run only these cases: ids or their cNNNN prefix; repeatable, or comma-separated.",
-            show_default=False,
-        ),
-    ] = None,
-    failed_from: Annotated[
-        Path | None,
-        typer.Option(
-            metavar="DIR",
-            help="Rerun the failed cases of an earlier run with their seeds (its campaign.yaml "
-            "unless FILE is given).",
-            show_default=False,
-        ),
-    ] = None,
-    force: Annotated[
-        bool, typer.Option("--force", help="Write into a non-empty output directory.")
-    ] = False,
-    resume: Annotated[
-        bool,
-        typer.Option(
-            "--resume", help="Continue the interrupted run in -o DIR: only missing cases."
-        ),
-    ] = False,
-    retry_errors: Annotated[
-        bool,
-        typer.Option("--retry-errors", help="With --resume: run the cases in error again."),
-    ] = False,
-    junit: Annotated[
-        Path | None,
-        typer.Option(
-            metavar="FILE",
-            help="Also write JUnit XML here: a test per case and per expectation.",
-            show_default=False,
-        ),
-    ] = None,
-    executor: Annotated[
-        Executor,
-        typer.Option(help="Where the cases run: local processes, or a Dask cluster."),
-    ] = "local",
-    scheduler: Annotated[
-        str | None,
-        typer.Option(
-            metavar="ADDRESS",
-            help="With --executor dask: a running scheduler (tcp://host:8786); without, a "
-            "local cluster of -j workers.",
-            show_default=False,
-        ),
-    ] = None,
-    logs_via: Annotated[
-        LogsVia,
-        typer.Option(
-            help="With --executor dask: workers write the logs into the run directory, or "
-            "return them for dockctl to write; auto: workers write when they see it.",
-        ),
-    ] = "auto",
-    no_report: Annotated[
-        bool, typer.Option("--no-report", help="Do not write report.html (the figures).")
-    ] = False,
-    as_json: Annotated[bool, typer.Option("--json", help=JSON_HELP)] = False,
-    quiet: Annotated[
-        bool, typer.Option("-q", "--quiet", help="Print nothing but problems.")
-    ] = False,
-    verbose: Annotated[
-        bool,
-        typer.Option(
-            "-v", "--verbose", help="Also the run's set-up, every batch and every case's row."
-        ),
-    ] = False,
+    files: _Files = None,
+    output: _Output = None,
+    jobs: _Jobs = None,
+    logs: _Logs = None,
+    seed: _Seed = None,
+    set_: _Sets = None,
+    only: _Only = None,
+    failed_from: _FailedFrom = None,
+    force: _Force = False,
+    resume: _Resume = False,
+    retry_errors: _RetryErrors = False,
+    junit: _Junit = None,
+    executor: _ExecutorOption = "local",
+    scheduler: _Scheduler = None,
+    logs_via: _LogsVia = "auto",
+    no_report: _NoReport = False,
+    as_json: JsonOption = False,
+    quiet: _Quiet = False,
+    verbose: _Verbose = False,
 ) -> None:
     """Run campaigns: simulate every case, write logs and summaries, judge expectations.
 
@@ -765,7 +778,7 @@ def inspect(
     force: Annotated[
         bool, typer.Option("--force", help="With --extract-scenario: replace an existing file.")
     ] = False,
-    as_json: Annotated[bool, typer.Option("--json", help=JSON_HELP)] = False,
+    as_json: JsonOption = False,
 ) -> None:
     """Show a log's channels (message counts, time range) and outcome."""
     try:

@@ -80,12 +80,6 @@ def batch_task(shared: tuple[Plan, Cases], indices: list[int]) -> Rows:
     return run_batch(indices)
 
 
-def _warm() -> None:
-    from dockctl.sim.mission import warm
-
-    warm()
-
-
 def _config() -> Any:
     """Dask's configuration for dockctl's clients and local clusters (a context manager, or
     set for good when not used as one)."""
@@ -194,7 +188,9 @@ def _host(jobs: int, up: int, life: int, parent: int) -> NoReturn:
         for sig in (signal.SIGINT, signal.SIGTERM):
             signal.signal(sig, signal.SIG_IGN)
         die_with_parent(parent)
-        _warm()  # once, here: the workers are forked from this process
+        from dockctl.sim.mission import warm
+
+        warm()  # once, here: the workers are forked from this process
         from distributed import Client, LocalCluster
 
         _config()  # for good in this process: for workers restarted later too

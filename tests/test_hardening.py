@@ -13,6 +13,7 @@ import subprocess
 import sys
 import threading
 import time
+from pathlib import Path
 
 import pytest
 from procs import HAS_PROC, alive, children
@@ -500,33 +501,47 @@ def test_cases_that_all_finish_in_the_grace_of_a_ctrl_c_make_a_complete_run(tmp_
     assert summary["campaign"]["complete"] is True and len(summary["cases"]) == 6
 
 
-def test_a_stopped_worker_s_batch_is_retried_after_its_deadline(tmp_path, monkeypatch):
+def _first_time(flag: Path) -> bool:
+    """True in the one process (of any) that creates flag, which then holds its pid."""
+    try:
+        fd = os.open(flag, os.O_CREAT | os.O_EXCL | os.O_WRONLY)
+    except FileExistsError:
+        return False
+    os.write(fd, str(os.getpid()).encode())
+    os.close(fd)
+    return True
+
+
+def _run_past_a_deadline(tmp_path, monkeypatch) -> list[str]:
+    """QUICK's six cases on two workers with a batch deadline of 3 s, whichever worker the
+    caller has patched to stop; checks that every case finished, and returns the notices."""
     from dockctl import executor
 
-    f = write(tmp_path, QUICK)
-    c = campaign.load(f).campaign
+    c = campaign.load(write(tmp_path, QUICK)).campaign
     plan = executor.Plan(campaign=c, logs="none", log_dir=None)
     monkeypatch.setattr(executor, "DEADLINE_S", 3.0)
     monkeypatch.setattr(executor, "S_PER_STEP", 0.0)
-    real, flag = executor.run_batch, tmp_path / "stopped-once"
-
-    def stop_once(indices):  # in the forked worker: the first batch stops it, mid-batch
-        try:
-            fd = os.open(flag, os.O_CREAT | os.O_EXCL | os.O_WRONLY)
-        except FileExistsError:
-            return real(indices)
-        os.write(fd, str(os.getpid()).encode())
-        os.close(fd)
-        os.kill(os.getpid(), signal.SIGSTOP)
-        return real(indices)
-
-    monkeypatch.setattr(executor, "run_batch", stop_once)
     rows, notes = [], []
     t0 = time.monotonic()
     executor.execute(plan, plan.batches(6), 2, rows.extend, notes.append)
     assert time.monotonic() - t0 < 60
     assert sorted(r.index for r in rows) == list(range(6))
     assert all(r.row["outcome"] != "error" for r in rows)
+    return notes
+
+
+def test_a_stopped_worker_s_batch_is_retried_after_its_deadline(tmp_path, monkeypatch):
+    from dockctl import executor
+
+    real, flag = executor.run_batch, tmp_path / "stopped-once"
+
+    def stop_once(indices):  # in the forked worker: the first batch stops it, mid-batch
+        if _first_time(flag):
+            os.kill(os.getpid(), signal.SIGSTOP)
+        return real(indices)
+
+    monkeypatch.setattr(executor, "run_batch", stop_once)
+    notes = _run_past_a_deadline(tmp_path, monkeypatch)
     assert any("no result within the batch's deadline of 3 s" in m for m in notes), notes
     assert not alive(int(flag.read_text()))
 
@@ -596,28 +611,15 @@ def test_a_worker_stopped_halfway_through_sending_its_result_cannot_hang_the_run
 ):
     from dockctl import executor
 
-    f = write(tmp_path, QUICK)
-    c = campaign.load(f).campaign
-    plan = executor.Plan(campaign=c, logs="none", log_dir=None)
-    monkeypatch.setattr(executor, "DEADLINE_S", 3.0)
-    monkeypatch.setattr(executor, "S_PER_STEP", 0.0)
     real, flag = executor._send, tmp_path / "stopped-once"
 
     def half_then_stop(out, message):  # in the forked worker
-        try:
-            fd = os.open(flag, os.O_CREAT | os.O_EXCL | os.O_WRONLY)  # the first result only
-        except FileExistsError:
+        if not _first_time(flag):  # the first result only
             return real(out, message)
-        os.close(fd)
         data = executor.pickle.dumps(message)
         os.write(out.fileno(), executor.struct.pack("<Q", len(data)) + data[: len(data) // 2])
         os.kill(os.getpid(), signal.SIGSTOP)
 
     monkeypatch.setattr(executor, "_send", half_then_stop)
-    rows, notes = [], []
-    t0 = time.monotonic()
-    executor.execute(plan, plan.batches(6), 2, rows.extend, notes.append)
-    assert time.monotonic() - t0 < 60
-    assert sorted(r.index for r in rows) == list(range(6))
-    assert all(r.row["outcome"] != "error" for r in rows)
+    notes = _run_past_a_deadline(tmp_path, monkeypatch)
     assert any("deadline of 3 s" in m for m in notes), notes
