@@ -17,7 +17,7 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 import numpy as np  # noqa: E402
 
-from dockctl.scenario import Scenario  # noqa: E402
+from dockctl.campaign.scenario import Scenario  # noqa: E402
 from dockctl.sim.mission import simulate, warm  # noqa: E402
 
 

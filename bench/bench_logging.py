@@ -15,10 +15,10 @@ import tempfile
 import time
 from pathlib import Path
 
-from dockctl import mcaplog
-from dockctl.metrics import case_row
-from dockctl.scenario import Scenario
+from dockctl.campaign.scenario import Scenario
+from dockctl.logs import CaseLog, LoggedCase
 from dockctl.sim.mission import simulate
+from dockctl.sim.row import case_row
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -32,7 +32,7 @@ def write_one(tmp: Path, repeats: int = 5) -> tuple[float, float]:
     path = tmp / "c0000.mcap"
     for _ in range(repeats):
         t0 = time.perf_counter()
-        with mcaplog.CaseLog(path, mcaplog.LoggedCase("c0000", 0, "bench", {}, s)) as log:
+        with CaseLog(path, LoggedCase("c0000", 0, "bench", {}, s)) as log:
             log.write(r, row)
         best = min(best, time.perf_counter() - t0)
     return best, path.stat().st_size / 1e6

@@ -22,7 +22,7 @@ def main() -> None:
     """The console entry point. Loading the CLI imports numpy, pydantic and the compiled core
     (a third of a second or more): a Ctrl-C meanwhile ends the command quietly with 130."""
     signal.signal(signal.SIGINT, _quit)
-    from dockctl.cli import main as cli_main  # after the thread limits: numpy reads them
+    from dockctl.cli.main import main as cli_main  # after the thread limits: numpy reads them
 
     signal.signal(signal.SIGINT, signal.default_int_handler)
     cli_main()

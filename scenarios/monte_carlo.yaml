@@ -20,19 +20,18 @@ monte_carlo:
     vehicle.mass_error: {dist: truncnormal, mean: 0, std: 0.05, low: -0.15, high: 0.15}
     vehicle.damping_error: {dist: truncnormal, mean: 0, std: 0.1, low: -0.3, high: 0.3}
     camera.pixel_noise_px: {dist: choice, values: [0.0, 0.5, 1.0]}
-# Measured with the paper's laws (control.variant: paper): 748 of 1000 dock. The rest:
-# - tumbled 184, the safety envelope (roll or pitch past 45 degrees):
-#   - 107 pitch over in step 1. Pitch is passive: the Munk moment (m_w - m_u) u w outgrows
+# Under the paper's laws (control.variant: paper) about three in four dock; `make tables`
+# measures how many, and the README quotes it. The rest:
+# - tumbled, the safety envelope (roll or pitch past 45 degrees):
+#   - in step 1 they pitch over. Pitch is passive: the Munk moment (m_w - m_u) u w outgrows
 #     the restoring moment z_g W sin(theta) above U = sqrt(z_g W / (m_w - m_u)) = 0.86 m/s,
 #     and the step-1 law asks for k_u eps plus the head current: no start whose initial
 #     surge demand is below 1.3 m/s tumbles, every start above 1.7 m/s does. Thruster
-#     saturation plays no part (median 0.3% of the time before the tumble). Without the
-#     envelope 75 of them reach 90 degrees (diverged), 13 sink onto the platform plane and
-#     19 even land after pitching past 45 degrees;
-#   - 77 roll past 45 degrees just before touchdown: law (31) has no roll-angle term and its
-#     roll rate follows (v_r + v_w) / h, so the roll at touchdown is about 75 times the
-#     lateral drift in m/s;
-# - tilted landings 68, the same roll law, below 45 degrees but above the 0.35 rad threshold:
+#     saturation plays no part;
+#   - in step 2 they roll past 45 degrees just before touchdown: law (31) has no roll-angle
+#     term and its roll rate follows (v_r + v_w) / h, so the roll at touchdown is about 75
+#     times the lateral drift in m/s;
+# - tilted landings, the same roll law, below 45 degrees but above the 0.35 rad threshold:
 #   the drift is mostly the m_w w p coupling of rolling while descending, and under weak
 #   currents (< 0.05 m/s, heading test skipped) switches made while still turning.
 # The expectation guards against regressions from that level; control.variant: robust is

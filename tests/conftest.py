@@ -2,11 +2,19 @@
 
 from __future__ import annotations
 
-import numpy as np
-import pytest
+import os
 
-from dockctl.scenario import Scenario, with_overrides
-from dockctl.sim.mission import CaseResult, simulate
+# as the dockctl command does (dockctl/__main__.py), before numpy loads: the command line runs
+# in this process in most tests, its worker processes forked from it
+for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
+
+import numpy as np  # noqa: E402
+import pytest  # noqa: E402
+
+from dockctl.campaign.paths import with_overrides  # noqa: E402
+from dockctl.campaign.scenario import Scenario  # noqa: E402
+from dockctl.sim.mission import CaseResult, simulate  # noqa: E402
 
 PAPER_PREDOCK = Scenario(
     steps="predock",

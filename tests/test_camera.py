@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from dockctl.scenario import Scenario
+from dockctl.campaign.scenario import Scenario
 from dockctl.sim import camera, docking
 from dockctl.sim.frames import rot_zyx
 from dockctl.sim.layout import PMAX, SIGNALS, STATE

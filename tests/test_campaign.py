@@ -5,7 +5,7 @@ import pytest
 
 from dockctl import campaign
 from dockctl.errors import ScenarioError
-from dockctl.metrics import wilson_interval
+from dockctl.report.metrics import wilson_interval
 
 
 def write(tmp_path, text, name="c.yaml"):

@@ -1,42 +1,7 @@
 import json
-import subprocess
-import sys
-import textwrap
 
 import pytest
-
-
-def dockctl(*args, cwd=None):
-    return subprocess.run(
-        [sys.executable, "-m", "dockctl", *map(str, args)],
-        capture_output=True,
-        text=True,
-        cwd=cwd,
-        timeout=600,
-    )
-
-
-def write(tmp_path, text, name="c.yaml"):
-    p = tmp_path / name
-    p.write_text(textwrap.dedent(text))
-    return p
-
-
-QUICK = """\
-name: quick
-seed: 3
-batch_size: 2
-base:
-  steps: docking
-  time_limit_s: 1.0
-  camera: {pixel_noise_px: 0.5}
-sweep:
-  start.x: [-0.3, 0.3]
-monte_carlo:
-  cases: 3
-  params:
-    start.y: {dist: uniform, low: -0.4, high: 0.4}
-"""
+from commands import QUICK, dockctl, write
 
 
 def test_validate_five_mistakes_exits_2_with_five_lines(tmp_path):

@@ -3,6 +3,7 @@ resumed across executors. A real scheduler and worker processes on 127.0.0.1."""
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import signal
@@ -13,8 +14,8 @@ import time
 from pathlib import Path
 
 import pytest
+from commands import dockctl, dockctl_process, write
 from procs import HAS_PROC, alive, descendants
-from test_cli import dockctl, write
 
 distributed = pytest.importorskip("distributed", reason="the dask extra is not installed")
 
@@ -41,8 +42,8 @@ def _free_port() -> int:
         return s.getsockname()[1]
 
 
-@pytest.fixture
-def cluster():
+@contextlib.contextmanager
+def _cluster():
     """A scheduler and two single-thread worker processes, started by their commands."""
     port = _free_port()
     address = f"tcp://127.0.0.1:{port}"
@@ -58,10 +59,27 @@ def cluster():
         procs.append(subprocess.Popen(worker, **quiet))
     with distributed.Client(address, timeout="30s") as client:
         client.wait_for_workers(2, timeout=60)
-    yield address, procs[1:]
-    for p in procs:
-        p.kill()
-        p.wait()
+    try:
+        yield address, procs[1:]
+    finally:
+        for p in procs:
+            p.kill()
+            p.wait()
+
+
+@pytest.fixture
+def cluster():
+    """A cluster of its own, for a test that kills its workers or interrupts a run (whose
+    workers must still be loading the core when the signal lands)."""
+    with _cluster() as c:
+        yield c
+
+
+@pytest.fixture(scope="module")
+def shared():
+    """A cluster for the tests that leave it as they found it."""
+    with _cluster() as c:
+        yield c
 
 
 def _cases(run: Path) -> str:
@@ -80,23 +98,25 @@ def local(tmp_path_factory):
     return f, _cases(out[1])
 
 
-def test_a_dask_run_gives_the_local_cases_byte_for_byte(cluster, local, tmp_path):
-    address, _ = cluster
+def test_a_dask_run_gives_the_local_cases_byte_for_byte(shared, local, tmp_path):
+    address, _ = shared
     f, expected = local
     out = tmp_path / "dask"
-    r = dockctl("run", f, "-o", out, "--executor", "dask", "--scheduler", address, "--logs", "none")
+    r = dockctl_process(
+        "run", f, "-o", out, "--executor", "dask", "--scheduler", address, "--logs", "none"
+    )
     assert r.returncode == 0, r.stderr
     assert _cases(out) == expected
 
 
-def test_logs_returned_through_the_scheduler_are_the_logs_written_by_workers(cluster, tmp_path):
-    address, _ = cluster
+def test_logs_returned_through_the_scheduler_are_the_logs_written_by_workers(shared, tmp_path):
+    address, _ = shared
     f = write(tmp_path, CAMPAIGN.replace("cases: 24", "cases: 4"))
     runs = {}
     for via in ("worker", "scheduler"):
         runs[via] = tmp_path / via
         args = ["--executor", "dask", "--scheduler", address, "--logs-via", via]
-        assert dockctl("run", f, "-o", runs[via], "--logs", "all", *args).returncode == 0
+        assert dockctl_process("run", f, "-o", runs[via], "--logs", "all", *args).returncode == 0
     names = sorted(p.name for p in (runs["worker"] / "logs").glob("*.mcap"))
     assert len(names) == 4
     for n in names:
@@ -144,7 +164,8 @@ def test_an_interrupted_run_resumes_on_the_other_executor(cluster, local, tmp_pa
     _, err = p.communicate(timeout=120)
     assert p.returncode == 130, err.decode()
     assert json.loads((out / "summary.json").read_text())["campaign"]["complete"] is False
-    r = dockctl("run", f, "-o", out, "--resume", *(dask if then == "dask" else []))
+    run = dockctl_process if then == "dask" else dockctl
+    r = run("run", f, "-o", out, "--resume", *(dask if then == "dask" else []))
     assert r.returncode == 0, r.stderr
     assert _cases(out) == expected
 
@@ -152,7 +173,7 @@ def test_an_interrupted_run_resumes_on_the_other_executor(cluster, local, tmp_pa
 def test_a_local_cluster_is_started_without_a_scheduler(local, tmp_path):
     f, expected = local
     out = tmp_path / "lc"
-    r = dockctl("run", f, "-o", out, "--executor", "dask", "-j", "2", "--logs", "none")
+    r = dockctl_process("run", f, "-o", out, "--executor", "dask", "-j", "2", "--logs", "none")
     assert r.returncode == 0, r.stderr
     assert "dask: local cluster of 2 workers, dashboard http" in r.stderr
     assert _cases(out) == expected
@@ -204,7 +225,7 @@ def test_a_ctrl_c_in_the_terminal_stops_a_local_cluster_run_as_a_local_one(local
 
 
 def test_a_local_cluster_that_cannot_start_is_one_clear_error(monkeypatch):
-    from dockctl import daskexec
+    from dockctl.run import dask as daskexec
 
     def refuse(*args, **kwargs):
         raise OSError("no port is free")

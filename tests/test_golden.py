@@ -16,16 +16,17 @@ exceptions:
 
 from __future__ import annotations
 
+import functools
 import json
 import math
 from pathlib import Path
 
 import numpy as np
 import pytest
+from golden.record import NO_ENVELOPE, record, simulated
 
 from dockctl.campaign import Cases, load
-from dockctl.metrics import case_row
-from dockctl.scenario import with_overrides
+from dockctl.campaign.paths import with_overrides
 from dockctl.sim.mission import simulate
 
 GOLDEN = Path(__file__).parent / "golden"
@@ -37,19 +38,11 @@ MAXIMA = ("max_roll_rad", "max_lateral_deviation_m")
 TUMBLE_OUTCOMES = {"diverged", "missed_platform"}
 
 
-NO_ENVELOPE = {"success.max_attitude_rad": None}  # the numpy core had none
-
-
-def rows_now(name: str, change: dict = NO_ENVELOPE) -> tuple[list[dict], list, list]:
-    cases = Cases(load(ROOT / "scenarios" / f"{name}.yaml").campaign)
-    specs = list(cases)
-    scenarios = [with_overrides(cases.scenario(c), change) for c in specs]
-    results = simulate(scenarios, [c.seed for c in specs])
-    rows = [
-        case_row(c.id, cases.params(c, s), c.seed, r, None)
-        for c, s, r in zip(specs, scenarios, results, strict=True)
-    ]
-    return rows, results, scenarios
+@functools.cache
+def rows_now(name: str, envelope: bool = False) -> tuple[list[dict], list, list]:
+    """The recorder's own rows (so that re-recording reproduces the goldens), without the
+    envelope unless asked; simulated once a session."""
+    return simulated(name, {} if envelope else NO_ENVELOPE)
 
 
 def _numbers(row: dict, prefix: str = "") -> dict[str, object]:
@@ -68,9 +61,13 @@ def _close(a, b) -> bool:
     return a == b
 
 
-def differences(name: str) -> list[str]:
+def differences(name: str, rows_of: dict | None = None) -> list[str]:
+    """How the core's rows of a scenario differ from its golden file (beyond RTOL and the
+    named exceptions); rows_of: the rows of a re-recorded file instead of the core's own."""
     golden = json.loads((GOLDEN / f"{name}.json").read_text())["cases"]
     rows, results, scenarios = rows_now(name)
+    if rows_of is not None:
+        rows = rows_of["cases"]
     assert len(rows) == len(golden)
     problems = []
     for old, new, r, s in zip(golden, rows, results, scenarios, strict=True):
@@ -113,6 +110,14 @@ def test_case_rows_match_the_golden_outputs(name):
     assert differences(name) == []
 
 
+@pytest.mark.parametrize("name", ["smoke", "paper_docking"])
+def test_the_recorder_reproduces_the_goldens(name, tmp_path):
+    again = json.loads(record(name, tmp_path).read_text())
+    golden = json.loads((GOLDEN / f"{name}.json").read_text())
+    assert [sorted(r) for r in again["cases"]] == [sorted(r) for r in golden["cases"]]
+    assert differences(name, again) == []
+
+
 def test_monte_carlo_has_the_named_tumbles():
     golden = json.loads((GOLDEN / "monte_carlo.json").read_text())["cases"]
     assert sum(tumbled(r) for r in golden) == 88
@@ -140,7 +145,7 @@ def test_the_envelope_ends_exactly_the_cases_that_leave_it():
     """With the default envelope (45 degrees), a case ends `tumbled` exactly when its roll or
     pitch would pass 45 degrees; every other case is unchanged."""
     free, _, _ = rows_now("monte_carlo")
-    enveloped, _, _ = rows_now("monte_carlo", {})
+    enveloped, _, _ = rows_now("monte_carlo", envelope=True)
     tumbled = 0
     for a, b in zip(free, enveloped, strict=True):
         left = max(a["max_roll_rad"], a["max_pitch_rad"]) > 0.785
@@ -151,4 +156,4 @@ def test_the_envelope_ends_exactly_the_cases_that_leave_it():
             assert max(b["max_roll_rad"], b["max_pitch_rad"]) > 0.785
         else:
             assert a == b
-    assert tumbled > 88  # the step-1 tumbles and the landings that rolled past 45 degrees
+    assert tumbled == 184  # the step-1 tumbles and the landings that rolled past 45 degrees

@@ -16,10 +16,12 @@ import time
 from pathlib import Path
 
 import pytest
+from commands import QUICK, dockctl, write
 from procs import HAS_PROC, alive, children
-from test_cli import QUICK, dockctl, write
 
-from dockctl import campaign, runs
+from dockctl import campaign
+from dockctl import run as runs
+from dockctl.run.local import Local
 
 # --- bounded reads: regular files only, at most the limit -----------------------------------
 
@@ -393,7 +395,7 @@ def test_a_journal_that_cannot_be_written_says_how_to_resume(tmp_path):
     r = _in_small_filesystem(
         tmp_path,
         200,
-        f'{py} -c "import dockctl.cli" && '  # warm
+        f'{py} -c "import dockctl.cli.main" && '  # warm
         f'( {py} -m dockctl run {f} -o "$M/run" --logs none --no-report -j 1 & '
         f'sleep 0; while [ ! -e "$M/run/run.json" ]; do sleep 0.01; done; {fill} wait $!; '
         f'echo "exit $?" )',
@@ -428,7 +430,7 @@ def test_a_record_rate_above_one_per_step_is_announced(tmp_path):
 
 
 def test_a_long_recording_is_thinned_to_bound_memory_and_a_large_one_is_announced(tmp_path):
-    from dockctl.scenario import Scenario
+    from dockctl.campaign.scenario import Scenario
     from dockctl.sim.pack import MAX_RECORDED_SAMPLES, pack
 
     [k] = pack([Scenario(time_limit_s=36000.0, record_rate_hz=100.0)])
@@ -450,12 +452,12 @@ def test_a_long_recording_is_thinned_to_bound_memory_and_a_large_one_is_announce
 
 
 def test_the_scene_line_of_a_long_mission_is_bounded():
-    from dockctl import mcaplog
+    from dockctl import logs
 
     points = [str(k) for k in range(100_000)]
-    thin = mcaplog._thinned(points)
-    assert len(thin) <= mcaplog.MAX_TRAIL_POINTS + 1 and thin[0] == "0" and thin[-1] == "99999"
-    assert mcaplog._thinned(points[:300]) == points[:300]  # short missions: every point
+    thin = logs.thinned(points)
+    assert len(thin) <= logs.MAX_TRAIL_POINTS + 1 and thin[0] == "0" and thin[-1] == "99999"
+    assert logs.thinned(points[:300]) == points[:300]  # short missions: every point
 
 
 def test_a_long_recorded_mission_s_log_grows_linearly(tmp_path):
@@ -475,7 +477,9 @@ def test_a_long_recorded_mission_s_log_grows_linearly(tmp_path):
 
 def test_ctrl_c_during_start_up_exits_130_without_a_traceback(tmp_path):
     f = write(tmp_path, QUICK)
-    for delay in (0.05, 0.2, 0.4, 0.8):
+    # from after the interpreter's own start (40 to 80 ms here), which no program can guard,
+    # through dockctl's loading of numpy, pydantic and the core
+    for delay in (0.15, 0.3, 0.5, 0.8):
         p = subprocess.Popen(
             [sys.executable, "-m", "dockctl", "run", str(f), "-o", str(tmp_path / f"r{delay}")],
             stdout=subprocess.PIPE,
@@ -492,10 +496,10 @@ def test_ctrl_c_during_start_up_exits_130_without_a_traceback(tmp_path):
 def test_cases_that_all_finish_in_the_grace_of_a_ctrl_c_make_a_complete_run(tmp_path):
     f = write(tmp_path, QUICK)
     c = campaign.load(f).campaign.model_copy(update={"batch_size": 3})  # 2 batches, 2 workers
-    run = runs.Run.create(c, f, tmp_path / "r", logs="none")
+    run = runs.Run.create(c, f, tmp_path / "r", runs.Options(logs="none", executor=Local(2)))
     finished = []
     # a stop request once the first batch is in: the second, already running, ends in the grace
-    run.execute(jobs=2, on_batch=finished.append, stop_requests=lambda: len(finished))
+    run.execute(on_batch=finished.append, stop_requests=lambda: len(finished))
     assert len(finished) == 2 and run.complete and not run.interrupted
     summary = run.finish()
     assert summary["campaign"]["complete"] is True and len(summary["cases"]) == 6
@@ -515,7 +519,7 @@ def _first_time(flag: Path) -> bool:
 def _run_past_a_deadline(tmp_path, monkeypatch) -> list[str]:
     """QUICK's six cases on two workers with a batch deadline of 3 s, whichever worker the
     caller has patched to stop; checks that every case finished, and returns the notices."""
-    from dockctl import executor
+    from dockctl.run import local as executor
 
     c = campaign.load(write(tmp_path, QUICK)).campaign
     plan = executor.Plan(campaign=c, logs="none", log_dir=None)
@@ -531,7 +535,7 @@ def _run_past_a_deadline(tmp_path, monkeypatch) -> list[str]:
 
 
 def test_a_stopped_worker_s_batch_is_retried_after_its_deadline(tmp_path, monkeypatch):
-    from dockctl import executor
+    from dockctl.run import local as executor
 
     real, flag = executor.run_batch, tmp_path / "stopped-once"
 
@@ -549,8 +553,9 @@ def test_a_stopped_worker_s_batch_is_retried_after_its_deadline(tmp_path, monkey
 def test_inspect_finds_every_flipped_bit_and_refuses_a_chunk_bomb(tmp_path, finished_logged):
     import random
 
-    from dockctl import mcapfile, mcaplog
+    from dockctl import logs
     from dockctl.errors import LogError
+    from dockctl.logs import mcap
 
     data = finished_logged.read_bytes()
     rng = random.Random(7)
@@ -561,7 +566,7 @@ def test_inspect_finds_every_flipped_bit_and_refuses_a_chunk_bomb(tmp_path, fini
         b[i] ^= 1 << rng.randrange(8)
         bad.write_bytes(b)
         with pytest.raises(LogError, match=f"^{bad}: "):
-            mcaplog.inspect(bad)
+            logs.inspect(bad)
     # a chunk that says it inflates to 256 MiB, from a few hundred bytes
     import struct
     import zlib
@@ -571,11 +576,11 @@ def test_inspect_finds_every_flipped_bit_and_refuses_a_chunk_bomb(tmp_path, fini
     packed = zstandard.ZstdCompressor().compress(bytes(256 << 20))
     chunk = struct.pack("<QQQI", 0, 0, 256 << 20, 0) + struct.pack("<I", 4) + b"zstd"
     chunk += struct.pack("<Q", len(packed)) + packed
-    out = bytearray(mcapfile.MAGIC)
-    out += mcapfile._record("header", mcapfile._str("") + mcapfile._str(""))
-    out += mcapfile._record("chunk", chunk)
-    out += mcapfile._record("data_end", struct.pack("<I", 0))
-    out += struct.pack("<BQQQI", 2, 20, 0, 0, 0) + mcapfile.MAGIC
+    out = bytearray(mcap.MAGIC)
+    out += mcap._record("header", mcap._str("") + mcap._str(""))
+    out += mcap._record("chunk", chunk)
+    out += mcap._record("data_end", struct.pack("<I", 0))
+    out += struct.pack("<BQQQI", 2, 20, 0, 0, 0) + mcap.MAGIC
     bomb = tmp_path / "bomb.mcap"
     bomb.write_bytes(out)
     assert len(out) < 20_000
@@ -609,7 +614,7 @@ def test_resume_retries_cases_in_error_when_asked(tmp_path, finished):
 def test_a_worker_stopped_halfway_through_sending_its_result_cannot_hang_the_run(
     tmp_path, monkeypatch
 ):
-    from dockctl import executor
+    from dockctl.run import local as executor
 
     real, flag = executor._send, tmp_path / "stopped-once"
 

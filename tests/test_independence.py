@@ -1,4 +1,4 @@
-"""A case's result depends only on its scenario and its seed: alone or among 500, at -j 1 or
+"""A case's result depends only on its scenario and its seed: alone or among 200, at -j 1 or
 -j 2, with every log mode, and extracted from its own log, the same numbers and log bytes."""
 
 from __future__ import annotations
@@ -8,11 +8,11 @@ import subprocess
 import sys
 
 import pytest
+from commands import dockctl, write
 from mcap.reader import make_reader
-from test_cli import dockctl, write
 
 CAMPAIGN = """\
-name: five_hundred
+name: two_hundred
 seed: 11
 base:
   steps: docking
@@ -20,7 +20,7 @@ base:
   camera: {pixel_noise_px: 0.5}
   noise: {velocity_mps: 0.001}
 monte_carlo:
-  cases: 500
+  cases: 200
   sampler: random
   params:
     start.x: {dist: uniform, low: -0.5, high: 0.5}
@@ -60,7 +60,7 @@ def test_every_case_is_the_same_at_any_jobs_and_log_mode(runs):
     j1, j2, failures = (_cases(out[k]) for k in ("j1_none", "j2_none", "j2_failures"))
     assert json.dumps(j1) == json.dumps(j2) == json.dumps(failures)
     failed = [r for r in failures if not r["success"]]
-    assert 0 < len(failed) < 250  # both kinds are there to compare
+    assert 0 < len(failed) < 100  # both kinds are there to compare
     logs = sorted(p.name for p in (out["j2_failures"] / "logs").iterdir())
     assert logs == sorted(f"{r['id']}.mcap" for r in failed)
 

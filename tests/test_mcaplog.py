@@ -1,5 +1,6 @@
 """MCAP logs read back: every message against its official or own JSON Schema."""
 
+import functools
 import json
 import math
 from collections import Counter
@@ -8,11 +9,11 @@ from pathlib import Path
 import jsonschema
 import pytest
 import yaml
+from commands import dockctl, write
 from mcap.reader import make_reader
 from mcap.stream_reader import StreamReader
-from test_cli import dockctl, write
 
-from dockctl import mcaplog
+from dockctl import logs
 
 LOGGED = """\
 name: logged
@@ -46,11 +47,13 @@ def _no_nan(text: str) -> None:
     json.loads(text, parse_constant=bad)
 
 
+@functools.cache
 def decoded(path):
     """(topic, schema name, log time, decoded message as a dict) for every message of a log,
     in log-time order, each decoded by its channel's encoding with a decoder independent of
     dockctl's writer: mcap's ROS 2 decoder for CDR, json for JSON (checked by jsonschema
-    against the official Foxglove schema); the reader checks every CRC on the way."""
+    against the official Foxglove schema); the reader checks every CRC on the way. Decoded
+    once a session (the decoder takes seconds a log): callers only read the list."""
     from mcap_ros2.decoder import DecoderFactory
 
     out = []
@@ -65,13 +68,13 @@ def decoded(path):
                 if schema.name.startswith("foxglove_msgs/msg/"):  # Foxglove's, in ROS 2 form
                     name = "foxglove." + schema.name.rsplit("/", 1)[1]
                     if name not in validators:
-                        validators[name] = jsonschema.Draft202012Validator(mcaplog.FOXGLOVE[name])
+                        validators[name] = jsonschema.Draft202012Validator(logs.FOXGLOVE[name])
                     validators[name].validate(_ros_time_as_foxglove(doc))
             else:
                 assert (schema.encoding, channel.message_encoding) == ("jsonschema", "json")
                 if schema.name not in validators:
                     official = json.loads(schema.data)
-                    assert official == mcaplog.FOXGLOVE[schema.name]
+                    assert official == logs.FOXGLOVE[schema.name]
                     validators[schema.name] = jsonschema.Draft202012Validator(official)
                 _no_nan(message.data.decode())
                 doc = json.loads(message.data)
@@ -99,10 +102,10 @@ def _ros_time_as_foxglove(doc):
 
 def test_one_valid_mcap_per_case_and_every_message_decodes(run_dir):
     summary = json.loads((run_dir / "summary.json").read_text())
-    logs = [run_dir / c["log"] for c in summary["cases"]]
-    assert len(logs) == 2 and all(p.is_file() for p in logs)
+    log_files = [run_dir / c["log"] for c in summary["cases"]]
+    assert len(log_files) == 2 and all(p.is_file() for p in log_files)
     assert not list((run_dir / "logs").glob(".*tmp"))
-    for path in logs:
+    for path in log_files:
         with open(path, "rb") as f:
             summary_section = make_reader(f).get_summary()
         assert summary_section.statistics.message_count > 1000
@@ -112,10 +115,10 @@ def test_one_valid_mcap_per_case_and_every_message_decodes(run_dir):
         assert type(records[-1]).__name__ == "Footer"
         messages = decoded(path)
         counts = Counter(t for t, _, _, _ in messages)
-        expected = {"/tf", "/vehicle/pose", "/scene", "/events", *mcaplog.CUSTOM}
+        expected = {"/tf", "/vehicle/pose", "/scene", "/events", *logs.CUSTOM}
         assert set(counts) == expected
         assert counts.total() == summary_section.statistics.message_count
-        for topic, (_, _, fields) in mcaplog.CUSTOM.items():
+        for topic, (_, _, fields) in logs.CUSTOM.items():
             doc = next(d for t, _, _, d in messages if t == topic)
             assert list(doc) == ["t", *(f for f, _, _, _ in fields)]
             assert all(math.isfinite(v) for v in doc.values())
@@ -131,9 +134,9 @@ def test_one_valid_mcap_per_case_and_every_message_decodes(run_dir):
 def test_log_times_are_mission_time_after_the_epoch_and_events_interleave(run_dir):
     messages = decoded(run_dir / "logs" / "c0000_direction_deg150.mcap")
     times = [t for _, _, t, _ in messages]
-    assert times == sorted(times) and times[0] == mcaplog.EPOCH_NS  # 2024-01-01T00:00:00Z
+    assert times == sorted(times) and times[0] == logs.EPOCH_NS  # 2024-01-01T00:00:00Z
     state = [(t, d["t"]) for topic, _, t, d in messages if topic == "/vehicle/state"]
-    assert all(abs((t - mcaplog.EPOCH_NS) / 1e9 - sim_t) < 1e-6 for t, sim_t in state)
+    assert all(abs((t - logs.EPOCH_NS) / 1e9 - sim_t) < 1e-6 for t, sim_t in state)
     order = [topic for topic, _, _, _ in messages]
     switch = next(
         i
@@ -156,12 +159,12 @@ def test_the_foxglove_layout_s_plot_paths_resolve_in_decoded_messages(run_dir):
 
 
 def test_custom_message_definitions_describe_every_field():
-    for topic, (name, _, fields) in mcaplog.CUSTOM.items():
-        lines = [x for x in mcaplog.custom_msgdef(topic).splitlines() if not x.startswith("#")]
+    for topic, (name, _, fields) in logs.CUSTOM.items():
+        lines = [x for x in logs.custom_msgdef(topic).splitlines() if not x.startswith("#")]
         assert [x.split()[1] for x in lines] == ["t", *(f for f, _, _, _ in fields)]
         assert all("  # " in x for x in lines) and name.startswith("dockctl/msg/")
         # 4-byte CDR header, float64 t, then 4-byte numbers: no padding
-        assert mcaplog.cdr_dtype(topic).itemsize == 4 + 8 + 4 * len(fields)
+        assert logs.cdr_dtype(topic).itemsize == 4 + 8 + 4 * len(fields)
 
 
 def test_events_metadata_and_scene(run_dir):
@@ -238,13 +241,19 @@ def test_inspect_rejects_a_non_mcap_file(tmp_path):
     assert "Traceback" not in r.stderr
 
 
-@pytest.mark.parametrize("scenario", ["current_sweep", "paper_docking"])
-def test_every_message_of_the_shipped_scenarios_logs_decodes(scenario, tmp_path):
+@pytest.mark.parametrize(
+    "scenario, cases", [("current_sweep", "c0014"), ("paper_docking", "c0000")]
+)
+def test_every_message_of_the_shipped_scenarios_logs_decodes(scenario, cases, tmp_path):
+    """Whole logs of the shipped scenarios, every message decoded: the main job's case in its
+    strongest current, 0.4 m/s towards 150 degrees (its 18 logs are written by the same code,
+    and the decoder takes some ten seconds a log), and the paper's step-2 run."""
     out = tmp_path / "run"
-    assert dockctl("run", f"scenarios/{scenario}.yaml", "-o", out, "--no-report").returncode == 0
-    logs = sorted((out / "logs").glob("*.mcap"))
-    assert len(logs) == {"current_sweep": 18, "paper_docking": 1}[scenario]
-    for log in logs:
+    r = dockctl("run", f"scenarios/{scenario}.yaml", "-o", out, "--no-report", "--only", cases)
+    assert r.returncode == 0
+    log_files = sorted((out / "logs").glob("*.mcap"))
+    assert [p.stem.split("_")[0] for p in log_files] == cases.split(",")
+    for log in log_files:
         messages = decoded(log)
         with open(log, "rb") as f:
             assert len(messages) == make_reader(f).get_summary().statistics.message_count

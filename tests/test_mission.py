@@ -2,7 +2,8 @@ import numpy as np
 import pytest
 from conftest import PAPER_DOCKING
 
-from dockctl.scenario import Scenario, with_overrides
+from dockctl.campaign.paths import with_overrides
+from dockctl.campaign.scenario import Scenario
 from dockctl.sim.mission import CHANNEL_NAMES, simulate, simulate_packed
 from dockctl.sim.pack import pack
 

@@ -1,6 +1,6 @@
 import numpy as np
 
-from dockctl.scenario import Scenario
+from dockctl.campaign.scenario import Scenario
 from dockctl.sim.frames import rot_zyx, wrap
 from dockctl.sim.pack import pack
 from dockctl.sim.plant import coriolis, kinetic_energy, rhs, rk4_step

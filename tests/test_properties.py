@@ -9,12 +9,15 @@ import yaml
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from dockctl import campaign, yamlsrc
+from dockctl import campaign
+from dockctl.campaign import yamlsrc
 from dockctl.errors import ScenarioError
 
 SETTINGS = settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 LOCATED = re.compile(r"^gen\.yaml(:\d+:\d+)?: \S")
 SCHEMA = campaign.Campaign.model_json_schema()
+# built once: jsonschema.validate() would check the schema itself at every call
+VALIDATOR = jsonschema.validators.validator_for(SCHEMA)(SCHEMA)
 
 NUMERIC = {
     p: leaf
@@ -83,10 +86,10 @@ def load(doc_or_text) -> campaign.Loaded:
 @SETTINGS
 @given(valid_documents())
 def test_valid_documents_load_and_agree_with_the_json_schema(doc):
-    jsonschema.validate(doc, SCHEMA)
+    VALIDATOR.validate(doc)
     loaded = load(doc)
     resolved = loaded.campaign.model_dump(mode="json")
-    jsonschema.validate(resolved, SCHEMA)
+    VALIDATOR.validate(resolved)
     assert load(resolved).campaign == loaded.campaign  # the resolved file loads to the same
     cases = campaign.Cases(loaded.campaign)
     assert len(cases) == campaign.case_count(loaded.campaign)

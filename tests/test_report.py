@@ -13,9 +13,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 from browser import chromium, visit
-from test_cli import dockctl, write
+from commands import dockctl, write
 
-from dockctl.drivers import failure_drivers
+from dockctl.report.drivers import failure_drivers
 
 ROOT = Path(__file__).resolve().parent.parent
 

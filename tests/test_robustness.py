@@ -10,12 +10,14 @@ import time
 from pathlib import Path
 
 import pytest
+from commands import dockctl, write
 from mcap.reader import make_reader
 from procs import children
-from test_cli import dockctl, write
 
-from dockctl import campaign, executor
-from dockctl.executor import Plan, execute
+from dockctl import campaign
+from dockctl.run import local as executor
+from dockctl.run.batch import Plan
+from dockctl.run.local import execute
 
 HOSTILE = {
     "empty": (b"", "{f}: the file is empty"),
@@ -128,12 +130,13 @@ def test_an_unwritable_output_directory_is_detected_before_simulating(tmp_path):
 
 
 def test_a_full_disk_is_detected_before_simulating(tmp_path, monkeypatch):
-    from dockctl import runs
+    from dockctl import run as runs
+    from dockctl.run import directory
 
-    def full(directory):
+    def full(path):
         raise OSError(28, "No space left on device")
 
-    monkeypatch.setattr(runs, "probe_write", full)
+    monkeypatch.setattr(directory, "probe_write", full)
     loaded = campaign.load("scenarios/smoke.yaml")
     with pytest.raises(runs.RunError) as exc:
         runs.Run.create(loaded.campaign, "scenarios/smoke.yaml", tmp_path / "out")
@@ -308,10 +311,10 @@ def test_a_case_that_raises_is_recorded_and_its_batch_goes_on(tmp_path, monkeypa
 def test_a_diverged_case_logs_finite_numbers_only(tmp_path):
     from conftest import PAPER_DOCKING
 
-    from dockctl import mcaplog
-    from dockctl.metrics import case_row
+    from dockctl import logs
     from dockctl.sim.mission import simulate_packed
     from dockctl.sim.pack import pack
+    from dockctl.sim.row import case_row
 
     consts = pack([PAPER_DOCKING])
     consts[0]["D"] = -300.0
@@ -320,7 +323,7 @@ def test_a_diverged_case_logs_finite_numbers_only(tmp_path):
     row = case_row("c0000", {}, 0, r, "x.mcap")
     json.dumps(row, allow_nan=False)
     path = tmp_path / "d.mcap"
-    with mcaplog.CaseLog(path, mcaplog.LoggedCase("c0000", 0, "d", {}, PAPER_DOCKING)) as log:
+    with logs.CaseLog(path, logs.LoggedCase("c0000", 0, "d", {}, PAPER_DOCKING)) as log:
         log.write(r, row)
     from test_mcaplog import decoded  # JSON is checked for non-finite numbers as it decodes
 

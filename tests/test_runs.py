@@ -1,19 +1,23 @@
-"""The run's lifetime as a Python user drives it (runs.py), and the log writer's guarantee."""
+"""The run's lifetime as a Python user drives it (run.lifetime), and the log writer's guarantee."""
 
 from __future__ import annotations
 
 import json
 
 import pytest
-from test_cli import QUICK, dockctl, write
+from commands import QUICK, dockctl, write
 
-from dockctl import campaign, mcaplog, runs
+from dockctl import campaign, logs
+from dockctl import run as runs
+from dockctl.run.local import Local
+
+ONE_PROCESS = runs.Options(logs="none", executor=Local(1))
 
 
 def test_run_campaign_gives_the_cli_s_result(tmp_path):
     f = write(tmp_path, QUICK)
     c = campaign.load(f).campaign
-    run, summary = runs.run_campaign(c, f, tmp_path / "py", jobs=1, logs="none")
+    run, summary = runs.run_campaign(c, f, tmp_path / "py", ONE_PROCESS)
     assert run.complete and summary["campaign"]["complete"] and len(summary["cases"]) == 6
     assert dockctl("run", f, "-o", tmp_path / "cli", "--logs", "none").returncode == 0
     on_disk = json.loads((tmp_path / "cli/summary.json").read_text())
@@ -24,9 +28,9 @@ def test_run_campaign_gives_the_cli_s_result(tmp_path):
 def test_a_resumed_run_redoes_only_the_batches_it_had_not_finished(tmp_path):
     f = write(tmp_path, QUICK)
     c = campaign.load(f).campaign
-    run = runs.Run.create(c, f, tmp_path / "r", logs="none")
+    run = runs.Run.create(c, f, tmp_path / "r", ONE_PROCESS)
     assert run.pending() == [[0, 1], [2, 3], [4, 5]]  # batch_size 2
-    run.execute(jobs=1)
+    run.execute()
     with pytest.raises(runs.RunError, match="another dockctl run is writing there"):
         runs.Run.resume(c, f, tmp_path / "r")  # while the first one holds it
     run.close()
@@ -38,7 +42,7 @@ def test_a_resumed_run_redoes_only_the_batches_it_had_not_finished(tmp_path):
     with pytest.raises(runs.RunError, match="content hash differs"):
         runs.Run.resume(c.model_copy(update={"seed": 9}), f, tmp_path / "r")
     with pytest.raises(runs.RunError, match="other cases selected"):
-        runs.Run.resume(c, f, tmp_path / "r", selected=[1])
+        runs.Run.resume(c, f, tmp_path / "r", runs.Options(selected=[1]))
 
 
 def test_default_run_directories_are_unique(tmp_path, monkeypatch):
@@ -52,8 +56,8 @@ def test_a_log_cut_off_by_an_exception_leaves_nothing(tmp_path):
     from conftest import PAPER_DOCKING
 
     path = tmp_path / "c0000.mcap"
-    case = mcaplog.LoggedCase("c0000", 0, "t", {}, PAPER_DOCKING)
-    with pytest.raises(RuntimeError), mcaplog.CaseLog(path, case):
+    case = logs.LoggedCase("c0000", 0, "t", {}, PAPER_DOCKING)
+    with pytest.raises(RuntimeError), logs.CaseLog(path, case):
         raise RuntimeError("stopped")
     assert list(tmp_path.iterdir()) == []
 

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import jsonschema
 import yaml
-from test_cli import dockctl
+from commands import dockctl
 
 from dockctl.campaign.schema import BEYOND, SHIPPED, schema_text
 

@@ -10,9 +10,9 @@ import subprocess
 import sys
 
 import yaml
-from test_cli import QUICK, dockctl, write
+from commands import QUICK, dockctl, write
 
-from dockctl.report import check_expectations
+from dockctl.report.summary import check_expectations
 
 
 def test_a_field_both_swept_and_drawn_is_a_located_error(tmp_path):
@@ -112,7 +112,7 @@ def test_the_wilson_interval_is_scipys():
     writing a summary does not import scipy.stats (half a second), and checked here."""
     from scipy.stats import binomtest
 
-    from dockctl.metrics import wilson_interval
+    from dockctl.report.metrics import wilson_interval
 
     for n in (1, 2, 7, 18, 100, 1000):
         for k in sorted({0, 1, n // 3, n // 2, n - 1, n}):

@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from dockctl.vehicle import (
+from dockctl.sim.vehicle import (
     added_mass,
     damping,
     mass_matrix,

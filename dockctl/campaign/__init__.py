@@ -1,5 +1,10 @@
-"""Campaign files: models (models.py), loading and checks (load.py), expansion into cases
-(cases.py). The names a caller needs are here."""
+"""campaign: what a user writes, validated, and the cases it expands into.
+
+Owns the scenario (scenario: every field, unit and default, with its sections in base,
+sensors and control), fields by dotted path (paths), safe YAML with positions (yamlsrc), the
+campaign models (models), loading with located errors and --set (load), expansion into cases
+(cases) and the JSON Schema (schema). Imports nothing of dockctl but errors and fsutil; the
+names a caller needs are here."""
 
 from dockctl.campaign.cases import (
     Case,
@@ -20,7 +25,7 @@ from dockctl.campaign.models import (
     TruncNormal,
     Uniform,
 )
-from dockctl.scenario import SCENARIO_LEAVES, get_path
+from dockctl.campaign.paths import SCENARIO_LEAVES, get_path
 
 __all__ = [
     "MAX_CASES",

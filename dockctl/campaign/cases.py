@@ -19,7 +19,8 @@ from typing import Any, get_args
 import numpy as np
 
 from dockctl.campaign.models import Campaign, MonteCarlo, Normal, TruncNormal, Uniform
-from dockctl.scenario import SCENARIO_LEAVES, Scenario, get_path, set_path
+from dockctl.campaign.paths import SCENARIO_LEAVES, get_path, set_path
+from dockctl.campaign.scenario import Scenario
 
 _SAMPLER_KEY = (1 << 32,)  # spawn key of the sampler's stream, apart from the cases' (i,)
 

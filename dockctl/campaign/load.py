@@ -13,11 +13,12 @@ from typing import Any, get_args
 
 from pydantic import BaseModel, ValidationError
 
-from dockctl import yamlsrc
+from dockctl.campaign import yamlsrc
 from dockctl.campaign.cases import DrawError, case_count, draws
 from dockctl.campaign.models import Campaign, Choice, Normal
+from dockctl.campaign.paths import SCENARIO_LEAVES, Leaf, set_path
+from dockctl.campaign.scenario import Scenario
 from dockctl.errors import ScenarioError
-from dockctl.scenario import SCENARIO_LEAVES, Leaf, Scenario, set_path
 
 
 def _suggest(word: str, options: list[str]) -> str:

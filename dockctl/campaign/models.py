@@ -8,8 +8,7 @@ from typing import Annotated, Any, Literal, Union
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
-from dockctl.scenario import Scenario
-from dockctl.sim.layout import OUTCOMES
+from dockctl.campaign.scenario import OUTCOMES, Scenario
 
 MAX_CASES = 1_000_000
 

@@ -13,7 +13,7 @@ import json
 from typing import Any
 
 from dockctl.campaign.models import Campaign
-from dockctl.scenario import SCENARIO_LEAVES
+from dockctl.campaign.paths import SCENARIO_LEAVES
 
 SHIPPED = "schema/campaign.schema.json"  # in the repository; scenarios point their editors to it
 

@@ -1,4 +1,7 @@
-"""The simulation core: packed per-case constants (pack, layout) and the compiled mission loop
-(mission and the modules it calls, compiled by numba through sim.jit). Only the modules that
-simulate import numba: a process that only reads campaigns or writes summaries never loads
-it."""
+"""sim: the simulation core, model.md in code.
+
+Owns the vehicle (vehicle), the packed per-case constants (pack, layout), the compiled
+mission loop (mission and the phases, plant, laws, camera and navigation it calls, compiled by
+numba through sim.jit), and what a case gives back (result, and row: its summary row). May
+import campaign only. Only the modules that simulate import numba: a process that only reads
+campaigns or writes summaries never loads it."""

@@ -13,7 +13,7 @@ import numpy as np
 
 from dockctl.sim.frames import wrap
 from dockctl.sim.jit import njit
-from dockctl.vehicle import M_ZG, G
+from dockctl.sim.vehicle import M_ZG, G
 
 H_FLOOR = 0.05  # h = max(Z_r - e_w, H_FLOOR) [m]
 

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from dockctl.scenario import USBL_MAX_DELAY_STEPS
+from dockctl.campaign.sensors import USBL_MAX_DELAY_STEPS
 
 PMAX = 40  # pattern points at most: a 6 x 6 grid and the nested square
 NOISE_CHUNK = 256  # steps of measurement noise drawn at once (model.md sec. 3)
@@ -18,18 +18,6 @@ NOISE_CHUNK = 256  # steps of measurement noise drawn at once (model.md sec. 3)
 PREDOCK, DOCKING, DONE = 1, 2, 3
 BOTH, PREDOCK_ONLY, DOCKING_ONLY = 0, 1, 2
 STEP_MODES = {"both": BOTH, "predock": PREDOCK_ONLY, "docking": DOCKING_ONLY}
-OUTCOMES = (
-    "running",
-    "docked",
-    "positioned",
-    "timeout",
-    "target_lost",
-    "diverged",
-    "missed_platform",
-    "hard_landing",
-    "tilted_landing",
-    "tumbled",
-)
 (RUNNING, DOCKED, POSITIONED, TIMEOUT, TARGET_LOST, DIVERGED, MISSED, HARD, TILTED, TUMBLED) = (
     range(10)
 )

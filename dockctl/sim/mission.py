@@ -14,7 +14,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from dockctl.scenario import Scenario
+from dockctl.campaign.scenario import DOCKING_PARAMS, PREDOCK_PARAMS, Scenario
 from dockctl.sim import phases
 from dockctl.sim.control import control
 from dockctl.sim.frames import rot_zyx
@@ -23,7 +23,6 @@ from dockctl.sim.layout import (
     DOCKING,
     DONE,
     NOISE_CHUNK,
-    OUTCOMES,
     SIGNALS,
     STATE,
 )
@@ -32,11 +31,12 @@ from dockctl.sim.pack import pack
 from dockctl.sim.result import (
     CHANNEL_NAMES,
     CHANNELS,
+    OUTCOMES,
     SUCCESS_OUTCOMES,
     CaseResult,
     Saturation,
 )
-from dockctl.vehicle import ACTUATORS
+from dockctl.sim.vehicle import ACTUATORS
 
 N_CHANNELS = len(CHANNELS)
 
@@ -83,23 +83,50 @@ def run_steps(c, s, sig, nav: np.ndarray, pixels: np.ndarray, k_end: int, rec: n
         s.k += 1
 
 
+def _columns(*names: str) -> int:
+    """The first record column of names, which CHANNELS holds in this order."""
+    j = CHANNEL_NAMES.index(names[0])
+    if CHANNEL_NAMES[j : j + len(names)] != names:
+        raise ImportError(f"CHANNELS does not hold {names} in order")
+    return j
+
+
+# Where record_row writes each signal: columns of the channel table (sim.result.CHANNELS).
+_T = _columns("t", "phase")
+_ETA = _columns("x", "y", "z", "phi", "theta", "psi", "u_r", "v_r", "w", "p", "q", "r")
+_NU_G = _columns("u_g", "v_g", "w_g")
+_TAU_CMD = _columns(*(f"{a}_cmd" for a in ACTUATORS))
+_TAU = _columns(*ACTUATORS)
+_SAT = _columns(*(f"{a}_saturated" for a in ACTUATORS))
+_PREDOCK = _columns("eps", "gamma", "alpha_u", "alpha_r", "z_u", "z_r")
+_OBSERVER = _columns("x_hat", "y_hat", "v_wx_hat", "v_wy_hat", "V_w_hat", "psi_w_hat")
+_THETA = _columns(*(f"theta_hat_{p}" for p in PREDOCK_PARAMS))
+_THETA_V = _columns(*(f"theta_v_hat_{p}" for p in DOCKING_PARAMS))
+_DOCKING = _columns("e_u", "e_v", "e_w", "alpha_u2", "alpha_p", "alpha_w", "z_u2", "z_p", "z_w")
+_CAMERA = _columns("target_seen", "visible_points", "residual_px")
+
+
 @njit
 def record_row(c, s, sig, t: float, R: np.ndarray, rec: np.ndarray) -> None:
     """One row of CHANNELS: the state x(t), this step's signals and the estimates."""
     row = rec[s.n_rec]
     s.n_rec += 1
-    row[0], row[1] = t, s.phase
-    row[2:14] = s.x
+    row[_T], row[_T + 1] = t, s.phase
+    row[_ETA : _ETA + 12] = s.x
     for j in range(3):  # ground velocity: nu_r + R^T v_c_n
-        row[14 + j] = s.x[6 + j] + R[0, j] * c.v_c_n[0] + R[1, j] * c.v_c_n[1]
-    row[17:21], row[21:25], row[25:29] = sig.tau_cmd, sig.tau, sig.saturated
-    row[29], row[30] = sig.eps, sig.gamma
-    row[31:33], row[33:35] = sig.alpha1, sig.z1
-    row[35], row[36], row[37], row[38] = s.x_hat, s.y_hat, s.v_wx, s.v_wy
-    row[39], row[40] = sig.V_hat, sig.psi_w_hat
-    row[41:47], row[47:55] = s.theta, s.theta_v
-    row[55:58], row[58:61], row[61:64] = s.e, sig.alpha2, sig.z2
-    row[64], row[65], row[66] = s.seen, sig.n_vis, sig.residual
+        row[_NU_G + j] = s.x[6 + j] + R[0, j] * c.v_c_n[0] + R[1, j] * c.v_c_n[1]
+    row[_TAU_CMD : _TAU_CMD + 4], row[_TAU : _TAU + 4] = sig.tau_cmd, sig.tau
+    row[_SAT : _SAT + 4] = sig.saturated
+    p = _PREDOCK
+    row[p], row[p + 1] = sig.eps, sig.gamma
+    row[p + 2 : p + 4], row[p + 4 : p + 6] = sig.alpha1, sig.z1
+    o = _OBSERVER
+    row[o], row[o + 1], row[o + 2], row[o + 3] = s.x_hat, s.y_hat, s.v_wx, s.v_wy
+    row[o + 4], row[o + 5] = sig.V_hat, sig.psi_w_hat
+    row[_THETA : _THETA + 6], row[_THETA_V : _THETA_V + 8] = s.theta, s.theta_v
+    d = _DOCKING
+    row[d : d + 3], row[d + 3 : d + 6], row[d + 6 : d + 9] = s.e, sig.alpha2, sig.z2
+    row[_CAMERA], row[_CAMERA + 1], row[_CAMERA + 2] = s.seen, sig.n_vis, sig.residual
 
 
 def simulate(

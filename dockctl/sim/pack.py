@@ -7,9 +7,9 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from dockctl.scenario import DOCKING_PARAMS, PREDOCK_PARAMS, Scenario
+from dockctl.campaign.scenario import DOCKING_PARAMS, PREDOCK_PARAMS, Scenario
 from dockctl.sim.layout import CONSTANTS, NAV_MODES, PMAX, STEP_MODES, VARIANTS
-from dockctl.vehicle import (
+from dockctl.sim.vehicle import (
     TAU_MAX,
     damping,
     mass_matrix,

@@ -9,9 +9,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from dockctl.scenario import DOCKING_PARAMS, PREDOCK_PARAMS
-from dockctl.sim.layout import OUTCOMES
-from dockctl.vehicle import ACTUATORS
+from dockctl.campaign.scenario import DOCKING_PARAMS, OUTCOMES, PREDOCK_PARAMS
+from dockctl.sim.vehicle import ACTUATORS
 
 __all__ = ["CHANNELS", "CHANNEL_NAMES", "OUTCOMES", "CaseResult", "Saturation"]
 

@@ -1,28 +1,35 @@
 """Scenario: every number of one simulated docking mission (model.md), validated by pydantic.
 
-Defaults are the paper's values (model.md secs. 4.1, 4.2). Angles a user types are in degrees
-(`*_deg`); thresholds that model.md states in radians keep radians (`*_rad`).
+Defaults are the paper's values (model.md secs. 4, 5; the paper's secs. 4.1, 4.2). Angles a
+user types are in degrees (`*_deg`); thresholds that model.md states in radians keep radians
+(`*_rad`).
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
-from typing import Annotated, Any, Literal, get_args, get_origin
+from typing import Literal
 
-import annotated_types as at
-from pydantic import BaseModel, ConfigDict, Field, Strict, create_model, model_validator
+from pydantic import Field, create_model, model_validator
 
+from dockctl.campaign.base import Floats
+from dockctl.campaign.base import Section as _Model
+from dockctl.campaign.control import Control
+from dockctl.campaign.sensors import USBL_MAX_DELAY_STEPS, Navigation, Noise
 
-def Floats(n: int) -> object:  # noqa: N802 - a type
-    """A tuple of n numbers, written as a YAML list (a list is not a tuple in strict mode,
-    so the tuple is lax and its items strict)."""
-    return Annotated[tuple[(Annotated[float, Strict()],) * n], Field(strict=False)]
-
-
-class _Model(BaseModel):
-    # strict: a string is not a number nor a boolean (as the JSON Schema says)
-    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False, strict=True)
+# How a mission can end (model.md sec. 7); "running" is the loop's state before that.
+OUTCOMES = (
+    "running",
+    "docked",
+    "positioned",
+    "timeout",
+    "target_lost",
+    "diverged",
+    "missed_platform",
+    "hard_landing",
+    "tilted_landing",
+    "tumbled",
+)
 
 
 class Current(_Model):
@@ -171,128 +178,6 @@ class DockingGains(_Model):
     k_rr: float = Field(2.0, ge=0, le=1e4, description="Yaw-hold damping [N m s/rad].")
 
 
-class Noise(_Model):
-    """Gaussian navigation noise, standard deviation per channel (0 = exact)."""
-
-    position_m: float = Field(0.0, ge=0, le=10, description="x, y, z [m].")
-    attitude_rad: float = Field(0.0, ge=0, le=1, description="phi, theta, psi [rad].")
-    velocity_mps: float = Field(0.0, ge=0, le=1, description="u_r, v_r, w [m/s].")
-    rate_radps: float = Field(0.0, ge=0, le=1, description="p, q, r [rad/s].")
-
-
-USBL_MAX_DELAY_STEPS = 64  # the navigation filter's history (sim.layout.NAV_HISTORY)
-
-
-class Usbl(_Model):
-    """Acoustic position fix relative to the platform (USBL), horizontal."""
-
-    rate_hz: float = Field(1.0, gt=0, le=100, description="Fixes per second [Hz].")
-    sigma_m: float = Field(0.05, ge=0, le=10, description="Noise per horizontal axis [m].")
-    latency_s: float = Field(0.2, ge=0, le=0.5, description="Age of a fix when it arrives [s].")
-
-
-class Dvl(_Model):
-    """Doppler velocity log: velocity over ground in the body frame."""
-
-    rate_hz: float = Field(5.0, gt=0, le=100, description="Samples per second [Hz].")
-    sigma_mps: float = Field(0.01, ge=0, le=1, description="Noise per axis [m/s].")
-
-
-class DepthSensor(_Model):
-    """Pressure depth sensor."""
-
-    rate_hz: float = Field(10.0, gt=0, le=100, description="Samples per second [Hz].")
-    sigma_m: float = Field(0.01, ge=0, le=1, description="Noise [m].")
-
-
-class Ahrs(_Model):
-    """Attitude and heading reference system."""
-
-    rate_hz: float = Field(50.0, gt=0, le=1000, description="Samples per second [Hz].")
-    sigma_roll_pitch_rad: float = Field(0.003, ge=0, le=0.5, description="Roll, pitch [rad].")
-    sigma_heading_rad: float = Field(0.01, ge=0, le=0.5, description="Heading noise [rad].")
-    heading_bias_rad: float = Field(
-        0.02, ge=0, le=0.5, description="Std. dev. of a heading bias drawn once per case [rad]."
-    )
-
-
-class Gyro(_Model):
-    """Rate gyros."""
-
-    rate_hz: float = Field(100.0, gt=0, le=1000, description="Samples per second [Hz].")
-    sigma_radps: float = Field(0.002, ge=0, le=0.5, description="Noise per axis [rad/s].")
-
-
-class Navigation(_Model):
-    """What the controllers are told of the state (model.md sec. 3).
-
-    white: the truth plus the `noise` section's white noise on every channel at every step
-    (no noise by default: the truth); ideal: the truth; filtered: the sensors below at their
-    own rates, fused by the navigation filter (sim/navfilter.py) into the state estimate.
-    """
-
-    mode: Literal["white", "ideal", "filtered"] = Field(
-        "white", description="white | ideal | filtered (see the section's description)."
-    )
-    usbl: Usbl = Usbl()
-    dvl: Dvl = Dvl()
-    depth: DepthSensor = DepthSensor()
-    ahrs: Ahrs = Ahrs()
-    gyro: Gyro = Gyro()
-
-
-class Control(_Model):
-    """Which laws steer the vehicle: the paper's (model.md secs. 4, 5) or the robust
-    variant (docs/robust.md)."""
-
-    variant: Literal["paper", "robust"] = Field(
-        "paper", description="paper: the paper's laws exactly; robust: docs/robust.md."
-    )
-    # the robust variant's own parameters (docs/robust.md, R1-R7); the paper's laws ignore them
-    surge_limit: float = Field(
-        0.75, gt=0, le=1, description="R1: surge demand at most this share of the Munk speed."
-    )
-    command_filter_rad_s: float = Field(
-        4.0, gt=0, le=100, description="R2: natural frequency of the command filters [rad/s]."
-    )
-    eps_floor_m: float = Field(0.5, gt=0, le=10, description="R3: 1/eps as 1/max(eps, this) [m].")
-    max_yaw_rate_rad_s: float = Field(
-        0.3, gt=0, le=5, description="R3: bound of the virtual yaw rate alpha_r [rad/s]."
-    )
-    near_distance_m: float = Field(
-        1.5, gt=0, le=100, description="R3: within this the bearing feedback fades out [m]."
-    )
-    k_x: float = Field(
-        0.1, gt=0, le=10, description="R3: surge gain on the along-heading error [1/s]."
-    )
-    k_i: float = Field(
-        0.005, ge=0, le=10, description="R3: integral gain on the along-heading error [1/s^2]."
-    )
-    k_lat: float = Field(
-        0.1, ge=0, le=10, description="R3: across-current correction near the target [1/s]."
-    )
-    estimate_bounds: Floats(2) = Field(  # type: ignore[valid-type]
-        (0.25, 4.0), description="R4: estimates projected onto these multiples of the nominal."
-    )
-    h_floor_m: float = Field(0.4, gt=0, le=10, description="R5: 1/h as 1/max(h, this) [m].")
-    level_height_m: float = Field(
-        0.0, ge=0, le=10, description="R5: below this height the roll law levels the vehicle [m]."
-    )
-    max_roll_rad: float = Field(
-        0.25, gt=0, le=1.5, description="R5: roll beyond this is pushed back [rad]."
-    )
-    k_roll: float = Field(2.0, gt=0, le=100, description="R5: roll-angle feedback gain [1/s].")
-    switch_max_yaw_rate_rad_s: float = Field(
-        0.03, gt=0, le=5, description="R6: switch only below this yaw rate [rad/s]."
-    )
-    switch_max_eps_m: float = Field(
-        0.1, gt=0, le=10, description="R6: and closer than this to the DP target [m]."
-    )
-    switch_max_lateral_speed_mps: float = Field(
-        0.03, gt=0, le=5, description="R6: and below this lateral ground speed [m/s]."
-    )
-
-
 class Pattern(_Model):
     """Feature points on the platform top: a square grid plus an optional nested square."""
 
@@ -400,70 +285,3 @@ class Scenario(_Model):
                 "(shorten the latency or lengthen dt)"
             )
         return self
-
-
-def set_path(doc: dict, path: str, value: object) -> dict:
-    """A copy of a nested dict with the dotted path set (copying only the branch on the path)."""
-    *parents, leaf = path.split(".")
-    out = dict(doc)
-    node = out
-    for key in parents:
-        node[key] = dict(node.get(key) or {})
-        node = node[key]
-    node[leaf] = value
-    return out
-
-
-def with_overrides(scenario: Scenario, overrides: dict[str, object]) -> Scenario:
-    """A validated copy of scenario with dotted paths set, e.g. {"current.speed": 0.2}."""
-    doc = scenario.model_dump()
-    for path, value in overrides.items():
-        doc = set_path(doc, path, value)
-    return Scenario.model_validate(doc)
-
-
-# --- scenario fields by dotted path (sweeps, draws, --set) ------------------------------
-
-
-@dataclass(frozen=True)
-class Leaf:
-    annotation: Any
-    bounds: tuple[float | None, float | None, bool, bool]  # low, high, low open, high open
-
-    @property
-    def numeric(self) -> bool:
-        types = {a for a in get_args(self.annotation)} or {self.annotation}
-        return bool(types & {int, float}) and get_origin(self.annotation) is not tuple
-
-
-def _leaves(model: type[BaseModel], prefix: str = "") -> dict[str, Leaf]:
-    out: dict[str, Leaf] = {}
-    for name, f in model.model_fields.items():
-        path = prefix + name
-        ann = f.annotation
-        if isinstance(ann, type) and issubclass(ann, BaseModel):
-            out.update(_leaves(ann, path + "."))
-            continue
-        lo = hi = None
-        lo_open = hi_open = False
-        for m in f.metadata:
-            if isinstance(m, at.Ge):
-                lo = m.ge
-            elif isinstance(m, at.Gt):
-                lo, lo_open = m.gt, True
-            elif isinstance(m, at.Le):
-                hi = m.le
-            elif isinstance(m, at.Lt):
-                hi, hi_open = m.lt, True
-        out[path] = Leaf(ann, (lo, hi, lo_open, hi_open))
-    return out
-
-
-SCENARIO_LEAVES = _leaves(Scenario)
-
-
-def get_path(scenario: Scenario, path: str) -> Any:
-    node: Any = scenario
-    for key in path.split("."):
-        node = getattr(node, key)
-    return list(node) if isinstance(node, tuple) else node

@@ -1,6 +1,6 @@
 """Reading a run directory's state back, checked: nothing in it is trusted.
 
-runs.py writes these files; this module reads them for --resume, --failed-from and report:
+run.lifetime writes these files; this module reads them for --resume, --failed-from and report:
 
 - run.json, the manifest: the campaign's hash, the log mode, the case count, the selection;
 - cases.jsonl, the journal: a line per finished case, tied to its run by the campaign's hash
@@ -23,12 +23,14 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+import yaml
 from pydantic import TypeAdapter, ValidationError
 
-from dockctl.campaign import Cases, case_index
+from dockctl.campaign import Cases, case_index, yamlsrc
 from dockctl.errors import DockctlError
 from dockctl.fsutil import RefusedError, open_regular, read_bounded
-from dockctl.metrics import ALL_OUTCOMES, CaseRow
+from dockctl.run.directory import RESOLVED
+from dockctl.sim.row import ALL_OUTCOMES, CaseRow
 
 MANIFEST_BYTES = 10_000_000  # run.json: a selection of a million cases fits
 SUMMARY_BYTES = 1 << 30  # summary.json of a campaign of max_cases (about 1 kB a case)
@@ -273,3 +275,12 @@ def read_report_tracks(out_dir: Path, rows: list[CaseRow]) -> list[dict[str, Any
     by_index = {case_index(r["id"]): (r["id"], r["seed"]) for r in rows}
     tracks, _ = read_lines(out_dir / "tracks.jsonl", Owner(None, by_index.get), check_row=False)
     return [tracks[i] for i in sorted(tracks)]
+
+
+def read_detail_cases(out_dir: Path) -> list[str]:
+    """The cases a run's report details, from its resolved campaign (none if unreadable)."""
+    try:
+        doc = yaml.safe_load(read_bounded(out_dir / RESOLVED, yamlsrc.MAX_BYTES))
+        return [str(c) for c in doc["report"]["detail_cases"]]
+    except (OSError, ValueError, yaml.YAMLError, KeyError, TypeError):
+        return []

@@ -13,7 +13,7 @@ from typing import Any
 
 import numpy as np
 
-from dockctl.vehicle import ACTUATORS
+from dockctl.sim.vehicle import ACTUATORS
 
 DPI = 90
 SUCCESS = ("docked", "positioned")

@@ -13,9 +13,9 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from dockctl import figures
 from dockctl.fsutil import atomic_write_text
-from dockctl.report import DRIVERS_NOTE, failed_cases
+from dockctl.report import figures
+from dockctl.report.summary import DRIVERS_NOTE, failed_cases
 
 REPORT = "report.html"
 MAX_TRACKS = 100  # trajectories in the plan view
@@ -44,13 +44,15 @@ def write_report(
     run_dir: Path,
     summary: dict[str, Any],
     tracks: list[dict[str, Any]],
+    rerun_file: Path,
     detail: list[str] = (),
     to: Path | None = None,
 ) -> Path:
     """Write the run's report (to run_dir/report.html unless to is given); its path. detail
-    names the cases (ids or cNNNN) whose own figures it shows, from their logs."""
+    names the cases (ids or cNNNN) whose own figures it shows, from their logs; failed cases
+    rerun from rerun_file."""
     path = to if to is not None else run_dir / REPORT
-    atomic_write_text(path, render(summary, tracks, run_dir, list(detail)))
+    atomic_write_text(path, render(summary, tracks, run_dir, rerun_file, list(detail)))
     return path
 
 
@@ -76,7 +78,11 @@ Part = str | _Figure
 
 
 def render(
-    summary: dict[str, Any], tracks: list[dict[str, Any]], run_dir: Path, detail: list[str] = ()
+    summary: dict[str, Any],
+    tracks: list[dict[str, Any]],
+    run_dir: Path,
+    rerun_file: Path,
+    detail: list[str] = (),
 ) -> str:
     c, agg, rows = summary["campaign"], summary["aggregate"], summary["cases"]
     parts: list[Part] = [_header(c, agg), _expectations(summary["expectations"])]
@@ -90,7 +96,7 @@ def render(
         for r in detail_rows(rows, list(detail)):
             parts.append(f"<h2>Case {_e(r['id'])}</h2>")
             parts.append(_Figure("case_figures", (str(run_dir / r["log"]),), r["id"]))
-        parts.append(_failed(summary, run_dir))
+        parts.append(_failed(summary, run_dir, rerun_file))
     todo = [p for p in parts if isinstance(p, _Figure)]
     drawn = dict(zip((id(f) for f in todo), _draw(todo), strict=True))
     body = "\n".join(p if isinstance(p, str) else _imgs(drawn[id(p)], p.alt) for p in parts)
@@ -118,7 +124,7 @@ def _draw(todo: list[_Figure]) -> list[bytes]:
 
 def _draw_one(name: str, args: tuple) -> bytes | list[tuple[str, bytes]]:
     if name == "case_figures":
-        from dockctl.caseplots import case_pngs
+        from dockctl.report.caseplots import case_pngs
 
         return case_pngs(Path(args[0]))
     return getattr(figures, name)(*args)
@@ -228,8 +234,8 @@ def _plan_view(tracks: list[dict[str, Any]], rows: list[dict[str, Any]]) -> list
     return [f"<h2>Plan view{note}</h2>", _Figure("plan_view", (shown, outcome), "Plan view")]
 
 
-def _failed(summary: dict[str, Any], run_dir: Path) -> str:
-    failed = failed_cases(summary, run_dir)
+def _failed(summary: dict[str, Any], run_dir: Path, rerun_file: Path) -> str:
+    failed = failed_cases(summary, run_dir, rerun_file)
     if not failed:
         return "<h2>Failed cases</h2><p>None.</p>"
     head = (

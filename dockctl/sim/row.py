@@ -1,22 +1,22 @@
-"""Per-case summary rows and campaign aggregates: success, time-to-dock, saturation."""
+"""A case's result as its summary row (CaseRow): what summary.json, cases.jsonl, the CSV,
+JUnit, the logs and the terminal show of it. Plain Python, so that summaries and logs are built
+without loading the compiled core."""
 
 from __future__ import annotations
 
 import math
-from collections import Counter
 from typing import Any
 
-import numpy as np
 from pydantic import ConfigDict
-from typing_extensions import TypedDict  # pydantic checks these on Python 3.11 (state.py)
+from typing_extensions import TypedDict  # pydantic checks these on Python 3.11 (run.state)
 
 from dockctl.sim.result import OUTCOMES, CaseResult
-from dockctl.vehicle import ACTUATORS
+from dockctl.sim.vehicle import ACTUATORS
 
 FLOAT_DIGITS = 12  # significant digits kept in summaries: far below any physical meaning
 
 
-def _num(v: float | None) -> float | None:
+def rounded(v: float | None) -> float | None:
     """A finite float rounded to FLOAT_DIGITS significant digits, or None."""
     if v is None or not math.isfinite(v):
         return None
@@ -69,20 +69,20 @@ def case_row(
         "seed": seed,
         "success": r.success,
         "outcome": r.outcome,
-        "time_to_dock_s": _num(r.time_to_dock_s),
-        "switch_time_s": _num(r.switch_time_s),
-        "end_time_s": _num(r.end_time_s),
-        "landing_offset_m": _num(r.landing_offset_m),
-        "touchdown_speed_mps": _num(r.touchdown_speed_mps),
-        "max_roll_rad": _num(r.max_roll_rad),
-        "max_pitch_rad": _num(r.max_pitch_rad),
-        "max_lateral_deviation_m": _num(r.max_lateral_deviation_m),
+        "time_to_dock_s": rounded(r.time_to_dock_s),
+        "switch_time_s": rounded(r.switch_time_s),
+        "end_time_s": rounded(r.end_time_s),
+        "landing_offset_m": rounded(r.landing_offset_m),
+        "touchdown_speed_mps": rounded(r.touchdown_speed_mps),
+        "max_roll_rad": rounded(r.max_roll_rad),
+        "max_pitch_rad": rounded(r.max_pitch_rad),
+        "max_lateral_deviation_m": rounded(r.max_lateral_deviation_m),
         "diverged_step": r.diverged_step,
         "saturation": {
             a: {
-                "fraction": _num(s.fraction),
-                "duration_s": _num(s.duration_s),
-                "peak_command": _num(s.peak_command),
+                "fraction": rounded(s.fraction),
+                "duration_s": rounded(s.duration_s),
+                "peak_command": rounded(s.peak_command),
             }
             for a, s in r.saturation.items()
         },
@@ -125,80 +125,3 @@ def error_row(case_id: str, params: dict[str, Any], seed: int, reason: str) -> C
 
 
 ALL_OUTCOMES = (*OUTCOMES, "error")
-
-
-def wilson_interval(k: int, n: int, z: float = 1.959963984540054) -> tuple[float, float]:
-    """95% Wilson score interval of a success rate k / n."""
-    if n == 0:
-        return (0.0, 1.0)
-    p = k / n
-    den = 1 + z * z / n
-    centre = (p + z * z / (2 * n)) / den
-    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / den
-    return (max(0.0, centre - half), min(1.0, centre + half))
-
-
-def _stats(
-    values: list[float], keys: tuple[str, ...] = ("mean", "p50", "p90", "p99", "max")
-) -> dict[str, float | None]:
-    """mean, max and percentiles pNN of values (None each when there are none)."""
-    if not values:
-        return dict.fromkeys(keys)
-    a = np.asarray(values)
-    out = {}
-    for k in keys:
-        v = a.mean() if k == "mean" else a.max() if k == "max" else np.percentile(a, int(k[1:]))
-        out[k] = _num(float(v))
-    return out
-
-
-def aggregate(rows: list[CaseRow]) -> dict[str, Any]:
-    """Campaign-level statistics of case rows."""
-    n = len(rows)
-    k = sum(r["success"] for r in rows)
-    lo, hi = wilson_interval(k, n)
-    ttd = [r["time_to_dock_s"] for r in rows if r["time_to_dock_s"] is not None]
-    counts = Counter(r["outcome"] for r in rows)
-    sat = {}
-    for a in ACTUATORS:
-        s = [r["saturation"][a] for r in rows if r["saturation"][a]["fraction"] is not None]
-        frac = [x["fraction"] for x in s]
-        sat[a] = {
-            "mean_fraction": _num(float(np.mean(frac))) if s else None,
-            "max_fraction": _num(max(frac)) if s else None,
-            "cases_saturated": sum(f > 0 for f in frac),
-            "max_duration_s": _num(max(x["duration_s"] for x in s)) if s else None,
-            "max_peak_command": _num(max(x["peak_command"] for x in s)) if s else None,
-        }
-    offsets = [r["landing_offset_m"] for r in rows if r["outcome"] == "docked"]
-    worst = [
-        max(r["saturation"][a]["fraction"] for a in ACTUATORS)
-        for r in rows
-        if r["saturation"]["tau_u"]["fraction"] is not None
-    ]
-    return {
-        "cases": n,
-        "succeeded": k,
-        "success_rate": _num(k / n) if n else None,
-        "success_rate_ci95": [_num(lo), _num(hi)],
-        "time_to_dock_s": _stats(ttd),
-        "landing_offset_m": _stats(offsets),
-        "outcomes": {o: counts[o] for o in ALL_OUTCOMES if counts[o]},
-        "saturation": sat,
-        "saturated_fraction_worst": _stats(worst, ("p50", "p95", "max")),
-    }
-
-
-def _label(v: Any) -> str:
-    return f"{v:g}" if isinstance(v, float) else str(v)
-
-
-def by_axis(rows: list[CaseRow], axes: list[str]) -> dict[str, dict[str, Any]]:
-    """The aggregate grouped by each swept axis: {path: {value: aggregate}}."""
-    out: dict[str, dict[str, Any]] = {}
-    for path in axes:
-        groups: dict[str, list] = {}
-        for r in rows:
-            groups.setdefault(_label(r["params"].get(path)), []).append(r)
-        out[path] = {value: aggregate(g) for value, g in groups.items()}
-    return out

@@ -18,11 +18,11 @@ from typing import Any
 
 import numpy as np
 
-from dockctl import mcaplog
-from dockctl.figures import DPI, figure
+from dockctl.campaign.scenario import DOCKING_PARAMS, PREDOCK_PARAMS
 from dockctl.fsutil import atomic_write
-from dockctl.scenario import DOCKING_PARAMS, PREDOCK_PARAMS
-from dockctl.vehicle import ACTUATORS, TAU_MAX
+from dockctl.logs.read import read_series
+from dockctl.report.figures import DPI, figure
+from dockctl.sim.vehicle import ACTUATORS, TAU_MAX
 
 Series = dict[str, dict[str, np.ndarray]]
 BOUND = dict(zip(ACTUATORS, TAU_MAX.tolist(), strict=True))
@@ -44,7 +44,7 @@ def case_pngs(log: Path) -> list[tuple[str, bytes]]:
 
 
 def drawn(log: Path, fmt: str, dpi: int = 100) -> list[tuple[str, bytes]]:
-    series, scenario = mcaplog.read_series(log)
+    series, scenario = read_series(log)
     out = []
     for name, draw in figures_for(series).items():
         buf = io.BytesIO()

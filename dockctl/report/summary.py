@@ -1,4 +1,5 @@
-"""Summary files (summary.json, .csv, .md), expectations and the terminal summary."""
+"""The summary of a run (its aggregate and expectations) and its files: summary.json, .csv,
+.md, with the failed cases and the command that reruns each."""
 
 from __future__ import annotations
 
@@ -10,13 +11,13 @@ from pathlib import Path
 from typing import Any
 
 from dockctl.campaign import Expect
-from dockctl.drivers import failure_drivers
 from dockctl.fsutil import atomic_write_text
-from dockctl.metrics import CaseRow, aggregate, by_axis, failure_reason
-from dockctl.vehicle import ACTUATORS
+from dockctl.report.drivers import failure_drivers
+from dockctl.report.metrics import aggregate, by_axis
+from dockctl.sim.row import CaseRow, failure_reason
+from dockctl.sim.vehicle import ACTUATORS
 
 SUMMARY_FILES = ("summary.json", "summary.csv", "summary.md")
-RESOLVED = "campaign.yaml"  # the resolved campaign in a run directory
 FAILED_SHOWN = 20  # failed cases listed on the terminal and in summary.md
 
 
@@ -102,48 +103,6 @@ def build_summary(
     }
 
 
-def to_junit(summaries: list[dict[str, Any]]) -> str:
-    """JUnit XML of one or more runs, as CI systems read it: for each run one test case per
-    case (failed with its reason) and one per expectation (failed with how far off it is)."""
-    from xml.etree import ElementTree as ET
-
-    suites = ET.Element("testsuites", name=summaries[0]["campaign"]["name"])
-    for summary in summaries:
-        _junit_suites(suites, summary)
-    ET.indent(suites)
-    return '<?xml version="1.0" encoding="utf-8"?>\n' + ET.tostring(suites, "unicode") + "\n"
-
-
-def _junit_suites(suites: Any, summary: dict[str, Any]) -> None:
-    from xml.etree import ElementTree as ET
-
-    name = summary["campaign"]["name"]
-    cases, expectations = summary["cases"], summary["expectations"]
-    for suite_name, items in (("cases", cases), ("expectations", expectations)):
-        failed = [not (x["success"] if suite_name == "cases" else x["ok"]) for x in items]
-        suite = ET.SubElement(
-            suites,
-            "testsuite",
-            name=f"{name}.{suite_name}",
-            tests=str(len(items)),
-            failures=str(sum(failed)),
-            errors="0",
-        )
-        for x, bad in zip(items, failed, strict=True):
-            test = ET.SubElement(suite, "testcase", classname=f"{name}.{suite_name}")
-            if suite_name == "cases":
-                test.set("name", x["id"])
-                test.set("time", f"{x['end_time_s'] or 0:.3f}")
-                message = f"{x['outcome']}: {failure_reason(x)}" if bad else ""
-            else:
-                test.set("name", x["name"])
-                message = x["reason"]
-            if bad:
-                ET.SubElement(
-                    test, "failure", message=message, type=x.get("outcome", "expectation")
-                )
-
-
 def _flat(row: dict[str, Any]) -> dict[str, Any]:
     out = {k: v for k, v in row.items() if k not in ("params", "saturation")}
     for k, v in row["params"].items():
@@ -193,14 +152,15 @@ CASE_COLUMNS = (
 )
 
 
-def failed_cases(summary: dict[str, Any], run_dir: Path) -> list[dict[str, Any]]:
+def failed_cases(summary: dict[str, Any], run_dir: Path, rerun_file: Path) -> list[dict[str, Any]]:
     """The failed cases with what a user needs to act: values, reason, log, the command that
-    reruns the case alone (the run's resolved campaign, so its seed and overrides hold)."""
+    reruns the case alone from rerun_file (the run's resolved campaign, so that its seed and
+    overrides hold)."""
     out = []
     for r in summary["cases"]:
         if r["success"]:
             continue
-        rerun = ["dockctl", "run", str(run_dir / RESOLVED), "--only", r["id"].split("_")[0]]
+        rerun = ["dockctl", "run", str(rerun_file), "--only", r["id"].split("_")[0]]
         out.append(
             {
                 "id": r["id"],
@@ -214,7 +174,7 @@ def failed_cases(summary: dict[str, Any], run_dir: Path) -> list[dict[str, Any]]
     return out
 
 
-def to_markdown(summary: dict[str, Any], run_dir: Path = Path(".")) -> str:
+def to_markdown(summary: dict[str, Any], run_dir: Path, rerun_file: Path) -> str:
     c, agg = summary["campaign"], summary["aggregate"]
     lo, hi = agg["success_rate_ci95"]
     t = agg["time_to_dock_s"]
@@ -267,7 +227,7 @@ def to_markdown(summary: dict[str, Any], run_dir: Path = Path(".")) -> str:
             f"- {'ok' if e['ok'] else 'FAILED'}: {e['reason']}" for e in summary["expectations"]
         ]
     lines += _md_drivers(summary["aggregate"].get("drivers") or [])
-    lines += _md_failed(failed_cases(summary, run_dir))
+    lines += _md_failed(failed_cases(summary, run_dir, rerun_file))
     lines += ["", "## Cases", ""]
     lines += _md_table(
         [h for h, _ in CASE_COLUMNS], [[r[k] for _, k in CASE_COLUMNS] for r in summary["cases"]]
@@ -302,10 +262,10 @@ def _md_failed(failed: list[dict[str, Any]]) -> list[str]:
     return lines
 
 
-def write_summary(out_dir: Path, summary: dict[str, Any]) -> None:
-    """Write the three summary files, each atomically."""
+def write_summary(out_dir: Path, summary: dict[str, Any], rerun_file: Path) -> None:
+    """Write the three summary files, each atomically; failed cases rerun from rerun_file."""
     atomic_write_text(
         out_dir / "summary.json", json.dumps(summary, indent=1, allow_nan=False) + "\n"
     )
     atomic_write_text(out_dir / "summary.csv", to_csv(summary["cases"]))
-    atomic_write_text(out_dir / "summary.md", to_markdown(summary, out_dir))
+    atomic_write_text(out_dir / "summary.md", to_markdown(summary, out_dir, rerun_file))

@@ -20,7 +20,9 @@ from typing import Any
 
 import numpy as np
 
-from dockctl.metrics import CaseRow, _num, wilson_interval
+from dockctl.report.metrics import wilson_interval
+from dockctl.sim.row import CaseRow
+from dockctl.sim.row import rounded as _num
 
 RESAMPLES = 200
 BINS = 5  # quantile bins of the failure rate, per numeric parameter

@@ -18,24 +18,26 @@ import select
 import signal
 import sys
 import time
+import uuid
 from collections.abc import Callable, Iterable, Iterator
+from dataclasses import dataclass, replace
+from pathlib import Path
 from typing import Any, NoReturn
 
 from dockctl.campaign import Cases
 from dockctl.errors import DockctlError
-from dockctl.executor import (
+from dockctl.fsutil import atomic_write_text
+from dockctl.run.batch import (
     _WORKER,
-    POLL_S,
+    TOKEN_FILE,
     Finished,
-    Interrupted,
     Plan,
     Rows,
     _error,
     _init_worker,
-    die_with_parent,
-    remove_partial_logs,
     run_batch,
 )
+from dockctl.run.local import POLL_S, Interrupted, die_with_parent, remove_partial_logs
 
 # A worker's own monitors share the cores with the simulation: the statistical profiler (a
 # stack sample every 10 ms), the event loop's tick check and memory and system sampling. A
@@ -115,6 +117,20 @@ def local_cluster(jobs: int, notify: Callable[[str], None]) -> Iterator[Callable
         yield wait_address
     finally:
         host.close()
+
+
+@contextlib.contextmanager
+def scheduler_address(
+    scheduler: str | None, jobs: int, notify: Callable[[str], None]
+) -> Iterator[Callable[[], str]]:
+    """A function giving the scheduler's address: scheduler's, or a local cluster's (waited
+    for), started on entry so that it starts and its workers load the core while dockctl
+    reads the campaign files."""
+    if scheduler is not None:
+        yield lambda: scheduler
+        return
+    with local_cluster(jobs, notify) as wait:
+        yield wait
 
 
 class _Host:
@@ -260,6 +276,34 @@ def execute_dask(
         raise
     finally:
         client.close()
+
+
+@dataclass(frozen=True)
+class Dask:
+    """The Dask executor (run.batch.Executor): a running scheduler's workers, or a local
+    cluster of jobs workers started for the run. logs_via: where logs are written (Plan)."""
+
+    jobs: int
+    scheduler: str | None = None
+    logs_via: str = "auto"
+
+    def plan_for(self, plan: Plan, run_dir: Path, run_hash: str) -> Plan:
+        """The plan with this run's token for the workers (a remote worker writes logs only
+        where it finds the token) and the log directory as an absolute path."""
+        token = f"{run_hash}:{uuid.uuid4()}"
+        atomic_write_text(run_dir / TOKEN_FILE, token)
+        return replace(plan, log_dir=plan.log_dir.resolve(), logs_via=self.logs_via, token=token)
+
+    def execute(
+        self,
+        plan: Plan,
+        batches: Iterable[list[int]],
+        on_batch: Callable[[Rows], None],
+        notify: Callable[[str], None],
+        stops: Callable[[], int],
+        meanwhile: Callable[[], None],
+    ) -> None:
+        execute_dask(plan, batches, self.jobs, on_batch, notify, stops, meanwhile, self.scheduler)
 
 
 def _rows(fut, batch: list[int]) -> Rows:

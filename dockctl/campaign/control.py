@@ -1,0 +1,63 @@
+"""The `control` section: which laws steer the vehicle, and the robust variant's parameters
+(docs/robust.md)."""
+
+from __future__ import annotations
+
+from typing import Literal
+
+from pydantic import Field
+
+from dockctl.campaign.base import Floats
+from dockctl.campaign.base import Section as _Model
+
+
+class Control(_Model):
+    """Which laws steer the vehicle: the paper's (model.md secs. 4, 5) or the robust
+    variant (docs/robust.md)."""
+
+    variant: Literal["paper", "robust"] = Field(
+        "paper", description="paper: the paper's laws exactly; robust: docs/robust.md."
+    )
+    # the robust variant's own parameters (docs/robust.md, R1-R7); the paper's laws ignore them
+    surge_limit: float = Field(
+        0.75, gt=0, le=1, description="R1: surge demand at most this share of the Munk speed."
+    )
+    command_filter_rad_s: float = Field(
+        4.0, gt=0, le=100, description="R2: natural frequency of the command filters [rad/s]."
+    )
+    eps_floor_m: float = Field(0.5, gt=0, le=10, description="R3: 1/eps as 1/max(eps, this) [m].")
+    max_yaw_rate_rad_s: float = Field(
+        0.3, gt=0, le=5, description="R3: bound of the virtual yaw rate alpha_r [rad/s]."
+    )
+    near_distance_m: float = Field(
+        1.5, gt=0, le=100, description="R3: within this the bearing feedback fades out [m]."
+    )
+    k_x: float = Field(
+        0.1, gt=0, le=10, description="R3: surge gain on the along-heading error [1/s]."
+    )
+    k_i: float = Field(
+        0.005, ge=0, le=10, description="R3: integral gain on the along-heading error [1/s^2]."
+    )
+    k_lat: float = Field(
+        0.1, ge=0, le=10, description="R3: across-current correction near the target [1/s]."
+    )
+    estimate_bounds: Floats(2) = Field(  # type: ignore[valid-type]
+        (0.25, 4.0), description="R4: estimates projected onto these multiples of the nominal."
+    )
+    h_floor_m: float = Field(0.4, gt=0, le=10, description="R5: 1/h as 1/max(h, this) [m].")
+    level_height_m: float = Field(
+        0.0, ge=0, le=10, description="R5: below this height the roll law levels the vehicle [m]."
+    )
+    max_roll_rad: float = Field(
+        0.25, gt=0, le=1.5, description="R5: roll beyond this is pushed back [rad]."
+    )
+    k_roll: float = Field(2.0, gt=0, le=100, description="R5: roll-angle feedback gain [1/s].")
+    switch_max_yaw_rate_rad_s: float = Field(
+        0.03, gt=0, le=5, description="R6: switch only below this yaw rate [rad/s]."
+    )
+    switch_max_eps_m: float = Field(
+        0.1, gt=0, le=10, description="R6: and closer than this to the DP target [m]."
+    )
+    switch_max_lateral_speed_mps: float = Field(
+        0.03, gt=0, le=5, description="R6: and below this lateral ground speed [m/s]."
+    )

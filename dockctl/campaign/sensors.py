@@ -1,0 +1,80 @@
+"""The navigation sections of a scenario: white noise, and the sensors of the filtered mode
+(model.md sec. 3; the filter is sim/navfilter.py)."""
+
+from __future__ import annotations
+
+from typing import Literal
+
+from pydantic import Field
+
+from dockctl.campaign.base import Section as _Model
+
+
+class Noise(_Model):
+    """Gaussian navigation noise, standard deviation per channel (0 = exact)."""
+
+    position_m: float = Field(0.0, ge=0, le=10, description="x, y, z [m].")
+    attitude_rad: float = Field(0.0, ge=0, le=1, description="phi, theta, psi [rad].")
+    velocity_mps: float = Field(0.0, ge=0, le=1, description="u_r, v_r, w [m/s].")
+    rate_radps: float = Field(0.0, ge=0, le=1, description="p, q, r [rad/s].")
+
+
+USBL_MAX_DELAY_STEPS = 64  # the navigation filter's history (sim.layout.NAV_HISTORY)
+
+
+class Usbl(_Model):
+    """Acoustic position fix relative to the platform (USBL), horizontal."""
+
+    rate_hz: float = Field(1.0, gt=0, le=100, description="Fixes per second [Hz].")
+    sigma_m: float = Field(0.05, ge=0, le=10, description="Noise per horizontal axis [m].")
+    latency_s: float = Field(0.2, ge=0, le=0.5, description="Age of a fix when it arrives [s].")
+
+
+class Dvl(_Model):
+    """Doppler velocity log: velocity over ground in the body frame."""
+
+    rate_hz: float = Field(5.0, gt=0, le=100, description="Samples per second [Hz].")
+    sigma_mps: float = Field(0.01, ge=0, le=1, description="Noise per axis [m/s].")
+
+
+class DepthSensor(_Model):
+    """Pressure depth sensor."""
+
+    rate_hz: float = Field(10.0, gt=0, le=100, description="Samples per second [Hz].")
+    sigma_m: float = Field(0.01, ge=0, le=1, description="Noise [m].")
+
+
+class Ahrs(_Model):
+    """Attitude and heading reference system."""
+
+    rate_hz: float = Field(50.0, gt=0, le=1000, description="Samples per second [Hz].")
+    sigma_roll_pitch_rad: float = Field(0.003, ge=0, le=0.5, description="Roll, pitch [rad].")
+    sigma_heading_rad: float = Field(0.01, ge=0, le=0.5, description="Heading noise [rad].")
+    heading_bias_rad: float = Field(
+        0.02, ge=0, le=0.5, description="Std. dev. of a heading bias drawn once per case [rad]."
+    )
+
+
+class Gyro(_Model):
+    """Rate gyros."""
+
+    rate_hz: float = Field(100.0, gt=0, le=1000, description="Samples per second [Hz].")
+    sigma_radps: float = Field(0.002, ge=0, le=0.5, description="Noise per axis [rad/s].")
+
+
+class Navigation(_Model):
+    """What the controllers are told of the state (model.md sec. 3).
+
+    white: the truth plus the `noise` section's white noise on every channel at every step
+    (no noise by default: the truth); ideal: the truth; filtered: the sensors below at their
+    own rates, fused by the navigation filter (sim/navfilter.py) into the state estimate.
+    """
+
+    mode: Literal["white", "ideal", "filtered"] = Field(
+        "white", description="white | ideal | filtered (see the section's description)."
+    )
+    usbl: Usbl = Usbl()
+    dvl: Dvl = Dvl()
+    depth: DepthSensor = DepthSensor()
+    ahrs: Ahrs = Ahrs()
+    gyro: Gyro = Gyro()

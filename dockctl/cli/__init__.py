@@ -1,0 +1,1 @@
+"""cli: the command line, and the only place that prints for users and picks exit codes."""

@@ -1,0 +1,136 @@
+"""The command line's arguments and options, as named Annotated aliases: each command's
+signature reads as its list of options."""
+
+from __future__ import annotations
+
+import enum
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from dockctl.run import AUTO_LOGS_UP_TO
+from dockctl.run.batch import LOG_MODES
+
+JSON_HELP = "Print one JSON document on stdout instead, for scripts."
+JsonOption = Annotated[bool, typer.Option("--json", help=JSON_HELP)]
+LogFile = Annotated[Path, typer.Argument(metavar="LOG.mcap", help="A case's MCAP log.")]
+
+
+LogMode = enum.Enum("LogMode", {m: m for m in LOG_MODES}, type=str)  # choices, completed
+PlotFormat = enum.Enum("PlotFormat", {"png": "png", "svg": "svg"}, type=str)
+Executor = enum.Enum("Executor", {"local": "local", "dask": "dask"}, type=str)
+LogsVia = enum.Enum("LogsVia", {m: m for m in ("auto", "worker", "scheduler")}, type=str)
+
+
+def _seed_range(value: int | None) -> int | None:
+    if value is not None and not 0 <= value < 2**63:
+        raise typer.BadParameter(f"{value} is not in 0 to 2^63-1")
+    return value
+
+
+# run's arguments and options
+Files = Annotated[
+    list[Path] | None,
+    typer.Argument(
+        metavar="FILE",
+        help="Campaign YAML files, each run into its own directory (optional with --failed-from).",
+        show_default=False,
+    ),
+]
+Output = Annotated[
+    Path | None,
+    typer.Option("-o", "--output", metavar="DIR", help="Output directory (one FILE)."),
+]
+Jobs = Annotated[
+    int | None,
+    typer.Option("-j", "--jobs", metavar="N", help="Worker processes (default: all cores).", min=1),
+]
+LogsOption = Annotated[
+    LogMode | None,
+    typer.Option(
+        help="MCAP logs of every case, of the failed ones, or none (default: all up to "
+        f"{AUTO_LOGS_UP_TO} cases, failures above).",
+        show_default=False,
+    ),
+]
+Seed = Annotated[
+    int | None,
+    typer.Option(
+        metavar="N", help="Override the campaign seed (0 to 2^63-1).", callback=_seed_range
+    ),
+]
+Sets = Annotated[
+    list[str] | None,
+    typer.Option(
+        "--set",
+        metavar="PATH=VALUE",
+        help="Override a field for this run: a scenario field (current.speed=0.3) or a "
+        "campaign field (seed=3, expect.min_success_rate=0.9); VALUE is YAML. Repeatable.",
+        show_default=False,
+    ),
+]
+Only = Annotated[
+    list[str] | None,
+    typer.Option(
+        metavar="ID",
+        help="Run only these cases: ids or their cNNNN prefix; repeatable, or comma-separated.",
+        show_default=False,
+    ),
+]
+FailedFrom = Annotated[
+    Path | None,
+    typer.Option(
+        metavar="DIR",
+        help="Rerun the failed cases of an earlier run with their seeds (its campaign.yaml "
+        "unless FILE is given).",
+        show_default=False,
+    ),
+]
+Force = Annotated[bool, typer.Option("--force", help="Write into a non-empty output directory.")]
+Resume = Annotated[
+    bool,
+    typer.Option("--resume", help="Continue the interrupted run in -o DIR: only missing cases."),
+]
+RetryErrors = Annotated[
+    bool,
+    typer.Option("--retry-errors", help="With --resume: run the cases in error again."),
+]
+Junit = Annotated[
+    Path | None,
+    typer.Option(
+        metavar="FILE",
+        help="Also write JUnit XML here: a test per case and per expectation.",
+        show_default=False,
+    ),
+]
+ExecutorOption = Annotated[
+    Executor,
+    typer.Option(help="Where the cases run: local processes, or a Dask cluster."),
+]
+Scheduler = Annotated[
+    str | None,
+    typer.Option(
+        metavar="ADDRESS",
+        help="With --executor dask: a running scheduler (tcp://host:8786); without, a "
+        "local cluster of -j workers.",
+        show_default=False,
+    ),
+]
+LogsViaOption = Annotated[
+    LogsVia,
+    typer.Option(
+        help="With --executor dask: workers write the logs into the run directory, or "
+        "return them for dockctl to write; auto: workers write when they see it.",
+    ),
+]
+NoReport = Annotated[
+    bool, typer.Option("--no-report", help="Do not write report.html (the figures).")
+]
+Quiet = Annotated[bool, typer.Option("-q", "--quiet", help="Print nothing but problems.")]
+Verbose = Annotated[
+    bool,
+    typer.Option(
+        "-v", "--verbose", help="Also the run's set-up, every batch and every case's row."
+    ),
+]

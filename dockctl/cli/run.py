@@ -1,0 +1,210 @@
+"""dockctl run: campaigns run into their directories, their progress shown, their summaries
+printed and the worst exit code returned."""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import signal
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass, replace
+from pathlib import Path
+from typing import Any
+
+import typer
+
+from dockctl.cli import options as o
+from dockctl.cli.console import (
+    EXIT_INPUT,
+    EXIT_INTERRUPTED,
+    EXIT_OK,
+    Progress,
+    checked_output,
+    err,
+    exit_code,
+    fail,
+    notify,
+    print_summary,
+    quiet,
+    write_output,
+)
+from dockctl.errors import DockctlError
+from dockctl.report.junit import to_junit
+from dockctl.run import Options, Run
+from dockctl.run.batch import Executor, default_jobs
+from dockctl.run.local import Local, StopRequests
+from dockctl.run.select import requests
+
+
+@dataclass(frozen=True)
+class _Show:
+    """What the terminal shows of a run."""
+
+    quiet: bool
+    verbose: bool
+    report: bool
+
+
+def run(
+    files: o.Files = None,
+    output: o.Output = None,
+    jobs: o.Jobs = None,
+    logs: o.LogsOption = None,
+    seed: o.Seed = None,
+    set_: o.Sets = None,
+    only: o.Only = None,
+    failed_from: o.FailedFrom = None,
+    force: o.Force = False,
+    resume: o.Resume = False,
+    retry_errors: o.RetryErrors = False,
+    junit: o.Junit = None,
+    executor: o.ExecutorOption = "local",
+    scheduler: o.Scheduler = None,
+    logs_via: o.LogsViaOption = "auto",
+    no_report: o.NoReport = False,
+    as_json: o.JsonOption = False,
+    quiet_: o.Quiet = False,
+    verbose: o.Verbose = False,
+) -> None:
+    """Run campaigns: simulate every case, write logs and summaries, judge expectations.
+
+    The exit code is the worst of the runs'."""
+    _check_usage(files, output, resume, failed_from, only, retry_errors, executor, scheduler)
+    if junit is not None:
+        checked_output(junit)
+    show = _Show(quiet=quiet_ or as_json, verbose=verbose, report=not no_report)
+    jobs = jobs or default_jobs()
+    with _executor(executor.value, scheduler, jobs, logs_via.value, show) as chosen:
+        loaded = requests(files or [], set_ or [], seed, failed_from, only or [])
+        if failed_from is not None and not loaded[0][2]:
+            if not quiet_:
+                err.print(f"{failed_from}: no failed cases to rerun", markup=False)
+            raise typer.Exit(EXIT_OK)
+        mode = logs and logs.value
+        opts = Options(mode, None, force, retry_errors, show.report, chosen(), notify)
+        runs = [Run.open(c, f, output, replace(opts, selected=s), resume) for f, c, s in loaded]
+        results = _run_all(runs, jobs, show)
+    code = max((c_ for _, _, c_ in results), default=EXIT_OK)
+    if junit is not None and results:
+        write_output(junit, to_junit([s for _, s, _ in results]))
+    if as_json:
+        doc = [
+            {"file": r.file, "run_dir": str(r.dir), "exit_code": c_, "summary": s}
+            for r, s, c_ in results
+        ]
+        typer.echo(json.dumps({"exit_code": code, "runs": doc}, indent=1, allow_nan=False))
+    raise typer.Exit(code)
+
+
+def _check_usage(files, output, resume, failed_from, only, retry_errors, executor, scheduler):
+    """Combinations of options that cannot hold, refused before anything is read."""
+    if scheduler is not None and executor.value != "dask":
+        raise fail("--scheduler: only with --executor dask")
+    if retry_errors and not resume:
+        raise fail("--retry-errors: only with --resume")
+    if not files and failed_from is None:
+        raise fail("run: name a campaign FILE (or an earlier run with --failed-from DIR)")
+    if files and len(files) > 1 and (output is not None or resume or failed_from or only):
+        raise fail("-o, --resume, --only and --failed-from name one run: give one FILE")
+    if executor.value == "dask":
+        try:
+            import distributed  # noqa: F401
+        except ImportError:
+            from dockctl.run.dask import MISSING
+
+            raise fail(MISSING) from None
+
+
+@contextlib.contextmanager
+def _executor(
+    kind: str, scheduler: str | None, jobs: int, logs_via: str, show: _Show
+) -> Iterator[Callable[[], Executor]]:
+    """A function giving the executor: local, or Dask at --scheduler's address or on a local
+    cluster started now, so that it starts while the campaign files are read."""
+    if kind != "dask":
+        yield lambda: Local(jobs)
+        return
+    from dockctl.run.dask import Dask, scheduler_address
+
+    with scheduler_address(scheduler, jobs, quiet if show.quiet else notify) as address:
+        yield lambda: Dask(jobs, address(), logs_via)
+
+
+def _run_all(runs: list[Run], jobs: int, show: _Show) -> list[tuple[Run, dict[str, Any], int]]:
+    """Each prepared run in turn, (run, summary, exit code) each; an interruption ends all."""
+    results = []
+    for run_ in runs:
+        summary, code = _run_one(run_, jobs, show)
+        results.append((run_, summary, code))
+        if code == EXIT_INTERRUPTED:
+            break
+    return results
+
+
+def _run_one(run_: Run, jobs: int, show: _Show) -> tuple[dict[str, Any], int]:
+    """Execute a prepared run with its progress shown and signals counted as stop requests,
+    write its summary and print it: (summary, exit code)."""
+    n = run_.case_count
+    if show.verbose and not show.quiet:
+        err.print(
+            f"{run_.file}: {n} cases into {run_.dir} (logs: {run_.logs}, {jobs} workers, "
+            f"{len(run_.rows)} already finished)",
+            markup=False,
+        )
+    for notice in run_.notices:
+        err.print(notice, markup=False)
+    failed = _execute(run_, jobs, show)
+    if failed is not None:  # the run could not go on (a full disk): keep what finished
+        err.print(str(failed), markup=False)
+        _finish(run_, report=False)
+        raise typer.Exit(EXIT_INPUT)
+    summary = _finish(run_, show.report)
+    if not show.quiet:
+        print_summary(summary, run_.dir, show.verbose, show.report)
+    else:
+        for e in summary["expectations"]:
+            if not e["ok"]:
+                err.print(f"{run_.file}: expectation FAILED: {e['reason']}", markup=False)
+    if run_.interrupted:
+        err.print(
+            f"interrupted: {len(run_.rows)} of {n} cases finished; continue with "
+            f"dockctl run {run_.file} -o {run_.dir} --resume",
+            markup=False,
+        )
+        return summary, EXIT_INTERRUPTED
+    return summary, exit_code(summary)
+
+
+def _execute(run_: Run, jobs: int, show: _Show) -> DockctlError | None:
+    """The run executed with its progress shown and SIGINT and SIGTERM counted as requests
+    to stop; the problem that ended it early, if one did."""
+    progress = None
+    if not show.quiet:
+        ok = sum(r["success"] for r in run_.rows.values())
+        progress = Progress(run_.case_count, len(run_.rows), ok, 0.0 if show.verbose else 5.0)
+    stops = StopRequests(immediate=jobs <= 1)
+    previous = {sig: signal.signal(sig, stops) for sig in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        run_.execute(progress.update if progress else None, lambda: stops.count)
+    except DockctlError as exc:
+        return exc
+    finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
+        if progress is not None:
+            progress.stop()
+    return None
+
+
+def _finish(run_: Run, report: bool) -> dict[str, Any]:
+    """The run's summary written (and its report); a file that cannot be written is named
+    with the cause and how to write it again (exit 2)."""
+    try:
+        return run_.finish(report=report)
+    except OSError as exc:
+        run_.close()
+        raise fail(
+            f"{exc.filename or run_.dir}: cannot write ({exc.strerror}); the finished cases "
+            f"are in {Path(run_.dir) / 'cases.jsonl'}: free space, then dockctl run "
+            f"{run_.file} -o {run_.dir} --resume"
+        ) from None

@@ -1,0 +1,91 @@
+"""Campaign aggregates of the case rows: success with its interval, time to dock, saturation,
+and the same grouped by each swept axis."""
+
+from __future__ import annotations
+
+import math
+from collections import Counter
+from typing import Any
+
+import numpy as np
+
+from dockctl.sim.row import ALL_OUTCOMES, CaseRow
+from dockctl.sim.row import rounded as _num
+from dockctl.sim.vehicle import ACTUATORS
+
+
+def wilson_interval(k: int, n: int, z: float = 1.959963984540054) -> tuple[float, float]:
+    """95% Wilson score interval of a success rate k / n."""
+    if n == 0:
+        return (0.0, 1.0)
+    p = k / n
+    den = 1 + z * z / n
+    centre = (p + z * z / (2 * n)) / den
+    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / den
+    return (max(0.0, centre - half), min(1.0, centre + half))
+
+
+def _stats(
+    values: list[float], keys: tuple[str, ...] = ("mean", "p50", "p90", "p99", "max")
+) -> dict[str, float | None]:
+    """mean, max and percentiles pNN of values (None each when there are none)."""
+    if not values:
+        return dict.fromkeys(keys)
+    a = np.asarray(values)
+    out = {}
+    for k in keys:
+        v = a.mean() if k == "mean" else a.max() if k == "max" else np.percentile(a, int(k[1:]))
+        out[k] = _num(float(v))
+    return out
+
+
+def aggregate(rows: list[CaseRow]) -> dict[str, Any]:
+    """Campaign-level statistics of case rows."""
+    n = len(rows)
+    k = sum(r["success"] for r in rows)
+    lo, hi = wilson_interval(k, n)
+    ttd = [r["time_to_dock_s"] for r in rows if r["time_to_dock_s"] is not None]
+    counts = Counter(r["outcome"] for r in rows)
+    sat = {}
+    for a in ACTUATORS:
+        s = [r["saturation"][a] for r in rows if r["saturation"][a]["fraction"] is not None]
+        frac = [x["fraction"] for x in s]
+        sat[a] = {
+            "mean_fraction": _num(float(np.mean(frac))) if s else None,
+            "max_fraction": _num(max(frac)) if s else None,
+            "cases_saturated": sum(f > 0 for f in frac),
+            "max_duration_s": _num(max(x["duration_s"] for x in s)) if s else None,
+            "max_peak_command": _num(max(x["peak_command"] for x in s)) if s else None,
+        }
+    offsets = [r["landing_offset_m"] for r in rows if r["outcome"] == "docked"]
+    worst = [
+        max(r["saturation"][a]["fraction"] for a in ACTUATORS)
+        for r in rows
+        if r["saturation"]["tau_u"]["fraction"] is not None
+    ]
+    return {
+        "cases": n,
+        "succeeded": k,
+        "success_rate": _num(k / n) if n else None,
+        "success_rate_ci95": [_num(lo), _num(hi)],
+        "time_to_dock_s": _stats(ttd),
+        "landing_offset_m": _stats(offsets),
+        "outcomes": {o: counts[o] for o in ALL_OUTCOMES if counts[o]},
+        "saturation": sat,
+        "saturated_fraction_worst": _stats(worst, ("p50", "p95", "max")),
+    }
+
+
+def _label(v: Any) -> str:
+    return f"{v:g}" if isinstance(v, float) else str(v)
+
+
+def by_axis(rows: list[CaseRow], axes: list[str]) -> dict[str, dict[str, Any]]:
+    """The aggregate grouped by each swept axis: {path: {value: aggregate}}."""
+    out: dict[str, dict[str, Any]] = {}
+    for path in axes:
+        groups: dict[str, list] = {}
+        for r in rows:
+            groups.setdefault(_label(r["params"].get(path)), []).append(r)
+        out[path] = {value: aggregate(g) for value, g in groups.items()}
+    return out

@@ -1,0 +1,205 @@
+"""A batch of cases simulated in the process that runs it, and what comes back: each case's
+row, its plan-view track and (when the caller writes the logs) its log's bytes.
+
+A case's result depends only on its scenario and seed (the core simulates each case on its
+own), so neither the batches nor the number of workers change a number; the partition only
+spreads the work, and depends on the campaign alone so that a resumed run redoes the same
+batches. A case that raises is recorded as `error` and its batch goes on. Both executors
+(run.local, run.dask) run these batches.
+"""
+
+from __future__ import annotations
+
+import os
+import traceback
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, NamedTuple, Protocol
+
+import numpy as np
+
+from dockctl.campaign import Campaign, Case, Cases
+from dockctl.errors import LogError
+from dockctl.logs.write import CaseLog, LoggedCase
+from dockctl.sim.pack import pack
+from dockctl.sim.row import CaseRow, case_row, error_row
+
+BATCH = 20  # cases a batch: small enough to keep the workers evenly busy to the end
+LOG_MODES = ("all", "failures", "none")
+TRACK_RATE_HZ = 2.0  # points per second of a logged case's plan-view track
+
+
+class Finished(NamedTuple):
+    """A case done: its index, its summary row and, if it was logged, its plan-view track
+    (x, y, psi at TRACK_RATE_HZ, its current and platform) for the report and, when the
+    caller writes the logs (Plan.logs_via), the log's bytes."""
+
+    index: int
+    row: CaseRow
+    track: dict[str, Any] | None = None
+    log: bytes | None = None
+
+
+TOKEN_FILE = ".dockctl-run"  # in the log directory: proves a worker sees the run's directory
+
+
+Rows = list[Finished]
+
+
+@dataclass(frozen=True)
+class Plan:
+    """What to run: the cases, where logs go and which ones to keep."""
+
+    campaign: Campaign
+    logs: str  # all | failures | none
+    log_dir: Path | None
+    # where the logs are written: in log_dir by the process that simulates ("worker"), or
+    # returned as bytes with the rows for the caller to write ("scheduler": Dask workers that
+    # do not see the run directory); "auto" is "worker" when log_dir holds the run's token
+    logs_via: str = "worker"
+    token: str = ""  # the content of log_dir/TOKEN_FILE, for logs_via auto
+
+    def batch_size(self, n: int) -> int:
+        """Cases per batch for a campaign of n cases (never a function of the worker count):
+        at most BATCH, and at least two batches so that two workers share a small campaign."""
+        if self.campaign.batch_size:
+            return self.campaign.batch_size
+        return max(1, min(BATCH, -(-n // 2)))
+
+    def batches(self, n: int) -> list[list[int]]:
+        """Index lists of every batch of a campaign of n cases."""
+        b = self.batch_size(n)
+        return [list(range(s, min(s + b, n))) for s in range(0, n, b)]
+
+
+class Executor(Protocol):
+    """Where a run's batches run: this machine's processes (run.local.Local) or a Dask cluster
+    (run.dask.Dask). Chosen once, when the run is built."""
+
+    def plan_for(self, plan: Plan, run_dir: Path, run_hash: str) -> Plan:
+        """The plan as this executor's workers need it (made before the first batch)."""
+        ...
+
+    def execute(
+        self,
+        plan: Plan,
+        batches: Iterable[list[int]],
+        on_batch: Callable[[Rows], None],
+        notify: Callable[[str], None],
+        stops: Callable[[], int],
+        meanwhile: Callable[[], None],
+    ) -> None:
+        """Run the batches, each finished batch handed to on_batch; notify hears of workers
+        that died and batches run again; stops() counts requests to stop (Interrupted is
+        raised after the grace); meanwhile is called once while the first batches run."""
+        ...
+
+
+def default_jobs() -> int:
+    return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
+
+
+_WORKER: dict[str, Any] = {}
+
+
+def _init_worker(plan: Plan) -> None:
+    if _WORKER.get("plan") is not plan:
+        _WORKER["plan"] = plan
+        _WORKER["cases"] = Cases(plan.campaign)
+
+
+def _writes_logs_here(plan: Plan) -> bool:
+    """Whether this process writes the logs itself (else it returns their bytes)."""
+    if plan.logs_via != "auto":
+        return plan.logs_via == "worker"
+    try:
+        return (plan.log_dir / TOKEN_FILE).read_text() == plan.token
+    except (OSError, TypeError):
+        return False
+
+
+def run_batch(indices: list[int]) -> Rows:
+    """Simulate one batch and return (index, summary row) per case.
+
+    If the batch raises, its cases are simulated one at a time, so that only the case that
+    raises is recorded as an error.
+    """
+    plan: Plan = _WORKER["plan"]
+    cases: Cases = _WORKER["cases"]
+    specs = [cases[i] for i in indices]
+    try:
+        return _simulate_and_log(plan, cases, specs)
+    except Exception:  # noqa: BLE001 - isolate the failing case below
+        if len(specs) == 1:
+            return [Finished(specs[0].index, _error(specs[0], _raised()))]
+    out: Rows = []
+    for c in specs:
+        try:
+            out += _simulate_and_log(plan, cases, [c])
+        except Exception:  # noqa: BLE001
+            out.append(Finished(c.index, _error(c, _raised())))
+    return out
+
+
+def _raised() -> str:
+    """Why the case being handled failed: the last line of its traceback."""
+    return "the case raised " + traceback.format_exc(limit=1).strip().splitlines()[-1]
+
+
+def _error(c: Case, why: str) -> CaseRow:
+    return error_row(c.id, c.overrides, c.seed, why)
+
+
+def _simulate_and_log(plan: Plan, cases: Cases, specs) -> Rows:
+    """Each case, then its log while its trajectory is in memory. With --logs failures a case
+    runs without recording first and, if it failed, once more recorded: the same bits."""
+    from dockctl.sim.mission import simulate_case  # the compiled core, only where it runs
+
+    scenarios = [cases.scenario(c) for c in specs]
+    consts = pack(scenarios)
+    here = plan.logs == "none" or _writes_logs_here(plan)
+    out = []
+    for c, s, k in zip(specs, scenarios, consts, strict=True):
+        r = simulate_case(k, c.seed, record=plan.logs == "all")
+        params = cases.params(c, s)
+        logged = plan.logs == "all" or (plan.logs == "failures" and not r.success)
+        if logged and r.trajectory is None:
+            r = simulate_case(k, c.seed, record=True)
+        row = case_row(c.id, params, c.seed, r, f"logs/{c.id}.mcap" if logged else None)
+        track = data = None
+        if logged:
+            case = LoggedCase(c.id, c.seed, plan.campaign.name, params, s)
+            track, data = plan_track(r, s), None
+            try:
+                with CaseLog(plan.log_dir / f"{c.id}.mcap" if here else None, case) as log:
+                    log.write(r, row)
+                data = None if here else log.data
+            except LogError as exc:  # a full disk: the case's result stands without its log
+                unwritten(row, str(exc))
+        out.append(Finished(c.index, row, track, data))
+    return out
+
+
+def unwritten(row: CaseRow, why: str) -> None:
+    """A case whose log could not be written: its row keeps the result and says why the log
+    is missing (a resumed run simulates the case again to write it)."""
+    row["log_error"], row["log"] = why, None
+
+
+def plan_track(r: Any, s: Any) -> dict[str, Any]:
+    """The x-y path and heading of a recorded case, thinned to TRACK_RATE_HZ (mm, mrad)."""
+    tr = r.trajectory
+    t = tr["t"]
+    every = max(1, round(1.0 / (TRACK_RATE_HZ * (t[1] - t[0])))) if len(t) > 1 else 1
+    keep = sorted({*range(0, len(t), every), len(t) - 1})
+    finite = np.isfinite(tr["x"]) & np.isfinite(tr["y"]) & np.isfinite(tr["psi"])
+    keep = [k for k in keep if finite[k]]  # a diverged case's last steps may not be
+    return {
+        "t": [round(float(t[k]), 3) for k in keep],
+        "x": [round(float(tr["x"][k]), 3) for k in keep],
+        "y": [round(float(tr["y"][k]), 3) for k in keep],
+        "psi": [round(float(tr["psi"][k]), 3) for k in keep],
+        "current": [round(float(v), 4) for v in r.current_n],
+        "platform": [s.platform.x, s.platform.y],
+    }

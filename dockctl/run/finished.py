@@ -1,0 +1,44 @@
+"""A finished run read back from its directory: its summary, and its summary files and report
+rendered again (`dockctl report`)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+from dockctl.fsutil import check_output
+from dockctl.report.html import write_report
+from dockctl.report.summary import write_summary
+from dockctl.run import state
+from dockctl.run.directory import RESOLVED, RunError
+
+
+def rendered(directory: Path, write: bool = False, to: Path | None = None) -> dict[str, Any]:
+    """The summary of the run in directory; with write, its summary files and report.html
+    rendered again in place; with to, its report written there (the run left as it is).
+    A directory that is no run, or a summary edited into another shape, is a RunError; a
+    file that cannot be written an OSError naming it."""
+    try:
+        summary = state.read_summary(directory)
+        tracks = state.read_report_tracks(directory, summary["cases"])
+    except FileNotFoundError:
+        raise RunError(f"{directory}: no summary.json (is it a dockctl run directory?)") from None
+    detail = state.read_detail_cases(directory)
+    campaign = directory / RESOLVED
+    if to is not None:
+        check_output(to)
+    try:
+        if write:
+            write_summary(directory, summary, campaign)
+            write_report(directory, summary, tracks, campaign, detail)
+        if to is not None:
+            write_report(directory, summary, tracks, campaign, detail, to=to)
+    except (KeyError, TypeError, ValueError) as exc:  # an aggregate edited by hand
+        raise not_a_summary(directory, exc) from None
+    return summary
+
+
+def not_a_summary(directory: Path, exc: Exception) -> RunError:
+    """The error for a summary whose rows or aggregate are not what dockctl wrote."""
+    what = f"{type(exc).__name__}: {exc}"
+    return RunError(f"{directory / 'summary.json'}: not a dockctl summary ({what})")

@@ -1,0 +1,89 @@
+"""Which cases a run runs: --only's ids, --failed-from's failed cases (with their exact seeds)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from dockctl.campaign import Campaign, Cases, case_index, check_draws, load
+from dockctl.errors import ScenarioError
+from dockctl.run import state
+from dockctl.run.directory import RESOLVED, RunError
+
+
+def select_ids(campaign: Campaign, ids: list[str]) -> list[int]:
+    """Indices of the cases named by id or by their cNNNN prefix (repeated or comma-separated
+    arguments), in campaign order."""
+    cases = Cases(campaign)
+    wanted = [w.strip() for arg in ids for w in arg.split(",") if w.strip()]
+    out = set()
+    for w in wanted:
+        i = case_index(w)
+        if not 0 <= i < len(cases) or ("_" in w and cases[i].id != w):
+            last = cases[len(cases) - 1].id.split("_")[0]
+            raise RunError(
+                f"--only {w}: no such case in {campaign.name} (ids c{0:0{cases.width}d} to {last}, "
+                "see dockctl cases)"
+            )
+        out.add(i)
+    return sorted(out)
+
+
+def select_failed(run_dir: Path, campaign: Campaign) -> list[int]:
+    """Indices of the cases that failed in the run in run_dir, checked to be the same cases
+    (id and seed) in campaign, so that they rerun with their exact seeds."""
+    try:
+        summary = state.read_summary(run_dir)
+    except FileNotFoundError:
+        raise RunError(f"--failed-from {run_dir}: no summary.json (not a run directory?)") from None
+    except state.StateError as exc:
+        raise RunError(f"--failed-from: {exc}") from None
+    failed = [(r["id"], r["seed"]) for r in summary["cases"] if not r["success"]]
+    cases = Cases(campaign)
+    out = []
+    for case_id, seed in failed:
+        i = case_index(str(case_id))
+        here = cases[i] if 0 <= i < len(cases) else None
+        if here is None or here.id != case_id or here.seed != seed:
+            raise RunError(
+                f"--failed-from {run_dir}: case {case_id} (seed {seed}) is not a case of "
+                f"{campaign.name} (another campaign or seed); rerun with the run's {RESOLVED}"
+            )
+        out.append(i)
+    return sorted(out)
+
+
+Request = tuple[str, Campaign, list[int] | None]  # file, campaign, selected case indices
+
+
+def requests(
+    files: list[Path],
+    sets: list[str],
+    seed: int | None = None,
+    failed_from: Path | None = None,
+    only: list[str] = (),
+) -> list[Request]:
+    """Every file loaded (with --set) and every selection resolved before anything runs: a
+    mistake in the last file stops the whole command, with nothing written. Without files,
+    --failed-from's run's resolved campaign. Raises ScenarioError (every problem of every
+    file, each once) or another DockctlError."""
+    files = list(files) or ([failed_from / RESOLVED] if failed_from is not None else [])
+    problems: list[str] = []
+    loaded = []
+    for f in files:
+        try:
+            loaded.append(load(f, sets))
+        except ScenarioError as exc:
+            problems += [p for p in exc.problems if p not in problems]  # --set lines once
+    if problems:
+        raise ScenarioError(problems)
+    out = []
+    for f, ld in zip(files, loaded, strict=True):
+        c = ld.campaign if seed is None else ld.campaign.model_copy(update={"seed": seed})
+        if seed is not None:
+            check_draws(c, ld.source)  # other draws
+        selected = None if failed_from is None else select_failed(failed_from, c)
+        if only:
+            chosen = select_ids(c, list(only))
+            selected = chosen if selected is None else sorted(set(selected) & set(chosen))
+        out.append((str(f), c, selected))
+    return out
