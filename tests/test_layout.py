@@ -127,3 +127,11 @@ def test_the_citation_pattern_reads_every_form():
         "5",
     ]
     assert _cited("paper sec. 3.2; the paper's secs. 4.1, 4.2; Paper sec. 4.2") == []
+
+
+def test_the_readme_quotes_the_tables_script_s_recorded_output():
+    """docs/tables.py (make tables) runs the campaigns behind the README's measured tables
+    and records them in docs/tables.md; the README holds that output verbatim."""
+    recorded = (ROOT / "docs" / "tables.md").read_text()
+    assert recorded.startswith("| campaign | variant | docked (95% CI) |")
+    assert recorded in (ROOT / "README.md").read_text()
