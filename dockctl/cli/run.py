@@ -80,8 +80,14 @@ def run(
             if not quiet_:
                 err.print(f"{failed_from}: no failed cases to rerun", markup=False)
             raise typer.Exit(EXIT_OK)
-        mode = logs and logs.value
-        opts = Options(mode, None, force, retry_errors, show.report, chosen(), notify)
+        opts = Options(
+            logs=logs and logs.value,
+            force=force,
+            retry_errors=retry_errors,
+            report=show.report,
+            executor=chosen(),
+            notify=notify,
+        )
         runs = [Run.open(c, f, output, replace(opts, selected=s), resume) for f, c, s in loaded]
         results = _run_all(runs, jobs, show)
     code = max((c_ for _, _, c_ in results), default=EXIT_OK)

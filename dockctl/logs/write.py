@@ -2,10 +2,10 @@
 
 Every channel is built for all its messages at once: the pose channels in the ROS 2 form of
 Foxglove's FrameTransform and PoseInFrame and the plot channels as flat ROS 2 messages (CDR,
-numpy arrays, cdr.py), the scene and the events as JSON under Foxglove's official JSON Schemas
-(embedded from @foxglove/schemas). Numbers are finite. mcapfile.py assembles the file, which
-appears under its name only when complete (fsutil.atomic_write). Log times are EPOCH_NS plus
-the time since the mission's start.
+numpy arrays, logs.cdr, fields in logs.channels), the scene (logs.scene) and the events as
+JSON under Foxglove's official JSON Schemas (embedded from @foxglove/schemas). Numbers are
+finite. logs.mcap assembles the file, which appears under its name only when complete
+(fsutil.atomic_write). Log times are EPOCH_NS plus the time since the mission's start.
 """
 
 from __future__ import annotations
