@@ -16,7 +16,7 @@ import time
 from pathlib import Path
 
 import pytest
-from commands import QUICK, dockctl, write
+from commands import QUICK, dockctl, dockctl_process, write
 from procs import HAS_PROC, alive, children
 
 from dockctl import campaign
@@ -79,11 +79,9 @@ def test_state_files_that_are_devices_are_refused(tmp_path, finished):
     )
     (d / runs.JOURNAL).unlink()
     (d / runs.JOURNAL).symlink_to("/dev/zero")
-    r = dockctl("run", f, "-o", d, "--resume")
-    assert (r.returncode, r.stderr) == (
-        2,
-        f"{d / runs.JOURNAL}: is a character device, not a regular file\n",
-    )
+    r = dockctl("run", f, "-o", d, "--resume")  # a state file it would write: not even read
+    assert r.returncode == 2
+    assert r.stderr.startswith(f"{d / runs.JOURNAL}: is a symbolic link; ")
 
 
 # --- the journal belongs to its run ---------------------------------------------------------
@@ -628,3 +626,17 @@ def test_a_worker_stopped_halfway_through_sending_its_result_cannot_hang_the_run
     monkeypatch.setattr(executor, "_send", half_then_stop)
     notes = _run_past_a_deadline(tmp_path, monkeypatch)
     assert any("deadline of 3 s" in m for m in notes), notes
+
+
+def test_a_validated_gain_that_makes_cases_diverge_still_ends_with_a_summary(tmp_path):
+    """k_ox1 = 400 is within its range (up to 1000); the cases diverge, their peak commands
+    are not numbers, and the run ends as any other: a summary, its expectations judged."""
+    out = tmp_path / "r"
+    r = dockctl_process("run", "scenarios/smoke.yaml", "--set", "observer.k_ox1=400", "-o", out)
+    assert r.returncode == 1, r.stderr
+    assert "internal error" not in r.stderr and "Warning" not in r.stderr  # nor the workers'
+    summary = json.loads((out / "summary.json").read_text())
+    assert {c["outcome"] for c in summary["cases"]} == {"diverged"}
+    assert all(c["saturation"]["tau_u"]["peak_command"] is None for c in summary["cases"])
+    assert summary["aggregate"]["saturation"]["tau_u"]["max_peak_command"] is None
+    assert (out / "report.html").is_file()

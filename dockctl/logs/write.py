@@ -271,7 +271,8 @@ def _plot_channels(
         msgs = np.zeros(int(due.sum()), cdr_dtype(topic))
         msgs["cdr_header"] = cdr.HEADER
         msgs["t"] = tr["t"][due]
-        for f, ch, _, _ in fields:
-            msgs[f] = constants[f] if ch is None else tr[ch][due]
+        with np.errstate(over="ignore"):  # a diverged case's huge values: float32's inf
+            for f, ch, _, _ in fields:
+                msgs[f] = constants[f] if ch is None else tr[ch][due]
         sid = w.schema(name, "ros2msg", custom_msgdef(topic).encode())
         w.fixed_messages(w.channel(topic, "cdr", sid), log[due], msgs)

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import math
 from collections import Counter
+from collections.abc import Iterable
 from typing import Any
 
 import numpy as np
@@ -39,6 +40,12 @@ def _stats(
     return out
 
 
+def _largest(values: Iterable[float | None]) -> float | None:
+    """The largest of the values that are numbers (a diverged case's peak is None), or None."""
+    numbers = [v for v in values if v is not None]
+    return _num(max(numbers)) if numbers else None
+
+
 def aggregate(rows: list[CaseRow]) -> dict[str, Any]:
     """Campaign-level statistics of case rows."""
     n = len(rows)
@@ -55,7 +62,7 @@ def aggregate(rows: list[CaseRow]) -> dict[str, Any]:
             "max_fraction": _num(max(frac)) if s else None,
             "cases_saturated": sum(f > 0 for f in frac),
             "max_duration_s": _num(max(x["duration_s"] for x in s)) if s else None,
-            "max_peak_command": _num(max(x["peak_command"] for x in s)) if s else None,
+            "max_peak_command": _largest(x["peak_command"] for x in s),
         }
     offsets = [r["landing_offset_m"] for r in rows if r["outcome"] == "docked"]
     worst = [

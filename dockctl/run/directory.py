@@ -5,10 +5,14 @@ from __future__ import annotations
 
 import datetime as dt
 import fcntl
+import json
 import os
+import stat
 from pathlib import Path
+from typing import IO
 
 from dockctl.errors import DockctlError
+from dockctl.fsutil import read_bounded
 from dockctl.run.batch import TOKEN_FILE
 
 RESOLVED = "campaign.yaml"  # the resolved campaign, every default filled in
@@ -36,10 +40,14 @@ def fresh_dir(name: str, output: Path | None, force: bool) -> tuple[Path, int]:
         output.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise RunError(f"{output}: cannot write there ({exc.strerror})") from None
+    if force:
+        check_state_files(output)
     held = lock(output)
     try:
-        if any(p.name != LOCK for p in output.iterdir()) and not force:
-            raise RunError(f"{output}: not empty; use --force to write into it")
+        if any(p.name != LOCK for p in output.iterdir()):
+            if not force:
+                raise RunError(f"{output}: not empty; use --force to write into it")
+            _an_earlier_run(output)
         probe_write(output)
     except (RunError, OSError) as exc:
         (output / LOCK).unlink(missing_ok=True)  # ours: refused, the directory is as it was
@@ -52,24 +60,64 @@ def fresh_dir(name: str, output: Path | None, force: bool) -> tuple[Path, int]:
 
 PREVIOUS = (MANIFEST, RESOLVED, JOURNAL, TRACKS, TOKEN_FILE, "report.html")
 PREVIOUS += tuple(f"summary.{ext}" for ext in ("json", "csv", "md"))
+LOGS = "logs"
+# a case's log, and one being written: the names dockctl gives them (cNNNN[_values].mcap)
+CASE_LOGS = ("c[0-9]*.mcap", ".c[0-9]*.mcap.*.tmp")
+MANIFEST_BYTES = 10_000_000  # run.json: a selection of a million cases fits
+
+
+def _an_earlier_run(directory: Path) -> None:
+    """That directory holds an earlier dockctl run (its run.json says so), so that --force
+    may replace that run's files; anything else is refused untouched."""
+    try:
+        manifest = json.loads(read_bounded(directory / MANIFEST, MANIFEST_BYTES))
+        ours = isinstance(manifest, dict) and "campaign_sha256" in manifest
+    except (OSError, ValueError):
+        ours = False
+    if not ours or (directory / MANIFEST).is_symlink():
+        raise RunError(
+            f"{directory}: not a dockctl run directory (no run.json of a run); --force "
+            "replaces only an earlier run's files: name an empty or new -o DIR"
+        )
 
 
 def clear_previous(directory: Path) -> None:
     """The files of an earlier run in directory (--force), and only those: its logs too, so
-    that none is taken for one of this run's."""
+    that none is taken for one of this run's (any other file of logs/ stays)."""
     for name in PREVIOUS:
         (directory / name).unlink(missing_ok=True)
-    logs = directory / "logs"
+    logs = directory / LOGS
     if logs.is_dir() and not logs.is_symlink():
-        for p in [*logs.glob("*.mcap"), *logs.glob(".*.mcap.*.tmp")]:
+        for p in [q for pattern in CASE_LOGS for q in logs.glob(pattern)]:
             p.unlink(missing_ok=True)
+
+
+def check_state_files(directory: Path) -> None:
+    """Every state file and folder of a run directory that exists is dockctl's kind: a regular
+    file (logs/: a directory), never a symbolic link, so that nothing is written through it
+    to another place. A RunError names the first that is not."""
+    for name in (*PREVIOUS, LOCK, LOGS):
+        path = directory / name
+        try:
+            mode = os.lstat(path).st_mode
+        except FileNotFoundError:
+            continue
+        wanted = stat.S_ISDIR if name == LOGS else stat.S_ISREG
+        if stat.S_ISLNK(mode) or not wanted(mode):
+            what = "a symbolic link" if stat.S_ISLNK(mode) else "not a regular file"
+            if name == LOGS and not stat.S_ISLNK(mode):
+                what = "not a directory"
+            raise RunError(
+                f"{path}: is {what}; a run directory holds only the files dockctl writes "
+                "(move it away, or name another -o DIR)"
+            )
 
 
 def lock(directory: Path) -> int:
     """An exclusive advisory lock on directory/LOCK, held by the returned descriptor for the
     run's lifetime (the process's, at most): a second dockctl writing there is refused."""
     try:
-        fd = os.open(directory / LOCK, os.O_RDWR | os.O_CREAT, 0o666)
+        fd = os.open(directory / LOCK, os.O_RDWR | os.O_CREAT | os.O_NOFOLLOW, 0o666)
     except OSError as exc:
         raise RunError(f"{directory}: cannot write there ({exc.strerror})") from None
     try:
@@ -78,6 +126,13 @@ def lock(directory: Path) -> int:
         os.close(fd)
         raise RunError(f"{directory}: another dockctl run is writing there") from None
     return fd
+
+
+def appending(path: Path) -> IO[bytes]:
+    """A state file opened to append to, unbuffered (nothing is left behind in a buffer if a
+    write fails); never through a symbolic link."""
+    fd = os.open(path, os.O_WRONLY | os.O_APPEND | os.O_CREAT | os.O_NOFOLLOW, 0o666)
+    return os.fdopen(fd, "ab", buffering=0)
 
 
 def _unique_dir(stem: Path) -> Path:

@@ -39,6 +39,8 @@ from dockctl.run.directory import (
     RESOLVED,
     TRACKS,
     RunError,
+    appending,
+    check_state_files,
     clear_previous,
     fresh_dir,
     lock,
@@ -143,6 +145,7 @@ class Run:
         """The interrupted run in output, if it was started from this campaign."""
         if not (output / MANIFEST).exists():
             raise RunError(f"{output}: no run to resume (no {MANIFEST})")
+        check_state_files(output)
         held = lock(output)
         try:
             manifest = _checked_manifest(output, campaign, file, options)
@@ -217,8 +220,8 @@ class Run:
             plan.log_dir.mkdir(exist_ok=True)
             plan = self.options.executor.plan_for(plan, self.dir, self.hash)
         with (
-            open(self.dir / JOURNAL, "ab", buffering=0) as journal,  # nothing left buffered
-            open(self.dir / TRACKS, "ab", buffering=0) as tracks,  # if a write fails
+            appending(self.dir / JOURNAL) as journal,
+            appending(self.dir / TRACKS) as tracks,
         ):
             record = functools.partial(self._record, journal=journal, tracks=tracks, then=on_batch)
             try:

@@ -1,0 +1,73 @@
+"""dockctl deletes and writes only what it wrote: --force replaces an earlier run's files and
+nothing else, and no state file of a run directory is written through a link."""
+
+from __future__ import annotations
+
+import os
+
+import pytest
+from commands import QUICK, dockctl, write
+
+REFUSED = (
+    "a run directory holds only the files dockctl writes (move it away, or name another -o DIR)"
+)
+
+
+def test_force_refuses_a_directory_that_was_never_a_run(tmp_path):
+    d = tmp_path / "trial"
+    (d / "logs").mkdir(parents=True)
+    (d / "logs" / "field_trial.mcap").write_bytes(b"field data")
+    (d / "report.html").write_text("mine")
+    r = dockctl("run", "scenarios/smoke.yaml", "-o", d, "--force", "--logs", "none", "--no-report")
+    assert r.returncode == 2 and r.stdout == ""
+    assert r.stderr.strip() == (
+        f"{d}: not a dockctl run directory (no run.json of a run); --force replaces only an "
+        "earlier run's files: name an empty or new -o DIR"
+    )
+    assert (d / "logs" / "field_trial.mcap").read_bytes() == b"field data"
+    assert (d / "report.html").read_text() == "mine"
+    assert sorted(p.name for p in d.iterdir()) == ["logs", "report.html"]  # no lock left
+
+
+def test_force_into_an_earlier_run_keeps_the_files_it_did_not_write(tmp_path):
+    f, d = write(tmp_path, QUICK), tmp_path / "run"
+    assert dockctl("run", f, "-o", d, "--logs", "all", "-j", "1").returncode == 0
+    ours = sorted(p.name for p in (d / "logs").iterdir())
+    assert len(ours) == 6
+    (d / "logs" / "field_trial.mcap").write_bytes(b"field data")
+    (d / "notes.txt").write_text("mine")
+    r = dockctl("run", f, "-o", d, "--force", "--logs", "none", "-j", "1")
+    assert r.returncode == 0, r.stderr
+    assert sorted(p.name for p in (d / "logs").iterdir()) == ["field_trial.mcap"]
+    assert (d / "notes.txt").read_text() == "mine"
+
+
+@pytest.mark.parametrize("name", ["cases.jsonl", "tracks.jsonl", ".dockctl-lock", "logs"])
+@pytest.mark.parametrize("how", ["--resume", "--force"])
+def test_a_state_file_that_is_a_link_is_refused_and_its_target_left_alone(tmp_path, name, how):
+    f, d = write(tmp_path, QUICK), tmp_path / "run"
+    assert dockctl("run", f, "-o", d, "--logs", "none", "-j", "1").returncode == 0
+    victim = tmp_path / ("victim" if name == "logs" else "victim.txt")
+    if name == "logs":
+        victim.mkdir()
+    else:
+        victim.write_text("keep\nme")
+    (d / name).unlink(missing_ok=True)
+    os.symlink(victim, d / name)
+    r = dockctl("run", f, "-o", d, how, "--logs", "none", "-j", "1")
+    assert r.returncode == 2 and r.stdout == ""
+    assert r.stderr.strip() == f"{d / name}: is a symbolic link; {REFUSED}"
+    if name == "logs":
+        assert list(victim.iterdir()) == []
+    else:
+        assert victim.read_text() == "keep\nme"
+
+
+def test_a_state_file_that_is_a_directory_is_refused(tmp_path):
+    f, d = write(tmp_path, QUICK), tmp_path / "run"
+    assert dockctl("run", f, "-o", d, "--logs", "none", "-j", "1").returncode == 0
+    (d / "tracks.jsonl").unlink()
+    (d / "tracks.jsonl").mkdir()
+    r = dockctl("run", f, "-o", d, "--resume")
+    assert r.returncode == 2
+    assert r.stderr.strip() == f"{d / 'tracks.jsonl'}: is not a regular file; {REFUSED}"
