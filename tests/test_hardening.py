@@ -640,3 +640,32 @@ def test_a_validated_gain_that_makes_cases_diverge_still_ends_with_a_summary(tmp
     assert all(c["saturation"]["tau_u"]["peak_command"] is None for c in summary["cases"])
     assert summary["aggregate"]["saturation"]["tau_u"]["max_peak_command"] is None
     assert (out / "report.html").is_file()
+
+
+@pytest.mark.parametrize(
+    "sets, problem",
+    [
+        (["time_limit_s=1.0e-12"], "time_limit_s: 1e-12 s is shorter than one step of dt = 0.01 s"),
+        (
+            ["dt=1.0e-300"],
+            "dt: 1e-300 s makes 3e+302 steps of time_limit_s = 300 s; at most 1e+09 (lengthen "
+            "dt or shorten the mission)",
+        ),
+    ],
+)
+def test_a_step_count_that_could_not_end_is_a_located_error(tmp_path, sets, problem):
+    """A mission of no step spun the core forever, and one of 1e302 steps overflowed."""
+    args = [a for s in sets for a in ("--set", s)]
+    r = dockctl("run", "scenarios/smoke.yaml", *args, "-o", tmp_path / "r")
+    assert r.returncode == 2 and not (tmp_path / "r").exists()
+    assert r.stderr.strip() == f"scenarios/smoke.yaml:6:3: base: Value error, {problem}"
+
+
+def test_a_record_rate_too_low_to_sample_runs(tmp_path):
+    """1e-300 Hz at dt = 1e-10 s is a sample every 1e310 steps: once, at the start."""
+    sets = ["dt=1.0e-10", "time_limit_s=1.0e-6", "record_rate_hz=1.0e-300"]
+    args = [a for s in sets for a in ("--set", s)]
+    r = dockctl("run", "scenarios/smoke.yaml", *args, "-o", tmp_path / "r", "-j", "1")
+    assert r.returncode == 1, r.stderr  # the cases time out: smoke's expectations fail
+    summary = json.loads((tmp_path / "r" / "summary.json").read_text())
+    assert {c["outcome"] for c in summary["cases"]} == {"timeout"}

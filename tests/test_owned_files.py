@@ -71,3 +71,33 @@ def test_a_state_file_that_is_a_directory_is_refused(tmp_path):
     r = dockctl("run", f, "-o", d, "--resume")
     assert r.returncode == 2
     assert r.stderr.strip() == f"{d / 'tracks.jsonl'}: is not a regular file; {REFUSED}"
+
+
+def test_an_output_that_is_an_input_or_a_run_s_own_file_is_refused(tmp_path):
+    f, d = write(tmp_path, QUICK), tmp_path / "run"
+    campaign = f.read_text()
+    r = dockctl("run", f, "-o", d, "--junit", f)
+    assert r.returncode == 2 and not d.exists()
+    assert r.stderr.strip() == f"{f}: is an input of this command; refused (name another file)"
+    assert f.read_text() == campaign
+    assert dockctl("run", f, "-o", d, "--logs", "all", "-j", "1").returncode == 0
+    summary = (d / "summary.json").read_bytes()
+    own = "refused (name a file outside the run's own files)"
+    for args, path in (
+        (("run", f, "-o", d, "--force", "--junit", d / "summary.json"), d / "summary.json"),
+        (("report", d, "-o", d / "summary.json"), d / "summary.json"),
+        (("report", d / "summary.json", "-o", d / "campaign.yaml"), d / "campaign.yaml"),
+    ):
+        r = dockctl(*args)
+        assert r.returncode == 2
+        assert (
+            r.stderr.strip()
+            == f"{path}: is a file of the run in {args[1] if args[0] == 'report' and args[1] == d else d}; {own}"
+        )
+    assert (d / "summary.json").read_bytes() == summary
+    [log] = sorted((d / "logs").iterdir())[:1]
+    r = dockctl("inspect", log, "--extract-scenario", log, "--force")
+    assert r.returncode == 2
+    assert r.stderr.strip() == f"{log}: is an input of this command; refused (name another file)"
+    assert log.read_bytes()[:8] == b"\x89MCAP0\r\n"
+    assert dockctl("report", d, "-o", tmp_path / "elsewhere.html").returncode == 0

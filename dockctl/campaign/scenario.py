@@ -17,6 +17,8 @@ from dockctl.campaign.base import Section as _Model
 from dockctl.campaign.control import Control
 from dockctl.campaign.sensors import USBL_MAX_DELAY_STEPS, Navigation, Noise
 
+MAX_STEPS = 10**9  # control steps of one case at most: an hour at dt = 3.6 us, days of compute
+
 # How a mission can end (model.md sec. 7); "running" is the loop's state before that.
 OUTCOMES = (
     "running",
@@ -274,6 +276,23 @@ class Scenario(_Model):
     dt: float = Field(0.01, gt=0, le=0.1, description="Control and integration step [s].")
     time_limit_s: float = Field(300.0, gt=0, le=36000, description="Mission time limit [s].")
     record_rate_hz: float = Field(50.0, gt=0, le=1000, description="Trajectory record rate.")
+
+    @model_validator(mode="after")
+    def _a_sane_step_count(self) -> Scenario:
+        """At least one control step, and not so many that a case cannot end."""
+        steps = self.time_limit_s / self.dt
+        if steps < 1 - 1e-9:
+            raise ValueError(
+                f"time_limit_s: {self.time_limit_s:g} s is shorter than one step of dt = "
+                f"{self.dt:g} s"
+            )
+        if steps > MAX_STEPS:
+            raise ValueError(
+                f"dt: {self.dt:g} s makes {steps:.3g} steps of time_limit_s = "
+                f"{self.time_limit_s:g} s; at most {MAX_STEPS:.0e} (lengthen dt or shorten "
+                "the mission)"
+            )
+        return self
 
     @model_validator(mode="after")
     def _latency_fits_the_filter(self) -> Scenario:

@@ -26,6 +26,7 @@ BEYOND = (
     "a field is not both swept and drawn",
     "the case count within max_cases, and one case seed per case",
     "navigation.usbl.latency_s within the navigation filter's history at the given dt",
+    "time_limit_s at least one step of dt, and at most 1e9 steps",
     "integers written as integers (JSON Schema takes 1.0 for an integer)",
 )
 

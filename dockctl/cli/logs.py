@@ -13,6 +13,7 @@ from dockctl.cli.options import JsonOption, LogFile, PlotFormat
 from dockctl.errors import LogError
 from dockctl.logs.read import inspect as inspect_log
 from dockctl.logs.write import ATTACHMENT
+from dockctl.run.directory import RunError, refuse_overwriting
 
 
 def inspect(
@@ -111,6 +112,10 @@ def _extract(file: Path, info: dict[str, Any], to: Path, quiet: bool, force: boo
     data = info["attachments"].get(ATTACHMENT)
     if data is None:
         raise fail(f"{file}: has no {ATTACHMENT} attachment")
+    try:
+        refuse_overwriting(to, [file], [])
+    except RunError as exc:
+        raise fail(str(exc)) from None
     write_output(to, data.decode("utf-8"), replace=force)
     if not quiet:
         out.print(f"scenario written to {to}", markup=False)

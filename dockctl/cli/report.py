@@ -10,6 +10,7 @@ import typer
 from dockctl.cli.console import exit_code, fail, out, print_summary
 from dockctl.errors import DockctlError
 from dockctl.fsutil import RefusedError
+from dockctl.run.directory import refuse_overwriting
 from dockctl.run.finished import not_a_summary, rendered
 
 
@@ -41,6 +42,8 @@ def report(
     files are left as they are unless --write)."""
     directory = run_dir.parent if run_dir.name == "summary.json" else run_dir
     try:
+        if output is not None:
+            refuse_overwriting(output, [], [directory])
         summary = rendered(directory, write, output)
         print_summary(summary, directory)
     except RefusedError as exc:

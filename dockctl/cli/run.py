@@ -32,6 +32,7 @@ from dockctl.errors import DockctlError
 from dockctl.report.junit import to_junit
 from dockctl.run import Options, Run
 from dockctl.run.batch import Executor, default_jobs
+from dockctl.run.directory import RESOLVED, refuse_overwriting
 from dockctl.run.local import Local, StopRequests
 from dockctl.run.select import requests
 
@@ -71,6 +72,9 @@ def run(
     The exit code is the worst of the runs'."""
     _check_usage(files, output, resume, failed_from, only, retry_errors, executor, scheduler)
     if junit is not None:
+        inputs = [*(files or []), *([failed_from / RESOLVED] if failed_from else [])]
+        runs = [d for d in (output, failed_from) if d is not None]
+        refuse_overwriting(junit, inputs, runs)
         checked_output(junit)
     show = _Show(quiet=quiet_ or as_json, verbose=verbose, report=not no_report)
     jobs = jobs or default_jobs()

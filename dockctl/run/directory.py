@@ -161,3 +161,24 @@ def probe_write(directory: Path) -> None:
             os.fsync(f.fileno())
     finally:
         probe.unlink(missing_ok=True)
+
+
+def refuse_overwriting(output: Path, inputs: list[Path], run_dirs: list[Path]) -> None:
+    """An output path a command was asked to write (--junit, report -o, --extract-scenario)
+    may be neither one of the command's inputs nor a file of a run directory it reads or
+    writes; a RunError says which."""
+    target = output.resolve()
+    for path in inputs:
+        if target == Path(path).resolve():
+            raise RunError(f"{output}: is an input of this command; refused (name another file)")
+    for directory in run_dirs:
+        where = Path(directory).resolve()
+        if target.parent == where and target.name in (*PREVIOUS, LOCK):
+            own = True
+        else:
+            own = target.is_relative_to(where / LOGS)
+        if own:
+            raise RunError(
+                f"{output}: is a file of the run in {directory}; refused (name a file outside "
+                "the run's own files)"
+            )

@@ -92,7 +92,8 @@ def record_every(rate_hz: float, dt: float, n_steps: int) -> int:
 def _every(rate_hz: float, dt: float) -> int:
     """Steps between samples of a sensor or camera of the given rate (at least one; a rate so
     low that it never samples stays within the record's integer)."""
-    return max(1, min(round(1.0 / (rate_hz * dt)), 2**62))
+    every = 1.0 / (rate_hz * dt)
+    return max(1, round(every)) if every < 2**62 else 2**62  # inf: a rate of 1e-300 Hz
 
 
 def _navigation(c: np.void, s: Scenario) -> None:
