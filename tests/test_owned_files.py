@@ -101,3 +101,26 @@ def test_an_output_that_is_an_input_or_a_run_s_own_file_is_refused(tmp_path):
     assert r.stderr.strip() == f"{log}: is an input of this command; refused (name another file)"
     assert log.read_bytes()[:8] == b"\x89MCAP0\r\n"
     assert dockctl("report", d, "-o", tmp_path / "elsewhere.html").returncode == 0
+
+
+@pytest.mark.parametrize(
+    "args, problem",
+    [
+        (["--only", ","], "--only: names no case (ids or cNNNN prefixes, see dockctl cases)"),
+        (["--resume", "--force"], "--force: not with --resume (which continues the run in -o DIR)"),
+    ],
+)
+def test_options_that_would_run_nothing_or_clash_are_refused(tmp_path, args, problem):
+    r = dockctl("run", "scenarios/smoke.yaml", "-o", tmp_path / "r", *args)
+    assert (r.returncode, r.stderr.strip()) == (2, problem)
+    assert not (tmp_path / "r").exists()
+
+
+def test_a_junit_file_in_no_directory_is_refused_before_the_run(tmp_path):
+    junit = tmp_path / "nodir" / "x.xml"
+    r = dockctl("run", "scenarios/smoke.yaml", "-o", tmp_path / "r", "--junit", junit)
+    assert (r.returncode, r.stderr.strip()) == (
+        2,
+        f"{junit}: its directory {junit.parent} does not exist",
+    )
+    assert not (tmp_path / "r").exists()

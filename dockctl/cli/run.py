@@ -71,11 +71,10 @@ def run(
 
     The exit code is the worst of the runs'."""
     _check_usage(files, output, resume, failed_from, only, retry_errors, executor, scheduler)
+    if force and resume:
+        raise fail("--force: not with --resume (which continues the run in -o DIR)")
     if junit is not None:
-        inputs = [*(files or []), *([failed_from / RESOLVED] if failed_from else [])]
-        runs = [d for d in (output, failed_from) if d is not None]
-        refuse_overwriting(junit, inputs, runs)
-        checked_output(junit)
+        _check_junit(junit, files or [], output, failed_from)
     show = _Show(quiet=quiet_ or as_json, verbose=verbose, report=not no_report)
     jobs = jobs or default_jobs()
     with _executor(executor.value, scheduler, jobs, logs_via.value, show) as chosen:
@@ -123,6 +122,15 @@ def _check_usage(files, output, resume, failed_from, only, retry_errors, executo
             from dockctl.run.dask import MISSING
 
             raise fail(MISSING) from None
+
+
+def _check_junit(junit: Path, files: list[Path], output: Path | None, failed_from: Path | None):
+    """--junit's file, which is written after the runs: refused now if it cannot be."""
+    inputs = [*files, *([failed_from / RESOLVED] if failed_from else [])]
+    refuse_overwriting(junit, inputs, [d for d in (output, failed_from) if d is not None])
+    checked_output(junit)
+    if not junit.resolve().parent.is_dir():
+        raise fail(f"{junit}: its directory {junit.parent} does not exist")
 
 
 @contextlib.contextmanager

@@ -15,6 +15,8 @@ def select_ids(campaign: Campaign, ids: list[str]) -> list[int]:
     arguments), in campaign order."""
     cases = Cases(campaign)
     wanted = [w.strip() for arg in ids for w in arg.split(",") if w.strip()]
+    if not wanted:
+        raise RunError("--only: names no case (ids or cNNNN prefixes, see dockctl cases)")
     out = set()
     for w in wanted:
         i = case_index(w)
