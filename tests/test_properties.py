@@ -26,9 +26,14 @@ NUMERIC = {
 }
 
 
+# within the fields' ranges, the step count's check beyond the schema: at least one step of dt
+# and at most 1e9 (36000 s at 1e-4 s is 3.6e8 steps)
+STEP_SAFE = {"time_limit_s": (0.1, 36000.0, False, False), "dt": (1e-4, 0.1, False, False)}
+
+
 def value_for(path: str) -> st.SearchStrategy:
     leaf = NUMERIC[path]
-    lo, hi, lo_open, hi_open = leaf.bounds
+    lo, hi, lo_open, hi_open = STEP_SAFE.get(path, leaf.bounds)
     if int in get_args(leaf.annotation) or leaf.annotation is int:
         return st.integers(int(lo) + lo_open, int(hi) - hi_open)
     return st.floats(lo, hi, exclude_min=lo_open, exclude_max=hi_open, allow_nan=False)
