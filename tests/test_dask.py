@@ -254,3 +254,20 @@ def test_without_the_extra_dask_is_a_clear_exit_2_and_nothing_is_written(tmp_pat
     assert r.stderr.strip() == (
         "--executor dask needs dask and distributed: pip install 'dockctl[dask]'"
     )
+
+
+def test_workers_that_see_the_run_directory_write_the_logs_themselves(tmp_path):
+    """--logs-via auto: the token is where the workers look for it (it was written one folder
+    up, so that every log came back through the scheduler)."""
+    from dockctl import campaign
+    from dockctl.run.batch import TOKEN_FILE, Plan, _writes_logs_here
+    from dockctl.run.dask import Dask
+
+    c = campaign.load(write(tmp_path, CAMPAIGN)).campaign
+    (tmp_path / "logs").mkdir()
+    plan = Plan(campaign=c, logs="all", log_dir=tmp_path / "logs")
+    plan = Dask(jobs=2).plan_for(plan, tmp_path, "hash")
+    assert (tmp_path / "logs" / TOKEN_FILE).read_text() == plan.token
+    assert plan.logs_via == "auto" and _writes_logs_here(plan)
+    up = Plan(campaign=c, logs="all", log_dir=tmp_path, logs_via="auto", token=plan.token)
+    assert not _writes_logs_here(up)  # one folder up, where the token was written before

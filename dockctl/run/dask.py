@@ -291,7 +291,7 @@ class Dask:
         """The plan with this run's token for the workers (a remote worker writes logs only
         where it finds the token) and the log directory as an absolute path."""
         token = f"{run_hash}:{uuid.uuid4()}"
-        atomic_write_text(run_dir / TOKEN_FILE, token)
+        atomic_write_text(plan.log_dir / TOKEN_FILE, token)  # where the workers look
         return replace(plan, log_dir=plan.log_dir.resolve(), logs_via=self.logs_via, token=token)
 
     def execute(

@@ -61,8 +61,9 @@ def fresh_dir(name: str, output: Path | None, force: bool) -> tuple[Path, int]:
 PREVIOUS = (MANIFEST, RESOLVED, JOURNAL, TRACKS, TOKEN_FILE, "report.html")
 PREVIOUS += tuple(f"summary.{ext}" for ext in ("json", "csv", "md"))
 LOGS = "logs"
-# a case's log, and one being written: the names dockctl gives them (cNNNN[_values].mcap)
-CASE_LOGS = ("c[0-9]*.mcap", ".c[0-9]*.mcap.*.tmp")
+# a case's log, one being written (the names dockctl gives them, cNNNN[_values].mcap), and
+# the token that tells Dask workers they see the run's directory
+CASE_LOGS = ("c[0-9]*.mcap", ".c[0-9]*.mcap.*.tmp", TOKEN_FILE)
 MANIFEST_BYTES = 10_000_000  # run.json: a selection of a million cases fits
 
 
