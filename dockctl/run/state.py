@@ -29,10 +29,9 @@ from pydantic import TypeAdapter, ValidationError
 from dockctl.campaign import Cases, case_index, yamlsrc
 from dockctl.errors import DockctlError
 from dockctl.fsutil import RefusedError, open_regular, read_bounded
-from dockctl.run.directory import RESOLVED
+from dockctl.run.directory import MANIFEST_BYTES, RESOLVED
 from dockctl.sim.row import ALL_OUTCOMES, CaseRow
 
-MANIFEST_BYTES = 10_000_000  # run.json: a selection of a million cases fits
 SUMMARY_BYTES = 1 << 30  # summary.json of a campaign of max_cases (about 1 kB a case)
 LINE_BYTES = 1 << 20  # one journal line
 NOTICES_SHOWN = 5  # skipped journal lines named one by one; the rest are counted
