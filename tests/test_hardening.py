@@ -189,8 +189,7 @@ def test_a_malformed_summary_is_a_located_exit_2(tmp_path, finished):
     r = dockctl("report", d)
     assert (r.returncode, r.stderr) == (
         2,
-        f"{d / 'summary.json'}: not a dockctl summary (case 2: not a summary row (seed: "
-        "Field required))\n",
+        f"{d / 'summary.json'}: not a dockctl summary (cases.2.seed: Field required)\n",
     )
     r = dockctl("run", "--failed-from", d)
     assert r.returncode == 2 and r.stderr.startswith(f"--failed-from: {d / 'summary.json'}: ")

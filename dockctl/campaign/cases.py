@@ -125,7 +125,7 @@ def _clip_to(vals: np.ndarray, bounds: tuple) -> np.ndarray:
 
 def case_index(case_id: str) -> int:
     """The index a case id starts with (c0042_speed0.2 is 42); -1 if it is not a case id."""
-    m = re.fullmatch(r"c(\d+)(_.*)?", case_id)
+    m = re.fullmatch(r"c(\d{1,18})(_.*)?", case_id)  # no index has more digits
     return int(m.group(1)) if m else -1
 
 

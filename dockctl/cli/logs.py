@@ -116,6 +116,10 @@ def _extract(file: Path, info: dict[str, Any], to: Path, quiet: bool, force: boo
         refuse_overwriting(to, [file], [])
     except RunError as exc:
         raise fail(str(exc)) from None
-    write_output(to, data.decode("utf-8"), replace=force)
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError:
+        raise fail(f"{file}: its {ATTACHMENT} attachment is not UTF-8 text") from None
+    write_output(to, text, replace=force)
     if not quiet:
         out.print(f"scenario written to {to}", markup=False)

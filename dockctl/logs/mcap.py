@@ -18,6 +18,7 @@ import zlib
 from dataclasses import dataclass, field
 from typing import BinaryIO
 
+import lz4.frame
 import numpy as np
 import zstandard
 
@@ -296,12 +297,13 @@ def verify(f: BinaryIO) -> None:
                 raise ValueError("data section CRC mismatch (the file is damaged)")
             break
         crc = zlib.crc32(head, crc)
-        body_crc, declared = _read_body(f, length, op == OP["chunk"], crc)
-        crc = body_crc
         if op == OP["chunk"]:
+            crc, declared = _read_chunk(f, length, crc, pos)
             inflated += declared
-            if declared > MAX_CHUNK_INFLATED or inflated > MAX_INFLATED:
-                raise ValueError(f"chunk at byte {pos} would inflate to {declared:,} bytes")
+            if inflated > MAX_INFLATED:
+                raise ValueError(f"chunks up to byte {pos} would inflate to {inflated:,} bytes")
+        else:
+            crc = _read_through(f, length, crc)
         pos += 9 + length
     if summary_crc and summary_start < size:
         f.seek(summary_start)
@@ -310,29 +312,45 @@ def verify(f: BinaryIO) -> None:
             raise ValueError("summary CRC mismatch (the file is damaged)")
 
 
-def _read_body(f: BinaryIO, length: int, chunk: bool, crc: int) -> tuple[int, int]:
-    """A record's body read through the running CRC; for a chunk, the size it declares it
-    inflates to, checked against its zstd frame's own."""
-    declared = 0
-    if chunk:
-        head = f.read(min(length, 28))
-        crc = zlib.crc32(head, crc)
-        length -= len(head)
-        if len(head) < 28:
-            raise ValueError("chunk record too short")
-        declared = struct.unpack("<Q", head[16:24])[0]
-        (n,) = struct.unpack("<I", head[24:28])
-        rest = f.read(min(length, n + 8 + 32))
-        crc = zlib.crc32(rest, crc)
-        length -= len(rest)
-        if rest[:n] == b"zstd" and len(rest) >= n + 8 + 18:
-            frame = zstandard.frame_content_size(rest[n + 8 :])
-            if frame > declared:
-                raise ValueError(f"a chunk's zstd frame holds {frame:,} bytes, not {declared:,}")
+def _read_chunk(f: BinaryIO, length: int, crc: int, pos: int) -> tuple[int, int]:
+    """A chunk record's body read through the running CRC; the size it declares it inflates
+    to, within bounds and checked against its compressed data's own: a zstd frame's content
+    size, or an lz4 frame inflated at most one byte past it."""
+    head = f.read(min(length, 32))  # start, end, uncompressed size and CRC, compression's length
+    if len(head) < 32:
+        raise ValueError(f"chunk at byte {pos} too short")
+    declared = struct.unpack("<Q", head[16:24])[0]
+    (n,) = struct.unpack("<I", head[28:32])
+    if declared > MAX_CHUNK_INFLATED:
+        raise ValueError(f"chunk at byte {pos} would inflate to {declared:,} bytes")
+    if 32 + n + 8 > length:
+        raise ValueError(f"chunk at byte {pos} has a compression name past its end")
+    name = f.read(n + 8)
+    crc = zlib.crc32(name, zlib.crc32(head, crc))
+    compression, rest = name[:n], length - 32 - n - 8
+    if compression == b"lz4":
+        data = f.read(rest)
+        if len(data) < rest:
+            raise ValueError("file cut short")
+        out = lz4.frame.LZ4FrameDecompressor().decompress(data, max_length=declared + 1)
+        if len(out) > declared:
+            raise ValueError(f"a chunk's lz4 frame holds more than {declared:,} bytes")
+        return zlib.crc32(data, crc), declared
+    if compression == b"zstd" and rest >= 18:
+        start = f.read(18)
+        frame = zstandard.frame_content_size(start)
+        if frame > declared:
+            raise ValueError(f"a chunk's zstd frame holds {frame:,} bytes, not {declared:,}")
+        crc, rest = zlib.crc32(start, crc), rest - 18
+    return _read_through(f, rest, crc), declared
+
+
+def _read_through(f: BinaryIO, length: int, crc: int) -> int:
+    """The running CRC over the next length bytes of f."""
     while length > 0:
         block = f.read(min(length, 1 << 20))
         if not block:
             raise ValueError("file cut short")
         crc = zlib.crc32(block, crc)
         length -= len(block)
-    return crc, declared
+    return crc

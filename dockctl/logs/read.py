@@ -16,6 +16,7 @@ from dockctl.errors import LogError
 from dockctl.fsutil import RefusedError, open_regular
 from dockctl.logs import mcap
 from dockctl.logs.channels import CUSTOM, EPOCH_NS, cdr_dtype
+from dockctl.sim.row import row_problem
 
 
 @contextlib.contextmanager
@@ -66,6 +67,7 @@ def inspect(path: Path) -> dict[str, Any]:
         ]
         metadata = {m.name: dict(m.metadata) for m in reader.iter_metadata()}
         attachments = {a.name: a.data for a in reader.iter_attachments()}
+    _check_outcome(path, metadata.get("outcome"))
     return {
         "messages": stats.message_count,
         "channels": channels,
@@ -84,10 +86,38 @@ def read_series(path: Path) -> tuple[dict[str, dict[str, np.ndarray]], dict[str,
         metadata = {m.name: dict(m.metadata) for m in reader.iter_metadata()}
     series = {}
     for topic, messages in data.items():
-        a = np.frombuffer(b"".join(messages), dtype=cdr_dtype(topic))
+        dtype = cdr_dtype(topic)
+        if any(len(m) != dtype.itemsize for m in messages):
+            raise LogError(f"{path}: {topic} holds messages that are not its schema's size")
+        a = np.frombuffer(b"".join(messages), dtype=dtype)
         series[topic] = {k: a[k].astype(float) for k in a.dtype.names if k != "cdr_header"}
-    scenario = _unflat({k: json.loads(v) for k, v in metadata.get("scenario", {}).items()})
+    scenario = _parsed(path, "scenario", metadata.get("scenario", {}))
+    platform = scenario.get("platform", {})
+    if not isinstance(platform, dict) or not all(
+        type(platform.get(k, 0.0)) in (int, float) for k in ("x", "y", "depth_m")
+    ):
+        raise LogError(f"{path}: its scenario metadata's platform is not x, y and depth_m")
     return series, scenario
+
+
+def _parsed(path: Path, name: str, flat: dict[str, str]) -> dict[str, Any]:
+    """A metadata record written as dotted keys of JSON values, nested again."""
+    try:
+        return _unflat({k: json.loads(v) for k, v in flat.items()})
+    except (ValueError, RecursionError):
+        raise LogError(f"{path}: its {name} metadata is not JSON values") from None
+    except AttributeError:  # a key both a value and a section
+        raise LogError(f"{path}: its {name} metadata's keys overlap") from None
+
+
+def _check_outcome(path: Path, flat: dict[str, str] | None) -> None:
+    """A log's outcome metadata is a case's summary row (less where its log is)."""
+    if flat is None:
+        return
+    outcome = _parsed(path, "outcome", flat)
+    why = row_problem({**outcome, "params": {}, "log": None, "log_error": None})
+    if why is not None:
+        raise LogError(f"{path}: its outcome metadata is not a case's outcome ({why})")
 
 
 def _unflat(flat: dict[str, Any]) -> dict[str, Any]:

@@ -12,6 +12,7 @@ import os
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
+from urllib.parse import quote
 
 from dockctl.fsutil import atomic_write_text
 from dockctl.report import figures
@@ -205,7 +206,7 @@ def _drivers(drivers: list[dict[str, Any]], rows: list[dict[str, Any]]) -> list[
         above = d["distance"] > d["chance95"]
         verdict = "explains failures" if above else "within chance"
         table.append(
-            f"<tr><td>{k}</td><td>{_e(d['param'])}</td><td>{d['measure'].upper()}</td>"
+            f"<tr><td>{k}</td><td>{_e(d['param'])}</td><td>{_e(d['measure'].upper())}</td>"
             f"<td>{d['distance']:.3f}</td><td>{d['ci95'][0]:.3f} - {d['ci95'][1]:.3f}</td>"
             f'<td>{d["chance95"]:.3f}</td><td class="{"bad" if above else ""}">{verdict}</td>'
             "</tr>"
@@ -247,7 +248,7 @@ def _failed(summary: dict[str, Any], run_dir: Path, rerun_file: Path) -> str:
         log = "-"
         if f["log"]:
             href = Path(f["log"]).relative_to(run_dir).as_posix()
-            log = f'<a href="{_e(href)}">{_e(href)}</a>'
+            log = f'<a href="{_e(quote(href))}">{_e(href)}</a>'
         rows.append(
             f"<tr><td>{_e(f['id'])}</td><td>{_e(f['values'] or 'base')}</td>"
             f"<td>{_e(f['outcome'])}</td><td>{_e(f['reason'])}</td><td>{log}</td>"

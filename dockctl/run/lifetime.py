@@ -158,7 +158,8 @@ class Run:
 
     def _read_state(self) -> None:
         """The journalled rows and tracks of this run (lines of any other skipped, a line cut
-        off by a crash dropped), with a notice for each thing skipped or dropped."""
+        off by a crash dropped, rows of batches that run again dropped), with a notice for each
+        thing skipped or dropped."""
         owner = state.Owner.of(self.hash, Cases(self.campaign), self.selected)
         for name in (JOURNAL, TRACKS):
             cut = state.drop_cut_line(self.dir / name)
@@ -166,6 +167,7 @@ class Run:
         self.rows, skipped = state.read_lines(self.dir / JOURNAL, owner, check_row=True)
         self.tracks, skipped_tracks = state.read_lines(self.dir / TRACKS, owner, check_row=False)
         self.notices += skipped + skipped_tracks
+        self.pending()  # so that rows counts only the cases that will not run again
 
     def _manifest(self) -> dict[str, Any]:
         out = {"campaign_sha256": self.hash, "logs": self.logs}

@@ -22,9 +22,10 @@ def select_ids(campaign: Campaign, ids: list[str]) -> list[int]:
         i = case_index(w)
         if not 0 <= i < len(cases) or ("_" in w and cases[i].id != w):
             last = cases[len(cases) - 1].id.split("_")[0]
+            shown = w if len(w) <= 40 else f"{w[:40]}..."
             raise RunError(
-                f"--only {w}: no such case in {campaign.name} (ids c{0:0{cases.width}d} to {last}, "
-                "see dockctl cases)"
+                f"--only {shown}: no such case in {campaign.name} "
+                f"(ids c{0:0{cases.width}d} to {last}, see dockctl cases)"
             )
         out.add(i)
     return sorted(out)

@@ -29,14 +29,16 @@ from pydantic import TypeAdapter, ValidationError
 from dockctl.campaign import Cases, case_index, yamlsrc
 from dockctl.errors import DockctlError
 from dockctl.fsutil import RefusedError, open_regular, read_bounded
+from dockctl.report.types import Summary
 from dockctl.run.directory import MANIFEST_BYTES, RESOLVED
-from dockctl.sim.row import ALL_OUTCOMES, CaseRow
+from dockctl.sim.row import CaseRow, row_problem, validation_problem
+from dockctl.sim.vehicle import ACTUATORS
 
 SUMMARY_BYTES = 1 << 30  # summary.json of a campaign of max_cases (about 1 kB a case)
 LINE_BYTES = 1 << 20  # one journal line
 NOTICES_SHOWN = 5  # skipped journal lines named one by one; the rest are counted
 
-_ROW = TypeAdapter(CaseRow)
+_SUMMARY = TypeAdapter(Summary)
 
 
 class StateError(DockctlError):
@@ -63,7 +65,7 @@ def read_json(path: Path, limit: int) -> Any:
         data = read_bounded(path, limit)
     try:
         return json.loads(data)
-    except ValueError as exc:  # JSON, or UTF-8
+    except (ValueError, RecursionError) as exc:  # JSON, UTF-8, or nesting too deep
         raise StateError(f"{path}: not valid JSON ({exc})") from None
 
 
@@ -93,21 +95,21 @@ def _int_list(v: Any) -> bool:
 @dataclass(frozen=True)
 class Owner:
     """What a journal line must carry to count: its run's campaign hash (unless run is None)
-    and the id and seed of the case at its index; case(i) is (id, seed) of this run's case i,
-    None if it has no such case."""
+    and the id and seed of the case at its index; case(i) is (id, seed, the paths of its
+    params, None not to check them) of this run's case i, None if it has no such case."""
 
     run: str | None
-    case: Callable[[int], tuple[str, int] | None]
+    case: Callable[[int], tuple[str, int, frozenset[str] | None] | None]
 
     @classmethod
     def of(cls, run: str, cases: Cases, selected: list[int] | None = None) -> Owner:
         keep = None if selected is None else frozenset(selected)
 
-        def case(i: int) -> tuple[str, int] | None:
+        def case(i: int) -> tuple[str, int, frozenset[str]] | None:
             if not 0 <= i < len(cases) or (keep is not None and i not in keep):
                 return None
             c = cases[i]
-            return c.id, c.seed
+            return c.id, c.seed, frozenset(c.overrides)
 
         return cls(run, case)
 
@@ -122,7 +124,7 @@ class Owner:
         expected = self.case(i)
         if expected is None:
             return f"index {i} is not a case of this run"
-        if (entry.get("id"), entry.get("seed")) != expected:
+        if (entry.get("id"), entry.get("seed")) != expected[:2]:
             return f"not case {expected[0]} (seed {expected[1]}), which has index {i}"
         return None
 
@@ -154,6 +156,8 @@ def _entry(line: bytes | None, owner: Owner, check_row: bool) -> tuple[int, dict
         entry = json.loads(line)
     except ValueError:
         return "not JSON (cut off by a crash?)"
+    except RecursionError:
+        return "nested too deep to be a row"
     why = owner.problem(entry)
     if why is not None:
         return why
@@ -162,7 +166,7 @@ def _entry(line: bytes | None, owner: Owner, check_row: bool) -> tuple[int, dict
     entry.pop("run", None)
     if not check_row:
         entry.pop("seed")  # a track is stored as {"id": ..., **track}
-    why = _row_problem(entry) if check_row else _track_problem(entry)
+    why = _row_problem(entry, owner.case(i)[2]) if check_row else _track_problem(entry)
     return (i, entry) if why is None else why
 
 
@@ -188,19 +192,11 @@ def _summarised(skipped: list[str]) -> list[str]:
     return [*skipped[:NOTICES_SHOWN], *tail, "the cases of skipped lines run again"]
 
 
-def _row_problem(row: dict[str, Any]) -> str | None:
-    try:
-        _ROW.validate_python(row)
-    except ValidationError as exc:
-        e = exc.errors(include_url=False)[0]
-        return f"not a summary row ({'.'.join(map(str, e['loc']))}: {e['msg']})"
-    if row["outcome"] not in ALL_OUTCOMES:
-        return f"not a summary row (outcome {row['outcome']!r})"
-    return None
-
-
-def _any_row(row: Any) -> str | None:
-    return _row_problem(row) if isinstance(row, dict) else "not a summary row (not an object)"
+def _row_problem(row: dict[str, Any], params: frozenset[str] | None) -> str | None:
+    why = row_problem(row)
+    if why is None and params is not None and set(row["params"]) != params:
+        why = f"params name {sorted(row['params'])}, not the case's {sorted(params)}"
+    return None if why is None else f"not a summary row ({why})"
 
 
 def _track_problem(track: dict[str, Any]) -> str | None:
@@ -240,38 +236,39 @@ def drop_cut_line(path: Path) -> str | None:
     return f"{path}: its last line was cut off (a crash while writing); dropped"
 
 
-def read_summary(out_dir: Path) -> dict[str, Any]:
-    """summary.json, checked to have the shape dockctl wrote (its rows included)."""
+def read_summary(out_dir: Path) -> Summary:
+    """summary.json, checked to have the shape dockctl writes, key by key, its rows included
+    (StateError otherwise): nothing in it reaches a report unchecked."""
     path = out_dir / "summary.json"
-    s = read_json(path, SUMMARY_BYTES)
-    problem = None
-    if not isinstance(s, dict):
-        problem = f"a {type(s).__name__}, not an object"
+    with _reading(path):
+        data = read_bounded(path, SUMMARY_BYTES)
+    try:
+        s = _SUMMARY.validate_json(data)
+    except ValidationError as exc:
+        e = exc.errors(include_url=False)[0]
+        if e["type"] == "json_invalid":
+            raise StateError(f"{path}: not valid JSON ({e['msg']})") from None
+        problem = validation_problem(exc)
     else:
-        meta, rows = s.get("campaign"), s.get("cases")
-        if not isinstance(meta, dict) or not isinstance(meta.get("name"), str):
-            problem = "no campaign name"
-        elif not isinstance(rows, list):
-            problem = "no list of cases"
-        elif not isinstance(s.get("aggregate"), dict):
-            problem = "no aggregate"
-        elif not isinstance(s.get("expectations"), list):
-            problem = "no list of expectations"
-        else:
-            for r in rows:  # summaries of dockctl before log_error
-                if isinstance(r, dict):
-                    r.setdefault("log_error", None)
-            bad = ((k, _any_row(r)) for k, r in enumerate(rows))
-            problem = next((f"case {k}: {p}" for k, p in bad if p), None)
+        problem = _summary_problem(s)
     if problem:
         raise StateError(f"{path}: not a dockctl summary ({problem})")
     return s
 
 
+def _summary_problem(s: Summary) -> str | None:
+    bad = ((k, row_problem(r)) for k, r in enumerate(s["cases"]))
+    problem = next((f"cases.{k}: {p}" for k, p in bad if p), None)
+    groups = [s["aggregate"], *(g for a in s["aggregate"]["by_axis"].values() for g in a.values())]
+    if problem is None and any(set(g["saturation"]) != set(ACTUATORS) for g in groups):
+        problem = f"aggregate: saturation is not by actuator ({', '.join(ACTUATORS)})"
+    return problem
+
+
 def read_report_tracks(out_dir: Path, rows: list[CaseRow]) -> list[dict[str, Any]]:
     """The tracks of a finished run's summary rows, in index order, for `dockctl report`
     (lines that match no row are left out)."""
-    by_index = {case_index(r["id"]): (r["id"], r["seed"]) for r in rows}
+    by_index = {case_index(r["id"]): (r["id"], r["seed"], None) for r in rows}
     tracks, _ = read_lines(out_dir / "tracks.jsonl", Owner(None, by_index.get), check_row=False)
     return [tracks[i] for i in sorted(tracks)]
 
@@ -281,5 +278,5 @@ def read_detail_cases(out_dir: Path) -> list[str]:
     try:
         doc = yaml.safe_load(read_bounded(out_dir / RESOLVED, yamlsrc.MAX_BYTES))
         return [str(c) for c in doc["report"]["detail_cases"]]
-    except (OSError, ValueError, yaml.YAMLError, KeyError, TypeError):
+    except (OSError, ValueError, RecursionError, yaml.YAMLError, KeyError, TypeError):
         return []

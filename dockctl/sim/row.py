@@ -5,14 +5,16 @@ without loading the compiled core."""
 from __future__ import annotations
 
 import math
+import re
 from typing import Any
 
-from pydantic import ConfigDict
+from pydantic import ConfigDict, TypeAdapter, ValidationError
 from typing_extensions import TypedDict  # pydantic checks these on Python 3.11 (run.state)
 
-from dockctl.sim.result import OUTCOMES, CaseResult
+from dockctl.sim.result import OUTCOMES, SUCCESS_OUTCOMES, CaseResult
 from dockctl.sim.vehicle import ACTUATORS
 
+_EXACT = ConfigDict(strict=True, extra="forbid", allow_inf_nan=False)  # rows read back
 FLOAT_DIGITS = 12  # significant digits kept in summaries: far below any physical meaning
 
 
@@ -26,7 +28,7 @@ def rounded(v: float | None) -> float | None:
 class Saturation(TypedDict):
     """One actuator's saturation in one case."""
 
-    __pydantic_config__ = ConfigDict(strict=True, extra="forbid")  # rows read back: exact
+    __pydantic_config__ = _EXACT
 
     fraction: float | None  # share of the mission's steps at the bound
     duration_s: float | None  # longest stretch at the bound [s]
@@ -37,7 +39,7 @@ class CaseRow(TypedDict):
     """One case's summary row, from the simulation's result to summary.json, cases.jsonl, the
     CSV, JUnit and the terminal (the keys and their order are the JSON written)."""
 
-    __pydantic_config__ = ConfigDict(strict=True, extra="forbid")
+    __pydantic_config__ = _EXACT
 
     id: str
     params: dict[str, Any]  # the swept and drawn values the case used, by dotted path
@@ -125,3 +127,38 @@ def error_row(case_id: str, params: dict[str, Any], seed: int, reason: str) -> C
 
 
 ALL_OUTCOMES = (*OUTCOMES, "error")
+
+
+_ROW = TypeAdapter(CaseRow)
+_CASE_ID = re.compile(r"c\d{1,18}(_[A-Za-z0-9._+-]*)*")  # what campaign.Cases names
+
+
+def _shown(text: str, at_most: int = 40) -> str:
+    return repr(text if len(text) <= at_most else f"{text[:at_most]}...")
+
+
+def row_problem(row: Any) -> str | None:
+    """Why row read back is not a summary row as dockctl writes them, or None: its shape (every
+    key, typed, numbers finite), its id, its outcome, success that is docking (or positioning),
+    a saturation entry per actuator, and a log, if any, at the case's own path in logs/."""
+    try:
+        _ROW.validate_python(row)
+    except ValidationError as exc:
+        return validation_problem(exc)
+    if not _CASE_ID.fullmatch(row["id"]):
+        return f"id {_shown(row['id'])} is not a case id (cNNNN and its swept values)"
+    if row["outcome"] not in ALL_OUTCOMES:
+        return f"outcome {row['outcome']!r} is not one of {', '.join(ALL_OUTCOMES)}"
+    if row["success"] != (row["outcome"] in SUCCESS_OUTCOMES):
+        return f"success {str(row['success']).lower()} with outcome {row['outcome']}"
+    if set(row["saturation"]) != set(ACTUATORS):
+        return f"saturation is not by actuator ({', '.join(ACTUATORS)})"
+    if row["log"] not in (None, f"logs/{row['id']}.mcap"):
+        return f"log {row['log']!r} is not the case's log (logs/{row['id']}.mcap)"
+    return None
+
+
+def validation_problem(exc: ValidationError) -> str:
+    """The first problem of a ValidationError, as `where: what`."""
+    e = exc.errors(include_url=False)[0]
+    return f"{'.'.join(map(str, e['loc'])) or 'the document'}: {e['msg']}"

@@ -1,0 +1,129 @@
+"""The shape of a run's summary (summary.json) as typed dicts: what report.summary builds,
+and what run.state checks a summary read back against, key by key, before anything renders it.
+Numbers are finite (a summary holds no NaN), counts are integers, and no key is missing or
+unknown."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from pydantic import ConfigDict
+from typing_extensions import TypedDict  # pydantic checks these on Python 3.11
+
+from dockctl.sim.row import CaseRow
+
+_EXACT = ConfigDict(strict=True, extra="forbid", allow_inf_nan=False)
+
+
+class Meta(TypedDict):
+    """The campaign a summary is of."""
+
+    __pydantic_config__ = _EXACT
+
+    name: str
+    file: str  # the campaign file as given to dockctl run
+    seed: int
+    dockctl_version: str
+    case_count: int  # cases in the campaign (or selected from it)
+    complete: bool  # every case finished
+
+
+class Stats(TypedDict, total=False):
+    """Statistics of one metric over the cases that have it (None each when none has)."""
+
+    __pydantic_config__ = _EXACT
+
+    mean: float | None
+    p50: float | None
+    p90: float | None
+    p95: float | None
+    p99: float | None
+    max: float | None
+
+
+class ActuatorSaturation(TypedDict):
+    """One actuator's saturation over the cases."""
+
+    __pydantic_config__ = _EXACT
+
+    mean_fraction: float | None
+    max_fraction: float | None
+    cases_saturated: int
+    max_duration_s: float | None
+    max_peak_command: float | None
+
+
+class Outcomes(TypedDict):
+    """The aggregate of a group of cases (the campaign, or one value of a swept axis)."""
+
+    __pydantic_config__ = _EXACT
+
+    cases: int
+    succeeded: int
+    success_rate: float | None
+    success_rate_ci95: tuple[float, float]
+    time_to_dock_s: Stats
+    landing_offset_m: Stats
+    outcomes: dict[str, int]
+    saturation: dict[str, ActuatorSaturation]
+    saturated_fraction_worst: Stats
+
+
+class DriverBin(TypedDict, total=False):
+    """The failure rate among the cases of one bin of a drawn parameter: a range of a numeric
+    parameter (low, high) or one value of a parameter drawn from a set (value)."""
+
+    __pydantic_config__ = _EXACT
+
+    low: float
+    high: float
+    value: Any
+    cases: int
+    failed: int
+    failure_rate: float | None
+    ci95: tuple[float, float]
+
+
+class Driver(TypedDict):
+    """How well one drawn parameter separates the failed cases from the others."""
+
+    __pydantic_config__ = _EXACT
+
+    param: str
+    measure: str  # ks or tv
+    distance: float
+    ci95: tuple[float, float]
+    chance95: float
+    failed: int
+    succeeded: int
+    bins: list[DriverBin]
+
+
+class Aggregate(Outcomes):
+    """The campaign's aggregate: by each swept axis too, and its failure drivers."""
+
+    by_axis: dict[str, dict[str, Outcomes]]
+    drivers: list[Driver]
+
+
+class Expectation(TypedDict):
+    """One expectation of the campaign, judged."""
+
+    __pydantic_config__ = _EXACT
+
+    name: str
+    limit: float
+    actual: float | None
+    ok: bool
+    reason: str
+
+
+class Summary(TypedDict):
+    """A run's summary: summary.json."""
+
+    __pydantic_config__ = _EXACT
+
+    campaign: Meta
+    aggregate: Aggregate
+    cases: list[CaseRow]
+    expectations: list[Expectation]

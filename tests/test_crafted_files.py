@@ -1,0 +1,343 @@
+"""Files crafted to break dockctl (a run directory's state, a summary, a log): each is refused
+with a located exit 2, and nothing in them reaches a report unescaped or a reader unbounded."""
+
+from __future__ import annotations
+
+import json
+import shutil
+import struct
+
+import lz4.frame
+import pytest
+from commands import QUICK, dockctl, write
+from mcap.reader import make_reader
+from mcap.writer import CompressionType, Writer
+
+from dockctl import run as runs
+from dockctl.logs import mcap
+
+
+@pytest.fixture(scope="module")
+def finished(tmp_path_factory):
+    """A finished QUICK run with every case logged, and its campaign file."""
+    tmp = tmp_path_factory.mktemp("finished")
+    f = write(tmp, QUICK)
+    assert dockctl("run", f, "-o", tmp / "run", "--logs", "all", "-j", "1").returncode == 0
+    return f, tmp / "run"
+
+
+def _copy(run_dir, to):
+    shutil.copytree(run_dir, to)
+    (to / runs.LOCK).unlink(missing_ok=True)
+    return to
+
+
+def _edited_summary(d, edit):
+    s = json.loads((d / "summary.json").read_text())
+    edit(s)
+    (d / "summary.json").write_text(json.dumps(s))
+
+
+# --- item 7: no injection in report.html ------------------------------------------------------
+
+
+def test_markup_in_a_summary_is_escaped_and_a_link_can_only_be_the_case_s_log(tmp_path, finished):
+    _, run_dir = finished
+    d = _copy(run_dir, tmp_path / "r")
+    _edited_summary(d, lambda s: s["campaign"].update(name="<script>alert(1)</script>"))
+    r = dockctl("report", d, "-o", tmp_path / "r.html")
+    assert r.returncode == 0, r.stderr
+    page = (tmp_path / "r.html").read_text()
+    assert "<script" not in page and "&lt;script&gt;alert(1)&lt;/script&gt;" in page
+    assert "javascript:" not in page
+    for field, value, problem in (
+        (
+            "campaign",
+            {"case_count": "<script>alert(1)</script>"},
+            "campaign.case_count: Input should be a valid integer",
+        ),
+        (
+            "cases",
+            {"log": "javascript:alert(1)"},
+            "cases.0: log 'javascript:alert(1)' is not the case's log (logs/c0000_x-0.3.mcap)",
+        ),
+        (
+            "cases",
+            {"log": "/etc/passwd"},
+            "cases.0: log '/etc/passwd' is not the case's log (logs/c0000_x-0.3.mcap)",
+        ),
+    ):
+        d = _copy(run_dir, tmp_path / f"r{len(problem)}")
+        _edited_summary(
+            d, lambda s, f=field, v=value: (s[f] if f == "campaign" else s[f][0]).update(v)
+        )
+        r = dockctl("report", d, "-o", tmp_path / "x.html")
+        assert (r.returncode, r.stderr) == (
+            2,
+            f"{d / 'summary.json'}: not a dockctl summary ({problem})\n",
+        )
+        assert not (tmp_path / "x.html").exists()
+
+
+def test_a_forged_journal_row_with_a_link_is_skipped_and_its_case_runs_again(tmp_path, finished):
+    f, run_dir = finished
+    d = _copy(run_dir, tmp_path / "r")
+    lines = (d / runs.JOURNAL).read_text().splitlines()
+    row = json.loads(lines[0])
+    row.update(success=False, outcome="timeout", log="javascript:alert(1)")
+    (d / runs.JOURNAL).write_text("\n".join([json.dumps(row), *lines[1:]]) + "\n")
+    (d / "summary.json").unlink()
+    r = dockctl("run", f, "-o", d, "--resume", "--logs", "all", "-j", "1")
+    assert r.returncode == 0, r.stderr
+    assert (
+        f"{d / runs.JOURNAL}:1: skipped, not a summary row (log 'javascript:alert(1)' is not "
+        f"the case's log (logs/{row['id']}.mcap))"
+    ) in r.stderr
+    assert "javascript:" not in (d / "report.html").read_text()
+    assert json.loads((d / "summary.json").read_text())["aggregate"]["outcomes"] == {"timeout": 6}
+
+
+# --- item 9: journal rows, summaries and state files that are not what dockctl wrote ----------
+
+
+@pytest.mark.parametrize(
+    "edit, problem",
+    [
+        ({"time_to_dock_s": float("nan")}, "time_to_dock_s: Input should be a finite number"),
+        ({"saturation": {}}, "saturation is not by actuator (tau_u, tau_w, tau_p, tau_r)"),
+        ({"log": "/tmp/elsewhere.mcap"}, "log '/tmp/elsewhere.mcap' is not the case's log"),
+        ({"params": {"start.z": 1.0}}, "params name ['start.z'], not the case's"),
+        ({"success": True}, "success true with outcome timeout"),
+        ({"saturation": []}, "saturation: Input should be a valid dictionary"),
+    ],
+)
+def test_journal_rows_that_are_not_what_dockctl_wrote_are_skipped(
+    tmp_path, finished, edit, problem
+):
+    f, run_dir = finished
+    d = _copy(run_dir, tmp_path / "r")
+    lines = (d / runs.JOURNAL).read_text().splitlines()
+    row = json.loads(lines[0])
+    row.update(edit)
+    (d / runs.JOURNAL).write_text("\n".join([json.dumps(row), *lines[1:]]) + "\n")
+    r = dockctl("run", f, "-o", d, "--resume", "--logs", "all", "-j", "1")
+    assert r.returncode == 0, r.stderr
+    notice = next(line for line in r.stderr.splitlines() if ":1: skipped" in line)
+    assert notice.startswith(f"{d / runs.JOURNAL}:1: skipped, not a summary row (")
+    assert problem in notice
+    assert r.stderr.splitlines()[-1].startswith("[6/6] ")  # its batch ran again, nothing more
+    rows = [json.loads(line) for line in (d / runs.JOURNAL).read_text().splitlines()[6:]]
+    assert [r["index"] for r in rows] == [0, 1]
+
+
+@pytest.mark.parametrize(
+    "edit, problem",
+    [
+        (
+            lambda s: s["cases"][0].update(saturation=[]),
+            "cases.0.saturation: Input should be an object",
+        ),
+        (
+            lambda s: s["aggregate"].update(by_axis=[]),
+            "aggregate.by_axis: Input should be an object",
+        ),
+        (
+            lambda s: s["aggregate"]["saturation"].pop("tau_w"),
+            "aggregate: saturation is not by actuator (tau_u, tau_w, tau_p, tau_r)",
+        ),
+        (
+            lambda s: s["cases"][0].update(id="c" + "9" * 5000),
+            "cases.0: id 'c" + "9" * 39 + "...' is not a case id (cNNNN and its swept values)",
+        ),
+        (
+            lambda s: s["cases"][0].update(success=True),
+            "cases.0: success true with outcome timeout",
+        ),
+    ],
+)
+def test_a_summary_edited_out_of_shape_is_a_located_exit_2(tmp_path, finished, edit, problem):
+    f, run_dir = finished
+    d = _copy(run_dir, tmp_path / "r")
+    _edited_summary(d, edit)
+    for args in (("report", d), ("run", f, "-o", tmp_path / "rerun", "--failed-from", d)):
+        r = dockctl(*args)
+        prefix = "--failed-from: " if args[0] == "run" else ""
+        assert (r.returncode, r.stderr) == (
+            2,
+            f"{prefix}{d / 'summary.json'}: not a dockctl summary ({problem})\n",
+        )
+    assert not (tmp_path / "rerun").exists()
+
+
+@pytest.mark.parametrize("name", ["run.json", "summary.json", "cases.jsonl", "tracks.jsonl"])
+def test_json_nested_too_deep_is_refused_not_a_crash(tmp_path, finished, name):
+    f, run_dir = finished
+    d = _copy(run_dir, tmp_path / "r")
+    (d / name).write_text("[" * 100_000 + "\n")
+    if name.endswith(".jsonl"):
+        r = dockctl("run", f, "-o", d, "--resume", "--logs", "all", "-j", "1")
+        assert r.returncode == 0, r.stderr
+        assert f"{d / name}:1: skipped, " in r.stderr
+        return
+    r = dockctl("report", d) if name == "summary.json" else dockctl("run", f, "-o", d, "--resume")
+    assert r.returncode == 2
+    assert r.stderr.startswith(f"{d / name}: not valid JSON (")
+    assert "\n" not in r.stderr.rstrip("\n")
+
+
+def test_a_case_id_of_5000_digits_is_no_case(tmp_path):
+    r = dockctl("run", "scenarios/smoke.yaml", "-o", tmp_path / "r", "--only", "c" + "1" * 5000)
+    assert (r.returncode, r.stderr) == (
+        2,
+        "--only c" + "1" * 39 + "...: no such case in smoke "
+        "(ids c0000 to c0003, see dockctl cases)\n",
+    )
+
+
+# --- items 8 and 9: logs ----------------------------------------------------------------------
+
+
+def _rewritten(log, to, metadata=None, attachment=None, message=None):
+    """A copy of log written by mcap's own writer, with metadata records, the attachment's
+    data or each message's data replaced (metadata: {name: {key: value}} merged in)."""
+    with open(log, "rb") as f:
+        reader = make_reader(f)
+        summary = reader.get_summary()
+        records = list(reader.iter_messages())
+        meta = {m.name: dict(m.metadata) for m in reader.iter_metadata()}
+        atts = [(a.name, a.media_type, a.data) for a in reader.iter_attachments()]
+    for name, values in (metadata or {}).items():  # a value None drops its key
+        merged = {**meta.get(name, {}), **values}
+        meta[name] = {k: v for k, v in merged.items() if v is not None}
+    with open(to, "wb") as out:
+        w = Writer(out, compression=CompressionType.ZSTD)
+        w.start()
+        ids = {}
+        for sid, s in summary.schemas.items():
+            ids[sid] = w.register_schema(s.name, s.encoding, s.data)
+        chans = {
+            cid: w.register_channel(c.topic, c.message_encoding, ids.get(c.schema_id, 0))
+            for cid, c in summary.channels.items()
+        }
+        for _, channel, m in records:
+            data = message(channel.topic, m.data) if message else m.data
+            w.add_message(chans[channel.id], m.log_time, data, m.publish_time)
+        for name, values in meta.items():
+            w.add_metadata(name, values)
+        for name, media, data in atts:
+            w.add_attachment(0, 0, name, media, attachment if attachment is not None else data)
+        w.finish()
+    return to
+
+
+@pytest.fixture(scope="module")
+def log(finished):
+    return sorted((finished[1] / "logs").iterdir())[0]
+
+
+@pytest.mark.parametrize(
+    "outcome, problem",
+    [
+        ({"outcome": "{not json"}, "its outcome metadata is not JSON values"),
+        (
+            {"time_to_dock_s": '"twelve"'},
+            "its outcome metadata is not a case's outcome "
+            "(time_to_dock_s: Input should be a valid number)",
+        ),
+        (
+            {"outcome": '"docked"', "success": "false"},
+            "its outcome metadata is not a case's outcome (success false with outcome docked)",
+        ),
+    ],
+)
+def test_a_log_whose_outcome_metadata_is_not_an_outcome_is_a_located_exit_2(
+    tmp_path, log, outcome, problem
+):
+    bad = _rewritten(log, tmp_path / "bad.mcap", metadata={"outcome": outcome})
+    for args in (("inspect", bad), ("inspect", bad, "--json")):
+        r = dockctl(*args)
+        assert (r.returncode, r.stdout, r.stderr) == (2, "", f"{bad}: {problem}\n")
+
+
+def test_a_log_missing_an_outcome_key_is_a_located_exit_2(tmp_path, log):
+    bad = _rewritten(log, tmp_path / "bad.mcap", metadata={"outcome": {"outcome": None}})
+    r = dockctl("inspect", bad)
+    assert (r.returncode, r.stderr) == (
+        2,
+        f"{bad}: its outcome metadata is not a case's outcome (outcome: Field required)\n",
+    )
+
+
+def test_an_attachment_that_is_not_text_is_not_extracted(tmp_path, log):
+    bad = _rewritten(log, tmp_path / "bad.mcap", attachment=b"\xff\xfe not utf-8")
+    r = dockctl("inspect", bad, "--extract-scenario", tmp_path / "s.yaml")
+    assert r.returncode == 2
+    assert r.stderr == f"{bad}: its scenario.yaml attachment is not UTF-8 text\n"
+    assert not (tmp_path / "s.yaml").exists()
+
+
+def test_cdr_messages_of_the_wrong_size_are_a_located_exit_2(tmp_path, log):
+    bad = _rewritten(
+        log,
+        tmp_path / "bad.mcap",
+        message=lambda topic, data: data + b"\0" if topic == "/docking" else data,
+    )
+    r = dockctl("plot", bad, "-o", tmp_path / "figs")
+    assert (r.returncode, r.stderr) == (
+        2,
+        f"{bad}: /docking holds messages that are not its schema's size\n",
+    )
+
+
+def _lz4_bomb(path, declared=1000, inflates_to=200 << 20):
+    packed = lz4.frame.compress(bytes(inflates_to), store_size=False)
+    chunk = struct.pack("<QQQI", 0, 0, declared, 0) + struct.pack("<I", 3) + b"lz4"
+    chunk += struct.pack("<Q", len(packed)) + packed
+    out = bytearray(mcap.MAGIC)
+    out += mcap._record("header", mcap._str("") + mcap._str(""))
+    out += mcap._record("chunk", chunk)
+    out += mcap._record("data_end", struct.pack("<I", 0))
+    out += struct.pack("<BQQQI", 2, 20, 0, 0, 0) + mcap.MAGIC
+    path.write_bytes(out)
+    return path, len(packed)
+
+
+def test_an_lz4_chunk_that_inflates_past_its_declared_size_is_refused(tmp_path):
+    import resource
+
+    bomb, packed = _lz4_bomb(tmp_path / "bomb.mcap")
+    assert packed < 2_000_000  # a 200 MB chunk in under 2 MB
+    before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    for args in (("inspect", bomb), ("plot", bomb, "-o", tmp_path / "figs")):
+        r = dockctl(*args)
+        assert (r.returncode, r.stderr) == (
+            2,
+            f"{bomb}: damaged MCAP file (a chunk's lz4 frame holds more than 1,000 bytes)\n",
+        )
+    grown_kib = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss - before
+    assert grown_kib < 50_000  # never the 200 MB it would inflate to
+
+
+def test_an_lz4_chunk_that_keeps_its_word_is_read(tmp_path, log):
+    good = tmp_path / "lz4.mcap"
+    with open(log, "rb") as f:
+        reader = make_reader(f)
+        summary = reader.get_summary()
+        records = list(reader.iter_messages())
+        meta = [(m.name, dict(m.metadata)) for m in reader.iter_metadata()]
+    with open(good, "wb") as out:
+        w = Writer(out, compression=CompressionType.LZ4)
+        w.start()
+        ids = {s: w.register_schema(v.name, v.encoding, v.data) for s, v in summary.schemas.items()}
+        ch = {
+            c: w.register_channel(v.topic, v.message_encoding, ids[v.schema_id])
+            for c, v in summary.channels.items()
+        }
+        for _, channel, m in records:
+            w.add_message(ch[channel.id], m.log_time, m.data, m.publish_time)
+        for name, values in meta:
+            w.add_metadata(name, values)
+        w.finish()
+    r = dockctl("inspect", good)
+    assert r.returncode == 0, r.stderr
+    assert r.stdout == dockctl("inspect", log).stdout.replace(str(log), str(good))
