@@ -60,7 +60,7 @@ def _cluster():
     with distributed.Client(address, timeout="30s") as client:
         client.wait_for_workers(2, timeout=60)
     try:
-        yield address, procs[1:]
+        yield address, procs[1:], procs[0]
     finally:
         for p in procs:
             p.kill()
@@ -99,7 +99,7 @@ def local(tmp_path_factory):
 
 
 def test_a_dask_run_gives_the_local_cases_byte_for_byte(shared, local, tmp_path):
-    address, _ = shared
+    address, _, _ = shared
     f, expected = local
     out = tmp_path / "dask"
     r = dockctl_process(
@@ -110,7 +110,7 @@ def test_a_dask_run_gives_the_local_cases_byte_for_byte(shared, local, tmp_path)
 
 
 def test_logs_returned_through_the_scheduler_are_the_logs_written_by_workers(shared, tmp_path):
-    address, _ = shared
+    address, _, _ = shared
     f = write(tmp_path, CAMPAIGN.replace("cases: 24", "cases: 4"))
     runs = {}
     for via in ("worker", "scheduler"):
@@ -141,7 +141,7 @@ def _wait_rows(out: Path, n: int, timeout: float = 120) -> None:
 
 
 def test_a_killed_worker_loses_nothing(cluster, local, tmp_path):
-    address, workers = cluster
+    address, workers, _ = cluster
     f, expected = local
     out = tmp_path / "dask"
     p = _start(f, out, "--executor", "dask", "--scheduler", address)
@@ -154,7 +154,7 @@ def test_a_killed_worker_loses_nothing(cluster, local, tmp_path):
 
 @pytest.mark.parametrize("first, then", [("dask", "local"), ("local", "dask")])
 def test_an_interrupted_run_resumes_on_the_other_executor(cluster, local, tmp_path, first, then):
-    address, _ = cluster
+    address, _, _ = cluster
     f, expected = local
     out = tmp_path / "run"
     dask = ["--executor", "dask", "--scheduler", address]
@@ -271,3 +271,109 @@ def test_workers_that_see_the_run_directory_write_the_logs_themselves(tmp_path):
     assert plan.logs_via == "auto" and _writes_logs_here(plan)
     up = Plan(campaign=c, logs="all", log_dir=tmp_path, logs_via="auto", token=plan.token)
     assert not _writes_logs_here(up)  # one folder up, where the token was written before
+
+
+def test_a_lost_scheduler_is_an_interruption_that_resume_continues(cluster, local, tmp_path):
+    address, _, scheduler = cluster
+    f, expected = local
+    out = tmp_path / "run"
+    p = _start(f, out, "--executor", "dask", "--scheduler", address)
+    _wait_rows(out, 2)
+    scheduler.kill()
+    _, err = p.communicate(timeout=120)
+    err = err.decode()
+    assert p.returncode == 130, err
+    assert f"dask: lost the scheduler at {address}; the cases not finished are not recorded" in err
+    assert "Traceback" not in err and "distributed." not in err
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["campaign"]["complete"] is False
+    assert not any(r["outcome"] == "error" for r in summary["cases"])
+    r = dockctl("run", f, "-o", out, "--resume")
+    assert r.returncode == 0, r.stderr
+    assert _cases(out) == expected
+
+
+@pytest.mark.parametrize(
+    "address, problem",
+    [
+        (
+            "not a url",
+            "not a scheduler's address (tcp://HOST:PORT; schemes tcp, tls, ws, wss, inproc, ucx)",
+        ),
+        (
+            "http://127.0.0.1:8787",
+            "not a scheduler's address (tcp://HOST:PORT; schemes tcp, tls, ws, wss, inproc, ucx)",
+        ),
+    ],
+)
+def test_a_scheduler_address_that_is_none_is_refused_before_anything_is_written(
+    tmp_path, address, problem
+):
+    out = tmp_path / "run"
+    r = dockctl(
+        "run", "scenarios/smoke.yaml", "-o", out, "--executor", "dask", "--scheduler", address
+    )
+    assert (r.returncode, r.stderr) == (2, f"--scheduler {address}: {problem}\n")
+    assert not out.exists()
+
+
+def test_a_scheduler_with_no_workers_is_refused_before_anything_is_written(tmp_path, monkeypatch):
+    from dockctl.run import dask as daskexec
+
+    monkeypatch.setattr(daskexec, "WORKERS_S", 1.0)
+    port = _free_port()
+    address = f"tcp://127.0.0.1:{port}"
+    cmd = [DASK, "scheduler", "--host", "127.0.0.1", "--port", str(port), "--no-dashboard"]
+    sched = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        with distributed.Client(address, timeout="30s"):
+            pass
+        out = tmp_path / "run"
+        r = dockctl(
+            "run", "scenarios/smoke.yaml", "-o", out, "--executor", "dask", "--scheduler", address
+        )
+    finally:
+        sched.kill()
+        sched.wait()
+    assert (r.returncode, r.stderr) == (
+        2,
+        f"--scheduler {address}: no worker joined it within 1 s (start some: dask worker "
+        f"{address})\n",
+    )
+    assert not out.exists()
+
+
+def test_a_stopped_dask_worker_s_task_is_rerun_after_the_batch_deadline(tmp_path, monkeypatch):
+    from dockctl import campaign
+    from dockctl.run import dask as daskexec
+    from dockctl.run import local
+
+    flag = tmp_path / "stopped-once"
+    real = daskexec.run_batch
+
+    def stop_once(indices):  # in a forked worker: the first batch stops it, mid-batch
+        try:
+            fd = os.open(flag, os.O_CREAT | os.O_EXCL | os.O_WRONLY)
+        except FileExistsError:
+            return real(indices)
+        os.write(fd, str(os.getpid()).encode())
+        os.close(fd)
+        os.kill(os.getpid(), signal.SIGSTOP)
+        return real(indices)
+
+    monkeypatch.setattr(daskexec, "run_batch", stop_once)
+    monkeypatch.setattr(local, "DEADLINE_S", 3.0)
+    monkeypatch.setattr(local, "S_PER_STEP", 0.0)
+    monkeypatch.setattr(daskexec, "DEADLINE_POLL_S", 0.5)
+    c = campaign.load(write(tmp_path, CAMPAIGN.replace("cases: 24", "cases: 6"))).campaign
+    plan = local.Plan(campaign=c, logs="none", log_dir=None)
+    rows, notes = [], []
+    t0 = time.monotonic()
+    daskexec.execute_dask(
+        plan, plan.batches(6), 2, rows.extend, notes.append, lambda: 0, lambda: None
+    )
+    assert time.monotonic() - t0 < 90
+    assert sorted(r.index for r in rows) == list(range(6))
+    assert all(r.row["outcome"] != "error" for r in rows)
+    assert any("has not finished a batch within its deadline of 3 s" in m for m in notes), notes
+    assert not alive(int(flag.read_text()))

@@ -36,6 +36,13 @@ DEADLINE_S = 120.0
 S_PER_STEP = 5e-4
 
 
+def batch_deadline(plan: Plan) -> Callable[[int], float]:
+    """The deadline [s] of a batch of n cases of plan's campaign, for whichever executor."""
+    c = plan.campaign
+    case_steps = step_count(field_range(c, "time_limit_s")[1], field_range(c, "dt")[0])
+    return lambda n: DEADLINE_S + S_PER_STEP * case_steps * n
+
+
 _PR_SET_PDEATHSIG = 1  # prctl's option, from <linux/prctl.h>
 
 
@@ -240,8 +247,7 @@ class _Pool:
         self.ctx = mp.get_context("fork" if "fork" in mp.get_all_start_methods() else "spawn")
         self.pending = deque((b, 0) for b in batches)
         self.workers = [_Worker(self.ctx, plan) for _ in range(min(jobs, len(self.pending)))]
-        c = plan.campaign
-        self.case_steps = step_count(field_range(c, "time_limit_s")[1], field_range(c, "dt")[0])
+        self.deadline_s = batch_deadline(plan)
 
     def share(self, cases: Cases) -> None:
         """Send the expanded campaign to the workers forked before it existed."""
@@ -263,7 +269,7 @@ class _Pool:
 
     def _start(self, w: _Worker) -> None:
         batch, attempt = self.pending.popleft()
-        w.run(batch, attempt, DEADLINE_S + S_PER_STEP * self.case_steps * len(batch))
+        w.run(batch, attempt, self.deadline_s(len(batch)))
 
     def collect(self, timeout: float | None) -> None:
         """Hand on the batches that finished; a worker that failed is replaced."""
