@@ -18,13 +18,20 @@ def _quit(signum: int, frame: object) -> None:
     # still end Python with a traceback or killed by the signal
 
 
+def _interrupt(signum: int, frame: object) -> None:
+    raise KeyboardInterrupt
+
+
 def main() -> None:
     """The console entry point. Loading the CLI imports numpy, pydantic and the compiled core
-    (a third of a second or more): a Ctrl-C meanwhile ends the command quietly with 130."""
-    signal.signal(signal.SIGINT, _quit)
+    (a third of a second or more): a Ctrl-C or SIGTERM meanwhile ends the command quietly with
+    130. After it, SIGTERM is a Ctrl-C too (a run counts either as a request to stop)."""
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, _quit)
     from dockctl.cli.main import main as cli_main  # after the thread limits: numpy reads them
 
     signal.signal(signal.SIGINT, signal.default_int_handler)
+    signal.signal(signal.SIGTERM, _interrupt)
     cli_main()
 
 

@@ -176,6 +176,7 @@ def test_a_local_cluster_is_started_without_a_scheduler(local, tmp_path):
     r = dockctl_process("run", f, "-o", out, "--executor", "dask", "-j", "2", "--logs", "none")
     assert r.returncode == 0, r.stderr
     assert "dask: local cluster of 2 workers, dashboard http" in r.stderr
+    assert "Traceback" not in r.stderr and "distributed." not in r.stderr  # nor at its exit
     assert _cases(out) == expected
 
 
@@ -287,7 +288,7 @@ def test_a_lost_scheduler_is_an_interruption_that_resume_continues(cluster, loca
     assert "Traceback" not in err and "distributed." not in err
     summary = json.loads((out / "summary.json").read_text())
     assert summary["campaign"]["complete"] is False
-    assert not any(r["outcome"] == "error" for r in summary["cases"])
+    assert [r["error"] for r in summary["cases"] if r["outcome"] == "error"] == []
     r = dockctl("run", f, "-o", out, "--resume")
     assert r.returncode == 0, r.stderr
     assert _cases(out) == expected

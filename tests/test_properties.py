@@ -1,12 +1,13 @@
 """Property-based tests: generated campaign documents, valid and invalid, and random text."""
 
+import json
 import re
 from typing import get_args
 
 import jsonschema
 import pytest
 import yaml
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, Phase, assume, given, settings
 from hypothesis import strategies as st
 
 from dockctl import campaign
@@ -140,3 +141,76 @@ def test_arbitrary_text_never_escapes_as_another_exception(text):
         load(text)
     except ScenarioError as exc:
         assert all(LOCATED.match(p) for p in exc.problems), exc.problems
+
+
+# --- runs of validated scenarios ---------------------------------------------------------------
+
+CHOICES = {
+    "steps": ["both", "predock", "docking"],
+    "predock_hold": [True, False],
+    "navigation.mode": ["white", "ideal", "filtered"],
+    "control.variant": ["paper", "robust"],
+    "camera.enabled": [True, False],
+    "camera.dead_reckoning": [True, False],
+}
+MAX_STEPS = 3000  # per case, so that a run of a drawn campaign takes a second or two
+
+
+@st.composite
+def runnable_documents(draw):
+    """A valid document anywhere in the validated space of each field, with the mission's
+    length drawn from one step of dt to MAX_STEPS of them (the step count is what makes a run
+    long, not what makes it fail)."""
+    doc = draw(valid_documents())
+    base = doc["base"]
+    for path, options in CHOICES.items():
+        if draw(st.booleans()):
+            *parents, leaf = path.split(".")
+            node = base
+            for k in parents:
+                node = node.setdefault(k, {})
+            node[leaf] = draw(st.sampled_from(options))
+    dt = draw(value_for("dt"))
+    base["dt"] = dt
+    base["time_limit_s"] = draw(st.floats(dt, max(dt, 0.1), allow_nan=False)) * draw(
+        st.sampled_from([1, 10, MAX_STEPS])
+    )
+    for section in ("sweep",):
+        for path in list(doc.get(section, {})):
+            if path in ("dt", "time_limit_s"):
+                del doc[section][path]
+    mc = doc.get("monte_carlo", {})
+    for path in list(mc.get("params", {})):
+        if path in ("dt", "time_limit_s"):
+            del mc["params"][path]
+    return doc
+
+
+# derandomized: the suite draws the same campaigns each run (a failure shows its document;
+# not shrunk, as each example is a run); deeper searches pass --hypothesis-seed
+@settings(
+    max_examples=15,
+    deadline=None,
+    suppress_health_check=list(HealthCheck),
+    derandomize=True,
+    phases=[Phase.explicit, Phase.generate],
+)
+@given(runnable_documents())
+def test_every_validated_campaign_runs_to_a_summary_and_a_judged_exit(tmp_path_factory, doc):
+    from commands import dockctl
+
+    tmp = tmp_path_factory.mktemp("drawn")
+    f = tmp / "gen.yaml"
+    f.write_text(yaml.safe_dump(doc, sort_keys=False))
+    try:
+        c = campaign.load(f).campaign
+    except ScenarioError:  # a check beyond the fields' ranges (a latency of too many steps)
+        assume(False)
+    assume(campaign.case_count(c) <= 12)  # a few cases: the space is what is drawn, not size
+    r = dockctl("run", f, "-o", tmp / "run", "-j", "1", "--logs", "all")
+    assert r.returncode in (0, 1), (r.returncode, r.stderr, doc)
+    assert "Traceback" not in r.stderr and "Warning" not in r.stderr, (r.stderr, doc)
+    summary = json.loads((tmp / "run" / "summary.json").read_text())
+    assert summary["campaign"]["complete"] is True
+    assert len(summary["cases"]) == campaign.case_count(c)
+    assert (tmp / "run" / "report.html").exists()

@@ -6,6 +6,7 @@ case count). Every problem is one located line, all of them at once.
 from __future__ import annotations
 
 import difflib
+import re
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -84,8 +85,17 @@ def validation_problems(exc: ValidationError, src: yamlsrc.Source, prefix: tuple
                 msg = f"missing required key {loc[-1]!r}"
             lines.append(src.locate(path, msg) if path else f"{src.file}:1:1: {msg}")
             continue
-        lines.append(src.locate(path, msg))
+        lines.append(src.locate(path, msg + _read_as_text(err)))
     return lines
+
+
+def _read_as_text(err: dict) -> str:
+    """Why a number is text, when YAML read it so: YAML 1.1 takes 1e-3 (no dot) for a string."""
+    value = err.get("input")
+    m = re.fullmatch(r"([-+]?\d+)([eE][-+]?\d+)", value) if isinstance(value, str) else None
+    if m is None or not err["type"].startswith(("float", "int", "finite")):
+        return ""
+    return f" (YAML reads {value}, with no dot, as text: write {m[1]}.0{m[2]} or {float(value)!r})"
 
 
 def load(file: str | Path, overrides: Sequence[str] = ()) -> Loaded:
@@ -99,7 +109,8 @@ _WHOLE_KEY = {("sweep",): 1, ("monte_carlo", "params"): 2}  # the dotted scenari
 
 
 def apply_overrides(src: yamlsrc.Source, overrides: Sequence[str]) -> list[str]:
-    """Set each PATH=VALUE in src.data, VALUE read as YAML (0.3, true, [1, 2], {dist: ...}).
+    """Set each PATH=VALUE in src.data, VALUE read as YAML (0.3, true, [1, 2], {dist: ...});
+    a mapping set on a scenario section sets the fields it names and keeps the others.
     PATH is a campaign field (seed, expect.min_success_rate, sweep.current.speed,
     monte_carlo.params.start.y) or a scenario field under base (current.speed). The problems
     of the arguments themselves, located at their --set."""
@@ -151,9 +162,19 @@ def _set(src: yamlsrc.Source, path: tuple[str, ...], value: Any, label: str) -> 
         if not isinstance(node, dict):
             where = yamlsrc.format_path(path[: k + 1])
             return [f"{label}: {where} is not a mapping in {src.file}"]
+    old = node.get(path[-1])
+    if path[0] == "base" and isinstance(value, dict) and isinstance(old, dict):
+        value = _merged(old, value)  # a scenario section: the fields it names, the rest kept
     node[path[-1]] = value
     src.overrides[path] = label
     return []
+
+
+def _merged(old: dict, new: dict) -> dict:
+    out = dict(old)
+    for k, v in new.items():
+        out[k] = _merged(out[k], v) if isinstance(v, dict) and isinstance(out.get(k), dict) else v
+    return out
 
 
 def from_source(src: yamlsrc.Source, text: str, problems: Sequence[str] = ()) -> Loaded:

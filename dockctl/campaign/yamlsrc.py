@@ -101,6 +101,13 @@ def parse(text: str, name: str = "<string>") -> Source:
         line, col = (mark.line + 1, mark.column + 1) if mark else (1, 1)
         what = (exc.problem or exc.context or "invalid YAML").strip()
         raise ScenarioError([f"{name}:{line}:{col}: YAML syntax error: {what}"]) from None
+    except yaml.reader.ReaderError as exc:  # a character YAML does not allow, at a position
+        line = text.count("\n", 0, exc.position) + 1
+        col = exc.position - (text.rfind("\n", 0, exc.position) + 1) + 1
+        ch = chr(exc.character) if isinstance(exc.character, int) else exc.character
+        what = f"character {ch!r} is not allowed in YAML ({exc.reason})"
+        where = name if name.startswith("--set ") else f"{name}:{line}:{col}"  # a file's
+        raise ScenarioError([f"{where}: YAML syntax error: {what}"]) from None
     except yaml.YAMLError as exc:
         raise ScenarioError([f"{name}: YAML syntax error: {exc}"]) from None
     if node is None:

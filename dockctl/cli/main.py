@@ -38,9 +38,17 @@ def main() -> None:
 def invoke(args: list[str] | None = None) -> int:
     """Run the command line (sys.argv's arguments by default) and return its exit code, every
     problem printed: user mistakes 2 with a message, bugs 3, an interruption 130."""
+    argv = sys.argv[1:] if args is None else list(args)
+    for k, a in enumerate(argv):
+        if a == "" or (a.startswith("--") and a.endswith("=")):
+            after = f" after {argv[k - 1]}" if a == "" and k else f" in {a}" if a else ""
+            err.print(
+                f"an empty argument{after}: name a file, a directory or a value", markup=False
+            )
+            return EXIT_INPUT
     try:
         command = typer.main.get_command(app)
-        return command.main(args=args, prog_name="dockctl", standalone_mode=False) or 0
+        return command.main(args=argv, prog_name="dockctl", standalone_mode=False) or 0
     except typer.TyperException as exc:  # a usage error: one line, the usage a --help away
         ctx = getattr(exc, "ctx", None)
         message = exc.format_message().replace("Value error, ", "")  # typer's choice check

@@ -7,11 +7,11 @@ from typing import Annotated
 
 import typer
 
-from dockctl.cli.console import exit_code, fail, out, print_summary
+from dockctl.cli.console import err, exit_code, fail, out, print_summary
 from dockctl.errors import DockctlError
 from dockctl.fsutil import RefusedError
 from dockctl.run.directory import refuse_overwriting
-from dockctl.run.finished import not_a_summary, rendered
+from dockctl.run.finished import not_a_summary, rendered, rewritten
 
 
 def report(
@@ -44,7 +44,9 @@ def report(
     try:
         if output is not None:
             refuse_overwriting(output, [], [directory])
-        summary = rendered(directory, write, output)
+        summary, notices = rendered(directory, write, output)
+        for notice in notices:
+            err.print(notice, markup=False)
         print_summary(summary, directory)
     except RefusedError as exc:
         raise fail(str(exc)) from None
@@ -54,6 +56,9 @@ def report(
         raise fail(str(exc)) from None
     except (KeyError, TypeError, ValueError) as exc:  # an aggregate edited by hand
         raise fail(str(not_a_summary(directory, exc))) from None
+    if write:
+        files = ", ".join(f.name for f in rewritten(directory))
+        out.print(f"rewrote {files} in {directory}", markup=False)
     if output is not None:
         out.print(f"report: {output}", markup=False)
     raise typer.Exit(exit_code(summary))

@@ -33,7 +33,7 @@ from dockctl.report.junit import to_junit
 from dockctl.run import Options, Run
 from dockctl.run.batch import Executor, default_jobs
 from dockctl.run.directory import RESOLVED, refuse_overwriting
-from dockctl.run.local import Local, StopRequests
+from dockctl.run.local import FinishingStops, Local, StopRequests
 from dockctl.run.select import requests
 
 
@@ -178,11 +178,17 @@ def _run_one(run_: Run, jobs: int, show: _Show) -> tuple[dict[str, Any], int]:
         raise typer.Exit(EXIT_INPUT)
     summary = _finish(run_, show.report)
     if not show.quiet:
-        print_summary(summary, run_.dir, show.verbose, show.report)
+        print_summary(summary, run_.dir, show.verbose, show.report and not run_.report_skipped)
     else:
         for e in summary["expectations"]:
             if not e["ok"]:
                 err.print(f"{run_.file}: expectation FAILED: {e['reason']}", markup=False)
+    if run_.report_skipped:
+        err.print(
+            f"{run_.dir / 'report.html'}: not written (interrupted); the summary is complete: "
+            f"dockctl report {run_.dir} --write draws it",
+            markup=False,
+        )
     if run_.interrupted:
         err.print(
             f"interrupted: {len(run_.rows)} of {n} cases finished; continue with "
@@ -190,7 +196,7 @@ def _run_one(run_: Run, jobs: int, show: _Show) -> tuple[dict[str, Any], int]:
             markup=False,
         )
         return summary, EXIT_INTERRUPTED
-    return summary, exit_code(summary)
+    return summary, EXIT_INTERRUPTED if run_.report_skipped else exit_code(summary)
 
 
 def _execute(run_: Run, jobs: int, show: _Show) -> DockctlError | None:
@@ -217,6 +223,8 @@ def _execute(run_: Run, jobs: int, show: _Show) -> DockctlError | None:
 def _finish(run_: Run, report: bool) -> dict[str, Any]:
     """The run's summary written (and its report); a file that cannot be written is named
     with the cause and how to write it again (exit 2)."""
+    finishing = FinishingStops(lambda m: err.print(m, markup=False))
+    previous = {sig: signal.signal(sig, finishing) for sig in (signal.SIGINT, signal.SIGTERM)}
     try:
         return run_.finish(report=report)
     except OSError as exc:
@@ -226,3 +234,6 @@ def _finish(run_: Run, report: bool) -> dict[str, Any]:
             f"are in {Path(run_.dir) / 'cases.jsonl'}: free space, then dockctl run "
             f"{run_.file} -o {run_.dir} --resume"
         ) from None
+    finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)

@@ -13,6 +13,7 @@ from typing import Any
 
 import numpy as np
 
+from dockctl.report.metrics import axis_label
 from dockctl.sim.vehicle import ACTUATORS
 
 DPI = 90
@@ -155,13 +156,17 @@ def sweep_lines(by_axis: dict[str, dict[str, Any]]) -> bytes:
 def sweep_heatmaps(rows: list[dict[str, Any]], axes_: list[str]) -> bytes:
     """Success rate and mean time to dock over the grid of two swept axes."""
     a0, a1 = axes_
-    v0 = sorted({_key(r["params"][a0]) for r in rows}, key=_order)
-    v1 = sorted({_key(r["params"][a1]) for r in rows}, key=_order)
+    v0 = sorted({axis_label(r["params"][a0]) for r in rows}, key=_order)
+    v1 = sorted({axis_label(r["params"][a1]) for r in rows}, key=_order)
     ok = np.full((len(v0), len(v1)), np.nan)
     ttd = np.full_like(ok, np.nan)
     for i, p in enumerate(v0):
         for j, q in enumerate(v1):
-            cell = [r for r in rows if _key(r["params"][a0]) == p and _key(r["params"][a1]) == q]
+            cell = [
+                r
+                for r in rows
+                if axis_label(r["params"][a0]) == p and axis_label(r["params"][a1]) == q
+            ]
             if cell:
                 ok[i, j] = np.mean([r["success"] for r in cell])
                 t = [r["time_to_dock_s"] for r in cell if r["time_to_dock_s"] is not None]
@@ -195,10 +200,6 @@ def _bars(rate: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
     return np.maximum(0.0, [rate - lo, hi - rate])
 
 
-def _key(v: Any) -> str:
-    return f"{v:g}" if isinstance(v, float) else str(v)
-
-
 def _order(label: str) -> tuple[int, float, str]:
     try:
         return (0, float(label), "")
@@ -227,7 +228,7 @@ def driver_bins(drivers: list[dict[str, Any]], top: int = 6) -> bytes:
         if d["measure"] == "ks":
             labels = [f"{x['low']:.3g}..{x['high']:.3g}" for x in b]
         else:
-            labels = [_key(x["value"]) for x in b]
+            labels = [axis_label(x["value"]) for x in b]
         a.bar(range(len(b)), rate, yerr=_bars(rate, lo, hi), capsize=3, color="#c0392b")
         a.set_xticks(range(len(b)), labels, fontsize=7, rotation=30, ha="right")
         a.set(ylim=(0, 1), ylabel="failure rate")

@@ -9,11 +9,13 @@ import base64
 import html
 import multiprocessing as mp
 import os
+import signal
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 from urllib.parse import quote
 
+from dockctl.errors import LogError
 from dockctl.fsutil import atomic_write_text
 from dockctl.report import figures
 from dockctl.report.summary import DRIVERS_NOTE, failed_cases
@@ -119,19 +121,34 @@ def _draw(todo: list[_Figure]) -> list[bytes]:
     procs = min(len(todo), len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else 1)
     if procs < 2 or "fork" not in mp.get_all_start_methods():
         return [_draw_one(f.name, f.args) for f in todo]
-    with mp.get_context("fork").Pool(procs) as pool:
+    with mp.get_context("fork").Pool(procs, initializer=_leave_stops_to_parent) as pool:
         return pool.starmap(_draw_one, [(f.name, f.args) for f in todo], chunksize=1)
 
 
-def _draw_one(name: str, args: tuple) -> bytes | list[tuple[str, bytes]]:
+def _leave_stops_to_parent() -> None:
+    """A figure process ignores Ctrl-C (a terminal's reaches the whole process group): it is
+    the parent's to handle (a pool whose worker ended on one would wait for its figure for
+    ever), whose pool then ends this process by SIGTERM, which must not be the handler it
+    inherited."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+
+
+def _draw_one(name: str, args: tuple) -> bytes | list[tuple[str, bytes]] | str:
+    """A figure's PNG; a logged case's figures, or why its log cannot give them."""
     if name == "case_figures":
         from dockctl.report.caseplots import case_pngs
 
-        return case_pngs(Path(args[0]))
+        try:
+            return case_pngs(Path(args[0]))
+        except LogError as exc:  # deleted or damaged since the run: the rest of the report
+            return str(exc)
     return getattr(figures, name)(*args)
 
 
-def _imgs(drawn: bytes | list[tuple[str, bytes]], alt: str) -> str:
+def _imgs(drawn: bytes | list[tuple[str, bytes]] | str, alt: str) -> str:
+    if isinstance(drawn, str):
+        return f'<p class="note">No figures: {_e(drawn)}.</p>'
     if isinstance(drawn, bytes):
         return _img(drawn, alt)
     return "\n".join(_img(png, f"{alt}: {name}") for name, png in drawn)

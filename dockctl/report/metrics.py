@@ -10,7 +10,7 @@ from typing import Any
 
 import numpy as np
 
-from dockctl.sim.row import ALL_OUTCOMES, CaseRow
+from dockctl.sim.row import ALL_OUTCOMES, FLOAT_DIGITS, CaseRow
 from dockctl.sim.row import rounded as _num
 from dockctl.sim.vehicle import ACTUATORS
 
@@ -83,8 +83,10 @@ def aggregate(rows: list[CaseRow]) -> dict[str, Any]:
     }
 
 
-def _label(v: Any) -> str:
-    return f"{v:g}" if isinstance(v, float) else str(v)
+def axis_label(v: Any) -> str:
+    """A swept value as its group's key: a float to the digits summaries keep (%g's six
+    would merge 0.1000001 with 0.1000002)."""
+    return f"{v:.{FLOAT_DIGITS}g}" if isinstance(v, float) else str(v)
 
 
 def by_axis(rows: list[CaseRow], axes: list[str]) -> dict[str, dict[str, Any]]:
@@ -93,6 +95,6 @@ def by_axis(rows: list[CaseRow], axes: list[str]) -> dict[str, dict[str, Any]]:
     for path in axes:
         groups: dict[str, list] = {}
         for r in rows:
-            groups.setdefault(_label(r["params"].get(path)), []).append(r)
+            groups.setdefault(axis_label(r["params"].get(path)), []).append(r)
         out[path] = {value: aggregate(g) for value, g in groups.items()}
     return out

@@ -18,6 +18,7 @@ import signal
 import time
 import uuid
 from collections.abc import Callable, Iterable, Iterator
+from concurrent.futures import CancelledError
 from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
@@ -253,7 +254,9 @@ def _rows(fut, batch: list[int], scheduler: str, missed_s: float | None = None) 
     try:
         return fut.result()
     except Exception as exc:  # noqa: BLE001 - a failed task: its cases are errors
-        if isinstance(exc, OSError) and fut.status != "error":  # its result is not to be had
+        # cancelled (by a lost scheduler: dockctl cancels only when it stops), or finished but
+        # its result not to be had
+        if isinstance(exc, CancelledError) or (isinstance(exc, OSError) and fut.status != "error"):
             raise SchedulerLost(scheduler) from None
         why = f"its Dask task failed twice ({type(exc).__name__}: {exc})"
         if missed_s is not None:

@@ -3,24 +3,40 @@ rendered again (`dockctl report`)."""
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 from typing import Any
 
 from dockctl.fsutil import check_output
-from dockctl.report.html import write_report
-from dockctl.report.summary import write_summary
+from dockctl.report.html import REPORT, write_report
+from dockctl.report.summary import SUMMARY_FILES, write_summary
 from dockctl.run import state
-from dockctl.run.directory import RESOLVED, RunError
+from dockctl.run.directory import RESOLVED, RunError, lock
 
 
-def rendered(directory: Path, write: bool = False, to: Path | None = None) -> dict[str, Any]:
-    """The summary of the run in directory; with write, its summary files and report.html
-    rendered again in place; with to, its report written there (the run left as it is).
-    A directory that is no run, or a summary edited into another shape, is a RunError; a
-    file that cannot be written an OSError naming it."""
+def rendered(
+    directory: Path, write: bool = False, to: Path | None = None
+) -> tuple[dict[str, Any], list[str]]:
+    """The summary of the run in directory, and a notice for each line of its tracks left
+    out; with write, its summary files and report.html rendered again in place; with to, its
+    report written there (the run left as it is). A directory that is no run, or a summary
+    edited into another shape, is a RunError; a file that cannot be written an OSError.
+    Rewriting takes the run's lock: not while a dockctl run writes there."""
+    if not write:
+        return _rendered(directory, write, to)
+    if not (directory / "summary.json").is_file():
+        raise RunError(f"{directory}: no summary.json (is it a dockctl run directory?)")
+    held = lock(directory)
+    try:
+        return _rendered(directory, write, to)
+    finally:
+        os.close(held)
+
+
+def _rendered(directory: Path, write: bool, to: Path | None) -> tuple[dict[str, Any], list[str]]:
     try:
         summary = state.read_summary(directory)
-        tracks = state.read_report_tracks(directory, summary["cases"])
+        tracks, notices = state.read_report_tracks(directory, summary["cases"])
     except FileNotFoundError:
         raise RunError(f"{directory}: no summary.json (is it a dockctl run directory?)") from None
     detail = state.read_detail_cases(directory)
@@ -35,10 +51,15 @@ def rendered(directory: Path, write: bool = False, to: Path | None = None) -> di
             write_report(directory, summary, tracks, campaign, detail, to=to)
     except (KeyError, TypeError, ValueError) as exc:  # an aggregate edited by hand
         raise not_a_summary(directory, exc) from None
-    return summary
+    return summary, notices
 
 
 def not_a_summary(directory: Path, exc: Exception) -> RunError:
     """The error for a summary whose rows or aggregate are not what dockctl wrote."""
     what = f"{type(exc).__name__}: {exc}"
     return RunError(f"{directory / 'summary.json'}: not a dockctl summary ({what})")
+
+
+def rewritten(directory: Path) -> list[Path]:
+    """The files `dockctl report --write` renders again in the run in directory."""
+    return [directory / name for name in (*SUMMARY_FILES, REPORT)]

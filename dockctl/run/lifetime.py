@@ -86,6 +86,7 @@ class Run:
     rows: dict[int, CaseRow] = field(default_factory=dict)
     tracks: dict[int, dict[str, Any]] = field(default_factory=dict)
     interrupted: bool = False
+    report_skipped: bool = False  # a stop request while the report was drawn (see finish)
     lock_fd: int | None = field(default=None, repr=False)  # see directory.lock
     notices: list[str] = field(default_factory=list)  # what resuming skipped, for the user
 
@@ -205,9 +206,11 @@ class Run:
 
     def _finished(self, i: int) -> bool:
         """Whether case i needs no simulation: journalled, with its log (a full disk may have
-        kept it from being written), and not an error to retry."""
+        kept it from being written, a user deleted it), and not an error to retry."""
         row = self.rows.get(i)
         if row is None or row["log_error"]:
+            return False
+        if row["log"] is not None and not (self.dir / row["log"]).is_file():
             return False
         return not (self.options.retry_errors and row["outcome"] == "error")
 
@@ -295,13 +298,18 @@ class Run:
 
     def finish(self, report: bool | None = None) -> dict[str, Any]:
         """Write summary.json, .csv, .md and (with the report option, unless report is False)
-        report.html, marked incomplete if cases are missing; the lock is released."""
+        report.html, marked incomplete if cases are missing; the lock is released. A
+        KeyboardInterrupt while the report is drawn skips it (report_skipped): the summary
+        stands, and `dockctl report DIR --write` draws it later."""
         summary = self.summary()
         write_summary(self.dir, summary, self.dir / RESOLVED)
         if self.options.report if report is None else report:
             tracks = [self.tracks[i] for i in sorted(self.tracks)]
             detail = self.campaign.report.detail_cases
-            write_report(self.dir, summary, tracks, self.dir / RESOLVED, detail)
+            try:
+                write_report(self.dir, summary, tracks, self.dir / RESOLVED, detail)
+            except KeyboardInterrupt:
+                self.report_skipped = True
         self.close()
         return summary
 

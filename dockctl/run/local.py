@@ -164,6 +164,21 @@ class StopRequests:
             raise Interrupted()
 
 
+class FinishingStops:
+    """SIGINT/SIGTERM handler while a run's summary and report are written: the first request
+    is said and lets them finish; a second raises KeyboardInterrupt, which skips the report
+    (run.Run.finish), never the summary."""
+
+    def __init__(self, notify: Callable[[str], None]):
+        self.count, self.notify = 0, notify
+
+    def __call__(self, signum: int = 0, frame: object = None) -> None:
+        self.count += 1
+        if self.count > 1:
+            raise KeyboardInterrupt
+        self.notify("writing the summary and report (Ctrl-C again skips the report)")
+
+
 def execute(
     plan: Plan,
     batches: Iterable[list[int]],

@@ -129,10 +129,15 @@ class Owner:
         return None
 
 
-def read_lines(path: Path, owner: Owner, check_row: bool) -> tuple[dict[int, Any], list[str]]:
+RUN_AGAIN = "the cases of skipped lines run again"
+
+
+def read_lines(
+    path: Path, owner: Owner, check_row: bool, then: str = RUN_AGAIN
+) -> tuple[dict[int, Any], list[str]]:
     """The entries of a journal (check_row: of cases.jsonl, each a summary row) that belong to
     owner's run, by index (a later line for a case replaces an earlier one), and a notice for
-    the lines skipped."""
+    the lines skipped, ending with what then happens to their cases."""
     entries: dict[int, Any] = {}
     skipped: list[str] = []
     try:
@@ -145,7 +150,7 @@ def read_lines(path: Path, owner: Owner, check_row: bool) -> tuple[dict[int, Any
                     entries[got[0]] = got[1]
     except FileNotFoundError:
         pass
-    return entries, _summarised(skipped)
+    return entries, _summarised(skipped, then)
 
 
 def _entry(line: bytes | None, owner: Owner, check_row: bool) -> tuple[int, dict] | str:
@@ -184,12 +189,12 @@ def _lines(path: Path) -> Iterator[tuple[int, bytes | None]]:
             yield n, line
 
 
-def _summarised(skipped: list[str]) -> list[str]:
+def _summarised(skipped: list[str], then: str) -> list[str]:
     if not skipped:
         return []
     more = len(skipped) - NOTICES_SHOWN
     tail = [f"... and {more} more lines skipped"] if more > 0 else []
-    return [*skipped[:NOTICES_SHOWN], *tail, "the cases of skipped lines run again"]
+    return [*skipped[:NOTICES_SHOWN], *tail, then]
 
 
 def _row_problem(row: dict[str, Any], params: frozenset[str] | None) -> str | None:
@@ -265,12 +270,16 @@ def _summary_problem(s: Summary) -> str | None:
     return problem
 
 
-def read_report_tracks(out_dir: Path, rows: list[CaseRow]) -> list[dict[str, Any]]:
-    """The tracks of a finished run's summary rows, in index order, for `dockctl report`
-    (lines that match no row are left out)."""
+def read_report_tracks(
+    out_dir: Path, rows: list[CaseRow]
+) -> tuple[list[dict[str, Any]], list[str]]:
+    """The tracks of a finished run's summary rows, in index order, for `dockctl report`,
+    and a notice for the lines left out (that match no row, or are no track)."""
     by_index = {case_index(r["id"]): (r["id"], r["seed"], None) for r in rows}
-    tracks, _ = read_lines(out_dir / "tracks.jsonl", Owner(None, by_index.get), check_row=False)
-    return [tracks[i] for i in sorted(tracks)]
+    owner = Owner(None, by_index.get)
+    left_out = "the plan view leaves out the cases of skipped lines"
+    tracks, skipped = read_lines(out_dir / "tracks.jsonl", owner, check_row=False, then=left_out)
+    return [tracks[i] for i in sorted(tracks)], skipped
 
 
 def read_detail_cases(out_dir: Path) -> list[str]:

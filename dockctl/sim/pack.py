@@ -92,7 +92,8 @@ def record_every(rate_hz: float, dt: float, n_steps: int) -> int:
 def _every(rate_hz: float, dt: float) -> int:
     """Steps between samples of a sensor or camera of the given rate (at least one; a rate so
     low that it never samples stays within the record's integer)."""
-    every = 1.0 / (rate_hz * dt)
+    samples_per_step = rate_hz * dt  # 0 when it underflows: a rate that never samples
+    every = 1.0 / samples_per_step if samples_per_step > 0 else math.inf
     return max(1, round(every)) if every < 2**62 else 2**62  # inf: a rate of 1e-300 Hz
 
 
