@@ -7,7 +7,9 @@ from __future__ import annotations
 
 import contextlib
 import io
+import json
 import os
+import shutil
 import subprocess
 import sys
 import textwrap
@@ -46,6 +48,32 @@ def write(tmp_path: Path, text: str, name: str = "c.yaml") -> Path:
     return p
 
 
+def finished_run(tmp: Path, text: str, *args) -> tuple[Path, Path]:
+    """The campaign text written to tmp and run into tmp/run with args (one worker): its file
+    and its run directory, for tests that read a finished run or attack a copy of it."""
+    f = write(tmp, text)
+    r = dockctl("run", f, "-o", tmp / "run", "-j", "1", *args)
+    assert r.returncode == 0, r.stderr
+    return f, tmp / "run"
+
+
+def edited_row(run_dir: Path, k: int, **changes) -> dict:
+    """Line k of a run's journal (cases.jsonl) changed in place; the row as it now is."""
+    path = run_dir / "cases.jsonl"
+    lines = path.read_text().splitlines()
+    row = {**json.loads(lines[k]), **changes}
+    lines[k] = json.dumps(row)
+    path.write_text("\n".join(lines) + "\n")
+    return row
+
+
+def copied_run(run_dir: Path, to: Path) -> Path:
+    """A copy of a finished run directory (without its lock), to attack or change."""
+    shutil.copytree(run_dir, to)
+    (to / ".dockctl-lock").unlink(missing_ok=True)
+    return to
+
+
 QUICK = """\
 name: quick
 seed: 3
@@ -61,3 +89,21 @@ monte_carlo:
   params:
     start.y: {dist: uniform, low: -0.4, high: 0.4}
 """
+
+
+def one_chunk_log(path: Path, compression: str, packed: bytes, declared: int) -> Path:
+    """An MCAP file of one chunk of packed records (compressed by compression) that declares
+    it inflates to declared bytes, and nothing else: a crafted log. Its CRCs are zero, which
+    MCAP allows (not checked)."""
+    import struct
+
+    from dockctl.logs import mcap
+
+    head = struct.pack("<QQQI", 0, 0, declared, 0) + mcap._str(compression)
+    out = bytearray(mcap.MAGIC)
+    out += mcap._record("header", mcap._str("") + mcap._str(""))
+    out += mcap._record("chunk", head + struct.pack("<Q", len(packed)) + packed)
+    out += mcap._record("data_end", struct.pack("<I", 0))
+    out += struct.pack("<BQQQI", 2, 20, 0, 0, 0) + mcap.MAGIC
+    path.write_bytes(out)
+    return path

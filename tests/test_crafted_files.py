@@ -4,32 +4,20 @@ with a located exit 2, and nothing in them reaches a report unescaped or a reade
 from __future__ import annotations
 
 import json
-import shutil
-import struct
 
 import lz4.frame
 import pytest
-from commands import QUICK, dockctl, write
+from commands import QUICK, copied_run, dockctl, edited_row, finished_run, one_chunk_log
 from mcap.reader import make_reader
 from mcap.writer import CompressionType, Writer
 
 from dockctl import run as runs
-from dockctl.logs import mcap
 
 
 @pytest.fixture(scope="module")
 def finished(tmp_path_factory):
     """A finished QUICK run with every case logged, and its campaign file."""
-    tmp = tmp_path_factory.mktemp("finished")
-    f = write(tmp, QUICK)
-    assert dockctl("run", f, "-o", tmp / "run", "--logs", "all", "-j", "1").returncode == 0
-    return f, tmp / "run"
-
-
-def _copy(run_dir, to):
-    shutil.copytree(run_dir, to)
-    (to / runs.LOCK).unlink(missing_ok=True)
-    return to
+    return finished_run(tmp_path_factory.mktemp("finished"), QUICK, "--logs", "all")
 
 
 def _edited_summary(d, edit):
@@ -43,7 +31,7 @@ def _edited_summary(d, edit):
 
 def test_markup_in_a_summary_is_escaped_and_a_link_can_only_be_the_case_s_log(tmp_path, finished):
     _, run_dir = finished
-    d = _copy(run_dir, tmp_path / "r")
+    d = copied_run(run_dir, tmp_path / "r")
     _edited_summary(d, lambda s: s["campaign"].update(name="<script>alert(1)</script>"))
     r = dockctl("report", d, "-o", tmp_path / "r.html")
     assert r.returncode == 0, r.stderr
@@ -67,7 +55,7 @@ def test_markup_in_a_summary_is_escaped_and_a_link_can_only_be_the_case_s_log(tm
             "cases.0: log '/etc/passwd' is not the case's log (logs/c0000_x-0.3.mcap)",
         ),
     ):
-        d = _copy(run_dir, tmp_path / f"r{len(problem)}")
+        d = copied_run(run_dir, tmp_path / f"r{len(problem)}")
         _edited_summary(
             d, lambda s, f=field, v=value: (s[f] if f == "campaign" else s[f][0]).update(v)
         )
@@ -81,11 +69,8 @@ def test_markup_in_a_summary_is_escaped_and_a_link_can_only_be_the_case_s_log(tm
 
 def test_a_forged_journal_row_with_a_link_is_skipped_and_its_case_runs_again(tmp_path, finished):
     f, run_dir = finished
-    d = _copy(run_dir, tmp_path / "r")
-    lines = (d / runs.JOURNAL).read_text().splitlines()
-    row = json.loads(lines[0])
-    row.update(success=False, outcome="timeout", log="javascript:alert(1)")
-    (d / runs.JOURNAL).write_text("\n".join([json.dumps(row), *lines[1:]]) + "\n")
+    d = copied_run(run_dir, tmp_path / "r")
+    row = edited_row(d, 0, success=False, outcome="timeout", log="javascript:alert(1)")
     (d / "summary.json").unlink()
     r = dockctl("run", f, "-o", d, "--resume", "--logs", "all", "-j", "1")
     assert r.returncode == 0, r.stderr
@@ -115,11 +100,8 @@ def test_journal_rows_that_are_not_what_dockctl_wrote_are_skipped(
     tmp_path, finished, edit, problem
 ):
     f, run_dir = finished
-    d = _copy(run_dir, tmp_path / "r")
-    lines = (d / runs.JOURNAL).read_text().splitlines()
-    row = json.loads(lines[0])
-    row.update(edit)
-    (d / runs.JOURNAL).write_text("\n".join([json.dumps(row), *lines[1:]]) + "\n")
+    d = copied_run(run_dir, tmp_path / "r")
+    edited_row(d, 0, **edit)
     r = dockctl("run", f, "-o", d, "--resume", "--logs", "all", "-j", "1")
     assert r.returncode == 0, r.stderr
     notice = next(line for line in r.stderr.splitlines() if ":1: skipped" in line)
@@ -157,7 +139,7 @@ def test_journal_rows_that_are_not_what_dockctl_wrote_are_skipped(
 )
 def test_a_summary_edited_out_of_shape_is_a_located_exit_2(tmp_path, finished, edit, problem):
     f, run_dir = finished
-    d = _copy(run_dir, tmp_path / "r")
+    d = copied_run(run_dir, tmp_path / "r")
     _edited_summary(d, edit)
     for args in (("report", d), ("run", f, "-o", tmp_path / "rerun", "--failed-from", d)):
         r = dockctl(*args)
@@ -172,7 +154,7 @@ def test_a_summary_edited_out_of_shape_is_a_located_exit_2(tmp_path, finished, e
 @pytest.mark.parametrize("name", ["run.json", "summary.json", "cases.jsonl", "tracks.jsonl"])
 def test_json_nested_too_deep_is_refused_not_a_crash(tmp_path, finished, name):
     f, run_dir = finished
-    d = _copy(run_dir, tmp_path / "r")
+    d = copied_run(run_dir, tmp_path / "r")
     (d / name).write_text("[" * 100_000 + "\n")
     if name.endswith(".jsonl"):
         r = dockctl("run", f, "-o", d, "--resume", "--logs", "all", "-j", "1")
@@ -289,24 +271,12 @@ def test_cdr_messages_of_the_wrong_size_are_a_located_exit_2(tmp_path, log):
     )
 
 
-def _lz4_bomb(path, declared=1000, inflates_to=200 << 20):
-    packed = lz4.frame.compress(bytes(inflates_to), store_size=False)
-    chunk = struct.pack("<QQQI", 0, 0, declared, 0) + struct.pack("<I", 3) + b"lz4"
-    chunk += struct.pack("<Q", len(packed)) + packed
-    out = bytearray(mcap.MAGIC)
-    out += mcap._record("header", mcap._str("") + mcap._str(""))
-    out += mcap._record("chunk", chunk)
-    out += mcap._record("data_end", struct.pack("<I", 0))
-    out += struct.pack("<BQQQI", 2, 20, 0, 0, 0) + mcap.MAGIC
-    path.write_bytes(out)
-    return path, len(packed)
-
-
 def test_an_lz4_chunk_that_inflates_past_its_declared_size_is_refused(tmp_path):
     import resource
 
-    bomb, packed = _lz4_bomb(tmp_path / "bomb.mcap")
-    assert packed < 2_000_000  # a 200 MB chunk in under 2 MB
+    packed = lz4.frame.compress(bytes(200 << 20), store_size=False)
+    assert len(packed) < 2_000_000  # a 200 MB chunk in under 2 MB
+    bomb = one_chunk_log(tmp_path / "bomb.mcap", "lz4", packed, declared=1000)
     before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
     for args in (("inspect", bomb), ("plot", bomb, "-o", tmp_path / "figs")):
         r = dockctl(*args)

@@ -140,15 +140,22 @@ def _wait_rows(out: Path, n: int, timeout: float = 120) -> None:
     raise AssertionError("the run did not progress")
 
 
+def _run_losing(f, out: Path, address: str, lose) -> tuple[int, str]:
+    """A Dask run of f at address into out, with lose() called once two cases are in: its
+    exit code and stderr."""
+    p = _start(f, out, "--executor", "dask", "--scheduler", address)
+    _wait_rows(out, 2)
+    lose()
+    _, err = p.communicate(timeout=300)
+    return p.returncode, err.decode()
+
+
 def test_a_killed_worker_loses_nothing(cluster, local, tmp_path):
     address, workers, _ = cluster
     f, expected = local
     out = tmp_path / "dask"
-    p = _start(f, out, "--executor", "dask", "--scheduler", address)
-    _wait_rows(out, 2)
-    os.kill(workers[0].pid, signal.SIGKILL)
-    _, err = p.communicate(timeout=300)
-    assert p.returncode == 0, err.decode()
+    code, err = _run_losing(f, out, address, lambda: os.kill(workers[0].pid, signal.SIGKILL))
+    assert code == 0, err
     assert _cases(out) == expected
 
 
@@ -278,12 +285,8 @@ def test_a_lost_scheduler_is_an_interruption_that_resume_continues(cluster, loca
     address, _, scheduler = cluster
     f, expected = local
     out = tmp_path / "run"
-    p = _start(f, out, "--executor", "dask", "--scheduler", address)
-    _wait_rows(out, 2)
-    scheduler.kill()
-    _, err = p.communicate(timeout=120)
-    err = err.decode()
-    assert p.returncode == 130, err
+    code, err = _run_losing(f, out, address, scheduler.kill)
+    assert code == 130, err
     assert f"dask: lost the scheduler at {address}; the cases not finished are not recorded" in err
     assert "Traceback" not in err and "distributed." not in err
     summary = json.loads((out / "summary.json").read_text())

@@ -16,7 +16,16 @@ import time
 from pathlib import Path
 
 import pytest
-from commands import QUICK, dockctl, dockctl_process, write
+from commands import (
+    QUICK,
+    copied_run,
+    dockctl,
+    dockctl_process,
+    edited_row,
+    finished_run,
+    one_chunk_log,
+    write,
+)
 from procs import HAS_PROC, alive, children
 
 from dockctl import campaign
@@ -55,21 +64,12 @@ def test_a_campaign_file_over_the_limit_is_refused_without_being_read(tmp_path):
 @pytest.fixture(scope="module")
 def finished(tmp_path_factory):
     """A finished QUICK run (6 cases, logs none) and its campaign file."""
-    tmp = tmp_path_factory.mktemp("finished")
-    f = write(tmp, QUICK)
-    assert dockctl("run", f, "-o", tmp / "run", "--logs", "none", "-j", "1").returncode == 0
-    return f, tmp / "run"
-
-
-def _copy(run_dir, to):
-    shutil.copytree(run_dir, to)
-    (to / runs.LOCK).unlink(missing_ok=True)
-    return to
+    return finished_run(tmp_path_factory.mktemp("finished"), QUICK, "--logs", "none")
 
 
 def test_state_files_that_are_devices_are_refused(tmp_path, finished):
     f, run_dir = finished
-    d = _copy(run_dir, tmp_path / "r")
+    d = copied_run(run_dir, tmp_path / "r")
     (d / "summary.json").unlink()
     (d / "summary.json").symlink_to("/dev/zero")
     r = dockctl("report", d)
@@ -113,7 +113,7 @@ def test_journal_rows_of_a_run_with_another_seed_are_skipped_and_run_again(tmp_p
 
 def test_journal_lines_that_are_not_this_run_s_rows_are_skipped(tmp_path, finished):
     f, run_dir = finished
-    d = _copy(run_dir, tmp_path / "r")
+    d = copied_run(run_dir, tmp_path / "r")
     good = (d / runs.JOURNAL).read_text().splitlines()
     row0 = json.loads(good[0])
     attacks = {
@@ -149,7 +149,7 @@ def test_journal_lines_that_are_not_this_run_s_rows_are_skipped(tmp_path, finish
 
 def test_a_journal_line_cut_by_a_crash_is_dropped_before_appending(tmp_path, finished):
     f, run_dir = finished
-    d = _copy(run_dir, tmp_path / "r")
+    d = copied_run(run_dir, tmp_path / "r")
     text = (d / runs.JOURNAL).read_text()
     (d / runs.JOURNAL).write_text(text[: text.index("\n", len(text) // 2) + 40])  # mid-row
     (d / "summary.json").unlink()
@@ -173,7 +173,7 @@ def test_a_journal_line_cut_by_a_crash_is_dropped_before_appending(tmp_path, fin
 )
 def test_a_malformed_manifest_is_a_located_exit_2(tmp_path, finished, manifest, problem):
     f, run_dir = finished
-    d = _copy(run_dir, tmp_path / "r")
+    d = copied_run(run_dir, tmp_path / "r")
     (d / runs.MANIFEST).write_text(manifest)
     r = dockctl("run", f, "-o", d, "--resume")
     assert r.returncode == 2 and r.stderr.startswith(f"{d / runs.MANIFEST}: ")
@@ -182,7 +182,7 @@ def test_a_malformed_manifest_is_a_located_exit_2(tmp_path, finished, manifest, 
 
 def test_a_malformed_summary_is_a_located_exit_2(tmp_path, finished):
     _, run_dir = finished
-    d = _copy(run_dir, tmp_path / "r")
+    d = copied_run(run_dir, tmp_path / "r")
     s = json.loads((d / "summary.json").read_text())
     del s["cases"][2]["seed"]
     (d / "summary.json").write_text(json.dumps(s))
@@ -198,7 +198,7 @@ def test_a_malformed_summary_is_a_located_exit_2(tmp_path, finished):
 def test_a_run_in_python_reads_only_its_own_journal(tmp_path, finished):
     f, run_dir = finished
     c = campaign.load(f).campaign
-    d = _copy(run_dir, tmp_path / "r")
+    d = copied_run(run_dir, tmp_path / "r")
     run = runs.Run.resume(c, f, d)
     assert sorted(run.rows) == list(range(6)) and run.notices == [] and run.pending() == []
     run.close()
@@ -206,7 +206,7 @@ def test_a_run_in_python_reads_only_its_own_journal(tmp_path, finished):
 
 def test_fifo_state_file_does_not_hang(tmp_path, finished):
     f, run_dir = finished
-    d = _copy(run_dir, tmp_path / "r")
+    d = copied_run(run_dir, tmp_path / "r")
     (d / runs.TRACKS).unlink(missing_ok=True)
     _fifo(d / runs.TRACKS)
     timer = threading.Timer(60, lambda: os.open(d / runs.TRACKS, os.O_WRONLY))  # unblock a hang
@@ -258,10 +258,8 @@ def _umask():
 @pytest.fixture(scope="module")
 def finished_logged(tmp_path_factory):
     """A log of a finished QUICK case."""
-    tmp = tmp_path_factory.mktemp("logged")
-    f = write(tmp, QUICK)
-    assert dockctl("run", f, "-o", tmp / "run", "--only", "c0000", "-j", "1").returncode == 0
-    [log] = (tmp / "run" / "logs").iterdir()
+    _, run_dir = finished_run(tmp_path_factory.mktemp("logged"), QUICK, "--only", "c0000")
+    [log] = (run_dir / "logs").iterdir()
     return log
 
 
@@ -552,7 +550,6 @@ def test_inspect_finds_every_flipped_bit_and_refuses_a_chunk_bomb(tmp_path, fini
 
     from dockctl import logs
     from dockctl.errors import LogError
-    from dockctl.logs import mcap
 
     data = finished_logged.read_bytes()
     rng = random.Random(7)
@@ -565,40 +562,24 @@ def test_inspect_finds_every_flipped_bit_and_refuses_a_chunk_bomb(tmp_path, fini
         with pytest.raises(LogError, match=f"^{bad}: "):
             logs.inspect(bad)
     # a chunk that says it inflates to 256 MiB, from a few hundred bytes
-    import struct
-    import zlib
-
     import zstandard
 
     packed = zstandard.ZstdCompressor().compress(bytes(256 << 20))
-    chunk = struct.pack("<QQQI", 0, 0, 256 << 20, 0) + struct.pack("<I", 4) + b"zstd"
-    chunk += struct.pack("<Q", len(packed)) + packed
-    out = bytearray(mcap.MAGIC)
-    out += mcap._record("header", mcap._str("") + mcap._str(""))
-    out += mcap._record("chunk", chunk)
-    out += mcap._record("data_end", struct.pack("<I", 0))
-    out += struct.pack("<BQQQI", 2, 20, 0, 0, 0) + mcap.MAGIC
-    bomb = tmp_path / "bomb.mcap"
-    bomb.write_bytes(out)
-    assert len(out) < 20_000
+    bomb = one_chunk_log(tmp_path / "bomb.mcap", "zstd", packed, declared=256 << 20)
+    assert bomb.stat().st_size < 20_000
     r = dockctl("inspect", bomb)
     assert (r.returncode, r.stderr) == (
         2,
         f"{bomb}: damaged MCAP file (chunk at byte 25 would inflate to 268,435,456 bytes)\n",
     )
-    assert zlib  # the CRCs above are zero: not checked, as MCAP allows
 
 
 def test_resume_retries_cases_in_error_when_asked(tmp_path, finished):
     f, run_dir = finished
-    d = _copy(run_dir, tmp_path / "r")
-    lines = (d / runs.JOURNAL).read_text().splitlines()
-    row = json.loads(lines[3])
-    row.update(success=False, outcome="error", error="the case raised MemoryError")
-    for k in ("time_to_dock_s", "switch_time_s", "end_time_s"):
-        row[k] = None
-    lines[3] = json.dumps(row)
-    (d / runs.JOURNAL).write_text("\n".join(lines) + "\n")
+    d = copied_run(run_dir, tmp_path / "r")
+    nothing = dict.fromkeys(("time_to_dock_s", "switch_time_s", "end_time_s"))
+    error = {"success": False, "outcome": "error", "error": "the case raised MemoryError"}
+    edited_row(d, 3, **error, **nothing)
     r = dockctl("run", f, "-o", d, "--resume", "-q")
     assert r.returncode == 3  # an error stays an error on a plain resume
     r = dockctl("run", f, "-o", d, "--resume", "--retry-errors", "-q")

@@ -6,14 +6,13 @@ from __future__ import annotations
 
 import json
 import os
-import shutil
 import signal
 import subprocess
 import sys
 import time
 
 import pytest
-from commands import QUICK, dockctl, write
+from commands import QUICK, copied_run, dockctl, finished_run, write
 
 from dockctl import run as runs
 
@@ -23,16 +22,7 @@ LOGGED = QUICK.replace("batch_size: 2", "batch_size: 2\nreport: {detail_cases: [
 @pytest.fixture(scope="module")
 def logged(tmp_path_factory):
     """A finished QUICK run with every case logged and two cases detailed in its report."""
-    tmp = tmp_path_factory.mktemp("logged")
-    f = write(tmp, LOGGED)
-    assert dockctl("run", f, "-o", tmp / "run", "--logs", "all", "-j", "1").returncode == 0
-    return f, tmp / "run"
-
-
-def _copy(run_dir, to):
-    shutil.copytree(run_dir, to)
-    (to / runs.LOCK).unlink(missing_ok=True)
-    return to
+    return finished_run(tmp_path_factory.mktemp("logged"), LOGGED, "--logs", "all")
 
 
 def _start(*args):
@@ -96,7 +86,7 @@ def test_sigterm_during_start_up_exits_130_without_a_traceback(tmp_path, delay):
 
 def test_a_deleted_log_is_a_note_in_the_report_and_resume_writes_it_again(tmp_path, logged):
     f, run_dir = logged
-    d = _copy(run_dir, tmp_path / "r")
+    d = copied_run(run_dir, tmp_path / "r")
     log = d / "logs" / "c0001_x-0.3.mcap"
     original = log.read_bytes()
     log.unlink()
@@ -112,7 +102,7 @@ def test_a_deleted_log_is_a_note_in_the_report_and_resume_writes_it_again(tmp_pa
 
 def test_a_bad_tracks_file_is_named_and_the_report_drawn_without_it(tmp_path, logged):
     _, run_dir = logged
-    d = _copy(run_dir, tmp_path / "r")
+    d = copied_run(run_dir, tmp_path / "r")
     (d / "tracks.jsonl").write_text('{"bad\n')
     r = dockctl("report", d, "-o", tmp_path / "r.html")
     assert r.returncode == 0, r.stderr
@@ -126,7 +116,7 @@ def test_report_write_is_announced_and_waits_for_no_run(tmp_path, logged):
     import fcntl
 
     _, run_dir = logged
-    d = _copy(run_dir, tmp_path / "r")
+    d = copied_run(run_dir, tmp_path / "r")
     r = dockctl("report", d, "--write")
     assert r.returncode == 0, r.stderr
     assert r.stdout.splitlines()[-1] == (
