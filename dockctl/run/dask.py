@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import contextlib
 import os
+import pickle
 import re
 import signal
 import time
@@ -44,16 +45,17 @@ from dockctl.run.local import (
 )
 
 WORKERS_S = 10.0  # a scheduler with no worker by then is an error
-DEADLINE_POLL_S = 2.0  # how often the scheduler is asked which tasks its workers process
+DEADLINE_POLL_S = 2.0  # the scheduler is asked which tasks its workers run at most this often
 
 
-def batch_task(plan: Plan, indices: list[int]) -> Rows:
+def batch_task(packed_plan: bytes, indices: list[int]) -> Rows:
     """One batch in a Dask worker: the local worker's code, with the campaign expanded once
-    per worker and run. The plan travels with each task rather than scattered once: a copy
-    scattered to every worker is reduced to one by the scheduler's memory manager, and lost
-    with that worker."""
-    if _WORKER.get("plan") != plan:
-        _WORKER.update(plan=plan, cases=Cases(plan.campaign))
+    per worker and run. The plan travels with each task, pickled (dask would walk a dataclass
+    argument), rather than scattered once: a copy scattered to every worker is reduced to one
+    by the scheduler's memory manager, and lost with that worker."""
+    if _WORKER.get("packed_plan") != packed_plan:
+        plan = pickle.loads(packed_plan)
+        _WORKER.update(packed_plan=packed_plan, plan=plan, cases=Cases(plan.campaign))
     return run_batch(indices)
 
 
@@ -103,7 +105,8 @@ def execute_dask(
     futures = {}
     try:
         _init_worker(plan)  # the cases, for the rows of failed tasks
-        futures = {client.submit(batch_task, plan, b, retries=1, pure=False): b for b in batches}
+        packed = pickle.dumps(plan)
+        futures = {client.submit(batch_task, packed, b, retries=1, pure=False): b for b in batches}
         meanwhile()
         deadlines = _Deadlines(client, futures, batch_deadline(plan), notify)
         pending = as_completed(list(futures))
@@ -216,8 +219,11 @@ class _Deadlines:
         deadline_s: Callable[[int], float],
         notify: Callable[[str], None],
     ) -> None:
-        self.client, self.notify, self.next_poll = client, notify, 0.0
+        self.client, self.notify = client, notify
         self.limit_s = {f.key: deadline_s(len(b)) for f, b in futures.items()}
+        # asked at a tenth of the shortest deadline (a task's start is known that closely)
+        self.every_s = max(DEADLINE_POLL_S, min(self.limit_s.values(), default=0.0) / 10)
+        self.next_poll = time.monotonic() + self.every_s
         self.seen: dict[tuple[Any, str], float] = {}  # (task, worker): when first processing
         self.killed: set[str] = set()  # workers past a deadline
         self.missed: dict[Any, float] = {}  # task: the deadline it missed [s]
@@ -226,7 +232,7 @@ class _Deadlines:
         now = time.monotonic()
         if now < self.next_poll:
             return
-        self.next_poll = now + DEADLINE_POLL_S
+        self.next_poll = now + self.every_s
         for worker, keys in self.client.processing().items():
             for key in keys:
                 since = self.seen.setdefault((key, worker), now)
