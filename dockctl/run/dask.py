@@ -50,9 +50,9 @@ DEADLINE_POLL_S = 2.0  # the scheduler is asked which tasks its workers run at m
 
 def batch_task(packed_plan: bytes, indices: list[int]) -> Rows:
     """One batch in a Dask worker: the local worker's code, with the campaign expanded once
-    per worker and run. The plan travels with each task, pickled (dask would walk a dataclass
-    argument), rather than scattered once: a copy scattered to every worker is reduced to one
-    by the scheduler's memory manager, and lost with that worker."""
+    per worker and run. The plan travels with each task, pickled once by the client, rather
+    than scattered once: a copy scattered to every worker is reduced to one by the scheduler's
+    memory manager, and lost with that worker (and with it every task still to run)."""
     if _WORKER.get("packed_plan") != packed_plan:
         plan = pickle.loads(packed_plan)
         _WORKER.update(packed_plan=packed_plan, plan=plan, cases=Cases(plan.campaign))
@@ -209,8 +209,7 @@ class _Deadlines:
     """A batch's task gets a local batch's deadline (run.local.batch_deadline), counted from
     when the scheduler first shows it processing on a worker. A worker past it (stopped,
     hung) has its process killed by its nanny, which starts another; the scheduler counts it
-    as a failure of the task, which runs once more, then its cases are errors, as locally.
-    (Client.restart_workers would lose the scattered campaign.)"""
+    as a failure of the task, which runs once more, then its cases are errors, as locally."""
 
     def __init__(
         self,
