@@ -7,8 +7,9 @@ STAMP := $(VENV)/.installed
 
 $(STAMP): pyproject.toml
 	test -d $(VENV) || $(PYTHON) -m venv $(VENV)
-	$(BIN)/python -m pip install --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet -e '.[dev,dask]'
+	# --no-compile: Python compiles what is imported when it is first imported, instead of
+	# every file of every package at install (20 s of a 35 s install)
+	$(BIN)/python -m pip install --quiet --no-compile -e '.[dev,dask]'
 	$(BIN)/python -m dockctl.sim  # compile the core into numba's cache once
 	touch $(STAMP)
 

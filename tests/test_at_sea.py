@@ -94,7 +94,7 @@ def test_under_the_paper_variant_the_scenario_fields_of_robust_change_nothing():
 def _run(tmp_path, name: str, text: str | None = None, *args):
     f = write(tmp_path, text, f"{name}.yaml") if text else SCENARIOS / f"{name}.yaml"
     out = tmp_path / name
-    r = dockctl("run", f, "-o", out, "--logs", "none", *args)
+    r = dockctl("run", f, "-o", out, "--logs", "none", "--no-report", *args)
     return r, json.loads((out / "summary.json").read_text())
 
 

@@ -16,8 +16,9 @@ from dockctl import run as runs
 
 @pytest.fixture(scope="module")
 def finished(tmp_path_factory):
-    """A finished QUICK run with every case logged, and its campaign file."""
-    return finished_run(tmp_path_factory.mktemp("finished"), QUICK, "--logs", "all")
+    """A finished QUICK run with every case logged (no report: the tests draw theirs), and its
+    campaign file."""
+    return finished_run(tmp_path_factory.mktemp("finished"), QUICK, "--logs", "all", "--no-report")
 
 
 def _edited_summary(d, edit):
@@ -102,7 +103,7 @@ def test_journal_rows_that_are_not_what_dockctl_wrote_are_skipped(
     f, run_dir = finished
     d = copied_run(run_dir, tmp_path / "r")
     edited_row(d, 0, **edit)
-    r = dockctl("run", f, "-o", d, "--resume", "--logs", "all", "-j", "1")
+    r = dockctl("run", f, "-o", d, "--resume", "--logs", "all", "-j", "1", "--no-report")
     assert r.returncode == 0, r.stderr
     notice = next(line for line in r.stderr.splitlines() if ":1: skipped" in line)
     assert notice.startswith(f"{d / runs.JOURNAL}:1: skipped, not a summary row (")

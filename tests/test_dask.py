@@ -69,8 +69,7 @@ def _cluster():
 
 @pytest.fixture
 def cluster():
-    """A cluster of its own, for a test that kills its workers or interrupts a run (whose
-    workers must still be loading the core when the signal lands)."""
+    """A cluster of its own, for a test that kills its workers or its scheduler."""
     with _cluster() as c:
         yield c
 
@@ -88,14 +87,15 @@ def _cases(run: Path) -> str:
 
 @pytest.fixture(scope="module")
 def local(tmp_path_factory):
+    """The campaign and its cases as the local executor gives them (at any -j: that is
+    test_independence's)."""
     tmp = tmp_path_factory.mktemp("local")
     f = write(tmp, CAMPAIGN)
-    out = {}
-    for j in (1, 2):
-        out[j] = tmp / f"j{j}"
-        assert dockctl("run", f, "-o", out[j], "-j", j, "--logs", "none").returncode == 0
-    assert _cases(out[1]) == _cases(out[2])
-    return f, _cases(out[1])
+    assert (
+        dockctl("run", f, "-o", tmp / "j2", "-j", 2, "--logs", "none", "--no-report").returncode
+        == 0
+    )
+    return f, _cases(tmp / "j2")
 
 
 def test_a_dask_run_gives_the_local_cases_byte_for_byte(shared, local, tmp_path):
@@ -103,7 +103,17 @@ def test_a_dask_run_gives_the_local_cases_byte_for_byte(shared, local, tmp_path)
     f, expected = local
     out = tmp_path / "dask"
     r = dockctl_process(
-        "run", f, "-o", out, "--executor", "dask", "--scheduler", address, "--logs", "none"
+        "run",
+        f,
+        "-o",
+        out,
+        "--executor",
+        "dask",
+        "--scheduler",
+        address,
+        "--logs",
+        "none",
+        "--no-report",
     )
     assert r.returncode == 0, r.stderr
     assert _cases(out) == expected
@@ -116,7 +126,12 @@ def test_logs_returned_through_the_scheduler_are_the_logs_written_by_workers(sha
     for via in ("worker", "scheduler"):
         runs[via] = tmp_path / via
         args = ["--executor", "dask", "--scheduler", address, "--logs-via", via]
-        assert dockctl_process("run", f, "-o", runs[via], "--logs", "all", *args).returncode == 0
+        assert (
+            dockctl_process(
+                "run", f, "-o", runs[via], "--logs", "all", "--no-report", *args
+            ).returncode
+            == 0
+        )
     names = sorted(p.name for p in (runs["worker"] / "logs").glob("*.mcap"))
     assert len(names) == 4
     for n in names:
@@ -126,7 +141,18 @@ def test_logs_returned_through_the_scheduler_are_the_logs_written_by_workers(sha
 
 
 def _start(f, out, *args):
-    cmd = [sys.executable, "-m", "dockctl", "run", str(f), "-o", str(out), "--logs", "none"]
+    cmd = [
+        sys.executable,
+        "-m",
+        "dockctl",
+        "run",
+        str(f),
+        "-o",
+        str(out),
+        "--logs",
+        "none",
+        "--no-report",
+    ]
     return subprocess.Popen([*cmd, *map(str, args)], stdout=subprocess.PIPE, stderr=subprocess.PIPE)
 
 
@@ -160,8 +186,9 @@ def test_a_killed_worker_loses_nothing(cluster, local, tmp_path):
 
 
 @pytest.mark.parametrize("first, then", [("dask", "local"), ("local", "dask")])
-def test_an_interrupted_run_resumes_on_the_other_executor(cluster, local, tmp_path, first, then):
-    address, _, _ = cluster
+def test_an_interrupted_run_resumes_on_the_other_executor(request, local, tmp_path, first, then):
+    # a Dask run to interrupt needs cold workers: warm ones finish it before the signal lands
+    address, _, _ = request.getfixturevalue("cluster" if first == "dask" else "shared")
     f, expected = local
     out = tmp_path / "run"
     dask = ["--executor", "dask", "--scheduler", address]
@@ -180,7 +207,9 @@ def test_an_interrupted_run_resumes_on_the_other_executor(cluster, local, tmp_pa
 def test_a_local_cluster_is_started_without_a_scheduler(local, tmp_path):
     f, expected = local
     out = tmp_path / "lc"
-    r = dockctl_process("run", f, "-o", out, "--executor", "dask", "-j", "2", "--logs", "none")
+    r = dockctl_process(
+        "run", f, "-o", out, "--executor", "dask", "-j", "2", "--logs", "none", "--no-report"
+    )
     assert r.returncode == 0, r.stderr
     assert "dask: local cluster of 2 workers, dashboard http" in r.stderr
     assert "Traceback" not in r.stderr and "distributed." not in r.stderr  # nor at its exit
@@ -213,7 +242,18 @@ def test_a_ctrl_c_in_the_terminal_stops_a_local_cluster_run_as_a_local_one(local
     f, expected = local
     long_ = write(tmp_path, Path(f).read_text().replace("cases: 24", "cases: 4000"))
     out = tmp_path / "lc"
-    cmd = [sys.executable, "-m", "dockctl", "run", str(long_), "-o", str(out), "--logs", "none"]
+    cmd = [
+        sys.executable,
+        "-m",
+        "dockctl",
+        "run",
+        str(long_),
+        "-o",
+        str(out),
+        "--logs",
+        "none",
+        "--no-report",
+    ]
     cmd += ["--executor", "dask", "-j", "2"]
     # its own process group, as a terminal's: the Ctrl-C reaches the cluster's processes too
     p = subprocess.Popen(cmd, stderr=subprocess.PIPE, start_new_session=True)

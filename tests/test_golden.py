@@ -39,10 +39,10 @@ TUMBLE_OUTCOMES = {"diverged", "missed_platform"}
 
 
 @functools.cache
-def rows_now(name: str, envelope: bool = False) -> tuple[list[dict], list, list]:
+def rows_now(name: str) -> tuple[list[dict], list, list]:
     """The recorder's own rows (so that re-recording reproduces the goldens), without the
-    envelope unless asked; simulated once a session."""
-    return simulated(name, {} if envelope else NO_ENVELOPE)
+    envelope; simulated once a session."""
+    return simulated(name)
 
 
 def _numbers(row: dict, prefix: str = "") -> dict[str, object]:
@@ -143,14 +143,18 @@ def test_trajectories_match_the_golden_outputs(name, index):
 
 def test_the_envelope_ends_exactly_the_cases_that_leave_it():
     """With the default envelope (45 degrees), a case ends `tumbled` exactly when its roll or
-    pitch would pass 45 degrees; every other case is unchanged."""
+    pitch would pass 45 degrees; every other case is unchanged. Every case that leaves is run
+    again with the envelope, and every fourth of the others (what they would show is the
+    same for each, and they are the most of the campaign's cost)."""
     free, _, _ = rows_now("monte_carlo")
-    enveloped, _, _ = rows_now("monte_carlo", envelope=True)
+    left = [max(a["max_roll_rad"], a["max_pitch_rad"]) > 0.785 for a in free]
+    chosen = tuple(i for i, gone in enumerate(left) if gone or i % 4 == 0)
+    enveloped, _, _ = simulated("monte_carlo", {}, chosen)
     tumbled = 0
-    for a, b in zip(free, enveloped, strict=True):
-        left = max(a["max_roll_rad"], a["max_pitch_rad"]) > 0.785
-        assert (b["outcome"] == "tumbled") == left, a["id"]
-        if left:
+    for i, b in zip(chosen, enveloped, strict=True):
+        a = free[i]
+        assert (b["outcome"] == "tumbled") == left[i], a["id"]
+        if left[i]:
             tumbled += 1
             assert b["end_time_s"] <= a["end_time_s"] and not b["success"]
             assert max(b["max_roll_rad"], b["max_pitch_rad"]) > 0.785

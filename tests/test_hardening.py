@@ -64,7 +64,7 @@ def test_a_campaign_file_over_the_limit_is_refused_without_being_read(tmp_path):
 @pytest.fixture(scope="module")
 def finished(tmp_path_factory):
     """A finished QUICK run (6 cases, logs none) and its campaign file."""
-    return finished_run(tmp_path_factory.mktemp("finished"), QUICK, "--logs", "none")
+    return finished_run(tmp_path_factory.mktemp("finished"), QUICK, "--logs", "none", "--no-report")
 
 
 def test_state_files_that_are_devices_are_refused(tmp_path, finished):
@@ -258,7 +258,9 @@ def _umask():
 @pytest.fixture(scope="module")
 def finished_logged(tmp_path_factory):
     """A log of a finished QUICK case."""
-    _, run_dir = finished_run(tmp_path_factory.mktemp("logged"), QUICK, "--only", "c0000")
+    _, run_dir = finished_run(
+        tmp_path_factory.mktemp("logged"), QUICK, "--only", "c0000", "--no-report"
+    )
     [log] = (run_dir / "logs").iterdir()
     return log
 
@@ -407,17 +409,22 @@ def test_a_journal_that_cannot_be_written_says_how_to_resume(tmp_path):
 def test_force_into_an_earlier_run_leaves_none_of_its_files(tmp_path, finished):
     f, _ = finished
     out = tmp_path / "r"
-    assert dockctl("run", f, "-o", out, "-j", "1").returncode == 0
+    assert dockctl("run", f, "-o", out, "-j", "1", "--no-report").returncode == 0
     assert len(list((out / "logs").iterdir())) == 6
     (out / "notes.txt").write_text("mine\n")
-    assert dockctl("run", f, "-o", out, "--force", "--only", "c0001", "-j", "1").returncode == 0
+    assert (
+        dockctl(
+            "run", f, "-o", out, "--force", "--only", "c0001", "-j", "1", "--no-report"
+        ).returncode
+        == 0
+    )
     assert [p.name for p in (out / "logs").iterdir()] == [_cases(out)[0]["log"][5:]]
     assert (out / "notes.txt").read_text() == "mine\n"  # not dockctl's: kept
 
 
 def test_a_record_rate_above_one_per_step_is_announced(tmp_path):
     f = write(tmp_path, "name: a\nbase: {dt: 0.01, record_rate_hz: 200, time_limit_s: 0.5}\n")
-    r = dockctl("run", f, "-o", tmp_path / "r", "-q")
+    r = dockctl("run", f, "-o", tmp_path / "r", "-q", "--no-report")
     assert r.returncode == 0 and r.stderr == (
         "a: record_rate_hz 200 Hz is above 1/dt = 100 Hz; recorded at 100 Hz\n"
     )
@@ -464,7 +471,10 @@ def test_a_long_recorded_mission_s_log_grows_linearly(tmp_path):
             f"time_limit_s: {t}, record_rate_hz: 10, current: {{speed: 0.1}}}}\n",
             f"c{t}.yaml",
         )
-        assert dockctl("run", f, "-o", tmp_path / str(t), "-j", "1", "-q").returncode == 0
+        assert (
+            dockctl("run", f, "-o", tmp_path / str(t), "-j", "1", "-q", "--no-report").returncode
+            == 0
+        )
         [log] = (tmp_path / str(t) / "logs").iterdir()
         sizes[t] = log.stat().st_size
     assert sizes[400] < 2.3 * sizes[200]  # the scene's line no longer grows with the mission
@@ -645,7 +655,9 @@ def test_a_record_rate_too_low_to_sample_runs(tmp_path):
     """1e-300 Hz at dt = 1e-10 s is a sample every 1e310 steps: once, at the start."""
     sets = ["dt=1.0e-10", "time_limit_s=1.0e-6", "record_rate_hz=1.0e-300"]
     args = [a for s in sets for a in ("--set", s)]
-    r = dockctl("run", "scenarios/smoke.yaml", *args, "-o", tmp_path / "r", "-j", "1")
+    r = dockctl(
+        "run", "scenarios/smoke.yaml", *args, "-o", tmp_path / "r", "-j", "1", "--no-report"
+    )
     assert r.returncode == 1, r.stderr  # the cases time out: smoke's expectations fail
     summary = json.loads((tmp_path / "r" / "summary.json").read_text())
     assert {c["outcome"] for c in summary["cases"]} == {"timeout"}

@@ -50,7 +50,7 @@ def runs(tmp_path_factory):
         "j2_failures": ("-j", 2, "--logs", "failures"),
     }.items():
         out[name] = tmp / name
-        r = dockctl("run", f, "-o", out[name], *args)
+        r = dockctl("run", f, "-o", out[name], *args, "--no-report")
         assert r.returncode in (0, 1), r.stderr
     return tmp, out
 
@@ -72,7 +72,7 @@ def test_a_case_extracted_from_its_log_runs_alone_to_the_same_numbers_and_bytes(
     one = tmp / "one.yaml"
     r = dockctl("inspect", log, "--extract-scenario", one)
     assert r.returncode == 0, r.stderr
-    r = dockctl("run", one, "-o", tmp / "alone")  # one case: --logs all
+    r = dockctl("run", one, "-o", tmp / "alone", "--no-report")  # one case: --logs all
     assert r.returncode == 0, r.stderr
     [alone] = _cases(tmp / "alone")
     skip = ("id", "params")

@@ -63,7 +63,9 @@ def decoded(path):
         for schema, channel, message in reader.iter_messages(log_time_order=True):
             if channel.message_encoding == "cdr":
                 assert schema.encoding == "ros2msg"
-                decode = DECODE.setdefault(schema.id, DecoderFactory().decoder_for("cdr", schema))
+                if schema.id not in DECODE:  # building a decoder parses the schema's text
+                    DECODE[schema.id] = DecoderFactory().decoder_for("cdr", schema)
+                decode = DECODE[schema.id]
                 doc = _as_dict(decode(message.data))
                 if schema.name.startswith("foxglove_msgs/msg/"):  # Foxglove's, in ROS 2 form
                     name = "foxglove." + schema.name.rsplit("/", 1)[1]

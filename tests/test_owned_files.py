@@ -31,12 +31,12 @@ def test_force_refuses_a_directory_that_was_never_a_run(tmp_path):
 
 def test_force_into_an_earlier_run_keeps_the_files_it_did_not_write(tmp_path):
     f, d = write(tmp_path, QUICK), tmp_path / "run"
-    assert dockctl("run", f, "-o", d, "--logs", "all", "-j", "1").returncode == 0
+    assert dockctl("run", f, "-o", d, "--logs", "all", "-j", "1", "--no-report").returncode == 0
     ours = sorted(p.name for p in (d / "logs").iterdir())
     assert len(ours) == 6
     (d / "logs" / "field_trial.mcap").write_bytes(b"field data")
     (d / "notes.txt").write_text("mine")
-    r = dockctl("run", f, "-o", d, "--force", "--logs", "none", "-j", "1")
+    r = dockctl("run", f, "-o", d, "--force", "--logs", "none", "-j", "1", "--no-report")
     assert r.returncode == 0, r.stderr
     assert sorted(p.name for p in (d / "logs").iterdir()) == ["field_trial.mcap"]
     assert (d / "notes.txt").read_text() == "mine"
@@ -46,7 +46,7 @@ def test_force_into_an_earlier_run_keeps_the_files_it_did_not_write(tmp_path):
 @pytest.mark.parametrize("how", ["--resume", "--force"])
 def test_a_state_file_that_is_a_link_is_refused_and_its_target_left_alone(tmp_path, name, how):
     f, d = write(tmp_path, QUICK), tmp_path / "run"
-    assert dockctl("run", f, "-o", d, "--logs", "none", "-j", "1").returncode == 0
+    assert dockctl("run", f, "-o", d, "--logs", "none", "-j", "1", "--no-report").returncode == 0
     victim = tmp_path / ("victim" if name == "logs" else "victim.txt")
     if name == "logs":
         victim.mkdir()
@@ -65,7 +65,7 @@ def test_a_state_file_that_is_a_link_is_refused_and_its_target_left_alone(tmp_pa
 
 def test_a_state_file_that_is_a_directory_is_refused(tmp_path):
     f, d = write(tmp_path, QUICK), tmp_path / "run"
-    assert dockctl("run", f, "-o", d, "--logs", "none", "-j", "1").returncode == 0
+    assert dockctl("run", f, "-o", d, "--logs", "none", "-j", "1", "--no-report").returncode == 0
     (d / "tracks.jsonl").unlink()
     (d / "tracks.jsonl").mkdir()
     r = dockctl("run", f, "-o", d, "--resume")
@@ -80,7 +80,7 @@ def test_an_output_that_is_an_input_or_a_run_s_own_file_is_refused(tmp_path):
     assert r.returncode == 2 and not d.exists()
     assert r.stderr.strip() == f"{f}: is an input of this command; refused (name another file)"
     assert f.read_text() == campaign
-    assert dockctl("run", f, "-o", d, "--logs", "all", "-j", "1").returncode == 0
+    assert dockctl("run", f, "-o", d, "--logs", "all", "-j", "1", "--no-report").returncode == 0
     summary = (d / "summary.json").read_bytes()
     own = "refused (name a file outside the run's own files)"
     for args, path in (

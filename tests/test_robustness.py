@@ -188,7 +188,7 @@ def _interrupt(f, out, sig, *args) -> str:
 def uninterrupted(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("full")
     f = write(tmp, SLOW)
-    r = dockctl("run", f, "-o", tmp / "run", "--logs", "all", "-j", 2)
+    r = dockctl("run", f, "-o", tmp / "run", "--logs", "all", "-j", 2, "--no-report")
     assert r.returncode == 0, r.stderr
     return json.loads((tmp / "run" / "summary.json").read_text())
 
@@ -216,7 +216,7 @@ def test_sigint_leaves_valid_files_and_resume_gives_the_uninterrupted_cases(
     assert logs and all(p.suffix == ".mcap" for p in logs)  # no temporary leftovers
     for p in logs:
         _valid_mcap(p)
-    r = dockctl("run", f, "-o", out, "--resume", "-j", 2)
+    r = dockctl("run", f, "-o", out, "--resume", "-j", 2, "--no-report")
     assert r.returncode == 0, r.stderr
     resumed = json.loads((out / "summary.json").read_text())
     assert resumed["campaign"]["complete"] is True
@@ -235,7 +235,9 @@ def test_sigterm_is_handled_like_sigint(tmp_path):
 def test_resume_refuses_another_campaign(tmp_path):
     f = write(tmp_path, SLOW)
     out = tmp_path / "run"
-    assert dockctl("run", f, "-o", out, "--logs", "none", "--seed", 5).returncode == 0
+    assert (
+        dockctl("run", f, "-o", out, "--logs", "none", "--seed", 5, "--no-report").returncode == 0
+    )
     r = dockctl("run", f, "-o", out, "--resume")
     assert r.returncode == 2
     assert r.stderr.strip() == (

@@ -21,8 +21,9 @@ LOGGED = QUICK.replace("batch_size: 2", "batch_size: 2\nreport: {detail_cases: [
 
 @pytest.fixture(scope="module")
 def logged(tmp_path_factory):
-    """A finished QUICK run with every case logged and two cases detailed in its report."""
-    return finished_run(tmp_path_factory.mktemp("logged"), LOGGED, "--logs", "all")
+    """A finished QUICK run with every case logged, two cases to detail in its report (drawn by
+    the tests that look at it)."""
+    return finished_run(tmp_path_factory.mktemp("logged"), LOGGED, "--logs", "all", "--no-report")
 
 
 def _start(*args):
@@ -95,7 +96,7 @@ def test_a_deleted_log_is_a_note_in_the_report_and_resume_writes_it_again(tmp_pa
     page = (tmp_path / "r.html").read_text()
     assert f"No figures: {log}: no such file." in page
     assert page.count("<h2>Case ") == 2
-    r = dockctl("run", f, "-o", d, "--resume", "-j", "1")
+    r = dockctl("run", f, "-o", d, "--resume", "-j", "1", "--no-report")
     assert r.returncode == 0, r.stderr
     assert log.read_bytes() == original  # the same case, simulated again: the same bytes
 

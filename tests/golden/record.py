@@ -58,10 +58,13 @@ TRAJECTORIES = (
 TRAJECTORY_RATE_HZ = 5.0
 
 
-def simulated(name: str, change: dict = NO_ENVELOPE) -> tuple[list[dict], list, list]:
-    """The case rows, results and scenarios of a shipped scenario's cases, each with change."""
+def simulated(
+    name: str, change: dict = NO_ENVELOPE, indices: tuple[int, ...] | None = None
+) -> tuple[list[dict], list, list]:
+    """The case rows, results and scenarios of a shipped scenario's cases (those of indices
+    if given), each with change."""
     cases = Cases(load(ROOT / "scenarios" / f"{name}.yaml").campaign)
-    specs = list(cases)
+    specs = list(cases) if indices is None else [cases[i] for i in indices]
     scenarios = [with_overrides(cases.scenario(c), change) for c in specs]
     results = simulate(scenarios, [c.seed for c in specs])
     rows = [
