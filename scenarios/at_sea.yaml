@@ -2,14 +2,25 @@
 # Docking at sea: 1000 whole missions with a realistic sensor suite (navigation.mode:
 # filtered; sensors at their own rates: USBL fixes 1 Hz with 0.2 s latency, DVL 5 Hz, depth
 # 10 Hz, AHRS 50 Hz with a heading bias drawn per case, gyros 100 Hz, camera 15 Hz), the
-# dispersions of monte_carlo.yaml (current up to 0.5 m/s, starts 5-15 m out, estimate and
-# truth-model errors), and every sensor's noise drawn between half and twice its nominal level.
-# Under the robust controller (control.variant: robust, docs/robust.md).
+# dispersions of monte_carlo.yaml (starts 5-15 m out, estimate and truth-model errors) with the
+# current up to 0.7 m/s, and every sensor's noise drawn between half and twice its nominal
+# level. Judged with margin: at most 0.2 rad of roll or pitch at touchdown (the paper keeps its
+# own landing within it) and 200 s. Under the robust controller (control.variant: robust,
+# docs/robust.md), with its roll kept within 0.12 rad, the surge bound raised while pitch is
+# quiet, a bounded wait at the switch and a crab across the current in step 2.
 name: at_sea
 seed: 2025
 base:
-  time_limit_s: 300
-  control: {variant: robust}
+  time_limit_s: 200
+  success: {tilt_rad: 0.2}
+  control:
+    variant: robust
+    surge_limit: 0.9
+    surge_limit_quiet: 0.97
+    max_roll_rad: 0.12
+    level_height_m: 0.1
+    switch_wait_s: 20
+    k_lat_docking: 0.5
   docking: {k_ev: 1.0}
   navigation: {mode: filtered}
   camera: {frame_rate_hz: 15}
@@ -17,7 +28,7 @@ monte_carlo:
   cases: 1000
   sampler: lhs
   params:
-    current.speed: {dist: uniform, low: 0.0, high: 0.5}
+    current.speed: {dist: uniform, low: 0.0, high: 0.7}
     current.direction_deg: {dist: uniform, low: -180, high: 180}
     start.x: {dist: uniform, low: -15, high: -5}
     start.y: {dist: uniform, low: -4, high: 4}
@@ -38,6 +49,7 @@ monte_carlo:
 expect:
   min_success_rate: 0.99
   min_success_rate_ci95_low: 0.98
-  max_p99_landing_offset_m: 0.10
+  max_p99_landing_offset_m: 0.08
+  max_p90_time_to_dock_s: 120
   max_outcome_count: {tumbled: 0, diverged: 0}
   max_saturated_fraction_p95: 0.05

@@ -19,6 +19,14 @@ class Control(_Model):
         "paper", description="paper: the paper's laws exactly; robust: docs/robust.md."
     )
     # the robust variant's own parameters (docs/robust.md, R1-R7); the paper's laws ignore them
+    surge_limit_quiet: float | None = Field(
+        None,
+        gt=0,
+        le=1.2,
+        description="R1: the surge bound rises towards this multiple of U_crit while pitch "
+        "and pitch rate are quiet, and falls back to surge_limit when they are not (null: a "
+        "fixed surge_limit).",
+    )
     surge_limit: float = Field(
         0.75, gt=0, le=1, description="R1: surge demand at most this share of the Munk speed."
     )
@@ -60,4 +68,18 @@ class Control(_Model):
     )
     switch_max_lateral_speed_mps: float = Field(
         0.03, gt=0, le=5, description="R6: and below this lateral ground speed [m/s]."
+    )
+    switch_wait_s: float | None = Field(
+        None,
+        ge=0,
+        le=3600,
+        description="R6: once sec. 7's switch condition has held this long in all, the "
+        "still-vehicle thresholds are doubled (null: never) [s].",
+    )
+    k_lat_docking: float = Field(
+        0.0,
+        ge=0,
+        le=10,
+        description="R7: step 2 turns its heading off the current's by k e_y / max(V^_w, 0.2) "
+        "to move across it onto the target (0: none) [1/s].",
     )

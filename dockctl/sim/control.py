@@ -45,9 +45,9 @@ def switch_heading(c, sig) -> float:
 
 
 @njit
-def ready_to_switch(c, sig) -> bool:
+def ready_to_switch(c, s, sig) -> bool:
     """The variant's own condition for the switch to step 2, beside sec. 7's."""
-    return robust.still(c, sig) if c.variant == ROBUST else True
+    return robust.still(c, s, sig) if c.variant == ROBUST else True
 
 
 @njit

@@ -101,6 +101,9 @@ CONSTANTS = np.dtype(
         ("switch_r_max", "f8"),  # R6 [rad/s]
         ("switch_v_max", "f8"),  # R6 [m/s]
         ("switch_eps_max", "f8"),  # R6 [m]
+        ("switch_wait", "f8"),  # R6 [s], inf for no relaxing
+        ("k_crab", "f8"),  # R7 [1/s]
+        ("u_quiet", "f8"),  # R1: bound of alpha_u while pitch is quiet [m/s]
         # navigation (sec. 3)
         ("nav_mode", "i8"),  # NAV_MODES
         ("nav_sigma", "f8", (12,)),  # white noise per measured channel
@@ -163,11 +166,13 @@ STATE = np.dtype(
         ("alpha2_f", "f8", (3, 2)),  # of (alpha_u2, alpha_p, alpha_w)
         ("xi", "f8"),  # integral of the along-heading error near the target [m s]
         ("hold_f", "f8"),  # low-passed yaw rate demand of the hold near the target [rad/s]
+        ("crab_f", "f8"),  # low-passed heading offset of step 2 [rad]
         ("fresh1", "b1"),  # first step of step 1: alpha_dot = 0
         ("fresh2", "b1"),
         # mission phase (sec. 7)
         ("phase", "i8"),  # PREDOCK, DOCKING or DONE
         ("settle", "f8"),  # time the switch condition has held [s]
+        ("waited", "f8"),  # time sec. 7's condition has held in all, without R6's [s]
         ("psi_ref", "f8"),  # heading of F_r [rad]
         ("k2_start", "i8"),  # step at which step 2 began
         ("positioned_t", "f8"),  # first time the switch condition held [s], NaN before

@@ -167,7 +167,9 @@ def _robust(c: np.void, s: Scenario) -> None:
     r = s.control
     M, D = mass_matrix(), damping()
     # R1: above U = sqrt(z_g W / (m_w - m_u)) the Munk moment outgrows the restoring one
-    c["u_max"] = r.surge_limit * math.sqrt(restoring_scale() / (M[2, 2] - M[0, 0]))
+    u_crit = math.sqrt(restoring_scale() / (M[2, 2] - M[0, 0]))
+    c["u_max"] = r.surge_limit * u_crit
+    c["u_quiet"] = (r.surge_limit_quiet or r.surge_limit) * u_crit
     c["omega_f"], c["eps_floor"], c["alpha_r_max"] = (
         r.command_filter_rad_s,
         r.eps_floor_m,
@@ -183,6 +185,8 @@ def _robust(c: np.void, s: Scenario) -> None:
     c["switch_r_max"] = r.switch_max_yaw_rate_rad_s
     c["switch_v_max"] = r.switch_max_lateral_speed_mps
     c["switch_eps_max"] = r.switch_max_eps_m
+    c["k_crab"] = r.k_lat_docking
+    c["switch_wait"] = math.inf if r.switch_wait_s is None else r.switch_wait_s
 
 
 def _camera(c: np.void, s: Scenario) -> None:

@@ -119,7 +119,9 @@ def switch(c, s, sig) -> None:
         s.seen = camera.general_position(c, sig.vis) or not c.cam_enabled
     heading_ok = abs(wrap(sig.y[5] - sig.psi_w_hat - math.pi)) < c.heading_tol
     cond = s.seen and near and (heading_ok or sig.V_hat < c.min_current)
-    cond = cond and control.ready_to_switch(c, sig)
+    if cond:
+        s.waited += c.dt  # near, seen and heading right: the variant's own gate may follow
+    cond = cond and control.ready_to_switch(c, s, sig)
     s.settle = s.settle + c.dt if cond else 0.0
     if not (cond and s.settle >= c.settle - SETTLE_TOL):
         return

@@ -1,11 +1,12 @@
-"""The robust variant of both steps' laws (docs/robust.md, R1-R6).
+"""The robust variant of both steps' laws (docs/robust.md, R1-R7).
 
 The paper's laws (sim.predock, sim.docking) with what they lack at sea: a surge demand below
 the Munk stability speed (R1), command filters for alpha and alpha_dot instead of a backward
 difference (R2), bounded 1/eps terms and yaw rate (R3), estimates projected onto physical
 bounds and frozen while an actuator saturates (R4), a roll law with roll-angle feedback, a
 bounded 1/h and a level final descent (R5), and a switch that waits for the vehicle to be
-still (R6). c is the case's constants record, s its state, sig this step's signals.
+still, with a bounded wait (R6), and a step-2 heading that crabs across the current onto the
+target (R7). c is the case's constants record, s its state, sig this step's signals.
 """
 
 from __future__ import annotations
@@ -27,6 +28,8 @@ CRAB_SPEED = 0.2  # the crab angle is computed as if the current were at least t
 HOLD_GAIN = 0.3
 TURN_DISTANCE = 0.2  # under a weak current, turn towards a target further than this [m]
 HOLD_TIME = 2.0  # time constant of the low-pass on the hold's yaw rate demand [s]
+PITCH_QUIET = 0.1  # R1: pitch at which the surge bound is back at surge_limit [rad]
+PITCH_RATE_QUIET = 0.05  # and pitch rate [rad/s]
 
 
 @njit
@@ -63,7 +66,17 @@ def surge_demand(c, s, sig) -> float:
     if sig.eps < c.eps_near:
         s.xi = min(max(s.xi + c.dt * e_x, -xi_max), xi_max)
     demand = c.k_x * e_x + c.k_i * s.xi - sig.V_hat * math.cos(sig.y[5] - sig.psi_w_hat)
-    return min(max(demand, -c.u_max), c.u_max)  # (the command filter smooths the corner)
+    u_max = surge_bound(c, sig)
+    return min(max(demand, -u_max), u_max)  # (the command filter smooths the corner)
+
+
+@njit
+def surge_bound(c, sig) -> float:
+    """R1: u_max, raised towards u_quiet as long as pitch and pitch rate stay well inside
+    what the restoring moment holds (near U_crit the pitch mode is slow, and a disturbance
+    grows before it is damped): quiet = 1 - |theta| / PITCH_QUIET - |q| / PITCH_RATE_QUIET."""
+    quiet = 1.0 - abs(sig.y[4]) / PITCH_QUIET - abs(sig.y[10]) / PITCH_RATE_QUIET
+    return c.u_max + (c.u_quiet - c.u_max) * min(max(quiet, 0.0), 1.0)
 
 
 @njit
@@ -139,6 +152,7 @@ def docking_law(c, s, sig) -> None:
     e = s.e
     u_w, v_w = sig.nu_c_hat[0], sig.nu_c_hat[1]
     h = max(c.Z_r - e[2], c.h_floor)
+    e_y = lateral_offset(c, s, sig)
     alpha = (
         -c.k_eu * e[0] - u_w,
         roll_rate_demand(c, s, sig, (y[7] + v_w) / h + c.k_ev * e[1]),
@@ -153,19 +167,42 @@ def docking_law(c, s, sig) -> None:
     tau_u, tau_w, tau_p = docking.dynamic_law(
         s.theta_v, sig.alpha2_dot, e, y[6:], y[3], sig.z2, c, sig.theta_v_dot
     )
-    tau_r = docking.yaw_hold(y[5], s.psi_ref, y[11], c)
+    tau_r = docking.yaw_hold(y[5], s.psi_ref + crab_angle(c, s, sig, e_y), y[11], c)
     sig.tau_cmd[0], sig.tau_cmd[1], sig.tau_cmd[2], sig.tau_cmd[3] = tau_u, tau_w, tau_p, tau_r
     adapt(s.theta_v, sig.theta_v_dot, c.theta_v_lo, c.theta_v_hi, c, sig)
 
 
 @njit
-def still(c, sig) -> bool:
+def lateral_offset(c, s, sig) -> float:
+    """e_y, the target's offset across the heading in the level frame (starboard positive),
+    from the visual error e = P_r - P with P = (-e_u, -e_v, h) rotated back through the roll
+    (the camera rolls with the vehicle: e_v alone mixes offset and roll)."""
+    phi = sig.y[3]
+    return -(s.e[1] * math.cos(phi) + (c.Z_r - s.e[2]) * math.sin(phi))
+
+
+@njit
+def crab_angle(c, s, sig, e_y: float) -> float:
+    """R7: the heading offset from psi_ref that lets the current carry the vehicle across
+    onto the target: the roll law turns the camera onto the target but moves the vehicle
+    little, while a heading off the current by delta drifts it sideways at about V delta."""
+    crab = min(max(c.k_crab * e_y / max(sig.V_hat, CRAB_SPEED), -MAX_CRAB), MAX_CRAB)
+    s.crab_f += c.dt / HOLD_TIME * (crab - s.crab_f)
+    return s.crab_f
+
+
+@njit
+def still(c, s, sig) -> bool:
     """R6: the vehicle has stopped turning and drifting sideways (a switch made while still
     turning lands tilted), close above the target (an offset left at the switch is what
-    the descent has to take out)."""
+    the descent has to take out). Once sec. 7's condition has held for switch_wait in all
+    (under a weak current the vehicle can hover near the target for minutes without
+    meeting it), the thresholds are doubled: a bounded wait, then step 2's visual servo
+    takes out what is left."""
+    relax = 2.0 if s.waited > c.switch_wait else 1.0
     lateral = sig.y[7] + sig.nu_c_hat[1]  # sway over ground: v_r plus the current's
     return (
-        abs(sig.y[11]) < c.switch_r_max
-        and abs(lateral) < c.switch_v_max
-        and sig.eps < c.switch_eps_max
+        abs(sig.y[11]) < relax * c.switch_r_max
+        and abs(lateral) < relax * c.switch_v_max
+        and sig.eps < relax * c.switch_eps_max
     )
