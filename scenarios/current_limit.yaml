@@ -1,0 +1,45 @@
+# yaml-language-server: $schema=../schema/campaign.schema.json
+# The robustness map: the robust variant of at_sea.yaml (its sensors, controller settings and
+# dispersions, judged at 0.2 rad) on a grid of current speed (0 to 0.8 m/s) by direction (8
+# directions), 50 draws per point with common random numbers (every point meets the same 50
+# draws), 300 s. 3600 missions; the report draws success against each axis and the grid.
+name: current_limit
+seed: 2026
+common_random_numbers: true
+base:
+  time_limit_s: 300
+  success: {tilt_rad: 0.2}
+  control:
+    variant: robust
+    surge_limit: 0.9
+    surge_limit_quiet: 0.97
+    max_roll_rad: 0.12
+    level_height_m: 0.1
+    switch_wait_s: 20
+    k_lat_docking: 0.5
+  docking: {k_ev: 1.0}
+  navigation: {mode: filtered}
+  camera: {frame_rate_hz: 15}
+sweep:
+  current.speed: [0.0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8]
+  current.direction_deg: [0, 45, 90, 135, 180, -135, -90, -45]
+monte_carlo:
+  cases: 50
+  sampler: lhs
+  params:
+    start.x: {dist: uniform, low: -15, high: -5}
+    start.y: {dist: uniform, low: -4, high: 4}
+    start.heading_deg: {dist: uniform, low: -45, high: 45}
+    estimates.predock_error.m_u: {dist: truncnormal, mean: 0, std: 0.3, low: -0.6, high: 0.6}
+    estimates.predock_error.d_u: {dist: truncnormal, mean: 0, std: 0.3, low: -0.6, high: 0.6}
+    estimates.docking_error.m_w: {dist: truncnormal, mean: 0, std: 0.3, low: -0.6, high: 0.6}
+    vehicle.mass_error: {dist: truncnormal, mean: 0, std: 0.05, low: -0.15, high: 0.15}
+    vehicle.damping_error: {dist: truncnormal, mean: 0, std: 0.1, low: -0.3, high: 0.3}
+    navigation.usbl.sigma_m: {dist: uniform, low: 0.025, high: 0.1}
+    navigation.dvl.sigma_mps: {dist: uniform, low: 0.005, high: 0.02}
+    navigation.depth.sigma_m: {dist: uniform, low: 0.005, high: 0.02}
+    navigation.ahrs.sigma_roll_pitch_rad: {dist: uniform, low: 0.0015, high: 0.006}
+    navigation.ahrs.sigma_heading_rad: {dist: uniform, low: 0.005, high: 0.02}
+    navigation.ahrs.heading_bias_rad: {dist: uniform, low: 0.01, high: 0.04}
+    navigation.gyro.sigma_radps: {dist: uniform, low: 0.001, high: 0.004}
+    camera.pixel_noise_px: {dist: uniform, low: 0.5, high: 2.0}
