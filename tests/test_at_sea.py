@@ -123,17 +123,15 @@ def test_robust_docks_99_percent_of_monte_carlo(tmp_path):
 
 
 def test_at_sea_meets_its_expectations_under_robust(tmp_path):
-    """Judged at 0.2 rad and 200 s with up to 0.7 m/s of current. Of the campaign's bars, 200
-    cases reach all but three: the interval's lower bound, and the p90 time to dock and p99
-    landing offset, order statistics that run higher on 200 cases than on the campaign's
-    1000 (117.8 s and 0.072 m there; 120.7 s and 0.105 m here)."""
+    """Judged at 0.2 rad and 200 s with up to 0.7 m/s of current; 200 cases reach every bar
+    of the campaign's (their interval's lower bound just: 98.1%)."""
     r, summary = _run(tmp_path, "at_sea", None, "--only", FIRST)
     agg = summary["aggregate"]
     assert agg["cases"] == 200 and agg["success_rate"] >= 0.99
     assert set(agg["outcomes"]) <= {"docked", "timeout"}  # no tilt past 0.2 rad, no tumble
-    assert agg["landing_offset_m"]["p99"] <= 0.11 and agg["time_to_dock_s"]["p90"] <= 125
+    assert agg["landing_offset_m"]["p99"] <= 0.08 and agg["time_to_dock_s"]["p90"] <= 120
     assert agg["saturated_fraction_worst"]["p95"] <= 0.05
-    assert {e["name"] for e in summary["expectations"]} >= {
+    assert {e["name"] for e in summary["expectations"]} == {
         "success_rate",
         "success_rate_ci95_low",
         "p90_time_to_dock_s",
@@ -142,9 +140,7 @@ def test_at_sea_meets_its_expectations_under_robust(tmp_path):
         "diverged_cases",
         "p95_worst_saturated_fraction",
     }
-    failed = {e["name"] for e in summary["expectations"] if not e["ok"]}
-    assert failed <= {"success_rate_ci95_low", "p90_time_to_dock_s", "p99_landing_offset_m"}
-    assert r.returncode == (1 if failed else 0) and agg["success_rate_ci95"][0] >= 0.96
+    assert all(e["ok"] for e in summary["expectations"]) and r.returncode == 0
 
 
 def test_common_random_numbers_give_every_grid_point_the_same_draws_and_seeds():

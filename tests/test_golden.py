@@ -28,6 +28,7 @@ from golden.record import NO_ENVELOPE, record, simulated
 from dockctl.campaign import Cases, load
 from dockctl.campaign.paths import with_overrides
 from dockctl.sim.mission import simulate
+from dockctl.sim.result import CHANNEL_NAMES
 
 GOLDEN = Path(__file__).parent / "golden"
 ROOT = GOLDEN.parent.parent
@@ -124,6 +125,7 @@ def test_monte_carlo_has_the_named_tumbles():
 
 
 TRAJECTORIES = np.load(GOLDEN / "trajectories.npz")
+NAVIGATION = {n for n in CHANNEL_NAMES if n.startswith("nav_")} | {"heading_bias"}
 
 
 @pytest.mark.parametrize(
@@ -134,8 +136,10 @@ def test_trajectories_match_the_golden_outputs(name, index):
     c = cases[int(index)]
     s = with_overrides(cases.scenario(c), {"record_rate_hz": 5.0, **NO_ENVELOPE})
     [r] = simulate([s], [c.seed], record=True)
-    for ch, new in r.trajectory.items():
-        old = TRAJECTORIES[f"{name}/{index}/{ch}"]
+    kept = [k.split("/")[2] for k in TRAJECTORIES.files if k.startswith(f"{name}/{index}/")]
+    assert set(r.trajectory) - set(kept) == NAVIGATION  # recorded since the goldens
+    for ch in kept:
+        new, old = r.trajectory[ch], TRAJECTORIES[f"{name}/{index}/{ch}"]
         assert new.shape == old.shape, ch
         scale = max(np.abs(old).max(), 1e-3)  # relative to the channel's range
         np.testing.assert_allclose(new, old, rtol=RTOL, atol=RTOL * scale, err_msg=ch)

@@ -22,7 +22,7 @@ FOXGLOVE = json.loads(
 # that Foxglove shows a plausible date and the mission clock in its seconds.
 EPOCH_NS = 1_704_067_200 * 1_000_000_000
 # Slowly varying signals are published at a lower rate (Hz); /mission also at every change.
-SLOW_TOPICS = {"/observer": 10.0, "/estimates": 10.0, "/mission": 1.0}
+SLOW_TOPICS = {"/observer": 10.0, "/estimates": 10.0, "/navigation": 10.0, "/mission": 1.0}
 # A step's own signals are published while the mission is in that step (they are zero outside).
 PHASE_TOPICS = {"/predock": 1, "/docking": 2}
 _UNITS = dict(CHANNELS)
@@ -86,6 +86,21 @@ CUSTOM: dict[str, tuple[str, str, list[_F]]] = {
         _fields(("e_u", "e_v", "e_w", "alpha_u2", "alpha_p", "alpha_w", "z_u2", "z_p", "z_w"))
         + _fields(("target_seen", "visible_points"), "integer")
         + _fields(("residual_px",)),
+    ),
+    "/navigation": (
+        "dockctl/msg/Navigation",
+        "What the laws are given: the navigation filter's estimate (the measured state outside "
+        "the filtered mode), its standard deviations (0 outside it) and the AHRS heading bias, "
+        "estimated and true; the truth is /vehicle/state.",
+        _fields(
+            f"nav_{n}"
+            for n in ("x", "y", "z", "phi", "theta", "psi", "u_r", "v_r", "w", "v_cx", "v_cy")
+        )
+        + _fields(
+            f"nav_sd_{n}"
+            for n in ("x", "y", "z", "u_r", "v_r", "w", "v_cx", "v_cy", "heading_bias")
+        )
+        + _fields(("nav_heading_bias", "heading_bias")),
     ),
     "/mission": (
         "dockctl/msg/Mission",

@@ -203,8 +203,8 @@ STATE = np.dtype(
         ("n_rec", "i8"),  # record rows written
         # navigation filter (sim/navfilter.py)
         ("heading_bias", "f8"),  # of the AHRS, drawn once per case [rad]
-        ("nav_X", "f8", (8,)),  # x, y, z, u_r, v_r, w, current north, east
-        ("nav_P", "f8", (8, 8)),  # its covariance
+        ("nav_X", "f8", (9,)),  # x, y, z, u_r, v_r, w, current north, east, heading bias
+        ("nav_P", "f8", (9, 9)),  # its covariance
         ("nav_att", "f8", (3,)),  # attitude estimate phi, theta, psi [rad]
         ("nav_rate", "f8", (3,)),  # last gyro sample p, q, r [rad/s]
         ("nav_hist", "f8", (NAV_HISTORY, 2)),  # estimated x, y of recent steps [m]

@@ -22,6 +22,7 @@ from dockctl.sim.jit import njit
 from dockctl.sim.layout import (
     DOCKING,
     DONE,
+    NAV_FILTERED,
     NOISE_CHUNK,
     SIGNALS,
     STATE,
@@ -104,6 +105,9 @@ _THETA = _columns(*(f"theta_hat_{p}" for p in PREDOCK_PARAMS))
 _THETA_V = _columns(*(f"theta_v_hat_{p}" for p in DOCKING_PARAMS))
 _DOCKING = _columns("e_u", "e_v", "e_w", "alpha_u2", "alpha_p", "alpha_w", "z_u2", "z_p", "z_w")
 _CAMERA = _columns("target_seen", "visible_points", "residual_px")
+_NAV = _columns("nav_x", "nav_y", "nav_z", "nav_phi", "nav_theta", "nav_psi")
+_NAV_SD = _columns("nav_sd_x", "nav_sd_y", "nav_sd_z", "nav_sd_u_r", "nav_sd_v_r", "nav_sd_w")
+_BIAS = _columns("nav_sd_heading_bias", "nav_heading_bias", "heading_bias")
 
 
 @njit
@@ -127,6 +131,13 @@ def record_row(c, s, sig, t: float, R: np.ndarray, rec: np.ndarray) -> None:
     d = _DOCKING
     row[d : d + 3], row[d + 3 : d + 6], row[d + 6 : d + 9] = s.e, sig.alpha2, sig.z2
     row[_CAMERA], row[_CAMERA + 1], row[_CAMERA + 2] = s.seen, sig.n_vis, sig.residual
+    row[_NAV : _NAV + 9] = sig.y[:9]
+    if c.nav_mode == NAV_FILTERED:  # the filter's state X and covariance P (sim.navfilter)
+        row[_NAV + 9], row[_NAV + 10] = s.nav_X[6], s.nav_X[7]
+        for i in range(8):
+            row[_NAV_SD + i] = math.sqrt(max(s.nav_P[i, i], 0.0))
+        row[_BIAS], row[_BIAS + 1] = math.sqrt(max(s.nav_P[8, 8], 0.0)), s.nav_X[8]
+    row[_BIAS + 2] = s.heading_bias
 
 
 def simulate(

@@ -4,15 +4,18 @@ the controllers are given (model.md sec. 3, extended; the sensors are the scenar
 
 - Rates: the last gyro sample.
 - Attitude: the gyro rates integrated through the Euler kinematics between AHRS samples,
-  and pulled towards each AHRS sample (a complementary filter); the AHRS heading carries the
-  case's constant bias, which nothing here can observe.
-- Position, relative velocity and current: a Kalman filter on X = [x, y, z, u_r, v_r, w,
-  v_cx, v_cy] whose process model is the vehicle's own reduced model with the thrust it
-  applied (sway and surge as in model (12), heave as in (13) without its small couplings)
-  and a constant current, linear for the given attitude. The DVL measures the ground
-  velocity nu_r + R^T v_c: against the model's relative velocity that is what makes the
-  current observable. A USBL fix is compared with the estimate of the time it was taken
-  (kept for NAV_HISTORY steps) and corrects the present state with the present gain.
+  and pulled towards each AHRS sample (a complementary filter). The AHRS heading carries the
+  case's constant bias b: the heading in use is this heading less the estimate of b.
+- Position, relative velocity, current and heading bias: an extended Kalman filter on
+  X = [x, y, z, u_r, v_r, w, v_cx, v_cy, b] whose process model is the vehicle's own reduced
+  model with the thrust it applied (sway and surge as in model (12), heave as in (13)
+  without its small couplings), a constant current and a constant bias. The DVL measures the
+  ground velocity nu_r + R^T v_c in the body frame: against the model's relative velocity
+  that is what makes the current observable. A USBL fix is compared with the estimate of the
+  time it was taken (kept for NAV_HISTORY steps) and corrects the present state with the
+  present gain. The bias turns the body-frame velocities the wrong way into the world frame:
+  the track the fixes draw and the one the DVL integrates part at b times the speed, which
+  is what makes b observable in transit.
 
 The noise of a step is the NAVIGATION stream's 12 unit normals (sim.navigation), taken in the
 order of the state they measure: USBL x, y, depth, AHRS roll, pitch, heading, DVL u, v, w,
@@ -34,7 +37,9 @@ COVARIANCE_EVERY = 5  # steps between propagations of P (its dynamics are slow)
 Q_POSITION = 1e-4  # process noise of the position [m^2/s]
 Q_VELOCITY = 2.5e-3  # of the relative velocity, the model's error [(m/s)^2/s]
 Q_CURRENT = 1e-5  # of the current, a slow random walk [(m/s)^2/s]
-P0 = (0.05**2, 0.05**2, 0.01**2, 0.01**2, 0.01**2, 0.01**2, 0.3**2, 0.3**2)
+Q_BIAS = 1e-8  # of the heading bias, constant but for the model's errors [rad^2/s]
+P0 = (0.05**2, 0.05**2, 0.01**2, 0.01**2, 0.01**2, 0.01**2, 0.3**2, 0.3**2, 0.05**2)
+N_X = 9
 
 
 @njit
@@ -43,7 +48,7 @@ def start(c, s) -> None:
     s.nav_X[:6] = (c.x0[0], c.x0[1], c.x0[2], c.x0[6], c.x0[7], c.x0[8])
     s.nav_X[6:] = 0.0
     s.nav_P[:, :] = 0.0
-    for i in range(8):
+    for i in range(N_X):
         s.nav_P[i, i] = P0[i]
     s.nav_att[:] = c.x0[3:6]
     s.nav_att[2] += s.heading_bias
@@ -54,15 +59,17 @@ def start(c, s) -> None:
 
 @njit
 def _model(c, X: np.ndarray, R: np.ndarray, r: float, tau_u: float, tau_w: float, A):
-    """X_dot of the process model, and its Jacobian into A (8, 8)."""
+    """X_dot of the process model, and its Jacobian into A (N_X, N_X). R is of the heading
+    less the bias estimate X[8]: d(R nu)/db = (R nu)_1, -(R nu)_0 in x, y."""
     m_u, m_v, m_w = c.nav_m
     d_u, d_v, d_w = c.nav_d
     u, v, w = X[3], X[4], X[5]
-    X_dot = np.zeros(8)
+    X_dot = np.zeros(N_X)
     for i in range(3):
         X_dot[i] = R[i, 0] * u + R[i, 1] * v + R[i, 2] * w
         for j in range(3):
             A[i, 3 + j] = R[i, j]
+    A[0, 8], A[1, 8] = X_dot[1], -X_dot[0]
     X_dot[0] += X[6]
     X_dot[1] += X[7]
     A[0, 6] = A[1, 7] = 1.0
@@ -79,7 +86,7 @@ def _model(c, X: np.ndarray, R: np.ndarray, r: float, tau_u: float, tau_w: float
 def _propagate_covariance(P: np.ndarray, A: np.ndarray, h: float) -> None:
     """P = F P F^T + Q h with F = I + A h."""
     F = A * h
-    for i in range(8):
+    for i in range(N_X):
         F[i, i] += 1.0
     P[:, :] = F @ P @ F.T
     for i, q in ((0, Q_POSITION), (1, Q_POSITION), (2, Q_POSITION)):
@@ -88,16 +95,20 @@ def _propagate_covariance(P: np.ndarray, A: np.ndarray, h: float) -> None:
         P[i, i] += Q_VELOCITY * h
     P[6, 6] += Q_CURRENT * h
     P[7, 7] += Q_CURRENT * h
+    P[8, 8] += Q_BIAS * h
 
 
 @njit
-def _update(X: np.ndarray, P: np.ndarray, H: np.ndarray, z: float, var: float) -> None:
-    """Kalman update by one scalar measurement z = H X + noise of variance var."""
+def _update(
+    X: np.ndarray, P: np.ndarray, H: np.ndarray, z: float, var: float, predicted: float
+) -> None:
+    """Kalman update by one scalar measurement z of the predicted value, Jacobian H and
+    noise of variance var."""
     PH = P @ H
     S = H @ PH + var
     K = PH / S
-    nu = z - H @ X
-    for i in range(8):
+    nu = z - predicted
+    for i in range(N_X):
         X[i] += K[i] * nu
     P -= np.outer(K, PH)
 
@@ -127,20 +138,20 @@ def _attitude(c, s, n: np.ndarray) -> None:
 def measure(c, s, sig, n: np.ndarray) -> None:
     """This step's estimate into sig.y, from the sensors due at this step (n: their noise)."""
     _attitude(c, s, n)
-    R = sig.R_m  # of the estimated attitude, for the model and the DVL
-    rot_zyx(s.nav_att[0], s.nav_att[1], s.nav_att[2], R)
     X, P = s.nav_X, s.nav_P
-    A = np.zeros((8, 8))
+    R = sig.R_m  # of the estimated attitude less the bias, for the model and the DVL
+    rot_zyx(s.nav_att[0], s.nav_att[1], s.nav_att[2] - X[8], R)
+    A = np.zeros((N_X, N_X))
     X_dot = _model(c, X, R, s.nav_rate[2], sig.tau[0], sig.tau[1], A)
-    for i in range(8):
+    for i in range(N_X):
         X[i] += c.dt * X_dot[i]
     if s.k % COVARIANCE_EVERY == 0:
         _propagate_covariance(P, A, COVARIANCE_EVERY * c.dt)
     x, k = s.x, s.k
-    H = np.zeros(8)
+    H = np.zeros(N_X)
     if k % c.depth_every == 0:
         H[2] = 1.0
-        _update(X, P, H, x[2] + c.depth_sigma * n[2], c.depth_sigma**2 + 1e-12)
+        _update(X, P, H, x[2] + c.depth_sigma * n[2], c.depth_sigma**2 + 1e-12, X[2])
         H[2] = 0.0
     if k % c.dvl_every == 0:
         _dvl(c, s, sig.R_true, R, n, X, P, H)
@@ -151,19 +162,23 @@ def measure(c, s, sig, n: np.ndarray) -> None:
     y = sig.y
     y[:3] = X[:3]
     y[3:6] = s.nav_att
+    y[5] -= X[8]
     y[6:9] = X[3:6]
     y[9:12] = s.nav_rate
 
 
 @njit
 def _dvl(c, s, R_true, R, n, X, P, H) -> None:
-    """Ground velocity in the body frame, nu_r + R^T v_c, one axis at a time."""
+    """Ground velocity in the body frame, nu_r + R^T v_c, one axis at a time (its
+    derivative in b through R: d(R^T v_c)_i / db = R[1, i] v_cx - R[0, i] v_cy)."""
     x = s.x
     for i in range(3):
         ground = x[6 + i] + R_true[0, i] * c.v_c_n[0] + R_true[1, i] * c.v_c_n[1]
         H[:] = 0.0
         H[3 + i], H[6], H[7] = 1.0, R[0, i], R[1, i]
-        _update(X, P, H, ground + c.dvl_sigma * n[6 + i], c.dvl_sigma**2 + 1e-12)
+        H[8] = R[1, i] * X[6] - R[0, i] * X[7]
+        predicted = X[3 + i] + R[0, i] * X[6] + R[1, i] * X[7]
+        _update(X, P, H, ground + c.dvl_sigma * n[6 + i], c.dvl_sigma**2 + 1e-12, predicted)
     H[:] = 0.0
 
 
@@ -178,7 +193,7 @@ def _usbl(c, s, n, X, P, H) -> None:
         H[:] = 0.0
         H[i] = 1.0
         shift = X[i] - fix_x[i]  # the estimate's motion since the fix was taken
-        _update(X, P, H, z + shift, c.usbl_sigma**2 + 1e-12)
+        _update(X, P, H, z + shift, c.usbl_sigma**2 + 1e-12, X[i])
     H[:] = 0.0
 
 

@@ -53,6 +53,17 @@ CHANNELS = (
     ("target_seen", "0/1"),
     ("visible_points", "count"),
     ("residual_px", "px"),
+    # what the laws are given (the navigation filter's estimate in the filtered mode), its
+    # standard deviations (0 outside the filtered mode) and the AHRS heading bias
+    *((f"nav_{n}", "m") for n in ("x", "y", "z")),
+    *((f"nav_{n}", "rad") for n in ("phi", "theta", "psi")),
+    *((f"nav_{n}", "m/s") for n in ("u_r", "v_r", "w")),
+    *((f"nav_{n}", "m/s") for n in ("v_cx", "v_cy")),
+    *((f"nav_sd_{n}", "m") for n in ("x", "y", "z")),
+    *((f"nav_sd_{n}", "m/s") for n in ("u_r", "v_r", "w", "v_cx", "v_cy")),
+    ("nav_sd_heading_bias", "rad"),
+    ("nav_heading_bias", "rad"),
+    ("heading_bias", "rad"),
 )
 CHANNEL_NAMES = tuple(name for name, _ in CHANNELS)
 
