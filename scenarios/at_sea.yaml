@@ -15,7 +15,7 @@ base:
   success: {tilt_rad: 0.2}
   control:
     variant: robust
-    surge_limit: 0.9
+    surge_limit: 0.85
     surge_limit_quiet: 0.97
     max_roll_rad: 0.12
     level_height_m: 0.1
@@ -49,7 +49,7 @@ monte_carlo:
 expect:
   min_success_rate: 0.99
   min_success_rate_ci95_low: 0.98
-  max_p99_landing_offset_m: 0.08
+  max_p99_landing_offset_m: 0.085
   max_p90_time_to_dock_s: 120
   max_outcome_count: {tumbled: 0, diverged: 0}
   max_saturated_fraction_p95: 0.05

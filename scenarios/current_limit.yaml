@@ -11,7 +11,7 @@ base:
   success: {tilt_rad: 0.2}
   control:
     variant: robust
-    surge_limit: 0.9
+    surge_limit: 0.85
     surge_limit_quiet: 0.97
     max_roll_rad: 0.12
     level_height_m: 0.1
