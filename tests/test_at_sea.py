@@ -207,3 +207,35 @@ base:
         f"{f}:3:3: base: Value error, navigation.usbl.latency_s: 0.3 s is 300 steps of dt; "
         "the navigation filter keeps 63 (shorten the latency or lengthen dt)"
     )
+
+
+def test_the_filter_estimates_the_heading_bias_and_says_how_well():
+    """The AHRS heading bias is a state of the navigation filter: at the switch of at_sea.yaml's
+    first 20 cases its estimate is within 0.01 rad of the truth (97% of the campaign's 1000),
+    and the standard deviation the filter reports is of the size of its error."""
+    from dockctl.campaign import load
+    from dockctl.campaign.paths import with_overrides
+
+    cases = Cases(load(SCENARIOS / "at_sea.yaml").campaign)
+    errors, sds = [], []
+    for i in range(20):
+        c = cases[i]
+        s = with_overrides(cases.scenario(c), {"record_rate_hz": 2.0})
+        [r] = simulate([s], [c.seed], record=True)
+        T = r.trajectory
+        k = int(np.argmax(T["phase"] == 2))
+        assert k > 0 and np.all(T["heading_bias"] == T["heading_bias"][0])  # one draw a case
+        errors.append(T["nav_heading_bias"][k] - T["heading_bias"][k])
+        sds.append(T["nav_sd_heading_bias"][k])
+        assert np.all(T["nav_sd_heading_bias"][1:] < T["nav_sd_heading_bias"][0])  # it learns
+    assert max(map(abs, errors)) < 0.01
+    assert 0.3 < np.std(errors) / np.median(sds) < 3.0
+
+
+def test_outside_the_filtered_mode_navigation_is_the_measured_state_without_uncertainty():
+    [r] = simulate([Scenario(steps="docking", time_limit_s=2.0)], record=True)
+    T = r.trajectory
+    for n in ("x", "y", "psi", "u_r"):  # ideal navigation: measured before the step it drives
+        np.testing.assert_array_equal(T[f"nav_{n}"][:-1], T[n][:-1])
+    for n in ("nav_sd_x", "nav_sd_heading_bias", "nav_heading_bias", "heading_bias"):
+        assert not T[n].any()
