@@ -210,9 +210,10 @@ base:
 
 
 def test_the_filter_estimates_the_heading_bias_and_says_how_well():
-    """The AHRS heading bias is a state of the navigation filter: at the switch of at_sea.yaml's
-    first 20 cases its estimate is within 0.01 rad of the truth (97% of the campaign's 1000),
-    and the standard deviation the filter reports is of the size of its error."""
+    """The AHRS heading bias is a state of the navigation filter (which starts from a first
+    fix, not the truth): at the switch of at_sea.yaml's first 20 cases its estimate is within
+    0.01 rad of the truth in 19 (95.5% of the campaign's 1000), and the standard deviation
+    the filter reports is of the size of its error."""
     from dockctl.campaign import load
     from dockctl.campaign.paths import with_overrides
 
@@ -228,7 +229,7 @@ def test_the_filter_estimates_the_heading_bias_and_says_how_well():
         errors.append(T["nav_heading_bias"][k] - T["heading_bias"][k])
         sds.append(T["nav_sd_heading_bias"][k])
         assert np.all(T["nav_sd_heading_bias"][1:] < T["nav_sd_heading_bias"][0])  # it learns
-    assert max(map(abs, errors)) < 0.01
+    assert sum(abs(e) < 0.01 for e in errors) >= 19 and max(map(abs, errors)) < 0.02
     assert 0.3 < np.std(errors) / np.median(sds) < 3.0
 
 

@@ -203,6 +203,7 @@ STATE = np.dtype(
         ("n_rec", "i8"),  # record rows written
         # navigation filter (sim/navfilter.py)
         ("heading_bias", "f8"),  # of the AHRS, drawn once per case [rad]
+        ("first_fix", "f8", (2,)),  # the USBL fix the filter starts from [m]
         ("nav_X", "f8", (9,)),  # x, y, z, u_r, v_r, w, current north, east, heading bias
         ("nav_P", "f8", (9, 9)),  # its covariance
         ("nav_att", "f8", (3,)),  # attitude estimate phi, theta, psi [rad]

@@ -162,6 +162,7 @@ def simulate_case(c: np.void, seed: int, record: bool = False) -> CaseResult:
     s, sig = np.zeros(1, STATE)[0], np.zeros(1, SIGNALS)[0]
     noise = Noise(c, seed)
     s["heading_bias"] = noise.heading_bias(c)
+    s["first_fix"] = noise.first_fix(c)
     phases.start(c, s)
     n_rows = int(c["n_steps"]) // int(c["record_every"]) + 2 if record else 0
     rec = np.zeros((n_rows, N_CHANNELS))

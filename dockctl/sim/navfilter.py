@@ -38,23 +38,26 @@ Q_POSITION = 1e-4  # process noise of the position [m^2/s]
 Q_VELOCITY = 2.5e-3  # of the relative velocity, the model's error [(m/s)^2/s]
 Q_CURRENT = 1e-5  # of the current, a slow random walk [(m/s)^2/s]
 Q_BIAS = 1e-8  # of the heading bias, constant but for the model's errors [rad^2/s]
+# (the position's two are the first fix's variance instead: usbl_sigma^2)
 P0 = (0.05**2, 0.05**2, 0.01**2, 0.01**2, 0.01**2, 0.01**2, 0.3**2, 0.3**2, 0.05**2)
 N_X = 9
 
 
 @njit
 def start(c, s) -> None:
-    """The estimate at t = 0: the start pose and velocity, no current, P0."""
-    s.nav_X[:6] = (c.x0[0], c.x0[1], c.x0[2], c.x0[6], c.x0[7], c.x0[8])
+    """The estimate at t = 0: a first USBL fix (not the truth) with its variance, the start
+    depth and velocity, no current, no bias, P0."""
+    s.nav_X[:6] = (s.first_fix[0], s.first_fix[1], c.x0[2], c.x0[6], c.x0[7], c.x0[8])
     s.nav_X[6:] = 0.0
     s.nav_P[:, :] = 0.0
     for i in range(N_X):
         s.nav_P[i, i] = P0[i]
+    s.nav_P[0, 0] = s.nav_P[1, 1] = c.usbl_sigma**2 + 1e-12
     s.nav_att[:] = c.x0[3:6]
     s.nav_att[2] += s.heading_bias
     s.nav_rate[:] = c.x0[9:12]
     for j in range(NAV_HISTORY):
-        s.nav_hist[j, 0], s.nav_hist[j, 1] = c.x0[0], c.x0[1]
+        s.nav_hist[j, 0], s.nav_hist[j, 1] = s.first_fix[0], s.first_fix[1]
 
 
 @njit

@@ -13,7 +13,7 @@ import numpy as np
 
 from dockctl.sim.layout import NAV_FILTERED, NAV_IDEAL, NOISE_CHUNK, PMAX
 
-NAVIGATION, PIXELS, BIAS = 0, 1, 2  # streams
+NAVIGATION, PIXELS, BIAS, FIRST_FIX = 0, 1, 2, 3  # streams
 
 
 class Noise:
@@ -53,3 +53,12 @@ class Noise:
         if c["nav_mode"] != NAV_FILTERED or sigma == 0:
             return 0.0
         return sigma * float(np.random.default_rng([self.seed, BIAS, 0]).standard_normal())
+
+    def first_fix(self, c: np.void) -> np.ndarray:
+        """The USBL fix the navigation filter starts from: the start position with one draw of
+        the fix noise, filtered mode (else the start position) [m]."""
+        fix = np.array(c["x0"][:2], dtype=np.float64)
+        if c["nav_mode"] == NAV_FILTERED:
+            draw = np.random.default_rng([self.seed, FIRST_FIX, 0]).standard_normal(2)
+            fix += float(c["usbl_sigma"]) * draw
+        return fix
