@@ -12,7 +12,7 @@ import numpy as np
 from dockctl.campaign.scenario import DOCKING_PARAMS, PREDOCK_PARAMS
 from dockctl.logs import cdr
 from dockctl.logs.mcap import McapFile
-from dockctl.sim.result import CHANNELS
+from dockctl.sim.result import CHANNELS, NAVIGATION_CHANNELS
 from dockctl.sim.vehicle import ACTUATORS
 
 FOXGLOVE = json.loads(
@@ -92,15 +92,7 @@ CUSTOM: dict[str, tuple[str, str, list[_F]]] = {
         "What the laws are given: the navigation filter's estimate (the measured state outside "
         "the filtered mode), its standard deviations (0 outside it) and the AHRS heading bias, "
         "estimated and true; the truth is /vehicle/state.",
-        _fields(
-            f"nav_{n}"
-            for n in ("x", "y", "z", "phi", "theta", "psi", "u_r", "v_r", "w", "v_cx", "v_cy")
-        )
-        + _fields(
-            f"nav_sd_{n}"
-            for n in ("x", "y", "z", "u_r", "v_r", "w", "v_cx", "v_cy", "heading_bias")
-        )
-        + _fields(("nav_heading_bias", "heading_bias")),
+        _fields(NAVIGATION_CHANNELS),
     ),
     "/mission": (
         "dockctl/msg/Mission",

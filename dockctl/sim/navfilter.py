@@ -38,8 +38,8 @@ Q_POSITION = 1e-4  # process noise of the position [m^2/s]
 Q_VELOCITY = 2.5e-3  # of the relative velocity, the model's error [(m/s)^2/s]
 Q_CURRENT = 1e-5  # of the current, a slow random walk [(m/s)^2/s]
 Q_BIAS = 1e-8  # of the heading bias, constant but for the model's errors [rad^2/s]
-# (the position's two are the first fix's variance instead: usbl_sigma^2)
-P0 = (0.05**2, 0.05**2, 0.01**2, 0.01**2, 0.01**2, 0.01**2, 0.3**2, 0.3**2, 0.05**2)
+# initial variances of X[2:] (z, u_r, v_r, w, v_cx, v_cy, b); x and y take the first fix's
+P0 = (0.01**2, 0.01**2, 0.01**2, 0.01**2, 0.3**2, 0.3**2, 0.05**2)
 N_X = 9
 
 
@@ -50,9 +50,9 @@ def start(c, s) -> None:
     s.nav_X[:6] = (s.first_fix[0], s.first_fix[1], c.x0[2], c.x0[6], c.x0[7], c.x0[8])
     s.nav_X[6:] = 0.0
     s.nav_P[:, :] = 0.0
-    for i in range(N_X):
-        s.nav_P[i, i] = P0[i]
     s.nav_P[0, 0] = s.nav_P[1, 1] = c.usbl_sigma**2 + 1e-12
+    for i in range(2, N_X):
+        s.nav_P[i, i] = P0[i - 2]
     s.nav_att[:] = c.x0[3:6]
     s.nav_att[2] += s.heading_bias
     s.nav_rate[:] = c.x0[9:12]

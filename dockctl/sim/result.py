@@ -12,7 +12,14 @@ import numpy as np
 from dockctl.campaign.scenario import DOCKING_PARAMS, OUTCOMES, PREDOCK_PARAMS
 from dockctl.sim.vehicle import ACTUATORS
 
-__all__ = ["CHANNELS", "CHANNEL_NAMES", "OUTCOMES", "CaseResult", "Saturation"]
+__all__ = [
+    "CHANNELS",
+    "CHANNEL_NAMES",
+    "NAVIGATION_CHANNELS",
+    "OUTCOMES",
+    "CaseResult",
+    "Saturation",
+]
 
 SUCCESS_OUTCOMES = frozenset({"docked", "positioned"})
 
@@ -66,6 +73,8 @@ CHANNELS = (
     ("heading_bias", "rad"),
 )
 CHANNEL_NAMES = tuple(name for name, _ in CHANNELS)
+# the navigation block, the last of CHANNELS (the /navigation channel of a log)
+NAVIGATION_CHANNELS = CHANNEL_NAMES[CHANNEL_NAMES.index("nav_x") :]
 
 
 @dataclass
