@@ -6,8 +6,9 @@
 # current up to 0.7 m/s, and every sensor's noise drawn between half and twice its nominal
 # level. Judged with margin: at most 0.2 rad of roll or pitch at touchdown (the paper keeps its
 # own landing within it) and 200 s. Under the robust controller (control.variant: robust,
-# docs/robust.md), with its roll kept within 0.12 rad, the surge bound raised while pitch is
-# quiet, a bounded wait at the switch and a crab across the current in step 2.
+# docs/robust.md), with the surge bound raised while pitch is quiet, a bounded wait at the
+# switch, and in step 2 a crab across the current, the lateral offset steered by a roll kept
+# within 0.12 rad, a quicker blind touchdown and the current read from the navigation filter.
 name: at_sea
 seed: 2025
 base:
@@ -18,10 +19,13 @@ base:
     surge_limit: 0.85
     surge_limit_quiet: 0.97
     max_roll_rad: 0.12
+    k_roll: 1.0
     level_height_m: 0.1
     switch_wait_s: 20
     k_lat_docking: 0.5
-  docking: {k_ev: 1.0}
+    k_roll_lateral: 6
+    current_estimate: filter
+    touchdown_speed_mps: 0.1
   navigation: {mode: filtered}
   camera: {frame_rate_hz: 15}
 monte_carlo:
@@ -49,7 +53,7 @@ monte_carlo:
 expect:
   min_success_rate: 0.99
   min_success_rate_ci95_low: 0.98
-  max_p99_landing_offset_m: 0.085
+  max_p99_landing_offset_m: 0.05
   max_p90_time_to_dock_s: 120
   max_outcome_count: {tumbled: 0, diverged: 0}
   max_saturated_fraction_p95: 0.05

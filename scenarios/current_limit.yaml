@@ -14,10 +14,13 @@ base:
     surge_limit: 0.85
     surge_limit_quiet: 0.97
     max_roll_rad: 0.12
+    k_roll: 1.0
     level_height_m: 0.1
     switch_wait_s: 20
     k_lat_docking: 0.5
-  docking: {k_ev: 1.0}
+    k_roll_lateral: 6
+    current_estimate: filter
+    touchdown_speed_mps: 0.1
   navigation: {mode: filtered}
   camera: {frame_rate_hz: 15}
 sweep:

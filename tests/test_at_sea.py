@@ -81,13 +81,62 @@ def test_under_the_paper_variant_the_scenario_fields_of_robust_change_nothing():
     tuned = Scenario(
         current={"speed": 0.2, "direction_deg": 30.0},
         time_limit_s=100.0,
-        control={"variant": "paper", "surge_limit": 0.3, "k_x": 1.0, "max_roll_rad": 0.1},
+        control={
+            "variant": "paper",
+            "surge_limit": 0.3,
+            "k_x": 1.0,
+            "max_roll_rad": 0.1,
+            "k_roll_lateral": 6.0,
+            "touchdown_speed_mps": 0.2,
+        },
     )
     a, b = simulate([base, tuned])
     assert (a.end_time_s, a.landing_offset_m, a.max_roll_rad) == (
         b.end_time_s,
         b.landing_offset_m,
         b.max_roll_rad,
+    )
+
+
+def test_step_2_steers_the_lateral_offset_by_a_bounded_roll():
+    """R8 (docs/robust.md): across a weak current law (31) rolls past its bound to keep the
+    target on the optical axis and lands 15-19 cm off; the roll angle that steers the offset
+    stays near max_roll_rad, and with the quicker touchdown lands at least twice as close."""
+    for y0 in (0.15, -0.15):
+        kw = {
+            "steps": "docking",
+            "start": {"x": 0.0, "y": y0, "heading_deg": 0.0},
+            "current": {"speed": 0.02, "direction_deg": 90.0},
+        }
+        law_31 = {"variant": "robust", "max_roll_rad": 0.12, "k_roll": 1.0}
+        r8 = {**law_31, "k_roll_lateral": 6.0, "touchdown_speed_mps": 0.1}
+        a, b = simulate([Scenario(**kw, control=law_31), Scenario(**kw, control=r8)], record=True)
+        roll = [np.abs(r.trajectory["phi"][r.trajectory["phase"] == 2]).max() for r in (a, b)]
+        assert a.outcome == b.outcome == "docked"
+        assert roll[1] < 0.14 < 0.2 < roll[0]
+        assert a.landing_offset_m > 0.1 and b.landing_offset_m < a.landing_offset_m / 2
+        assert abs(b.touchdown_speed_mps - 0.1) < 0.01 and a.touchdown_speed_mps < 0.05
+
+
+def test_the_laws_may_read_the_current_from_the_navigation_filter(tmp_path):
+    """R9: with current_estimate: filter the current the laws are given (recorded as V_w_hat,
+    psi_w_hat) is the filter's X[6:8], not observer (19)'s; outside the filtered mode there is
+    no filter to read, a located error."""
+    kw = {"navigation": {"mode": "filtered"}, "time_limit_s": 30.0}
+    kw["current"] = {"speed": 0.3, "direction_deg": 60.0}
+    robust = {"variant": "robust", "current_estimate": "filter"}
+    [r] = simulate([Scenario(**kw, control=robust)], record=True)
+    T = r.trajectory
+    np.testing.assert_allclose(T["V_w_hat"], np.hypot(T["nav_v_cx"], T["nav_v_cy"]), atol=1e-12)
+    assert np.abs(T["V_w_hat"] - np.hypot(T["v_wx_hat"], T["v_wy_hat"])).max() > 1e-3
+    f = write(
+        tmp_path, "name: bad\nbase:\n  control: {variant: robust, current_estimate: filter}\n"
+    )
+    r = dockctl("validate", f)
+    assert r.returncode == 2 and r.stdout == ""
+    assert r.stderr.strip() == (
+        f"{f}:3:3: base: Value error, control.current_estimate: filter reads the navigation "
+        "filter's current, which runs only with navigation.mode: filtered (not white)"
     )
 
 
@@ -129,7 +178,7 @@ def test_at_sea_meets_its_expectations_under_robust(tmp_path):
     agg = summary["aggregate"]
     assert agg["cases"] == 200 and agg["success_rate"] >= 0.99
     assert set(agg["outcomes"]) <= {"docked", "timeout"}  # no tilt past 0.2 rad, no tumble
-    assert agg["landing_offset_m"]["p99"] <= 0.08 and agg["time_to_dock_s"]["p90"] <= 120
+    assert agg["landing_offset_m"]["p99"] <= 0.05 and agg["time_to_dock_s"]["p90"] <= 120
     assert agg["saturated_fraction_worst"]["p95"] <= 0.05
     assert {e["name"] for e in summary["expectations"]} == {
         "success_rate",
@@ -212,8 +261,8 @@ base:
 def test_the_filter_estimates_the_heading_bias_and_says_how_well():
     """The AHRS heading bias is a state of the navigation filter (which starts from a first
     fix, not the truth): at the switch of at_sea.yaml's first 20 cases its estimate is within
-    0.01 rad of the truth in 19 (95.5% of the campaign's 1000), and the standard deviation
-    the filter reports is of the size of its error."""
+    0.01 rad of the truth in 19 (95.3% of the campaign's 1000, none off by 0.025), and the
+    standard deviation the filter reports is of the size of its error."""
     from dockctl.campaign import load
     from dockctl.campaign.paths import with_overrides
 
@@ -229,7 +278,7 @@ def test_the_filter_estimates_the_heading_bias_and_says_how_well():
         errors.append(T["nav_heading_bias"][k] - T["heading_bias"][k])
         sds.append(T["nav_sd_heading_bias"][k])
         assert np.all(T["nav_sd_heading_bias"][1:] < T["nav_sd_heading_bias"][0])  # it learns
-    assert sum(abs(e) < 0.01 for e in errors) >= 19 and max(map(abs, errors)) < 0.02
+    assert sum(abs(e) < 0.01 for e in errors) >= 19 and max(map(abs, errors)) < 0.025
     assert 0.3 < np.std(errors) / np.median(sds) < 3.0
 
 

@@ -18,7 +18,7 @@ class Control(_Model):
     variant: Literal["paper", "robust"] = Field(
         "paper", description="paper: the paper's laws exactly; robust: docs/robust.md."
     )
-    # the robust variant's own parameters (docs/robust.md, R1-R7); the paper's laws ignore them
+    # the robust variant's own parameters (docs/robust.md, R1-R9); the paper's laws ignore them
     surge_limit_quiet: float | None = Field(
         None,
         gt=0,
@@ -82,4 +82,25 @@ class Control(_Model):
         le=10,
         description="R7: step 2 turns its heading off the current's by k e_y / max(V^_w, 0.2) "
         "to move across it onto the target (0: none) [1/s].",
+    )
+    k_roll_lateral: float = Field(
+        0.0,
+        ge=0,
+        le=100,
+        description="R8: step 2 steers its lateral offset e_y by the roll angle, "
+        "phi_d = -sat(k (e_y - 2 s v_s), max_roll), tilting the heave thrust towards the target "
+        "(0: law (31)'s line-of-sight roll) [rad/m].",
+    )
+    touchdown_speed_mps: float | None = Field(
+        None,
+        gt=0,
+        le=1,
+        description="R8: the robust variant's w_0, the heave speed of the last, blind part of "
+        "the descent (null: docking.w_0) [m/s].",
+    )
+    current_estimate: Literal["observer", "filter"] = Field(
+        "observer",
+        description="R9: where the laws read the current from: observer (19), or the "
+        "navigation filter, whose estimate the DVL's ground velocity anchors "
+        "(navigation.mode: filtered).",
     )

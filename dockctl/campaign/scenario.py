@@ -304,3 +304,12 @@ class Scenario(_Model):
                 "(shorten the latency or lengthen dt)"
             )
         return self
+
+    @model_validator(mode="after")
+    def _a_filter_to_read_the_current_from(self) -> Scenario:
+        if self.control.current_estimate == "filter" and self.navigation.mode != "filtered":
+            raise ValueError(
+                "control.current_estimate: filter reads the navigation filter's current, which "
+                f"runs only with navigation.mode: filtered (not {self.navigation.mode})"
+            )
+        return self

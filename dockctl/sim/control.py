@@ -45,6 +45,15 @@ def switch_heading(c, sig) -> float:
 
 
 @njit
+def current_for_laws(c, s) -> tuple[float, float]:
+    """(v_wx, v_wy), the NED current the laws are given: observer (19)'s, or for the robust
+    variant with current_estimate: filter the navigation filter's (R9)."""
+    if c.variant == ROBUST and c.current_from_filter:
+        return s.nav_X[6], s.nav_X[7]
+    return s.v_wx, s.v_wy
+
+
+@njit
 def ready_to_switch(c, s, sig) -> bool:
     """The variant's own condition for the switch to step 2, beside sec. 7's."""
     return robust.still(c, s, sig) if c.variant == ROBUST else True

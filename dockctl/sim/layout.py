@@ -103,6 +103,8 @@ CONSTANTS = np.dtype(
         ("switch_eps_max", "f8"),  # R6 [m]
         ("switch_wait", "f8"),  # R6 [s], inf for no relaxing
         ("k_crab", "f8"),  # R7 [1/s]
+        ("k_roll_lat", "f8"),  # R8 [rad/m]
+        ("current_from_filter", "b1"),  # R9
         ("u_quiet", "f8"),  # R1: bound of alpha_u while pitch is quiet [m/s]
         # navigation (sec. 3)
         ("nav_mode", "i8"),  # NAV_MODES

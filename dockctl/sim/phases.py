@@ -100,9 +100,10 @@ def measure(c, s, sig, nav: np.ndarray) -> None:
     y = sig.y
     if not nav.shape[0]:
         sig.R_true[:, :] = sig.R_m
-    sig.V_hat, sig.psi_w_hat = predock.current_estimate(s.v_wx, s.v_wy)
+    v_wx, v_wy = control.current_for_laws(c, s)
+    sig.V_hat, sig.psi_w_hat = predock.current_estimate(v_wx, v_wy)
     for j in range(3):
-        sig.nu_c_hat[j] = sig.R_m[0, j] * s.v_wx + sig.R_m[1, j] * s.v_wy
+        sig.nu_c_hat[j] = sig.R_m[0, j] * v_wx + sig.R_m[1, j] * v_wy
     sig.eps, sig.gamma = predock.position_errors(y[0], y[1], y[5], c.platform[0], c.platform[1])
 
 

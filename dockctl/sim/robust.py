@@ -1,12 +1,14 @@
-"""The robust variant of both steps' laws (docs/robust.md, R1-R7).
+"""The robust variant of both steps' laws (docs/robust.md, R1-R9).
 
 The paper's laws (sim.predock, sim.docking) with what they lack at sea: a surge demand below
 the Munk stability speed (R1), command filters for alpha and alpha_dot instead of a backward
 difference (R2), bounded 1/eps terms and yaw rate (R3), estimates projected onto physical
 bounds and frozen while an actuator saturates (R4), a roll law with roll-angle feedback, a
 bounded 1/h and a level final descent (R5), and a switch that waits for the vehicle to be
-still, with a bounded wait (R6), and a step-2 heading that crabs across the current onto the
-target (R7). c is the case's constants record, s its state, sig this step's signals.
+still, with a bounded wait (R6), a step-2 heading that crabs across the current onto the
+target (R7) and a step-2 roll that steers the lateral offset (R8); the current the laws read
+may come from the navigation filter (R9, sim.control.current_for_laws). c is the case's
+constants record, s its state, sig this step's signals.
 """
 
 from __future__ import annotations
@@ -30,6 +32,7 @@ TURN_DISTANCE = 0.2  # under a weak current, turn towards a target further than 
 HOLD_TIME = 2.0  # time constant of the low-pass on the hold's yaw rate demand [s]
 PITCH_QUIET = 0.1  # R1: pitch at which the surge bound is back at surge_limit [rad]
 PITCH_RATE_QUIET = 0.05  # and pitch rate [rad/s]
+LATERAL_DAMPING = 2.0  # R8: time constant of the lateral speed's term [s]
 
 
 @njit
@@ -136,11 +139,14 @@ def predock_law(c, s, sig) -> None:
 @njit
 def roll_rate_demand(c, s, sig, alpha_p: float) -> float:
     """R5: law (31)'s roll rate with roll-angle feedback: roll beyond phi_max is pushed back,
-    and below level_height the vehicle levels out for a vertical final descent."""
+    and below level_height the vehicle levels out for a vertical final descent. With
+    k_roll_lateral, R8's roll angle in place of (31)."""
     phi = sig.y[3]
     h = c.Z_r - s.e[2]
     if h < c.level_height:
         return -c.k_roll * phi
+    if c.k_roll_lat > 0.0:
+        return c.k_roll * (lateral_roll(c, s, sig) - phi)
     excess = phi - min(max(phi, -c.phi_max), c.phi_max)
     return alpha_p - c.k_roll * excess
 
@@ -170,6 +176,15 @@ def docking_law(c, s, sig) -> None:
     tau_r = docking.yaw_hold(y[5], s.psi_ref + crab_angle(c, s, sig, e_y), y[11], c)
     sig.tau_cmd[0], sig.tau_cmd[1], sig.tau_cmd[2], sig.tau_cmd[3] = tau_u, tau_w, tau_p, tau_r
     adapt(s.theta_v, sig.theta_v_dot, c.theta_v_lo, c.theta_v_hi, c, sig)
+
+
+@njit
+def lateral_roll(c, s, sig) -> float:
+    """R8: phi_d, the roll that tilts the heave thrust of the descent towards the target."""
+    phi = sig.y[3]
+    v_s = (sig.y[7] + sig.nu_c_hat[1]) * math.cos(phi) - sig.y[8] * math.sin(phi)
+    demand = c.k_roll_lat * (lateral_offset(c, s, sig) - LATERAL_DAMPING * v_s)
+    return -min(max(demand, -c.phi_max), c.phi_max)
 
 
 @njit
