@@ -2,10 +2,11 @@
 
     .venv/bin/python docs/tables.py [--write] [-j N]
 
-Runs monte_carlo.yaml under both controller variants and paper_vs_robust.yaml (the at-sea
-draws under both), prints the tables in Markdown and, with --write, records them in
-docs/tables.md, which the README quotes verbatim (tests/test_layout.py checks that it does).
-About a minute on two cores.
+Runs at_sea.yaml with its own seed and three others, current_limit.yaml, monte_carlo.yaml
+under both controller variants and paper_vs_robust.yaml (the at-sea draws under both), prints
+the tables in Markdown and, with --write, records them in docs/tables.md, one block under
+each `<!-- name -->` line; the README quotes every block verbatim (tests/test_layout.py
+checks that it does). About four minutes on two cores.
 """
 
 from __future__ import annotations
@@ -15,11 +16,13 @@ import json
 import subprocess
 import sys
 import tempfile
+from collections import Counter, defaultdict
 from pathlib import Path
 from typing import Any
 
 ROOT = Path(__file__).resolve().parent.parent
 RECORDED = ROOT / "docs" / "tables.md"
+SEEDS = (2025, 1, 2, 3)  # at_sea.yaml's own, then three others
 HEADER = (
     "| campaign | variant | docked (95% CI) | outcomes | p90 time to dock [s] "
     "| landing offset p50 / p99 [mm] "
@@ -39,7 +42,7 @@ def _run(file: str, out: Path, jobs: int, *sets: str) -> dict[str, Any]:
 
 def _row(campaign: str, variant: str, agg: dict[str, Any]) -> str:
     lo, hi = agg["success_rate_ci95"]
-    outcomes = ", ".join(f"{k} {v}" for k, v in agg["outcomes"].items())
+    outcomes = _outcomes(agg)
     off = agg["landing_offset_m"]
     sat = " / ".join(f"{100 * s['max_fraction']:.1f}" for s in agg["saturation"].values())
     return (
@@ -62,11 +65,71 @@ def _tumbles(rows: list[dict[str, Any]]) -> str:
     )
 
 
-def tables(jobs: int) -> str:
-    with tempfile.TemporaryDirectory() as tmp:
-        paper = _run("monte_carlo.yaml", Path(tmp) / "paper", jobs)
-        robust = _run("monte_carlo.yaml", Path(tmp) / "robust", jobs, "control.variant=robust")
-        at_sea = _run("paper_vs_robust.yaml", Path(tmp) / "at_sea", jobs)
+def _outcomes(agg: dict[str, Any]) -> str:
+    return ", ".join(f"{k} {v}" for k, v in agg["outcomes"].items())
+
+
+def at_sea_by_seed(tmp: Path, jobs: int) -> str:
+    """at_sea.yaml's bars under other seeds: the robustness claim holds for the campaign."""
+    lines = [
+        "| seed | docked (95% CI low) | outcomes | p90 time to dock [s] "
+        "| landing offset p50 / p99 [mm] | max roll p99 [rad] |",
+        "|---|---|---|---|---|---|",
+    ]
+    for seed in SEEDS:
+        summary = _run("at_sea.yaml", tmp / f"at_sea_{seed}", jobs, f"seed={seed}")
+        agg, off = summary["aggregate"], summary["aggregate"]["landing_offset_m"]
+        rolls = sorted(r["max_roll_rad"] for r in summary["cases"])
+        lines.append(
+            f"| {seed} | {100 * agg['success_rate']:.1f}% "
+            f"({100 * agg['success_rate_ci95'][0]:.1f}) | {_outcomes(agg)} "
+            f"| {agg['time_to_dock_s']['p90']:.1f} "
+            f"| {1000 * off['p50']:.1f} / {1000 * off['p99']:.1f} "
+            f"| {rolls[int(0.99 * (len(rolls) - 1))]:.3f} |"
+        )
+    return "\n".join(lines) + "\n"
+
+
+def current_limit(tmp: Path, jobs: int) -> str:
+    """current_limit.yaml: success by current speed, where it falls below 99% and 50%, and
+    by direction at the first speed below 99%."""
+    rows = _run("current_limit.yaml", tmp / "current_limit", jobs)["cases"]
+    by_speed: dict[float, list[dict[str, Any]]] = defaultdict(list)
+    for r in rows:
+        by_speed[r["params"]["current.speed"]].append(r)
+    lines = ["| current speed [m/s] | docked | outcomes |", "|---|---|---|"]
+    rate = {}
+    for v, rs in sorted(by_speed.items()):
+        rate[v] = sum(r["success"] for r in rs) / len(rs)
+        outcomes = ", ".join(f"{k} {n}" for k, n in Counter(r["outcome"] for r in rs).items())
+        lines.append(f"| {v:g} | {100 * rate[v]:.1f}% of {len(rs)} | {outcomes} |")
+    speeds = sorted(rate)
+    text = "\n".join(lines) + "\n\n"
+    for bar in (0.99, 0.5):
+        below = next((v for v in speeds if rate[v] < bar), None)
+        if below is None:
+            text += f"Success stays at or above {100 * bar:g}% up to {speeds[-1]:g} m/s. "
+            continue
+        last = max((v for v in speeds if v < below), default=0.0)
+        text += f"Success falls below {100 * bar:g}% between {last:g} and {below:g} m/s. "
+    first = next((v for v in speeds if rate[v] < 0.99), None)
+    if first is not None:
+        ok: Counter[float] = Counter()
+        n: Counter[float] = Counter()
+        for r in by_speed[first]:
+            n[r["params"]["current.direction_deg"]] += 1
+            ok[r["params"]["current.direction_deg"]] += r["success"]
+        text += f"At {first:g} m/s, docked by `direction_deg`: " + ", ".join(
+            f"{d:g}: {ok[d]} of {n[d]}" for d in n
+        )
+        text += "."
+    return text.rstrip() + "\n"
+
+
+def paper_against_robust(tmp: Path, jobs: int) -> str:
+    paper = _run("monte_carlo.yaml", tmp / "paper", jobs)
+    robust = _run("monte_carlo.yaml", tmp / "robust", jobs, "control.variant=robust")
+    at_sea = _run("paper_vs_robust.yaml", tmp / "at_sea", jobs)
     by_variant = at_sea["aggregate"]["by_axis"]["control.variant"]
     lines = [HEADER, "|---|---|---|---|---|---|---|"]
     lines.append(_row("monte_carlo.yaml", "paper", paper["aggregate"]))
@@ -74,6 +137,30 @@ def tables(jobs: int) -> str:
     for variant in ("paper", "robust"):
         lines.append(_row("at_sea.yaml draws", variant, by_variant[variant]))
     return "\n".join(lines) + "\n\n" + _tumbles(paper["cases"]) + "\n"
+
+
+TABLES = {
+    "at_sea.yaml by seed": at_sea_by_seed,
+    "current_limit.yaml": current_limit,
+    "paper against robust": paper_against_robust,
+}
+
+
+def tables(jobs: int) -> str:
+    blocks = []
+    with tempfile.TemporaryDirectory() as tmp:
+        for name, table in TABLES.items():
+            blocks.append(f"<!-- {name} -->\n" + table(Path(tmp), jobs))
+    return "\n".join(blocks)
+
+
+def blocks(text: str) -> dict[str, str]:
+    """The recorded blocks by name, each without its `<!-- name -->` line."""
+    out = {}
+    for part in text.split("<!-- ")[1:]:
+        name, _, body = part.partition(" -->\n")
+        out[name] = body.rstrip("\n") + "\n"
+    return out
 
 
 def main() -> None:

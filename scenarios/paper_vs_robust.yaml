@@ -1,22 +1,34 @@
 # yaml-language-server: $schema=../schema/campaign.schema.json
-# The paper's laws against the robust variant on the at-sea draws (scenarios/at_sea.yaml):
-# every draw, with its own sensor noise, flown once by each controller (common random
-# numbers), so that the two are compared case by case. 2000 missions.
+# The paper's laws against the robust variant on the draws of scenarios/at_sea.yaml (its
+# sensors, dispersions and currents up to 0.7 m/s, judged at 0.2 rad and 200 s): every draw,
+# with its own sensor noise, flown once by each controller (common random numbers), so that
+# the two are compared case by case. 2000 missions.
 name: paper_vs_robust
 seed: 2025
 common_random_numbers: true
 base:
-  time_limit_s: 300
+  time_limit_s: 200
+  success: {tilt_rad: 0.2}
+  control:  # the robust variant's settings of at_sea.yaml; the paper's laws ignore them
+    surge_limit: 0.85
+    surge_limit_quiet: 0.97
+    max_roll_rad: 0.12
+    k_roll: 1.0
+    level_height_m: 0.1
+    switch_wait_s: 20
+    k_lat_docking: 0.5
+    k_roll_lateral: 6
+    current_estimate: filter
+    touchdown_speed_mps: 0.1
   navigation: {mode: filtered}
   camera: {frame_rate_hz: 15}
-  docking: {k_ev: 1.0}
 sweep:
   control.variant: [paper, robust]
 monte_carlo:
   cases: 1000
   sampler: lhs
   params:
-    current.speed: {dist: uniform, low: 0.0, high: 0.5}
+    current.speed: {dist: uniform, low: 0.0, high: 0.7}
     current.direction_deg: {dist: uniform, low: -180, high: 180}
     start.x: {dist: uniform, low: -15, high: -5}
     start.y: {dist: uniform, low: -4, high: 4}

@@ -4,6 +4,7 @@ readable size, and every model.md citation resolves to a section of docs/model.m
 from __future__ import annotations
 
 import ast
+import importlib.util
 import re
 from pathlib import Path
 
@@ -132,6 +133,11 @@ def test_the_citation_pattern_reads_every_form():
 def test_the_readme_quotes_the_tables_script_s_recorded_output():
     """docs/tables.py (make tables) runs the campaigns behind the README's measured tables
     and records them in docs/tables.md; the README holds that output verbatim."""
-    recorded = (ROOT / "docs" / "tables.md").read_text()
-    assert recorded.startswith("| campaign | variant | docked (95% CI) |")
-    assert recorded in (ROOT / "README.md").read_text()
+    spec = importlib.util.spec_from_file_location("tables", ROOT / "docs" / "tables.py")
+    tables = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(tables)
+    recorded = tables.blocks((ROOT / "docs" / "tables.md").read_text())
+    assert list(recorded) == list(tables.TABLES)
+    readme = (ROOT / "README.md").read_text()
+    for name, block in recorded.items():
+        assert block.startswith("| ") and block in readme, name
