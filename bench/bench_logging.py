@@ -1,4 +1,5 @@
-"""MCAP logging cost: writing one 60 s whole mission at the default 50 Hz record rate, its size,
+"""MCAP logging cost: writing one 60 s whole mission at the default 50 Hz record rate, its size
+(with ideal sensors, and with the filtered mode's, whose samples are logged as they arrive),
 the wall-time overhead of logging every case of scenarios/current_sweep.yaml (both runs
 without report.html, alternating, best of 5), and the main job as a whole process
 (`dockctl run scenarios/current_sweep.yaml`, default logs and report, cache warm, best of 5).
@@ -23,9 +24,9 @@ from dockctl.sim.row import case_row
 ROOT = Path(__file__).resolve().parent.parent
 
 
-def write_one(tmp: Path, repeats: int = 5) -> tuple[float, float]:
+def write_one(tmp: Path, repeats: int = 5, **fields) -> tuple[float, float]:
     """(seconds to write, MB on disk) of one whole mission's log, best of repeats."""
-    s = Scenario(current={"speed": 0.2, "direction_deg": 150}, time_limit_s=60.0)
+    s = Scenario(current={"speed": 0.2, "direction_deg": 150}, time_limit_s=60.0, **fields)
     [r] = simulate([s], record=True)
     row = case_row("c0000", {}, 0, r, "logs/c0000.mcap")
     best = float("inf")
@@ -53,6 +54,8 @@ def main() -> None:
         tmp = Path(tmp)
         w, mb = write_one(tmp)
         print(f"one 60 s mission at 50 Hz: {w:.3f} s to write, {mb:.2f} MB")
+        w_f, mb_f = write_one(tmp, navigation={"mode": "filtered"})
+        print(f"the same with the filtered mode's sensors: {w_f:.3f} s to write, {mb_f:.2f} MB")
         walls: dict[str | None, list[float]] = {"none": [], "all": [], None: []}
         for _ in range(5):
             for logs in walls:
@@ -66,6 +69,8 @@ def main() -> None:
             {
                 "write_s_per_case": round(w, 4),
                 "mb_per_case": round(mb, 3),
+                "write_s_per_filtered_case": round(w_f, 4),
+                "mb_per_filtered_case": round(mb_f, 3),
                 "sweep_logging_overhead": round(overhead, 3),
                 "main_job_wall_s": round(main_job, 3),
             }

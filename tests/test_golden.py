@@ -28,7 +28,7 @@ from golden.record import NO_ENVELOPE, record, simulated
 from dockctl.campaign import Cases, load
 from dockctl.campaign.paths import with_overrides
 from dockctl.sim.mission import simulate
-from dockctl.sim.result import NAVIGATION_CHANNELS
+from dockctl.sim.result import NAVIGATION_CHANNELS, SAMPLE_CHANNELS
 
 GOLDEN = Path(__file__).parent / "golden"
 ROOT = GOLDEN.parent.parent
@@ -136,7 +136,7 @@ def test_trajectories_match_the_golden_outputs(name, index):
     s = with_overrides(cases.scenario(c), {"record_rate_hz": 5.0, **NO_ENVELOPE})
     [r] = simulate([s], [c.seed], record=True)
     kept = [k.split("/")[2] for k in TRAJECTORIES.files if k.startswith(f"{name}/{index}/")]
-    assert set(r.trajectory) - set(kept) == set(NAVIGATION_CHANNELS)  # since the goldens
+    assert set(r.trajectory) - set(kept) == {*NAVIGATION_CHANNELS, *SAMPLE_CHANNELS}  # since
     for ch in kept:
         new, old = r.trajectory[ch], TRAJECTORIES[f"{name}/{index}/{ch}"]
         assert new.shape == old.shape, ch

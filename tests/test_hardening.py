@@ -441,7 +441,7 @@ def test_a_long_recording_is_thinned_to_bound_memory_and_a_large_one_is_announce
     assert int(k["record_every"]) == 1  # what was asked, when it fits
     c = campaign.load(write(tmp_path, "name: a\nbase: {time_limit_s: 3600}\n")).campaign
     assert runs.recording_notices(c, "all", 10) == [
-        "a: a case's log may take up to 59 MB (3600 s recorded at 50 Hz), 0.6 GB for 10 "
+        "a: a case's log may take up to 70 MB (3600 s recorded at 50 Hz), 0.7 GB for 10 "
         "cases; a lower record_rate_hz, or --logs failures, keeps them smaller"
     ]
     assert runs.recording_notices(c, "none", 10) == []

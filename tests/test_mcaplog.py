@@ -102,6 +102,9 @@ def _ros_time_as_foxglove(doc):
     return doc
 
 
+FILTERED_ONLY = {"/navigation/usbl", "/navigation/dvl", "/navigation/depth", "/navigation/ahrs"}
+
+
 def test_one_valid_mcap_per_case_and_every_message_decodes(run_dir):
     summary = json.loads((run_dir / "summary.json").read_text())
     log_files = [run_dir / c["log"] for c in summary["cases"]]
@@ -117,10 +120,12 @@ def test_one_valid_mcap_per_case_and_every_message_decodes(run_dir):
         assert type(records[-1]).__name__ == "Footer"
         messages = decoded(path)
         counts = Counter(t for t, _, _, _ in messages)
-        expected = {"/tf", "/vehicle/pose", "/scene", "/events", *logs.CUSTOM}
-        assert set(counts) == expected
+        expected = {"/tf", "/vehicle/pose", "/scene", "/events", *logs.CUSTOM} - FILTERED_ONLY
+        assert set(counts) == expected  # no sensors' samples outside the filtered mode
         assert counts.total() == summary_section.statistics.message_count
         for topic, (_, _, fields) in logs.CUSTOM.items():
+            if topic in FILTERED_ONLY:
+                continue
             doc = next(d for t, _, _, d in messages if t == topic)
             assert list(doc) == ["t", *(f for f, _, _, _ in fields)]
             assert all(math.isfinite(v) for v in doc.values())
@@ -148,10 +153,63 @@ def test_log_times_are_mission_time_after_the_epoch_and_events_interleave(run_di
     assert "/vehicle/state" in order[:switch] and "/vehicle/state" in order[switch:]
 
 
-def test_the_foxglove_layout_s_plot_paths_resolve_in_decoded_messages(run_dir):
+@pytest.fixture(scope="module")
+def at_sea_log(tmp_path_factory):
+    """The log of at_sea.yaml's first case: the filtered mode's sensors, the robust variant."""
+    out = tmp_path_factory.mktemp("at_sea") / "run"
+    args = ("--only", "c0000", "--logs", "all", "--no-report")
+    r = dockctl("run", "scenarios/at_sea.yaml", "-o", out, *args)
+    assert r.returncode == 1, r.stdout + r.stderr  # one case cannot meet a 98% lower bound
+    [log] = (out / "logs").glob("*.mcap")
+    return log
+
+
+def test_the_sensors_samples_are_logged_as_they_arrive(at_sea_log):
+    """/navigation/usbl, dvl, depth, ahrs and /camera/frame: one message a sample at its
+    arrival time, at each sensor's rate (camera frames in step 2 only); a USBL fix is of the
+    position its age (the latency) earlier, off the truth by its noise."""
+    messages = decoded(at_sea_log)
+    by_topic: dict[str, list] = {}
+    for topic, _, t, doc in messages:
+        by_topic.setdefault(topic, []).append((t, doc))
+    assert set(logs.CUSTOM) <= set(by_topic)
+    for topic, (_, _, fields) in logs.CUSTOM.items():
+        assert list(by_topic[topic][0][1]) == ["t", *(f for f, _, _, _ in fields)]
+    period = {
+        "/navigation/usbl": 1.0,
+        "/navigation/dvl": 0.2,
+        "/navigation/depth": 0.1,
+        "/navigation/ahrs": 0.02,
+        "/camera/frame": 1 / 15,
+    }
+    for topic, p in period.items():
+        t = [d["t"] for _, d in by_topic[topic]]
+        assert all(abs((lt - logs.EPOCH_NS) / 1e9 - d["t"]) < 1e-6 for lt, d in by_topic[topic])
+        steps = {round(b - a, 6) for a, b in zip(t, t[1:], strict=False)}
+        assert steps == {round(p, 2)} if topic != "/camera/frame" else max(steps) < p + 0.011
+    state = {round(d["t"], 6): d for _, d in by_topic["/vehicle/state"]}
+    fixes = [d for _, d in by_topic["/navigation/usbl"]]
+    assert {round(d["age"], 6) for d in fixes} == {0.2}
+    errors = [
+        math.hypot(d["x"] - state[k]["x"], d["y"] - state[k]["y"])
+        for d in fixes
+        if (k := round(d["t"] - d["age"], 6)) in state
+    ]
+    summary = json.loads(at_sea_log.parent.parent.joinpath("summary.json").read_text())
+    sigma = summary["cases"][0]["params"]["navigation.usbl.sigma_m"]
+    assert len(errors) > 50 and 0.5 * sigma < sorted(errors)[len(errors) // 2] < 2 * sigma
+    switch = summary["cases"][0]["switch_time_s"]
+    frames = [d for _, d in by_topic["/camera/frame"]]
+    assert abs(frames[0]["t"] - switch) < 1e-6 and all(d["points"] > 0 for d in frames[:5])
+    assert frames[0]["seen"] == 1
+
+
+def test_the_foxglove_layout_s_plot_paths_resolve_in_decoded_messages(run_dir, at_sea_log):
+    """In the log of a case with ideal sensors and in one of the filtered mode's."""
     fields: dict[str, set] = {}
-    for topic, _, _, doc in decoded(run_dir / "logs" / "c0000_direction_deg150.mcap"):
-        fields.setdefault(topic, set(doc))
+    for log in (run_dir / "logs" / "c0000_direction_deg150.mcap", at_sea_log):
+        for topic, _, _, doc in decoded(log):
+            fields.setdefault(topic, set()).update(doc)
     layout = json.loads(Path("foxglove/dockctl-layout.json").read_text())
     paths = [p["value"] for panel in layout["configById"].values() for p in panel.get("paths", [])]
     assert paths

@@ -25,6 +25,15 @@ EPOCH_NS = 1_704_067_200 * 1_000_000_000
 SLOW_TOPICS = {"/observer": 10.0, "/estimates": 10.0, "/navigation": 10.0, "/mission": 1.0}
 # A step's own signals are published while the mission is in that step (they are zero outside).
 PHASE_TOPICS = {"/predock": 1, "/docking": 2}
+# A sensor's samples are published as they arrived, at the time in this channel (caught at the
+# record rate: each one when the sensor is no faster than it).
+SAMPLE_TOPICS = {
+    "/navigation/usbl": "usbl_t",
+    "/navigation/dvl": "dvl_t",
+    "/navigation/depth": "depth_t",
+    "/navigation/ahrs": "ahrs_t",
+    "/camera/frame": "frame_t",
+}
 _UNITS = dict(CHANNELS)
 
 # Custom topics: (schema name, description, fields). A field is (name in the message, recorded
@@ -34,6 +43,11 @@ _F = tuple[str, str | None, str, str]
 
 def _fields(names: Iterable[str], kind: str = "number") -> list[_F]:
     return [(n, n, kind, _UNITS[n]) for n in names]
+
+
+def _sampled(sensor: str, names: Iterable[str], kind: str = "number") -> list[_F]:
+    """A sensor's sample fields, named without the sensor: x of usbl_x."""
+    return [(n, f"{sensor}_{n}", kind, _UNITS[f"{sensor}_{n}"]) for n in names]
 
 
 CUSTOM: dict[str, tuple[str, str, list[_F]]] = {
@@ -93,6 +107,33 @@ CUSTOM: dict[str, tuple[str, str, list[_F]]] = {
         "the filtered mode), its standard deviations (0 outside it) and the AHRS heading bias, "
         "estimated and true; the truth is /vehicle/state.",
         _fields(NAVIGATION_CHANNELS),
+    ),
+    "/navigation/usbl": (
+        "dockctl/msg/UsblFix",
+        "USBL position fixes (NED) as they arrive, and their age: the fix is of the position "
+        "age seconds before t (the latency).",
+        _sampled("usbl", ("x", "y", "age")),
+    ),
+    "/navigation/dvl": (
+        "dockctl/msg/DvlSample",
+        "DVL samples as they arrive: the velocity over ground in the body frame.",
+        _sampled("dvl", ("u", "v", "w")),
+    ),
+    "/navigation/depth": (
+        "dockctl/msg/DepthSample",
+        "Depth samples as they arrive.",
+        _sampled("depth", ("z",)),
+    ),
+    "/navigation/ahrs": (
+        "dockctl/msg/AhrsSample",
+        "AHRS samples as they arrive: roll, pitch and heading (with the heading bias).",
+        _sampled("ahrs", ("phi", "theta", "psi")),
+    ),
+    "/camera/frame": (
+        "dockctl/msg/CameraFrame",
+        "Camera frames of step 2 as they arrive: the visual error the frame measured (when "
+        "seen is 1; /docking holds the error in use, dead reckoned between frames).",
+        _sampled("frame", ("e_u", "e_v", "e_w")) + _sampled("frame", ("points", "seen"), "integer"),
     ),
     "/mission": (
         "dockctl/msg/Mission",

@@ -28,6 +28,7 @@ from dockctl.logs.channels import (
     CUSTOM,
     EPOCH_NS,
     PHASE_TOPICS,
+    SAMPLE_TOPICS,
     SLOW_TOPICS,
     cdr_channel,
     cdr_dtype,
@@ -40,7 +41,9 @@ from dockctl.sim.result import CaseResult
 from dockctl.sim.row import failure_reason
 from dockctl.sim.vehicle import ACTUATORS
 
-LOG_BYTES_PER_SAMPLE = 330  # a recorded sample's share of a log, measured (3600 s at 50 Hz)
+# a recorded sample's share of a log at most, measured at 50 Hz: 322 bytes with ideal sensors
+# (3600 s), 386 with the filtered mode's, whose samples are logged as they arrive (305 s)
+LOG_BYTES_PER_SAMPLE = 390
 ATTACHMENT = "scenario.yaml"
 
 
@@ -262,17 +265,28 @@ def _plot_channels(
     phase = tr["phase"].astype(int)
     changed = np.concatenate([[True], phase[1:] != phase[:-1]])
     for topic, (name, _, fields) in CUSTOM.items():
-        stride = max(1, round(1.0 / (SLOW_TOPICS.get(topic, math.inf) * dt_rec)))
-        due = (steps % stride == 0) | (steps == T - 1)
+        t = tr[SAMPLE_TOPICS.get(topic, "t")]
+        if topic in SAMPLE_TOPICS:  # a new sample: its arrival time moved on
+            due = (t >= 0) & np.concatenate([[True], t[1:] != t[:-1]])
+            if not due.any():
+                continue  # a sensor the case does not have
+        else:
+            stride = max(1, round(1.0 / (SLOW_TOPICS.get(topic, math.inf) * dt_rec)))
+            due = (steps % stride == 0) | (steps == T - 1)
         if topic == "/mission":
             due |= changed
         if topic in PHASE_TOPICS:
             due &= phase == PHASE_TOPICS[topic]
         msgs = np.zeros(int(due.sum()), cdr_dtype(topic))
         msgs["cdr_header"] = cdr.HEADER
-        msgs["t"] = tr["t"][due]
+        msgs["t"] = t[due]
         with np.errstate(over="ignore"):  # a diverged case's huge values: float32's inf
             for f, ch, _, _ in fields:
                 msgs[f] = constants[f] if ch is None else tr[ch][due]
         sid = w.schema(name, "ros2msg", custom_msgdef(topic).encode())
-        w.fixed_messages(w.channel(topic, "cdr", sid), log[due], msgs)
+        log_t = (
+            EPOCH_NS + np.round(t[due] * 1e9).astype(np.int64)
+            if topic in SAMPLE_TOPICS
+            else log[due]
+        )
+        w.fixed_messages(w.channel(topic, "cdr", sid), log_t, msgs)

@@ -28,6 +28,10 @@ VARIANTS = {"paper": PAPER, "robust": ROBUST}
 NAV_WHITE, NAV_IDEAL, NAV_FILTERED = 0, 1, 2
 NAV_MODES = {"white": NAV_WHITE, "ideal": NAV_IDEAL, "filtered": NAV_FILTERED}
 NAV_HISTORY = USBL_MAX_DELAY_STEPS  # steps of position estimates kept for delayed fixes
+# the last sample of each sensor as it arrived (its arrival time first, -1 before the first):
+# USBL (t, x, y, age), DVL (t, u, v, w), depth (t, z), AHRS (t, phi, theta, psi), camera
+# frame (t, e_u, e_v, e_w, visible points, seen); the columns of sim.result.SAMPLE_CHANNELS
+USBL_S, DVL_S, DEPTH_S, AHRS_S, FRAME_S, N_SAMPLES = 0, 4, 8, 10, 14, 20
 
 CONSTANTS = np.dtype(
     [
@@ -212,6 +216,7 @@ STATE = np.dtype(
         ("nav_rate", "f8", (3,)),  # last gyro sample p, q, r [rad/s]
         ("nav_hist", "f8", (NAV_HISTORY, 2)),  # estimated x, y of recent steps [m]
         ("true_hist", "f8", (NAV_HISTORY, 2)),  # true x, y of recent steps: what USBL saw
+        ("samples", "f8", (N_SAMPLES,)),  # the sensors' last samples, as they arrived
     ],
     align=True,
 )

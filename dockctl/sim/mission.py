@@ -33,6 +33,7 @@ from dockctl.sim.result import (
     CHANNEL_NAMES,
     CHANNELS,
     OUTCOMES,
+    SAMPLE_CHANNELS,
     SUCCESS_OUTCOMES,
     CaseResult,
     Saturation,
@@ -108,6 +109,7 @@ _CAMERA = _columns("target_seen", "visible_points", "residual_px")
 _NAV = _columns("nav_x", "nav_y", "nav_z", "nav_phi", "nav_theta", "nav_psi")
 _NAV_SD = _columns("nav_sd_x", "nav_sd_y", "nav_sd_z", "nav_sd_u_r", "nav_sd_v_r", "nav_sd_w")
 _BIAS = _columns("nav_sd_heading_bias", "nav_heading_bias", "heading_bias")
+_SAMPLES = _columns(*SAMPLE_CHANNELS)
 
 
 @njit
@@ -138,6 +140,7 @@ def record_row(c, s, sig, t: float, R: np.ndarray, rec: np.ndarray) -> None:
             row[_NAV_SD + i] = math.sqrt(max(s.nav_P[i, i], 0.0))
         row[_BIAS], row[_BIAS + 1] = math.sqrt(max(s.nav_P[8, 8], 0.0)), s.nav_X[8]
     row[_BIAS + 2] = s.heading_bias
+    row[_SAMPLES : _SAMPLES + len(SAMPLE_CHANNELS)] = s.samples
 
 
 def simulate(

@@ -30,7 +30,7 @@ import numpy as np
 
 from dockctl.sim.frames import rot_zyx
 from dockctl.sim.jit import njit
-from dockctl.sim.layout import NAV_HISTORY
+from dockctl.sim.layout import AHRS_S, DEPTH_S, DVL_S, NAV_HISTORY, USBL_S
 
 ATTITUDE_GAIN = 0.2  # share of an AHRS sample's difference taken at once
 COVARIANCE_EVERY = 5  # steps between propagations of P (its dynamics are slow)
@@ -130,8 +130,10 @@ def _attitude(c, s, n: np.ndarray) -> None:
     s.nav_att[1] += c.dt * (math.cos(phi) * q - math.sin(phi) * r)
     s.nav_att[2] += c.dt * sq_cr / math.cos(theta)
     if k % c.ahrs_every == 0:
+        s.samples[AHRS_S] = k * c.dt
         for i in range(3):
             z = x[3 + i] + c.ahrs_sigma[i] * n[3 + i] + (s.heading_bias if i == 2 else 0.0)
+            s.samples[AHRS_S + 1 + i] = z
             d = z - s.nav_att[i]
             d = d - 2.0 * math.pi * round(d / (2.0 * math.pi))  # the short way round
             s.nav_att[i] += ATTITUDE_GAIN * d
@@ -153,8 +155,10 @@ def measure(c, s, sig, n: np.ndarray) -> None:
     x, k = s.x, s.k
     H = np.zeros(N_X)
     if k % c.depth_every == 0:
+        z = x[2] + c.depth_sigma * n[2]
+        s.samples[DEPTH_S], s.samples[DEPTH_S + 1] = k * c.dt, z
         H[2] = 1.0
-        _update(X, P, H, x[2] + c.depth_sigma * n[2], c.depth_sigma**2 + 1e-12, X[2])
+        _update(X, P, H, z, c.depth_sigma**2 + 1e-12, X[2])
         H[2] = 0.0
     if k % c.dvl_every == 0:
         _dvl(c, s, sig.R_true, R, n, X, P, H)
@@ -175,13 +179,16 @@ def _dvl(c, s, R_true, R, n, X, P, H) -> None:
     """Ground velocity in the body frame, nu_r + R^T v_c, one axis at a time (its
     derivative in b through R: d(R^T v_c)_i / db = R[1, i] v_cx - R[0, i] v_cy)."""
     x = s.x
+    s.samples[DVL_S] = s.k * c.dt
     for i in range(3):
         ground = x[6 + i] + R_true[0, i] * c.v_c_n[0] + R_true[1, i] * c.v_c_n[1]
+        z = ground + c.dvl_sigma * n[6 + i]
+        s.samples[DVL_S + 1 + i] = z
         H[:] = 0.0
         H[3 + i], H[6], H[7] = 1.0, R[0, i], R[1, i]
         H[8] = R[1, i] * X[6] - R[0, i] * X[7]
         predicted = X[3 + i] + R[0, i] * X[6] + R[1, i] * X[7]
-        _update(X, P, H, ground + c.dvl_sigma * n[6 + i], c.dvl_sigma**2 + 1e-12, predicted)
+        _update(X, P, H, z, c.dvl_sigma**2 + 1e-12, predicted)
     H[:] = 0.0
 
 
@@ -191,8 +198,10 @@ def _usbl(c, s, n, X, P, H) -> None:
     that time corrects the present state (the error moves little over the latency)."""
     then = (s.k - c.usbl_delay) % NAV_HISTORY
     fix_x = s.nav_hist[then, 0], s.nav_hist[then, 1]
+    s.samples[USBL_S], s.samples[USBL_S + 3] = s.k * c.dt, c.usbl_delay * c.dt
     for i in range(2):
         z = _position_then(c, s, i) + c.usbl_sigma * n[i]
+        s.samples[USBL_S + 1 + i] = z
         H[:] = 0.0
         H[i] = 1.0
         shift = X[i] - fix_x[i]  # the estimate's motion since the fix was taken

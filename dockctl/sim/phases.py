@@ -16,12 +16,16 @@ from dockctl.sim import camera, control, docking, navfilter, predock
 from dockctl.sim.frames import rot_zyx, wrap
 from dockctl.sim.jit import njit
 from dockctl.sim.layout import (
+    AHRS_S,
     BOTH,
+    DEPTH_S,
     DIVERGED,
     DOCKED,
     DOCKING,
     DOCKING_ONLY,
     DONE,
+    DVL_S,
+    FRAME_S,
     HARD,
     MISSED,
     NAV_FILTERED,
@@ -33,6 +37,7 @@ from dockctl.sim.layout import (
     TILTED,
     TIMEOUT,
     TUMBLED,
+    USBL_S,
 )
 from dockctl.sim.plant import rk4_step
 
@@ -66,6 +71,9 @@ def start(c, s) -> None:
         reference_image(c, s)
     else:
         s.phase, s.fresh1 = PREDOCK, True
+    s.samples[:] = 0.0
+    for j in (USBL_S, DVL_S, DEPTH_S, AHRS_S, FRAME_S):
+        s.samples[j] = -1.0  # no sample yet
     if c.nav_mode == NAV_FILTERED:
         navfilter.start(c, s)
     accumulate_state(s)
@@ -167,6 +175,9 @@ def see(c, s, sig, pixel_noise: np.ndarray, with_residual: bool) -> None:
         got = True
     s.seen = got
     s.lost_frame = not got
+    f = s.samples[FRAME_S : FRAME_S + 6]
+    f[0], f[1], f[2], f[3] = s.k * c.dt, s.e[0], s.e[1], s.e[2]
+    f[4], f[5] = sig.n_vis, 1.0 if got else 0.0
     s.unseen = 0.0 if got else s.unseen + c.dt
 
 

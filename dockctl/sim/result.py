@@ -16,6 +16,7 @@ __all__ = [
     "CHANNELS",
     "CHANNEL_NAMES",
     "NAVIGATION_CHANNELS",
+    "SAMPLE_CHANNELS",
     "OUTCOMES",
     "CaseResult",
     "Saturation",
@@ -71,10 +72,23 @@ CHANNELS = (
     ("nav_sd_heading_bias", "rad"),
     ("nav_heading_bias", "rad"),
     ("heading_bias", "rad"),
+    # each sensor's last sample as it arrived, after the time it arrived (-1 before the first):
+    # USBL fixes with their age, DVL ground velocity (body), depth, AHRS attitude (its heading
+    # biased), camera frames (the visual error the frame measured)
+    *((f"usbl_{n}", u) for n, u in (("t", "s"), ("x", "m"), ("y", "m"), ("age", "s"))),
+    *((f"dvl_{n}", u) for n, u in (("t", "s"), ("u", "m/s"), ("v", "m/s"), ("w", "m/s"))),
+    ("depth_t", "s"),
+    ("depth_z", "m"),
+    *((f"ahrs_{n}", u) for n, u in (("t", "s"), ("phi", "rad"), ("theta", "rad"), ("psi", "rad"))),
+    ("frame_t", "s"),
+    *((f"frame_{n}", "m") for n in ("e_u", "e_v", "e_w")),
+    ("frame_points", "count"),
+    ("frame_seen", "0/1"),
 )
 CHANNEL_NAMES = tuple(name for name, _ in CHANNELS)
-# the navigation block, the last of CHANNELS (the /navigation channel of a log)
-NAVIGATION_CHANNELS = CHANNEL_NAMES[CHANNEL_NAMES.index("nav_x") :]
+# the navigation block (the /navigation channel of a log) and the sensors' samples after it
+NAVIGATION_CHANNELS = CHANNEL_NAMES[CHANNEL_NAMES.index("nav_x") : CHANNEL_NAMES.index("usbl_t")]
+SAMPLE_CHANNELS = CHANNEL_NAMES[CHANNEL_NAMES.index("usbl_t") :]
 
 
 @dataclass
