@@ -118,6 +118,25 @@ def test_step_2_steers_the_lateral_offset_by_a_bounded_roll():
         assert abs(b.touchdown_speed_mps - 0.1) < 0.01 and a.touchdown_speed_mps < 0.05
 
 
+def test_the_robust_switch_cannot_stall():
+    """R6: with a still-vehicle gate that never holds, the switch waits switch_wait_s with the
+    thresholds doubled, then falls back on sec. 7's condition alone after twice that; with no
+    wait the case times out hovering."""
+    kw = {"current": {"speed": 0.2, "direction_deg": 150.0}, "time_limit_s": 200.0}
+    never = {"variant": "robust", "switch_max_yaw_rate_rad_s": 1e-9}
+    free, stalled, waited = simulate(
+        [
+            Scenario(**kw, control={"variant": "robust"}),
+            Scenario(**kw, control=never),
+            Scenario(**kw, control={**never, "switch_wait_s": 15.0}),
+        ]
+    )
+    assert stalled.outcome == "timeout" and stalled.switch_time_s is None
+    assert waited.outcome == free.outcome == "docked"
+    # sec. 7's condition first held about t_settle (3 s) before the free case's switch
+    assert waited.switch_time_s > free.switch_time_s + 2 * 15.0 - 3.0
+
+
 def test_the_laws_may_read_the_current_from_the_navigation_filter(tmp_path):
     """R9: with current_estimate: filter the current the laws are given (recorded as V_w_hat,
     psi_w_hat) is the filter's X[6:8], not observer (19)'s; outside the filtered mode there is

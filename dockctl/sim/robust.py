@@ -213,11 +213,17 @@ def still(c, s, sig) -> bool:
     the descent has to take out). Once sec. 7's condition has held for switch_wait in all
     (under a weak current the vehicle can hover near the target for minutes without
     meeting it), the thresholds are doubled: a bounded wait, then step 2's visual servo
-    takes out what is left."""
+    takes out what is left; after twice switch_wait, the fallback: sec. 7's condition alone.
+    The navigation filter's position standard deviation must be within the distance
+    threshold too (a filter that has lost its fixes is not close above anything)."""
+    if s.waited > 2.0 * c.switch_wait:
+        return True  # the fallback: sec. 7's condition alone
     relax = 2.0 if s.waited > c.switch_wait else 1.0
     lateral = sig.y[7] + sig.nu_c_hat[1]  # sway over ground: v_r plus the current's
+    sigma = math.sqrt(s.nav_P[0, 0] + s.nav_P[1, 1])  # 0 outside the filtered mode
     return (
         abs(sig.y[11]) < relax * c.switch_r_max
         and abs(lateral) < relax * c.switch_v_max
         and sig.eps < relax * c.switch_eps_max
+        and sigma < relax * c.switch_eps_max
     )
