@@ -7,11 +7,11 @@ STAMP := $(VENV)/.installed
 
 $(STAMP): pyproject.toml
 	test -d $(VENV) || $(PYTHON) -m venv $(VENV)
-	$(BIN)/python -m pip install --quiet --upgrade pip
 	$(BIN)/python -m pip install --quiet --no-compile -e '.[dev,dask]'
 	# byte-compiled on every core at once rather than file by file by pip, dockctl's own
 	# modules too: where PYTHONDONTWRITEBYTECODE is set, every process would compile them
-	$(BIN)/python -m compileall -q -j 0 $(VENV)/lib dockctl
+	# (not the packages' own tests, nor the installers, which no dockctl process imports)
+	$(BIN)/python -m compileall -q -j 0 -x '/tests?/|/site-packages/(pip|setuptools|pkg_resources)/' $(VENV)/lib dockctl
 	$(BIN)/python -m dockctl.sim  # compile the core into numba's cache once
 	touch $(STAMP)
 
