@@ -136,7 +136,7 @@ def test_trajectories_match_the_golden_outputs(name, index):
     s = with_overrides(cases.scenario(c), {"record_rate_hz": 5.0, **NO_ENVELOPE})
     [r] = simulate([s], [c.seed], record=True)
     kept = [k.split("/")[2] for k in TRAJECTORIES.files if k.startswith(f"{name}/{index}/")]
-    assert set(r.trajectory) - set(kept) == {*NAVIGATION_CHANNELS, *SAMPLE_CHANNELS}  # since
+    assert set(r.trajectory) - set(kept) == {"v_cx", "v_cy", *NAVIGATION_CHANNELS, *SAMPLE_CHANNELS}
     for ch in kept:
         new, old = r.trajectory[ch], TRAJECTORIES[f"{name}/{index}/{ch}"]
         assert new.shape == old.shape, ch

@@ -21,13 +21,13 @@ def constants(dispersed=False, **fields):
 
 def step(x, tau, c, dt):
     out = np.empty(12)
-    rk4_step(x, tau, c, dt, np.empty((6, 12)), out)
+    rk4_step(x, tau, c["v_c_n"], c, dt, np.empty((6, 12)), out)
     return out
 
 
 def x_dot(x, tau, c):
     out = np.empty(12)
-    rhs(x, tau, c, out)
+    rhs(x, tau, c["v_c_n"], c, out)
     return out
 
 

@@ -34,16 +34,63 @@ OUTCOMES = (
 )
 
 
-class Current(_Model):
-    """Ocean current, constant in the world frame and horizontal."""
+class CurrentVariation(_Model):
+    """A first-order Gauss-Markov (Ornstein-Uhlenbeck) process on the current's speed and
+    direction about their mean (model.md sec. 2.1); sigma 0: constant."""
 
-    speed: float = Field(0.0, ge=0.0, le=3.0, description="Current speed V_w [m/s].")
+    tau_s: float = Field(30.0, gt=0, le=1e5, description="Correlation time tau [s].")
+    sigma_mps: float = Field(
+        0.0, ge=0, le=3.0, description="Stationary standard deviation of the speed [m/s]."
+    )
+    sigma_direction_deg: float = Field(
+        0.0, ge=0, le=180.0, description="Stationary standard deviation of the direction [deg]."
+    )
+
+
+class CurrentProfile(_Model):
+    """How the speed varies with the height h above the seabed (model.md sec. 2.1)."""
+
+    kind: Literal["uniform", "power_law"] = Field(
+        "uniform", description="uniform: the same at every height; power_law: (h / h_ref)^exponent."
+    )
+    exponent: float = Field(
+        1.0 / 7.0,
+        gt=0,
+        le=2,
+        description="Power-law exponent (1/7: the bottom boundary layer of a tidal flow).",
+    )
+    reference_height_m: float = Field(
+        3.0, gt=0, le=1000, description="Height above the seabed where the speed is the mean [m]."
+    )
+
+
+class CurrentStep(_Model):
+    """A gust: the mean speed and direction change at a time (model.md sec. 2.1)."""
+
+    time_s: float | None = Field(
+        None, ge=0, le=36000, description="When the mean changes (null: never) [s]."
+    )
+    speed_change_mps: float = Field(0.0, ge=-3.0, le=3.0, description="Added to the speed [m/s].")
+    direction_change_deg: float = Field(
+        0.0, ge=-360.0, le=360.0, description="Added to the direction [deg]."
+    )
+
+
+class Current(_Model):
+    """Ocean current, horizontal: constant in the world frame unless it varies in time
+    (variation, step) or with the height above the seabed (profile)."""
+
+    speed: float = Field(0.0, ge=0.0, le=3.0, description="Current speed V_w (mean) [m/s].")
     direction_deg: float = Field(
         0.0,
         ge=-360.0,
         le=360.0,
-        description="Direction psi_w the water flows towards, clockwise from north (NED) [deg].",
+        description="Direction psi_w the water flows towards, clockwise from north (NED), "
+        "mean [deg].",
     )
+    variation: CurrentVariation = CurrentVariation()
+    profile: CurrentProfile = CurrentProfile()
+    step: CurrentStep = CurrentStep()
 
 
 class Start(_Model):

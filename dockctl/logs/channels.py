@@ -71,16 +71,17 @@ CUSTOM: dict[str, tuple[str, str, list[_F]]] = {
     ),
     "/observer": (
         "dockctl/msg/Observer",
-        "Current observer (19) and the true current beside it.",
+        "Current observer (19) (or what the laws read, docs/robust.md R9) and the true "
+        "current at the vehicle beside it.",
         _fields(("x_hat", "y_hat", "v_wx_hat", "v_wy_hat"))
         # ROS 2 field names are lower case: V_w is v_w in the log
         + [("v_w_hat", "V_w_hat", "number", _UNITS["V_w_hat"])]
         + _fields(("psi_w_hat",))
         + [
-            ("v_wx", None, "number", "true current, north [m/s]"),
-            ("v_wy", None, "number", "true current, east [m/s]"),
-            ("v_w", None, "number", "true current speed [m/s]"),
-            ("psi_w", None, "number", "true current direction [rad]"),
+            ("v_wx", None, "number", "true current at the vehicle, north [m/s]"),
+            ("v_wy", None, "number", "true current at the vehicle, east [m/s]"),
+            ("v_w", None, "number", "true current speed at the vehicle [m/s]"),
+            ("psi_w", None, "number", "true current direction at the vehicle [rad]"),
         ],
     ),
     "/estimates": (

@@ -65,26 +65,33 @@ def _entity(ts: dict, frame: str, eid: str, locked: bool = False, **prims) -> di
 _NED_IN_WORLD = (math.sqrt(0.5), math.sqrt(0.5), 0.0, 0.0)
 
 
-_TS, _TRAIL = "__timestamp__", "__trail__"
+_TS, _TRAIL, _ARROWS = "__timestamp__", "__trail__", "__arrows__"
 
 
-def scene_template(s: Scenario, current: np.ndarray) -> str:
-    """The /scene message with placeholders for its timestamp and the trajectory's points.
+def scene_template(s: Scenario, current: np.ndarray | None) -> str:
+    """The /scene message with placeholders for its timestamp, the trajectory's points and,
+    with current None (a current that varies), the current's arrow.
 
-    Everything but the growing trajectory line is the same in every update, so it is
-    serialised once per case.
+    Everything else is the same in every update, so it is serialised once per case.
     """
-    doc = json.dumps(_scene(_TS, s, current, _TRAIL), allow_nan=False, separators=(",", ":"))
-    return doc.replace(f'"{_TS}"', "%(ts)s").replace(f'"{_TRAIL}"', "[%(trail)s]")
+    arrows = _ARROWS if current is None else current
+    doc = json.dumps(_scene(_TS, s, arrows, _TRAIL), allow_nan=False, separators=(",", ":"))
+    doc = doc.replace(f'"{_TS}"', "%(ts)s").replace(f'"{_TRAIL}"', "[%(trail)s]")
+    return doc.replace(f'"{_ARROWS}"', "%(arrows)s")
 
 
-def _scene(ts: Any, s: Scenario, current: np.ndarray, trail: Any) -> dict[str, Any]:
+def _dp(s: Scenario) -> tuple[float, float, float]:
     pf = s.platform
-    dp = (pf.x, pf.y, pf.depth_m - pf.z_r)
+    return (pf.x, pf.y, pf.depth_m - pf.z_r)
+
+
+def _scene(ts: Any, s: Scenario, current: Any, trail: Any) -> dict[str, Any]:
+    dp = _dp(s)
+    arrows = current if isinstance(current, str) else _current_arrow(dp, current)
     entities = [
         _platform(ts, s),
         _vehicle(ts),
-        _entity(ts, "ned", "current", arrows=_current_arrow(dp, current)),
+        _entity(ts, "ned", "current", arrows=arrows),
         _entity(ts, "ned", "dp_target", spheres=[_sphere(dp, 0.1, _color(0.1, 0.9, 0.3))]),
         _trajectory(ts, trail),
     ]
@@ -180,8 +187,9 @@ def scene_channel(
     current: np.ndarray,
     dt_rec: float,
 ) -> None:
-    """/scene at SCENE_RATE_HZ (and the last record), each with the trajectory line so far,
-    and the world to ned transform on /tf at the same times."""
+    """/scene at SCENE_RATE_HZ (and the last record), each with the trajectory line so far
+    and the current at the vehicle (T, 2), and the world to ned transform on /tf at the same
+    times."""
     T = len(log)
     steps = np.arange(T)
     pos = xyz.tolist()
@@ -189,7 +197,8 @@ def scene_channel(
     scene_every = max(1, round(1.0 / (SCENE_RATE_HZ * dt_rec)))
     trail_every = max(1, round(1.0 / (TRAIL_RATE_HZ * dt_rec)))
     trail_points = [_POINT % tuple(q) for q in pos[::trail_every]]  # each formatted once
-    scene_tmpl = scene_template(s, current)
+    varies = T > 0 and bool((current != current[0]).any())
+    scene_tmpl = scene_template(s, None if varies else current[0] if T else np.zeros(2))
     at = np.flatnonzero((steps % scene_every == 0) | (steps == T - 1))
     scene = []
     for k in at.tolist():
@@ -197,7 +206,11 @@ def scene_channel(
         if k % trail_every:
             points += "," + _POINT % tuple(pos[k])
         stamp = '{"sec":%d,"nsec":%d}' % sec_nsec[k]
-        scene.append((scene_tmpl % {"ts": stamp, "trail": points}).encode())
+        fill = {"ts": stamp, "trail": points}
+        if varies:
+            arrow = _current_arrow(_dp(s), current[k])
+            fill["arrows"] = json.dumps(arrow, allow_nan=False, separators=(",", ":"))
+        scene.append((scene_tmpl % fill).encode())
     w.messages(json_channel(w, "/scene", "foxglove.SceneUpdate"), log[at], scene)
     x, y, z, qw = _NED_IN_WORLD
     ned = np.tile([[x, y, z, qw]], (len(at), 1))

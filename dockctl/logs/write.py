@@ -208,7 +208,8 @@ def _write_messages(
     _plot_channels(w, tr, log, r, steps, dt_rec)
     xyz = np.stack([tr["x"], tr["y"], tr["z"]], axis=1)
     tf = _pose_channels(w, tr, log, xyz)
-    scene_channel(w, tf, log, xyz, s, r.current_n, dt_rec)
+    current = np.stack([tr["v_cx"], tr["v_cy"]], axis=1)  # at the vehicle (sec. 2.1)
+    scene_channel(w, tf, log, xyz, s, current, dt_rec)
     _event_channel(w, tr, r, row, ns)
 
 
@@ -253,9 +254,10 @@ def _plot_channels(
 ) -> None:
     """The plot channels (CUSTOM): each built for all its messages at once with numpy."""
     T = len(log)
-    constants = {"v_wx": r.current_n[0], "v_wy": r.current_n[1]}
-    constants["v_w"] = float(np.hypot(*r.current_n))
-    constants["psi_w"] = float(math.atan2(r.current_n[1], r.current_n[0]))
+    # the true current at the vehicle (sec. 2.1); constant unless the current varies
+    constants = {"v_wx": tr["v_cx"], "v_wy": tr["v_cy"]}
+    constants["v_w"] = np.hypot(tr["v_cx"], tr["v_cy"])
+    constants["psi_w"] = np.arctan2(tr["v_cy"], tr["v_cx"])
     constants.update(
         {f"theta_true_{p}": v for p, v in zip(PREDOCK_PARAMS, r.theta_true, strict=True)}
     )
@@ -282,7 +284,8 @@ def _plot_channels(
         msgs["t"] = t[due]
         with np.errstate(over="ignore"):  # a diverged case's huge values: float32's inf
             for f, ch, _, _ in fields:
-                msgs[f] = constants[f] if ch is None else tr[ch][due]
+                value = constants[f] if ch is None else tr[ch]
+                msgs[f] = value[due] if isinstance(value, np.ndarray) else value
         sid = w.schema(name, "ros2msg", custom_msgdef(topic).encode())
         log_t = (
             EPOCH_NS + np.round(t[due] * 1e9).astype(np.int64)

@@ -47,7 +47,16 @@ CONSTANTS = np.dtype(
         ("D", "f8", (6,)),  # diagonal linear damping
         ("zg_W", "f8"),  # z_g W [N m]
         ("tau_max", "f8", (4,)),  # |tau_u|, |tau_w|, |tau_p|, |tau_r| bounds [N, N m]
-        ("v_c_n", "f8", (3,)),  # current in NED [m/s]
+        ("v_c_n", "f8", (3,)),  # current in NED [m/s], the mean at the start
+        # the current's variation (sec. 2.1)
+        ("cur_varies", "b1"),  # any of the three below: else v_c_n at all times
+        ("cur_mean", "f8", (2,)),  # speed [m/s], direction [rad]
+        ("cur_tau", "f8"),  # Gauss-Markov correlation time [s]
+        ("cur_sigma", "f8", (2,)),  # its stationary standard deviations [m/s, rad]
+        ("cur_step_t", "f8"),  # time of the step of the mean [s], inf for none
+        ("cur_step", "f8", (2,)),  # its change of speed and direction
+        ("cur_exponent", "f8"),  # of the power-law profile, 0 for uniform
+        ("cur_h_ref", "f8"),  # its reference height above the seabed [m]
         ("theta_true", "f8", (6,)),  # reduced model (12) of the truth, for the record
         ("theta_v_true", "f8", (8,)),  # reduced model (13) of the truth
         # platform (sec. 4, 5)
@@ -217,6 +226,9 @@ STATE = np.dtype(
         ("nav_hist", "f8", (NAV_HISTORY, 2)),  # estimated x, y of recent steps [m]
         ("true_hist", "f8", (NAV_HISTORY, 2)),  # true x, y of recent steps: what USBL saw
         ("samples", "f8", (N_SAMPLES,)),  # the sensors' last samples, as they arrived
+        # the sea (sec. 2.1)
+        ("cur_dev", "f8", (2,)),  # Gauss-Markov deviation of speed and direction from the mean
+        ("v_c", "f8", (3,)),  # current at the vehicle this step, NED [m/s]
     ],
     align=True,
 )

@@ -15,7 +15,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from dockctl.campaign.scenario import DOCKING_PARAMS, PREDOCK_PARAMS, Scenario
-from dockctl.sim import phases
+from dockctl.sim import phases, sea
 from dockctl.sim.control import control
 from dockctl.sim.frames import rot_zyx
 from dockctl.sim.jit import njit
@@ -44,9 +44,12 @@ N_CHANNELS = len(CHANNELS)
 
 
 @njit
-def step(c, s, sig, nav: np.ndarray, pixels: np.ndarray, rec: np.ndarray) -> None:
+def step(
+    c, s, sig, nav: np.ndarray, pixels: np.ndarray, current: np.ndarray, rec: np.ndarray
+) -> None:
     """One control step of the mission, phase by phase (see sim.phases)."""
     record = rec.shape[0] > 0
+    sea.advance(c, s, current)
     phases.measure(c, s, sig, nav)
     phases.switch(c, s, sig)
     if s.phase == DONE:
@@ -68,9 +71,12 @@ def step(c, s, sig, nav: np.ndarray, pixels: np.ndarray, rec: np.ndarray) -> Non
 
 
 @njit
-def run_steps(c, s, sig, nav: np.ndarray, pixels: np.ndarray, k_end: int, rec: np.ndarray):
-    """Steps from s.k until k_end or the mission's end. nav (NOISE_CHUNK, 12) and pixels
-    (NOISE_CHUNK, PMAX, 2) are the noise of the chunk that holds the steps (or empty)."""
+def run_steps(
+    c, s, sig, nav: np.ndarray, pixels: np.ndarray, current: np.ndarray, k_end: int, rec
+) -> None:
+    """Steps from s.k until k_end or the mission's end. nav (NOISE_CHUNK, 12), pixels
+    (NOISE_CHUNK, PMAX, 2) and current (NOISE_CHUNK, 2) are the noise of the chunk that holds
+    the steps (or empty)."""
     no_nav, no_pixels = np.empty(0), np.empty((0, 2))
     while s.k < k_end and s.phase != DONE:
         j = s.k % NOISE_CHUNK
@@ -80,6 +86,7 @@ def run_steps(c, s, sig, nav: np.ndarray, pixels: np.ndarray, k_end: int, rec: n
             sig,
             nav[j] if nav.shape[0] else no_nav,
             pixels[j] if pixels.shape[0] else no_pixels,
+            current[j] if current.shape[0] else no_nav,
             rec,
         )
         s.k += 1
@@ -97,6 +104,7 @@ def _columns(*names: str) -> int:
 _T = _columns("t", "phase")
 _ETA = _columns("x", "y", "z", "phi", "theta", "psi", "u_r", "v_r", "w", "p", "q", "r")
 _NU_G = _columns("u_g", "v_g", "w_g")
+_V_C = _columns("v_cx", "v_cy")
 _TAU_CMD = _columns(*(f"{a}_cmd" for a in ACTUATORS))
 _TAU = _columns(*ACTUATORS)
 _SAT = _columns(*(f"{a}_saturated" for a in ACTUATORS))
@@ -119,8 +127,9 @@ def record_row(c, s, sig, t: float, R: np.ndarray, rec: np.ndarray) -> None:
     s.n_rec += 1
     row[_T], row[_T + 1] = t, s.phase
     row[_ETA : _ETA + 12] = s.x
-    for j in range(3):  # ground velocity: nu_r + R^T v_c_n
-        row[_NU_G + j] = s.x[6 + j] + R[0, j] * c.v_c_n[0] + R[1, j] * c.v_c_n[1]
+    for j in range(3):  # ground velocity: nu_r + R^T v_c
+        row[_NU_G + j] = s.x[6 + j] + R[0, j] * s.v_c[0] + R[1, j] * s.v_c[1]
+    row[_V_C], row[_V_C + 1] = s.v_c[0], s.v_c[1]
     row[_TAU_CMD : _TAU_CMD + 4], row[_TAU : _TAU + 4] = sig.tau_cmd, sig.tau
     row[_SAT : _SAT + 4] = sig.saturated
     p = _PREDOCK
@@ -166,18 +175,19 @@ def simulate_case(c: np.void, seed: int, record: bool = False) -> CaseResult:
     noise = Noise(c, seed)
     s["heading_bias"] = noise.heading_bias(c)
     s["first_fix"] = noise.first_fix(c)
+    s["cur_dev"] = noise.current_start(c)
     phases.start(c, s)
     n_rows = int(c["n_steps"]) // int(c["record_every"]) + 2 if record else 0
     rec = np.zeros((n_rows, N_CHANNELS))
     n_steps = int(c["n_steps"])
     if not noise.any:
-        run_steps(c, s, sig, noise.NONE_NAV, noise.NONE_PIXELS, n_steps, rec)
+        run_steps(c, s, sig, noise.NONE_NAV, noise.NONE_PIXELS, noise.NONE_NAV, n_steps, rec)
     while s["phase"] != DONE:
         chunk = int(s["k"]) // NOISE_CHUNK
         k_end = min((chunk + 1) * NOISE_CHUNK, n_steps)
         sees = s["phase"] == DOCKING or phases.may_switch_within(c, s, k_end - int(s["k"]))
         pixels = noise.pixels(chunk) if sees else noise.NONE_PIXELS
-        run_steps(c, s, sig, noise.navigation(chunk), pixels, k_end, rec)
+        run_steps(c, s, sig, noise.navigation(chunk), pixels, noise.current(chunk), k_end, rec)
     return _result(c, s, rec[: s["n_rec"]] if record else None)
 
 

@@ -181,7 +181,7 @@ def _dvl(c, s, R_true, R, n, X, P, H) -> None:
     x = s.x
     s.samples[DVL_S] = s.k * c.dt
     for i in range(3):
-        ground = x[6 + i] + R_true[0, i] * c.v_c_n[0] + R_true[1, i] * c.v_c_n[1]
+        ground = x[6 + i] + R_true[0, i] * s.v_c[0] + R_true[1, i] * s.v_c[1]
         z = ground + c.dvl_sigma * n[6 + i]
         s.samples[DVL_S + 1 + i] = z
         H[:] = 0.0

@@ -4,7 +4,9 @@ Chunk j of a stream holds steps j NOISE_CHUNK to (j + 1) NOISE_CHUNK - 1 and com
 generator seeded by (case seed, stream, j): a step's noise depends only on the case's seed and
 the step index, and a chunk is drawn only when the case needs it. Streams: NAVIGATION (12
 unit normals a step: white noise, or the sensors of the filtered mode), PIXELS (two a pattern
-point, scaled by the pixel noise), BIAS (the AHRS heading bias, one draw a case).
+point, scaled by the pixel noise), BIAS (the AHRS heading bias, one draw a case), FIRST_FIX
+(the filter's first USBL fix), CURRENT (two a step, the current's Gauss-Markov process, sim.sea)
+and CURRENT_START (its first deviation): a stream's draws do not depend on the others'.
 """
 
 from __future__ import annotations
@@ -13,7 +15,7 @@ import numpy as np
 
 from dockctl.sim.layout import NAV_FILTERED, NAV_IDEAL, NOISE_CHUNK, PMAX
 
-NAVIGATION, PIXELS, BIAS, FIRST_FIX = 0, 1, 2, 3  # streams
+NAVIGATION, PIXELS, BIAS, FIRST_FIX, CURRENT, CURRENT_START = 0, 1, 2, 3, 4, 5  # streams
 
 
 class Noise:
@@ -28,7 +30,8 @@ class Noise:
         self.nav_on = mode == NAV_FILTERED or (mode != NAV_IDEAL and (c["nav_sigma"] > 0).any())
         self.sigma_px = float(c["pixel_noise"]) if c["cam_enabled"] else 0.0
         self.P = int(c["n_points"])
-        self.any = self.nav_on or self.sigma_px > 0
+        self.current_on = bool(c["cur_varies"]) and bool((c["cur_sigma"] > 0).any())
+        self.any = self.nav_on or self.sigma_px > 0 or self.current_on
 
     def _draw(self, stream: int, chunk: int, width: int) -> np.ndarray:
         rng = np.random.default_rng([self.seed, stream, chunk])
@@ -46,6 +49,17 @@ class Noise:
         draw = self._draw(PIXELS, chunk, 2 * self.P).reshape(NOISE_CHUNK, self.P, 2)
         out[:, : self.P] = self.sigma_px * draw
         return out
+
+    def current(self, chunk: int) -> np.ndarray:
+        """Unit normals of the current's Gauss-Markov process (NOISE_CHUNK, 2), or empty."""
+        return self._draw(CURRENT, chunk, 2) if self.current_on else self.NONE_NAV
+
+    def current_start(self, c: np.void) -> np.ndarray:
+        """The process's deviation at t = 0, a draw of its stationary distribution."""
+        if not self.current_on:
+            return np.zeros(2)
+        draw = np.random.default_rng([self.seed, CURRENT_START, 0]).standard_normal(2)
+        return np.asarray(c["cur_sigma"]) * draw
 
     def heading_bias(self, c: np.void) -> float:
         """The AHRS heading bias of the case [rad]: one draw of N(0, sigma^2), filtered mode."""

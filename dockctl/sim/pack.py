@@ -125,6 +125,7 @@ def _plant(c: np.void, s: Scenario) -> None:
     c["tau_max"] = TAU_MAX
     psi_w = math.radians(s.current.direction_deg)
     c["v_c_n"] = (s.current.speed * math.cos(psi_w), s.current.speed * math.sin(psi_w), 0.0)
+    _current(c, s)
     c["theta_true"] = true_predock_theta(M, c["D"])
     c["theta_v_true"] = true_docking_theta(M, c["D"])
 
@@ -146,6 +147,25 @@ def _estimates(c: np.void, s: Scenario) -> None:
         c["v_w0"] = s.observer.initial_current
     else:  # a step-2-only mission assumes that step 1 has converged
         c["v_w0"] = c["v_c_n"][:2] if s.steps == "docking" else PAPER_INITIAL_CURRENT
+
+
+def _current(c: np.void, s: Scenario) -> None:
+    """The current's variation in time and with height (model.md sec. 2.1)."""
+    cur = s.current
+    var, prof, step = cur.variation, cur.profile, cur.step
+    c["cur_mean"] = (cur.speed, math.radians(cur.direction_deg))
+    c["cur_tau"] = var.tau_s
+    c["cur_sigma"] = (var.sigma_mps, math.radians(var.sigma_direction_deg))
+    c["cur_step_t"] = math.inf if step.time_s is None else step.time_s
+    c["cur_step"] = (step.speed_change_mps, math.radians(step.direction_change_deg))
+    c["cur_exponent"] = prof.exponent if prof.kind == "power_law" else 0.0
+    c["cur_h_ref"] = prof.reference_height_m
+    c["cur_varies"] = (
+        var.sigma_mps > 0
+        or var.sigma_direction_deg > 0
+        or step.time_s is not None
+        or prof.kind != "uniform"
+    )
 
 
 def _gains(c: np.void, s: Scenario) -> None:

@@ -12,7 +12,7 @@ import math
 
 import numpy as np
 
-from dockctl.sim import camera, control, docking, navfilter, predock
+from dockctl.sim import camera, control, docking, navfilter, predock, sea
 from dockctl.sim.frames import rot_zyx, wrap
 from dockctl.sim.jit import njit
 from dockctl.sim.layout import (
@@ -74,6 +74,7 @@ def start(c, s) -> None:
     s.samples[:] = 0.0
     for j in (USBL_S, DVL_S, DEPTH_S, AHRS_S, FRAME_S):
         s.samples[j] = -1.0  # no sample yet
+    sea.start(c, s)
     if c.nav_mode == NAV_FILTERED:
         navfilter.start(c, s)
     accumulate_state(s)
@@ -245,7 +246,7 @@ def advance(c, s, sig) -> bool:
     tau6[:] = 0.0
     tau6[0], tau6[2], tau6[3], tau6[5] = sig.tau[0], sig.tau[1], sig.tau[2], sig.tau[3]
     x_new = sig.x_new
-    rk4_step(s.x, tau6, c, c.dt, sig.rk4, x_new)
+    rk4_step(s.x, tau6, s.v_c, c, c.dt, sig.rk4, x_new)
     bad = math.hypot(x_new[0] - c.platform[0], x_new[1] - c.platform[1]) > ABSURD_DISTANCE
     bad = bad or not abs(x_new[4]) < ABSURD_PITCH
     for i in range(12):

@@ -2,7 +2,8 @@
 
 State x = [eta, nu_r] (12,): eta = [x, y, z, phi, theta, psi] (NED, ZYX Euler angles),
 nu_r = [u_r, v_r, w, p, q, r] relative to the water, in the body frame. c is the case's
-constants record (sim.layout.CONSTANTS): M, M_inv, D, zg_W, v_c_n.
+constants record (sim.layout.CONSTANTS): M, M_inv, D, zg_W; v_c the current at the vehicle
+(NED), held over a step (model.md sec. 2.1).
 """
 
 from __future__ import annotations
@@ -41,7 +42,7 @@ def coriolis(M: np.ndarray, nu: np.ndarray, out: np.ndarray) -> None:
 
 
 @njit
-def rhs(x: np.ndarray, tau: np.ndarray, c, out: np.ndarray) -> None:
+def rhs(x: np.ndarray, tau: np.ndarray, v_c: np.ndarray, c, out: np.ndarray) -> None:
     """out = x_dot for state x and applied tau (6,):
 
     eta_dot = J(eta) (nu_r + nu_c);  M nu_r_dot + C(nu_r) nu_r + D nu_r + g(eta) = tau.
@@ -50,12 +51,12 @@ def rhs(x: np.ndarray, tau: np.ndarray, c, out: np.ndarray) -> None:
     ct, st = math.cos(x[4]), math.sin(x[4])
     cp, sp = math.cos(x[5]), math.sin(x[5])
     u, v, w, p, q, r = x[6], x[7], x[8], x[9], x[10], x[11]
-    # the position rate is R nu_r[:3] + v_c_n since nu_c = R^T v_c_n; R = R_z R_y R_x
+    # the position rate is R nu_r[:3] + v_c since nu_c = R^T v_c; R = R_z R_y R_x
     vw = sf * v + cf * w
     A, B = ct * u + st * vw, cf * v - sf * w
-    out[0] = cp * A - sp * B + c.v_c_n[0]
-    out[1] = sp * A + cp * B + c.v_c_n[1]
-    out[2] = ct * vw - st * u + c.v_c_n[2]
+    out[0] = cp * A - sp * B + v_c[0]
+    out[1] = sp * A + cp * B + v_c[1]
+    out[2] = ct * vw - st * u + v_c[2]
     sq_cr = sf * q + cf * r
     out[3] = p + sq_cr * (st / ct)
     out[4] = cf * q - sf * r
@@ -78,23 +79,25 @@ def rhs(x: np.ndarray, tau: np.ndarray, c, out: np.ndarray) -> None:
 
 
 @njit
-def rk4_step(x: np.ndarray, tau: np.ndarray, c, dt: float, ws: np.ndarray, out: np.ndarray):
+def rk4_step(
+    x: np.ndarray, tau: np.ndarray, v_c: np.ndarray, c, dt: float, ws: np.ndarray, out: np.ndarray
+):
     """out = one classical RK4 step from x, tau held over the step (zero-order hold).
 
     ws (6, 12) is scratch: the four stages, the trial state.
     """
     k1, k2, k3, k4, xt = ws[0], ws[1], ws[2], ws[3], ws[4]
     h2 = 0.5 * dt
-    rhs(x, tau, c, k1)
+    rhs(x, tau, v_c, c, k1)
     for i in range(12):
         xt[i] = x[i] + h2 * k1[i]
-    rhs(xt, tau, c, k2)
+    rhs(xt, tau, v_c, c, k2)
     for i in range(12):
         xt[i] = x[i] + h2 * k2[i]
-    rhs(xt, tau, c, k3)
+    rhs(xt, tau, v_c, c, k3)
     for i in range(12):
         xt[i] = x[i] + dt * k3[i]
-    rhs(xt, tau, c, k4)
+    rhs(xt, tau, v_c, c, k4)
     h6 = dt / 6.0
     for i in range(12):
         out[i] = x[i] + h6 * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i])

@@ -32,6 +32,8 @@ CHANNELS = (
     *((n, "m/s") for n in ("u_r", "v_r", "w")),
     *((n, "rad/s") for n in ("p", "q", "r")),
     *((n, "m/s") for n in ("u_g", "v_g", "w_g")),
+    ("v_cx", "m/s"),  # the true current at the vehicle, north
+    ("v_cy", "m/s"),  # and east
     *((f"{a}_cmd", "N or N m") for a in ACTUATORS),
     *((a, "N or N m") for a in ACTUATORS),
     *((f"{a}_saturated", "0/1") for a in ACTUATORS),

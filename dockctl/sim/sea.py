@@ -1,0 +1,57 @@
+"""The sea: the current at the vehicle (model.md sec. 2.1).
+
+A mean speed and direction (with a step of the mean at a time, a gust), a first-order
+Gauss-Markov (Ornstein-Uhlenbeck) deviation from it discretised exactly,
+
+    d[k+1] = exp(-dt / tau) d[k] + sigma sqrt(1 - exp(-2 dt / tau)) xi[k],
+
+started from its stationary distribution, the speed kept non-negative, and a power-law
+profile with the height h above the seabed, V (h / h_ref)^exponent. xi is the CURRENT noise
+stream's (sim.navigation). c is the case's constants record, s its state.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from dockctl.sim.jit import njit
+
+
+@njit
+def start(c, s) -> None:
+    """The current at the vehicle at t = 0 (s.cur_dev holds the deviation's first draw, of
+    the stationary distribution: sim.navigation.Noise.current_start)."""
+    s.v_c[:] = c.v_c_n
+    if c.cur_varies:
+        current_at_vehicle(c, s)
+
+
+@njit
+def advance(c, s, xi: np.ndarray) -> None:
+    """The deviation of this step (from the last one's by xi, two unit normals, or none when
+    the process has no noise) and the current at the vehicle over the step."""
+    if not c.cur_varies:
+        return  # v_c stays the mean, bit for bit
+    if s.k > 0 and xi.shape[0]:
+        a = math.exp(-c.dt / c.cur_tau)
+        b = math.sqrt(1.0 - a * a)
+        for i in range(2):
+            s.cur_dev[i] = a * s.cur_dev[i] + c.cur_sigma[i] * b * xi[i]
+    current_at_vehicle(c, s)
+
+
+@njit
+def current_at_vehicle(c, s) -> None:
+    """v_c (NED) of the mean, its step, the deviation and the profile at the vehicle's
+    height above the seabed (the platform lies on it)."""
+    V, psi = c.cur_mean[0], c.cur_mean[1]
+    if s.k * c.dt >= c.cur_step_t:
+        V, psi = V + c.cur_step[0], psi + c.cur_step[1]
+    V = max(V + s.cur_dev[0], 0.0)
+    psi += s.cur_dev[1]
+    if c.cur_exponent > 0.0:
+        h = max(c.platform[2] - s.x[2], 0.0)
+        V *= (h / c.cur_h_ref) ** c.cur_exponent
+    s.v_c[0], s.v_c[1], s.v_c[2] = V * math.cos(psi), V * math.sin(psi), 0.0
