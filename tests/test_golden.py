@@ -30,6 +30,8 @@ from dockctl.campaign.paths import with_overrides
 from dockctl.sim.mission import simulate
 from dockctl.sim.result import NAVIGATION_CHANNELS, SAMPLE_CHANNELS
 
+THRUST_CHANNELS = [f"thrust_{j + 1}" for j in range(8)]
+
 GOLDEN = Path(__file__).parent / "golden"
 ROOT = GOLDEN.parent.parent
 RTOL = 1e-6
@@ -136,7 +138,8 @@ def test_trajectories_match_the_golden_outputs(name, index):
     s = with_overrides(cases.scenario(c), {"record_rate_hz": 5.0, **NO_ENVELOPE})
     [r] = simulate([s], [c.seed], record=True)
     kept = [k.split("/")[2] for k in TRAJECTORIES.files if k.startswith(f"{name}/{index}/")]
-    assert set(r.trajectory) - set(kept) == {"v_cx", "v_cy", *NAVIGATION_CHANNELS, *SAMPLE_CHANNELS}
+    since = {"v_cx", "v_cy", *NAVIGATION_CHANNELS, *SAMPLE_CHANNELS, *THRUST_CHANNELS}
+    assert set(r.trajectory) - set(kept) == since  # channels added since the goldens
     for ch in kept:
         new, old = r.trajectory[ch], TRAJECTORIES[f"{name}/{index}/{ch}"]
         assert new.shape == old.shape, ch

@@ -103,6 +103,7 @@ def _ros_time_as_foxglove(doc):
 
 
 FILTERED_ONLY = {"/navigation/usbl", "/navigation/dvl", "/navigation/depth", "/navigation/ahrs"}
+THRUSTERS_ONLY = {"/control/thrusters"}  # propulsion.model: thrusters
 
 
 def test_one_valid_mcap_per_case_and_every_message_decodes(run_dir):
@@ -120,11 +121,12 @@ def test_one_valid_mcap_per_case_and_every_message_decodes(run_dir):
         assert type(records[-1]).__name__ == "Footer"
         messages = decoded(path)
         counts = Counter(t for t, _, _, _ in messages)
-        expected = {"/tf", "/vehicle/pose", "/scene", "/events", *logs.CUSTOM} - FILTERED_ONLY
+        expected = {"/tf", "/vehicle/pose", "/scene", "/events", *logs.CUSTOM}
+        expected -= FILTERED_ONLY | THRUSTERS_ONLY
         assert set(counts) == expected  # no sensors' samples outside the filtered mode
         assert counts.total() == summary_section.statistics.message_count
         for topic, (_, _, fields) in logs.CUSTOM.items():
-            if topic in FILTERED_ONLY:
+            if topic in FILTERED_ONLY | THRUSTERS_ONLY:
                 continue
             doc = next(d for t, _, _, d in messages if t == topic)
             assert list(doc) == ["t", *(f for f, _, _, _ in fields)]
@@ -172,8 +174,10 @@ def test_the_sensors_samples_are_logged_as_they_arrive(at_sea_log):
     by_topic: dict[str, list] = {}
     for topic, _, t, doc in messages:
         by_topic.setdefault(topic, []).append((t, doc))
-    assert set(logs.CUSTOM) <= set(by_topic)
+    assert set(logs.CUSTOM) - THRUSTERS_ONLY <= set(by_topic)
     for topic, (_, _, fields) in logs.CUSTOM.items():
+        if topic in THRUSTERS_ONLY:
+            continue
         assert list(by_topic[topic][0][1]) == ["t", *(f for f, _, _, _ in fields)]
     period = {
         "/navigation/usbl": 1.0,

@@ -15,6 +15,7 @@ from pydantic import Field, create_model, model_validator
 from dockctl.campaign.base import Floats
 from dockctl.campaign.base import Section as _Model
 from dockctl.campaign.control import Control
+from dockctl.campaign.propulsion import Propulsion
 from dockctl.campaign.sensors import USBL_MAX_DELAY_STEPS, Navigation, Noise
 
 MAX_STEPS = 10**9  # control steps of one case at most: an hour at dt = 3.6 us, days of compute
@@ -310,6 +311,7 @@ class Scenario(_Model):
     current: Current = Current()
     start: Start = Start()
     vehicle: Vehicle = Vehicle()
+    propulsion: Propulsion = Propulsion()
     estimates: Estimates = Estimates()
     observer: Observer = Observer()
     predock: PredockGains = PredockGains()

@@ -9,6 +9,7 @@ from importlib import resources
 
 import numpy as np
 
+from dockctl.campaign.propulsion import MAX_THRUSTERS
 from dockctl.campaign.scenario import DOCKING_PARAMS, PREDOCK_PARAMS
 from dockctl.logs import cdr
 from dockctl.logs.mcap import McapFile
@@ -63,6 +64,11 @@ CUSTOM: dict[str, tuple[str, str, list[_F]]] = {
         _fields(f"{a}_cmd" for a in ACTUATORS)
         + _fields(ACTUATORS)
         + _fields((f"{a}_saturated" for a in ACTUATORS), "integer"),
+    ),
+    "/control/thrusters": (
+        "dockctl/msg/Thrusters",
+        "Each thruster's thrust (propulsion.model: thrusters; the layout is in the scenario).",
+        _fields(f"thrust_{j + 1}" for j in range(MAX_THRUSTERS)),
     ),
     "/predock": (
         "dockctl/msg/Predock",

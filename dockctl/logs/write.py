@@ -203,9 +203,8 @@ def _write_messages(
     """Every channel's messages at once: the plot channels as CDR arrays, the Foxglove ones
     as JSON. Log times are EPOCH_NS plus the time since the mission's start."""
     log = ns + EPOCH_NS
-    steps = np.arange(len(ns))
     dt_rec = float(np.median(np.diff(tr["t"]))) if len(ns) > 1 else 1.0
-    _plot_channels(w, tr, log, r, steps, dt_rec)
+    _plot_channels(w, tr, log, r, s, dt_rec)
     xyz = np.stack([tr["x"], tr["y"], tr["z"]], axis=1)
     tf = _pose_channels(w, tr, log, xyz)
     current = np.stack([tr["v_cx"], tr["v_cy"]], axis=1)  # at the vehicle (sec. 2.1)
@@ -250,9 +249,10 @@ def _json(msg: dict) -> bytes:
 
 
 def _plot_channels(
-    w: McapFile, tr: dict, log: np.ndarray, r: CaseResult, steps: np.ndarray, dt_rec: float
+    w: McapFile, tr: dict, log: np.ndarray, r: CaseResult, s: Scenario, dt_rec: float
 ) -> None:
     """The plot channels (CUSTOM): each built for all its messages at once with numpy."""
+    steps = np.arange(len(log))
     T = len(log)
     # the true current at the vehicle (sec. 2.1); constant unless the current varies
     constants = {"v_wx": tr["v_cx"], "v_wy": tr["v_cy"]}
@@ -267,6 +267,8 @@ def _plot_channels(
     phase = tr["phase"].astype(int)
     changed = np.concatenate([[True], phase[1:] != phase[:-1]])
     for topic, (name, _, fields) in CUSTOM.items():
+        if topic == "/control/thrusters" and s.propulsion.model != "thrusters":
+            continue
         t = tr[SAMPLE_TOPICS.get(topic, "t")]
         if topic in SAMPLE_TOPICS:  # a new sample: its arrival time moved on
             due = (t >= 0) & np.concatenate([[True], t[1:] != t[:-1]])

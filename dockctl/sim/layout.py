@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from dockctl.campaign.propulsion import MAX_THRUSTERS
 from dockctl.campaign.sensors import USBL_MAX_DELAY_STEPS
 
 PMAX = 40  # pattern points at most: a 6 x 6 grid and the nested square
@@ -47,6 +48,20 @@ CONSTANTS = np.dtype(
         ("D", "f8", (6,)),  # diagonal linear damping
         ("zg_W", "f8"),  # z_g W [N m]
         ("tau_max", "f8", (4,)),  # |tau_u|, |tau_w|, |tau_p|, |tau_r| bounds [N, N m]
+        # thrusters (sec. 2.2), used when thr_on
+        ("thr_on", "b1"),
+        ("n_thr", "i8"),
+        ("thr_B", "f8", (6, MAX_THRUSTERS)),  # allocation matrix
+        (
+            "thr_pinv",
+            "f8",
+            (MAX_THRUSTERS, 4),
+        ),  # pseudo-inverse of its surge, heave, roll, yaw rows
+        ("thr_fwd", "f8", (MAX_THRUSTERS,)),  # forward and reverse limits [N]
+        ("thr_rev", "f8", (MAX_THRUSTERS,)),
+        ("thr_deadband", "f8", (MAX_THRUSTERS,)),  # [N]
+        ("thr_eff", "f8", (MAX_THRUSTERS,)),
+        ("thr_tau", "f8"),  # first-order time constant [s], 0 for none
         ("v_c_n", "f8", (3,)),  # current in NED [m/s], the mean at the start
         # the current's variation (sec. 2.1)
         ("cur_varies", "b1"),  # any of the three below: else v_c_n at all times
@@ -229,6 +244,7 @@ STATE = np.dtype(
         # the sea (sec. 2.1)
         ("cur_dev", "f8", (2,)),  # Gauss-Markov deviation of speed and direction from the mean
         ("v_c", "f8", (3,)),  # current at the vehicle this step, NED [m/s]
+        ("thrust", "f8", (MAX_THRUSTERS,)),  # each thruster's thrust [N]
     ],
     align=True,
 )

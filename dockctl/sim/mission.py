@@ -14,6 +14,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from dockctl.campaign.propulsion import MAX_THRUSTERS
 from dockctl.campaign.scenario import DOCKING_PARAMS, PREDOCK_PARAMS, Scenario
 from dockctl.sim import phases, sea
 from dockctl.sim.control import control
@@ -56,7 +57,7 @@ def step(
         return  # positioned: step 1 alone ends as soon as the switch condition holds
     phases.see(c, s, sig, pixels, record)
     control(c, s, sig)
-    phases.actuate(c, sig)
+    phases.actuate(c, s, sig)
     phases.estimate(c, s, sig)
     phases.accumulate(c, s, sig)
     if record and s.k % c.record_every == 0:
@@ -108,6 +109,7 @@ _V_C = _columns("v_cx", "v_cy")
 _TAU_CMD = _columns(*(f"{a}_cmd" for a in ACTUATORS))
 _TAU = _columns(*ACTUATORS)
 _SAT = _columns(*(f"{a}_saturated" for a in ACTUATORS))
+_THRUST = _columns(*(f"thrust_{j + 1}" for j in range(MAX_THRUSTERS)))
 _PREDOCK = _columns("eps", "gamma", "alpha_u", "alpha_r", "z_u", "z_r")
 _OBSERVER = _columns("x_hat", "y_hat", "v_wx_hat", "v_wy_hat", "V_w_hat", "psi_w_hat")
 _THETA = _columns(*(f"theta_hat_{p}" for p in PREDOCK_PARAMS))
@@ -132,6 +134,7 @@ def record_row(c, s, sig, t: float, R: np.ndarray, rec: np.ndarray) -> None:
     row[_V_C], row[_V_C + 1] = s.v_c[0], s.v_c[1]
     row[_TAU_CMD : _TAU_CMD + 4], row[_TAU : _TAU + 4] = sig.tau_cmd, sig.tau
     row[_SAT : _SAT + 4] = sig.saturated
+    row[_THRUST : _THRUST + MAX_THRUSTERS] = s.thrust
     p = _PREDOCK
     row[p], row[p + 1] = sig.eps, sig.gamma
     row[p + 2 : p + 4], row[p + 4 : p + 6] = sig.alpha1, sig.z1

@@ -7,6 +7,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from dockctl.campaign.propulsion import actuated, allocation_matrix
 from dockctl.campaign.scenario import DOCKING_PARAMS, PREDOCK_PARAMS, Scenario
 from dockctl.sim.layout import CONSTANTS, NAV_MODES, PMAX, STEP_MODES, VARIANTS
 from dockctl.sim.vehicle import (
@@ -123,6 +124,7 @@ def _plant(c: np.void, s: Scenario) -> None:
     c["D"] = damping(v.damping_error)
     c["zg_W"] = restoring_scale(v.mass_error)
     c["tau_max"] = TAU_MAX
+    _thrusters(c, s)
     psi_w = math.radians(s.current.direction_deg)
     c["v_c_n"] = (s.current.speed * math.cos(psi_w), s.current.speed * math.sin(psi_w), 0.0)
     _current(c, s)
@@ -147,6 +149,21 @@ def _estimates(c: np.void, s: Scenario) -> None:
         c["v_w0"] = s.observer.initial_current
     else:  # a step-2-only mission assumes that step 1 has converged
         c["v_w0"] = c["v_c_n"][:2] if s.steps == "docking" else PAPER_INITIAL_CURRENT
+
+
+def _thrusters(c: np.void, s: Scenario) -> None:
+    """The thruster layout's allocation matrix, its pseudo-inverse and limits (sec. 2.2)."""
+    p = s.propulsion
+    n = len(p.thrusters)
+    c["thr_on"], c["n_thr"] = p.model == "thrusters", n
+    c["thr_B"][:, :n] = allocation_matrix(p)
+    c["thr_pinv"][:n] = np.linalg.pinv(actuated(p))
+    for j, t in enumerate(p.thrusters):
+        c["thr_fwd"][j] = t.max_forward_n
+        c["thr_rev"][j] = t.max_reverse_n or p.reverse_fraction * t.max_forward_n
+        c["thr_deadband"][j] = p.deadband_fraction * t.max_forward_n
+        c["thr_eff"][j] = t.efficiency
+    c["thr_tau"] = p.time_constant_s
 
 
 def _current(c: np.void, s: Scenario) -> None:

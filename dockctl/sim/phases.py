@@ -12,7 +12,7 @@ import math
 
 import numpy as np
 
-from dockctl.sim import camera, control, docking, navfilter, predock, sea
+from dockctl.sim import camera, control, docking, navfilter, predock, sea, thrusters
 from dockctl.sim.frames import rot_zyx, wrap
 from dockctl.sim.jit import njit
 from dockctl.sim.layout import (
@@ -183,8 +183,12 @@ def see(c, s, sig, pixel_noise: np.ndarray, with_residual: bool) -> None:
 
 
 @njit
-def actuate(c, sig) -> None:
-    """Saturation (sec. 2): the plant gets the bounded command."""
+def actuate(c, s, sig) -> None:
+    """Saturation (sec. 2): the plant gets the bounded command, or what the thrusters
+    deliver of it (sec. 2.2, sim.thrusters)."""
+    if c.thr_on:
+        thrusters.allocate(c, s, sig, sig.rk4[5])
+        return
     for i in range(4):
         b, cmd = c.tau_max[i], sig.tau_cmd[i]
         sig.tau[i] = min(max(cmd, -b), b)
@@ -242,9 +246,10 @@ def advance(c, s, sig) -> bool:
     """RK4 over the step (sec. 2) with the applied thrust held. False when the case ends:
     diverged (keeping its last finite state) when the new state is non-finite or absurd,
     tumbled when its roll or pitch leaves the safety envelope."""
-    tau6 = sig.rk4[5]
-    tau6[:] = 0.0
-    tau6[0], tau6[2], tau6[3], tau6[5] = sig.tau[0], sig.tau[1], sig.tau[2], sig.tau[3]
+    tau6 = sig.rk4[5]  # the thrusters' force, set by actuate, or the bounded command's
+    if not c.thr_on:
+        tau6[:] = 0.0
+        tau6[0], tau6[2], tau6[3], tau6[5] = sig.tau[0], sig.tau[1], sig.tau[2], sig.tau[3]
     x_new = sig.x_new
     rk4_step(s.x, tau6, s.v_c, c, c.dt, sig.rk4, x_new)
     bad = math.hypot(x_new[0] - c.platform[0], x_new[1] - c.platform[1]) > ABSURD_DISTANCE

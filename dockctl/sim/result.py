@@ -9,6 +9,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from dockctl.campaign.propulsion import MAX_THRUSTERS
 from dockctl.campaign.scenario import DOCKING_PARAMS, OUTCOMES, PREDOCK_PARAMS
 from dockctl.sim.vehicle import ACTUATORS
 
@@ -37,6 +38,8 @@ CHANNELS = (
     *((f"{a}_cmd", "N or N m") for a in ACTUATORS),
     *((a, "N or N m") for a in ACTUATORS),
     *((f"{a}_saturated", "0/1") for a in ACTUATORS),
+    # each thruster's thrust (sec. 2.2; 0 under propulsion.model ideal)
+    *((f"thrust_{j + 1}", "N") for j in range(MAX_THRUSTERS)),
     ("eps", "m"),
     ("gamma", "rad"),
     ("alpha_u", "m/s"),

@@ -1,0 +1,59 @@
+"""Thrusters (model.md sec. 2.2): the commanded generalised force allocated to the thrusters
+by the pseudo-inverse of the allocation matrix, rotation first, each thruster limited,
+deadbanded and lagged, and the force they deliver. c is the case's constants record, s its
+state, sig this step's signals.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from dockctl.sim.jit import njit
+
+ACTUATED = (0, 2, 3, 5)  # rows of the generalised force the laws command: surge, heave, roll, yaw
+TOL = 1e-9  # relative: a demand the allocation meets to this is not saturated
+
+
+@njit
+def _headroom(c, base: np.ndarray, d: np.ndarray) -> float:
+    """The largest k in [0, 1] with every thrust base + k d within its limits."""
+    k = 1.0
+    for j in range(c.n_thr):
+        if d[j] > 0.0:
+            k = min(k, (c.thr_fwd[j] - base[j]) / d[j])
+        elif d[j] < 0.0:
+            k = min(k, (-c.thr_rev[j] - base[j]) / d[j])
+    return max(k, 0.0)
+
+
+@njit
+def allocate(c, s, sig, tau6: np.ndarray) -> None:
+    """Thrusts for sig.tau_cmd (surge, heave, roll, yaw): the rotational axes first (roll
+    keeps the camera on the target and a tilted touchdown fails; yaw holds the heading into
+    the current), then surge and heave scaled into what headroom is left; deadband, then the
+    first-order lag exp(-dt / T); the delivered force into tau6 (6,) and sig.tau, and an axis
+    flagged saturated where its demand was not met."""
+    n = c.n_thr
+    hi, lo = np.zeros(n), np.zeros(n)
+    for j in range(n):
+        hi[j] = c.thr_pinv[j, 2] * sig.tau_cmd[2] + c.thr_pinv[j, 3] * sig.tau_cmd[3]
+        lo[j] = c.thr_pinv[j, 0] * sig.tau_cmd[0] + c.thr_pinv[j, 1] * sig.tau_cmd[1]
+    f = hi * _headroom(c, np.zeros(n), hi)
+    f = f + lo * _headroom(c, f, lo)
+    a = math.exp(-c.dt / c.thr_tau) if c.thr_tau > 0.0 else 0.0
+    for j in range(n):
+        cmd = 0.0 if abs(f[j]) < c.thr_deadband[j] else f[j]
+        s.thrust[j] = a * s.thrust[j] + (1.0 - a) * cmd
+    for i in range(6):
+        tau6[i] = 0.0
+        for j in range(n):
+            tau6[i] += c.thr_B[i, j] * c.thr_eff[j] * s.thrust[j]
+    for i in range(4):
+        met = 0.0  # what the limited allocation asks of this axis, before lag and deadband
+        for j in range(n):
+            met += c.thr_B[ACTUATED[i], j] * f[j]
+        demand = sig.tau_cmd[i]
+        sig.tau[i] = tau6[ACTUATED[i]]
+        sig.saturated[i] = 1.0 if abs(met - demand) > TOL * (1.0 + abs(demand)) else 0.0

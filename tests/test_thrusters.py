@@ -1,0 +1,127 @@
+"""Thrusters (model.md sec. 2.2): allocation by the pseudo-inverse with rotation first,
+limits, deadband and first-order lag; the paper's ideal forces unchanged by default."""
+
+import numpy as np
+import pytest
+from commands import dockctl, write
+
+from dockctl.campaign.scenario import Scenario
+from dockctl.sim.layout import SIGNALS, STATE
+from dockctl.sim.mission import simulate
+from dockctl.sim.pack import pack
+from dockctl.sim.thrusters import allocate
+
+ACTUATED = [0, 2, 3, 5]
+
+
+def _allocator(**propulsion):
+    c = pack([Scenario(propulsion={"model": "thrusters", **propulsion})])[0]
+    s, sig = np.zeros(1, STATE)[0], np.zeros(1, SIGNALS)[0]
+    tau6 = np.zeros(12)
+
+    def run(tau_cmd, steps=1):
+        sig["tau_cmd"][:] = tau_cmd
+        for _ in range(steps):
+            allocate(c, s, sig, tau6)
+        return s["thrust"][: c["n_thr"]].copy(), tau6[:6].copy(), sig["saturated"].copy()
+
+    return c, run
+
+
+def test_a_thruster_reaches_63_percent_of_its_command_at_one_time_constant():
+    c, run = _allocator(time_constant_s=0.5)
+    thrust, _, _ = run([20.0, 0.0, 0.0, 0.0], steps=round(0.5 / c["dt"]))
+    assert thrust[0] == pytest.approx(10.0 * (1 - np.exp(-1.0)), rel=1e-9)  # 10 N each of two
+    thrust, _, _ = run([20.0, 0.0, 0.0, 0.0], steps=round(5.0 / c["dt"]))
+    assert thrust[0] == pytest.approx(10.0, rel=1e-4)
+
+
+def test_a_command_inside_the_deadband_gives_no_force():
+    _, run = _allocator(deadband_fraction=0.05)  # 1.5 N of a 30 N thruster
+    thrust, tau6, _ = run([2.0, 0.0, 0.0, 0.0])  # 1 N each
+    assert not thrust.any() and not tau6.any()
+    thrust, tau6, _ = run([4.0, 0.0, 0.0, 0.0])  # 2 N each
+    assert thrust[:2] == pytest.approx([2.0, 2.0]) and tau6[0] == pytest.approx(4.0)
+
+
+def test_unsaturated_the_thrusters_deliver_the_demand():
+    """B pinv(B) tau = tau on the commanded axes, nothing on sway and pitch, no flag."""
+    c, run = _allocator()
+    B = c["thr_B"][:, : c["n_thr"]]
+    P = c["thr_pinv"][: c["n_thr"]]
+    np.testing.assert_allclose(B[ACTUATED] @ P, np.eye(4), atol=1e-12)
+    rng = np.random.default_rng(3)
+    for _ in range(20):
+        demand = rng.uniform(-1, 1, 4) * [15.0, 15.0, 2.5, 2.5]
+        _, tau6, saturated = run(demand)
+        np.testing.assert_allclose(tau6[ACTUATED], demand, atol=1e-12)
+        assert tau6[1] == tau6[4] == 0.0 and not saturated.any()
+
+
+def test_rotation_is_served_before_translation_when_a_thruster_saturates():
+    """Full yaw with full surge: yaw is delivered, surge gets what the thrusters have left."""
+    _, run = _allocator()
+    thrust, tau6, saturated = run([60.0, 0.0, 0.0, 10.0])
+    assert tau6[5] == pytest.approx(10.0) and 0 < tau6[0] < 60.0
+    assert thrust.max() == pytest.approx(30.0) and thrust.min() >= -21.0 - 1e-12
+    assert list(saturated) == [1.0, 0.0, 0.0, 0.0]
+    _, tau6, _ = run([0.0, 0.0, 0.0, 10.0])  # one axis alone reaches the paper's bound
+    assert tau6[5] == pytest.approx(10.0)
+    _, tau6, saturated = run([0.0, 0.0, 0.0, 12.0])
+    assert tau6[5] == pytest.approx(10.0) and saturated[3] == 1.0
+
+
+def test_ideal_propulsion_is_the_paper_s_and_lagless_thrusters_match_it():
+    kw = {"current": {"speed": 0.3, "direction_deg": 150.0}, "time_limit_s": 80.0}
+    ideal, explicit, thrusters = simulate(
+        [
+            Scenario(**kw),
+            Scenario(**kw, propulsion={"model": "ideal", "time_constant_s": 0.4}),
+            Scenario(**kw, propulsion={"model": "thrusters"}),
+        ],
+        [0, 0, 0],
+        record=True,
+    )
+    assert ideal.end_time_s == explicit.end_time_s and ideal.outcome == "docked"
+    assert not ideal.trajectory["thrust_1"].any()
+    assert thrusters.outcome == "docked"
+    assert thrusters.end_time_s == pytest.approx(ideal.end_time_s, abs=1e-9)
+    T = thrusters.trajectory
+    np.testing.assert_allclose(T["thrust_1"] + T["thrust_2"], T["tau_u"], atol=1e-9)
+
+
+def test_a_layout_that_cannot_roll_is_a_located_error(tmp_path):
+    f = write(
+        tmp_path,
+        """\
+name: bad
+base:
+  propulsion:
+    model: thrusters
+    thrusters:
+      - {position_m: [0, -0.2, 0], direction: [1, 0, 0]}
+      - {position_m: [0, 0.2, 0], direction: [1, 0, 0]}
+      - {position_m: [0, 0, 0], direction: [0, 0, 1]}
+""",
+    )
+    r = dockctl("validate", f)
+    assert r.returncode == 2 and r.stdout == ""
+    assert r.stderr.strip() == (
+        f"{f}:4:5: base.propulsion: Value error, thrusters: the layout cannot produce surge, "
+        "heave, roll and yaw independently"
+    )
+
+
+def test_a_thruster_log_holds_each_thrust(tmp_path):
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
+
+    f = write(tmp_path, "name: t\nbase: {time_limit_s: 5, propulsion: {model: thrusters}}\n")
+    r = dockctl("run", f, "-o", tmp_path / "run", "--logs", "all", "--no-report", "-q")
+    assert r.returncode == 0  # no expectation: a timeout is not a failed run
+    [log] = (tmp_path / "run" / "logs").glob("*.mcap")
+    with open(log, "rb") as fh:
+        reader = make_reader(fh, decoder_factories=[DecoderFactory()])
+        msgs = [m for _, _, _, m in reader.iter_decoded_messages(topics=["/control/thrusters"])]
+    assert len(msgs) > 200 and msgs[-1].thrust_1 + msgs[-1].thrust_2 != 0.0
+    assert msgs[-1].thrust_5 == 0.0  # HOME-I has four
