@@ -42,6 +42,13 @@ def dockctl_process(*args, cwd=None) -> subprocess.CompletedProcess:
     )
 
 
+def refused(f: Path) -> str:
+    """What `dockctl validate f` says of a campaign it refuses: exit 2, nothing on stdout."""
+    r = dockctl("validate", f)
+    assert r.returncode == 2 and r.stdout == "", r.stdout + r.stderr
+    return r.stderr.strip()
+
+
 def write(tmp_path: Path, text: str, name: str = "c.yaml") -> Path:
     p = tmp_path / name
     p.write_text(textwrap.dedent(text))

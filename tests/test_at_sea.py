@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from commands import dockctl, write
+from commands import dockctl, refused, write
 
 from dockctl.campaign import Cases, from_source
 from dockctl.campaign.scenario import Scenario
@@ -151,9 +151,7 @@ def test_the_laws_may_read_the_current_from_the_navigation_filter(tmp_path):
     f = write(
         tmp_path, "name: bad\nbase:\n  control: {variant: robust, current_estimate: filter}\n"
     )
-    r = dockctl("validate", f)
-    assert r.returncode == 2 and r.stdout == ""
-    assert r.stderr.strip() == (
+    assert refused(f) == (
         f"{f}:3:3: base: Value error, control.current_estimate: filter reads the navigation "
         "filter's current, which runs only with navigation.mode: filtered (not white)"
     )
@@ -269,9 +267,7 @@ base:
   navigation: {mode: filtered, usbl: {latency_s: 0.3}}
 """,
     )
-    r = dockctl("validate", f)
-    assert r.returncode == 2 and r.stdout == ""
-    assert r.stderr.strip() == (
+    assert refused(f) == (
         f"{f}:3:3: base: Value error, navigation.usbl.latency_s: 0.3 s is 300 steps of dt; "
         "the navigation filter keeps 63 (shorten the latency or lengthen dt)"
     )

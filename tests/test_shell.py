@@ -10,7 +10,7 @@ import subprocess
 import sys
 
 import yaml
-from commands import QUICK, dockctl, write
+from commands import QUICK, dockctl, refused, write
 
 from dockctl.report.summary import check_expectations
 
@@ -28,9 +28,7 @@ monte_carlo:
     start.x: {dist: uniform, low: -9, high: -5}
 """,
     )
-    r = dockctl("validate", f)
-    assert r.returncode == 2 and r.stdout == ""
-    assert r.stderr.strip() == (
+    assert refused(f) == (
         f"{f}:7:5: monte_carlo.params.start.x: swept and drawn: a field takes its values "
         "from sweep or from monte_carlo"
     )

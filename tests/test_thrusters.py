@@ -3,7 +3,7 @@ limits, deadband and first-order lag; the paper's ideal forces unchanged by defa
 
 import numpy as np
 import pytest
-from commands import dockctl, write
+from commands import dockctl, refused, write
 
 from dockctl.campaign.scenario import Scenario
 from dockctl.sim.layout import SIGNALS, STATE
@@ -104,9 +104,7 @@ base:
       - {position_m: [0, 0, 0], direction: [0, 0, 1]}
 """,
     )
-    r = dockctl("validate", f)
-    assert r.returncode == 2 and r.stdout == ""
-    assert r.stderr.strip() == (
+    assert refused(f) == (
         f"{f}:4:5: base.propulsion: Value error, thrusters: the layout cannot produce surge, "
         "heave, roll and yaw independently"
     )
