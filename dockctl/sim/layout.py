@@ -274,6 +274,7 @@ SIGNALS = np.dtype(
         ("theta_v_dot", "f8", (8,)),
         ("alpha2_dot", "f8", (3,)),
         ("rk4", "f8", (6, 12)),  # RK4 stages and trial state
+        ("thr_work", "f8", (4, MAX_THRUSTERS)),  # the allocation's thrusts (sim.thrusters)
         ("x_new", "f8", (12,)),
     ],
     align=True,

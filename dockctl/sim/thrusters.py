@@ -36,12 +36,17 @@ def allocate(c, s, sig, tau6: np.ndarray) -> None:
     first-order lag exp(-dt / T); the delivered force into tau6 (6,) and sig.tau, and an axis
     flagged saturated where its demand was not met."""
     n = c.n_thr
-    hi, lo = np.zeros(n), np.zeros(n)
+    hi, lo, zero, f = sig.thr_work[0], sig.thr_work[1], sig.thr_work[2], sig.thr_work[3]
     for j in range(n):
         hi[j] = c.thr_pinv[j, 2] * sig.tau_cmd[2] + c.thr_pinv[j, 3] * sig.tau_cmd[3]
         lo[j] = c.thr_pinv[j, 0] * sig.tau_cmd[0] + c.thr_pinv[j, 1] * sig.tau_cmd[1]
-    f = hi * _headroom(c, np.zeros(n), hi)
-    f = f + lo * _headroom(c, f, lo)
+        zero[j] = 0.0
+    k_hi = _headroom(c, zero, hi)
+    for j in range(n):
+        f[j] = hi[j] * k_hi
+    k_lo = _headroom(c, f, lo)
+    for j in range(n):
+        f[j] = f[j] + lo[j] * k_lo
     a = math.exp(-c.dt / c.thr_tau) if c.thr_tau > 0.0 else 0.0
     for j in range(n):
         cmd = 0.0 if abs(f[j]) < c.thr_deadband[j] else f[j]
