@@ -1,6 +1,7 @@
 """Campaign throughput: the 1000-case Monte-Carlo campaign without logs at -j 1 and -j 2 and
-on a Dask LocalCluster of 2 workers (if the dask extra is installed), and the peak memory (all
-processes together) of a 10,000-case campaign.
+on a Dask LocalCluster of 2 workers (if the dask extra is installed), at_sea.yaml and
+moving_sea.yaml at -j 2, and the peak memory (all processes together) of a 10,000-case
+campaign.
 
 Runs the real `dockctl run` command, -j 1 and -j 2 alternately REPEATS times, and keeps the
 best wall time of each (this machine's neighbours make single runs vary by 20% and more).
@@ -22,6 +23,7 @@ import yaml
 ROOT = Path(__file__).resolve().parent.parent
 MC = ROOT / "scenarios" / "monte_carlo.yaml"
 AT_SEA = ROOT / "scenarios" / "at_sea.yaml"  # sensors, navigation filter, robust laws
+MOVING_SEA = ROOT / "scenarios" / "moving_sea.yaml"  # and a current that varies, thrusters
 REPEATS = 3
 
 
@@ -69,7 +71,7 @@ def run(campaign: Path, jobs: int, out: Path, *extra: str) -> tuple[float, int, 
 def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
-        w1 = w2 = w_sea = w_dask = float("inf")
+        w1 = w2 = w_sea = w_moving = w_dask = float("inf")
         try:
             import distributed  # noqa: F401
 
@@ -83,6 +85,8 @@ def main() -> None:
             w2 = min(w2, w)
             w, steps_sea, _ = run(AT_SEA, 2, tmp / "sea")
             w_sea = min(w_sea, w)
+            w, steps_moving, _ = run(MOVING_SEA, 2, tmp / "moving")
+            w_moving = min(w_moving, w)
             if dask:
                 w, _, _ = run(MC, 2, tmp / "dask", "--executor", "dask")
                 w_dask = min(w_dask, w)
@@ -94,6 +98,9 @@ def main() -> None:
         sea = steps_sea / w_sea
         print(f"at_sea, -j 2: {w_sea:7.1f} s  {sea:10,.0f} case-steps/s (best),")
         print(f"  {sea / (steps2 / w2):.2f} of monte_carlo's ({steps_sea} case-steps)")
+        moving = steps_moving / w_moving
+        print(f"moving_sea, -j 2: {w_moving:7.1f} s  {moving:10,.0f} case-steps/s (best),")
+        print(f"  {moving / sea:.2f} of at_sea's ({steps_moving} case-steps)")
         big = yaml.safe_load(MC.read_text())
         big["name"] = "monte_carlo_10k"
         big["monte_carlo"]["cases"] = 10_000
@@ -113,6 +120,8 @@ def main() -> None:
                 "speedup_j2": round(w1 / w2, 3),
                 "case_steps_per_s_at_sea_j2": round(sea),
                 "at_sea_vs_monte_carlo": round(sea / (steps2 / w2), 3),
+                "case_steps_per_s_moving_sea_j2": round(moving),
+                "moving_sea_vs_at_sea": round(moving / sea, 3),
                 "peak_rss_mib_10k": round(peak, 1),
             }
         )

@@ -2,11 +2,12 @@
 
     .venv/bin/python docs/tables.py [--write] [-j N]
 
-Runs at_sea.yaml with its own seed and three others, current_limit.yaml, monte_carlo.yaml
+Runs at_sea.yaml and moving_sea.yaml with their own seeds and three others (moving_sea.yaml
+under the paper's laws too), current_limit.yaml, monte_carlo.yaml
 under both controller variants and paper_vs_robust.yaml (the at-sea draws under both), prints
 the tables in Markdown and, with --write, records them in docs/tables.md, one block under
 each `<!-- name -->` line; the README quotes every block verbatim (tests/test_layout.py
-checks that it does). About four minutes on two cores.
+checks that it does). About six minutes on two cores.
 """
 
 from __future__ import annotations
@@ -23,6 +24,8 @@ from typing import Any
 ROOT = Path(__file__).resolve().parent.parent
 RECORDED = ROOT / "docs" / "tables.md"
 SEEDS = (2025, 1, 2, 3)  # at_sea.yaml's own, then three others
+MOVING_SEA_SEEDS = (2024, 1, 2, 3)  # moving_sea.yaml's own, then three others
+AXES = ("tau_u", "tau_w", "tau_p", "tau_r")
 HEADER = (
     "| campaign | variant | docked (95% CI) | outcomes | p90 time to dock [s] "
     "| landing offset p50 / p99 [mm] "
@@ -44,7 +47,7 @@ def _row(campaign: str, variant: str, agg: dict[str, Any]) -> str:
     lo, hi = agg["success_rate_ci95"]
     outcomes = _outcomes(agg)
     off = agg["landing_offset_m"]
-    sat = " / ".join(f"{100 * s['max_fraction']:.1f}" for s in agg["saturation"].values())
+    sat = " / ".join(f"{100 * agg['saturation'][a]['max_fraction']:.1f}" for a in AXES)
     return (
         f"| {campaign} | {variant} | {100 * agg['success_rate']:.1f}% "
         f"({100 * lo:.1f}-{100 * hi:.1f}) | {outcomes} | {agg['time_to_dock_s']['p90']:.1f} "
@@ -88,6 +91,36 @@ def at_sea_by_seed(tmp: Path, jobs: int) -> str:
             f"| {rolls[int(0.99 * (len(rolls) - 1))]:.3f} |"
         )
     return "\n".join(lines) + "\n"
+
+
+def moving_sea(tmp: Path, jobs: int) -> str:
+    """moving_sea.yaml under the robust variant with its own seed and three others, and
+    under the paper's laws with its own."""
+    lines = [
+        "| seed | variant | docked (95% CI low) | outcomes | p90 time to dock [s] "
+        "| landing offset p50 / p99 [mm] | max saturated fraction, thrusters 1-4 [%] |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    runs = [(seed, "robust") for seed in MOVING_SEA_SEEDS] + [(MOVING_SEA_SEEDS[0], "paper")]
+    for seed, variant in runs:
+        out = tmp / f"moving_sea_{seed}_{variant}"
+        agg = _run("moving_sea.yaml", out, jobs, f"seed={seed}", f"control.variant={variant}")[
+            "aggregate"
+        ]
+        off, ttd = agg["landing_offset_m"], agg["time_to_dock_s"]
+        thrusters = [s["max_fraction"] for a, s in agg["saturation"].items() if a not in AXES]
+        lines.append(
+            f"| {seed} | {variant} | {100 * agg['success_rate']:.1f}% "
+            f"({100 * agg['success_rate_ci95'][0]:.1f}) | {_outcomes(agg)} "
+            f"| {_mm_or_dash(ttd['p90'], 1)} "
+            f"| {_mm_or_dash(off['p50'], 1000)} / {_mm_or_dash(off['p99'], 1000)} "
+            f"| {' / '.join(f'{100 * f:.1f}' for f in thrusters)} |"
+        )
+    return "\n".join(lines) + "\n"
+
+
+def _mm_or_dash(v: float | None, scale: float) -> str:
+    return "-" if v is None else f"{scale * v:.1f}"
 
 
 def current_limit(tmp: Path, jobs: int) -> str:
@@ -142,6 +175,7 @@ def paper_against_robust(tmp: Path, jobs: int) -> str:
 TABLES = {
     "at_sea.yaml by seed": at_sea_by_seed,
     "current_limit.yaml": current_limit,
+    "moving_sea.yaml": moving_sea,
     "paper against robust": paper_against_robust,
 }
 

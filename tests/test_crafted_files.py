@@ -90,7 +90,10 @@ def test_a_forged_journal_row_with_a_link_is_skipped_and_its_case_runs_again(tmp
     "edit, problem",
     [
         ({"time_to_dock_s": float("nan")}, "time_to_dock_s: Input should be a finite number"),
-        ({"saturation": {}}, "saturation is not by actuator (tau_u, tau_w, tau_p, tau_r)"),
+        (
+            {"saturation": {}},
+            "saturation is not by actuator (tau_u, tau_w, tau_p, tau_r, then thruster_N)",
+        ),
         ({"log": "/tmp/elsewhere.mcap"}, "log '/tmp/elsewhere.mcap' is not the case's log"),
         ({"params": {"start.z": 1.0}}, "params name ['start.z'], not the case's"),
         ({"success": True}, "success true with outcome timeout"),
@@ -126,7 +129,7 @@ def test_journal_rows_that_are_not_what_dockctl_wrote_are_skipped(
         ),
         (
             lambda s: s["aggregate"]["saturation"].pop("tau_w"),
-            "aggregate: saturation is not by actuator (tau_u, tau_w, tau_p, tau_r)",
+            "aggregate: saturation is not by actuator (tau_u, tau_w, tau_p, tau_r, then thruster_N)",
         ),
         (
             lambda s: s["cases"][0].update(id="c" + "9" * 5000),

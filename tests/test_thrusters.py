@@ -1,6 +1,8 @@
 """Thrusters (model.md sec. 2.2): allocation by the pseudo-inverse with rotation first,
 limits, deadband and first-order lag; the paper's ideal forces unchanged by default."""
 
+import json
+
 import numpy as np
 import pytest
 from commands import dockctl, refused, write
@@ -25,6 +27,7 @@ def _allocator(**propulsion):
             allocate(c, s, sig, tau6)
         return s["thrust"][: c["n_thr"]].copy(), tau6[:6].copy(), sig["saturated"].copy()
 
+    run.state = s
     return c, run
 
 
@@ -69,6 +72,16 @@ def test_rotation_is_served_before_translation_when_a_thruster_saturates():
     assert tau6[5] == pytest.approx(10.0)
     _, tau6, saturated = run([0.0, 0.0, 0.0, 12.0])
     assert tau6[5] == pytest.approx(10.0) and saturated[3] == 1.0
+
+
+def test_a_thruster_counts_saturated_where_its_share_of_the_demand_passes_its_limit():
+    """Full yaw with full surge asks thruster 1 for 30 + 21 N, beyond its 30 N forward, and
+    thruster 2 for 30 - 21 N, within; heave alone stays within the vertical ones."""
+    _, run = _allocator()
+    run([60.0, 0.0, 0.0, 10.0], steps=3)
+    run([0.0, 40.0, 0.0, 0.0], steps=2)
+    assert list(run.state["thr_sat_steps"][:4]) == [3.0, 0.0, 0.0, 0.0]
+    assert list(run.state["thr_peak"][:4]) == pytest.approx([51.0, 9.0, 20.0, 20.0])
 
 
 def test_ideal_propulsion_is_the_paper_s_and_lagless_thrusters_match_it():
@@ -123,3 +136,37 @@ def test_a_thruster_log_holds_each_thrust(tmp_path):
         msgs = [m for _, _, _, m in reader.iter_decoded_messages(topics=["/control/thrusters"])]
     assert len(msgs) > 200 and msgs[-1].thrust_1 + msgs[-1].thrust_2 != 0.0
     assert msgs[-1].thrust_5 == 0.0  # HOME-I has four
+
+
+def test_summaries_report_each_thruster_s_saturation(tmp_path):
+    """Rows and aggregates add one saturation entry a thruster where there are thrusters, the
+    CSV a column each, an expectation may name one, and one the campaign lacks fails."""
+    f = write(
+        tmp_path,
+        """\
+name: t
+base: {time_limit_s: 8, current: {speed: 0.5}, start: {x: -12}}
+sweep: {propulsion.model: [ideal, thrusters]}
+expect:
+  max_saturated_fraction: {thruster_1: 1.0, thruster_6: 0.5}
+""",
+    )
+    r = dockctl("run", f, "-o", tmp_path / "run", "--logs", "none", "--no-report")
+    assert r.returncode == 1
+    summary = json.loads((tmp_path / "run" / "summary.json").read_text())
+    ideal, thrusters = summary["cases"]
+    axes = ["tau_u", "tau_w", "tau_p", "tau_r"]
+    assert list(ideal["saturation"]) == axes
+    assert list(thrusters["saturation"]) == axes + [f"thruster_{j}" for j in range(1, 5)]
+    sat = summary["aggregate"]["saturation"]
+    assert sat["thruster_1"]["cases_saturated"] + sat["thruster_2"]["cases_saturated"] == 1
+    assert "max saturated fraction: tau_u" in r.stdout and "thruster_4 0.0%" in r.stdout
+    by_name = {e["name"]: e for e in summary["expectations"]}
+    assert by_name["thruster_1_saturated_fraction"]["ok"]
+    assert by_name["thruster_6_saturated_fraction"]["reason"] == (
+        "thruster_6_saturated_fraction: no value to compare "
+        "(no case has thruster_6: its propulsion has fewer thrusters or none)"
+    )
+    header = (tmp_path / "run" / "summary.csv").read_text().splitlines()[0].split(",")
+    assert "thruster_1.fraction" in header and "thruster_4.peak_command" in header
+    assert dockctl("report", tmp_path / "run").returncode == 1  # read back, still failing

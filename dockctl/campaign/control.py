@@ -18,7 +18,7 @@ class Control(_Model):
     variant: Literal["paper", "robust"] = Field(
         "paper", description="paper: the paper's laws exactly; robust: docs/robust.md."
     )
-    # the robust variant's own parameters (docs/robust.md, R1-R9); the paper's laws ignore them
+    # the robust variant's own parameters (docs/robust.md, R1-R10); the paper's laws ignore them
     surge_limit_quiet: float | None = Field(
         None,
         gt=0,
@@ -48,6 +48,24 @@ class Control(_Model):
     )
     k_lat: float = Field(
         0.1, ge=0, le=10, description="R3: across-current correction near the target [1/s]."
+    )
+    k_hold: float = Field(
+        0.3,
+        gt=0,
+        le=10,
+        description="R3: yaw gain of the heading hold near the target (and R10's tracking) [1/s].",
+    )
+    hold_time_s: float = Field(
+        2.0,
+        gt=0,
+        le=60,
+        description="R3, R7: time constant of the low-pass on the hold's yaw rate demand and "
+        "on step 2's heading offset [s].",
+    )
+    track_current: bool = Field(
+        False,
+        description="R10: step 2's heading follows the estimated current's direction as it "
+        "moves (false: the heading into it at the switch).",
     )
     estimate_bounds: Floats(2) = Field(  # type: ignore[valid-type]
         (0.25, 4.0), description="R4: estimates projected onto these multiples of the nominal."

@@ -8,9 +8,13 @@ from typing import Annotated, Any, Literal, Union
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
+from dockctl.campaign.propulsion import THRUSTER_NAMES
 from dockctl.campaign.scenario import OUTCOMES, Scenario
 
 MAX_CASES = 1_000_000
+
+# what max_saturated_fraction may name: the axes (sim.vehicle.ACTUATORS), then the thrusters
+SATURATION_NAMES = ("tau_u", "tau_w", "tau_p", "tau_r", *THRUSTER_NAMES)
 
 
 class _Model(BaseModel):
@@ -97,8 +101,10 @@ class Expect(_Model):
     max_p99_landing_offset_m: float | None = Field(
         None, gt=0, description="99th percentile over docked cases [m]."
     )
-    max_saturated_fraction: dict[Literal["tau_u", "tau_w", "tau_p", "tau_r"], float] | None = Field(
-        None, description="Per actuator: max over cases of the saturated fraction."
+    max_saturated_fraction: dict[Literal[SATURATION_NAMES], float] | None = Field(  # type: ignore[valid-type]
+        None,
+        description="Per actuator (tau_u, tau_w, tau_p, tau_r) or thruster (thruster_1, ...): "
+        "max over cases of the saturated fraction.",
     )
     max_saturated_fraction_p95: float | None = Field(
         None,

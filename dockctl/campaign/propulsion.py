@@ -45,6 +45,8 @@ HOME_I_THRUSTERS = [
     Thruster(position_m=(0.0, HOME_I_ARM, 0.0), direction=(0.0, 0.0, 1.0)),
 ]
 MAX_THRUSTERS = 8
+# each thruster's name in the summaries (its saturation), in the order of the layout
+THRUSTER_NAMES = tuple(f"thruster_{j + 1}" for j in range(MAX_THRUSTERS))
 
 
 class Propulsion(_Model):

@@ -43,6 +43,12 @@ class CurrentVariation(_Model):
     sigma_mps: float = Field(
         0.0, ge=0, le=3.0, description="Stationary standard deviation of the speed [m/s]."
     )
+    sigma_fraction: float = Field(
+        0.0,
+        ge=0,
+        le=2.0,
+        description="Added to sigma_mps as a fraction of the mean speed (0.3: 30% of it).",
+    )
     sigma_direction_deg: float = Field(
         0.0, ge=0, le=180.0, description="Stationary standard deviation of the direction [deg]."
     )

@@ -78,3 +78,10 @@ class Navigation(_Model):
     depth: DepthSensor = DepthSensor()
     ahrs: Ahrs = Ahrs()
     gyro: Gyro = Gyro()
+    current_walk: float = Field(
+        1e-5,
+        ge=0,
+        le=1.0,
+        description="How fast the filter lets its current estimate move: the variance rate of "
+        "its random walk [(m/s)^2/s] (1e-5: nearly constant; a moving sea wants 1e-4 to 1e-3).",
+    )

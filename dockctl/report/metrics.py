@@ -46,6 +46,14 @@ def _largest(values: Iterable[float | None]) -> float | None:
     return _num(max(numbers)) if numbers else None
 
 
+def saturation_names(rows: list[CaseRow]) -> list[str]:
+    """The axes, then every thruster a row reports (model.md sec. 2.2), in order."""
+    names = dict.fromkeys(ACTUATORS)
+    for r in rows:
+        names.update(dict.fromkeys(r["saturation"]))
+    return list(names)
+
+
 def aggregate(rows: list[CaseRow]) -> dict[str, Any]:
     """Campaign-level statistics of case rows."""
     n = len(rows)
@@ -54,8 +62,12 @@ def aggregate(rows: list[CaseRow]) -> dict[str, Any]:
     ttd = [r["time_to_dock_s"] for r in rows if r["time_to_dock_s"] is not None]
     counts = Counter(r["outcome"] for r in rows)
     sat = {}
-    for a in ACTUATORS:
-        s = [r["saturation"][a] for r in rows if r["saturation"][a]["fraction"] is not None]
+    for a in saturation_names(rows):
+        s = [
+            r["saturation"][a]
+            for r in rows
+            if a in r["saturation"] and r["saturation"][a]["fraction"] is not None
+        ]
         frac = [x["fraction"] for x in s]
         sat[a] = {
             "mean_fraction": _num(float(np.mean(frac))) if s else None,

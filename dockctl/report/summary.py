@@ -15,7 +15,6 @@ from dockctl.fsutil import atomic_write_text
 from dockctl.report.drivers import failure_drivers
 from dockctl.report.metrics import aggregate, by_axis
 from dockctl.sim.row import CaseRow, failure_reason
-from dockctl.sim.vehicle import ACTUATORS
 
 SUMMARY_FILES = ("summary.json", "summary.csv", "summary.md")
 FAILED_SHOWN = 20  # failed cases listed on the terminal and in summary.md
@@ -54,9 +53,11 @@ def check_expectations(expect: Expect | None, agg: dict[str, Any]) -> list[dict[
         return []
     out = []
 
-    def add(name: str, limit: float, actual: float | None, at_least: bool, unit: str = "") -> None:
+    def add(
+        name: str, limit: float, actual: float | None, at_least: bool, unit: str = "", none=""
+    ) -> None:
         if actual is None:
-            none = "no case finished" if not agg["cases"] else "no case docked"
+            none = none or ("no case finished" if not agg["cases"] else "no case docked")
             ok, reason = False, f"{name}: no value to compare ({none})"
         else:
             ok = actual >= limit if at_least else actual <= limit
@@ -77,7 +78,9 @@ def check_expectations(expect: Expect | None, agg: dict[str, Any]) -> list[dict[
         if limit is not None:
             add(name, limit, agg[key] if stat is None else agg[key][stat], at_least, unit)
     for a, limit in (expect.max_saturated_fraction or {}).items():
-        add(f"{a}_saturated_fraction", limit, agg["saturation"][a]["max_fraction"], False)
+        sat = agg["saturation"].get(a)
+        none = "" if sat else f"no case has {a}: its propulsion has fewer thrusters or none"
+        add(f"{a}_saturated_fraction", limit, sat and sat["max_fraction"], False, none=none)
     for outcome, limit in (expect.max_outcome_count or {}).items():
         add(f"{outcome}_cases", limit, agg["outcomes"].get(outcome, 0), False)
     return out
@@ -107,8 +110,8 @@ def _flat(row: dict[str, Any]) -> dict[str, Any]:
     out = {k: v for k, v in row.items() if k not in ("params", "saturation")}
     for k, v in row["params"].items():
         out[f"param.{k}"] = json.dumps(v) if isinstance(v, list | dict) else v
-    for a in ACTUATORS:
-        for k, v in row["saturation"][a].items():
+    for a, s in row["saturation"].items():
+        for k, v in s.items():
             out[f"{a}.{k}"] = v
     return out
 

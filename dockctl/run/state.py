@@ -31,8 +31,7 @@ from dockctl.errors import DockctlError
 from dockctl.fsutil import RefusedError, open_regular, read_bounded
 from dockctl.report.types import Summary
 from dockctl.run.directory import MANIFEST_BYTES, RESOLVED
-from dockctl.sim.row import CaseRow, row_problem, validation_problem
-from dockctl.sim.vehicle import ACTUATORS
+from dockctl.sim.row import CaseRow, row_problem, saturation_problem, validation_problem
 
 SUMMARY_BYTES = 1 << 30  # summary.json of a campaign of max_cases (about 1 kB a case)
 LINE_BYTES = 1 << 20  # one journal line
@@ -265,8 +264,9 @@ def _summary_problem(s: Summary) -> str | None:
     bad = ((k, row_problem(r)) for k, r in enumerate(s["cases"]))
     problem = next((f"cases.{k}: {p}" for k, p in bad if p), None)
     groups = [s["aggregate"], *(g for a in s["aggregate"]["by_axis"].values() for g in a.values())]
-    if problem is None and any(set(g["saturation"]) != set(ACTUATORS) for g in groups):
-        problem = f"aggregate: saturation is not by actuator ({', '.join(ACTUATORS)})"
+    for g in groups if problem is None else ():
+        if p := saturation_problem(g["saturation"]):
+            return f"aggregate: {p}"
     return problem
 
 

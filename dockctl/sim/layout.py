@@ -118,6 +118,9 @@ CONSTANTS = np.dtype(
         ("k_x", "f8"),  # R3 [1/s]
         ("k_i", "f8"),  # R3 [1/s^2]
         ("k_lat", "f8"),  # R3 [1/s]
+        ("k_hold", "f8"),  # R3 [1/s]
+        ("hold_time", "f8"),  # R3, R7 [s]
+        ("track_current", "b1"),  # R10
         ("theta_lo", "f8", (6,)),  # R4: projection bounds of theta^
         ("theta_hi", "f8", (6,)),
         ("theta_v_lo", "f8", (8,)),  # and of theta^_v
@@ -152,6 +155,7 @@ CONSTANTS = np.dtype(
         ("gyro_sigma", "f8"),  # [rad/s]
         ("nav_m", "f8", (3,)),  # the filter's model: nominal m_u, m_v, m_w [kg]
         ("nav_d", "f8", (3,)),  # nominal d_u, d_v, d_w [N s/m]
+        ("nav_q_current", "f8"),  # the current's random walk [(m/s)^2/s]
         # camera (sec. 6)
         ("cam_enabled", "b1"),  # false: the geometric e of the true pose
         ("dead_reckoning", "b1"),
@@ -197,6 +201,7 @@ STATE = np.dtype(
         ("xi", "f8"),  # integral of the along-heading error near the target [m s]
         ("hold_f", "f8"),  # low-passed yaw rate demand of the hold near the target [rad/s]
         ("crab_f", "f8"),  # low-passed heading offset of step 2 [rad]
+        ("track_f", "f8"),  # R10: low-passed turn of step 2's heading after the current [rad]
         ("fresh1", "b1"),  # first step of step 1: alpha_dot = 0
         ("fresh2", "b1"),
         # mission phase (sec. 7)
@@ -223,6 +228,8 @@ STATE = np.dtype(
         ("line_dir", "f8", (2,)),  # unit vector start -> platform, 0 when they coincide
         ("sat_steps", "f8", (4,)),  # control steps with |command| > bound
         ("peak", "f8", (4,)),  # max |command|
+        ("thr_sat_steps", "f8", (MAX_THRUSTERS,)),  # control steps a thruster was at its limit
+        ("thr_peak", "f8", (MAX_THRUSTERS,)),  # max |thrust| its allocation asked [N]
         ("ctl_steps", "f8"),
         ("td_t", "f8"),  # touchdown time [s]
         ("td_offset", "f8"),  # [m]

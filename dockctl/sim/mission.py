@@ -14,7 +14,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from dockctl.campaign.propulsion import MAX_THRUSTERS
+from dockctl.campaign.propulsion import MAX_THRUSTERS, THRUSTER_NAMES
 from dockctl.campaign.scenario import DOCKING_PARAMS, PREDOCK_PARAMS, Scenario
 from dockctl.sim import phases, sea
 from dockctl.sim.control import control
@@ -196,7 +196,6 @@ def simulate_case(c: np.void, seed: int, record: bool = False) -> CaseResult:
 
 def _result(c: np.void, s: np.void, rows: np.ndarray | None) -> CaseResult:
     name = OUTCOMES[s["outcome"]]
-    n_ctl = max(float(s["ctl_steps"]), 1.0)
     return CaseResult(
         outcome=name,
         success=name in SUCCESS_OUTCOMES,
@@ -208,14 +207,7 @@ def _result(c: np.void, s: np.void, rows: np.ndarray | None) -> CaseResult:
         max_roll_rad=float(s["max_roll"]),
         max_pitch_rad=float(s["max_pitch"]),
         max_lateral_deviation_m=float(s["max_lat"]),
-        saturation={
-            a: Saturation(
-                fraction=float(s["sat_steps"][j] / n_ctl),
-                duration_s=float(s["sat_steps"][j] * c["dt"]),
-                peak_command=float(s["peak"][j]),
-            )
-            for j, a in enumerate(ACTUATORS)
-        },
+        saturation=_saturation(c, s),
         diverged_step=None if s["diverged_step"] < 0 else int(s["diverged_step"]),
         theta_true=c["theta_true"].copy(),
         theta_v_true=c["theta_v_true"].copy(),
@@ -225,6 +217,19 @@ def _result(c: np.void, s: np.void, rows: np.ndarray | None) -> CaseResult:
         if rows is None
         else {ch: rows[:, j].copy() for j, ch in enumerate(CHANNEL_NAMES)},
     )
+
+
+def _saturation(c: np.void, s: np.void) -> dict[str, Saturation]:
+    """Each axis's saturation and, with thrusters (model.md sec. 2.2), each thruster's."""
+    n_ctl, dt = max(float(s["ctl_steps"]), 1.0), c["dt"]
+    steps = [(a, s["sat_steps"][j], s["peak"][j]) for j, a in enumerate(ACTUATORS)]
+    if c["thr_on"]:
+        n = int(c["n_thr"])
+        steps += [(THRUSTER_NAMES[j], s["thr_sat_steps"][j], s["thr_peak"][j]) for j in range(n)]
+    return {
+        name: Saturation(fraction=float(k / n_ctl), duration_s=float(k * dt), peak_command=float(p))
+        for name, k, p in steps
+    }
 
 
 def _opt(v: float) -> float | None:

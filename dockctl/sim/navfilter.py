@@ -36,7 +36,6 @@ ATTITUDE_GAIN = 0.2  # share of an AHRS sample's difference taken at once
 COVARIANCE_EVERY = 5  # steps between propagations of P (its dynamics are slow)
 Q_POSITION = 1e-4  # process noise of the position [m^2/s]
 Q_VELOCITY = 2.5e-3  # of the relative velocity, the model's error [(m/s)^2/s]
-Q_CURRENT = 1e-5  # of the current, a slow random walk [(m/s)^2/s]
 Q_BIAS = 1e-8  # of the heading bias, constant but for the model's errors [rad^2/s]
 # initial variances of X[2:] (z, u_r, v_r, w, v_cx, v_cy, b); x and y take the first fix's
 P0 = (0.01**2, 0.01**2, 0.01**2, 0.01**2, 0.3**2, 0.3**2, 0.05**2)
@@ -86,8 +85,9 @@ def _model(c, X: np.ndarray, R: np.ndarray, r: float, tau_u: float, tau_w: float
 
 
 @njit
-def _propagate_covariance(P: np.ndarray, A: np.ndarray, h: float) -> None:
-    """P = F P F^T + Q h with F = I + A h."""
+def _propagate_covariance(P: np.ndarray, A: np.ndarray, h: float, q_current: float) -> None:
+    """P = F P F^T + Q h with F = I + A h (the current's random walk q_current, the
+    scenario's navigation.current_walk)."""
     F = A * h
     for i in range(N_X):
         F[i, i] += 1.0
@@ -96,8 +96,8 @@ def _propagate_covariance(P: np.ndarray, A: np.ndarray, h: float) -> None:
         P[i, i] += q * h
     for i in range(3, 6):
         P[i, i] += Q_VELOCITY * h
-    P[6, 6] += Q_CURRENT * h
-    P[7, 7] += Q_CURRENT * h
+    P[6, 6] += q_current * h
+    P[7, 7] += q_current * h
     P[8, 8] += Q_BIAS * h
 
 
@@ -151,7 +151,7 @@ def measure(c, s, sig, n: np.ndarray) -> None:
     for i in range(N_X):
         X[i] += c.dt * X_dot[i]
     if s.k % COVARIANCE_EVERY == 0:
-        _propagate_covariance(P, A, COVARIANCE_EVERY * c.dt)
+        _propagate_covariance(P, A, COVARIANCE_EVERY * c.dt, c.nav_q_current)
     x, k = s.x, s.k
     H = np.zeros(N_X)
     if k % c.depth_every == 0:

@@ -114,6 +114,7 @@ def _navigation(c: np.void, s: Scenario) -> None:
     M, D = mass_matrix(), damping()  # the filter knows the nominal vehicle only
     c["nav_m"] = (M[0, 0], M[1, 1], M[2, 2])
     c["nav_d"] = (D[0], D[1], D[2])
+    c["nav_q_current"] = nav.current_walk
 
 
 def _plant(c: np.void, s: Scenario) -> None:
@@ -172,13 +173,16 @@ def _current(c: np.void, s: Scenario) -> None:
     var, prof, step = cur.variation, cur.profile, cur.step
     c["cur_mean"] = (cur.speed, math.radians(cur.direction_deg))
     c["cur_tau"] = var.tau_s
-    c["cur_sigma"] = (var.sigma_mps, math.radians(var.sigma_direction_deg))
+    c["cur_sigma"] = (
+        var.sigma_mps + var.sigma_fraction * cur.speed,
+        math.radians(var.sigma_direction_deg),
+    )
     c["cur_step_t"] = math.inf if step.time_s is None else step.time_s
     c["cur_step"] = (step.speed_change_mps, math.radians(step.direction_change_deg))
     c["cur_exponent"] = prof.exponent if prof.kind == "power_law" else 0.0
     c["cur_h_ref"] = prof.reference_height_m
     c["cur_varies"] = (
-        var.sigma_mps > 0
+        c["cur_sigma"][0] > 0
         or var.sigma_direction_deg > 0
         or step.time_s is not None
         or prof.kind != "uniform"
@@ -213,6 +217,8 @@ def _robust(c: np.void, s: Scenario) -> None:
         r.max_yaw_rate_rad_s,
     )
     c["eps_near"], c["k_x"], c["k_i"], c["k_lat"] = r.near_distance_m, r.k_x, r.k_i, r.k_lat
+    c["k_hold"], c["hold_time"] = r.k_hold, r.hold_time_s
+    c["track_current"] = r.track_current
     lo, hi = r.estimate_bounds
     for name, theta in (("theta", true_predock_theta(M, D)), ("theta_v", true_docking_theta(M, D))):
         a, b = lo * theta, hi * theta  # m_uv and m_vw have a sign: keep the interval ordered

@@ -1,4 +1,4 @@
-"""The robust variant of both steps' laws (docs/robust.md, R1-R9).
+"""The robust variant of both steps' laws (docs/robust.md, R1-R10).
 
 The paper's laws (sim.predock, sim.docking) with what they lack at sea: a surge demand below
 the Munk stability speed (R1), command filters for alpha and alpha_dot instead of a backward
@@ -7,7 +7,8 @@ bounds and frozen while an actuator saturates (R4), a roll law with roll-angle f
 bounded 1/h and a level final descent (R5), and a switch that waits for the vehicle to be
 still, with a bounded wait (R6), a step-2 heading that crabs across the current onto the
 target (R7) and a step-2 roll that steers the lateral offset (R8); the current the laws read
-may come from the navigation filter (R9, sim.control.current_for_laws). c is the case's
+may come from the navigation filter (R9, sim.control.current_for_laws); in a sea that moves,
+a quicker hold and a step-2 heading that follows the current (R10). c is the case's
 constants record, s its state, sig this step's signals.
 """
 
@@ -25,13 +26,10 @@ COMMAND_ZETA = 1.0  # damping ratio of the command filters
 INTEGRAL_AUTHORITY = 0.05  # the integral term's share of the surge demand, at most [m/s]
 MAX_CRAB = 0.3  # heading off the current's to move across it near the target [rad]
 CRAB_SPEED = 0.2  # the crab angle is computed as if the current were at least this [m/s]
-# yaw gain of the heading hold near the target [1/s]: slow, as the estimated current's
-# direction is noisy when the current is weak
-HOLD_GAIN = 0.3
 TURN_DISTANCE = 0.2  # under a weak current, turn towards a target further than this [m]
-HOLD_TIME = 2.0  # time constant of the low-pass on the hold's yaw rate demand [s]
 PITCH_QUIET = 0.1  # R1: pitch at which the surge bound is back at surge_limit [rad]
 PITCH_RATE_QUIET = 0.05  # and pitch rate [rad/s]
+PITCH_RECOVERY = 0.2  # R1: pitch beyond which the surge bound falls further [rad]
 LATERAL_DAMPING = 2.0  # R8: time constant of the lateral speed's term [s]
 
 
@@ -79,7 +77,17 @@ def surge_bound(c, sig) -> float:
     what the restoring moment holds (near U_crit the pitch mode is slow, and a disturbance
     grows before it is damped): quiet = 1 - |theta| / PITCH_QUIET - |q| / PITCH_RATE_QUIET."""
     quiet = 1.0 - abs(sig.y[4]) / PITCH_QUIET - abs(sig.y[10]) / PITCH_RATE_QUIET
-    return c.u_max + (c.u_quiet - c.u_max) * min(max(quiet, 0.0), 1.0)
+    u_max = c.u_max + (c.u_quiet - c.u_max) * min(max(quiet, 0.0), 1.0)
+    return u_max * pitch_recovery(sig.y[4])
+
+
+@njit
+def pitch_recovery(theta: float) -> float:
+    """R1: the share of the bound left once pitch runs away regardless (the relative surge
+    speed is estimated, not measured: a current estimate off by 0.1 m/s puts u that much
+    above the bound): 1 up to PITCH_RECOVERY, falling to a half at twice that."""
+    excess = (abs(theta) - PITCH_RECOVERY) / PITCH_RECOVERY
+    return 1.0 - 0.5 * min(max(excess, 0.0), 1.0)
 
 
 @njit
@@ -104,15 +112,21 @@ def yaw_rate_demand(c, s, sig) -> float:
         - v * cg * inv_eps
         + V_hat * math.sin(psi - psi_w_hat) * cg * inv_eps
     )
-    e_y = eps * math.sin(gamma)
-    crab = min(max(c.k_lat * e_y / max(V_hat, CRAB_SPEED), -MAX_CRAB), MAX_CRAB)
-    into_current = HOLD_GAIN * wrap(psi_w_hat + math.pi + crab - psi)
-    onto_axis = HOLD_GAIN * 0.5 * math.sin(2.0 * gamma) * min(eps / TURN_DISTANCE, 1.0)
+    into_current = c.k_hold * wrap(psi_w_hat + math.pi + hold_crab(c, sig) - psi)
+    onto_axis = c.k_hold * 0.5 * math.sin(2.0 * gamma) * min(eps / TURN_DISTANCE, 1.0)
     weight = min(V_hat / (c.min_current + 1e-9), 1.0)  # full where the switch tests heading
     hold = weight * into_current + (1.0 - weight) * onto_axis
-    s.hold_f += c.dt / HOLD_TIME * (hold - s.hold_f)  # slower than position noise
+    s.hold_f += c.dt / c.hold_time * (hold - s.hold_f)  # slower than position noise
     near = bearing_weight(c, eps)
     return min(max(near * far + (1.0 - near) * s.hold_f, -c.alpha_r_max), c.alpha_r_max)
+
+
+@njit
+def hold_crab(c, sig) -> float:
+    """R3: the heading off the current's that carries the vehicle across it onto the target
+    at about k_lat e_y."""
+    e_y = sig.eps * math.sin(sig.gamma)
+    return min(max(c.k_lat * e_y / max(sig.V_hat, CRAB_SPEED), -MAX_CRAB), MAX_CRAB)
 
 
 @njit
@@ -159,8 +173,8 @@ def docking_law(c, s, sig) -> None:
     u_w, v_w = sig.nu_c_hat[0], sig.nu_c_hat[1]
     h = max(c.Z_r - e[2], c.h_floor)
     e_y = lateral_offset(c, s, sig)
-    alpha = (
-        -c.k_eu * e[0] - u_w,
+    alpha = (  # R1's upper bound holds in step 2 too: a surge past it pitches over
+        min(max(-c.k_eu * e[0] - u_w, -c.u_quiet), c.u_quiet),
         roll_rate_demand(c, s, sig, (y[7] + v_w) / h + c.k_ev * e[1]),
         e[1] * y[9] - c.k_ew * (e[2] - c.Z_r) + c.w_0,
     )
@@ -173,7 +187,8 @@ def docking_law(c, s, sig) -> None:
     tau_u, tau_w, tau_p = docking.dynamic_law(
         s.theta_v, sig.alpha2_dot, e, y[6:], y[3], sig.z2, c, sig.theta_v_dot
     )
-    tau_r = docking.yaw_hold(y[5], s.psi_ref + crab_angle(c, s, sig, e_y), y[11], c)
+    heading = s.psi_ref + current_turn(c, s, sig) + crab_angle(c, s, sig, e_y)
+    tau_r = docking.yaw_hold(y[5], heading, y[11], c)
     sig.tau_cmd[0], sig.tau_cmd[1], sig.tau_cmd[2], sig.tau_cmd[3] = tau_u, tau_w, tau_p, tau_r
     adapt(s.theta_v, sig.theta_v_dot, c.theta_v_lo, c.theta_v_hi, c, sig)
 
@@ -202,8 +217,20 @@ def crab_angle(c, s, sig, e_y: float) -> float:
     onto the target: the roll law turns the camera onto the target but moves the vehicle
     little, while a heading off the current by delta drifts it sideways at about V delta."""
     crab = min(max(c.k_crab * e_y / max(sig.V_hat, CRAB_SPEED), -MAX_CRAB), MAX_CRAB)
-    s.crab_f += c.dt / HOLD_TIME * (crab - s.crab_f)
+    s.crab_f += c.dt / c.hold_time * (crab - s.crab_f)
     return s.crab_f
+
+
+@njit
+def current_turn(c, s, sig) -> float:
+    """R10: how far the estimated current has turned since the switch, low-passed: step 2's
+    heading follows it, or a current that wanders drifts the vehicle across at V times
+    the angle (psi_ref itself stays: it is the heading of the reference image)."""
+    if not c.track_current or sig.V_hat < c.min_current:
+        return s.track_f
+    turn = wrap(sig.psi_w_hat + math.pi - s.psi_ref)
+    s.track_f += c.dt / c.hold_time * (turn - s.track_f)
+    return s.track_f
 
 
 @njit

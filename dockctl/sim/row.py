@@ -11,6 +11,7 @@ from typing import Any
 from pydantic import ConfigDict, TypeAdapter, ValidationError
 from typing_extensions import TypedDict  # pydantic checks these on Python 3.11 (run.state)
 
+from dockctl.campaign.propulsion import THRUSTER_NAMES
 from dockctl.sim.result import OUTCOMES, SUCCESS_OUTCOMES, CaseResult
 from dockctl.sim.vehicle import ACTUATORS
 
@@ -140,7 +141,8 @@ def _shown(text: str, at_most: int = 40) -> str:
 def row_problem(row: Any) -> str | None:
     """Why row read back is not a summary row as dockctl writes them, or None: its shape (every
     key, typed, numbers finite), its id, its outcome, success that is docking (or positioning),
-    a saturation entry per actuator, and a log, if any, at the case's own path in logs/."""
+    a saturation entry per actuator (then per thruster), and a log, if any, at the case's own
+    path in logs/."""
     try:
         _ROW.validate_python(row)
     except ValidationError as exc:
@@ -151,10 +153,20 @@ def row_problem(row: Any) -> str | None:
         return f"outcome {row['outcome']!r} is not one of {', '.join(ALL_OUTCOMES)}"
     if row["success"] != (row["outcome"] in SUCCESS_OUTCOMES):
         return f"success {str(row['success']).lower()} with outcome {row['outcome']}"
-    if set(row["saturation"]) != set(ACTUATORS):
-        return f"saturation is not by actuator ({', '.join(ACTUATORS)})"
+    if problem := saturation_problem(row["saturation"]):
+        return problem
     if row["log"] not in (None, f"logs/{row['id']}.mcap"):
         return f"log {row['log']!r} is not the case's log (logs/{row['id']}.mcap)"
+    return None
+
+
+def saturation_problem(saturation: dict[str, Any]) -> str | None:
+    """Why saturation entries are not by axis (then by thruster, model.md sec. 2.2), or None."""
+    names = list(saturation)
+    if names[: len(ACTUATORS)] != list(ACTUATORS) or any(
+        n not in THRUSTER_NAMES for n in names[len(ACTUATORS) :]
+    ):
+        return f"saturation is not by actuator ({', '.join(ACTUATORS)}, then thruster_N)"
     return None
 
 

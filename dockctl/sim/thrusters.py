@@ -33,14 +33,20 @@ def allocate(c, s, sig, tau6: np.ndarray) -> None:
     """Thrusts for sig.tau_cmd (surge, heave, roll, yaw): the rotational axes first (roll
     keeps the camera on the target and a tilted touchdown fails; yaw holds the heading into
     the current), then surge and heave scaled into what headroom is left; deadband, then the
-    first-order lag exp(-dt / T); the delivered force into tau6 (6,) and sig.tau, and an axis
-    flagged saturated where its demand was not met."""
+    first-order lag exp(-dt / T); the delivered force into tau6 (6,) and sig.tau, an axis
+    flagged saturated where its demand was not met, and a thruster counted saturated in
+    s.thr_sat_steps where its share of the unlimited allocation is beyond its limit."""
     n = c.n_thr
     hi, lo, zero, f = sig.thr_work[0], sig.thr_work[1], sig.thr_work[2], sig.thr_work[3]
     for j in range(n):
         hi[j] = c.thr_pinv[j, 2] * sig.tau_cmd[2] + c.thr_pinv[j, 3] * sig.tau_cmd[3]
         lo[j] = c.thr_pinv[j, 0] * sig.tau_cmd[0] + c.thr_pinv[j, 1] * sig.tau_cmd[1]
         zero[j] = 0.0
+    for j in range(n):  # each thruster's share of the demand, before any limit
+        wanted = hi[j] + lo[j]
+        s.thr_peak[j] = max(s.thr_peak[j], abs(wanted))
+        if wanted > c.thr_fwd[j] * (1.0 + TOL) or wanted < -c.thr_rev[j] * (1.0 + TOL):
+            s.thr_sat_steps[j] += 1.0
     k_hi = _headroom(c, zero, hi)
     for j in range(n):
         f[j] = hi[j] * k_hi
