@@ -14,7 +14,7 @@ from typing import Any, get_args
 
 from pydantic import BaseModel, ValidationError
 
-from dockctl.campaign import yamlsrc
+from dockctl.campaign import vehicle, yamlsrc
 from dockctl.campaign.cases import DrawError, case_count, draws
 from dockctl.campaign.models import Campaign, Choice, Normal
 from dockctl.campaign.paths import SCENARIO_LEAVES, Leaf, set_path
@@ -46,9 +46,9 @@ def _data_path(data: Any, loc: tuple) -> tuple:
     return tuple(out)
 
 
-def _model_at(loc: tuple) -> type[BaseModel] | None:
-    """The pydantic model whose fields live at loc inside a Campaign document."""
-    model: Any = Campaign
+def _model_at(loc: tuple, root: type[BaseModel] = Campaign) -> type[BaseModel] | None:
+    """The pydantic model whose fields live at loc inside a document of root's."""
+    model: Any = root
     for part in loc:
         if not (isinstance(model, type) and issubclass(model, BaseModel)):
             return None
@@ -63,15 +63,21 @@ def _model_at(loc: tuple) -> type[BaseModel] | None:
     return model if isinstance(model, type) and issubclass(model, BaseModel) else None
 
 
-def validation_problems(exc: ValidationError, src: yamlsrc.Source, prefix: tuple = ()) -> list[str]:
-    """One located line per pydantic error."""
+def validation_problems(
+    exc: ValidationError,
+    src: yamlsrc.Source,
+    prefix: tuple = (),
+    root: type[BaseModel] = Campaign,
+) -> list[str]:
+    """One located line per pydantic error of a document of root's (a campaign's by
+    default)."""
     lines = []
     for err in exc.errors(include_url=False):
         loc = (*prefix, *err["loc"])
         path = _data_path(src.data, loc)
         if err["type"] == "extra_forbidden":
             key = str(loc[-1])
-            parent = _model_at(loc[:-1])
+            parent = _model_at(loc[:-1], root)
             options = list(parent.model_fields) if parent else []
             msg = f"unknown key {key!r}{_suggest(key, options)}"
             lines.append(src.locate(path, msg, prefer_key=True))
@@ -183,11 +189,12 @@ def from_source(src: yamlsrc.Source, text: str, problems: Sequence[str] = ()) ->
     if not isinstance(src.data, dict):
         raise ScenarioError([f"{src.file}:1:1: a campaign file must be a mapping of keys"])
     problems = [*problems, *_unknown_paths(src)]
+    _resolve_vehicle_files(src)
     try:
         campaign = Campaign.model_validate(src.data)
     except ValidationError as exc:
         raise ScenarioError(_in_file_order(validation_problems(exc, src) + problems, src)) from None
-    problems += _check_values(campaign, src)
+    problems += _check_values(campaign, src) + _vehicle_problems(src)
     if problems:
         raise ScenarioError(_in_file_order(problems, src))
     check_draws(campaign, src)
@@ -200,6 +207,61 @@ def from_source(src: yamlsrc.Source, text: str, problems: Sequence[str] = ()) ->
         msg = f"{n:,} cases is more than max_cases ({campaign.max_cases:,})"
         raise ScenarioError([src.locate(where, msg)])
     return Loaded(campaign, src, text)
+
+
+_VEHICLE = "vehicle.file"
+
+
+def _vehicle_refs(src: yamlsrc.Source) -> list[tuple[tuple, Any]]:
+    """(path in the document, value) of every vehicle.file the campaign names: the base's,
+    the sweep's values and a choice's."""
+    data = src.data
+    base = data.get("base")
+    vehicle = base.get("vehicle") if isinstance(base, dict) else None
+    out = []
+    if isinstance(vehicle, dict) and "file" in vehicle:
+        out.append((("base", "vehicle", "file"), vehicle["file"]))
+    sweep = data.get("sweep")
+    if isinstance(sweep, dict) and isinstance(sweep.get(_VEHICLE), list):
+        out += [(("sweep", _VEHICLE, i), v) for i, v in enumerate(sweep[_VEHICLE])]
+    mc = data.get("monte_carlo")
+    params = mc.get("params") if isinstance(mc, dict) else None
+    d = params.get(_VEHICLE) if isinstance(params, dict) else None
+    if isinstance(d, dict) and isinstance(d.get("values"), list):
+        at_ = ("monte_carlo", "params", _VEHICLE, "values")
+        out += [((*at_, i), v) for i, v in enumerate(d["values"])]
+    return out
+
+
+def _resolve_vehicle_files(src: yamlsrc.Source) -> None:
+    """Vehicle file paths made absolute: against the campaign file's folder, or the working
+    folder for a --set (every case, worker and the run's campaign.yaml then reads the same)."""
+    for path, ref in _vehicle_refs(src):
+        if not isinstance(ref, str) or not ref:
+            continue  # pydantic says why
+        overridden = any(path[:k] in src.overrides for k in range(1, len(path) + 1))
+        folder = Path.cwd() if overridden else Path(src.file).resolve().parent
+        node = src.data
+        for key in path[:-1]:
+            node = node[key]
+        node[path[-1]] = vehicle.resolve(ref, folder)
+
+
+def _vehicle_problems(src: yamlsrc.Source) -> list[str]:
+    """Each vehicle file the campaign names is one: its own problems located in it, a file
+    that is not there at the field that names it."""
+    problems: list[str] = []
+    for path, ref in _vehicle_refs(src):
+        try:
+            vehicle.vehicle_model(ref)
+        except ScenarioError as exc:
+            missing = exc.problems[0].startswith(f"{ref}: no such vehicle file")
+            if missing:
+                msg = exc.problems[0][len(ref) + 2 :]
+                problems.append(src.locate(path, msg))
+            else:
+                problems += [p for p in exc.problems if p not in problems]
+    return problems
 
 
 def check_draws(c: Campaign, src: yamlsrc.Source) -> None:

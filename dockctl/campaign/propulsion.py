@@ -11,13 +11,6 @@ from pydantic import Field, model_validator
 from dockctl.campaign.base import Floats
 from dockctl.campaign.base import Section as _Model
 
-# HOME-I's layout is not in the paper, which gives only the bounds of 60 N on tau_u and 10 N m
-# on tau_r: two horizontal thrusters (surge, yaw by their difference) and two vertical ones
-# (heave, roll by their difference), 30 N forward and 21 N reverse each, 0.238 m either side
-# of the centreline, so that surge and heave alone reach 60 N and yaw and roll alone 10 N m
-# (2 x 21 N x 0.238 m, the reverse thruster limiting). An assumption of dockctl's.
-HOME_I_ARM = 10.0 / (2 * 21.0)
-
 
 class Thruster(_Model):
     """One thruster: where it is and which way it pushes, in the body frame."""
@@ -38,12 +31,6 @@ class Thruster(_Model):
     efficiency: float = Field(1.0, ge=0, le=1, description="Share of the thrust it delivers.")
 
 
-HOME_I_THRUSTERS = [
-    Thruster(position_m=(0.0, -HOME_I_ARM, 0.0), direction=(1.0, 0.0, 0.0)),
-    Thruster(position_m=(0.0, HOME_I_ARM, 0.0), direction=(1.0, 0.0, 0.0)),
-    Thruster(position_m=(0.0, -HOME_I_ARM, 0.0), direction=(0.0, 0.0, 1.0)),
-    Thruster(position_m=(0.0, HOME_I_ARM, 0.0), direction=(0.0, 0.0, 1.0)),
-]
 MAX_THRUSTERS = 8
 # each thruster's name in the summaries (its saturation), in the order of the layout
 THRUSTER_NAMES = tuple(f"thruster_{j + 1}" for j in range(MAX_THRUSTERS))
@@ -57,12 +44,12 @@ class Propulsion(_Model):
         description="ideal: the commanded force, clipped at the generalised bounds (the "
         "paper's); thrusters: allocated to the thrusters, each limited, lagged and deadbanded.",
     )
-    thrusters: list[Thruster] = Field(
-        default_factory=lambda: list(HOME_I_THRUSTERS),
+    thrusters: list[Thruster] | None = Field(
+        None,
         min_length=1,
         max_length=MAX_THRUSTERS,
-        description="The layout (default: HOME-I's, an assumption: two horizontal and two "
-        "vertical thrusters 0.238 m either side of the centreline).",
+        description="The layout (null: the vehicle file's; HOME-I's is an assumption: two "
+        "horizontal and two vertical thrusters 0.238 m either side of the centreline).",
     )
     reverse_fraction: float = Field(
         0.7, gt=0, le=1, description="Reverse limit as a share of forward, where not given."
@@ -78,31 +65,35 @@ class Propulsion(_Model):
     )
 
     @model_validator(mode="after")
-    def _directions_are_unit_vectors(self) -> Propulsion:
-        for i, t in enumerate(self.thrusters):
-            if abs(sum(d * d for d in t.direction) - 1.0) > 1e-6:
-                raise ValueError(
-                    f"thrusters[{i}].direction: {list(t.direction)} is not a unit vector"
-                )
-        if self.model == "thrusters" and np.linalg.matrix_rank(actuated(self)) < 4:
-            raise ValueError(
-                "thrusters: the layout cannot produce surge, heave, roll and yaw independently"
-            )
+    def _a_layout_that_allocates(self) -> Propulsion:
+        if self.thrusters is not None and (problem := layout_problem(self.thrusters)):
+            raise ValueError(problem)
         return self
+
+
+def layout_problem(thrusters: list[Thruster]) -> str | None:
+    """Why a thruster layout cannot serve the laws (directions not unit vectors, or surge,
+    heave, roll and yaw not independent), or None."""
+    for i, t in enumerate(thrusters):
+        if abs(sum(d * d for d in t.direction) - 1.0) > 1e-6:
+            return f"thrusters[{i}].direction: {list(t.direction)} is not a unit vector"
+    if np.linalg.matrix_rank(actuated(thrusters)) < 4:
+        return "thrusters: the layout cannot produce surge, heave, roll and yaw independently"
+    return None
 
 
 ACTUATED_ROWS = (0, 2, 3, 5)  # surge, heave, roll, yaw of the generalised force
 
 
-def allocation_matrix(p: Propulsion) -> np.ndarray:
+def allocation_matrix(thrusters: list[Thruster]) -> np.ndarray:
     """B (6, n): thruster j's unit thrust gives the generalised force [d_j; r_j x d_j]."""
-    B = np.zeros((6, len(p.thrusters)))
-    for j, t in enumerate(p.thrusters):
+    B = np.zeros((6, len(thrusters)))
+    for j, t in enumerate(thrusters):
         d, r = np.array(t.direction), np.array(t.position_m)
         B[:3, j], B[3:, j] = d, np.cross(r, d)
     return B
 
 
-def actuated(p: Propulsion) -> np.ndarray:
+def actuated(thrusters: list[Thruster]) -> np.ndarray:
     """The rows of B the laws command (4, n)."""
-    return allocation_matrix(p)[list(ACTUATED_ROWS)]
+    return allocation_matrix(thrusters)[list(ACTUATED_ROWS)]

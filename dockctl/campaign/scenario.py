@@ -117,7 +117,16 @@ class Start(_Model):
 
 
 class Vehicle(_Model):
-    """Truth-model dispersion: relative changes of the HOME-I Table 1 matrices (0.1 = +10%)."""
+    """The vehicle (its data file: model.md sec. 2) and the truth model's dispersion, relative
+    changes of its matrices (0.1 = +10%)."""
+
+    file: str = Field(
+        "home_i",
+        min_length=1,
+        max_length=4096,
+        description="A shipped vehicle (home_i: HOME-I, the paper's) or a vehicle file, its "
+        "path relative to the campaign file.",
+    )
 
     mass_error: float = Field(0.0, gt=-0.5, lt=1.0, description="Relative change of M_RB and W.")
     added_mass_error: float = Field(0.0, gt=-0.9, lt=2.0, description="Relative change of M_A.")

@@ -19,13 +19,14 @@ from typing import Any
 import numpy as np
 
 from dockctl.campaign.scenario import DOCKING_PARAMS, PREDOCK_PARAMS
+from dockctl.campaign.vehicle import DEFAULT, vehicle_model
+from dockctl.errors import ScenarioError
 from dockctl.fsutil import atomic_write
 from dockctl.logs.read import read_series
 from dockctl.report.figures import DPI, figure
-from dockctl.sim.vehicle import ACTUATORS, TAU_MAX
+from dockctl.sim.vehicle import ACTUATORS
 
 Series = dict[str, dict[str, np.ndarray]]
-BOUND = dict(zip(ACTUATORS, TAU_MAX.tolist(), strict=True))
 
 
 def plot_log(log: Path, out_dir: Path, fmt: str = "png") -> list[Path]:
@@ -138,7 +139,21 @@ def fig08_velocities(s: Series, scenario: dict) -> Any:
     )
 
 
-def _forces(s: Series, step_topic: str, actuators: tuple[str, ...], title: str) -> Any:
+def _bounds(scenario: dict) -> dict[str, float] | None:
+    """The generalised bounds of the log's vehicle, or None when its file is not here."""
+    vehicle = scenario.get("vehicle")
+    ref = vehicle.get("file", DEFAULT) if isinstance(vehicle, dict) else DEFAULT
+    try:
+        b = vehicle_model(ref if isinstance(ref, str) else DEFAULT).bounds
+    except ScenarioError:
+        return None
+    return {a: getattr(b, a) for a in ACTUATORS}
+
+
+def _forces(
+    s: Series, scenario: dict, step_topic: str, actuators: tuple[str, ...], title: str
+) -> Any:
+    bound = _bounds(scenario)
     f = _during(s, "/control/forces", step_topic)
     return _panels(
         title,
@@ -146,7 +161,7 @@ def _forces(s: Series, step_topic: str, actuators: tuple[str, ...], title: str) 
             (
                 f"{a} [{'N' if a in ('tau_u', 'tau_w') else 'N m'}]",
                 [("commanded", f["t"], f[f"{a}_cmd"]), ("applied", f["t"], f[a])],
-                BOUND[a],
+                bound and bound[a],
             )
             for a in actuators
         ],
@@ -154,7 +169,8 @@ def _forces(s: Series, step_topic: str, actuators: tuple[str, ...], title: str) 
 
 
 def fig09_forces(s: Series, scenario: dict) -> Any:
-    return _forces(s, "/predock", ("tau_u", "tau_r"), "Force tau_u and torque tau_r (step 1)")
+    title = "Force tau_u and torque tau_r (step 1)"
+    return _forces(s, scenario, "/predock", ("tau_u", "tau_r"), title)
 
 
 def fig10_visual_errors(s: Series, scenario: dict) -> Any:
@@ -191,7 +207,7 @@ def fig11_velocities(s: Series, scenario: dict) -> Any:
 
 
 def fig12_forces(s: Series, scenario: dict) -> Any:
-    return _forces(s, "/docking", ACTUATORS, "Forces and torques (step 2)")
+    return _forces(s, scenario, "/docking", ACTUATORS, "Forces and torques (step 2)")
 
 
 def step2_roll_and_height(s: Series, scenario: dict) -> Any:

@@ -11,9 +11,9 @@ import math
 
 import numpy as np
 
+from dockctl.campaign.vehicle import G
 from dockctl.sim.frames import wrap
 from dockctl.sim.jit import njit
-from dockctl.sim.vehicle import M_ZG, G
 
 H_FLOOR = 0.05  # h = max(Z_r - e_w, H_FLOOR) [m]
 
@@ -83,11 +83,11 @@ def dynamic_law(
         m_p * ap_dot
         - m_vw * v_r * w
         + d_p * p
-        + M_ZG * p * w
-        + M_ZG * G * math.sin(phi)
+        + c.m_zg * p * w
+        + c.m_zg * G * math.sin(phi)
         - c.k_tp * z_p
     )
-    tau_w = m_w * aw_dot + m_v * v_r * p + d_w * w - M_ZG * p * p - (e_w - c.Z_r) - c.k_tw * z_w
+    tau_w = m_w * aw_dot + m_v * v_r * p + d_w * w - c.m_zg * p * p - (e_w - c.Z_r) - c.k_tw * z_w
     Gv = c.Gamma_v
     theta_v_hat_dot[0] = Gv[0] * (-z_u2 * au_dot)
     theta_v_hat_dot[1] = Gv[1] * (-z_u2 * u_r)

@@ -48,6 +48,7 @@ CONSTANTS = np.dtype(
         ("D", "f8", (6,)),  # diagonal linear damping
         ("zg_W", "f8"),  # z_g W [N m]
         ("tau_max", "f8", (4,)),  # |tau_u|, |tau_w|, |tau_p|, |tau_r| bounds [N, N m]
+        ("m_zg", "f8"),  # m z_g of the nominal vehicle, known to the step-2 law [kg m]
         # thrusters (sec. 2.2), used when thr_on
         ("thr_on", "b1"),
         ("n_thr", "i8"),

@@ -9,15 +9,9 @@ import numpy as np
 
 from dockctl.campaign.propulsion import actuated, allocation_matrix
 from dockctl.campaign.scenario import DOCKING_PARAMS, PREDOCK_PARAMS, Scenario
+from dockctl.campaign.vehicle import damping, mass_matrix, restoring_scale, vehicle_model
 from dockctl.sim.layout import CONSTANTS, NAV_MODES, PMAX, STEP_MODES, VARIANTS
-from dockctl.sim.vehicle import (
-    TAU_MAX,
-    damping,
-    mass_matrix,
-    restoring_scale,
-    true_docking_theta,
-    true_predock_theta,
-)
+from dockctl.sim.vehicle import ACTUATORS, true_docking_theta, true_predock_theta
 
 PAPER_INITIAL_CURRENT = (0.2, 0.2)  # v^_w(0) of the paper's step-1 run [m/s]
 
@@ -111,7 +105,8 @@ def _navigation(c: np.void, s: Scenario) -> None:
     c["ahrs_sigma"] = (a.sigma_roll_pitch_rad, a.sigma_roll_pitch_rad, a.sigma_heading_rad)
     c["heading_bias_sigma"] = a.heading_bias_rad
     c["gyro_every"], c["gyro_sigma"] = _every(nav.gyro.rate_hz, s.dt), nav.gyro.sigma_radps
-    M, D = mass_matrix(), damping()  # the filter knows the nominal vehicle only
+    nominal = vehicle_model(s.vehicle.file)
+    M, D = mass_matrix(nominal), damping(nominal)  # the filter knows the nominal vehicle only
     c["nav_m"] = (M[0, 0], M[1, 1], M[2, 2])
     c["nav_d"] = (D[0], D[1], D[2])
     c["nav_q_current"] = nav.current_walk
@@ -120,11 +115,13 @@ def _navigation(c: np.void, s: Scenario) -> None:
 def _plant(c: np.void, s: Scenario) -> None:
     """The truth model (sec. 2) and the current."""
     v = s.vehicle
-    M = mass_matrix(v.mass_error, v.added_mass_error)
+    vm = vehicle_model(v.file)
+    M = mass_matrix(vm, v.mass_error, v.added_mass_error)
     c["M"], c["M_inv"] = M, np.linalg.inv(M)
-    c["D"] = damping(v.damping_error)
-    c["zg_W"] = restoring_scale(v.mass_error)
-    c["tau_max"] = TAU_MAX
+    c["D"] = damping(vm, v.damping_error)
+    c["zg_W"] = restoring_scale(vm, v.mass_error)
+    c["tau_max"] = [getattr(vm.bounds, a) for a in ACTUATORS]
+    c["m_zg"] = vm.mass_kg * vm.z_g_m  # the nominal's: the law knows no dispersion
     _thrusters(c, s)
     psi_w = math.radians(s.current.direction_deg)
     c["v_c_n"] = (s.current.speed * math.cos(psi_w), s.current.speed * math.sin(psi_w), 0.0)
@@ -155,11 +152,12 @@ def _estimates(c: np.void, s: Scenario) -> None:
 def _thrusters(c: np.void, s: Scenario) -> None:
     """The thruster layout's allocation matrix, its pseudo-inverse and limits (sec. 2.2)."""
     p = s.propulsion
-    n = len(p.thrusters)
+    layout = p.thrusters or vehicle_model(s.vehicle.file).thrusters
+    n = len(layout)
     c["thr_on"], c["n_thr"] = p.model == "thrusters", n
-    c["thr_B"][:, :n] = allocation_matrix(p)
-    c["thr_pinv"][:n] = np.linalg.pinv(actuated(p))
-    for j, t in enumerate(p.thrusters):
+    c["thr_B"][:, :n] = allocation_matrix(layout)
+    c["thr_pinv"][:n] = np.linalg.pinv(actuated(layout))
+    for j, t in enumerate(layout):
         c["thr_fwd"][j] = t.max_forward_n
         c["thr_rev"][j] = t.max_reverse_n or p.reverse_fraction * t.max_forward_n
         c["thr_deadband"][j] = p.deadband_fraction * t.max_forward_n
@@ -206,9 +204,10 @@ def _robust(c: np.void, s: Scenario) -> None:
     """The robust variant's parameters (docs/robust.md), from the nominal vehicle: a
     controller knows the nominal model, never the truth."""
     r = s.control
-    M, D = mass_matrix(), damping()
+    nominal = vehicle_model(s.vehicle.file)
+    M, D = mass_matrix(nominal), damping(nominal)
     # R1: above U = sqrt(z_g W / (m_w - m_u)) the Munk moment outgrows the restoring one
-    u_crit = math.sqrt(restoring_scale() / (M[2, 2] - M[0, 0]))
+    u_crit = math.sqrt(restoring_scale(nominal) / (M[2, 2] - M[0, 0]))
     c["u_max"] = r.surge_limit * u_crit
     c["u_quiet"] = (r.surge_limit_quiet or r.surge_limit) * u_crit
     c["omega_f"], c["eps_floor"], c["alpha_r_max"] = (

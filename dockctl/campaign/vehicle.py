@@ -1,0 +1,141 @@
+"""The vehicle as a data file (model.md sec. 2): mass, inertia, added mass, damping, restoring
+terms, generalised bounds and the thruster layout, in YAML, validated like a campaign.
+
+A scenario names its vehicle by `vehicle.file`: a shipped name (`home_i`, the files of
+dockctl/vehicles/) or a path, relative to the campaign file that names it. The campaign
+loader resolves the path and validates the file (every problem located in it); the core
+reads the numbers through `vehicle_model`, cached by path.
+"""
+
+from __future__ import annotations
+
+import functools
+from pathlib import Path
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+
+from dockctl.campaign import yamlsrc
+from dockctl.campaign.base import Floats
+from dockctl.campaign.propulsion import MAX_THRUSTERS, Thruster, layout_problem
+from dockctl.errors import ScenarioError
+
+SHIPPED = Path(__file__).resolve().parent.parent / "vehicles"
+DEFAULT = "home_i"
+G = 9.81  # gravity [m/s^2]
+
+
+class Bounds(BaseModel):
+    """The generalised force's bounds, one axis at a time (the `ideal` propulsion's clip)."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True, strict=True)
+
+    tau_u: float = Field(gt=0, le=1e5, description="Surge force [N].")
+    tau_w: float = Field(gt=0, le=1e5, description="Heave force [N].")
+    tau_p: float = Field(gt=0, le=1e5, description="Roll moment [N m].")
+    tau_r: float = Field(gt=0, le=1e5, description="Yaw moment [N m].")
+
+
+class VehicleModel(BaseModel):
+    """A vehicle of model.md sec. 2: M_RB from mass, z_g and the inertia's diagonal (the centre
+    of gravity on the z axis below the centre of buoyancy, W = B), M_A, a linear damping."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True, strict=True)
+
+    name: str = Field(min_length=1, max_length=100, description="The vehicle's name.")
+    source: str = Field(min_length=1, description="Where its numbers come from.")
+    mass_kg: float = Field(gt=0, le=1e5, description="Mass m [kg].")
+    z_g_m: float = Field(gt=0, le=10, description="Centre of gravity below the CO [m].")
+    inertia_kgm2: Floats(3) = Field(  # type: ignore[valid-type]
+        description="I_x, I_y, I_z [kg m^2]."
+    )
+    added_mass: list[Floats(6)] = Field(  # type: ignore[valid-type]
+        min_length=6, max_length=6, description="M_A (6 x 6, symmetric), row by row."
+    )
+    damping: Floats(6) = Field(  # type: ignore[valid-type]
+        description="Diagonal of the linear damping D [N s/m, N m s/rad]."
+    )
+    bounds: Bounds = Field(description="Generalised force bounds.")
+    thrusters: list[Thruster] = Field(
+        min_length=1, max_length=MAX_THRUSTERS, description="The thruster layout."
+    )
+
+    @model_validator(mode="after")
+    def _physical(self) -> VehicleModel:
+        M_A = np.array(self.added_mass)
+        if not np.allclose(M_A, M_A.T, rtol=0, atol=1e-12):
+            raise ValueError("added_mass: not symmetric")
+        if min(self.inertia_kgm2) <= 0 or min(self.damping) <= 0:
+            raise ValueError("inertia_kgm2 and damping: every entry must be positive")
+        if np.linalg.eigvalsh(mass_matrix(self)).min() <= 0:
+            raise ValueError("M_RB + M_A is not positive definite")
+        if problem := layout_problem(self.thrusters):
+            raise ValueError(problem)
+        return self
+
+
+def rigid_body_mass(v: VehicleModel, mass_error: float = 0.0) -> np.ndarray:
+    """M_RB (6, 6) with r_g = (0, 0, z_g); a mass dispersion scales mass, inertia and m r_g."""
+    m, mz = v.mass_kg, v.mass_kg * v.z_g_m
+    M12 = np.array([[0.0, mz, 0.0], [-mz, 0.0, 0.0], [0.0, 0.0, 0.0]])  # -m S(r_g)
+    M = np.block([[m * np.eye(3), M12], [M12.T, np.diag(v.inertia_kgm2)]])
+    return (1.0 + mass_error) * M
+
+
+def added_mass(v: VehicleModel, added_mass_error: float = 0.0) -> np.ndarray:
+    """M_A (6, 6)."""
+    return (1.0 + added_mass_error) * np.array(v.added_mass)
+
+
+def mass_matrix(v: VehicleModel, mass_error: float = 0.0, added_mass_error: float = 0.0):
+    """M = M_RB + M_A (6, 6) of a (possibly dispersed) vehicle."""
+    return rigid_body_mass(v, mass_error) + added_mass(v, added_mass_error)
+
+
+def damping(v: VehicleModel, damping_error: float = 0.0) -> np.ndarray:
+    """Diagonal of the linear damping D (6,)."""
+    return (1.0 + damping_error) * np.array(v.damping)
+
+
+def restoring_scale(v: VehicleModel, mass_error: float = 0.0) -> float:
+    """z_g W [N m], the scale of g(eta)'s moments (W = B = m g)."""
+    return v.z_g_m * (1.0 + mass_error) * v.mass_kg * G
+
+
+def resolve(ref: str, base_dir: Path | None) -> str:
+    """A shipped name as it is; a path made absolute against base_dir (the campaign file's)."""
+    if is_shipped(ref):
+        return ref
+    p = Path(ref).expanduser()
+    return str(p if p.is_absolute() or base_dir is None else (base_dir / p).resolve())
+
+
+def is_shipped(ref: str) -> bool:
+    return "/" not in ref and "\\" not in ref and not ref.endswith((".yaml", ".yml"))
+
+
+def shipped_names() -> list[str]:
+    return sorted(p.stem for p in SHIPPED.glob("*.yaml"))
+
+
+def vehicle_model(ref: str = DEFAULT) -> VehicleModel:
+    """The vehicle a (resolved) vehicle.file names; ScenarioError, located in the file, when
+    it is not a vehicle."""
+    path = SHIPPED / f"{ref}.yaml" if is_shipped(ref) else Path(ref)
+    try:
+        stamp = path.stat().st_mtime_ns
+    except OSError:
+        shipped = ", ".join(shipped_names())
+        raise ScenarioError([f"{ref}: no such vehicle file (shipped: {shipped})"]) from None
+    return _load(str(path), stamp)
+
+
+@functools.lru_cache(maxsize=16)
+def _load(path: str, stamp: int) -> VehicleModel:
+    from dockctl.campaign.load import validation_problems  # the campaign's located errors
+
+    src = yamlsrc.load(path)
+    try:
+        return VehicleModel.model_validate(src.data)
+    except ValidationError as exc:
+        raise ScenarioError(validation_problems(exc, src, root=VehicleModel)) from None
