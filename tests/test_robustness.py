@@ -241,7 +241,7 @@ def test_resume_refuses_another_campaign(tmp_path):
     r = dockctl("run", f, "-o", out, "--resume")
     assert r.returncode == 2
     assert r.stderr.strip() == (
-        f"{f}: not the campaign of the run in {out} (its content hash differs); resume with the same file, --seed and --set"
+        f"{f}: not the campaign of the run in {out} (its content hash differs); resume with the same file, --seed, --set and vehicle files"
     )
     r = dockctl("run", f, "-o", tmp_path / "nothing", "--resume")
     assert (

@@ -128,3 +128,7 @@ def test_a_vehicle_file_is_found_beside_the_campaign_and_validated_like_one(tmp_
     assert r.returncode == 0
     resolved = yaml.safe_load((tmp_path / "run" / "campaign.yaml").read_text())
     assert resolved["sweep"]["vehicle.file"] == ["home_i", str(mine)]
+    # the run is tied to the vehicle's numbers: an edited file is not the run's to resume
+    _vehicle(tmp_path / "vehicles", "mine.yaml", damping=[9.0, 20.0, 30.0, 1.5, 2.8, 3.0])
+    r = dockctl("run", h, "-o", tmp_path / "run", "--resume", "--logs", "none", "--no-report")
+    assert r.returncode == 2 and "its content hash differs" in r.stderr

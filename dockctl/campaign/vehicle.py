@@ -102,6 +102,15 @@ def restoring_scale(v: VehicleModel, mass_error: float = 0.0) -> float:
     return v.z_g_m * (1.0 + mass_error) * v.mass_kg * G
 
 
+def campaign_vehicles(c) -> list[str]:
+    """Every vehicle.file a campaign (campaign.models.Campaign) names: the base's, the sweep's
+    values and a choice's, in that order, each once."""
+    refs = [c.base.vehicle.file, *c.sweep.get("vehicle.file", [])]
+    d = c.monte_carlo.params.get("vehicle.file") if c.monte_carlo else None
+    refs += list(getattr(d, "values", None) or [])
+    return list(dict.fromkeys(refs))
+
+
 def resolve(ref: str, base_dir: Path | None) -> str:
     """A shipped name as it is; a path made absolute against base_dir (the campaign file's)."""
     if is_shipped(ref):

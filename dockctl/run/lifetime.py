@@ -27,6 +27,7 @@ import yaml
 
 from dockctl import __version__
 from dockctl.campaign import Campaign, Cases, case_count
+from dockctl.campaign.vehicle import campaign_vehicles, vehicle_model
 from dockctl.errors import DockctlError
 from dockctl.fsutil import atomic_write, atomic_write_text
 from dockctl.report.html import preload, write_report
@@ -53,8 +54,13 @@ OnBatch = Callable[[list[CaseRow]], None]
 
 
 def campaign_hash(c: Campaign) -> str:
-    """The content hash that ties a run directory to its campaign (after --seed and --set)."""
-    return hashlib.sha256(c.model_dump_json().encode()).hexdigest()
+    """The content hash that ties a run directory to its campaign (after --seed and --set)
+    and to the numbers of the vehicle files it names (a file edited between a run and its
+    resume would mix two vehicles)."""
+    h = hashlib.sha256(c.model_dump_json().encode())
+    for ref in campaign_vehicles(c):
+        h.update(vehicle_model(ref).model_dump_json().encode())
+    return h.hexdigest()
 
 
 def _quiet(message: str) -> None:
@@ -343,7 +349,7 @@ def _checked_manifest(
     if manifest["campaign_sha256"] != campaign_hash(campaign):
         raise RunError(
             f"{file}: not the campaign of the run in {output} (its content hash differs); "
-            "resume with the same file, --seed and --set"
+            "resume with the same file, --seed, --set and vehicle files"
         )
     if manifest.get("selected") != options.selected:
         raise RunError(
