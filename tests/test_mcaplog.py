@@ -156,28 +156,27 @@ def test_log_times_are_mission_time_after_the_epoch_and_events_interleave(run_di
 
 
 @pytest.fixture(scope="module")
-def at_sea_log(tmp_path_factory):
-    """The log of at_sea.yaml's first case: the filtered mode's sensors, the robust variant."""
-    out = tmp_path_factory.mktemp("at_sea") / "run"
+def sea_log(tmp_path_factory):
+    """The log of moving_sea.yaml's first case: the filtered mode's sensors, the robust
+    variant, thrusters."""
+    out = tmp_path_factory.mktemp("moving_sea") / "run"
     args = ("--only", "c0000", "--logs", "all", "--no-report")
-    r = dockctl("run", "scenarios/at_sea.yaml", "-o", out, *args)
+    r = dockctl("run", "scenarios/moving_sea.yaml", "-o", out, *args)
     assert r.returncode == 1, r.stdout + r.stderr  # one case cannot meet a 98% lower bound
     [log] = (out / "logs").glob("*.mcap")
     return log
 
 
-def test_the_sensors_samples_are_logged_as_they_arrive(at_sea_log):
+def test_the_sensors_samples_are_logged_as_they_arrive(sea_log):
     """/navigation/usbl, dvl, depth, ahrs and /camera/frame: one message a sample at its
     arrival time, at each sensor's rate (camera frames in step 2 only); a USBL fix is of the
     position its age (the latency) earlier, off the truth by its noise."""
-    messages = decoded(at_sea_log)
+    messages = decoded(sea_log)
     by_topic: dict[str, list] = {}
     for topic, _, t, doc in messages:
         by_topic.setdefault(topic, []).append((t, doc))
-    assert set(logs.CUSTOM) - THRUSTERS_ONLY <= set(by_topic)
+    assert set(logs.CUSTOM) <= set(by_topic)
     for topic, (_, _, fields) in logs.CUSTOM.items():
-        if topic in THRUSTERS_ONLY:
-            continue
         assert list(by_topic[topic][0][1]) == ["t", *(f for f, _, _, _ in fields)]
     period = {
         "/navigation/usbl": 1.0,
@@ -199,7 +198,7 @@ def test_the_sensors_samples_are_logged_as_they_arrive(at_sea_log):
         for d in fixes
         if (k := round(d["t"] - d["age"], 6)) in state
     ]
-    summary = json.loads(at_sea_log.parent.parent.joinpath("summary.json").read_text())
+    summary = json.loads(sea_log.parent.parent.joinpath("summary.json").read_text())
     sigma = summary["cases"][0]["params"]["navigation.usbl.sigma_m"]
     assert len(errors) > 50 and 0.5 * sigma < sorted(errors)[len(errors) // 2] < 2 * sigma
     switch = summary["cases"][0]["switch_time_s"]
@@ -208,10 +207,11 @@ def test_the_sensors_samples_are_logged_as_they_arrive(at_sea_log):
     assert frames[0]["seen"] == 1
 
 
-def test_the_foxglove_layout_s_plot_paths_resolve_in_decoded_messages(run_dir, at_sea_log):
-    """In the log of a case with ideal sensors and in one of the filtered mode's."""
+def test_the_foxglove_layout_s_plot_paths_resolve_in_decoded_messages(run_dir, sea_log):
+    """In the log of a case with ideal sensors and in one of the filtered mode's with
+    thrusters."""
     fields: dict[str, set] = {}
-    for log in (run_dir / "logs" / "c0000_direction_deg150.mcap", at_sea_log):
+    for log in (run_dir / "logs" / "c0000_direction_deg150.mcap", sea_log):
         for topic, _, _, doc in decoded(log):
             fields.setdefault(topic, set()).update(doc)
     layout = json.loads(Path("foxglove/dockctl-layout.json").read_text())
