@@ -254,13 +254,10 @@ def _vehicle_problems(src: yamlsrc.Source) -> list[str]:
     for path, ref in _vehicle_refs(src):
         try:
             vehicle.vehicle_model(ref)
+        except vehicle.NoVehicleError as exc:
+            problems.append(src.locate(path, exc.reason))
         except ScenarioError as exc:
-            missing = exc.problems[0].startswith(f"{ref}: no such vehicle file")
-            if missing:
-                msg = exc.problems[0][len(ref) + 2 :]
-                problems.append(src.locate(path, msg))
-            else:
-                problems += [p for p in exc.problems if p not in problems]
+            problems += [p for p in exc.problems if p not in problems]
     return problems
 
 

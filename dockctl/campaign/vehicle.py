@@ -127,15 +127,22 @@ def shipped_names() -> list[str]:
     return sorted(p.stem for p in SHIPPED.glob("*.yaml"))
 
 
+class NoVehicleError(ScenarioError):
+    """A vehicle.file that names no file: its problem is the field's, not a file's."""
+
+    def __init__(self, ref: str) -> None:
+        self.reason = f"no such vehicle file (shipped: {', '.join(shipped_names())})"
+        super().__init__([f"{ref}: {self.reason}"])
+
+
 def vehicle_model(ref: str = DEFAULT) -> VehicleModel:
-    """The vehicle a (resolved) vehicle.file names; ScenarioError, located in the file, when
-    it is not a vehicle."""
+    """The vehicle a (resolved) vehicle.file names; NoVehicleError when there is no such file,
+    ScenarioError, located in the file, when it is not a vehicle."""
     path = SHIPPED / f"{ref}.yaml" if is_shipped(ref) else Path(ref)
     try:
         stamp = path.stat().st_mtime_ns
     except OSError:
-        shipped = ", ".join(shipped_names())
-        raise ScenarioError([f"{ref}: no such vehicle file (shipped: {shipped})"]) from None
+        raise NoVehicleError(ref) from None
     return _load(str(path), stamp)
 
 
