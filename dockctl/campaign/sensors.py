@@ -5,8 +5,9 @@ from __future__ import annotations
 
 from typing import Literal
 
-from pydantic import Field
+from pydantic import Field, model_validator
 
+from dockctl.campaign.base import Floats
 from dockctl.campaign.base import Section as _Model
 
 
@@ -20,6 +21,35 @@ class Noise(_Model):
 
 
 USBL_MAX_DELAY_STEPS = 64  # the navigation filter's history (sim.layout.NAV_HISTORY)
+MAX_OUTAGES = 4  # outage windows a sensor may have
+
+
+class Dropout(_Model):
+    """Samples that never arrive: each with a probability, and all of them in outage windows."""
+
+    probability: float = Field(0.0, ge=0, le=1, description="Chance that a sample is lost.")
+    windows_s: list[Floats(2)] = Field(  # type: ignore[valid-type]
+        default_factory=list,
+        max_length=MAX_OUTAGES,
+        description="Outages [start, end] [s]: every sample in them is lost.",
+    )
+
+    @model_validator(mode="after")
+    def _windows_ordered(self) -> Dropout:
+        for i, (a, b) in enumerate(self.windows_s):
+            if not 0 <= a < b:
+                raise ValueError(f"windows_s[{i}]: [{a}, {b}] is not 0 <= start < end")
+        return self
+
+
+class Outliers(_Model):
+    """Samples off by a gross error (multipath, a bad bottom lock): with a probability, of a
+    magnitude in a random direction."""
+
+    probability: float = Field(0.0, ge=0, le=1, description="Chance that a sample is one.")
+    magnitude: float = Field(
+        1.0, ge=0, le=1000, description="Its size, in the sensor's unit [m or m/s]."
+    )
 
 
 class Usbl(_Model):
@@ -28,6 +58,8 @@ class Usbl(_Model):
     rate_hz: float = Field(1.0, gt=0, le=100, description="Fixes per second [Hz].")
     sigma_m: float = Field(0.05, ge=0, le=10, description="Noise per horizontal axis [m].")
     latency_s: float = Field(0.2, ge=0, le=0.5, description="Age of a fix when it arrives [s].")
+    dropout: Dropout = Dropout()
+    outliers: Outliers = Outliers()
 
 
 class Dvl(_Model):
@@ -35,6 +67,8 @@ class Dvl(_Model):
 
     rate_hz: float = Field(5.0, gt=0, le=100, description="Samples per second [Hz].")
     sigma_mps: float = Field(0.01, ge=0, le=1, description="Noise per axis [m/s].")
+    dropout: Dropout = Dropout()
+    outliers: Outliers = Outliers()
 
 
 class DepthSensor(_Model):
@@ -42,6 +76,8 @@ class DepthSensor(_Model):
 
     rate_hz: float = Field(10.0, gt=0, le=100, description="Samples per second [Hz].")
     sigma_m: float = Field(0.01, ge=0, le=1, description="Noise [m].")
+    dropout: Dropout = Dropout()
+    outliers: Outliers = Outliers()
 
 
 class Ahrs(_Model):
@@ -78,6 +114,14 @@ class Navigation(_Model):
     depth: DepthSensor = DepthSensor()
     ahrs: Ahrs = Ahrs()
     gyro: Gyro = Gyro()
+    gate_probability: float | None = Field(
+        None,
+        gt=0,
+        lt=1,
+        description="The filter rejects a USBL, DVL or depth sample whose innovation a "
+        "chi-square test on its covariance puts beyond this quantile (0.999: one good sample "
+        "in a thousand; null: every sample is used).",
+    )
     current_walk: float = Field(
         1e-5,
         ge=0,

@@ -118,18 +118,19 @@ CUSTOM: dict[str, tuple[str, str, list[_F]]] = {
     "/navigation/usbl": (
         "dockctl/msg/UsblFix",
         "USBL position fixes (NED) as they arrive, and their age: the fix is of the position "
-        "age seconds before t (the latency).",
-        _sampled("usbl", ("x", "y", "age")),
+        "age seconds before t (the latency); accepted 0 where the filter's gate rejected it.",
+        _sampled("usbl", ("x", "y", "age", "accepted")),
     ),
     "/navigation/dvl": (
         "dockctl/msg/DvlSample",
-        "DVL samples as they arrive: the velocity over ground in the body frame.",
-        _sampled("dvl", ("u", "v", "w")),
+        "DVL samples as they arrive: the velocity over ground in the body frame; accepted 0 "
+        "where the filter's gate rejected it.",
+        _sampled("dvl", ("u", "v", "w", "accepted")),
     ),
     "/navigation/depth": (
         "dockctl/msg/DepthSample",
-        "Depth samples as they arrive.",
-        _sampled("depth", ("z",)),
+        "Depth samples as they arrive; accepted 0 where the filter's gate rejected it.",
+        _sampled("depth", ("z", "accepted")),
     ),
     "/navigation/ahrs": (
         "dockctl/msg/AhrsSample",

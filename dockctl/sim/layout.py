@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from dockctl.campaign.propulsion import MAX_THRUSTERS
-from dockctl.campaign.sensors import USBL_MAX_DELAY_STEPS
+from dockctl.campaign.sensors import MAX_OUTAGES, USBL_MAX_DELAY_STEPS
 
 PMAX = 40  # pattern points at most: a 6 x 6 grid and the nested square
 NOISE_CHUNK = 256  # steps of measurement noise drawn at once (model.md sec. 3)
@@ -30,9 +30,13 @@ NAV_WHITE, NAV_IDEAL, NAV_FILTERED = 0, 1, 2
 NAV_MODES = {"white": NAV_WHITE, "ideal": NAV_IDEAL, "filtered": NAV_FILTERED}
 NAV_HISTORY = USBL_MAX_DELAY_STEPS  # steps of position estimates kept for delayed fixes
 # the last sample of each sensor as it arrived (its arrival time first, -1 before the first):
-# USBL (t, x, y, age), DVL (t, u, v, w), depth (t, z), AHRS (t, phi, theta, psi), camera
-# frame (t, e_u, e_v, e_w, visible points, seen); the columns of sim.result.SAMPLE_CHANNELS
-USBL_S, DVL_S, DEPTH_S, AHRS_S, FRAME_S, N_SAMPLES = 0, 4, 8, 10, 14, 20
+# USBL (t, x, y, age, accepted), DVL (t, u, v, w, accepted), depth (t, z, accepted), AHRS (t,
+# phi, theta, psi), camera frame (t, e_u, e_v, e_w, visible points, seen); the columns of
+# sim.result.SAMPLE_CHANNELS
+USBL_S, DVL_S, DEPTH_S, AHRS_S, FRAME_S, N_SAMPLES = 0, 5, 10, 13, 17, 23
+# the sensors that may fail (dropouts, outliers, the filter's gate), by index
+USBL, DVL, DEPTH = 0, 1, 2
+N_FAILS = 10  # uniform draws a step for them (sim.navigation's FAILS stream; sim.navfilter)
 
 CONSTANTS = np.dtype(
     [
@@ -157,6 +161,14 @@ CONSTANTS = np.dtype(
         ("nav_m", "f8", (3,)),  # the filter's model: nominal m_u, m_v, m_w [kg]
         ("nav_d", "f8", (3,)),  # nominal d_u, d_v, d_w [N s/m]
         ("nav_q_current", "f8"),  # the current's random walk [(m/s)^2/s]
+        # sensors that fail (by USBL, DVL, DEPTH), and the filter's innovation gate
+        ("fails_on", "b1"),  # any dropout or outlier: the FAILS stream is drawn
+        ("drop_p", "f8", (3,)),  # chance a sample is lost
+        ("drop_windows", "f8", (3, MAX_OUTAGES, 2)),  # outages [start, end) [s]
+        ("n_drop_windows", "i8", (3,)),
+        ("outlier_p", "f8", (3,)),  # chance a sample is an outlier
+        ("outlier_size", "f8", (3,)),  # its magnitude [m, m/s, m]
+        ("gate", "f8", (3,)),  # chi-square quantile of 2, 3 and 1 dof (USBL, DVL, depth), or inf
         # camera (sec. 6)
         ("cam_enabled", "b1"),  # false: the geometric e of the true pose
         ("dead_reckoning", "b1"),

@@ -45,13 +45,11 @@ N_CHANNELS = len(CHANNELS)
 
 
 @njit
-def step(
-    c, s, sig, nav: np.ndarray, pixels: np.ndarray, current: np.ndarray, rec: np.ndarray
-) -> None:
+def step(c, s, sig, nav, pixels, current, fails, rec: np.ndarray) -> None:
     """One control step of the mission, phase by phase (see sim.phases)."""
     record = rec.shape[0] > 0
     sea.advance(c, s, current)
-    phases.measure(c, s, sig, nav)
+    phases.measure(c, s, sig, nav, fails)
     phases.switch(c, s, sig)
     if s.phase == DONE:
         return  # positioned: step 1 alone ends as soon as the switch condition holds
@@ -72,12 +70,10 @@ def step(
 
 
 @njit
-def run_steps(
-    c, s, sig, nav: np.ndarray, pixels: np.ndarray, current: np.ndarray, k_end: int, rec
-) -> None:
+def run_steps(c, s, sig, nav, pixels, current, fails, k_end: int, rec) -> None:
     """Steps from s.k until k_end or the mission's end. nav (NOISE_CHUNK, 12), pixels
-    (NOISE_CHUNK, PMAX, 2) and current (NOISE_CHUNK, 2) are the noise of the chunk that holds
-    the steps (or empty)."""
+    (NOISE_CHUNK, PMAX, 2), current (NOISE_CHUNK, 2) and fails (NOISE_CHUNK, N_FAILS) are the
+    noise of the chunk that holds the steps (or empty)."""
     no_nav, no_pixels = np.empty(0), np.empty((0, 2))
     while s.k < k_end and s.phase != DONE:
         j = s.k % NOISE_CHUNK
@@ -88,6 +84,7 @@ def run_steps(
             nav[j] if nav.shape[0] else no_nav,
             pixels[j] if pixels.shape[0] else no_pixels,
             current[j] if current.shape[0] else no_nav,
+            fails[j] if fails.shape[0] else no_nav,
             rec,
         )
         s.k += 1
@@ -184,13 +181,15 @@ def simulate_case(c: np.void, seed: int, record: bool = False) -> CaseResult:
     rec = np.zeros((n_rows, N_CHANNELS))
     n_steps = int(c["n_steps"])
     if not noise.any:
-        run_steps(c, s, sig, noise.NONE_NAV, noise.NONE_PIXELS, noise.NONE_NAV, n_steps, rec)
+        none = noise.NONE_NAV
+        run_steps(c, s, sig, none, noise.NONE_PIXELS, none, none, n_steps, rec)
     while s["phase"] != DONE:
         chunk = int(s["k"]) // NOISE_CHUNK
         k_end = min((chunk + 1) * NOISE_CHUNK, n_steps)
         sees = s["phase"] == DOCKING or phases.may_switch_within(c, s, k_end - int(s["k"]))
         pixels = noise.pixels(chunk) if sees else noise.NONE_PIXELS
-        run_steps(c, s, sig, noise.navigation(chunk), pixels, noise.current(chunk), k_end, rec)
+        nav, current, fails = noise.navigation(chunk), noise.current(chunk), noise.fails(chunk)
+        run_steps(c, s, sig, nav, pixels, current, fails, k_end, rec)
     return _result(c, s, rec[: s["n_rec"]] if record else None)
 
 

@@ -30,7 +30,7 @@ import numpy as np
 
 from dockctl.sim.frames import rot_zyx
 from dockctl.sim.jit import njit
-from dockctl.sim.layout import AHRS_S, DEPTH_S, DVL_S, NAV_HISTORY, USBL_S
+from dockctl.sim.layout import AHRS_S, DEPTH, DEPTH_S, DVL, DVL_S, NAV_HISTORY, USBL, USBL_S
 
 ATTITUDE_GAIN = 0.2  # share of an AHRS sample's difference taken at once
 COVARIANCE_EVERY = 5  # steps between propagations of P (its dynamics are slow)
@@ -140,8 +140,9 @@ def _attitude(c, s, n: np.ndarray) -> None:
 
 
 @njit
-def measure(c, s, sig, n: np.ndarray) -> None:
-    """This step's estimate into sig.y, from the sensors due at this step (n: their noise)."""
+def measure(c, s, sig, n: np.ndarray, u: np.ndarray) -> None:
+    """This step's estimate into sig.y, from the sensors due at this step (n: their noise,
+    u: the uniform draws of their failures, empty without any)."""
     _attitude(c, s, n)
     X, P = s.nav_X, s.nav_P
     R = sig.R_m  # of the estimated attitude less the bias, for the model and the DVL
@@ -152,18 +153,14 @@ def measure(c, s, sig, n: np.ndarray) -> None:
         X[i] += c.dt * X_dot[i]
     if s.k % COVARIANCE_EVERY == 0:
         _propagate_covariance(P, A, COVARIANCE_EVERY * c.dt, c.nav_q_current)
-    x, k = s.x, s.k
+    k = s.k
     H = np.zeros(N_X)
-    if k % c.depth_every == 0:
-        z = x[2] + c.depth_sigma * n[2]
-        s.samples[DEPTH_S], s.samples[DEPTH_S + 1] = k * c.dt, z
-        H[2] = 1.0
-        _update(X, P, H, z, c.depth_sigma**2 + 1e-12, X[2])
-        H[2] = 0.0
-    if k % c.dvl_every == 0:
-        _dvl(c, s, sig.R_true, R, n, X, P, H)
-    if k >= c.usbl_delay and (k - c.usbl_delay) % c.usbl_every == 0:
-        _usbl(c, s, n, X, P, H)
+    if k % c.depth_every == 0 and not lost(c, s, DEPTH, u):
+        _depth(c, s, n, u, X, P, H)
+    if k % c.dvl_every == 0 and not lost(c, s, DVL, u):
+        _dvl(c, s, sig.R_true, R, n, u, X, P, H)
+    if k >= c.usbl_delay and (k - c.usbl_delay) % c.usbl_every == 0 and not lost(c, s, USBL, u):
+        _usbl(c, s, n, u, X, P, H)
     j = k % NAV_HISTORY
     s.nav_hist[j, 0], s.nav_hist[j, 1] = X[0], X[1]
     y = sig.y
@@ -175,37 +172,119 @@ def measure(c, s, sig, n: np.ndarray) -> None:
 
 
 @njit
-def _dvl(c, s, R_true, R, n, X, P, H) -> None:
+def lost(c, s, sensor: int, u: np.ndarray) -> bool:
+    """Whether the sensor's sample of this step never arrives: in one of its outage windows,
+    or by its dropout probability (u[3 sensor], this step's draw)."""
+    t = s.k * c.dt
+    for j in range(c.n_drop_windows[sensor]):
+        if c.drop_windows[sensor, j, 0] <= t < c.drop_windows[sensor, j, 1]:
+            return True
+    return u.shape[0] > 0 and u[3 * sensor] < c.drop_p[sensor]
+
+
+@njit
+def outlier(c, sensor: int, u: np.ndarray, out: np.ndarray) -> None:
+    """The gross error of this step's sample into out (2 or 3 components, zero for none): of
+    outlier_size, in a direction uniform on the circle (USBL) or sphere (DVL), or of either
+    sign (depth), drawn from u[3 sensor + 1], u[3 sensor + 2] and, for the DVL, u[9]."""
+    out[:] = 0.0
+    if u.shape[0] == 0 or u[3 * sensor + 1] >= c.outlier_p[sensor]:
+        return
+    size, a = c.outlier_size[sensor], 2.0 * math.pi * u[3 * sensor + 2]
+    if sensor == DEPTH:
+        out[0] = size if u[3 * sensor + 2] < 0.5 else -size
+    elif sensor == USBL:
+        out[0], out[1] = size * math.cos(a), size * math.sin(a)
+    else:
+        cz = 2.0 * u[9] - 1.0
+        sz = math.sqrt(1.0 - cz * cz)
+        out[0], out[1], out[2] = size * sz * math.cos(a), size * sz * math.sin(a), size * cz
+
+
+@njit
+def gated(P: np.ndarray, Hs: np.ndarray, nu: np.ndarray, var: float, gate: float) -> bool:
+    """Whether a sample's innovation nu (m,) with Jacobian rows Hs (m, N_X) fails the
+    chi-square test nu^T S^-1 nu > gate, S = Hs P Hs^T + var I."""
+    if gate == math.inf:
+        return False
+    S = Hs @ P @ Hs.T
+    for i in range(S.shape[0]):
+        S[i, i] += var
+    return nu @ np.linalg.solve(S, nu) > gate
+
+
+@njit
+def _depth(c, s, n, u, X, P, H) -> None:
+    err = np.zeros(1)
+    outlier(c, DEPTH, u, err)
+    z = s.x[2] + c.depth_sigma * n[2] + err[0]
+    s.samples[DEPTH_S], s.samples[DEPTH_S + 1] = s.k * c.dt, z
+    var = c.depth_sigma**2 + 1e-12
+    H[2] = 1.0
+    ok = not gated(P, H.reshape(1, N_X), np.array([z - X[2]]), var, c.gate[DEPTH])
+    s.samples[DEPTH_S + 2] = 1.0 if ok else 0.0
+    if ok:
+        _update(X, P, H, z, var, X[2])
+    H[2] = 0.0
+
+
+@njit
+def _dvl(c, s, R_true, R, n, u, X, P, H) -> None:
     """Ground velocity in the body frame, nu_r + R^T v_c, one axis at a time (its
-    derivative in b through R: d(R^T v_c)_i / db = R[1, i] v_cx - R[0, i] v_cy)."""
+    derivative in b through R: d(R^T v_c)_i / db = R[1, i] v_cx - R[0, i] v_cy), the three
+    gated together."""
     x = s.x
     s.samples[DVL_S] = s.k * c.dt
+    err = np.zeros(3)
+    outlier(c, DVL, u, err)
+    Hs, nu, z = np.zeros((3, N_X)), np.zeros(3), np.zeros(3)
     for i in range(3):
         ground = x[6 + i] + R_true[0, i] * s.v_c[0] + R_true[1, i] * s.v_c[1]
-        z = ground + c.dvl_sigma * n[6 + i]
-        s.samples[DVL_S + 1 + i] = z
+        z[i] = ground + c.dvl_sigma * n[6 + i] + err[i]
+        s.samples[DVL_S + 1 + i] = z[i]
+        Hs[i, 3 + i], Hs[i, 6], Hs[i, 7] = 1.0, R[0, i], R[1, i]
+        Hs[i, 8] = R[1, i] * X[6] - R[0, i] * X[7]
+        nu[i] = z[i] - (X[3 + i] + R[0, i] * X[6] + R[1, i] * X[7])
+    var = c.dvl_sigma**2 + 1e-12
+    ok = not gated(P, Hs, nu, var, c.gate[DVL])
+    s.samples[DVL_S + 4] = 1.0 if ok else 0.0
+    if not ok:
+        return
+    for i in range(3):  # sequential updates, each with the estimate the last one left
         H[:] = 0.0
         H[3 + i], H[6], H[7] = 1.0, R[0, i], R[1, i]
         H[8] = R[1, i] * X[6] - R[0, i] * X[7]
         predicted = X[3 + i] + R[0, i] * X[6] + R[1, i] * X[7]
-        _update(X, P, H, z, c.dvl_sigma**2 + 1e-12, predicted)
+        _update(X, P, H, z[i], var, predicted)
     H[:] = 0.0
 
 
 @njit
-def _usbl(c, s, n, X, P, H) -> None:
+def _usbl(c, s, n, u, X, P, H) -> None:
     """A fix of the position usbl_delay steps ago: its innovation against the estimate of
-    that time corrects the present state (the error moves little over the latency)."""
+    that time corrects the present state (the error moves little over the latency); x and
+    y gated together."""
     then = (s.k - c.usbl_delay) % NAV_HISTORY
     fix_x = s.nav_hist[then, 0], s.nav_hist[then, 1]
     s.samples[USBL_S], s.samples[USBL_S + 3] = s.k * c.dt, c.usbl_delay * c.dt
+    err = np.zeros(2)
+    outlier(c, USBL, u, err)
+    z, nu, Hs = np.zeros(2), np.zeros(2), np.zeros((2, N_X))
     for i in range(2):
-        z = _position_then(c, s, i) + c.usbl_sigma * n[i]
-        s.samples[USBL_S + 1 + i] = z
+        z[i] = _position_then(c, s, i) + c.usbl_sigma * n[i] + err[i]
+        s.samples[USBL_S + 1 + i] = z[i]
+        Hs[i, i] = 1.0
+        nu[i] = z[i] - fix_x[i]  # (z + the estimate's motion since) - X
+    var = c.usbl_sigma**2 + 1e-12
+    ok = not gated(P, Hs, nu, var, c.gate[USBL])
+    s.samples[USBL_S + 4] = 1.0 if ok else 0.0
+    if not ok:
+        return
+    for i in range(2):
         H[:] = 0.0
         H[i] = 1.0
         shift = X[i] - fix_x[i]  # the estimate's motion since the fix was taken
-        _update(X, P, H, z + shift, c.usbl_sigma**2 + 1e-12, X[i])
+        _update(X, P, H, z[i] + shift, var, X[i])
     H[:] = 0.0
 
 

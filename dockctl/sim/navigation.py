@@ -5,17 +5,18 @@ generator seeded by (case seed, stream, j): a step's noise depends only on the c
 the step index, and a chunk is drawn only when the case needs it. Streams: NAVIGATION (12
 unit normals a step: white noise, or the sensors of the filtered mode), PIXELS (two a pattern
 point, scaled by the pixel noise), BIAS (the AHRS heading bias, one draw a case), FIRST_FIX
-(the filter's first USBL fix), CURRENT (two a step, the current's Gauss-Markov process, sim.sea)
-and CURRENT_START (its first deviation): a stream's draws do not depend on the others'.
+(the filter's first USBL fix), CURRENT (two a step, the current's Gauss-Markov process, sim.sea),
+CURRENT_START (its first deviation) and FAILS (N_FAILS uniform draws a step, the sensors'
+dropouts and outliers, sim.navfilter): a stream's draws do not depend on the others'.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from dockctl.sim.layout import NAV_FILTERED, NAV_IDEAL, NOISE_CHUNK, PMAX
+from dockctl.sim.layout import N_FAILS, NAV_FILTERED, NAV_IDEAL, NOISE_CHUNK, PMAX
 
-NAVIGATION, PIXELS, BIAS, FIRST_FIX, CURRENT, CURRENT_START = 0, 1, 2, 3, 4, 5  # streams
+NAVIGATION, PIXELS, BIAS, FIRST_FIX, CURRENT, CURRENT_START, FAILS = range(7)  # streams
 
 
 class Noise:
@@ -31,6 +32,7 @@ class Noise:
         self.sigma_px = float(c["pixel_noise"]) if c["cam_enabled"] else 0.0
         self.P = int(c["n_points"])
         self.current_on = bool(c["cur_varies"]) and bool((c["cur_sigma"] > 0).any())
+        self.fails_on = bool(c["fails_on"])
         self.any = self.nav_on or self.sigma_px > 0 or self.current_on
 
     def _draw(self, stream: int, chunk: int, width: int) -> np.ndarray:
@@ -53,6 +55,12 @@ class Noise:
     def current(self, chunk: int) -> np.ndarray:
         """Unit normals of the current's Gauss-Markov process (NOISE_CHUNK, 2), or empty."""
         return self._draw(CURRENT, chunk, 2) if self.current_on else self.NONE_NAV
+
+    def fails(self, chunk: int) -> np.ndarray:
+        """Uniform draws in [0, 1) for the sensors' failures (NOISE_CHUNK, N_FAILS), or empty."""
+        if not self.fails_on:
+            return self.NONE_NAV
+        return np.random.default_rng([self.seed, FAILS, chunk]).random((NOISE_CHUNK, N_FAILS))
 
     def current_start(self, c: np.void) -> np.ndarray:
         """The process's deviation at t = 0, a draw of its stationary distribution."""

@@ -110,6 +110,28 @@ def _navigation(c: np.void, s: Scenario) -> None:
     c["nav_m"] = (M[0, 0], M[1, 1], M[2, 2])
     c["nav_d"] = (D[0], D[1], D[2])
     c["nav_q_current"] = nav.current_walk
+    _failures(c, s)
+
+
+def _failures(c: np.void, s: Scenario) -> None:
+    """The sensors' dropouts and outliers and the filter's gate (sec. 3.1)."""
+    nav = s.navigation
+    for i, sensor in enumerate((nav.usbl, nav.dvl, nav.depth)):  # layout.USBL, DVL, DEPTH
+        drop, out = sensor.dropout, sensor.outliers
+        c["drop_p"][i], c["n_drop_windows"][i] = drop.probability, len(drop.windows_s)
+        for j, window in enumerate(drop.windows_s):
+            c["drop_windows"][i, j] = window
+        c["outlier_p"][i], c["outlier_size"][i] = out.probability, out.magnitude
+    c["fails_on"] = nav.mode == "filtered" and bool(
+        (c["drop_p"] > 0).any() or (c["outlier_p"] > 0).any()
+    )
+    p = nav.gate_probability
+    if p is None:
+        c["gate"] = [math.inf] * 3
+    else:
+        from scipy.stats import chi2  # only where a gate is asked (scipy.stats loads slowly)
+
+        c["gate"] = [chi2.ppf(p, dof) for dof in (2, 3, 1)]
 
 
 def _plant(c: np.void, s: Scenario) -> None:

@@ -90,18 +90,19 @@ def reference_image(c, s) -> None:
 
 
 @njit
-def measure(c, s, sig, nav: np.ndarray) -> None:
+def measure(c, s, sig, nav: np.ndarray, fails: np.ndarray) -> None:
     """Navigation (sec. 3): the measured state y, its rotation, the current estimate (V^_w,
     psi^_w) and, by the full measured attitude, the estimated current in the body frame.
 
     nav is this step's unit navigation noise (empty without noise): white noise on every
-    channel, or the noise of the sensors of the filtered mode (sim.navfilter)."""
+    channel, or the noise of the sensors of the filtered mode (sim.navfilter); fails its
+    uniform draws for the sensors' dropouts and outliers (empty without any)."""
     if nav.shape[0]:
         rot_zyx(s.x[3], s.x[4], s.x[5], sig.R_true)  # the camera sees the world
     if c.nav_mode == NAV_FILTERED:
         j = s.k % NAV_HISTORY
         s.true_hist[j, 0], s.true_hist[j, 1] = s.x[0], s.x[1]
-        navfilter.measure(c, s, sig, nav)
+        navfilter.measure(c, s, sig, nav, fails)
     else:
         for i in range(12):
             sig.y[i] = s.x[i] + c.nav_sigma[i] * nav[i] if nav.shape[0] else s.x[i]

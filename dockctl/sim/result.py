@@ -78,12 +78,16 @@ CHANNELS = (
     ("nav_heading_bias", "rad"),
     ("heading_bias", "rad"),
     # each sensor's last sample as it arrived, after the time it arrived (-1 before the first):
-    # USBL fixes with their age, DVL ground velocity (body), depth, AHRS attitude (its heading
-    # biased), camera frames (the visual error the frame measured)
+    # USBL fixes with their age, DVL ground velocity (body), depth, each accepted or rejected
+    # by the filter's gate, AHRS attitude (its heading biased), camera frames (the visual error
+    # the frame measured)
     *((f"usbl_{n}", u) for n, u in (("t", "s"), ("x", "m"), ("y", "m"), ("age", "s"))),
+    ("usbl_accepted", "0/1 (the filter's gate)"),
     *((f"dvl_{n}", u) for n, u in (("t", "s"), ("u", "m/s"), ("v", "m/s"), ("w", "m/s"))),
+    ("dvl_accepted", "0/1 (the filter's gate)"),
     ("depth_t", "s"),
     ("depth_z", "m"),
+    ("depth_accepted", "0/1 (the filter's gate)"),
     *((f"ahrs_{n}", u) for n, u in (("t", "s"), ("phi", "rad"), ("theta", "rad"), ("psi", "rad"))),
     ("frame_t", "s"),
     *((f"frame_{n}", "m") for n in ("e_u", "e_v", "e_w")),
