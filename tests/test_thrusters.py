@@ -161,6 +161,7 @@ expect:
     sat = summary["aggregate"]["saturation"]
     assert sat["thruster_1"]["cases_saturated"] + sat["thruster_2"]["cases_saturated"] == 1
     assert "max saturated fraction: tau_u" in r.stdout and "thruster_4 0.0%" in r.stdout
+    assert "energy: p50 " in r.stdout and ideal["energy_j"] > 0 and thrusters["energy_j"] > 0
     by_name = {e["name"]: e for e in summary["expectations"]}
     assert by_name["thruster_1_saturated_fraction"]["ok"]
     assert by_name["thruster_6_saturated_fraction"]["reason"] == (
@@ -170,3 +171,25 @@ expect:
     header = (tmp_path / "run" / "summary.csv").read_text().splitlines()[0].split(",")
     assert "thruster_1.fraction" in header and "thruster_4.peak_command" in header
     assert dockctl("report", tmp_path / "run").returncode == 1  # read back, still failing
+
+
+@pytest.mark.parametrize("V", [0.1, 0.3])
+def test_the_propulsive_energy_of_a_hover_is_the_drag_s_work(V):
+    """Holding station 200 s into a current V the thrust works against the drag d_u u_r with
+    u_r = V: E = d_u V^2 T (HOME-I's d_u = 8 N s/m), by the axes' |tau nu| with ideal
+    propulsion and by each thruster's |f B_j . nu| with thrusters, which then agree."""
+    kw = {
+        "steps": "predock",
+        "predock_hold": True,
+        "time_limit_s": 200.0,
+        "start": {"x": 0.0, "y": 0.0, "heading_deg": 180.0},
+        "current": {"speed": V},
+        "control": {"variant": "robust"},
+        "observer": {"initial_current": [V, 0.0]},
+    }
+    ideal, thrusters = simulate(
+        [Scenario(**kw), Scenario(**kw, propulsion={"model": "thrusters"})], [0, 0]
+    )
+    assert ideal.outcome == thrusters.outcome == "positioned"
+    assert ideal.energy_j == pytest.approx(8.0 * V**2 * 200.0, rel=0.03)
+    assert thrusters.energy_j == pytest.approx(ideal.energy_j, rel=1e-6)

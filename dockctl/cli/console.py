@@ -165,6 +165,12 @@ def print_summary(
             f"time to dock: p50 {ttd['p50']:.2f} s, p90 {ttd['p90']:.2f} s, max {ttd['max']:.2f} s",
             markup=False,
         )
+    if (energy := agg["energy_j"])["p50"] is not None:
+        out.print(
+            f"energy: p50 {energy['p50'] / 1000:.2f} kJ, p90 {energy['p90'] / 1000:.2f} kJ, "
+            f"max {energy['max'] / 1000:.2f} kJ",
+            markup=False,
+        )
     fails = {k: v for k, v in agg["outcomes"].items() if k not in ("docked", "positioned")}
     if fails:
         out.print("failures: " + ", ".join(f"{k} {v}" for k, v in fails.items()), markup=False)

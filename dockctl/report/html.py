@@ -180,6 +180,11 @@ def _header(c: dict[str, Any], agg: dict[str, Any]) -> str:
         lines[-1] += (
             f"; time to dock p50 {ttd['p50']:.2f} s, p90 {ttd['p90']:.2f} s, max {ttd['max']:.2f} s"
         )
+    if (energy := agg.get("energy_j", {})).get("p50") is not None:
+        lines[-1] += (
+            f"; propulsive energy p50 {energy['p50'] / 1000:.2f} kJ, "
+            f"p90 {energy['p90'] / 1000:.2f} kJ"
+        )
     lines[-1] += ".</p>"
     return "\n".join(lines)
 

@@ -89,6 +89,7 @@ def aggregate(rows: list[CaseRow]) -> dict[str, Any]:
         "success_rate_ci95": [_num(lo), _num(hi)],
         "time_to_dock_s": _stats(ttd),
         "landing_offset_m": _stats(offsets),
+        "energy_j": _stats([r["energy_j"] for r in rows if r["energy_j"] is not None]),
         "outcomes": {o: counts[o] for o in ALL_OUTCOMES if counts[o]},
         "saturation": sat,
         "saturated_fraction_worst": _stats(worst, ("p50", "p95", "max")),

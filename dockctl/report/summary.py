@@ -152,6 +152,7 @@ CASE_COLUMNS = (
     ("touchdown speed [m/s]", "touchdown_speed_mps"),
     ("max roll [rad]", "max_roll_rad"),
     ("max pitch [rad]", "max_pitch_rad"),
+    ("energy [J]", "energy_j"),
 )
 
 
@@ -177,10 +178,36 @@ def failed_cases(summary: dict[str, Any], run_dir: Path, rerun_file: Path) -> li
     return out
 
 
+def _headline(agg: dict[str, Any]) -> list[str]:
+    """The campaign's success, time to dock and energy, as a one-row table."""
+    lo, hi = agg["success_rate_ci95"]
+    spread = [
+        " / ".join(_fmt(agg[key][q]) for q in ("p50", "p90", "max"))
+        for key in ("time_to_dock_s", "energy_j")
+    ]
+    return _md_table(
+        [
+            "cases",
+            "succeeded",
+            "success rate",
+            "95% CI",
+            "time to dock p50 / p90 / max [s]",
+            "energy p50 / p90 / max [J]",
+        ],
+        [
+            [
+                agg["cases"],
+                agg["succeeded"],
+                agg["success_rate"],
+                f"{_fmt(lo)} - {_fmt(hi)}",
+                *spread,
+            ]
+        ],
+    )
+
+
 def to_markdown(summary: dict[str, Any], run_dir: Path, rerun_file: Path) -> str:
     c, agg = summary["campaign"], summary["aggregate"]
-    lo, hi = agg["success_rate_ci95"]
-    t = agg["time_to_dock_s"]
     state = "Complete" if c["complete"] else "INCOMPLETE"
     lines = [
         f"# {c['name']}",
@@ -188,18 +215,7 @@ def to_markdown(summary: dict[str, Any], run_dir: Path, rerun_file: Path) -> str
         f"{state} run of `{c['file']}`: {agg['cases']} of {c['case_count']} cases, "
         f"seed {c['seed']}, dockctl {c['dockctl_version']}.",
         "",
-        *_md_table(
-            ["cases", "succeeded", "success rate", "95% CI", "time to dock p50 / p90 / max [s]"],
-            [
-                [
-                    agg["cases"],
-                    agg["succeeded"],
-                    agg["success_rate"],
-                    f"{_fmt(lo)} - {_fmt(hi)}",
-                    f"{_fmt(t['p50'])} / {_fmt(t['p90'])} / {_fmt(t['max'])}",
-                ]
-            ],
-        ),
+        *_headline(agg),
         "",
         "Outcomes: " + ", ".join(f"{k} {v}" for k, v in agg["outcomes"].items()),
         "",

@@ -64,6 +64,7 @@ class Outcomes(TypedDict):
     success_rate_ci95: tuple[float, float]
     time_to_dock_s: Stats
     landing_offset_m: Stats
+    energy_j: Stats  # the propulsive energy of every finished case [J]
     outcomes: dict[str, int]
     saturation: dict[str, ActuatorSaturation]
     saturated_fraction_worst: Stats

@@ -244,6 +244,7 @@ STATE = np.dtype(
         ("thr_sat_steps", "f8", (MAX_THRUSTERS,)),  # control steps a thruster was at its limit
         ("thr_peak", "f8", (MAX_THRUSTERS,)),  # max |thrust| its allocation asked [N]
         ("ctl_steps", "f8"),
+        ("energy", "f8"),  # propulsive energy so far [J]
         ("td_t", "f8"),  # touchdown time [s]
         ("td_offset", "f8"),  # [m]
         ("td_speed", "f8"),  # [m/s]

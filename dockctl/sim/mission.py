@@ -206,6 +206,7 @@ def _result(c: np.void, s: np.void, rows: np.ndarray | None) -> CaseResult:
         max_roll_rad=float(s["max_roll"]),
         max_pitch_rad=float(s["max_pitch"]),
         max_lateral_deviation_m=float(s["max_lat"]),
+        energy_j=float(s["energy"]),
         saturation=_saturation(c, s),
         diverged_step=None if s["diverged_step"] < 0 else int(s["diverged_step"]),
         theta_true=c["theta_true"].copy(),

@@ -40,6 +40,7 @@ from dockctl.sim.layout import (
     USBL_S,
 )
 from dockctl.sim.plant import rk4_step
+from dockctl.sim.vehicle import ACTUATED_DOF
 
 ABSURD_SPEED = 50.0  # |nu_r| component beyond which a case has diverged [m/s, rad/s]
 ABSURD_DISTANCE = 1e4  # distance from the platform beyond which a case has diverged [m]
@@ -215,11 +216,31 @@ def estimate(c, s, sig) -> None:
 
 @njit
 def accumulate(c, s, sig) -> None:
-    """This control step's share of the saturation metrics."""
+    """This control step's share of the saturation metrics and of the energy."""
     s.ctl_steps += 1.0
     for i in range(4):
         s.sat_steps[i] += sig.saturated[i]
         s.peak[i] = max(s.peak[i], abs(sig.tau_cmd[i]))
+    s.energy += c.dt * propulsive_power(c, s, sig)
+
+
+@njit
+def propulsive_power(c, s, sig) -> float:
+    """The mechanical power the propulsion puts into the water [W]: each thruster's thrust
+    times the water's speed along its axis at it, |f_j B_j . nu_r| (B_j = [d_j; r_j x d_j]),
+    or with ideal propulsion each commanded axis's |tau_i nu_i|; braking costs too."""
+    nu = s.x[6:12]
+    power = 0.0
+    if c.thr_on:
+        for j in range(c.n_thr):
+            along = 0.0
+            for i in range(6):
+                along += c.thr_B[i, j] * nu[i]
+            power += abs(c.thr_eff[j] * s.thrust[j] * along)
+    else:
+        for i in range(4):
+            power += abs(sig.tau[i] * nu[ACTUATED_DOF[i]])
+    return power
 
 
 @njit

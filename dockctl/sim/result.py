@@ -121,6 +121,7 @@ class CaseResult:
     max_roll_rad: float
     max_pitch_rad: float
     max_lateral_deviation_m: float
+    energy_j: float  # propulsive energy of the mission (phases.propulsive_power) [J]
     saturation: dict[str, Saturation]
     diverged_step: int | None
     theta_true: np.ndarray  # (6,) step-1 reduced-model parameters of the truth

@@ -11,8 +11,8 @@ import math
 import numpy as np
 
 from dockctl.sim.jit import njit
+from dockctl.sim.vehicle import ACTUATED_DOF  # the rows of the generalised force the laws command
 
-ACTUATED = (0, 2, 3, 5)  # rows of the generalised force the laws command: surge, heave, roll, yaw
 TOL = 1e-9  # relative: a demand the allocation meets to this is not saturated
 
 
@@ -64,7 +64,7 @@ def allocate(c, s, sig, tau6: np.ndarray) -> None:
     for i in range(4):
         met = 0.0  # what the limited allocation asks of this axis, before lag and deadband
         for j in range(n):
-            met += c.thr_B[ACTUATED[i], j] * f[j]
+            met += c.thr_B[ACTUATED_DOF[i], j] * f[j]
         demand = sig.tau_cmd[i]
-        sig.tau[i] = tau6[ACTUATED[i]]
+        sig.tau[i] = tau6[ACTUATED_DOF[i]]
         sig.saturated[i] = 1.0 if abs(met - demand) > TOL * (1.0 + abs(demand)) else 0.0
