@@ -138,7 +138,8 @@ def test_trajectories_match_the_golden_outputs(name, index):
     s = with_overrides(cases.scenario(c), {"record_rate_hz": 5.0, **NO_ENVELOPE})
     [r] = simulate([s], [c.seed], record=True)
     kept = [k.split("/")[2] for k in TRAJECTORIES.files if k.startswith(f"{name}/{index}/")]
-    since = {"v_cx", "v_cy", *NAVIGATION_CHANNELS, *SAMPLE_CHANNELS, *THRUST_CHANNELS}
+    since = {"v_cx", "v_cy", "attempt", "abort_reason", *NAVIGATION_CHANNELS, *SAMPLE_CHANNELS}
+    since |= set(THRUST_CHANNELS)
     assert set(r.trajectory) - set(kept) == since  # channels added since the goldens
     for ch in kept:
         new, old = r.trajectory[ch], TRAJECTORIES[f"{name}/{index}/{ch}"]

@@ -18,7 +18,7 @@ class Control(_Model):
     variant: Literal["paper", "robust"] = Field(
         "paper", description="paper: the paper's laws exactly; robust: docs/robust.md."
     )
-    # the robust variant's own parameters (docs/robust.md, R1-R10); the paper's laws ignore them
+    # the robust variant's own parameters (docs/robust.md, R1-R11); the paper's laws ignore them
     surge_limit_quiet: float | None = Field(
         None,
         gt=0,
@@ -66,6 +66,30 @@ class Control(_Model):
         False,
         description="R10: step 2's heading follows the estimated current's direction as it "
         "moves (false: the heading into it at the switch).",
+    )
+    max_attempts: int = Field(
+        1,
+        ge=1,
+        le=10,
+        description="R11: descents a mission may start; a descent that is abandoned climbs back "
+        "to the DP plane, holds and descends again (1: none abandoned).",
+    )
+    abort_height_m: float = Field(
+        1.0, ge=0, le=50, description="R11: the offset and tilt rules hold below this [m]."
+    )
+    abort_offset_m: float | None = Field(
+        None,
+        gt=0,
+        le=10,
+        description="R11: abandon a descent whose estimated horizontal offset passes this "
+        "below abort_height (null: never) [m].",
+    )
+    abort_tilt_rad: float | None = Field(
+        None,
+        gt=0,
+        le=1.5,
+        description="R11: abandon a descent whose estimated roll or pitch passes this below "
+        "abort_height (null: never) [rad].",
     )
     estimate_bounds: Floats(2) = Field(  # type: ignore[valid-type]
         (0.25, 4.0), description="R4: estimates projected onto these multiples of the nominal."

@@ -16,7 +16,13 @@ from dockctl.campaign.base import Floats
 from dockctl.campaign.base import Section as _Model
 from dockctl.campaign.control import Control
 from dockctl.campaign.propulsion import Propulsion
-from dockctl.campaign.sensors import USBL_MAX_DELAY_STEPS, Navigation, Noise
+from dockctl.campaign.sensors import (
+    MAX_OUTAGES,
+    USBL_MAX_DELAY_STEPS,
+    Navigation,
+    Noise,
+    check_windows,
+)
 
 MAX_STEPS = 10**9  # control steps of one case at most: an hour at dt = 3.6 us, days of compute
 
@@ -270,6 +276,16 @@ class Camera(_Model):
     dead_reckoning: bool = Field(
         True, description="Propagate e by its kinematics while the target is not seen."
     )
+    outages_s: list[Floats(2)] = Field(  # type: ignore[valid-type]
+        default_factory=list,
+        max_length=MAX_OUTAGES,
+        description="Camera blackouts [start, end] [s]: no frame sees the target in them.",
+    )
+
+    @model_validator(mode="after")
+    def _outages_ordered(self) -> Camera:
+        check_windows(self.outages_s, "outages_s")
+        return self
 
 
 class Platform(_Model):

@@ -36,10 +36,15 @@ class Dropout(_Model):
 
     @model_validator(mode="after")
     def _windows_ordered(self) -> Dropout:
-        for i, (a, b) in enumerate(self.windows_s):
-            if not 0 <= a < b:
-                raise ValueError(f"windows_s[{i}]: [{a}, {b}] is not 0 <= start < end")
+        check_windows(self.windows_s, "windows_s")
         return self
+
+
+def check_windows(windows: list[tuple[float, float]], name: str) -> None:
+    """ValueError unless each window [start, end] [s] has 0 <= start < end."""
+    for i, (a, b) in enumerate(windows):
+        if not 0 <= a < b:
+            raise ValueError(f"{name}[{i}]: [{a}, {b}] is not 0 <= start < end")
 
 
 class Outliers(_Model):

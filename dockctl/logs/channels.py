@@ -145,8 +145,9 @@ CUSTOM: dict[str, tuple[str, str, list[_F]]] = {
     ),
     "/mission": (
         "dockctl/msg/Mission",
-        "Mission phase: 1 pre-docking, 2 visual-servo docking, 3 done.",
-        _fields(("phase",), "integer"),
+        "Mission phase: 1 pre-docking, 2 visual-servo docking, 3 done; the descents started "
+        "and why the last one was abandoned (0: it was not).",
+        _fields(("phase", "attempt", "abort_reason"), "integer"),
     ),
 }
 

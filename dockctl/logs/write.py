@@ -37,7 +37,7 @@ from dockctl.logs.channels import (
 )
 from dockctl.logs.mcap import McapFile
 from dockctl.logs.scene import scene_channel
-from dockctl.sim.result import CaseResult
+from dockctl.sim.result import ABORT_REASONS, CaseResult
 from dockctl.sim.row import failure_reason
 from dockctl.sim.vehicle import ACTUATORS
 
@@ -79,6 +79,7 @@ def _events(
     out = [(0, 2, "start")]
     if r.switch_time_s is not None:
         out.append((round(r.switch_time_s * 1e9), 2, "switch to step 2 (visual-servo docking)"))
+    out += _attempts(tr, ns)
     in2 = tr["phase"] == 2
     seen = (tr["target_seen"] > 0) & in2
     for k in np.flatnonzero(in2[1:] & (seen[1:] != seen[:-1]) & in2[:-1]) + 1:
@@ -112,6 +113,20 @@ def _events(
     why = "" if r.success else f" ({failure_reason(row)})"
     out.append((end, level, f"outcome: {r.outcome}{why}"))
     return sorted(out, key=lambda e: e[0])
+
+
+def _attempts(tr: dict[str, np.ndarray], ns: np.ndarray) -> list[tuple[int, int, str]]:
+    """The events of a mission's later descents (R11): each abandoned one with its reason,
+    each new one with its number."""
+    out = []
+    phase, attempt = tr["phase"].astype(int), tr["attempt"].astype(int)
+    for k in np.flatnonzero((phase[1:] == 1) & (phase[:-1] == 2)) + 1:
+        why = ABORT_REASONS.get(int(tr["abort_reason"][k]), "unknown")
+        msg = f"descent {attempt[k]} abandoned ({why}): climbing back to the DP plane"
+        out.append((int(ns[k]), 3, msg))
+    for k in np.flatnonzero((phase[1:] == 2) & (phase[:-1] == 1) & (attempt[1:] > 1)) + 1:
+        out.append((int(ns[k]), 2, f"switch to step 2, descent {attempt[k]}"))
+    return out
 
 
 def reproduction_yaml(case_id: str, seed: int, scenario: Scenario) -> str:

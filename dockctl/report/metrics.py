@@ -54,6 +54,21 @@ def saturation_names(rows: list[CaseRow]) -> list[str]:
     return list(names)
 
 
+def docked_by_attempt(rows: list[CaseRow]) -> dict[str, int]:
+    """How many cases docked on their first descent, their second, ... (R11), by attempt."""
+    counts = Counter(r["attempts"] for r in rows if r["outcome"] == "docked")
+    return {str(k): counts[k] for k in sorted(counts)}
+
+
+def within_attempts(by_attempt: dict[str, int], cases: int) -> str:
+    """The share of the cases docked within 1, 2, ... descents, in words."""
+    total, parts = 0, []
+    for k, n in by_attempt.items():
+        total += n
+        parts.append(f"within {k} descent{'s' if k != '1' else ''} {100 * total / cases:.1f}%")
+    return ", ".join(parts)
+
+
 def aggregate(rows: list[CaseRow]) -> dict[str, Any]:
     """Campaign-level statistics of case rows."""
     n = len(rows)
@@ -90,6 +105,7 @@ def aggregate(rows: list[CaseRow]) -> dict[str, Any]:
         "time_to_dock_s": _stats(ttd),
         "landing_offset_m": _stats(offsets),
         "energy_j": _stats([r["energy_j"] for r in rows if r["energy_j"] is not None]),
+        "docked_by_attempt": docked_by_attempt(rows),
         "outcomes": {o: counts[o] for o in ALL_OUTCOMES if counts[o]},
         "saturation": sat,
         "saturated_fraction_worst": _stats(worst, ("p50", "p95", "max")),

@@ -13,7 +13,7 @@ from typing import Any
 from dockctl.campaign import Expect
 from dockctl.fsutil import atomic_write_text
 from dockctl.report.drivers import failure_drivers
-from dockctl.report.metrics import aggregate, by_axis
+from dockctl.report.metrics import aggregate, by_axis, within_attempts
 from dockctl.sim.row import CaseRow, failure_reason
 
 SUMMARY_FILES = ("summary.json", "summary.csv", "summary.md")
@@ -153,6 +153,7 @@ CASE_COLUMNS = (
     ("max roll [rad]", "max_roll_rad"),
     ("max pitch [rad]", "max_pitch_rad"),
     ("energy [J]", "energy_j"),
+    ("descents", "attempts"),
 )
 
 
@@ -206,6 +207,13 @@ def _headline(agg: dict[str, Any]) -> list[str]:
     )
 
 
+def _docked_by_attempt(agg: dict[str, Any]) -> list[str]:
+    """The line on later descents (R11), when a case needed one."""
+    if len(agg["docked_by_attempt"]) < 2:
+        return []
+    return ["", "Docked " + within_attempts(agg["docked_by_attempt"], agg["cases"]) + "."]
+
+
 def to_markdown(summary: dict[str, Any], run_dir: Path, rerun_file: Path) -> str:
     c, agg = summary["campaign"], summary["aggregate"]
     state = "Complete" if c["complete"] else "INCOMPLETE"
@@ -218,6 +226,7 @@ def to_markdown(summary: dict[str, Any], run_dir: Path, rerun_file: Path) -> str
         *_headline(agg),
         "",
         "Outcomes: " + ", ".join(f"{k} {v}" for k, v in agg["outcomes"].items()),
+        *_docked_by_attempt(agg),
         "",
         *_md_table(
             ["actuator", "mean saturated fraction", "max fraction", "cases saturated", "max peak"],

@@ -65,6 +65,7 @@ class Outcomes(TypedDict):
     time_to_dock_s: Stats
     landing_offset_m: Stats
     energy_j: Stats  # the propulsive energy of every finished case [J]
+    docked_by_attempt: dict[str, int]  # docked cases by the descent that docked (R11)
     outcomes: dict[str, int]
     saturation: dict[str, ActuatorSaturation]
     saturated_fraction_worst: Stats

@@ -60,6 +60,13 @@ def ready_to_switch(c, s, sig) -> bool:
 
 
 @njit
+def abort_reason(c, s, sig) -> int:
+    """Why the variant abandons this descent (layout.ABORT_*), or 0: the robust variant's
+    rule (R11); the paper's laws never do."""
+    return robust.abort_reason(c, s, sig) if c.variant == ROBUST else 0
+
+
+@njit
 def paper_predock(c, s, sig) -> None:
     """Step 1: kinematic law (20), adaptive dynamic law (25)/(28), auxiliary loops.
 

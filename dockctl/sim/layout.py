@@ -37,6 +37,8 @@ USBL_S, DVL_S, DEPTH_S, AHRS_S, FRAME_S, N_SAMPLES = 0, 5, 10, 13, 17, 23
 # the sensors that may fail (dropouts, outliers, the filter's gate), by index
 USBL, DVL, DEPTH = 0, 1, 2
 N_FAILS = 10  # uniform draws a step for them (sim.navigation's FAILS stream; sim.navfilter)
+# why a descent was abandoned (R11; sim.result.ABORT_REASONS names them)
+ABORT_LOST, ABORT_OFFSET, ABORT_TILT = 1, 2, 3
 
 CONSTANTS = np.dtype(
     [
@@ -126,6 +128,10 @@ CONSTANTS = np.dtype(
         ("k_hold", "f8"),  # R3 [1/s]
         ("hold_time", "f8"),  # R3, R7 [s]
         ("track_current", "b1"),  # R10
+        ("max_attempts", "i8"),  # R11: descents a mission may start
+        ("abort_height", "f8"),  # R11: the offset and tilt rules hold below it [m]
+        ("abort_offset", "f8"),  # R11 [m], inf for none
+        ("abort_tilt", "f8"),  # R11 [rad], inf for none
         ("theta_lo", "f8", (6,)),  # R4: projection bounds of theta^
         ("theta_hi", "f8", (6,)),
         ("theta_v_lo", "f8", (8,)),  # and of theta^_v
@@ -169,6 +175,8 @@ CONSTANTS = np.dtype(
         ("outlier_p", "f8", (3,)),  # chance a sample is an outlier
         ("outlier_size", "f8", (3,)),  # its magnitude [m, m/s, m]
         ("gate", "f8", (3,)),  # chi-square quantile of 2, 3 and 1 dof (USBL, DVL, depth), or inf
+        ("cam_outages", "f8", (MAX_OUTAGES, 2)),  # camera blackouts [start, end) [s]
+        ("n_cam_outages", "i8"),
         # camera (sec. 6)
         ("cam_enabled", "b1"),  # false: the geometric e of the true pose
         ("dead_reckoning", "b1"),
@@ -215,6 +223,8 @@ STATE = np.dtype(
         ("hold_f", "f8"),  # low-passed yaw rate demand of the hold near the target [rad/s]
         ("crab_f", "f8"),  # low-passed heading offset of step 2 [rad]
         ("track_f", "f8"),  # R10: low-passed turn of step 2's heading after the current [rad]
+        ("attempts", "i8"),  # R11: descents started
+        ("abort_reason", "i8"),  # R11: why the last descent was abandoned (ABORT_*), 0 for none
         ("fresh1", "b1"),  # first step of step 1: alpha_dot = 0
         ("fresh2", "b1"),
         # mission phase (sec. 7)

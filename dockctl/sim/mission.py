@@ -54,6 +54,7 @@ def step(c, s, sig, nav, pixels, current, fails, rec: np.ndarray) -> None:
     if s.phase == DONE:
         return  # positioned: step 1 alone ends as soon as the switch condition holds
     phases.see(c, s, sig, pixels, record)
+    phases.abandon(c, s, sig)
     control(c, s, sig)
     phases.actuate(c, s, sig)
     phases.estimate(c, s, sig)
@@ -99,7 +100,7 @@ def _columns(*names: str) -> int:
 
 
 # Where record_row writes each signal: columns of the channel table (sim.result.CHANNELS).
-_T = _columns("t", "phase")
+_T = _columns("t", "phase", "attempt", "abort_reason")
 _ETA = _columns("x", "y", "z", "phi", "theta", "psi", "u_r", "v_r", "w", "p", "q", "r")
 _NU_G = _columns("u_g", "v_g", "w_g")
 _V_C = _columns("v_cx", "v_cy")
@@ -124,7 +125,7 @@ def record_row(c, s, sig, t: float, R: np.ndarray, rec: np.ndarray) -> None:
     """One row of CHANNELS: the state x(t), this step's signals and the estimates."""
     row = rec[s.n_rec]
     s.n_rec += 1
-    row[_T], row[_T + 1] = t, s.phase
+    row[_T], row[_T + 1], row[_T + 2], row[_T + 3] = t, s.phase, s.attempts, s.abort_reason
     row[_ETA : _ETA + 12] = s.x
     for j in range(3):  # ground velocity: nu_r + R^T v_c
         row[_NU_G + j] = s.x[6 + j] + R[0, j] * s.v_c[0] + R[1, j] * s.v_c[1]
@@ -207,6 +208,7 @@ def _result(c: np.void, s: np.void, rows: np.ndarray | None) -> CaseResult:
         max_pitch_rad=float(s["max_pitch"]),
         max_lateral_deviation_m=float(s["max_lat"]),
         energy_j=float(s["energy"]),
+        attempts=int(s["attempts"]),
         saturation=_saturation(c, s),
         diverged_step=None if s["diverged_step"] < 0 else int(s["diverged_step"]),
         theta_true=c["theta_true"].copy(),

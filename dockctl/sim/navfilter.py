@@ -175,11 +175,19 @@ def measure(c, s, sig, n: np.ndarray, u: np.ndarray) -> None:
 def lost(c, s, sensor: int, u: np.ndarray) -> bool:
     """Whether the sensor's sample of this step never arrives: in one of its outage windows,
     or by its dropout probability (u[3 sensor], this step's draw)."""
-    t = s.k * c.dt
-    for j in range(c.n_drop_windows[sensor]):
-        if c.drop_windows[sensor, j, 0] <= t < c.drop_windows[sensor, j, 1]:
-            return True
+    if in_windows(c.drop_windows[sensor], c.n_drop_windows[sensor], s.k * c.dt):
+        return True
     return u.shape[0] > 0 and u[3 * sensor] < c.drop_p[sensor]
+
+
+@njit
+def in_windows(windows: np.ndarray, n: int, t: float) -> bool:
+    """Whether t is in one of the first n windows [start, end) (n, 2) [s] (a sensor's or the
+    camera's outages)."""
+    for j in range(n):  # noqa: SIM110 - numba compiles no generator into any()
+        if windows[j, 0] <= t < windows[j, 1]:
+            return True
+    return False
 
 
 @njit

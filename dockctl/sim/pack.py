@@ -240,6 +240,10 @@ def _robust(c: np.void, s: Scenario) -> None:
     c["eps_near"], c["k_x"], c["k_i"], c["k_lat"] = r.near_distance_m, r.k_x, r.k_i, r.k_lat
     c["k_hold"], c["hold_time"] = r.k_hold, r.hold_time_s
     c["track_current"] = r.track_current
+    c["max_attempts"] = r.max_attempts if s.control.variant == "robust" else 1
+    c["abort_height"] = r.abort_height_m
+    c["abort_offset"] = math.inf if r.abort_offset_m is None else r.abort_offset_m
+    c["abort_tilt"] = math.inf if r.abort_tilt_rad is None else r.abort_tilt_rad
     lo, hi = r.estimate_bounds
     for name, theta in (("theta", true_predock_theta(M, D)), ("theta_v", true_docking_theta(M, D))):
         a, b = lo * theta, hi * theta  # m_uv and m_vw have a sign: keep the interval ordered
@@ -270,3 +274,6 @@ def _camera(c: np.void, s: Scenario) -> None:
     c["pattern"][: len(pts)] = pts
     c["pixel_noise"] = cam.pixel_noise_px
     c["frame_every"] = _every(cam.frame_rate_hz or math.inf, s.dt)
+    c["n_cam_outages"] = len(cam.outages_s)
+    for j, window in enumerate(cam.outages_s):
+        c["cam_outages"][j] = window

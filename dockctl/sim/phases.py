@@ -143,10 +143,33 @@ def switch(c, s, sig) -> None:
     if c.steps_mode == PREDOCK_ONLY and not c.predock_hold:
         finish(c, s, POSITIONED, t)
     elif c.steps_mode == BOTH:
-        s.phase, s.switch_t, s.psi_ref = DOCKING, t, control.switch_heading(c, sig)
+        s.phase, s.psi_ref = DOCKING, control.switch_heading(c, sig)
+        s.attempts += 1
+        if math.isnan(s.switch_t):
+            s.switch_t = t  # the first descent's: the row's switch time
         s.theta_v[:] = c.theta_v0
         s.fresh2, s.k2_start = True, s.k
         reference_image(c, s)
+
+
+@njit
+def blacked_out(c, s) -> bool:
+    """Whether the camera is in one of its outages (camera.outages_s) at this step."""
+    return navfilter.in_windows(c.cam_outages, c.n_cam_outages, s.k * c.dt)
+
+
+@njit
+def abandon(c, s, sig) -> None:
+    """R11: a descent the variant's rule abandons, while attempts are left, goes back to step
+    1, whose laws climb to the DP plane and hold there until the switch condition holds
+    again (sec. 7); the next descent starts afresh."""
+    if s.phase != DOCKING or s.attempts >= c.max_attempts:
+        return
+    reason = control.abort_reason(c, s, sig)
+    if reason:
+        s.phase, s.fresh1, s.abort_reason = PREDOCK, True, reason
+        s.settle = s.waited = s.unseen = 0.0
+        s.crab_f = s.track_f = 0.0
 
 
 @njit
@@ -171,7 +194,9 @@ def see(c, s, sig, pixel_noise: np.ndarray, with_residual: bool) -> None:
         s.e[i] = 0.0 if s.fresh2 else s.e[i] + c.dt * s.e_dot[i]
     if (s.k - s.k2_start) % c.frame_every:
         return  # between frames the last frame's verdict holds
-    if c.cam_enabled:
+    if blacked_out(c, s):
+        got = False
+    elif c.cam_enabled:
         got = camera.frame(c, s, sig, pixel_noise, with_residual)
     else:
         docking.geometric_error(c, s.x, sig.R_true, s.e)

@@ -24,10 +24,14 @@ __all__ = [
 ]
 
 SUCCESS_OUTCOMES = frozenset({"docked", "positioned"})
+# why a descent was abandoned (sim.layout.ABORT_LOST, ABORT_OFFSET, ABORT_TILT; R11)
+ABORT_REASONS = {1: "target lost", 2: "offset past abort_offset_m", 3: "tilt past abort_tilt_rad"}
 
 CHANNELS = (
     ("t", "s"),
     ("phase", "1 pre-docking, 2 docking, 3 done"),
+    ("attempt", "descents started"),
+    ("abort_reason", "why the last was abandoned: 0 none, 1 target lost, 2 offset, 3 tilt"),
     *((n, "m") for n in ("x", "y", "z")),
     *((n, "rad") for n in ("phi", "theta", "psi")),
     *((n, "m/s") for n in ("u_r", "v_r", "w")),
@@ -122,6 +126,7 @@ class CaseResult:
     max_pitch_rad: float
     max_lateral_deviation_m: float
     energy_j: float  # propulsive energy of the mission (phases.propulsive_power) [J]
+    attempts: int  # descents started (R11: more than one when one was abandoned)
     saturation: dict[str, Saturation]
     diverged_step: int | None
     theta_true: np.ndarray  # (6,) step-1 reduced-model parameters of the truth

@@ -1,4 +1,4 @@
-"""The robust variant of both steps' laws (docs/robust.md, R1-R10).
+"""The robust variant of both steps' laws (docs/robust.md, R1-R11).
 
 The paper's laws (sim.predock, sim.docking) with what they lack at sea: a surge demand below
 the Munk stability speed (R1), command filters for alpha and alpha_dot instead of a backward
@@ -8,8 +8,9 @@ bounded 1/h and a level final descent (R5), and a switch that waits for the vehi
 still, with a bounded wait (R6), a step-2 heading that crabs across the current onto the
 target (R7) and a step-2 roll that steers the lateral offset (R8); the current the laws read
 may come from the navigation filter (R9, sim.control.current_for_laws); in a sea that moves,
-a quicker hold and a step-2 heading that follows the current (R10). c is the case's
-constants record, s its state, sig this step's signals.
+a quicker hold and a step-2 heading that follows the current (R10); a descent that goes wrong
+abandoned for another (R11). c is the case's constants record, s its state, sig this step's
+signals.
 """
 
 from __future__ import annotations
@@ -21,6 +22,7 @@ import numpy as np
 from dockctl.sim import docking, predock
 from dockctl.sim.frames import wrap
 from dockctl.sim.jit import njit
+from dockctl.sim.layout import ABORT_LOST, ABORT_OFFSET, ABORT_TILT
 
 COMMAND_ZETA = 1.0  # damping ratio of the command filters
 INTEGRAL_AUTHORITY = 0.05  # the integral term's share of the surge demand, at most [m/s]
@@ -231,6 +233,25 @@ def current_turn(c, s, sig) -> float:
     turn = wrap(sig.psi_w_hat + math.pi - s.psi_ref)
     s.track_f += c.dt / c.hold_time * (turn - s.track_f)
     return s.track_f
+
+
+@njit
+def abort_reason(c, s, sig) -> int:
+    """R11: the target lost for longer than lost_timeout above the blind height, or, below
+    abort_height, the estimated horizontal offset or tilt past its limit; by the vehicle's
+    own estimates (its depth, its visual error, its attitude), never the truth."""
+    h = c.platform[2] - sig.y[2]
+    if s.unseen > c.lost_timeout + 1e-9 and h > c.blind_height:
+        return ABORT_LOST
+    if h >= c.abort_height:
+        return 0
+    theta = sig.y[4]
+    e_x = s.e[0] * math.cos(theta) - (c.Z_r - s.e[2]) * math.sin(theta)
+    if math.hypot(e_x, lateral_offset(c, s, sig)) > c.abort_offset:
+        return ABORT_OFFSET
+    if max(abs(sig.y[3]), abs(theta)) > c.abort_tilt:
+        return ABORT_TILT
+    return 0
 
 
 @njit

@@ -56,6 +56,7 @@ class CaseRow(TypedDict):
     max_pitch_rad: float | None
     max_lateral_deviation_m: float | None
     energy_j: float | None  # the mission's propulsive energy [J]
+    attempts: int | None  # descents started (control.max_attempts)
     diverged_step: int | None
     saturation: dict[str, Saturation]  # by actuator
     log: str | None  # the log's path in the run directory
@@ -82,6 +83,7 @@ def case_row(
         "max_pitch_rad": rounded(r.max_pitch_rad),
         "max_lateral_deviation_m": rounded(r.max_lateral_deviation_m),
         "energy_j": rounded(r.energy_j),
+        "attempts": r.attempts,
         "diverged_step": r.diverged_step,
         "saturation": {
             a: {
