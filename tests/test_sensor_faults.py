@@ -115,8 +115,8 @@ def test_failures_stated_off_are_today_s_filter_bit_for_bit():
     [
         (
             "{usbl: {dropout: {windows_s: [[30, 10]]}}}",
-            "3:32: base.navigation.usbl.dropout: Value error, windows_s[0]: [30.0, 10.0] is not "
-            "0 <= start < end",
+            "3:44: base.navigation.usbl.dropout.windows_s: Value error, window 0: [30.0, 10.0] "
+            "is not 0 <= start < end",
         ),
         (
             "{gate_probability: 1.0}",

@@ -15,14 +15,9 @@ from pydantic import Field, create_model, model_validator
 from dockctl.campaign.base import Floats
 from dockctl.campaign.base import Section as _Model
 from dockctl.campaign.control import Control
+from dockctl.campaign.faults import Faults, fault_problem
 from dockctl.campaign.propulsion import Propulsion
-from dockctl.campaign.sensors import (
-    MAX_OUTAGES,
-    USBL_MAX_DELAY_STEPS,
-    Navigation,
-    Noise,
-    check_windows,
-)
+from dockctl.campaign.sensors import MAX_OUTAGES, USBL_MAX_DELAY_STEPS, Navigation, Noise, Windows
 
 MAX_STEPS = 10**9  # control steps of one case at most: an hour at dt = 3.6 us, days of compute
 
@@ -276,16 +271,11 @@ class Camera(_Model):
     dead_reckoning: bool = Field(
         True, description="Propagate e by its kinematics while the target is not seen."
     )
-    outages_s: list[Floats(2)] = Field(  # type: ignore[valid-type]
+    outages_s: Windows = Field(
         default_factory=list,
         max_length=MAX_OUTAGES,
         description="Camera blackouts [start, end] [s]: no frame sees the target in them.",
     )
-
-    @model_validator(mode="after")
-    def _outages_ordered(self) -> Camera:
-        check_windows(self.outages_s, "outages_s")
-        return self
 
 
 class Platform(_Model):
@@ -353,6 +343,7 @@ class Scenario(_Model):
     camera: Camera = Camera()
     platform: Platform = Platform()
     success: Success = Success()
+    faults: Faults = Faults()
     dt: float = Field(0.01, gt=0, le=0.1, description="Control and integration step [s].")
     time_limit_s: float = Field(300.0, gt=0, le=36000, description="Mission time limit [s].")
     record_rate_hz: float = Field(50.0, gt=0, le=1000, description="Trajectory record rate.")
@@ -383,6 +374,12 @@ class Scenario(_Model):
                 f"steps of dt; the navigation filter keeps {USBL_MAX_DELAY_STEPS - 1} "
                 "(shorten the latency or lengthen dt)"
             )
+        return self
+
+    @model_validator(mode="after")
+    def _faults_fit(self) -> Scenario:
+        if problem := fault_problem(self.faults, self.propulsion):
+            raise ValueError(problem)
         return self
 
     @model_validator(mode="after")

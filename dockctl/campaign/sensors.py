@@ -3,9 +3,9 @@
 
 from __future__ import annotations
 
-from typing import Literal
+from typing import Annotated, Literal
 
-from pydantic import Field, model_validator
+from pydantic import AfterValidator, Field
 
 from dockctl.campaign.base import Floats
 from dockctl.campaign.base import Section as _Model
@@ -24,27 +24,26 @@ USBL_MAX_DELAY_STEPS = 64  # the navigation filter's history (sim.layout.NAV_HIS
 MAX_OUTAGES = 4  # outage windows a sensor may have
 
 
+def _ordered(windows: list[tuple[float, float]]) -> list[tuple[float, float]]:
+    for i, (a, b) in enumerate(windows):
+        if not 0 <= a < b:
+            raise ValueError(f"window {i}: [{a}, {b}] is not 0 <= start < end")
+    return windows
+
+
+# time windows [start, end] [s], each 0 <= start < end (outages of a sensor or the camera)
+Windows = Annotated[list[Floats(2)], AfterValidator(_ordered)]  # type: ignore[valid-type]
+
+
 class Dropout(_Model):
     """Samples that never arrive: each with a probability, and all of them in outage windows."""
 
     probability: float = Field(0.0, ge=0, le=1, description="Chance that a sample is lost.")
-    windows_s: list[Floats(2)] = Field(  # type: ignore[valid-type]
+    windows_s: Windows = Field(
         default_factory=list,
         max_length=MAX_OUTAGES,
         description="Outages [start, end] [s]: every sample in them is lost.",
     )
-
-    @model_validator(mode="after")
-    def _windows_ordered(self) -> Dropout:
-        check_windows(self.windows_s, "windows_s")
-        return self
-
-
-def check_windows(windows: list[tuple[float, float]], name: str) -> None:
-    """ValueError unless each window [start, end] [s] has 0 <= start < end."""
-    for i, (a, b) in enumerate(windows):
-        if not 0 <= a < b:
-            raise ValueError(f"{name}[{i}]: [{a}, {b}] is not 0 <= start < end")
 
 
 class Outliers(_Model):

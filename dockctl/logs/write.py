@@ -20,6 +20,7 @@ import numpy as np
 import yaml
 
 from dockctl import __version__
+from dockctl.campaign import faults
 from dockctl.campaign.scenario import DOCKING_PARAMS, PREDOCK_PARAMS, Scenario
 from dockctl.errors import LogError
 from dockctl.fsutil import atomic_write
@@ -129,6 +130,19 @@ def _attempts(tr: dict[str, np.ndarray], ns: np.ndarray) -> list[tuple[int, int,
     return out
 
 
+def _faults(s: Scenario, end_s: float) -> list[tuple[int, int, str]]:
+    """The scheduled faults' beginnings and ends within the mission (model.md sec. 7.1)."""
+    out = []
+    for kind in faults.KINDS:
+        if (window := faults.window(s.faults, kind)) is None or window[0] > end_s:
+            continue
+        what = faults.title(s.faults, kind)
+        out.append((round(window[0] * 1e9), 3, f"fault: {what} begins"))
+        if window[1] <= end_s:
+            out.append((round(window[1] * 1e9), 2, f"fault: {what} ends"))
+    return out
+
+
 def reproduction_yaml(case_id: str, seed: int, scenario: Scenario) -> str:
     """A campaign of this one case with its own seed: `dockctl run` on it reproduces the case."""
     doc = {"name": case_id, "case_seeds": [seed], "base": scenario.model_dump(mode="json")}
@@ -224,7 +238,7 @@ def _write_messages(
     tf = _pose_channels(w, tr, log, xyz)
     current = np.stack([tr["v_cx"], tr["v_cy"]], axis=1)  # at the vehicle (sec. 2.1)
     scene_channel(w, tf, log, xyz, s, current, dt_rec)
-    _event_channel(w, tr, r, row, ns)
+    _event_channel(w, tr, r, row, ns, s)
 
 
 def _pose_channels(w: McapFile, tr: dict, log: np.ndarray, xyz: np.ndarray) -> int:
@@ -238,10 +252,11 @@ def _pose_channels(w: McapFile, tr: dict, log: np.ndarray, xyz: np.ndarray) -> i
 
 
 def _event_channel(
-    w: McapFile, tr: dict, r: CaseResult, row: dict[str, Any], ns: np.ndarray
+    w: McapFile, tr: dict, r: CaseResult, row: dict[str, Any], ns: np.ndarray, s: Scenario
 ) -> None:
     """/events: the case's events as foxglove.Log messages."""
-    events = _events(tr, r, row, ns)
+    events = _events(tr, r, row, ns) + _faults(s, r.end_time_s)
+    events.sort(key=lambda e: e[0])
     times = np.array([t for t, _, _ in events], dtype=np.int64) + EPOCH_NS
     logs = [
         _json(

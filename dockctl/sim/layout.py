@@ -69,6 +69,9 @@ CONSTANTS = np.dtype(
         ("thr_deadband", "f8", (MAX_THRUSTERS,)),  # [N]
         ("thr_eff", "f8", (MAX_THRUSTERS,)),
         ("thr_tau", "f8"),  # first-order time constant [s], 0 for none
+        ("fault_thr", "i8"),  # the thruster a fault weakens (from 0), -1 for none
+        ("fault_eff", "f8"),  # its efficiency during the fault
+        ("fault_window", "f8", (2,)),  # [start, end) [s]
         ("v_c_n", "f8", (3,)),  # current in NED [m/s], the mean at the start
         # the current's variation (sec. 2.1)
         ("cur_varies", "b1"),  # any of the three below: else v_c_n at all times
@@ -170,12 +173,12 @@ CONSTANTS = np.dtype(
         # sensors that fail (by USBL, DVL, DEPTH), and the filter's innovation gate
         ("fails_on", "b1"),  # any dropout or outlier: the FAILS stream is drawn
         ("drop_p", "f8", (3,)),  # chance a sample is lost
-        ("drop_windows", "f8", (3, MAX_OUTAGES, 2)),  # outages [start, end) [s]
+        ("drop_windows", "f8", (3, MAX_OUTAGES + 1, 2)),  # outages [start, end) [s], a fault's
         ("n_drop_windows", "i8", (3,)),
         ("outlier_p", "f8", (3,)),  # chance a sample is an outlier
         ("outlier_size", "f8", (3,)),  # its magnitude [m, m/s, m]
         ("gate", "f8", (3,)),  # chi-square quantile of 2, 3 and 1 dof (USBL, DVL, depth), or inf
-        ("cam_outages", "f8", (MAX_OUTAGES, 2)),  # camera blackouts [start, end) [s]
+        ("cam_outages", "f8", (MAX_OUTAGES + 1, 2)),  # camera blackouts [start, end) [s], a fault's
         ("n_cam_outages", "i8"),
         # camera (sec. 6)
         ("cam_enabled", "b1"),  # false: the geometric e of the true pose

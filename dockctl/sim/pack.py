@@ -7,6 +7,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from dockctl.campaign import faults
 from dockctl.campaign.propulsion import actuated, allocation_matrix
 from dockctl.campaign.scenario import DOCKING_PARAMS, PREDOCK_PARAMS, Scenario
 from dockctl.campaign.vehicle import damping, mass_matrix, restoring_scale, vehicle_model
@@ -118,8 +119,11 @@ def _failures(c: np.void, s: Scenario) -> None:
     nav = s.navigation
     for i, sensor in enumerate((nav.usbl, nav.dvl, nav.depth)):  # layout.USBL, DVL, DEPTH
         drop, out = sensor.dropout, sensor.outliers
-        c["drop_p"][i], c["n_drop_windows"][i] = drop.probability, len(drop.windows_s)
-        for j, window in enumerate(drop.windows_s):
+        kind = ("usbl", "dvl", None)[i]  # a depth sensor has no outage fault
+        fault = faults.window(s.faults, kind) if kind else None
+        windows = [*drop.windows_s, *([fault] if fault else [])]
+        c["drop_p"][i], c["n_drop_windows"][i] = drop.probability, len(windows)
+        for j, window in enumerate(windows):
             c["drop_windows"][i, j] = window
         c["outlier_p"][i], c["outlier_size"][i] = out.probability, out.magnitude
     c["fails_on"] = nav.mode == "filtered" and bool(
@@ -185,6 +189,9 @@ def _thrusters(c: np.void, s: Scenario) -> None:
         c["thr_deadband"][j] = p.deadband_fraction * t.max_forward_n
         c["thr_eff"][j] = t.efficiency
     c["thr_tau"] = p.time_constant_s
+    fault = faults.window(s.faults, "thruster")
+    c["fault_thr"] = -1 if fault is None else s.faults.thruster.thruster - 1
+    c["fault_eff"], c["fault_window"] = s.faults.thruster.efficiency, fault or (0.0, 0.0)
 
 
 def _current(c: np.void, s: Scenario) -> None:
@@ -274,6 +281,8 @@ def _camera(c: np.void, s: Scenario) -> None:
     c["pattern"][: len(pts)] = pts
     c["pixel_noise"] = cam.pixel_noise_px
     c["frame_every"] = _every(cam.frame_rate_hz or math.inf, s.dt)
-    c["n_cam_outages"] = len(cam.outages_s)
-    for j, window in enumerate(cam.outages_s):
+    fault = faults.window(s.faults, "camera")
+    outages = [*cam.outages_s, *([fault] if fault else [])]
+    c["n_cam_outages"] = len(outages)
+    for j, window in enumerate(outages):
         c["cam_outages"][j] = window

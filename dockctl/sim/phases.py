@@ -261,7 +261,7 @@ def propulsive_power(c, s, sig) -> float:
             along = 0.0
             for i in range(6):
                 along += c.thr_B[i, j] * nu[i]
-            power += abs(c.thr_eff[j] * s.thrust[j] * along)
+            power += abs(thrusters.efficiency(c, s, j) * s.thrust[j] * along)
     else:
         for i in range(4):
             power += abs(sig.tau[i] * nu[ACTUATED_DOF[i]])

@@ -29,6 +29,16 @@ def _headroom(c, base: np.ndarray, d: np.ndarray) -> float:
 
 
 @njit
+def efficiency(c, s, j: int) -> float:
+    """Thruster j's share of its thrust delivered: its own, or a fault's while it holds
+    (faults.thruster)."""
+    t = s.k * c.dt
+    if j == c.fault_thr and c.fault_window[0] <= t < c.fault_window[1]:
+        return c.fault_eff
+    return c.thr_eff[j]
+
+
+@njit
 def allocate(c, s, sig, tau6: np.ndarray) -> None:
     """Thrusts for sig.tau_cmd (surge, heave, roll, yaw): the rotational axes first (roll
     keeps the camera on the target and a tilted touchdown fails; yaw holds the heading into
@@ -60,7 +70,7 @@ def allocate(c, s, sig, tau6: np.ndarray) -> None:
     for i in range(6):
         tau6[i] = 0.0
         for j in range(n):
-            tau6[i] += c.thr_B[i, j] * c.thr_eff[j] * s.thrust[j]
+            tau6[i] += c.thr_B[i, j] * efficiency(c, s, j) * s.thrust[j]
     for i in range(4):
         met = 0.0  # what the limited allocation asks of this axis, before lag and deadband
         for j in range(n):
