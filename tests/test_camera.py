@@ -23,15 +23,18 @@ def random_state(c, h_range=(0.3, 3.0)):
     return x
 
 
-def measure(c, x, psi_ref, noise=None):
-    """(e, seen, visible count, residual [px]) of one camera frame from the true pose x."""
+def measure(c, x, psi_ref, noise=None, occluded=None):
+    """(e, seen, visible count, residual [px]) of one camera frame from the true pose x,
+    with the pattern points occluded (PMAX,) hidden."""
     s, sig = np.zeros(1, STATE)[0], np.zeros(1, SIGNALS)[0]
     s["psi_ref"] = psi_ref
     reference_image(c, s)
     s["x"] = x
+    if occluded is not None:
+        s["occluded"] = occluded
     rot_zyx(*x[3:6], sig["R_true"])
     noise = np.zeros((0, 2)) if noise is None else noise
-    seen = camera.frame(c, s, sig, noise, True)
+    seen = camera.frame(c, s, sig, noise, np.zeros(0), True)
     return s["e"].copy(), seen, int(sig["n_vis"]), float(sig["residual"])
 
 
@@ -124,3 +127,49 @@ def test_outer_grid_leaves_the_view_low_down():
     x[2] = c["platform"][2] - 0.45  # 0.45 m above: only the middle row stays in view
     _, seen, n_vis, _ = measure(c, x, 0.0)
     assert not seen and n_vis == 3
+
+
+def test_with_30_percent_of_the_pattern_hidden_the_error_stays_within_1_cm_at_1_m():
+    """A fixed occlusion hides 30% of the points (which, drawn per case): from 1 m above the
+    platform, with 0.5 px of noise, the error from the points left is within 1 cm of the
+    error from all of them, frame by frame."""
+    from dockctl.sim.navigation import Noise
+
+    c = pack([Scenario(camera={"pixel_noise_px": 0.5, "occlusion": {"fixed_fraction": 0.3}})])[0]
+    worst = 0.0
+    for seed in range(50):
+        occluded = Noise(c, seed).occluded(c)
+        assert occluded.sum() == round(0.3 * c["n_points"])
+        x = random_state(c, (1.0, 1.0))
+        x[3:5] *= 0.2  # a docking attitude
+        noise = 0.5 * rng.standard_normal((PMAX, 2))
+        e_all, seen_all, n_all, _ = measure(c, x, 0.0, noise)
+        e_part, seen_part, n_part, _ = measure(c, x, 0.0, noise, occluded.astype(np.uint8))
+        assert seen_all and seen_part and n_part < n_all
+        worst = max(worst, float(np.abs(e_part - e_all).max()))
+    assert worst < 0.01
+
+
+def test_a_lost_frame_sees_nothing_and_points_hide_at_their_rate():
+    """frame_loss: a draw below it loses the frame; occlusion.per_frame: each point hidden when
+    its draw is below it, about that share of the points over many frames."""
+    from dockctl.sim.layout import FRAME_FAIL, N_DRAWS
+
+    c = pack([Scenario(camera={"frame_loss": 0.1, "occlusion": {"per_frame": 0.2}})])[0]
+    x = np.zeros(12)
+    x[2] = c["platform"][2] - 2.0
+    s, sig = np.zeros(1, STATE)[0], np.zeros(1, SIGNALS)[0]
+    reference_image(c, s)
+    s["x"] = x
+    rot_zyx(*x[3:6], sig["R_true"])
+    u = np.ones(N_DRAWS)
+    u[FRAME_FAIL] = 0.05
+    assert not camera.frame(c, s, sig, np.zeros((0, 2)), u, False) and sig["n_vis"] == 0
+    seen = []
+    for _ in range(400):
+        u = rng.random(N_DRAWS)
+        u[FRAME_FAIL] = 0.5
+        camera.frame(c, s, sig, np.zeros((0, 2)), u, False)
+        seen.append(sig["n_vis"])
+    share = np.mean(seen) / c["n_points"]
+    assert 0.77 < share < 0.83

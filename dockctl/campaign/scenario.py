@@ -14,10 +14,11 @@ from pydantic import Field, create_model, model_validator
 
 from dockctl.campaign.base import Floats
 from dockctl.campaign.base import Section as _Model
+from dockctl.campaign.camera import Camera
 from dockctl.campaign.control import Control
 from dockctl.campaign.faults import Faults, fault_problem
 from dockctl.campaign.propulsion import Propulsion
-from dockctl.campaign.sensors import MAX_OUTAGES, USBL_MAX_DELAY_STEPS, Navigation, Noise, Windows
+from dockctl.campaign.sensors import USBL_MAX_DELAY_STEPS, Navigation, Noise
 
 MAX_STEPS = 10**9  # control steps of one case at most: an hour at dt = 3.6 us, days of compute
 
@@ -242,40 +243,6 @@ class DockingGains(_Model):
     )
     k_psi: float = Field(5.0, ge=0, le=1e4, description="Yaw-hold stiffness [N m/rad].")
     k_rr: float = Field(2.0, ge=0, le=1e4, description="Yaw-hold damping [N m s/rad].")
-
-
-class Pattern(_Model):
-    """Feature points on the platform top: a square grid plus an optional nested square."""
-
-    grid: int = Field(3, ge=2, le=6, description="Points per side of the outer grid.")
-    span_m: float = Field(0.8, gt=0, le=10, description="Side of the outer grid [m].")
-    nested_side_m: float = Field(
-        0.12, ge=0, le=10, description="Side of the nested centre square; 0 for none [m]."
-    )
-
-
-class Camera(_Model):
-    """Downward pinhole camera at the vehicle's CO, axes = body axes (model.md sec. 6)."""
-
-    enabled: bool = Field(
-        True, description="Estimate e from pixels; false uses the geometric e of the true pose."
-    )
-    width_px: int = Field(640, ge=16, le=10000, description="Image width, along x_b [px].")
-    height_px: int = Field(480, ge=16, le=10000, description="Image height, along y_b [px].")
-    hfov_deg: float = Field(90.0, gt=1, lt=179, description="Horizontal field of view [deg].")
-    frame_rate_hz: float | None = Field(
-        None, gt=0, le=1000, description="Frames per second; null = every control step [Hz]."
-    )
-    pixel_noise_px: float = Field(0.0, ge=0, le=20, description="Pixel noise, std. dev. [px].")
-    pattern: Pattern = Pattern()
-    dead_reckoning: bool = Field(
-        True, description="Propagate e by its kinematics while the target is not seen."
-    )
-    outages_s: Windows = Field(
-        default_factory=list,
-        max_length=MAX_OUTAGES,
-        description="Camera blackouts [start, end] [s]: no frame sees the target in them.",
-    )
 
 
 class Platform(_Model):

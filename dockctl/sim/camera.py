@@ -14,6 +14,7 @@ import math
 import numpy as np
 
 from dockctl.sim.jit import njit
+from dockctl.sim.layout import FRAME_FAIL
 
 COLLINEAR_TOL = 1e-9  # relative tolerance of the collinearity determinant
 IN_FRONT = 1e-6  # a point is in front of the camera beyond this depth [m]
@@ -240,18 +241,25 @@ def visual_error(H: np.ndarray, Z_r: float, e: np.ndarray) -> None:
 
 
 @njit
-def frame(c, s, sig, noise: np.ndarray, with_residual: bool) -> bool:
+def frame(c, s, sig, noise: np.ndarray, u: np.ndarray, with_residual: bool) -> bool:
     """One camera frame from the true pose: True when the target is seen, and then the
-    measured visual error in s.e. noise (P, 2) is this frame's pixel noise [px] (or empty).
+    measured visual error in s.e. noise (P, 2) is this frame's pixel noise [px] (or empty),
+    u this step's failure draws (a lost frame, hidden points; empty without any).
 
     Sets sig.n_vis and, with with_residual, sig.residual (both only ever recorded).
     """
     P = c.n_points
     uv, w = sig.uv, sig.vis
+    if u.shape[0] and u[FRAME_FAIL] < c.frame_loss:
+        sig.n_vis = 0
+        return False
     project(c, sig.R_true, s.x[:3], uv, w)
     n_vis = 0
     for i in range(P):
+        hidden = s.occluded[i] == 1 or (u.shape[0] > 0 and u[FRAME_FAIL + 1 + i] < c.hide_p)
         w[i] = w[i] & s.ref_vis[i]
+        if hidden:
+            w[i] = False
         n_vis += w[i]
         if noise.shape[0]:
             uv[i, 0] += noise[i, 0]

@@ -37,6 +37,9 @@ USBL_S, DVL_S, DEPTH_S, AHRS_S, FRAME_S, N_SAMPLES = 0, 5, 10, 13, 17, 23
 # the sensors that may fail (dropouts, outliers, the filter's gate), by index
 USBL, DVL, DEPTH = 0, 1, 2
 N_FAILS = 10  # uniform draws a step for them (sim.navigation's FAILS stream; sim.navfilter)
+# and for the camera's (CAMERA_FAILS): the frame's loss, then each pattern point's hiding
+FRAME_FAIL = N_FAILS
+N_DRAWS = N_FAILS + 1 + PMAX  # the columns of a step's failure draws
 # why a descent was abandoned (R11; sim.result.ABORT_REASONS names them)
 ABORT_LOST, ABORT_OFFSET, ABORT_TILT = 1, 2, 3
 
@@ -189,6 +192,10 @@ CONSTANTS = np.dtype(
         ("n_points", "i8"),  # pattern points
         ("pattern", "f8", (PMAX, 2)),  # in the platform plane, platform-centred [m]
         ("pixel_noise", "f8"),  # [px]
+        ("frame_loss", "f8"),  # chance a frame is lost
+        ("hide_p", "f8"),  # chance a point is hidden in a frame
+        ("cam_fails_on", "b1"),  # either of the two: CAMERA_FAILS drawn
+        ("occlusion_fraction", "f8"),  # share of the pattern hidden for the whole case
         ("frame_every", "i8"),  # a camera frame every this many control steps
         ("record_every", "i8"),  # a record row every this many control steps
         # switching and touchdown (sec. 7)
@@ -226,6 +233,7 @@ STATE = np.dtype(
         ("hold_f", "f8"),  # low-passed yaw rate demand of the hold near the target [rad/s]
         ("crab_f", "f8"),  # low-passed heading offset of step 2 [rad]
         ("track_f", "f8"),  # R10: low-passed turn of step 2's heading after the current [rad]
+        ("occluded", "u1", (PMAX,)),  # 1 where hidden for the whole case (camera.occlusion)
         ("attempts", "i8"),  # R11: descents started
         ("abort_reason", "i8"),  # R11: why the last descent was abandoned (ABORT_*), 0 for none
         ("fresh1", "b1"),  # first step of step 1: alpha_dot = 0

@@ -53,7 +53,7 @@ def step(c, s, sig, nav, pixels, current, fails, rec: np.ndarray) -> None:
     phases.switch(c, s, sig)
     if s.phase == DONE:
         return  # positioned: step 1 alone ends as soon as the switch condition holds
-    phases.see(c, s, sig, pixels, record)
+    phases.see(c, s, sig, pixels, fails, record)
     phases.abandon(c, s, sig)
     control(c, s, sig)
     phases.actuate(c, s, sig)
@@ -177,6 +177,7 @@ def simulate_case(c: np.void, seed: int, record: bool = False) -> CaseResult:
     s["heading_bias"] = noise.heading_bias(c)
     s["first_fix"] = noise.first_fix(c)
     s["cur_dev"] = noise.current_start(c)
+    s["occluded"] = noise.occluded(c)
     phases.start(c, s)
     n_rows = int(c["n_steps"]) // int(c["record_every"]) + 2 if record else 0
     rec = np.zeros((n_rows, N_CHANNELS))

@@ -6,17 +6,20 @@ the step index, and a chunk is drawn only when the case needs it. Streams: NAVIG
 unit normals a step: white noise, or the sensors of the filtered mode), PIXELS (two a pattern
 point, scaled by the pixel noise), BIAS (the AHRS heading bias, one draw a case), FIRST_FIX
 (the filter's first USBL fix), CURRENT (two a step, the current's Gauss-Markov process, sim.sea),
-CURRENT_START (its first deviation) and FAILS (N_FAILS uniform draws a step, the sensors'
-dropouts and outliers, sim.navfilter): a stream's draws do not depend on the others'.
+CURRENT_START (its first deviation), FAILS (N_FAILS uniform draws a step, the sensors'
+dropouts and outliers, sim.navfilter), CAMERA_FAILS (1 + PMAX a step: the frame's loss and
+each point's hiding, sim.camera) and OCCLUSION (which points a fixed occlusion hides, one
+draw a case): a stream's draws do not depend on the others'.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from dockctl.sim.layout import N_FAILS, NAV_FILTERED, NAV_IDEAL, NOISE_CHUNK, PMAX
+from dockctl.sim.layout import N_DRAWS, N_FAILS, NAV_FILTERED, NAV_IDEAL, NOISE_CHUNK, PMAX
 
-NAVIGATION, PIXELS, BIAS, FIRST_FIX, CURRENT, CURRENT_START, FAILS = range(7)  # streams
+NAVIGATION, PIXELS, BIAS, FIRST_FIX, CURRENT, CURRENT_START = 0, 1, 2, 3, 4, 5  # streams
+FAILS, CAMERA_FAILS, OCCLUSION = 6, 7, 8
 
 
 class Noise:
@@ -33,6 +36,7 @@ class Noise:
         self.P = int(c["n_points"])
         self.current_on = bool(c["cur_varies"]) and bool((c["cur_sigma"] > 0).any())
         self.fails_on = bool(c["fails_on"])
+        self.cam_fails_on = bool(c["cam_fails_on"]) and bool(c["cam_enabled"])
         self.any = self.nav_on or self.sigma_px > 0 or self.current_on
 
     def _draw(self, stream: int, chunk: int, width: int) -> np.ndarray:
@@ -57,10 +61,29 @@ class Noise:
         return self._draw(CURRENT, chunk, 2) if self.current_on else self.NONE_NAV
 
     def fails(self, chunk: int) -> np.ndarray:
-        """Uniform draws in [0, 1) for the sensors' failures (NOISE_CHUNK, N_FAILS), or empty."""
-        if not self.fails_on:
+        """Uniform draws in [0, 1) for the failures (NOISE_CHUNK, N_DRAWS): the sensors' in the
+        first N_FAILS columns, the camera's after them (zeros where none can happen, which
+        no probability of 0 passes), or empty."""
+        if not (self.fails_on or self.cam_fails_on):
             return self.NONE_NAV
-        return np.random.default_rng([self.seed, FAILS, chunk]).random((NOISE_CHUNK, N_FAILS))
+        out = np.zeros((NOISE_CHUNK, N_DRAWS))
+        if self.fails_on:
+            rng = np.random.default_rng([self.seed, FAILS, chunk])
+            out[:, :N_FAILS] = rng.random((NOISE_CHUNK, N_FAILS))
+        if self.cam_fails_on:
+            rng = np.random.default_rng([self.seed, CAMERA_FAILS, chunk])
+            out[:, N_FAILS:] = rng.random((NOISE_CHUNK, N_DRAWS - N_FAILS))
+        return out
+
+    def occluded(self, c: np.void) -> np.ndarray:
+        """The points a fixed occlusion hides for the whole case (PMAX,): the first share of
+        a permutation of the pattern drawn per case."""
+        out = np.zeros(PMAX, dtype=bool)
+        n = round(float(c["occlusion_fraction"]) * int(c["n_points"]))
+        if n:
+            order = np.random.default_rng([self.seed, OCCLUSION, 0]).permutation(int(c["n_points"]))
+            out[order[:n]] = True
+        return out
 
     def current_start(self, c: np.void) -> np.ndarray:
         """The process's deviation at t = 0, a draw of its stationary distribution."""

@@ -280,6 +280,9 @@ def _camera(c: np.void, s: Scenario) -> None:
     c["n_points"] = len(pts)
     c["pattern"][: len(pts)] = pts
     c["pixel_noise"] = cam.pixel_noise_px
+    c["frame_loss"], c["hide_p"] = cam.frame_loss, cam.occlusion.per_frame
+    c["cam_fails_on"] = cam.frame_loss > 0 or cam.occlusion.per_frame > 0
+    c["occlusion_fraction"] = cam.occlusion.fixed_fraction
     c["frame_every"] = _every(cam.frame_rate_hz or math.inf, s.dt)
     fault = faults.window(s.faults, "camera")
     outages = [*cam.outages_s, *([fault] if fault else [])]

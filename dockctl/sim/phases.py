@@ -183,7 +183,7 @@ def may_switch_within(c, s, steps: int) -> bool:
 
 
 @njit
-def see(c, s, sig, pixel_noise: np.ndarray, with_residual: bool) -> None:
+def see(c, s, sig, pixel_noise: np.ndarray, fails: np.ndarray, with_residual: bool) -> None:
     """Step 2's visual error (secs. 5, 6): a camera frame when one is due, else (and when it
     does not see the target) the prediction by e's kinematics, dead reckoning."""
     s.lost_frame = False
@@ -197,7 +197,7 @@ def see(c, s, sig, pixel_noise: np.ndarray, with_residual: bool) -> None:
     if blacked_out(c, s):
         got = False
     elif c.cam_enabled:
-        got = camera.frame(c, s, sig, pixel_noise, with_residual)
+        got = camera.frame(c, s, sig, pixel_noise, fails, with_residual)
     else:
         docking.geometric_error(c, s.x, sig.R_true, s.e)
         got = True
