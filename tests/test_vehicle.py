@@ -115,6 +115,12 @@ def test_a_vehicle_file_is_found_beside_the_campaign_and_validated_like_one(tmp_
         f"{mine}:21:9: bounds: missing required key 'tau_p'",
         f"{mine}:21:9: bounds: missing required key 'tau_r'",
     ]
+    (tmp_path / "vehicles" / "list.yaml").write_text("- 15.0\n")
+    lst = write(tmp_path, "name: v\nbase:\n  vehicle: {file: vehicles/list.yaml}\n", "l.yaml")
+    assert (
+        refused(lst)
+        == f"{tmp_path / 'vehicles' / 'list.yaml'}:1:1: a vehicle file must be a mapping of keys"
+    )
     g = write(tmp_path, "name: v\nbase:\n  vehicle: {file: home_j}\n", "g.yaml")
     assert refused(g) == f"{g}:3:19: base.vehicle.file: no such vehicle file (shipped: home_i)"
     _vehicle(tmp_path / "vehicles", "mine.yaml")

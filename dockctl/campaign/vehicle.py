@@ -151,6 +151,8 @@ def _load(path: str, stamp: int) -> VehicleModel:
     from dockctl.campaign.load import validation_problems  # the campaign's located errors
 
     src = yamlsrc.load(path)
+    if not isinstance(src.data, dict):
+        raise ScenarioError([f"{path}:1:1: a vehicle file must be a mapping of keys"])
     try:
         return VehicleModel.model_validate(src.data)
     except ValidationError as exc:
