@@ -102,3 +102,17 @@ def test_a_thruster_fault_without_thrusters_is_a_located_error(tmp_path):
         f"{f}:3:3: base: Value error, faults.thruster: a thruster fault needs "
         "propulsion.model: thrusters"
     )
+
+
+def test_a_thruster_fault_names_a_thruster_of_the_vehicle_s_layout(tmp_path):
+    """HOME-I's file has four thrusters: a fault on a sixth is refused where it is named."""
+    f = write(
+        tmp_path,
+        """\
+name: bad
+base:
+  propulsion: {model: thrusters}
+  faults: {thruster: {start_s: 5, thruster: 6}}
+""",
+    )
+    assert refused(f) == f"{f}:4:45: base.faults.thruster.thruster: no thruster 6 in a layout of 4"

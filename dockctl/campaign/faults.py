@@ -63,7 +63,7 @@ def fault_problem(f: Faults, propulsion: Propulsion) -> str | None:
         return "faults.thruster: a thruster fault needs propulsion.model: thrusters"
     n = len(propulsion.thrusters) if propulsion.thrusters else None
     if n is not None and f.thruster.thruster > n:
-        return f"faults.thruster.thruster: {f.thruster.thruster}, of a layout of {n}"
+        return f"faults.thruster.thruster: no thruster {f.thruster.thruster} in a layout of {n}"
     return None
 
 

@@ -14,7 +14,7 @@ from typing import Any, get_args
 
 from pydantic import BaseModel, ValidationError
 
-from dockctl.campaign import vehicle, yamlsrc
+from dockctl.campaign import faults, vehicle, yamlsrc
 from dockctl.campaign.cases import DrawError, case_count, draws
 from dockctl.campaign.models import Campaign, Choice, Normal
 from dockctl.campaign.paths import SCENARIO_LEAVES, Leaf, set_path
@@ -195,6 +195,7 @@ def from_source(src: yamlsrc.Source, text: str, problems: Sequence[str] = ()) ->
     except ValidationError as exc:
         raise ScenarioError(_in_file_order(validation_problems(exc, src) + problems, src)) from None
     problems += _check_values(campaign, src) + _vehicle_problems(src)
+    problems += [] if problems else _fault_problems(campaign, src)
     if problems:
         raise ScenarioError(_in_file_order(problems, src))
     check_draws(campaign, src)
@@ -259,6 +260,19 @@ def _vehicle_problems(src: yamlsrc.Source) -> list[str]:
         except ScenarioError as exc:
             problems += [p for p in exc.problems if p not in problems]
     return problems
+
+
+def _fault_problems(c: Campaign, src: yamlsrc.Source) -> list[str]:
+    """A thruster fault names a thruster of the layout the base scenario flies: the vehicle
+    file's, where propulsion.thrusters gives none (the scenario cannot see that file)."""
+    base = c.base
+    if faults.window(base.faults, "thruster") is None or base.propulsion.thrusters:
+        return []
+    n = len(vehicle.vehicle_model(base.vehicle.file).thrusters)
+    if base.faults.thruster.thruster <= n:
+        return []
+    where = ("base", "faults", "thruster", "thruster")
+    return [src.locate(where, f"no thruster {base.faults.thruster.thruster} in a layout of {n}")]
 
 
 def check_draws(c: Campaign, src: yamlsrc.Source) -> None:
