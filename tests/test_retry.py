@@ -49,6 +49,9 @@ def test_a_descent_that_loses_the_target_at_1_m_climbs_back_and_docks_on_the_sec
     assert blacked["landing_offset_m"] < 0.05
     assert summary["aggregate"]["docked_by_attempt"] == {"1": 1, "2": 1}
     assert "docked within 1 descent 50.0%, within 2 descents 100.0%" in r.stdout
+    times = summary["aggregate"]["time_to_dock_by_attempt"]
+    assert times["2"] > times["1"] + 30  # the retry's climb, hold and second descent
+    assert f"median time to dock: {times['1']:.1f} s on descent 1, " in r.stdout
     with open(tmp_path / "run" / blacked["log"], "rb") as fh:
         reader = make_reader(fh)
         events = [

@@ -15,7 +15,7 @@ from rich.table import Table
 from dockctl.errors import printable
 from dockctl.fsutil import RefusedError, atomic_write_text, check_output
 from dockctl.report.html import REPORT
-from dockctl.report.metrics import within_attempts
+from dockctl.report.metrics import attempt_lines
 from dockctl.report.summary import FAILED_SHOWN, failed_cases
 from dockctl.run import RESOLVED
 from dockctl.sim.row import CaseRow
@@ -172,8 +172,8 @@ def print_summary(
             f"max {energy['max'] / 1000:.2f} kJ",
             markup=False,
         )
-    if len(by_attempt := agg["docked_by_attempt"]) > 1:
-        out.print("docked " + within_attempts(by_attempt, agg["cases"]), markup=False)
+    for line in attempt_lines(agg):
+        out.print(line, markup=False)
     fails = {k: v for k, v in agg["outcomes"].items() if k not in ("docked", "positioned")}
     if fails:
         out.print("failures: " + ", ".join(f"{k} {v}" for k, v in fails.items()), markup=False)

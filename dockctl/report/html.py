@@ -18,7 +18,7 @@ from urllib.parse import quote
 from dockctl.errors import LogError
 from dockctl.fsutil import atomic_write_text
 from dockctl.report import figures
-from dockctl.report.metrics import within_attempts
+from dockctl.report.metrics import attempt_lines
 from dockctl.report.summary import DRIVERS_NOTE, failed_cases
 
 REPORT = "report.html"
@@ -187,8 +187,7 @@ def _header(c: dict[str, Any], agg: dict[str, Any]) -> str:
             f"p90 {energy['p90'] / 1000:.2f} kJ"
         )
     lines[-1] += ".</p>"
-    if len(by_attempt := agg.get("docked_by_attempt", {})) > 1:
-        lines.append(f"<p>Docked {_e(within_attempts(by_attempt, agg['cases']))}.</p>")
+    lines += [f"<p>{_e(line.capitalize())}.</p>" for line in attempt_lines(agg)]
     return "\n".join(lines)
 
 

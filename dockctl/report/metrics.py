@@ -60,6 +60,16 @@ def docked_by_attempt(rows: list[CaseRow]) -> dict[str, int]:
     return {str(k): counts[k] for k in sorted(counts)}
 
 
+def time_to_dock_by_attempt(rows: list[CaseRow]) -> dict[str, float]:
+    """The median time to dock of the cases that docked on their first descent, their
+    second, ... (R11): what each retry costs."""
+    times: dict[int, list[float]] = {}
+    for r in rows:
+        if r["outcome"] == "docked" and r["time_to_dock_s"] is not None:
+            times.setdefault(r["attempts"], []).append(r["time_to_dock_s"])
+    return {str(k): _num(float(np.median(times[k]))) for k in sorted(times)}
+
+
 def within_attempts(by_attempt: dict[str, int], cases: int) -> str:
     """The share of the cases docked within 1, 2, ... descents, in words."""
     total, parts = 0, []
@@ -67,6 +77,18 @@ def within_attempts(by_attempt: dict[str, int], cases: int) -> str:
         total += n
         parts.append(f"within {k} descent{'s' if k != '1' else ''} {100 * total / cases:.1f}%")
     return ", ".join(parts)
+
+
+def attempt_lines(agg: dict[str, Any]) -> list[str]:
+    """The share docked within each number of descents and their median times to dock, in
+    words, when a case needed more than one (docs/robust.md R11); else nothing."""
+    if len(by_attempt := agg["docked_by_attempt"]) < 2:
+        return []
+    times = agg["time_to_dock_by_attempt"].items()
+    return [
+        "docked " + within_attempts(by_attempt, agg["cases"]),
+        "median time to dock: " + ", ".join(f"{t:.1f} s on descent {k}" for k, t in times),
+    ]
 
 
 def aggregate(rows: list[CaseRow]) -> dict[str, Any]:
@@ -106,6 +128,7 @@ def aggregate(rows: list[CaseRow]) -> dict[str, Any]:
         "landing_offset_m": _stats(offsets),
         "energy_j": _stats([r["energy_j"] for r in rows if r["energy_j"] is not None]),
         "docked_by_attempt": docked_by_attempt(rows),
+        "time_to_dock_by_attempt": time_to_dock_by_attempt(rows),
         "outcomes": {o: counts[o] for o in ALL_OUTCOMES if counts[o]},
         "saturation": sat,
         "saturated_fraction_worst": _stats(worst, ("p50", "p95", "max")),

@@ -13,7 +13,7 @@ from typing import Any
 from dockctl.campaign import Expect
 from dockctl.fsutil import atomic_write_text
 from dockctl.report.drivers import failure_drivers
-from dockctl.report.metrics import aggregate, by_axis, within_attempts
+from dockctl.report.metrics import aggregate, attempt_lines, by_axis
 from dockctl.sim.row import CaseRow, failure_reason
 
 SUMMARY_FILES = ("summary.json", "summary.csv", "summary.md")
@@ -207,13 +207,6 @@ def _headline(agg: dict[str, Any]) -> list[str]:
     )
 
 
-def _docked_by_attempt(agg: dict[str, Any]) -> list[str]:
-    """The line on later descents (R11), when a case needed one."""
-    if len(agg["docked_by_attempt"]) < 2:
-        return []
-    return ["", "Docked " + within_attempts(agg["docked_by_attempt"], agg["cases"]) + "."]
-
-
 def to_markdown(summary: dict[str, Any], run_dir: Path, rerun_file: Path) -> str:
     c, agg = summary["campaign"], summary["aggregate"]
     state = "Complete" if c["complete"] else "INCOMPLETE"
@@ -226,7 +219,7 @@ def to_markdown(summary: dict[str, Any], run_dir: Path, rerun_file: Path) -> str
         *_headline(agg),
         "",
         "Outcomes: " + ", ".join(f"{k} {v}" for k, v in agg["outcomes"].items()),
-        *_docked_by_attempt(agg),
+        *(f"\n{line}." for line in attempt_lines(agg)),
         "",
         *_md_table(
             ["actuator", "mean saturated fraction", "max fraction", "cases saturated", "max peak"],

@@ -66,6 +66,7 @@ class Outcomes(TypedDict):
     landing_offset_m: Stats
     energy_j: Stats  # the propulsive energy of every finished case [J]
     docked_by_attempt: dict[str, int]  # docked cases by the descent that docked (R11)
+    time_to_dock_by_attempt: dict[str, float]  # and their median time to dock [s]
     outcomes: dict[str, int]
     saturation: dict[str, ActuatorSaturation]
     saturated_fraction_worst: Stats
