@@ -114,17 +114,24 @@ def _navigation(c: np.void, s: Scenario) -> None:
     _failures(c, s)
 
 
+def _outages(out: np.ndarray, windows: list, s: Scenario, kind: str | None) -> int:
+    """A sensor's or the camera's outage windows into out, the fault of that kind (sec. 7.1)
+    after its own; how many."""
+    fault = faults.window(s.faults, kind) if kind else None
+    windows = [*windows, *([fault] if fault else [])]
+    for j, window in enumerate(windows):
+        out[j] = window
+    return len(windows)
+
+
 def _failures(c: np.void, s: Scenario) -> None:
     """The sensors' dropouts and outliers and the filter's gate (sec. 3.1)."""
     nav = s.navigation
     for i, sensor in enumerate((nav.usbl, nav.dvl, nav.depth)):  # layout.USBL, DVL, DEPTH
         drop, out = sensor.dropout, sensor.outliers
         kind = ("usbl", "dvl", None)[i]  # a depth sensor has no outage fault
-        fault = faults.window(s.faults, kind) if kind else None
-        windows = [*drop.windows_s, *([fault] if fault else [])]
-        c["drop_p"][i], c["n_drop_windows"][i] = drop.probability, len(windows)
-        for j, window in enumerate(windows):
-            c["drop_windows"][i, j] = window
+        c["drop_p"][i] = drop.probability
+        c["n_drop_windows"][i] = _outages(c["drop_windows"][i], drop.windows_s, s, kind)
         c["outlier_p"][i], c["outlier_size"][i] = out.probability, out.magnitude
     c["fails_on"] = nav.mode == "filtered" and bool(
         (c["drop_p"] > 0).any() or (c["outlier_p"] > 0).any()
@@ -284,8 +291,4 @@ def _camera(c: np.void, s: Scenario) -> None:
     c["cam_fails_on"] = cam.frame_loss > 0 or cam.occlusion.per_frame > 0
     c["occlusion_fraction"] = cam.occlusion.fixed_fraction
     c["frame_every"] = _every(cam.frame_rate_hz or math.inf, s.dt)
-    fault = faults.window(s.faults, "camera")
-    outages = [*cam.outages_s, *([fault] if fault else [])]
-    c["n_cam_outages"] = len(outages)
-    for j, window in enumerate(outages):
-        c["cam_outages"][j] = window
+    c["n_cam_outages"] = _outages(c["cam_outages"], cam.outages_s, s, "camera")

@@ -96,8 +96,8 @@ def measure(c, s, sig, nav: np.ndarray, fails: np.ndarray) -> None:
     psi^_w) and, by the full measured attitude, the estimated current in the body frame.
 
     nav is this step's unit navigation noise (empty without noise): white noise on every
-    channel, or the noise of the sensors of the filtered mode (sim.navfilter); fails its
-    uniform draws for the sensors' dropouts and outliers (empty without any)."""
+    channel, or the noise of the sensors of the filtered mode (sim.navfilter); fails this
+    step's failure draws (sim.navigation.Noise.fails; empty without any)."""
     if nav.shape[0]:
         rot_zyx(s.x[3], s.x[4], s.x[5], sig.R_true)  # the camera sees the world
     if c.nav_mode == NAV_FILTERED:
