@@ -20,10 +20,13 @@ SCHEMA = campaign.Campaign.model_json_schema()
 # built once: jsonschema.validate() would check the schema itself at every call
 VALIDATOR = jsonschema.validators.validator_for(SCHEMA)(SCHEMA)
 
-NUMERIC = {
+NUMERIC = {  # a scheduled thruster fault also needs thrusters (schema.BEYOND): not drawn here
     p: leaf
     for p, leaf in campaign.SCENARIO_LEAVES.items()
-    if leaf.numeric and None not in leaf.bounds[:2] and p != "camera.frame_rate_hz"
+    if leaf.numeric
+    and None not in leaf.bounds[:2]
+    and p != "camera.frame_rate_hz"
+    and not p.startswith("faults.thruster.")
 }
 
 

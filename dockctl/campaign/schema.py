@@ -28,6 +28,10 @@ BEYOND = (
     "navigation.usbl.latency_s within the navigation filter's history at the given dt",
     "time_limit_s at least one step of dt, and at most 1e9 steps",
     "integers written as integers (JSON Schema takes 1.0 for an integer)",
+    "control.current_estimate: filter only with navigation.mode: filtered",
+    "a thruster fault only with propulsion.model: thrusters, on a thruster of the layout",
+    "time windows (outages) with start below end",
+    "vehicle.file naming a shipped vehicle or a vehicle file, itself validated",
 )
 
 
