@@ -18,6 +18,8 @@ import threading
 import time
 from pathlib import Path
 
+import numpy as np
+import pyarrow.parquet as pq
 import yaml
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -62,9 +64,9 @@ def run(campaign: Path, jobs: int, out: Path, *extra: str) -> tuple[float, int, 
     th.join()
     if code not in (0, 1):
         raise SystemExit(f"dockctl run exited {code}")
-    summary = json.loads((out / "summary.json").read_text())
     dt = yaml.safe_load((out / "campaign.yaml").read_text())["base"]["dt"]
-    steps = sum(round(c["end_time_s"] / dt) for c in summary["cases"])
+    end = pq.read_table(out / "cases.parquet", columns=["end_time_s"]).column(0).to_numpy()
+    steps = int(np.round(end / dt).sum())
     return wall, steps, peak[0] / 1024
 
 

@@ -22,6 +22,8 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
+from dockctl.report.table import rows_of
+
 ROOT = Path(__file__).resolve().parent.parent
 RECORDED = ROOT / "docs" / "tables.md"
 SEEDS = (2025, 1, 2, 3)  # at_sea.yaml's own, then three others
@@ -42,7 +44,8 @@ def _run(file: str, out: Path, jobs: int, *sets: str) -> dict[str, Any]:
         cmd += ["--set", s]
     quiet = {"stdout": subprocess.DEVNULL, "stderr": subprocess.DEVNULL}
     subprocess.run(cmd, check=False, **quiet)  # exit 1 is an expectation that failed
-    return json.loads((out / "summary.json").read_text())
+    summary = json.loads((out / "summary.json").read_text())
+    return {**summary, "cases": rows_of(out)}  # every row, from the cases table
 
 
 def _row(campaign: str, variant: str, agg: dict[str, Any]) -> str:

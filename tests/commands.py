@@ -7,7 +7,6 @@ from __future__ import annotations
 
 import contextlib
 import io
-import json
 import os
 import shutil
 import subprocess
@@ -15,7 +14,11 @@ import sys
 import textwrap
 from pathlib import Path
 
+import pyarrow as pa
+import pyarrow.parquet as pq
+
 from dockctl.cli.main import invoke
+from dockctl.report.table import TABLE, rows_of
 
 
 def dockctl(*args, cwd=None) -> subprocess.CompletedProcess:
@@ -64,14 +67,30 @@ def finished_run(tmp: Path, text: str, *args) -> tuple[Path, Path]:
     return f, tmp / "run"
 
 
-def edited_row(run_dir: Path, k: int, **changes) -> dict:
-    """Line k of a run's journal (cases.jsonl) changed in place; the row as it now is."""
-    path = run_dir / "cases.jsonl"
-    lines = path.read_text().splitlines()
-    row = {**json.loads(lines[k]), **changes}
-    lines[k] = json.dumps(row)
-    path.write_text("\n".join(lines) + "\n")
-    return row
+def cases(run_dir: Path) -> list[dict]:
+    """Every row of a run's cases table (cases.parquet), in index order."""
+    return rows_of(run_dir)
+
+
+def kept_rows(run_dir: Path, keep) -> None:
+    """A run's cases table cut to the rows whose index keep(index) accepts, as a run stopped
+    before the others had finished leaves it."""
+    path = run_dir / TABLE
+    t = pq.read_table(path)
+    mask = [bool(keep(i)) for i in t.column("index").to_pylist()]
+    pq.write_table(t.filter(pa.array(mask)), path, compression="zstd")
+
+
+def edited_table(run_dir: Path, k: int, **columns) -> None:
+    """Row k of a run's cases table with some columns set (by name), written in place."""
+    path = run_dir / TABLE
+    t = pq.read_table(path)
+    for name, value in columns.items():
+        j = t.schema.get_field_index(name)
+        col = t.column(j).to_pylist()
+        col[k] = value
+        t = t.set_column(j, t.schema.field(j), pa.array(col, t.schema.field(j).type))
+    pq.write_table(t, path, compression="zstd")
 
 
 def copied_run(run_dir: Path, to: Path) -> Path:

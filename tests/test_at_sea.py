@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from commands import dockctl, refused, write
+from commands import cases, dockctl, refused, write
 
 from dockctl.campaign import Cases, from_source
 from dockctl.campaign.scenario import Scenario
@@ -170,8 +170,8 @@ def _robust(name: str) -> str:
 
 
 def test_robust_docks_the_main_job_within_2_cm(tmp_path):
-    r, summary = _run(tmp_path, "current_sweep", _robust("current_sweep"))
-    rows = summary["cases"]
+    _run(tmp_path, "current_sweep", _robust("current_sweep"))
+    rows = cases(tmp_path / "current_sweep")
     assert len(rows) == 18 and all(c["outcome"] == "docked" for c in rows)
     assert max(c["landing_offset_m"] for c in rows) <= 0.02
 

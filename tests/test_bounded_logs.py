@@ -6,7 +6,9 @@ from __future__ import annotations
 
 import json
 
-from commands import dockctl, write
+from commands import cases, dockctl, edited_table, write
+
+from dockctl.report.table import Table
 
 # every case times out: a mission of 0.5 s cannot dock
 FAILING = """\
@@ -35,15 +37,15 @@ def test_the_first_n_failed_cases_by_index_have_a_log_at_any_worker_count(tmp_pa
     r, out, summary = _run(tmp_path, "two", 300, "--logs", "failures", "--max-logs", "5")
     assert r.returncode == 0  # no expectation to fail
     assert _logs(out) == [f"c{i:04d}.mcap" for i in range(5)]
-    logged = [c["log"] for c in summary["cases"]]
+    logged = [c["log"] for c in cases(out)]
     assert logged[:5] == [f"logs/c{i:04d}.mcap" for i in range(5)] and set(logged[5:]) == {None}
     assert (summary["campaign"]["max_logs"], summary["campaign"]["logs_left_out"]) == (5, 295)
     assert "logs: of the first 5 failed cases; 295 left out (--max-logs 5)\n" in r.stdout
     md = (out / "summary.md").read_text()
     assert "\nLogs: of the first 5 failed cases; 295 left out (--max-logs 5).\n" in md
     assert json.loads((out / "run.json").read_text())["max_logs"] == 5
-    _, _, one = _run(tmp_path, "one", 300, "--logs", "failures", "--max-logs", "5", "-j", "1")
-    assert one["cases"] == summary["cases"]
+    _run(tmp_path, "one", 300, "--logs", "failures", "--max-logs", "5", "-j", "1")
+    assert (tmp_path / "one" / "cases.parquet").read_bytes() == (out / "cases.parquet").read_bytes()
 
 
 def test_by_default_a_campaign_of_failures_keeps_100_logs_and_0_keeps_none(tmp_path):
@@ -51,12 +53,13 @@ def test_by_default_a_campaign_of_failures_keeps_100_logs_and_0_keeps_none(tmp_p
     assert len(_logs(out)) == 100 and summary["campaign"]["logs_left_out"] == 30
     r, out, summary = _run(tmp_path, "none", 130, "--max-logs", "0")
     assert _logs(out) == [] and summary["campaign"]["logs_left_out"] == 130
-    assert all(c["log"] is None for c in summary["cases"])
+    assert all(c["log"] is None for c in cases(out))
 
 
 def test_a_run_interrupted_before_its_logs_resumes_to_the_same_rows_and_bytes(tmp_path):
-    """A run whose cases all finished but whose logs were not written yet (the journal holds
-    only the unrecorded rows): resume writes the logs, the rows and log bytes as uninterrupted."""
+    """A run whose cases all finished but whose logs were not written yet (the table holds
+    only the unrecorded rows): resume writes the logs, the table and log bytes as
+    uninterrupted."""
     f = write(tmp_path, FAILING.format(n=40), "c.yaml")
     whole, cut = tmp_path / "whole", tmp_path / "cut"
     assert (
@@ -71,8 +74,8 @@ def test_a_run_interrupted_before_its_logs_resumes_to_the_same_rows_and_bytes(tm
         ).returncode
         == 0
     )
-    lines = (cut / "cases.jsonl").read_text().splitlines()
-    (cut / "cases.jsonl").write_text("\n".join(lines[:40]) + "\n")  # before the logs' rows
+    for k in range(3):  # the rows as they were before the logs were written
+        edited_table(cut, k, log=None)
     for p in (cut / "logs").glob("*.mcap"):
         p.unlink()
     (cut / "tracks.jsonl").write_text("")
@@ -82,20 +85,20 @@ def test_a_run_interrupted_before_its_logs_resumes_to_the_same_rows_and_bytes(tm
         f"--max-logs: the run in {cut} was started with 3\n",
     )
     assert dockctl("run", "--no-report", f, "-o", cut, "--resume").returncode == 0
-    a, b = (json.loads((d / "summary.json").read_text())["cases"] for d in (whole, cut))
-    assert a == b and _logs(cut) == _logs(whole) == ["c0000.mcap", "c0001.mcap", "c0002.mcap"]
+    assert (whole / "cases.parquet").read_bytes() == (cut / "cases.parquet").read_bytes()
+    assert _logs(cut) == _logs(whole) == ["c0000.mcap", "c0001.mcap", "c0002.mcap"]
     for name in _logs(whole):
         assert (whole / "logs" / name).read_bytes() == (cut / "logs" / name).read_bytes()
 
 
 def test_summary_md_lists_the_first_cases_and_says_how_many_more(tmp_path, monkeypatch):
     """summary.md's case table stops at CASES_SHOWN rows (1000; 100 here), saying how many
-    more summary.csv lists; a run within the bound lists all."""
+    more the table holds; a run within the bound lists all."""
     from dockctl.report import summary as md
 
     _, out, summary = _run(tmp_path, "many", 130, "--logs", "none")
     assert (out / "summary.md").read_text().count("\n| c0") == 130
     monkeypatch.setattr(md, "CASES_SHOWN", 100)
-    text = md.to_markdown(summary, out, out / "campaign.yaml")
+    text = md.to_markdown(summary, Table(out / "cases.parquet"), out, out / "campaign.yaml")
     assert text.count("\n| c0") == 100 and "| c0099 |" in text and "| c0100 |" not in text
-    assert text.endswith("\nAnd 30 more cases (summary.csv lists all).\n")
+    assert text.endswith("\nAnd 30 more cases (cases.parquet has every case).\n")

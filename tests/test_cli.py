@@ -1,7 +1,7 @@
 import json
 
 import pytest
-from commands import QUICK, dockctl, write
+from commands import QUICK, cases, dockctl, write
 
 
 def test_validate_five_mistakes_exits_2_with_five_lines(tmp_path):
@@ -27,12 +27,13 @@ def test_jobs_do_not_change_a_single_byte_of_the_cases(tmp_path):
     r2 = dockctl("run", "--no-report", f, "-o", tmp_path / "j2", "-j", 2, "--logs", "none")
     assert r1.returncode == r2.returncode == 0, r1.stderr + r2.stderr
     s1 = json.loads((tmp_path / "j1" / "summary.json").read_text())
-    s2 = json.loads((tmp_path / "j2" / "summary.json").read_text())
-    assert json.dumps(s1["cases"]) == json.dumps(s2["cases"])
-    assert len(s1["cases"]) == 6 and s1["campaign"]["complete"]
-    assert {c["outcome"] for c in s1["cases"]} == {"timeout"}
-    rows = [json.loads(line) for line in (tmp_path / "j2" / "cases.jsonl").read_text().splitlines()]
-    assert sorted(r["index"] for r in rows) == list(range(6))
+    rows = cases(tmp_path / "j1")
+    assert (tmp_path / "j1" / "cases.parquet").read_bytes() == (
+        tmp_path / "j2" / "cases.parquet"
+    ).read_bytes()
+    assert len(rows) == 6 and s1["campaign"]["complete"]
+    assert {c["outcome"] for c in rows} == {"timeout"}
+    assert not (tmp_path / "j2" / "journal").exists()  # merged into the table
 
 
 def test_run_writes_every_output_and_the_summary_adds_up(tmp_path):
@@ -40,7 +41,7 @@ def test_run_writes_every_output_and_the_summary_adds_up(tmp_path):
     out = tmp_path / "run"
     r = dockctl("run", "--no-report", f, "-o", out, "--logs", "none", "-j", 1)
     assert r.returncode == 0, r.stderr
-    for name in ("campaign.yaml", "cases.jsonl", "summary.json", "summary.csv", "summary.md"):
+    for name in ("campaign.yaml", "cases.parquet", "summary.json", "summary.md"):
         assert (out / name).is_file(), name
     s = json.loads((out / "summary.json").read_text())
     assert s["campaign"] == {
@@ -54,11 +55,16 @@ def test_run_writes_every_output_and_the_summary_adds_up(tmp_path):
     agg = s["aggregate"]
     assert agg["cases"] == 6 and agg["succeeded"] == 0 and agg["outcomes"] == {"timeout": 6}
     assert set(agg["by_axis"]["start.x"]) == {"-0.3", "0.3"}
-    case = s["cases"][0]
+    assert s["table"] == "cases.parquet" and s["failed_total"] == 6
+    assert s["failed_cases"] == cases(out)
+    case = cases(out)[0]
     assert set(case["saturation"]) == {"tau_u", "tau_w", "tau_p", "tau_r"}
     assert case["params"]["start.x"] == -0.3 and -0.4 <= case["params"]["start.y"] <= 0.4
-    csv_lines = (out / "summary.csv").read_text().splitlines()
+    r = dockctl("report", out, "--csv", tmp_path / "cases.csv")
+    assert r.returncode == 0 and r.stdout.endswith(f"csv: {tmp_path / 'cases.csv'}\n")
+    csv_lines = (tmp_path / "cases.csv").read_text().splitlines()
     assert len(csv_lines) == 7 and csv_lines[0].startswith("id,seed,success,outcome")
+    assert "param.start.x" in csv_lines[0].split(",") and csv_lines[1].startswith("c0000_x-0.3,")
     # the resolved campaign is itself a valid campaign that expands to the same cases
     again = dockctl("cases", out / "campaign.yaml")
     first = dockctl("cases", f)

@@ -4,14 +4,21 @@ with a located exit 2, and nothing in them reaches a report unescaped or a reade
 from __future__ import annotations
 
 import json
+import shutil
 
 import lz4.frame
 import pytest
-from commands import QUICK, copied_run, dockctl, edited_row, finished_run, one_chunk_log
+from commands import (
+    QUICK,
+    cases,
+    copied_run,
+    dockctl,
+    edited_table,
+    finished_run,
+    one_chunk_log,
+)
 from mcap.reader import make_reader
 from mcap.writer import CompressionType, Writer
-
-from dockctl import run as runs
 
 
 @pytest.fixture(scope="module")
@@ -46,14 +53,15 @@ def test_markup_in_a_summary_is_escaped_and_a_link_can_only_be_the_case_s_log(tm
             "campaign.case_count: Input should be a valid integer",
         ),
         (
-            "cases",
+            "failed_cases",
             {"log": "javascript:alert(1)"},
-            "cases.0: log 'javascript:alert(1)' is not the case's log (logs/c0000_x-0.3.mcap)",
+            "failed_cases.0: log 'javascript:alert(1)' is not the case's log "
+            "(logs/c0000_x-0.3.mcap)",
         ),
         (
-            "cases",
+            "failed_cases",
             {"log": "/etc/passwd"},
-            "cases.0: log '/etc/passwd' is not the case's log (logs/c0000_x-0.3.mcap)",
+            "failed_cases.0: log '/etc/passwd' is not the case's log (logs/c0000_x-0.3.mcap)",
         ),
     ):
         d = copied_run(run_dir, tmp_path / f"r{len(problem)}")
@@ -68,19 +76,25 @@ def test_markup_in_a_summary_is_escaped_and_a_link_can_only_be_the_case_s_log(tm
         assert not (tmp_path / "x.html").exists()
 
 
-def test_a_forged_journal_row_with_a_link_is_skipped_and_its_case_runs_again(tmp_path, finished):
+def test_a_forged_table_row_with_a_link_is_refused_and_its_cases_run_again(tmp_path, finished):
     f, run_dir = finished
     d = copied_run(run_dir, tmp_path / "r")
-    row = edited_row(d, 0, success=False, outcome="timeout", log="javascript:alert(1)")
+    edited_table(d, 0, log="javascript:alert(1)")
+    r = dockctl("report", d, "-o", tmp_path / "x.html")
+    assert (r.returncode, r.stderr) == (
+        2,
+        f"{d / 'cases.parquet'}: not a dockctl cases table (a log is not its case's own "
+        "(logs/ID.mcap))\n",
+    )
+    assert not (tmp_path / "x.html").exists()
     (d / "summary.json").unlink()
     r = dockctl("run", f, "-o", d, "--resume", "--logs", "all", "-j", "1")
     assert r.returncode == 0, r.stderr
     assert (
-        f"{d / runs.JOURNAL}:1: skipped, not a summary row (log 'javascript:alert(1)' is not "
-        f"the case's log (logs/{row['id']}.mcap))"
+        f"{d / 'cases.parquet'}: skipped, a log is not its case's own (logs/ID.mcap)"
     ) in r.stderr
     assert "javascript:" not in (d / "report.html").read_text()
-    assert json.loads((d / "summary.json").read_text())["aggregate"]["outcomes"] == {"timeout": 6}
+    assert cases(d) == cases(run_dir)
 
 
 # --- item 9: journal rows, summaries and state files that are not what dockctl wrote ----------
@@ -89,39 +103,58 @@ def test_a_forged_journal_row_with_a_link_is_skipped_and_its_case_runs_again(tmp
 @pytest.mark.parametrize(
     "edit, problem",
     [
-        ({"time_to_dock_s": float("nan")}, "time_to_dock_s: Input should be a finite number"),
-        (
-            {"saturation": {}},
-            "saturation is not by actuator (tau_u, tau_w, tau_p, tau_r, then thruster_N)",
-        ),
-        ({"log": "/tmp/elsewhere.mcap"}, "log '/tmp/elsewhere.mcap' is not the case's log"),
-        ({"params": {"start.z": 1.0}}, "params name ['start.z'], not the case's"),
-        ({"success": True}, "success true with outcome timeout"),
-        ({"saturation": []}, "saturation: Input should be a valid dictionary"),
+        ({"time_to_dock_s": float("nan")}, "time_to_dock_s is not a finite number"),
+        ({"tau_u.peak_command": float("inf")}, "tau_u.peak_command is not a finite number"),
+        ({"log": "/tmp/elsewhere.mcap"}, "a log is not its case's own (logs/ID.mcap)"),
+        ({"success": True}, "a success does not match its outcome"),
+        ({"outcome": "landed"}, "an outcome is not one of dockctl's"),
+        ({"id": "c0001_x-0.3"}, "an id is not its index's case"),
+        ({"id": "<b>c0</b>"}, "an id is not a case id (cNNNN and its swept values)"),
+        ({"index": 1}, "a case appears twice"),
+        ({"index": 60, "id": "c0060", "log": None}, "an index is not a case of this run"),
     ],
 )
-def test_journal_rows_that_are_not_what_dockctl_wrote_are_skipped(
-    tmp_path, finished, edit, problem
-):
+def test_table_rows_that_are_not_what_dockctl_wrote_are_skipped(tmp_path, finished, edit, problem):
     f, run_dir = finished
     d = copied_run(run_dir, tmp_path / "r")
-    edited_row(d, 0, **edit)
+    edited_table(d, 0, **edit)
     r = dockctl("run", f, "-o", d, "--resume", "--logs", "all", "-j", "1", "--no-report")
     assert r.returncode == 0, r.stderr
-    notice = next(line for line in r.stderr.splitlines() if ":1: skipped" in line)
-    assert notice.startswith(f"{d / runs.JOURNAL}:1: skipped, not a summary row (")
-    assert problem in notice
-    assert r.stderr.splitlines()[-1].startswith("[6/6] ")  # its batch ran again, nothing more
-    rows = [json.loads(line) for line in (d / runs.JOURNAL).read_text().splitlines()[6:]]
-    assert [r["index"] for r in rows] == [0, 1]
+    notices = r.stderr.splitlines()
+    assert notices[:2] == [
+        f"{d / 'cases.parquet'}: skipped, {problem}",
+        "the cases of skipped parts run again",
+    ]
+    assert notices[-1].startswith("[6/6] ") and "[0/6]" not in r.stderr  # every case again
+    assert cases(d) == cases(run_dir)
+
+
+def test_a_part_of_another_run_is_skipped_and_a_part_cut_short_is_no_table(tmp_path, finished):
+    f, run_dir = finished
+    d = copied_run(run_dir, tmp_path / "r")
+    (d / "journal").mkdir()
+    (tmp_path / "other").mkdir()
+    other = finished_run(tmp_path / "other", QUICK.replace("seed: 3", "seed: 4"), "--no-report")[1]
+    shutil.copy(other / "cases.parquet", d / "journal" / "00000000.parquet")
+    (d / "journal" / "00000001.parquet").write_bytes((d / "cases.parquet").read_bytes()[:300])
+    r = dockctl("run", f, "-o", d, "--resume", "-j", "1", "--no-report")
+    assert r.returncode == 0, r.stderr
+    lines = r.stderr.splitlines()
+    assert lines[0] == (
+        f"{d / 'journal' / '00000000.parquet'}: skipped, written by another run (its "
+        "campaign, --seed or --set differ)"
+    )
+    assert lines[1].startswith(f"{d / 'journal' / '00000001.parquet'}: skipped, not readable")
+    assert lines[2] == "the cases of skipped parts run again" and "[6/6]" not in r.stderr
+    assert cases(d) == cases(run_dir) and not (d / "journal").exists()
 
 
 @pytest.mark.parametrize(
     "edit, problem",
     [
         (
-            lambda s: s["cases"][0].update(saturation=[]),
-            "cases.0.saturation: Input should be an object",
+            lambda s: s["failed_cases"][0].update(saturation=[]),
+            "failed_cases.0.saturation: Input should be an object",
         ),
         (
             lambda s: s["aggregate"].update(by_axis=[]),
@@ -132,12 +165,13 @@ def test_journal_rows_that_are_not_what_dockctl_wrote_are_skipped(
             "aggregate: saturation is not by actuator (tau_u, tau_w, tau_p, tau_r, then thruster_N)",
         ),
         (
-            lambda s: s["cases"][0].update(id="c" + "9" * 5000),
-            "cases.0: id 'c" + "9" * 39 + "...' is not a case id (cNNNN and its swept values)",
+            lambda s: s["failed_cases"][0].update(id="c" + "9" * 5000),
+            "failed_cases.0: id 'c" + "9" * 39 + "...' is not a case id (cNNNN and its swept "
+            "values)",
         ),
         (
-            lambda s: s["cases"][0].update(success=True),
-            "cases.0: success true with outcome timeout",
+            lambda s: s["failed_cases"][0].update(success=True),
+            "failed_cases.0: success true with outcome timeout",
         ),
     ],
 )
@@ -155,7 +189,7 @@ def test_a_summary_edited_out_of_shape_is_a_located_exit_2(tmp_path, finished, e
     assert not (tmp_path / "rerun").exists()
 
 
-@pytest.mark.parametrize("name", ["run.json", "summary.json", "cases.jsonl", "tracks.jsonl"])
+@pytest.mark.parametrize("name", ["run.json", "summary.json", "tracks.jsonl"])
 def test_json_nested_too_deep_is_refused_not_a_crash(tmp_path, finished, name):
     f, run_dir = finished
     d = copied_run(run_dir, tmp_path / "r")

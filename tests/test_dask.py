@@ -14,7 +14,7 @@ import time
 from pathlib import Path
 
 import pytest
-from commands import dockctl, dockctl_process, write
+from commands import cases, dockctl, dockctl_process, write
 from procs import HAS_PROC, alive, descendants
 
 distributed = pytest.importorskip("distributed", reason="the dask extra is not installed")
@@ -81,8 +81,8 @@ def shared():
         yield c
 
 
-def _cases(run: Path) -> str:
-    return json.dumps(json.loads((run / "summary.json").read_text())["cases"])
+def _cases(run: Path) -> bytes:
+    return (run / "cases.parquet").read_bytes()
 
 
 @pytest.fixture(scope="module")
@@ -159,8 +159,8 @@ def _start(f, out, *args):
 def _wait_rows(out: Path, n: int, timeout: float = 120) -> None:
     deadline = time.monotonic() + timeout
     while time.monotonic() < deadline:
-        journal = out / "cases.jsonl"
-        if journal.exists() and len(journal.read_text().splitlines()) >= n:
+        journal = out / "journal"  # a part a batch (of two cases)
+        if journal.is_dir() and len(list(journal.glob("*.parquet"))) >= n:
             return
         time.sleep(0.05)
     raise AssertionError("the run did not progress")
@@ -170,7 +170,7 @@ def _run_losing(f, out: Path, address: str, lose) -> tuple[int, str]:
     """A Dask run of f at address into out, with lose() called once two cases are in: its
     exit code and stderr."""
     p = _start(f, out, "--executor", "dask", "--scheduler", address)
-    _wait_rows(out, 2)
+    _wait_rows(out, 1)
     lose()
     _, err = p.communicate(timeout=300)
     return p.returncode, err.decode()
@@ -193,7 +193,7 @@ def test_an_interrupted_run_resumes_on_the_other_executor(request, local, tmp_pa
     out = tmp_path / "run"
     dask = ["--executor", "dask", "--scheduler", address]
     p = _start(f, out, *(dask if first == "dask" else ["-j", "2"]))
-    _wait_rows(out, 2)
+    _wait_rows(out, 1)
     p.send_signal(signal.SIGINT)
     _, err = p.communicate(timeout=120)
     assert p.returncode == 130, err.decode()
@@ -223,7 +223,7 @@ def test_a_local_cluster_dies_with_a_killed_dockctl(local, tmp_path):
     out = tmp_path / "lc"
     p = _start(long_, out, "--executor", "dask", "-j", "2")
     try:
-        _wait_rows(out, 2)
+        _wait_rows(out, 1)
         tree = descendants(p.pid)
         assert len(tree) >= 3, tree  # the cluster's process and its two workers
         p.kill()
@@ -258,7 +258,7 @@ def test_a_ctrl_c_in_the_terminal_stops_a_local_cluster_run_as_a_local_one(local
     # its own process group, as a terminal's: the Ctrl-C reaches the cluster's processes too
     p = subprocess.Popen(cmd, stderr=subprocess.PIPE, start_new_session=True)
     try:
-        _wait_rows(out, 2)
+        _wait_rows(out, 1)
         tree = descendants(p.pid)
         os.killpg(p.pid, signal.SIGINT)
         _, err = p.communicate(timeout=120)
@@ -267,8 +267,8 @@ def test_a_ctrl_c_in_the_terminal_stops_a_local_cluster_run_as_a_local_one(local
     assert p.returncode == 130, err.decode()
     summary = json.loads((out / "summary.json").read_text())
     assert summary["campaign"]["complete"] is False
-    assert len(summary["cases"]) == len((out / "cases.jsonl").read_text().splitlines()) < 4000
-    assert not any(r["error"] for r in summary["cases"])  # no task was lost
+    assert 2 <= summary["aggregate"]["cases"] == len(cases(out)) < 4000
+    assert not any(r["error"] for r in cases(out))  # no task was lost
     assert not any(map(alive, tree))
 
 
@@ -331,7 +331,7 @@ def test_a_lost_scheduler_is_an_interruption_that_resume_continues(cluster, loca
     assert "Traceback" not in err and "distributed." not in err
     summary = json.loads((out / "summary.json").read_text())
     assert summary["campaign"]["complete"] is False
-    assert [r["error"] for r in summary["cases"] if r["outcome"] == "error"] == []
+    assert [r["error"] for r in cases(out) if r["outcome"] == "error"] == []
     r = dockctl("run", "--no-report", f, "-o", out, "--resume")
     assert r.returncode == 0, r.stderr
     assert _cases(out) == expected
@@ -411,13 +411,14 @@ def test_a_stopped_dask_worker_s_task_is_rerun_after_the_batch_deadline(tmp_path
     monkeypatch.setattr(daskexec, "DEADLINE_POLL_S", 0.5)
     c = campaign.load(write(tmp_path, CAMPAIGN.replace("cases: 24", "cases: 6"))).campaign
     plan = local.Plan(campaign=c, logs="none", log_dir=None)
-    rows, notes = [], []
+    done, notes = [], []
     t0 = time.monotonic()
     daskexec.execute_dask(
-        plan, plan.batches(6), 2, rows.extend, notes.append, lambda: 0, lambda: None
+        plan, plan.batches(6), 2, done.append, notes.append, lambda: 0, lambda: None
     )
     assert time.monotonic() - t0 < 90
-    assert sorted(r.index for r in rows) == list(range(6))
-    assert all(r.row["outcome"] != "error" for r in rows)
+    rows = [r for d in done for r in plan.table.rows(d.rows)]
+    assert sorted(i for i, _ in rows) == list(range(6))
+    assert all(r["outcome"] != "error" for _, r in rows)
     assert any("has not finished a batch within its deadline of 3 s" in m for m in notes), notes
     assert not alive(int(flag.read_text()))

@@ -18,10 +18,11 @@ from pathlib import Path
 import pytest
 from commands import (
     QUICK,
+    cases,
     copied_run,
     dockctl,
     dockctl_process,
-    edited_row,
+    edited_table,
     finished_run,
     one_chunk_log,
     write,
@@ -77,93 +78,55 @@ def test_state_files_that_are_devices_are_refused(tmp_path, finished):
         2,
         f"{d / 'summary.json'}: is a character device, not a regular file\n",
     )
-    (d / runs.JOURNAL).unlink()
-    (d / runs.JOURNAL).symlink_to("/dev/zero")
+    (d / "cases.parquet").unlink()
+    (d / "cases.parquet").symlink_to("/dev/zero")
     r = dockctl("run", f, "-o", d, "--resume")  # a state file it would write: not even read
     assert r.returncode == 2
-    assert r.stderr.startswith(f"{d / runs.JOURNAL}: is a symbolic link; ")
+    assert r.stderr.startswith(f"{d / 'cases.parquet'}: is a symbolic link; ")
 
 
 # --- the journal belongs to its run ---------------------------------------------------------
 
 
-def _cases(run_dir):
-    return json.loads((run_dir / "summary.json").read_text())["cases"]
-
-
-def test_journal_rows_of_a_run_with_another_seed_are_skipped_and_run_again(tmp_path, finished):
+def test_the_table_of_a_run_with_another_seed_is_skipped_and_its_cases_run_again(
+    tmp_path, finished
+):
     f, run_dir = finished
     other = tmp_path / "seed7"
     assert (
         dockctl("run", "--no-report", f, "-o", other, "--seed", "7", "--logs", "none").returncode
         == 0
     )
-    clean7 = _cases(other)
+    clean7 = cases(other)
     (other / "summary.json").unlink()
-    shutil.copy(run_dir / runs.JOURNAL, other / runs.JOURNAL)  # seed 3's rows, under seed 7
+    shutil.copy(run_dir / "cases.parquet", other / "cases.parquet")  # seed 3's, under seed 7
     r = dockctl("run", "--no-report", f, "-o", other, "--seed", "7", "--resume", "-q")
     assert r.returncode == 0, r.stderr
-    lines = r.stderr.splitlines()
-    assert lines[0] == (
-        f"{other / runs.JOURNAL}:1: skipped, written by another run (its campaign, --seed or "
-        "--set differ)"
-    )
-    assert lines[-2:] == ["... and 1 more lines skipped", "the cases of skipped lines run again"]
+    assert r.stderr.splitlines() == [
+        f"{other / 'cases.parquet'}: skipped, written by another run (its campaign, --seed or "
+        "--set differ)",
+        "the cases of skipped parts run again",
+    ]
     summary = json.loads((other / "summary.json").read_text())
     assert summary["campaign"]["seed"] == 7 and summary["campaign"]["complete"]
-    assert summary["cases"] == clean7
+    assert cases(other) == clean7
 
 
-def test_journal_lines_that_are_not_this_run_s_rows_are_skipped(tmp_path, finished):
-    f, run_dir = finished
+def test_a_track_line_cut_by_a_crash_is_dropped_before_appending(tmp_path):
+    f, run_dir = finished_run(tmp_path, QUICK, "--logs", "all", "--no-report")
     d = copied_run(run_dir, tmp_path / "r")
-    good = (d / runs.JOURNAL).read_text().splitlines()
-    row0 = json.loads(good[0])
-    attacks = {
-        "index 6": {**row0, "index": 6},
-        "index -1": {**row0, "index": -1},
-        "index 1e30": {**row0, "index": 1e30},
-        "index 1.7": {**row0, "index": 1.7},
-        "null": None,
-        "string": "s",
-        "no outcome": {k: v for k, v in row0.items() if k != "outcome"},
-        "case 0 as 1": {**row0, "index": 1},
-    }
-    kept = good[2:]  # cases 0 and 1 are lost, and attacked
-    lines = [json.dumps(a) for a in attacks.values()] + kept
-    (d / runs.JOURNAL).write_text("\n".join(lines) + "\n")
-    (d / "summary.json").unlink()
-    r = dockctl("run", "--no-report", f, "-o", d, "--resume", "-q")
-    assert r.returncode == 0, r.stderr
-    j = d / runs.JOURNAL
-    assert r.stderr.splitlines()[:5] == [
-        f"{j}:1: skipped, index 6 is not a case of this run",
-        f"{j}:2: skipped, index -1 is not a case of this run",
-        f"{j}:3: skipped, index 1e+30 is not a case index",
-        f"{j}:4: skipped, index 1.7 is not a case index",
-        f"{j}:5: skipped, a JSON NoneType, not an object",
-    ]
-    assert r.stderr.splitlines()[-2:] == [
-        "... and 3 more lines skipped",
-        "the cases of skipped lines run again",
-    ]
-    assert _cases(d) == _cases(run_dir)
-
-
-def test_a_journal_line_cut_by_a_crash_is_dropped_before_appending(tmp_path, finished):
-    f, run_dir = finished
-    d = copied_run(run_dir, tmp_path / "r")
-    text = (d / runs.JOURNAL).read_text()
-    (d / runs.JOURNAL).write_text(text[: text.index("\n", len(text) // 2) + 40])  # mid-row
-    (d / "summary.json").unlink()
+    text = (d / runs.TRACKS).read_text()
+    cut = text.index("\n", len(text) // 2) + 40
+    (d / runs.TRACKS).write_text(text[:cut])  # mid-line
+    (d / "logs" / "c0005_x0.3.mcap").unlink()  # so that the last case runs again
     r = dockctl("run", "--no-report", f, "-o", d, "--resume", "-q")
     assert r.returncode == 0, r.stderr
     assert r.stderr.splitlines()[0] == (
-        f"{d / runs.JOURNAL}: its last line was cut off (a crash while writing); dropped"
+        f"{d / runs.TRACKS}: its last line was cut off (a crash while writing); dropped"
     )
-    rows = [json.loads(line) for line in (d / runs.JOURNAL).read_text().splitlines()]
-    assert {row["index"] for row in rows} == set(range(6))  # every line whole (case 2 twice)
-    assert _cases(d) == _cases(run_dir)
+    lines = [json.loads(line) for line in (d / runs.TRACKS).read_text().splitlines()]
+    assert [t["index"] for t in lines][-2:] == [4, 5]  # every line whole, its batch again
+    assert cases(d) == cases(run_dir)
 
 
 @pytest.mark.parametrize(
@@ -187,12 +150,12 @@ def test_a_malformed_summary_is_a_located_exit_2(tmp_path, finished):
     _, run_dir = finished
     d = copied_run(run_dir, tmp_path / "r")
     s = json.loads((d / "summary.json").read_text())
-    del s["cases"][2]["seed"]
+    del s["failed_cases"][2]["seed"]
     (d / "summary.json").write_text(json.dumps(s))
     r = dockctl("report", d)
     assert (r.returncode, r.stderr) == (
         2,
-        f"{d / 'summary.json'}: not a dockctl summary (cases.2.seed: Field required)\n",
+        f"{d / 'summary.json'}: not a dockctl summary (failed_cases.2.seed: Field required)\n",
     )
     r = dockctl("run", "--failed-from", d)
     assert r.returncode == 2 and r.stderr.startswith(f"--failed-from: {d / 'summary.json'}: ")
@@ -203,7 +166,7 @@ def test_a_run_in_python_reads_only_its_own_journal(tmp_path, finished):
     c = campaign.load(f).campaign
     d = copied_run(run_dir, tmp_path / "r")
     run = runs.Run.resume(c, f, d)
-    assert sorted(run.rows) == list(range(6)) and run.notices == [] and run.pending() == []
+    assert run.finished == 6 and run.notices == [] and run.pending() == []
     run.close()
 
 
@@ -375,15 +338,15 @@ def test_a_full_disk_names_the_file_keeps_results_and_resumes_to_the_same_cases(
     unwritten = [line for line in r.stderr.splitlines() if "No space left on device" in line]
     assert unwritten and all("/run/logs/c00" in line for line in unwritten)
     assert all(line.endswith("(No space left on device); its result is kept") for line in unwritten)
-    rows = {row["id"]: row for row in _cases(out)}
-    expected = {row["id"]: row for row in _cases(clean)}
+    rows = {row["id"]: row for row in cases(out)}
+    expected = {row["id"]: row for row in cases(clean)}
     missing = [i for i, row in rows.items() if row["log_error"]]
     assert missing and all(rows[i]["outcome"] == expected[i]["outcome"] for i in missing)
     (out / runs.LOCK).unlink(missing_ok=True)
     r = dockctl("run", f, "-o", out, "--resume", "--no-report", "-q")  # space again
     assert r.returncode == 0, r.stderr
-    assert _cases(out) == [{**row, "log": row["log"]} for row in _cases(clean)]
-    for row in _cases(out):
+    assert cases(out) == [{**row, "log": row["log"]} for row in cases(clean)]
+    for row in cases(out):
         assert (out / row["log"]).read_bytes() == (clean / row["log"]).read_bytes()
 
 
@@ -421,7 +384,7 @@ def test_force_into_an_earlier_run_leaves_none_of_its_files(tmp_path, finished):
         ).returncode
         == 0
     )
-    assert [p.name for p in (out / "logs").iterdir()] == [_cases(out)[0]["log"][5:]]
+    assert [p.name for p in (out / "logs").iterdir()] == [cases(out)[0]["log"][5:]]
     assert (out / "notes.txt").read_text() == "mine\n"  # not dockctl's: kept
 
 
@@ -535,10 +498,10 @@ def test_cases_that_all_finish_in_the_grace_of_a_ctrl_c_make_a_complete_run(tmp_
     run = runs.Run.create(c, f, tmp_path / "r", runs.Options(logs="none", executor=Local(2)))
     finished = []
     # a stop request once the first batch is in: the second, already running, ends in the grace
-    run.execute(on_batch=finished.append, stop_requests=lambda: len(finished))
-    assert len(finished) == 2 and run.complete and not run.interrupted
+    run.execute(on_batch=lambda n, ok: finished.append(n), stop_requests=lambda: len(finished))
+    assert finished == [3, 3] and run.complete and not run.interrupted
     summary = run.finish()
-    assert summary["campaign"]["complete"] is True and len(summary["cases"]) == 6
+    assert summary["campaign"]["complete"] is True and len(cases(run.dir)) == 6
 
 
 def _first_time(flag: Path) -> bool:
@@ -561,12 +524,13 @@ def _run_past_a_deadline(tmp_path, monkeypatch) -> list[str]:
     plan = executor.Plan(campaign=c, logs="none", log_dir=None)
     monkeypatch.setattr(executor, "DEADLINE_S", 3.0)
     monkeypatch.setattr(executor, "S_PER_STEP", 0.0)
-    rows, notes = [], []
+    done, notes = [], []
     t0 = time.monotonic()
-    executor.execute(plan, plan.batches(6), 2, rows.extend, notes.append)
+    executor.execute(plan, plan.batches(6), 2, done.append, notes.append)
     assert time.monotonic() - t0 < 60
-    assert sorted(r.index for r in rows) == list(range(6))
-    assert all(r.row["outcome"] != "error" for r in rows)
+    rows = [r for d in done for r in plan.table.rows(d.rows)]
+    assert sorted(i for i, _ in rows) == list(range(6))
+    assert all(r["outcome"] != "error" for _, r in rows)
     return notes
 
 
@@ -620,12 +584,12 @@ def test_resume_retries_cases_in_error_when_asked(tmp_path, finished):
     d = copied_run(run_dir, tmp_path / "r")
     nothing = dict.fromkeys(("time_to_dock_s", "switch_time_s", "end_time_s"))
     error = {"success": False, "outcome": "error", "error": "the case raised MemoryError"}
-    edited_row(d, 3, **error, **nothing)
+    edited_table(d, 3, **error, **nothing)
     r = dockctl("run", "--no-report", f, "-o", d, "--resume", "-q")
     assert r.returncode == 3  # an error stays an error on a plain resume
     r = dockctl("run", "--no-report", f, "-o", d, "--resume", "--retry-errors", "-q")
     assert r.returncode == 0, r.stderr
-    assert _cases(d) == _cases(run_dir)
+    assert cases(d) == cases(run_dir)
     r = dockctl("run", "--no-report", f, "-o", tmp_path / "x", "--retry-errors")
     assert (r.returncode, r.stderr) == (2, "--retry-errors: only with --resume\n")
 
@@ -657,8 +621,8 @@ def test_a_validated_gain_that_makes_cases_diverge_still_ends_with_a_summary(tmp
     assert r.returncode == 1, r.stderr
     assert "internal error" not in r.stderr and "Warning" not in r.stderr  # nor the workers'
     summary = json.loads((out / "summary.json").read_text())
-    assert {c["outcome"] for c in summary["cases"]} == {"diverged"}
-    assert all(c["saturation"]["tau_u"]["peak_command"] is None for c in summary["cases"])
+    assert {c["outcome"] for c in cases(out)} == {"diverged"}
+    assert all(c["saturation"]["tau_u"]["peak_command"] is None for c in cases(out))
     assert summary["aggregate"]["saturation"]["tau_u"]["max_peak_command"] is None
     assert (out / "report.html").is_file()
 
@@ -690,5 +654,4 @@ def test_a_record_rate_too_low_to_sample_runs(tmp_path):
         "run", "scenarios/smoke.yaml", *args, "-o", tmp_path / "r", "-j", "1", "--no-report"
     )
     assert r.returncode == 1, r.stderr  # the cases time out: smoke's expectations fail
-    summary = json.loads((tmp_path / "r" / "summary.json").read_text())
-    assert {c["outcome"] for c in summary["cases"]} == {"timeout"}
+    assert {c["outcome"] for c in cases(tmp_path / "r")} == {"timeout"}

@@ -8,7 +8,7 @@ import subprocess
 import sys
 
 import pytest
-from commands import dockctl, write
+from commands import cases, dockctl, write
 from mcap.reader import make_reader
 
 CAMPAIGN = """\
@@ -30,7 +30,7 @@ monte_carlo:
 
 
 def _cases(out) -> list[dict]:
-    rows = json.loads((out / "summary.json").read_text())["cases"]
+    rows = cases(out)
     return [{k: v for k, v in r.items() if k != "log"} for r in rows]
 
 

@@ -9,7 +9,7 @@ from pathlib import Path
 import jsonschema
 import pytest
 import yaml
-from commands import dockctl, write
+from commands import cases, dockctl, write
 from mcap.reader import make_reader
 from mcap.stream_reader import StreamReader
 
@@ -107,8 +107,7 @@ THRUSTERS_ONLY = {"/control/thrusters"}  # propulsion.model: thrusters
 
 
 def test_one_valid_mcap_per_case_and_every_message_decodes(run_dir):
-    summary = json.loads((run_dir / "summary.json").read_text())
-    log_files = [run_dir / c["log"] for c in summary["cases"]]
+    log_files = [run_dir / c["log"] for c in cases(run_dir)]
     assert len(log_files) == 2 and all(p.is_file() for p in log_files)
     assert not list((run_dir / "logs").glob(".*tmp"))
     for path in log_files:
@@ -198,10 +197,10 @@ def test_the_sensors_samples_are_logged_as_they_arrive(sea_log):
         for d in fixes
         if (k := round(d["t"] - d["age"], 6)) in state
     ]
-    summary = json.loads(sea_log.parent.parent.joinpath("summary.json").read_text())
-    sigma = summary["cases"][0]["params"]["navigation.usbl.sigma_m"]
+    first = cases(sea_log.parent.parent)[0]
+    sigma = first["params"]["navigation.usbl.sigma_m"]
     assert len(errors) > 50 and 0.5 * sigma < sorted(errors)[len(errors) // 2] < 2 * sigma
-    switch = summary["cases"][0]["switch_time_s"]
+    switch = first["switch_time_s"]
     frames = [d for _, d in by_topic["/camera/frame"]]
     assert abs(frames[0]["t"] - switch) < 1e-6 and all(d["points"] > 0 for d in frames[:5])
     assert frames[0]["seen"] == 1
@@ -269,8 +268,8 @@ def test_the_attachment_reproduces_the_case(run_dir, tmp_path):
     assert yaml.safe_load(extracted.read_text())["case_seeds"]
     again = dockctl("run", "--no-report", extracted, "-o", tmp_path / "again", "--logs", "none")
     assert again.returncode == 0, again.stderr
-    original = json.loads((run_dir / "summary.json").read_text())["cases"][1]
-    [rerun] = json.loads((tmp_path / "again" / "summary.json").read_text())["cases"]
+    original = cases(run_dir)[1]
+    [rerun] = cases(tmp_path / "again")
     # alone it runs in a batch of one: numbers agree to the last few bits, the rest exactly
     assert rerun["outcome"] == original["outcome"] == "docked"
     assert rerun["seed"] == original["seed"] and rerun["success"] == original["success"]

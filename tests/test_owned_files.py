@@ -42,7 +42,7 @@ def test_force_into_an_earlier_run_keeps_the_files_it_did_not_write(tmp_path):
     assert (d / "notes.txt").read_text() == "mine"
 
 
-@pytest.mark.parametrize("name", ["cases.jsonl", "tracks.jsonl", ".dockctl-lock", "logs"])
+@pytest.mark.parametrize("name", ["cases.parquet", "tracks.jsonl", ".dockctl-lock", "logs"])
 @pytest.mark.parametrize("how", ["--resume", "--force"])
 def test_a_state_file_that_is_a_link_is_refused_and_its_target_left_alone(tmp_path, name, how):
     f, d = write(tmp_path, QUICK), tmp_path / "run"

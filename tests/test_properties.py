@@ -7,6 +7,7 @@ from typing import get_args
 import jsonschema
 import pytest
 import yaml
+from commands import cases
 from hypothesis import HealthCheck, Phase, assume, given, settings
 from hypothesis import strategies as st
 
@@ -215,5 +216,5 @@ def test_every_validated_campaign_runs_to_a_summary_and_a_judged_exit(tmp_path_f
     assert "Traceback" not in r.stderr and "Warning" not in r.stderr, (r.stderr, doc)
     summary = json.loads((tmp / "run" / "summary.json").read_text())
     assert summary["campaign"]["complete"] is True
-    assert len(summary["cases"]) == campaign.case_count(c)
+    assert len(cases(tmp / "run")) == campaign.case_count(c)
     assert (tmp / "run" / "report.html").exists()

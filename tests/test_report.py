@@ -9,13 +9,15 @@ import shlex
 import subprocess
 import sys
 from pathlib import Path
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
 from browser import chromium, visit
-from commands import dockctl, write
+from commands import cases, dockctl, write
 
 from dockctl.report.drivers import failure_drivers
+from dockctl.report.metrics import Columns
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -100,15 +102,22 @@ def test_the_ks_distance_is_scipys():
     x = rng.normal(size=300)
     x[:40] = np.round(x[:40], 1)  # ties
     failed = rng.random(300) < 0.2 + 0.3 * (x > 0.5)
-    rows = [{"success": not f, "params": {"p": float(v)}} for v, f in zip(x, failed, strict=True)]
-    [d] = failure_drivers(rows, ["p"])
+    [d] = failure_drivers(_columns({"success": ~failed, "param.p": x}, {"p": "float"}), ["p"])
     assert abs(d["distance"] - ks_2samp(x[failed], x[~failed]).statistic) < 1e-9
+
+
+def _columns(arrays: dict, params: dict) -> Columns:
+    """Columns of a table held in memory: these arrays, these parameters."""
+    table = SimpleNamespace(
+        column=arrays.__getitem__,
+        layout=SimpleNamespace(params=tuple(params.items()), saturation=()),
+    )
+    return Columns(table, np.arange(len(arrays["success"])))
 
 
 def test_failed_cases_are_named_with_their_reason_log_and_rerun(drawn_run):
     out, r = drawn_run
-    summary = json.loads((out / "summary.json").read_text())
-    failed = [c for c in summary["cases"] if not c["success"]]
+    failed = [c for c in cases(out) if not c["success"]]
     assert failed and r.stdout.count("    rerun: dockctl run") == min(20, len(failed))
     first = failed[0]
     lines = r.stdout.splitlines()
@@ -121,7 +130,7 @@ def test_failed_cases_are_named_with_their_reason_log_and_rerun(drawn_run):
     )
     args = shlex.split(rerun)[1:] + ["-o", str(out.parent / "again"), "--logs", "none"]
     assert dockctl(*args).returncode == 0
-    again = json.loads((out.parent / "again/summary.json").read_text())["cases"]
+    again = cases(out.parent / "again")
     assert again == [{**first, "log": None}]
     md = (out / "summary.md").read_text()
     assert f"## Failed cases ({len(failed)})" in md and rerun in md

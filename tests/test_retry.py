@@ -7,7 +7,7 @@ import json
 
 import numpy as np
 import yaml
-from commands import dockctl, write
+from commands import cases, dockctl, write
 from mcap.reader import make_reader
 
 from dockctl.campaign.scenario import Scenario
@@ -43,7 +43,7 @@ def test_a_descent_that_loses_the_target_at_1_m_climbs_back_and_docks_on_the_sec
     r = dockctl("run", f, "-o", tmp_path / "run", "--logs", "all", "--no-report")
     assert r.returncode == 0, r.stdout + r.stderr
     summary = json.loads((tmp_path / "run" / "summary.json").read_text())
-    clear, blacked = summary["cases"]
+    clear, blacked = cases(tmp_path / "run")
     assert (clear["outcome"], clear["attempts"]) == ("docked", 1)
     assert (blacked["outcome"], blacked["attempts"]) == ("docked", 2)
     assert blacked["landing_offset_m"] < 0.05

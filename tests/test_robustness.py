@@ -10,7 +10,7 @@ import time
 from pathlib import Path
 
 import pytest
-from commands import dockctl, write
+from commands import cases, dockctl, write
 from mcap.reader import make_reader
 from procs import children
 
@@ -159,10 +159,11 @@ sweep:
 """
 
 
-def _wait_for_lines(path: Path, n: int, proc, timeout: float = 120.0) -> None:
+def _wait_for_parts(path: Path, n: int, proc, timeout: float = 120.0) -> None:
+    """Until the journal at path holds n parts (batches finished)."""
     t0 = time.monotonic()
     while time.monotonic() - t0 < timeout:
-        if path.exists() and len(path.read_text().splitlines()) >= n:
+        if path.is_dir() and len(list(path.glob("*.parquet"))) >= n:
             return
         assert proc.poll() is None, "the run ended before it could be interrupted"
         time.sleep(0.05)
@@ -175,9 +176,9 @@ def _start(args):
 
 
 def _interrupt(f, out, sig, *args) -> str:
-    """Start a run, send sig once two cases are journalled; the run must exit 130."""
+    """Start a run, send sig once a batch (two cases) is journalled; the run must exit 130."""
     proc = _start(["run", f, "-o", out, *args])
-    _wait_for_lines(out / "cases.jsonl", 2, proc)
+    _wait_for_parts(out / "journal", 1, proc)
     proc.send_signal(sig)
     _, stderr = proc.communicate(timeout=60)
     assert proc.returncode == 130, stderr
@@ -190,7 +191,7 @@ def uninterrupted(tmp_path_factory):
     f = write(tmp, SLOW)
     r = dockctl("run", f, "-o", tmp / "run", "--logs", "all", "-j", 2, "--no-report")
     assert r.returncode == 0, r.stderr
-    return json.loads((tmp / "run" / "summary.json").read_text())
+    return tmp / "run"
 
 
 def _valid_mcap(path: Path) -> None:
@@ -208,7 +209,7 @@ def test_sigint_leaves_valid_files_and_resume_gives_the_uninterrupted_cases(
     assert "interrupted:" in stderr and "--resume" in stderr
     summary = json.loads((out / "summary.json").read_text())
     assert summary["campaign"]["complete"] is False
-    assert 2 <= len(summary["cases"]) < 12
+    assert 2 <= len(cases(out)) < 12 and not (out / "journal").exists()  # in the table
     assert (
         "INCOMPLETE: the report covers the cases that finished" in (out / "report.html").read_text()
     )
@@ -220,7 +221,7 @@ def test_sigint_leaves_valid_files_and_resume_gives_the_uninterrupted_cases(
     assert r.returncode == 0, r.stderr
     resumed = json.loads((out / "summary.json").read_text())
     assert resumed["campaign"]["complete"] is True
-    assert json.dumps(resumed["cases"]) == json.dumps(uninterrupted["cases"])
+    assert (out / "cases.parquet").read_bytes() == (uninterrupted / "cases.parquet").read_bytes()
     assert len(list((out / "logs").glob("*.mcap"))) == 12
     assert sorted(json.loads(x)["index"] for x in (out / "tracks.jsonl").open()) == list(range(12))
 
@@ -265,7 +266,7 @@ def test_a_killed_worker_loses_only_its_batch_which_runs_again(tmp_path, uninter
     assert "worker process died (exit code -9); running them again in a fresh process" in stderr
     summary = json.loads((out / "summary.json").read_text())
     assert summary["campaign"]["complete"] is True
-    assert json.dumps(summary["cases"]) == json.dumps(uninterrupted["cases"])
+    assert (out / "cases.parquet").read_bytes() == (uninterrupted / "cases.parquet").read_bytes()
 
 
 def _plan(tmp_path, text):
@@ -278,10 +279,11 @@ def test_a_batch_whose_worker_always_dies_is_recorded_as_error(tmp_path, monkeyp
     monkeypatch.setattr(
         executor, "run_batch", lambda indices: os._exit(7)
     )  # forked workers inherit it
-    rows, notes = [], []
-    execute(plan, plan.batches(n)[:2], 2, rows.extend, notes.append)
-    assert sorted(f.index for f in rows) == [0, 1, 2, 3]
-    assert {f.row["outcome"] for f in rows} == {"error"}
+    done, notes = [], []
+    execute(plan, plan.batches(n)[:2], 2, done.append, notes.append)
+    rows = [r for d in done for r in plan.table.rows(d.rows)]
+    assert sorted(i for i, _ in rows) == [0, 1, 2, 3]
+    assert {r["outcome"] for _, r in rows} == {"error"}
     assert rows[0][1]["error"] == "worker process died (exit code 7); its batch failed twice"
     assert (
         sum("running them again" in m for m in notes) == 2
@@ -301,9 +303,9 @@ def test_a_case_that_raises_is_recorded_and_its_batch_goes_on(tmp_path, monkeypa
         return real(c, seed, record=record)
 
     monkeypatch.setattr(mission, "simulate_case", flaky)
-    rows = []
-    execute(plan, plan.batches(n), 1, rows.extend)
-    by_id = {f.row["id"]: f.row for f in rows}
+    done = []
+    execute(plan, plan.batches(n), 1, done.append)
+    by_id = {r["id"]: r for d in done for _, r in plan.table.rows(d.rows)}
     bad = by_id["c0008_x0_y0.3"]
     assert bad["outcome"] == "error" and bad["error"] == "the case raised FloatingPointError: boom"
     assert by_id["c0009_x0.2_y-0.3"]["outcome"] == "timeout"

@@ -120,9 +120,7 @@ def test_report_write_is_announced_and_waits_for_no_run(tmp_path, logged):
     d = copied_run(run_dir, tmp_path / "r")
     r = dockctl("report", d, "--write")
     assert r.returncode == 0, r.stderr
-    assert r.stdout.splitlines()[-1] == (
-        f"rewrote summary.json, summary.csv, summary.md, report.html in {d}"
-    )
+    assert r.stdout.splitlines()[-1] == (f"rewrote summary.json, summary.md, report.html in {d}")
     before = {p.name: p.stat().st_mtime_ns for p in d.iterdir()}
     fd = os.open(d / runs.LOCK, os.O_RDWR | os.O_CREAT)
     try:

@@ -4,8 +4,9 @@ from __future__ import annotations
 
 import json
 
+import numpy as np
 import pytest
-from commands import QUICK, dockctl, write
+from commands import QUICK, cases, dockctl, kept_rows, write
 
 from dockctl import campaign, logs
 from dockctl import run as runs
@@ -18,13 +19,13 @@ def test_run_campaign_gives_the_cli_s_result(tmp_path):
     f = write(tmp_path, QUICK)
     c = campaign.load(f).campaign
     run, summary = runs.run_campaign(c, f, tmp_path / "py", ONE_PROCESS)
-    assert run.complete and summary["campaign"]["complete"] and len(summary["cases"]) == 6
+    assert run.complete and summary["campaign"]["complete"] and len(cases(run.dir)) == 6
     assert (
         dockctl("run", "--no-report", f, "-o", tmp_path / "cli", "--logs", "none").returncode == 0
     )
     on_disk = json.loads((tmp_path / "cli/summary.json").read_text())
-    assert on_disk["cases"] == summary["cases"]
-    assert on_disk == json.loads((tmp_path / "py/summary.json").read_text())
+    assert on_disk == summary == json.loads((tmp_path / "py/summary.json").read_text())
+    assert cases(tmp_path / "cli") == cases(tmp_path / "py")
 
 
 def test_a_resumed_run_redoes_only_the_batches_it_had_not_finished(tmp_path):
@@ -35,11 +36,23 @@ def test_a_resumed_run_redoes_only_the_batches_it_had_not_finished(tmp_path):
     run.execute()
     with pytest.raises(runs.RunError, match="another dockctl run is writing there"):
         runs.Run.resume(c, f, tmp_path / "r")  # while the first one holds it
+    parts = sorted((tmp_path / "r" / runs.PARTS).iterdir())
+    assert [p.name for p in parts] == ["00000000.parquet", "00000001.parquet", "00000002.parquet"]
     run.close()
-    lines = (tmp_path / "r" / runs.JOURNAL).read_text().splitlines()
-    (tmp_path / "r" / runs.JOURNAL).write_text("\n".join(lines[:3]) + "\n")  # c0003 lost
+    parts[2].unlink()  # the last batch's part never written: a crash
     again = runs.Run.resume(c, f, tmp_path / "r")
-    assert again.pending() == [[2, 3], [4, 5]] and sorted(again.rows) == [0, 1]
+    assert again.pending() == [[4, 5]] and np.flatnonzero(again.ledger.done).tolist() == [
+        0,
+        1,
+        2,
+        3,
+    ]
+    again.finish(report=False)  # the table, from the parts (removed)
+    assert not (tmp_path / "r" / runs.PARTS).exists() and len(cases(tmp_path / "r")) == 4
+    kept_rows(tmp_path / "r", lambda i: i < 3)  # c0003 lost
+    again = runs.Run.resume(c, f, tmp_path / "r")
+    assert again.pending() == [[2, 3], [4, 5]]  # a batch partly in the table runs again whole
+    assert np.flatnonzero(again.ledger.done).tolist() == [0, 1]
     again.close()
     with pytest.raises(runs.RunError, match="content hash differs"):
         runs.Run.resume(c.model_copy(update={"seed": 9}), f, tmp_path / "r")
@@ -80,5 +93,4 @@ def test_two_runs_cannot_write_one_directory(tmp_path):
     assert results[1][1].strip() == f"{out}: another dockctl run is writing there"
     clean = tmp_path / "clean"
     assert dockctl("run", "--no-report", f, "-o", clean, "--logs", "none").returncode == 0
-    cases = json.loads((out / "summary.json").read_text())["cases"]
-    assert cases == json.loads((clean / "summary.json").read_text())["cases"]
+    assert (out / "cases.parquet").read_bytes() == (clean / "cases.parquet").read_bytes()

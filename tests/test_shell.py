@@ -10,7 +10,7 @@ import subprocess
 import sys
 
 import yaml
-from commands import QUICK, dockctl, refused, write
+from commands import QUICK, cases, dockctl, refused, write
 
 from dockctl.report.summary import check_expectations
 
@@ -67,7 +67,7 @@ def test_run_files_get_the_usual_mode(tmp_path):
         )
     finally:
         os.umask(old)
-    for name in ("campaign.yaml", "run.json", "summary.json", "summary.csv", "summary.md"):
+    for name in ("campaign.yaml", "run.json", "cases.parquet", "summary.json", "summary.md"):
         assert stat.S_IMODE((out / name).stat().st_mode) == 0o644, name
     for log in (out / "logs").iterdir():
         assert stat.S_IMODE(log.stat().st_mode) == 0o644
@@ -255,17 +255,17 @@ def test_only_and_failed_from_rerun_cases_with_their_seeds(tmp_path):
     f = write(tmp_path, MIXED)
     first = tmp_path / "first"
     assert dockctl("run", "--no-report", f, "-o", first, "--logs", "none", "-q").returncode == 0
-    rows = json.loads((first / "summary.json").read_text())["cases"]
+    rows = cases(first)
     assert [r["outcome"] for r in rows] == ["docked", "timeout"]
     again = tmp_path / "again"
     r = dockctl("run", "--no-report", "--failed-from", first, "-o", again, "--logs", "none")
     assert r.returncode == 0, r.stderr
-    assert json.loads((again / "summary.json").read_text())["cases"] == rows[1:]
+    assert cases(again) == rows[1:]
     r = dockctl(
         "run", "--no-report", f, "--only", "c0000", "-o", tmp_path / "one", "--logs", "none"
     )
     assert r.returncode == 0
-    assert json.loads((tmp_path / "one/summary.json").read_text())["cases"] == rows[:1]
+    assert cases(tmp_path / "one") == rows[:1]
     r = dockctl("run", "--no-report", f, "--only", "c0002", "-o", tmp_path / "none")
     assert r.returncode == 2
     assert (

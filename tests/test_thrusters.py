@@ -5,7 +5,7 @@ import json
 
 import numpy as np
 import pytest
-from commands import dockctl, refused, write
+from commands import cases, dockctl, refused, write
 
 from dockctl.campaign.scenario import Scenario
 from dockctl.sim.layout import SIGNALS, STATE
@@ -154,7 +154,7 @@ expect:
     r = dockctl("run", f, "-o", tmp_path / "run", "--logs", "none", "--no-report")
     assert r.returncode == 1
     summary = json.loads((tmp_path / "run" / "summary.json").read_text())
-    ideal, thrusters = summary["cases"]
+    ideal, thrusters = cases(tmp_path / "run")
     axes = ["tau_u", "tau_w", "tau_p", "tau_r"]
     assert list(ideal["saturation"]) == axes
     assert list(thrusters["saturation"]) == axes + [f"thruster_{j}" for j in range(1, 5)]
@@ -168,9 +168,9 @@ expect:
         "thruster_6_saturated_fraction: no value to compare "
         "(no case has thruster_6: its propulsion has fewer thrusters or none)"
     )
-    header = (tmp_path / "run" / "summary.csv").read_text().splitlines()[0].split(",")
-    assert "thruster_1.fraction" in header and "thruster_4.peak_command" in header
-    assert dockctl("report", tmp_path / "run").returncode == 1  # read back, still failing
+    assert dockctl("report", tmp_path / "run", "--csv", tmp_path / "c.csv").returncode == 1
+    header = (tmp_path / "c.csv").read_text().splitlines()[0].split(",")  # read back, failing
+    assert "thruster_1.fraction" in header and "thruster_8.peak_command" in header
 
 
 @pytest.mark.parametrize("V", [0.1, 0.3])

@@ -4,13 +4,12 @@ estimate, the water's presets, and rough_sea.yaml against the bars of its campai
 
 from __future__ import annotations
 
-import json
 import math
 from pathlib import Path
 
 import numpy as np
 import pytest
-from commands import dockctl
+from commands import cases, dockctl
 
 from dockctl.campaign.camera import WATER_PRESETS, Water
 from dockctl.campaign.scenario import Scenario
@@ -186,8 +185,7 @@ def test_rough_sea_docks_within_its_attempts(tmp_path):
     only = ",".join(f"c{i:04d}" for i in range(60))
     r = dockctl("run", str(SCENARIOS / "rough_sea.yaml"), "-o", str(out), "--only", only,
                 "--logs", "none", "--no-report", "-q")  # fmt: skip
-    summary = json.loads((out / "summary.json").read_text())
-    outcomes = [c["outcome"] for c in summary["cases"]]
-    first = sum(c["success"] and c["attempts"] == 1 for c in summary["cases"])
+    outcomes = [c["outcome"] for c in cases(out)]
+    first = sum(c["success"] and c["attempts"] == 1 for c in cases(out))
     assert len(outcomes) == 60 and r.returncode in (0, 1)
     assert "tumbled" not in outcomes and outcomes.count("docked") >= 58 and first >= 55

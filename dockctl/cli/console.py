@@ -17,8 +17,9 @@ from dockctl.fsutil import RefusedError, atomic_write_text, check_output
 from dockctl.report.html import REPORT
 from dockctl.report.metrics import attempt_lines, logs_lines
 from dockctl.report.summary import FAILED_SHOWN, failed_cases
+from dockctl.report.table import TABLE
+from dockctl.report.table import Table as CasesTable
 from dockctl.run import RESOLVED
-from dockctl.sim.row import CaseRow
 
 # Exit codes: 0 all expectations met (or none given), 1 an expectation failed, 2 bad input or
 # usage, 3 an internal error (or a case ended in error), 130 interrupted.
@@ -72,9 +73,9 @@ class Progress:
             self.task = self.bar.add_task("run", total=total, ok=succeeded, completed=already)
             self.bar.start()
 
-    def update(self, rows: list[CaseRow]) -> None:
-        self.done += len(rows)
-        self.ok += sum(r["success"] for r in rows)
+    def update(self, cases: int, succeeded: int) -> None:
+        self.done += cases
+        self.ok += succeeded
         if self.bar is not None:
             self.bar.update(self.task, completed=self.done, ok=self.ok)
             return
@@ -134,8 +135,8 @@ def print_summary(
     summary: dict[str, Any], out_dir: Path, verbose: bool = False, report: bool = False
 ) -> None:
     agg = summary["aggregate"]
-    rows = summary["cases"]
-    if rows and (len(rows) <= TABLE_UP_TO or verbose):
+    if agg["cases"] and (agg["cases"] <= TABLE_UP_TO or verbose):
+        rows = [r for _, r in CasesTable(out_dir / TABLE).rows()]
         numbers = (
             ("time_to_dock_s", 2),
             ("switch_time_s", 2),
@@ -197,7 +198,7 @@ def print_failed(summary: dict[str, Any], out_dir: Path, verbose: bool) -> None:
     failed = failed_cases(summary, out_dir, out_dir / RESOLVED)
     shown = failed if verbose else failed[:FAILED_SHOWN]
     if failed:
-        out.print(f"failed cases ({len(failed)}):", markup=False)
+        out.print(f"failed cases ({summary['failed_total']}):", markup=False)
     for f in shown:
         out.print(f"  {f['id']} {f['outcome']}: {f['reason']}", markup=False)
         if f["values"]:
@@ -205,17 +206,18 @@ def print_failed(summary: dict[str, Any], out_dir: Path, verbose: bool) -> None:
         if f["log"]:
             out.print(f"    log: {f['log']}", markup=False)
         out.print(f"    rerun: {f['command']}", markup=False)
-    if len(failed) > len(shown):
-        out.print(f"  and {len(failed) - len(shown)} more (summary.csv lists all)", markup=False)
+    if summary["failed_total"] > len(shown):
+        more = summary["failed_total"] - len(shown)
+        out.print(f"  and {more} more ({out_dir / TABLE} has every case)", markup=False)
 
 
 def exit_code(summary: dict[str, Any]) -> int:
     """The worst of: a case in error (3), a log that could not be written (2), an expectation
     that failed (1)."""
-    rows = summary["cases"]
+    agg = summary["aggregate"]
     return max(
-        EXIT_INTERNAL * any(r["outcome"] == "error" for r in rows),
-        EXIT_INPUT * any(r["log_error"] for r in rows),
+        EXIT_INTERNAL * bool(agg["outcomes"].get("error")),
+        EXIT_INPUT * bool(agg["log_errors"]),
         EXIT_EXPECTATION * any(not e["ok"] for e in summary["expectations"]),
     )
 

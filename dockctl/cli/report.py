@@ -11,7 +11,7 @@ from dockctl.cli.console import err, exit_code, fail, out, print_summary
 from dockctl.errors import DockctlError
 from dockctl.fsutil import RefusedError
 from dockctl.run.directory import refuse_overwriting
-from dockctl.run.finished import not_a_summary, rendered, rewritten
+from dockctl.run.finished import export_csv, not_a_summary, rendered, rewritten
 
 
 def report(
@@ -34,17 +34,40 @@ def report(
     write: Annotated[
         bool,
         typer.Option(
-            "--write", help="Re-render summary.csv, summary.md and report.html in the run."
+            "--write", help="Re-render summary.json, summary.md and report.html in the run."
         ),
     ] = False,
+    csv: Annotated[
+        Path | None,
+        typer.Option(
+            "--csv",
+            metavar="FILE",
+            help="Export the cases table (cases.parquet) as CSV to FILE: a row per case.",
+            show_default=False,
+        ),
+    ] = None,
 ) -> None:
-    """Print a run's summary from its summary.json; write its HTML report with -o (the run's
-    files are left as they are unless --write)."""
+    """Print a run's summary from its summary.json; write its HTML report with -o, its cases
+    as CSV with --csv (the run's files are left as they are unless --write)."""
     directory = run_dir.parent if run_dir.name == "summary.json" else run_dir
+    summary = _rendered(directory, write, output, csv)
+    if write:
+        files = ", ".join(f.name for f in rewritten(directory))
+        out.print(f"rewrote {files} in {directory}", markup=False)
+    for label, path in (("report", output), ("csv", csv)):
+        if path is not None:
+            out.print(f"{label}: {path}", markup=False)
+    raise typer.Exit(exit_code(summary))
+
+
+def _rendered(directory: Path, write: bool, output: Path | None, csv: Path | None) -> dict:
+    """The run's summary printed, its files written as asked; a located exit 2 otherwise."""
     try:
-        if output is not None:
-            refuse_overwriting(output, [], [directory])
+        for path in (p for p in (output, csv) if p is not None):
+            refuse_overwriting(path, [], [directory])
         summary, notices = rendered(directory, write, output)
+        if csv is not None:
+            export_csv(directory, csv)
         for notice in notices:
             err.print(notice, markup=False)
         print_summary(summary, directory)
@@ -56,9 +79,4 @@ def report(
         raise fail(str(exc)) from None
     except (KeyError, TypeError, ValueError) as exc:  # an aggregate edited by hand
         raise fail(str(not_a_summary(directory, exc))) from None
-    if write:
-        files = ", ".join(f.name for f in rewritten(directory))
-        out.print(f"rewrote {files} in {directory}", markup=False)
-    if output is not None:
-        out.print(f"report: {output}", markup=False)
-    raise typer.Exit(exit_code(summary))
+    return summary

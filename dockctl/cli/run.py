@@ -30,6 +30,7 @@ from dockctl.cli.console import (
 )
 from dockctl.errors import DockctlError
 from dockctl.report.junit import to_junit
+from dockctl.report.table import TABLE, Table
 from dockctl.run import Options, Run
 from dockctl.run.batch import Executor, default_jobs
 from dockctl.run.directory import RESOLVED, refuse_overwriting
@@ -97,7 +98,7 @@ def run(
         results = _run_all(runs, jobs, show)
     code = max((c_ for _, _, c_ in results), default=EXIT_OK)
     if junit is not None and results:
-        write_output(junit, to_junit([s for _, s, _ in results]))
+        write_output(junit, to_junit([(s, Table(r.dir / TABLE)) for r, s, _ in results]))
     if as_json:
         doc = [
             {"file": r.file, "run_dir": str(r.dir), "exit_code": c_, "summary": s}
@@ -168,7 +169,7 @@ def _run_one(run_: Run, jobs: int, show: _Show) -> tuple[dict[str, Any], int]:
     if show.verbose and not show.quiet:
         err.print(
             f"{run_.file}: {n} cases into {run_.dir} (logs: {run_.logs}, {jobs} workers, "
-            f"{len(run_.rows)} already finished)",
+            f"{run_.finished} already finished)",
             markup=False,
         )
     for notice in run_.notices:
@@ -193,7 +194,7 @@ def _run_one(run_: Run, jobs: int, show: _Show) -> tuple[dict[str, Any], int]:
         )
     if run_.interrupted:
         err.print(
-            f"interrupted: {len(run_.rows)} of {n} cases finished; continue with "
+            f"interrupted: {run_.finished} of {n} cases finished; continue with "
             f"dockctl run {run_.file} -o {run_.dir} --resume",
             markup=False,
         )
@@ -206,8 +207,8 @@ def _execute(run_: Run, jobs: int, show: _Show) -> DockctlError | None:
     to stop; the problem that ended it early, if one did."""
     progress = None
     if not show.quiet:
-        ok = sum(r["success"] for r in run_.rows.values())
-        progress = Progress(run_.case_count, len(run_.rows), ok, 0.0 if show.verbose else 5.0)
+        done, ok = run_.finished, run_.ledger.succeeded
+        progress = Progress(run_.case_count, done, ok, 0.0 if show.verbose else 5.0)
     stops = StopRequests(immediate=jobs <= 1)
     previous = {sig: signal.signal(sig, stops) for sig in (signal.SIGINT, signal.SIGTERM)}
     try:
@@ -233,7 +234,7 @@ def _finish(run_: Run, report: bool) -> dict[str, Any]:
         run_.close()
         raise fail(
             f"{exc.filename or run_.dir}: cannot write ({exc.strerror}); the finished cases "
-            f"are in {Path(run_.dir) / 'cases.jsonl'}: free space, then dockctl run "
+            f"are in {Path(run_.dir) / 'journal'}: free space, then dockctl run "
             f"{run_.file} -o {run_.dir} --resume"
         ) from None
     finally:

@@ -15,49 +15,55 @@ Every resampling uses a fixed seed, so a summary is the same bytes each time it 
 
 from __future__ import annotations
 
-import json
 from typing import Any
 
 import numpy as np
 
-from dockctl.report.metrics import wilson_interval
-from dockctl.sim.row import CaseRow
+from dockctl.report.metrics import Columns, param_value, wilson_interval
 from dockctl.sim.row import rounded as _num
 
 RESAMPLES = 200
+RESAMPLED_CASES = 20_000  # a larger campaign's intervals come from this many of its cases
 BINS = 5  # quantile bins of the failure rate, per numeric parameter
 
 
-def failure_drivers(rows: list[CaseRow], drawn: list[str]) -> list[dict[str, Any]]:
+def failure_drivers(c: Columns, drawn: list[str]) -> list[dict[str, Any]]:
     """Each drawn parameter with its measure, ranked by D (largest first); none when every
     case succeeded or every case failed (nothing to tell apart)."""
-    failed = np.array([not r["success"] for r in rows])
+    failed = ~c["success"]
     n = len(failed)
     if not drawn or failed.all() or not failed.any():
         return []
     rng = np.random.default_rng(0)
+    # the resamples' cases: all of them, or RESAMPLED_CASES of a larger campaign evenly spaced
+    sub = np.linspace(0, n - 1, min(n, RESAMPLED_CASES)).round().astype(np.int64)
+    m = len(sub)
     # one set of resamples for every parameter: bootstrap weights (how often each case is
     # drawn) and relabellings (which cases fail, at random, as many as did)
-    weights = rng.multinomial(n, np.full(n, 1.0 / n), size=RESAMPLES).astype(float)
-    relabelled = failed[np.argsort(rng.random((RESAMPLES, n)), axis=1)]
+    weights = rng.multinomial(m, np.full(m, 1.0 / m), size=RESAMPLES).astype(float)
+    relabelled = failed[sub][np.argsort(rng.random((RESAMPLES, m)), axis=1)]
     out = []
     for path in drawn:
-        values = [r["params"].get(path) for r in rows]
-        numeric = all(isinstance(v, int | float) and not isinstance(v, bool) for v in values)
-        if numeric and len(set(values)) > BINS:
-            measure = _numeric(np.asarray(values, dtype=float), failed, weights, relabelled)
+        kind, values = c.params[path], c[f"param.{path}"]
+        if kind in ("float", "int") and len(np.unique(values)) > BINS:
+            measure = _numeric(values.astype(float), failed, sub, weights, relabelled)
         else:
-            measure = _categorical(values, failed, weights, relabelled)
+            measure = _categorical(values, kind, failed, sub, weights, relabelled)
         out.append({"param": path, **measure})
     out.sort(key=lambda d: (-d["distance"], d["param"]))
     return out
 
 
-def _numeric(x, failed, weights, relabelled) -> dict[str, Any]:
+def _numeric(x, failed, sub, weights, relabelled) -> dict[str, Any]:
     order = np.argsort(x, kind="stable")
-    xs, fs, w = x[order], failed[order], weights[:, order]
+    xs, fs = x[order], failed[order]
     step_end = np.append(xs[1:] != xs[:-1], True)  # the ECDFs are compared where x changes
     d = _ks(fs[None, :].astype(float), (~fs)[None, :].astype(float), step_end)[0]
+    if len(sub) < len(x):
+        order = np.argsort(x[sub], kind="stable")
+        xs, fs = x[sub][order], failed[sub][order]
+        step_end = np.append(xs[1:] != xs[:-1], True)
+    w = weights[:, order]
     d_boot = _ks(w * fs, w * ~fs, step_end)
     d_null = _ks(relabelled.astype(float), (~relabelled).astype(float), step_end)
     edges = np.unique(np.quantile(x, np.linspace(0, 1, BINS + 1)))
@@ -69,15 +75,25 @@ def _numeric(x, failed, weights, relabelled) -> dict[str, Any]:
     return _measure("ks", d, d_boot, d_null, failed, bins)
 
 
-def _categorical(values, failed, weights, relabelled) -> dict[str, Any]:
-    seen: dict[str, int] = {}
-    codes = np.array([seen.setdefault(json.dumps(v), len(seen)) for v in values])
-    onehot = np.eye(len(seen))[codes]  # (cases, categories)
-    d = _tv(failed[None, :] @ onehot, (~failed)[None, :] @ onehot)[0]
-    d_boot = _tv((weights * failed) @ onehot, (weights * ~failed) @ onehot)
+def _categorical(values, kind, failed, sub, weights, relabelled) -> dict[str, Any]:
+    """Categories numbered in the order they first appear."""
+    uniq, first, inverse = np.unique(
+        values.astype(str) if values.dtype == object else values,
+        return_index=True,
+        return_inverse=True,
+    )
+    rank = np.empty(len(uniq), np.int64)
+    rank[np.argsort(first, kind="stable")] = np.arange(len(uniq))
+    codes = rank[inverse.ravel()]
+    k = len(uniq)
+    counts = np.bincount
+    d = _tv(counts(codes[failed], minlength=k)[None], counts(codes[~failed], minlength=k)[None])[0]
+    onehot = np.eye(k)[codes[sub]]  # (resampled cases, categories)
+    fsub = failed[sub]
+    d_boot = _tv((weights * fsub) @ onehot, (weights * ~fsub) @ onehot)
     d_null = _tv(relabelled @ onehot, (~relabelled) @ onehot)
-    first = {int(c): values[i] for i, c in reversed(list(enumerate(codes)))}
-    bins = [_bin(failed[codes == c], value=first[c]) for c in range(len(seen))]
+    shown = [param_value(values[i], kind) for i in np.sort(first)]
+    bins = [_bin(failed[codes == j], value=shown[j]) for j in range(k)]
     return _measure("tv", d, d_boot, d_null, failed, bins)
 
 

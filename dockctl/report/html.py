@@ -15,15 +15,18 @@ from pathlib import Path
 from typing import Any
 from urllib.parse import quote
 
+from dockctl.campaign import case_index
 from dockctl.errors import LogError
 from dockctl.fsutil import atomic_write_text
 from dockctl.report import figures
 from dockctl.report.metrics import attempt_lines
 from dockctl.report.summary import DRIVERS_NOTE, failed_cases
+from dockctl.report.table import TABLE, Table
 
 REPORT = "report.html"
 MAX_TRACKS = 100  # trajectories in the plan view
-MAX_FAILED_ROWS = 1000  # rows of the failed-case table (the CSV has them all)
+MAX_FAILED_ROWS = 1000  # rows of the failed-case table (the cases table has them all)
+DRAWN_ROWS = 10_000  # cases the scatter and distribution figures draw, evenly spaced
 
 _CSS = """
 body{font:14px/1.45 system-ui,sans-serif;margin:2em auto;max-width:1100px;padding:0 1em;
@@ -47,6 +50,7 @@ def preload() -> None:
 def write_report(
     run_dir: Path,
     summary: dict[str, Any],
+    table: Table,
     tracks: list[dict[str, Any]],
     rerun_file: Path,
     detail: list[str] = (),
@@ -56,16 +60,19 @@ def write_report(
     names the cases (ids or cNNNN) whose own figures it shows, from their logs; failed cases
     rerun from rerun_file."""
     path = to if to is not None else run_dir / REPORT
-    atomic_write_text(path, render(summary, tracks, run_dir, rerun_file, list(detail)))
+    atomic_write_text(path, render(summary, table, tracks, run_dir, rerun_file, list(detail)))
     return path
 
 
-def detail_rows(rows: list[dict[str, Any]], detail: list[str]) -> list[dict[str, Any]]:
+def detail_rows(table: Table, detail: list[str]) -> list[dict[str, Any]]:
     """The logged cases named in detail (every case of a one-case campaign)."""
-    named = set(detail)
-    chosen = [r for r in rows if r["id"] in named or r["id"].split("_")[0] in named]
-    if len(rows) == 1:
-        chosen = rows
+    if len(table) == 1:
+        chosen = [r for _, r in table.rows()]
+    else:
+        named = set(detail)
+        at = table.positions(case_index(d) for d in detail)
+        chosen = [r for _, r in table.rows(at)]
+        chosen = [r for r in chosen if r["id"] in named or r["id"].split("_")[0] in named]
     return [r for r in chosen if r["log"]]
 
 
@@ -83,21 +90,29 @@ Part = str | _Figure
 
 def render(
     summary: dict[str, Any],
+    table: Table,
     tracks: list[dict[str, Any]],
     run_dir: Path,
     rerun_file: Path,
     detail: list[str] = (),
 ) -> str:
-    c, agg, rows = summary["campaign"], summary["aggregate"], summary["cases"]
+    c, agg = summary["campaign"], summary["aggregate"]
     parts: list[Part] = [_header(c, agg), _expectations(summary["expectations"])]
-    if rows:
+    if len(table):
+        rows = table.sample(DRAWN_ROWS)
         parts.append(_Figure("outcomes", (agg,), "Outcome counts"))
         parts += _sweep(agg["by_axis"], rows)
         parts += _drivers(agg.get("drivers") or [], rows)
         parts.append("<h2>Distributions</h2>")
+        if len(rows) < len(table):
+            parts.append(
+                f'<p class="note">The scatter, the heat maps and the distributions draw '
+                f"{len(rows):,} of the {len(table):,} cases, evenly spaced by index; the "
+                "tables and the other figures count every case.</p>"
+            )
         parts.append(_Figure("distributions", (rows,), "Time to dock, landing offset, saturation"))
-        parts += _plan_view(tracks, rows)
-        for r in detail_rows(rows, list(detail)):
+        parts += _plan_view(tracks, table)
+        for r in detail_rows(table, list(detail)):
             parts.append(f"<h2>Case {_e(r['id'])}</h2>")
             parts += _case_figures(run_dir / r["log"], r["id"])
         parts.append(_failed(summary, run_dir, rerun_file))
@@ -256,7 +271,7 @@ def _drivers(drivers: list[dict[str, Any]], rows: list[dict[str, Any]]) -> list[
     return out
 
 
-def _plan_view(tracks: list[dict[str, Any]], rows: list[dict[str, Any]]) -> list[Part]:
+def _plan_view(tracks: list[dict[str, Any]], table: Table) -> list[Part]:
     if not tracks:
         return [
             "<h2>Plan view</h2><p>No case was logged (<code>--logs none</code>), so there "
@@ -265,7 +280,7 @@ def _plan_view(tracks: list[dict[str, Any]], rows: list[dict[str, Any]]) -> list
     shown = tracks[:MAX_TRACKS]
     more = len(tracks) - len(shown)
     note = f" (the first {MAX_TRACKS} of {len(tracks)} logged cases)" if more else ""
-    outcome = {r["id"]: r["outcome"] for r in rows}
+    outcome = {r["id"]: r["outcome"] for _, r in table.rows(table.positions(_indices(shown)))}
     return [f"<h2>Plan view{note}</h2>", _Figure("plan_view", (shown, outcome), "Plan view")]
 
 
@@ -288,6 +303,11 @@ def _failed(summary: dict[str, Any], run_dir: Path, rerun_file: Path) -> str:
             f"<td>{_e(f['outcome'])}</td><td>{_e(f['reason'])}</td><td>{log}</td>"
             f"<td><code>{_e(f['command'])}</code></td></tr>"
         )
-    more = len(failed) - MAX_FAILED_ROWS
-    tail = f"<p>and {more} more (summary.csv lists every case).</p>" if more > 0 else ""
-    return f"<h2>Failed cases ({len(failed)})</h2><table>{head}{''.join(rows)}</table>{tail}"
+    total = summary["failed_total"]
+    more = total - min(len(failed), MAX_FAILED_ROWS)
+    tail = f"<p>and {more} more ({TABLE} has every case).</p>" if more > 0 else ""
+    return f"<h2>Failed cases ({total})</h2><table>{head}{''.join(rows)}</table>{tail}"
+
+
+def _indices(tracks: list[dict[str, Any]]) -> list[int]:
+    return [case_index(t["id"]) for t in tracks]

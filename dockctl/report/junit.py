@@ -2,36 +2,48 @@
 
 from __future__ import annotations
 
+from collections.abc import Iterator
 from typing import Any
 from xml.etree import ElementTree as ET
 
-from dockctl.sim.row import failure_reason
+from dockctl.report.table import Table
+from dockctl.sim.row import CaseRow, failure_reason
 
 
-def to_junit(summaries: list[dict[str, Any]]) -> str:
-    """JUnit XML of one or more runs, as CI systems read it: for each run one test case per
-    case (failed with its reason) and one per expectation (failed with how far off it is)."""
-    suites = ET.Element("testsuites", name=summaries[0]["campaign"]["name"])
-    for summary in summaries:
-        _junit_suites(suites, summary)
+def to_junit(runs: list[tuple[dict[str, Any], Table]]) -> str:
+    """JUnit XML of one or more runs (summary and cases table), as CI systems read it: for
+    each run one test case per case (failed with its reason) and one per expectation (failed
+    with how far off it is)."""
+    suites = ET.Element("testsuites", name=runs[0][0]["campaign"]["name"])
+    for summary, table in runs:
+        _junit_suites(suites, summary, table)
     ET.indent(suites)
     return '<?xml version="1.0" encoding="utf-8"?>\n' + ET.tostring(suites, "unicode") + "\n"
 
 
-def _junit_suites(suites: Any, summary: dict[str, Any]) -> None:
+def _rows(table: Table) -> Iterator[CaseRow]:
+    for b in table.batches():
+        yield from (r for _, r in table.layout.rows(b))
+
+
+def _junit_suites(suites: Any, summary: dict[str, Any], table: Table) -> None:
     name = summary["campaign"]["name"]
-    cases, expectations = summary["cases"], summary["expectations"]
-    for suite_name, items in (("cases", cases), ("expectations", expectations)):
-        failed = [not (x["success"] if suite_name == "cases" else x["ok"]) for x in items]
+    agg, expectations = summary["aggregate"], summary["expectations"]
+    counts = {
+        "cases": (agg["cases"], agg["cases"] - agg["succeeded"], _rows(table)),
+        "expectations": (len(expectations), sum(not e["ok"] for e in expectations), expectations),
+    }
+    for suite_name, (n, n_failed, items) in counts.items():
         suite = ET.SubElement(
             suites,
             "testsuite",
             name=f"{name}.{suite_name}",
-            tests=str(len(items)),
-            failures=str(sum(failed)),
+            tests=str(n),
+            failures=str(n_failed),
             errors="0",
         )
-        for x, bad in zip(items, failed, strict=True):
+        for x in items:
+            bad = not (x["success"] if suite_name == "cases" else x["ok"])
             test = ET.SubElement(suite, "testcase", classname=f"{name}.{suite_name}")
             if suite_name == "cases":
                 test.set("name", x["id"])

@@ -3,14 +3,14 @@ and the same grouped by each swept axis."""
 
 from __future__ import annotations
 
+import json
 import math
 from collections import Counter
-from collections.abc import Iterable
 from typing import Any
 
 import numpy as np
 
-from dockctl.sim.row import ALL_OUTCOMES, FLOAT_DIGITS, CaseRow
+from dockctl.sim.row import ALL_OUTCOMES, FLOAT_DIGITS
 from dockctl.sim.row import rounded as _num
 from dockctl.sim.vehicle import ACTUATORS
 
@@ -26,11 +26,42 @@ def wilson_interval(k: int, n: int, z: float = 1.959963984540054) -> tuple[float
     return (max(0.0, centre - half), min(1.0, centre + half))
 
 
+class Columns:
+    """The columns of a cases table (report.table.Table) for the cases at positions (all when
+    None): each column is read once for all the groups that slice it."""
+
+    def __init__(self, table: Any, at: np.ndarray | None = None, cache: dict | None = None):
+        self.table, self.at = table, at
+        self.cache = {} if cache is None else cache
+
+    def __len__(self) -> int:
+        return len(self.table) if self.at is None else len(self.at)
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        if name not in self.cache:
+            self.cache[name] = self.table.column(name)
+        full = self.cache[name]
+        return full if self.at is None else full[self.at]
+
+    def where(self, mask: np.ndarray) -> Columns:
+        """The cases of these columns where mask holds."""
+        at = np.flatnonzero(mask)
+        return Columns(self.table, at if self.at is None else self.at[at], self.cache)
+
+    @property
+    def saturation(self) -> tuple[str, ...]:
+        return self.table.layout.saturation
+
+    @property
+    def params(self) -> dict[str, str]:
+        return dict(self.table.layout.params)
+
+
 def _stats(
-    values: list[float], keys: tuple[str, ...] = ("mean", "p50", "p90", "p99", "max")
+    values: np.ndarray, keys: tuple[str, ...] = ("mean", "p50", "p90", "p99", "max")
 ) -> dict[str, float | None]:
     """mean, max and percentiles pNN of values (None each when there are none)."""
-    if not values:
+    if not len(values):
         return dict.fromkeys(keys)
     a = np.asarray(values)
     out = {}
@@ -40,34 +71,26 @@ def _stats(
     return out
 
 
-def _largest(values: Iterable[float | None]) -> float | None:
-    """The largest of the values that are numbers (a diverged case's peak is None), or None."""
-    numbers = [v for v in values if v is not None]
-    return _num(max(numbers)) if numbers else None
+def _present(a: np.ndarray) -> np.ndarray:
+    """The numbers of a column that are not null (NaN)."""
+    return a[~np.isnan(a)]
 
 
-def saturation_names(rows: list[CaseRow]) -> list[str]:
-    """The axes, then every thruster a row reports (model.md sec. 2.2), in order."""
-    names = dict.fromkeys(ACTUATORS)
-    for r in rows:
-        names.update(dict.fromkeys(r["saturation"]))
-    return list(names)
-
-
-def docked_by_attempt(rows: list[CaseRow]) -> dict[str, int]:
+def docked_by_attempt(c: Columns) -> dict[str, int]:
     """How many cases docked on their first descent, their second, ... (R11), by attempt."""
-    counts = Counter(r["attempts"] for r in rows if r["outcome"] == "docked")
+    counts = Counter(int(a) for a in c["attempts"][c["outcome"] == "docked"])
     return {str(k): counts[k] for k in sorted(counts)}
 
 
-def time_to_dock_by_attempt(rows: list[CaseRow]) -> dict[str, float]:
+def time_to_dock_by_attempt(c: Columns) -> dict[str, float]:
     """The median time to dock of the cases that docked on their first descent, their
     second, ... (R11): what each retry costs."""
-    times: dict[int, list[float]] = {}
-    for r in rows:
-        if r["outcome"] == "docked" and r["time_to_dock_s"] is not None:
-            times.setdefault(r["attempts"], []).append(r["time_to_dock_s"])
-    return {str(k): _num(float(np.median(times[k]))) for k in sorted(times)}
+    ttd = c["time_to_dock_s"]
+    docked = (c["outcome"] == "docked") & ~np.isnan(ttd)
+    attempts = c["attempts"][docked]
+    return {
+        str(int(k)): _num(float(np.median(ttd[docked][attempts == k]))) for k in np.unique(attempts)
+    }
 
 
 def within_attempts(by_attempt: dict[str, int], cases: int) -> str:
@@ -99,46 +122,52 @@ def logs_lines(meta: dict[str, Any]) -> list[str]:
     return [f"logs: of the first {n} failed cases; {left_out} left out (--max-logs {n})"]
 
 
-def aggregate(rows: list[CaseRow]) -> dict[str, Any]:
-    """Campaign-level statistics of case rows."""
-    n = len(rows)
-    k = sum(r["success"] for r in rows)
-    lo, hi = wilson_interval(k, n)
-    ttd = [r["time_to_dock_s"] for r in rows if r["time_to_dock_s"] is not None]
-    counts = Counter(r["outcome"] for r in rows)
-    sat = {}
-    for a in saturation_names(rows):
-        s = [
-            r["saturation"][a]
-            for r in rows
-            if a in r["saturation"] and r["saturation"][a]["fraction"] is not None
-        ]
-        frac = [x["fraction"] for x in s]
-        sat[a] = {
-            "mean_fraction": _num(float(np.mean(frac))) if s else None,
-            "max_fraction": _num(max(frac)) if s else None,
-            "cases_saturated": sum(f > 0 for f in frac),
-            "max_duration_s": _num(max(x["duration_s"] for x in s)) if s else None,
-            "max_peak_command": _largest(x["peak_command"] for x in s),
+def _saturation(c: Columns) -> dict[str, dict[str, Any]]:
+    """Each axis's saturation over the cases, then each thruster's that a case reports."""
+    out = {}
+    for a in c.saturation:
+        frac = c[f"{a}.fraction"]
+        has = ~np.isnan(frac)
+        if a not in ACTUATORS and not has.any():
+            continue
+        f = frac[has]
+        out[a] = {
+            "mean_fraction": _num(float(np.mean(f))) if len(f) else None,
+            "max_fraction": _num(float(f.max())) if len(f) else None,
+            "cases_saturated": int((f > 0).sum()),
+            "max_duration_s": _num(float(c[f"{a}.duration_s"][has].max())) if len(f) else None,
+            "max_peak_command": _largest(_present(c[f"{a}.peak_command"][has])),
         }
-    offsets = [r["landing_offset_m"] for r in rows if r["outcome"] == "docked"]
-    worst = [
-        max(r["saturation"][a]["fraction"] for a in ACTUATORS)
-        for r in rows
-        if r["saturation"]["tau_u"]["fraction"] is not None
-    ]
+    return out
+
+
+def _largest(values: np.ndarray) -> float | None:
+    """The largest of the values (a diverged case's peak is null), or None."""
+    return _num(float(values.max())) if len(values) else None
+
+
+def aggregate(c: Columns) -> dict[str, Any]:
+    """Campaign-level statistics of the cases of c."""
+    n = len(c)
+    k = int(c["success"].sum())
+    lo, hi = wilson_interval(k, n)
+    outcome = c["outcome"]
+    counts = Counter(outcome.tolist())
+    has = ~np.isnan(c["tau_u.fraction"])
+    worst = np.max([c[f"{a}.fraction"][has] for a in ACTUATORS], axis=0) if n else np.empty(0)
     return {
         "cases": n,
         "succeeded": k,
         "success_rate": _num(k / n) if n else None,
         "success_rate_ci95": [_num(lo), _num(hi)],
-        "time_to_dock_s": _stats(ttd),
-        "landing_offset_m": _stats(offsets),
-        "energy_j": _stats([r["energy_j"] for r in rows if r["energy_j"] is not None]),
-        "docked_by_attempt": docked_by_attempt(rows),
-        "time_to_dock_by_attempt": time_to_dock_by_attempt(rows),
+        "time_to_dock_s": _stats(_present(c["time_to_dock_s"])),
+        "landing_offset_m": _stats(c["landing_offset_m"][outcome == "docked"]),
+        "energy_j": _stats(_present(c["energy_j"])),
+        "docked_by_attempt": docked_by_attempt(c),
+        "time_to_dock_by_attempt": time_to_dock_by_attempt(c),
         "outcomes": {o: counts[o] for o in ALL_OUTCOMES if counts[o]},
-        "saturation": sat,
+        "log_errors": int(sum(e is not None for e in c["log_error"])),
+        "saturation": _saturation(c),
         "saturated_fraction_worst": _stats(worst, ("p50", "p95", "max")),
     }
 
@@ -149,12 +178,37 @@ def axis_label(v: Any) -> str:
     return f"{v:.{FLOAT_DIGITS}g}" if isinstance(v, float) else str(v)
 
 
-def by_axis(rows: list[CaseRow], axes: list[str]) -> dict[str, dict[str, Any]]:
+def axis_groups(c: Columns, path: str) -> dict[str, np.ndarray]:
+    """Which of c's cases have each label of a parameter's value, in the order each
+    label first appears."""
+    values = c[f"param.{path}"]
+    kind = c.params[path]
+    uniq, first, inverse = np.unique(
+        values.astype(str) if values.dtype == object else values,
+        return_index=True,
+        return_inverse=True,
+    )
+    groups: dict[str, list[int]] = {}
+    for u in np.argsort(first, kind="stable"):
+        groups.setdefault(axis_label(param_value(values[first[u]], kind)), []).append(u)
+    return {label: np.isin(inverse, us) for label, us in groups.items()}
+
+
+def param_value(v: Any, kind: str) -> Any:
+    """A parameter's stored value as the case used it (a null number is None)."""
+    if kind == "json":
+        return None if v is None else json.loads(v)
+    if kind in ("float", "int") and isinstance(v, float) and math.isnan(v):
+        return None
+    if kind == "int":
+        return int(v)
+    return v.item() if isinstance(v, np.generic) else v
+
+
+def by_axis(c: Columns, axes: list[str]) -> dict[str, dict[str, Any]]:
     """The aggregate grouped by each swept axis: {path: {value: aggregate}}."""
     out: dict[str, dict[str, Any]] = {}
     for path in axes:
-        groups: dict[str, list] = {}
-        for r in rows:
-            groups.setdefault(axis_label(r["params"].get(path)), []).append(r)
-        out[path] = {value: aggregate(g) for value, g in groups.items()}
+        groups = axis_groups(c, path)
+        out[path] = {v: aggregate(c.where(mask)) for v, mask in groups.items()}
     return out

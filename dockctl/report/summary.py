@@ -1,24 +1,27 @@
-"""The summary of a run (its aggregate and expectations) and its files: summary.json, .csv,
-.md, with the failed cases and the command that reruns each."""
+"""The summary of a run (its aggregate and expectations) and its files: summary.json and
+summary.md, with the failed cases and the command that reruns each. Both stay bounded
+whatever the campaign's size: every case is in the cases table (report.table)."""
 
 from __future__ import annotations
 
-import csv
-import io
 import json
 import shlex
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from dockctl.campaign import Expect
 from dockctl.fsutil import atomic_write_text
 from dockctl.report.drivers import failure_drivers
-from dockctl.report.metrics import aggregate, attempt_lines, by_axis, logs_lines
-from dockctl.sim.row import CaseRow, failure_reason
+from dockctl.report.metrics import Columns, aggregate, attempt_lines, by_axis, logs_lines
+from dockctl.report.table import TABLE, Table
+from dockctl.sim.row import failure_reason
 
-SUMMARY_FILES = ("summary.json", "summary.csv", "summary.md")
+SUMMARY_FILES = ("summary.json", "summary.md")
 FAILED_SHOWN = 20  # failed cases listed on the terminal and in summary.md
-CASES_SHOWN = 1000  # cases in summary.md's table (summary.csv and summary.json hold all)
+FAILED_KEPT = 1000  # failed cases in summary.json, the first by index (the table has all)
+CASES_SHOWN = 1000  # cases in summary.md's table (the table has all)
 
 
 DRIVERS_NOTE = (
@@ -89,44 +92,27 @@ def check_expectations(expect: Expect | None, agg: dict[str, Any]) -> list[dict[
 
 def build_summary(
     meta: dict[str, Any],
-    rows: list[CaseRow],
+    table: Table,
     axes: list[str],
     expect: Expect | None,
     drawn: list[str] = (),
 ) -> dict[str, Any]:
-    """The summary of a run: its rows, their aggregate (by swept axis too), the failure
-    drivers among the drawn parameters, and the expectations judged."""
-    agg = aggregate(rows)
-    agg["by_axis"] = by_axis(rows, axes)
-    agg["drivers"] = failure_drivers(rows, list(drawn))
+    """The summary of a run's cases table: the aggregate (by swept axis too), the failure
+    drivers among the drawn parameters, the expectations judged, and the first FAILED_KEPT
+    failed cases."""
+    c = Columns(table)
+    agg = aggregate(c)
+    agg["by_axis"] = by_axis(c, axes)
+    agg["drivers"] = failure_drivers(c, list(drawn))
+    failed = np.flatnonzero(~c["success"])
     return {
         "campaign": meta,
         "aggregate": agg,
-        "cases": rows,
         "expectations": check_expectations(expect, agg),
+        "table": TABLE,
+        "failed_total": len(failed),
+        "failed_cases": [r for _, r in table.rows(failed[:FAILED_KEPT])],
     }
-
-
-def _flat(row: dict[str, Any]) -> dict[str, Any]:
-    out = {k: v for k, v in row.items() if k not in ("params", "saturation")}
-    for k, v in row["params"].items():
-        out[f"param.{k}"] = json.dumps(v) if isinstance(v, list | dict) else v
-    for a, s in row["saturation"].items():
-        for k, v in s.items():
-            out[f"{a}.{k}"] = v
-    return out
-
-
-def to_csv(rows: list[dict[str, Any]]) -> str:
-    flat = [_flat(r) for r in rows]
-    fields: list[str] = []
-    for f in flat:
-        fields += [k for k in f if k not in fields]
-    buf = io.StringIO()
-    w = csv.DictWriter(buf, fieldnames=fields, lineterminator="\n")
-    w.writeheader()
-    w.writerows(flat)
-    return buf.getvalue()
 
 
 def _fmt(v: Any, digits: int = 4) -> str:
@@ -163,9 +149,7 @@ def failed_cases(summary: dict[str, Any], run_dir: Path, rerun_file: Path) -> li
     reruns the case alone from rerun_file (the run's resolved campaign, so that its seed and
     overrides hold)."""
     out = []
-    for r in summary["cases"]:
-        if r["success"]:
-            continue
+    for r in summary["failed_cases"]:
         rerun = ["dockctl", "run", str(rerun_file), "--only", r["id"].split("_")[0]]
         out.append(
             {
@@ -208,7 +192,7 @@ def _headline(agg: dict[str, Any]) -> list[str]:
     )
 
 
-def to_markdown(summary: dict[str, Any], run_dir: Path, rerun_file: Path) -> str:
+def to_markdown(summary: dict[str, Any], table: Table, run_dir: Path, rerun_file: Path) -> str:
     c, agg = summary["campaign"], summary["aggregate"]
     state = "Complete" if c["complete"] else "INCOMPLETE"
     lines = [
@@ -250,14 +234,14 @@ def to_markdown(summary: dict[str, Any], run_dir: Path, rerun_file: Path) -> str
             f"- {'ok' if e['ok'] else 'FAILED'}: {e['reason']}" for e in summary["expectations"]
         ]
     lines += _md_drivers(summary["aggregate"].get("drivers") or [])
-    lines += _md_failed(failed_cases(summary, run_dir, rerun_file))
-    cases = summary["cases"]
+    lines += _md_failed(failed_cases(summary, run_dir, rerun_file), summary["failed_total"])
+    shown = [r for _, r in table.rows(np.arange(min(len(table), CASES_SHOWN)))]
     lines += ["", "## Cases", ""]
     lines += _md_table(
-        [h for h, _ in CASE_COLUMNS], [[r[k] for _, k in CASE_COLUMNS] for r in cases[:CASES_SHOWN]]
+        [h for h, _ in CASE_COLUMNS], [[r[k] for _, k in CASE_COLUMNS] for r in shown]
     )
-    if len(cases) > CASES_SHOWN:  # so that the file stays one a person opens
-        lines += ["", f"And {len(cases) - CASES_SHOWN} more cases (summary.csv lists all)."]
+    if len(table) > CASES_SHOWN:  # so that the file stays one a person opens
+        lines += ["", f"And {len(table) - CASES_SHOWN} more cases ({TABLE} has every case)."]
     return "\n".join(lines) + "\n"
 
 
@@ -273,25 +257,24 @@ def _md_drivers(drivers: list[dict[str, Any]]) -> list[str]:
     return ["", "## Failure drivers", "", DRIVERS_NOTE, "", *_md_table(header, rows)]
 
 
-def _md_failed(failed: list[dict[str, Any]]) -> list[str]:
+def _md_failed(failed: list[dict[str, Any]], total: int) -> list[str]:
     """The first FAILED_SHOWN failed cases with reason, log and rerun command."""
     if not failed:
         return []
-    lines = ["", f"## Failed cases ({len(failed)})", ""]
+    lines = ["", f"## Failed cases ({total})", ""]
     for f in failed[:FAILED_SHOWN]:
         lines.append(f"- `{f['id']}` {f['outcome']}: {f['reason']} ({f['values'] or 'base'})")
         if f["log"]:
             lines.append(f"  log `{f['log']}`")
         lines.append(f"  rerun `{f['command']}`")
-    if len(failed) > FAILED_SHOWN:
-        lines.append(f"- and {len(failed) - FAILED_SHOWN} more (summary.csv lists all)")
+    if total > FAILED_SHOWN:
+        lines.append(f"- and {total - FAILED_SHOWN} more ({TABLE} has every case)")
     return lines
 
 
-def write_summary(out_dir: Path, summary: dict[str, Any], rerun_file: Path) -> None:
-    """Write the three summary files, each atomically; failed cases rerun from rerun_file."""
+def write_summary(out_dir: Path, summary: dict[str, Any], table: Table, rerun_file: Path) -> None:
+    """Write the two summary files, each atomically; failed cases rerun from rerun_file."""
     atomic_write_text(
         out_dir / "summary.json", json.dumps(summary, indent=1, allow_nan=False) + "\n"
     )
-    atomic_write_text(out_dir / "summary.csv", to_csv(summary["cases"]))
-    atomic_write_text(out_dir / "summary.md", to_markdown(summary, out_dir, rerun_file))
+    atomic_write_text(out_dir / "summary.md", to_markdown(summary, table, out_dir, rerun_file))

@@ -70,6 +70,7 @@ class Outcomes(TypedDict):
     docked_by_attempt: dict[str, int]  # docked cases by the descent that docked (R11)
     time_to_dock_by_attempt: dict[str, float]  # and their median time to dock [s]
     outcomes: dict[str, int]
+    log_errors: int  # cases whose log could not be written
     saturation: dict[str, ActuatorSaturation]
     saturated_fraction_worst: Stats
 
@@ -130,5 +131,7 @@ class Summary(TypedDict):
 
     campaign: Meta
     aggregate: Aggregate
-    cases: list[CaseRow]
     expectations: list[Expectation]
+    table: str  # the cases table, in the run directory (report.table)
+    failed_total: int  # the failed cases
+    failed_cases: list[CaseRow]  # the first of them by index (summary.FAILED_KEPT)

@@ -1,22 +1,24 @@
 """run: a run directory's lifetime and where its batches run.
 
 Owns the directory (directory: names, lock, fresh or unique), its state files read back and
-checked (state), what is recorded (recording), which cases run (select), the batches
+checked (state), the journal of finished batches and its merge into the cases table
+(journal), what is recorded (recording), which cases run (select), the batches
 (batch: the executor protocol, a batch simulated and logged), the local executor (local) and
 the Dask one (dask), and the lifetime that ties them (lifetime: Run, Options,
 run_campaign). May import campaign, sim, logs and report; nothing of cli, and it prints
 nothing.
 """
 
-from dockctl.run.directory import JOURNAL, LOCK, MANIFEST, RESOLVED, TRACKS, RunError
-from dockctl.run.lifetime import Options, Run, campaign_hash, run_campaign
+from dockctl.run.directory import LOCK, MANIFEST, PARTS, RESOLVED, TRACKS, RunError
+from dockctl.run.lifetime import Options, Run, run_campaign
 from dockctl.run.recording import AUTO_LOGS_UP_TO, MAX_LOGS, recording_notices
 from dockctl.run.select import select_failed, select_ids
+from dockctl.run.state import campaign_hash
 
 __all__ = [
     "AUTO_LOGS_UP_TO",
     "MAX_LOGS",
-    "JOURNAL",
+    "PARTS",
     "LOCK",
     "MANIFEST",
     "RESOLVED",

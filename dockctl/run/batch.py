@@ -1,5 +1,6 @@
-"""A batch of cases simulated in the process that runs it, and what comes back: each case's
-row, its plan-view track and (when the caller writes the logs) its log's bytes.
+"""A batch of cases simulated in the process that runs it, and what comes back (Done): its
+rows as one record batch of the cases table (report.table), the plan-view tracks of its
+logged cases and (when the caller writes the logs) their logs' bytes.
 
 A case's result depends only on its scenario and seed (the core simulates each case on its
 own), so neither the batches nor the number of workers change a number; the partition only
@@ -15,36 +16,56 @@ import traceback
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, NamedTuple, Protocol
+from typing import Any, Protocol
 
 import numpy as np
+import pyarrow as pa
 
 from dockctl.campaign import Campaign, Case, Cases
 from dockctl.errors import LogError
+from dockctl.fsutil import atomic_write
 from dockctl.logs.write import CaseLog, LoggedCase
+from dockctl.report.table import Layout
 from dockctl.sim.pack import pack
 from dockctl.sim.row import CaseRow, case_row, error_row
 
 BATCH = 20  # cases a batch: small enough to keep the workers evenly busy to the end
+MAX_BATCHES = 500  # a larger campaign has larger batches: each is a part of the journal
 LOG_MODES = ("all", "failures", "none")
 TRACK_RATE_HZ = 2.0  # points per second of a logged case's plan-view track
 
 
-class Finished(NamedTuple):
-    """A case done: its index, its summary row and, if it was logged, its plan-view track
-    (x, y, psi at TRACK_RATE_HZ, its current and platform) for the report and, when the
-    caller writes the logs (Plan.logs_via), the log's bytes."""
+@dataclass
+class Done:
+    """A batch done: its rows (the table's columns, `index` first), the plan-view tracks of
+    its logged cases (their id and seed, then x, y, psi at TRACK_RATE_HZ, their current and
+    platform) for the report,
+    and, when the caller writes the logs (Plan.logs_via), the logs' bytes, by case index."""
 
-    index: int
-    row: CaseRow
-    track: dict[str, Any] | None = None
-    log: bytes | None = None
+    rows: pa.RecordBatch
+    tracks: dict[int, dict[str, Any]]
+    logs: dict[int, bytes]
+
+    @classmethod
+    def of(cls, layout: Layout, finished: list[tuple[int, CaseRow, Any, bytes | None]]) -> Done:
+        """From (index, row, track or None, log bytes or None) of each case."""
+        return cls(
+            layout.batch((i, row) for i, row, _, _ in finished),
+            {
+                i: {"id": r["id"], "seed": r["seed"], **t}
+                for i, r, t, _ in finished
+                if t is not None
+            },
+            {i: b for i, _, _, b in finished if b is not None},
+        )
+
+    @classmethod
+    def errors(cls, plan: Plan, cases: Cases, batch: list[int], why: str) -> Done:
+        """Every case of batch recorded as `error`, with why."""
+        return cls.of(plan.table, [(i, _error(cases[i], why), None, None) for i in batch])
 
 
 TOKEN_FILE = ".dockctl-run"  # in the log directory: proves a worker sees the run's directory
-
-
-Rows = list[Finished]
 
 
 @dataclass(frozen=True)
@@ -59,13 +80,19 @@ class Plan:
     # do not see the run directory); "auto" is "worker" when log_dir holds the run's token
     logs_via: str = "worker"
     token: str = ""  # the content of log_dir/TOKEN_FILE, for logs_via auto
+    layout: Layout | None = None  # the rows' columns (None: the campaign's, tied to no run)
+
+    @property
+    def table(self) -> Layout:
+        return self.layout or Layout.of(self.campaign, "")
 
     def batch_size(self, n: int) -> int:
         """Cases per batch for a campaign of n cases (never a function of the worker count):
-        at most BATCH, and at least two batches so that two workers share a small campaign."""
+        at most BATCH, and at least two batches so that two workers share a small campaign,
+        unless that makes more than MAX_BATCHES batches."""
         if self.campaign.batch_size:
             return self.campaign.batch_size
-        return max(1, min(BATCH, -(-n // 2)))
+        return max(1, min(BATCH, -(-n // 2)), -(-n // MAX_BATCHES))
 
     def batches(self, n: int) -> list[list[int]]:
         """Index lists of every batch of a campaign of n cases."""
@@ -85,7 +112,7 @@ class Executor(Protocol):
         self,
         plan: Plan,
         batches: Iterable[list[int]],
-        on_batch: Callable[[Rows], None],
+        on_batch: Callable[[Done], None],
         notify: Callable[[str], None],
         stops: Callable[[], int],
         meanwhile: Callable[[], None],
@@ -119,8 +146,8 @@ def _writes_logs_here(plan: Plan) -> bool:
         return False
 
 
-def run_batch(indices: list[int]) -> Rows:
-    """Simulate one batch and return (index, summary row) per case.
+def run_batch(indices: list[int]) -> Done:
+    """Simulate one batch: its rows, tracks and logs.
 
     If the batch raises, its cases are simulated one at a time, so that only the case that
     raises is recorded as an error.
@@ -129,17 +156,17 @@ def run_batch(indices: list[int]) -> Rows:
     cases: Cases = _WORKER["cases"]
     specs = [cases[i] for i in indices]
     try:
-        return _simulate_and_log(plan, cases, specs)
+        return Done.of(plan.table, _simulate_and_log(plan, cases, specs))
     except Exception:  # noqa: BLE001 - isolate the failing case below
         if len(specs) == 1:
-            return [Finished(specs[0].index, _error(specs[0], _raised()))]
-    out: Rows = []
+            return Done.of(plan.table, [(specs[0].index, _error(specs[0], _raised()), None, None)])
+    out = []
     for c in specs:
         try:
             out += _simulate_and_log(plan, cases, [c])
         except Exception:  # noqa: BLE001
-            out.append(Finished(c.index, _error(c, _raised())))
-    return out
+            out.append((c.index, _error(c, _raised()), None, None))
+    return Done.of(plan.table, out)
 
 
 def _raised() -> str:
@@ -151,7 +178,7 @@ def _error(c: Case, why: str) -> CaseRow:
     return error_row(c.id, c.overrides, c.seed, why)
 
 
-def _simulate_and_log(plan: Plan, cases: Cases, specs) -> Rows:
+def _simulate_and_log(plan: Plan, cases: Cases, specs) -> list[tuple[int, CaseRow, Any, Any]]:
     """Each case, then (plan.logs all) its log while its trajectory is in memory. --logs
     failures runs the cases unrecorded, then the failed ones it keeps a log of again, recorded
     (run.lifetime.Run._log_failures): the same bits."""
@@ -176,8 +203,21 @@ def _simulate_and_log(plan: Plan, cases: Cases, specs) -> Rows:
                 data = None if here else log.data
             except LogError as exc:  # a full disk: the case's result stands without its log
                 unwritten(row, str(exc))
-        out.append(Finished(c.index, row, track, data))
+        out.append((c.index, row, track, data))
     return out
+
+
+def write_returned_logs(run_dir: Path, layout: Layout, done: Done) -> pa.RecordBatch:
+    """The logs a worker returned (Plan.logs_via scheduler), written into the run directory;
+    the batch's rows, with the log_error of each log that could not be written."""
+    pairs = layout.rows(done.rows)
+    for i, row in pairs:
+        if (data := done.logs.get(i)) is not None:
+            try:
+                atomic_write(run_dir / row["log"], data)
+            except OSError as exc:
+                unwritten(row, f"{exc.filename}: cannot write the log ({exc.strerror})")
+    return layout.batch(pairs)
 
 
 def unwritten(row: CaseRow, why: str) -> None:

@@ -29,10 +29,8 @@ from dockctl.fsutil import atomic_write_text
 from dockctl.run.batch import (
     _WORKER,
     TOKEN_FILE,
-    Finished,
+    Done,
     Plan,
-    Rows,
-    _error,
     _init_worker,
     run_batch,
 )
@@ -48,7 +46,7 @@ WORKERS_S = 10.0  # a scheduler with no worker by then is an error
 DEADLINE_POLL_S = 2.0  # the scheduler is asked which tasks its workers run at most this often
 
 
-def batch_task(packed_plan: bytes, indices: list[int]) -> Rows:
+def batch_task(packed_plan: bytes, indices: list[int]) -> Done:
     """One batch in a Dask worker: the local worker's code, with the campaign expanded once
     per worker and run. The plan travels with each task, pickled once by the client, rather
     than scattered once: a copy scattered to every worker is reduced to one by the scheduler's
@@ -83,7 +81,7 @@ def execute_dask(
     plan: Plan,
     batches: Iterable[list[int]],
     jobs: int,
-    on_batch: Callable[[Rows], None],
+    on_batch: Callable[[Done], None],
     notify: Callable[[str], None],
     stops: Callable[[], int],
     meanwhile: Callable[[], None],
@@ -197,7 +195,7 @@ class Dask:
         self,
         plan: Plan,
         batches: Iterable[list[int]],
-        on_batch: Callable[[Rows], None],
+        on_batch: Callable[[Done], None],
         notify: Callable[[str], None],
         stops: Callable[[], int],
         meanwhile: Callable[[], None],
@@ -253,7 +251,7 @@ def _kill_worker_process(dask_worker: Any) -> None:
     os.kill(dask_worker.process.pid, signal.SIGKILL)
 
 
-def _rows(fut, batch: list[int], scheduler: str, missed_s: float | None = None) -> Rows:
+def _rows(fut, batch: list[int], scheduler: str, missed_s: float | None = None) -> Done:
     """The batch's rows, or error rows with the reason when its task failed (SchedulerLost
     when its result cannot be fetched)."""
     try:
@@ -267,4 +265,4 @@ def _rows(fut, batch: list[int], scheduler: str, missed_s: float | None = None) 
         if missed_s is not None:
             why = f"no result within the batch's deadline of {missed_s:.0f} s, twice"
         cases = _WORKER["cases"]  # expanded in this process by execute_dask
-        return [Finished(i, _error(cases[i], why)) for i in batch]
+        return Done.errors(_WORKER["plan"], cases, batch, why)

@@ -13,10 +13,11 @@ from typing import IO
 
 from dockctl.errors import DockctlError
 from dockctl.fsutil import read_bounded
+from dockctl.report.table import TABLE
 from dockctl.run.batch import TOKEN_FILE
 
 RESOLVED = "campaign.yaml"  # the resolved campaign, every default filled in
-JOURNAL = "cases.jsonl"
+PARTS = "journal"  # the rows of the batches finished since the table was last written
 TRACKS = "tracks.jsonl"  # plan-view tracks of the logged cases, for the report
 MANIFEST = "run.json"
 RUNS = Path("runs")  # where runs go without -o
@@ -58,8 +59,8 @@ def fresh_dir(name: str, output: Path | None, force: bool) -> tuple[Path, int]:
     return output, held
 
 
-PREVIOUS = (MANIFEST, RESOLVED, JOURNAL, TRACKS, TOKEN_FILE, "report.html")
-PREVIOUS += tuple(f"summary.{ext}" for ext in ("json", "csv", "md"))
+PREVIOUS = (MANIFEST, RESOLVED, TABLE, TRACKS, TOKEN_FILE, "report.html")
+PREVIOUS += tuple(f"summary.{ext}" for ext in ("json", "md"))
 LOGS = "logs"
 # a case's log, one being written (the names dockctl gives them, cNNNN[_values].mcap), and
 # the token that tells Dask workers they see the run's directory
@@ -91,22 +92,26 @@ def clear_previous(directory: Path) -> None:
     if logs.is_dir() and not logs.is_symlink():
         for p in [q for pattern in CASE_LOGS for q in logs.glob(pattern)]:
             p.unlink(missing_ok=True)
+    parts = directory / PARTS
+    if parts.is_dir() and not parts.is_symlink():
+        for p in parts.glob("*.parquet"):
+            p.unlink()
 
 
 def check_state_files(directory: Path) -> None:
     """Every state file and folder of a run directory that exists is dockctl's kind: a regular
     file (logs/: a directory), never a symbolic link, so that nothing is written through it
     to another place. A RunError names the first that is not."""
-    for name in (*PREVIOUS, LOCK, LOGS):
+    for name in (*PREVIOUS, LOCK, LOGS, PARTS):
         path = directory / name
         try:
             mode = os.lstat(path).st_mode
         except FileNotFoundError:
             continue
-        wanted = stat.S_ISDIR if name == LOGS else stat.S_ISREG
+        wanted = stat.S_ISDIR if name in (LOGS, PARTS) else stat.S_ISREG
         if stat.S_ISLNK(mode) or not wanted(mode):
             what = "a symbolic link" if stat.S_ISLNK(mode) else "not a regular file"
-            if name == LOGS and not stat.S_ISLNK(mode):
+            if name in (LOGS, PARTS) and not stat.S_ISLNK(mode):
                 what = "not a directory"
             raise RunError(
                 f"{path}: is {what}; a run directory holds only the files dockctl writes "

@@ -3,13 +3,15 @@ rendered again (`dockctl report`)."""
 
 from __future__ import annotations
 
+import io
 import os
 from pathlib import Path
 from typing import Any
 
-from dockctl.fsutil import check_output
+from dockctl.fsutil import atomic_file, check_output
 from dockctl.report.html import REPORT, write_report
 from dockctl.report.summary import SUMMARY_FILES, write_summary
+from dockctl.report.table import write_csv
 from dockctl.run import state
 from dockctl.run.directory import RESOLVED, RunError, lock
 
@@ -36,22 +38,35 @@ def rendered(
 def _rendered(directory: Path, write: bool, to: Path | None) -> tuple[dict[str, Any], list[str]]:
     try:
         summary = state.read_summary(directory)
-        tracks, notices = state.read_report_tracks(directory, summary["cases"])
-    except FileNotFoundError:
-        raise RunError(f"{directory}: no summary.json (is it a dockctl run directory?)") from None
+        table = state.read_table(directory)
+        tracks, notices = state.read_report_tracks(directory, table)
+    except FileNotFoundError as exc:
+        missing = Path(exc.filename or "summary.json").name
+        raise RunError(f"{directory}: no {missing} (is it a dockctl run directory?)") from None
     detail = state.read_detail_cases(directory)
     campaign = directory / RESOLVED
     if to is not None:
         check_output(to)
     try:
         if write:
-            write_summary(directory, summary, campaign)
-            write_report(directory, summary, tracks, campaign, detail)
+            write_summary(directory, summary, table, campaign)
+            write_report(directory, summary, table, tracks, campaign, detail)
         if to is not None:
-            write_report(directory, summary, tracks, campaign, detail, to=to)
+            write_report(directory, summary, table, tracks, campaign, detail, to=to)
     except (KeyError, TypeError, ValueError) as exc:  # an aggregate edited by hand
         raise not_a_summary(directory, exc) from None
     return summary, notices
+
+
+def export_csv(directory: Path, to: Path) -> None:
+    """The run's cases table written to `to` as CSV, a row group at a time (report.table)."""
+    table = state.read_table(directory)
+    check_output(to)
+    with atomic_file(to) as f:
+        text = io.TextIOWrapper(f, encoding="utf-8", newline="")
+        write_csv(table, text)
+        text.flush()
+        text.detach()  # atomic_file closes f once it is synced
 
 
 def not_a_summary(directory: Path, exc: Exception) -> RunError:

@@ -24,7 +24,7 @@ from pathlib import Path
 from typing import Any
 
 from dockctl.campaign import Cases, field_range
-from dockctl.run.batch import _WORKER, Finished, Plan, Rows, _error, _init_worker, run_batch
+from dockctl.run.batch import _WORKER, Done, Plan, _init_worker, run_batch
 from dockctl.sim.pack import step_count
 
 GRACE_S = 3.0  # on interruption, running batches get this long to finish
@@ -183,7 +183,7 @@ def execute(
     plan: Plan,
     batches: Iterable[list[int]],
     jobs: int,
-    on_batch: Callable[[Rows], None],
+    on_batch: Callable[[Done], None],
     notify: Callable[[str], None] = lambda message: None,
     stops: Callable[[], int] = lambda: 0,
     meanwhile: Callable[[], None] = lambda: None,
@@ -246,7 +246,7 @@ class Local:
         self,
         plan: Plan,
         batches: Iterable[list[int]],
-        on_batch: Callable[[Rows], None],
+        on_batch: Callable[[Done], None],
         notify: Callable[[str], None],
         stops: Callable[[], int],
         meanwhile: Callable[[], None],
@@ -324,8 +324,7 @@ class _Pool:
             self.pending.appendleft((batch, 1))
         else:
             self.notify(f"{span}: {why} again; recorded as error")
-            rows = [Finished(i, _error(cases[i], f"{why}; its batch failed twice")) for i in batch]
-            self.on_batch(rows)
+            self.on_batch(Done.errors(self.plan, cases, batch, f"{why}; its batch failed twice"))
 
     def close(self, kill: bool = False) -> None:
         for w in self.workers:

@@ -50,14 +50,11 @@ def default_logs(n: int) -> str:
     return "all" if n <= AUTO_LOGS_UP_TO else "failures"
 
 
-def failed_cases(rows: dict[int, Any]) -> list[int]:
-    """The failed cases by index (a case in error has nothing to log)."""
-    return sorted(i for i, r in rows.items() if not r["success"] and r["outcome"] != "error")
-
-
-def logs_to_write(run_dir: Path, rows: dict[int, Any], max_logs: int) -> list[int]:
+def logs_to_write(run_dir: Path, ledger: Any, max_logs: int) -> list[int]:
     """The cases --logs failures keeps a log of whose log is not there yet: the first max_logs
-    failed ones by case index, so that the choice does not depend on the order in which the
-    cases finish (they run unrecorded first; these run again recorded, the same bits)."""
-    kept = failed_cases(rows)[:max_logs]
-    return [i for i in kept if rows[i]["log"] is None or not (run_dir / rows[i]["log"]).is_file()]
+    failed ones by case index (a run.journal.Ledger's), so that the choice does not depend on
+    the order in which the cases finish (they run unrecorded first; these run again
+    recorded, the same bits)."""
+    kept = [int(i) for i in ledger.failed()[:max_logs]]
+    logs = ledger.logs
+    return [i for i in kept if i not in logs or not (run_dir / logs[i]).is_file()]

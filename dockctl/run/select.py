@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import pyarrow.compute as pc
+
 from dockctl.campaign import Campaign, Cases, case_index, check_draws, load
 from dockctl.errors import ScenarioError
 from dockctl.run import state
@@ -35,12 +37,16 @@ def select_failed(run_dir: Path, campaign: Campaign) -> list[int]:
     """Indices of the cases that failed in the run in run_dir, checked to be the same cases
     (id and seed) in campaign, so that they rerun with their exact seeds."""
     try:
-        summary = state.read_summary(run_dir)
-    except FileNotFoundError:
-        raise RunError(f"--failed-from {run_dir}: no summary.json (not a run directory?)") from None
+        state.read_summary(run_dir)
+        table = state.read_table(run_dir)
+    except FileNotFoundError as exc:
+        missing = Path(exc.filename or "summary.json").name
+        raise RunError(f"--failed-from {run_dir}: no {missing} (not a run directory?)") from None
     except state.StateError as exc:
         raise RunError(f"--failed-from: {exc}") from None
-    failed = [(r["id"], r["seed"]) for r in summary["cases"] if not r["success"]]
+    t = table.file.read(columns=["id", "seed", "success"])
+    t = t.filter(pc.invert(t.column("success")))
+    failed = list(zip(t.column("id").to_pylist(), t.column("seed").to_pylist(), strict=True))
     cases = Cases(campaign)
     out = []
     for case_id, seed in failed:

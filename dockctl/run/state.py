@@ -3,10 +3,11 @@
 run.lifetime writes these files; this module reads them for --resume, --failed-from and report:
 
 - run.json, the manifest: the campaign's hash, the log mode, the case count, the selection;
-- cases.jsonl, the journal: a line per finished case, tied to its run by the campaign's hash
-  (`run`), and to its case by index, id and seed;
-- tracks.jsonl, the logged cases' plan-view tracks, tied the same way;
+- tracks.jsonl, the logged cases' plan-view tracks: a line each, tied to its run by the
+  campaign's hash (`run`), and to its case by index, id and seed;
 - summary.json.
+
+The journal of rows (cases.parquet and journal/) is run.journal's to read.
 
 Each is read from a regular file only and at most its bound. A malformed manifest or summary
 is a StateError naming the file (exit 2). A journal line that does not belong to the run is
@@ -16,6 +17,7 @@ skipped with a notice naming its line, and its case runs again.
 from __future__ import annotations
 
 import contextlib
+import hashlib
 import json
 import os
 from collections.abc import Callable, Iterator
@@ -23,21 +25,37 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+import pyarrow as pa
+import pyarrow.compute as pc
 import yaml
 from pydantic import TypeAdapter, ValidationError
 
-from dockctl.campaign import Cases, case_index, yamlsrc
+from dockctl.campaign import Campaign, Cases, yamlsrc
+from dockctl.campaign.vehicle import campaign_vehicles, vehicle_model
 from dockctl.errors import DockctlError
 from dockctl.fsutil import RefusedError, open_regular, read_bounded
+from dockctl.report.table import TABLE, Table, TableError
 from dockctl.report.types import Summary
-from dockctl.run.directory import MANIFEST_BYTES, RESOLVED
-from dockctl.sim.row import CaseRow, row_problem, saturation_problem, validation_problem
+from dockctl.run.batch import LOG_MODES
+from dockctl.run.directory import MANIFEST, MANIFEST_BYTES, RESOLVED, RunError
+from dockctl.run.recording import MAX_LOGS
+from dockctl.sim.row import row_problem, saturation_problem, validation_problem
 
-SUMMARY_BYTES = 1 << 30  # summary.json of a campaign of max_cases (about 1 kB a case)
-LINE_BYTES = 1 << 20  # one journal line
+SUMMARY_BYTES = 1 << 28  # summary.json: aggregates and at most FAILED_KEPT rows
+LINE_BYTES = 1 << 20  # one line of tracks.jsonl
 NOTICES_SHOWN = 5  # skipped journal lines named one by one; the rest are counted
 
 _SUMMARY = TypeAdapter(Summary)
+
+
+def campaign_hash(c: Campaign) -> str:
+    """The content hash that ties a run directory to its campaign (after --seed and --set)
+    and to the numbers of the vehicle files it names (a file edited between a run and its
+    resume would mix two vehicles)."""
+    h = hashlib.sha256(c.model_dump_json().encode())
+    for ref in campaign_vehicles(c):
+        h.update(vehicle_model(ref).model_dump_json().encode())
+    return h.hexdigest()
 
 
 class StateError(DockctlError):
@@ -89,6 +107,38 @@ def read_manifest(out_dir: Path, log_modes: tuple[str, ...]) -> dict[str, Any]:
     return m
 
 
+def checked_manifest(
+    output: Path, campaign: Campaign, file: str | Path, options: Any
+) -> dict[str, Any]:
+    """The manifest of the run in output, if it was started from this campaign, selection
+    and log options (run.lifetime.Options); a RunError saying what differs otherwise."""
+    try:
+        manifest = read_manifest(output, LOG_MODES)
+    except FileNotFoundError:
+        raise RunError(f"{output}: no run to resume (no {MANIFEST})") from None
+    if manifest["campaign_sha256"] != campaign_hash(campaign):
+        raise RunError(
+            f"{file}: not the campaign of the run in {output} (its content hash differs); "
+            "resume with the same file, --seed, --set and vehicle files"
+        )
+    if manifest.get("selected") != options.selected:
+        raise RunError(
+            f"{output}: the run was started with other cases selected (--only, "
+            "--failed-from); resume with the same selection"
+        )
+    if checked_logs(options.logs) not in (None, manifest["logs"]):
+        raise RunError(f"--logs: the run in {output} was started with --logs {manifest['logs']}")
+    if options.max_logs not in (None, manifest.get("max_logs", MAX_LOGS)):
+        raise RunError(f"--max-logs: the run in {output} was started with {manifest['max_logs']}")
+    return manifest
+
+
+def checked_logs(logs: str | None) -> str | None:
+    if logs is not None and logs not in LOG_MODES:
+        raise RunError(f"--logs: {logs!r} is not one of {', '.join(LOG_MODES)}")
+    return logs
+
+
 def _int_list(v: Any) -> bool:
     return isinstance(v, list) and all(type(i) is int for i in v)
 
@@ -133,18 +183,16 @@ class Owner:
 RUN_AGAIN = "the cases of skipped lines run again"
 
 
-def read_lines(
-    path: Path, owner: Owner, check_row: bool, then: str = RUN_AGAIN
-) -> tuple[dict[int, Any], list[str]]:
-    """The entries of a journal (check_row: of cases.jsonl, each a summary row) that belong to
-    owner's run, by index (a later line for a case replaces an earlier one), and a notice for
-    the lines skipped, ending with what then happens to their cases."""
+def read_lines(path: Path, owner: Owner, then: str = RUN_AGAIN) -> tuple[dict[int, Any], list[str]]:
+    """The tracks of tracks.jsonl that belong to owner's run, by index (a later line for a
+    case replaces an earlier one), and a notice for the lines skipped, ending with what then
+    happens to their cases."""
     entries: dict[int, Any] = {}
     skipped: list[str] = []
     try:
         with _reading(path):
             for n, line in _lines(path):
-                got = _entry(line, owner, check_row)
+                got = _entry(line, owner)
                 if isinstance(got, str):
                     skipped.append(f"{path}:{n}: skipped, {got}")
                 else:
@@ -154,8 +202,8 @@ def read_lines(
     return entries, _summarised(skipped, then)
 
 
-def _entry(line: bytes | None, owner: Owner, check_row: bool) -> tuple[int, dict] | str:
-    """A journal line's (index, entry), or why it does not count."""
+def _entry(line: bytes | None, owner: Owner) -> tuple[int, dict] | str:
+    """A line's (index, track), or why it does not count."""
     if line is None:
         return f"longer than {LINE_BYTES:,} bytes"
     try:
@@ -170,9 +218,8 @@ def _entry(line: bytes | None, owner: Owner, check_row: bool) -> tuple[int, dict
     entry = dict(entry)
     i = entry.pop("index")
     entry.pop("run", None)
-    if not check_row:
-        entry.pop("seed")  # a track is stored as {"id": ..., **track}
-    why = _row_problem(entry, owner.case(i)[2]) if check_row else _track_problem(entry)
+    entry.pop("seed")  # a track is stored as {"id": ..., **track}
+    why = _track_problem(entry)
     return (i, entry) if why is None else why
 
 
@@ -198,13 +245,6 @@ def _summarised(skipped: list[str], then: str) -> list[str]:
     return [*skipped[:NOTICES_SHOWN], *tail, then]
 
 
-def _row_problem(row: dict[str, Any], params: frozenset[str] | None) -> str | None:
-    why = row_problem(row)
-    if why is None and params is not None and set(row["params"]) != params:
-        why = f"params name {sorted(row['params'])}, not the case's {sorted(params)}"
-    return None if why is None else f"not a summary row ({why})"
-
-
 def _track_problem(track: dict[str, Any]) -> str | None:
     keys = ("t", "x", "y", "psi", "current", "platform")
     for k in keys:
@@ -217,7 +257,7 @@ def _track_problem(track: dict[str, Any]) -> str | None:
 
 
 def drop_cut_line(path: Path) -> str | None:
-    """Truncate a journal whose last line was cut off by a crash (no final newline) to its
+    """Truncate a file of lines whose last line was cut off by a crash (no final newline) to its
     last whole line, so that the next row is not glued onto it; a notice if it was."""
     try:
         with _reading(path), open_regular(path) as f:
@@ -263,8 +303,8 @@ def read_summary(out_dir: Path) -> Summary:
 
 
 def _summary_problem(s: Summary) -> str | None:
-    bad = ((k, row_problem(r)) for k, r in enumerate(s["cases"]))
-    problem = next((f"cases.{k}: {p}" for k, p in bad if p), None)
+    bad = ((k, row_problem(r)) for k, r in enumerate(s["failed_cases"]))
+    problem = next((f"failed_cases.{k}: {p}" for k, p in bad if p), None)
     groups = [s["aggregate"], *(g for a in s["aggregate"]["by_axis"].values() for g in a.values())]
     for g in groups if problem is None else ():
         if p := saturation_problem(g["saturation"]):
@@ -272,15 +312,34 @@ def _summary_problem(s: Summary) -> str | None:
     return problem
 
 
-def read_report_tracks(
-    out_dir: Path, rows: list[CaseRow]
-) -> tuple[list[dict[str, Any]], list[str]]:
-    """The tracks of a finished run's summary rows, in index order, for `dockctl report`,
-    and a notice for the lines left out (that match no row, or are no track)."""
-    by_index = {case_index(r["id"]): (r["id"], r["seed"], None) for r in rows}
+def read_table(out_dir: Path) -> Table:
+    """A run's cases table, checked to be one dockctl wrote for a campaign (its schema and
+    metadata): a StateError naming it otherwise; FileNotFoundError when there is none."""
+    path = out_dir / TABLE
+    with _reading(path), open_regular(path):
+        pass  # a regular file, not a link to one
+    try:
+        table = Table(path)
+        problem = table.problem()
+    except TableError:
+        problem = "its columns or metadata"
+    except (OSError, pa.ArrowException) as exc:
+        problem = f"not readable as Parquet: {exc}"
+    if problem:
+        raise StateError(f"{path}: not a dockctl cases table ({problem})")
+    return table
+
+
+def read_report_tracks(out_dir: Path, table: Table) -> tuple[list[dict[str, Any]], list[str]]:
+    """The tracks of a finished run's logged cases, in index order, for `dockctl report`,
+    and a notice for the lines left out (that match no logged case, or are no track)."""
+    logged = table.file.read(columns=["index", "id", "seed", "log"])
+    logged = logged.filter(pc.is_valid(logged.column("log")))
+    cols = [logged.column(k).to_pylist() for k in ("index", "id", "seed")]
+    by_index = {i: (case_id, seed, None) for i, case_id, seed in zip(*cols, strict=True)}
     owner = Owner(None, by_index.get)
     left_out = "the plan view leaves out the cases of skipped lines"
-    tracks, skipped = read_lines(out_dir / "tracks.jsonl", owner, check_row=False, then=left_out)
+    tracks, skipped = read_lines(out_dir / "tracks.jsonl", owner, then=left_out)
     return [tracks[i] for i in sorted(tracks)], skipped
 
 

@@ -1,0 +1,294 @@
+"""The cases table: every case's summary row as one row of `cases.parquet` (Apache Parquet,
+zstd), a typed column each, so that a campaign of a million cases is read by column and in
+row groups, never as a million Python objects.
+
+Columns, in order: `index`, `id`, `seed`, `success`, `outcome`, the row's numbers
+(`time_to_dock_s`, ...), `param.PATH` for each swept and drawn parameter (its scenario
+field's type; a list or mapping as JSON text), `ACTUATOR.fraction`, `.duration_s` and
+`.peak_command` for each axis (then each thruster, where the campaign may use them), and
+`log`, `error`, `log_error`. A missing number is null. `dockctl report DIR --csv` exports
+the table with these names (write_csv).
+
+The schema carries, under the key `dockctl`, the run's campaign hash and each parameter's
+kind, so that a table (or a part of the journal, run.journal) is tied to its run.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+from collections.abc import Iterable, Iterator
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Literal, get_args, get_origin
+
+import numpy as np
+import pyarrow as pa
+import pyarrow.compute as pc
+import pyarrow.parquet as pq
+
+from dockctl.campaign import Campaign
+from dockctl.campaign.paths import SCENARIO_LEAVES
+from dockctl.campaign.propulsion import THRUSTER_NAMES
+from dockctl.sim.result import SUCCESS_OUTCOMES
+from dockctl.sim.row import ALL_OUTCOMES, CaseRow, Saturation
+from dockctl.sim.vehicle import ACTUATORS
+
+TABLE = "cases.parquet"
+ROW_GROUP = 65_536  # rows a row group: a column of one is at most half a megabyte
+FORMAT = 1  # of the schema's dockctl metadata
+NUMBERS = (
+    "time_to_dock_s",
+    "switch_time_s",
+    "end_time_s",
+    "landing_offset_m",
+    "touchdown_speed_mps",
+    "max_roll_rad",
+    "max_pitch_rad",
+    "max_lateral_deviation_m",
+    "energy_j",
+)
+COUNTS = ("attempts", "diverged_step")
+SATURATION = ("fraction", "duration_s", "peak_command")
+TEXTS = ("log", "error", "log_error")
+_KINDS = {"float": pa.float64(), "int": pa.int64(), "bool": pa.bool_(), "str": pa.string()}
+
+
+def _kind(path: str) -> str:
+    """How a parameter's values are stored: float, int, bool, str, or json (anything else)."""
+    leaf = SCENARIO_LEAVES.get(path)
+    if leaf is None:
+        return "json"
+    types = set(get_args(leaf.annotation)) - {type(None)} or {leaf.annotation}
+    if types == {bool}:
+        return "bool"
+    if types <= {int, float} and get_origin(leaf.annotation) is not tuple:
+        return "float" if float in types else "int"
+    if types == {str} or get_origin(leaf.annotation) is Literal:
+        return "str"
+    return "json"
+
+
+def _may_use_thrusters(c: Campaign) -> bool:
+    path = "propulsion.model"
+    values = {c.base.propulsion.model, *c.sweep.get(path, [])}
+    if c.monte_carlo and (d := c.monte_carlo.params.get(path)) is not None:
+        values |= set(getattr(d, "values", ()))
+    return "thrusters" in values
+
+
+@dataclass(frozen=True)
+class Layout:
+    """The columns of a campaign's table: its parameters with their kinds, the actuators
+    (then thrusters) with a saturation, and the run they belong to (its campaign hash)."""
+
+    params: tuple[tuple[str, str], ...]
+    saturation: tuple[str, ...]
+    run: str
+
+    @classmethod
+    def of(cls, campaign: Campaign, run: str) -> Layout:
+        drawn = list(campaign.monte_carlo.params) if campaign.monte_carlo else []
+        paths = dict.fromkeys([*campaign.sweep, *drawn])  # a case's params, in their order
+        thrusters = THRUSTER_NAMES if _may_use_thrusters(campaign) else ()
+        return cls(tuple((p, _kind(p)) for p in paths), (*ACTUATORS, *thrusters), run)
+
+    @property
+    def schema(self) -> pa.Schema:
+        fields = [
+            ("index", pa.int64()),
+            ("id", pa.string()),
+            ("seed", pa.uint64()),
+            ("success", pa.bool_()),
+            ("outcome", pa.string()),
+            *((n, pa.float64()) for n in NUMBERS),
+            *((n, pa.int64()) for n in COUNTS),
+            *((f"param.{p}", _KINDS.get(k, pa.string())) for p, k in self.params),
+            *((f"{a}.{s}", pa.float64()) for a in self.saturation for s in SATURATION),
+            *((n, pa.string()) for n in TEXTS),
+        ]
+        meta = {"format": FORMAT, "run": self.run, "params": dict(self.params)}
+        return pa.schema(fields, metadata={"dockctl": json.dumps(meta)})
+
+    def batch(self, finished: Iterable[tuple[int, CaseRow]]) -> pa.RecordBatch:
+        """The rows of finished (index, row) pairs as a record batch of this layout."""
+        pairs = list(finished)
+        rows = [r for _, r in pairs]
+        cols: list[list[Any]] = [[i for i, _ in pairs]]
+        cols += [[r[k] for r in rows] for k in ("id", "seed", "success", "outcome")]
+        cols += [[r[k] for r in rows] for k in (*NUMBERS, *COUNTS)]
+        for p, kind in self.params:
+            values = [r["params"].get(p) for r in rows]
+            cols.append([_stored(v) for v in values] if kind == "json" else values)
+        for a in self.saturation:
+            sat = [r["saturation"].get(a) or {} for r in rows]
+            cols += [[s.get(k) for s in sat] for k in SATURATION]
+        cols += [[r[k] for r in rows] for k in TEXTS]
+        return pa.RecordBatch.from_arrays(
+            [pa.array(c, f.type) for c, f in zip(cols, self.schema, strict=True)],
+            schema=self.schema,
+        )
+
+    def rows(self, table: pa.Table | pa.RecordBatch) -> list[tuple[int, CaseRow]]:
+        """(index, row) of each row of a table of this layout, as dockctl's rows are."""
+        json_params = {p for p, k in self.params if k == "json"}
+        out = []
+        for d in table.to_pylist():
+            params = {
+                p: json.loads(v) if p in json_params and v is not None else v
+                for p, v in ((p, d[f"param.{p}"]) for p, _ in self.params)
+            }
+            sat = {}
+            for a in self.saturation:
+                s = Saturation(**{k: d[f"{a}.{k}"] for k in SATURATION})
+                if a in ACTUATORS or s["fraction"] is not None:  # a thruster the case has
+                    sat[a] = s
+            row = {"id": d["id"], "params": params, "seed": d["seed"]}
+            row |= {k: d[k] for k in ("success", "outcome", *NUMBERS, *COUNTS)}
+            row |= {"saturation": sat, **{k: d[k] for k in TEXTS}}
+            out.append((d["index"], CaseRow(**row)))
+        return out
+
+
+def _stored(v: Any) -> str | None:
+    return None if v is None else json.dumps(v)
+
+
+def layout_of(schema: pa.Schema) -> Layout | None:
+    """The layout a table's schema was written with (None: not a dockctl table); its
+    saturation names read from its columns."""
+    try:
+        meta = json.loads(schema.metadata[b"dockctl"])
+        params = tuple((str(p), str(k)) for p, k in meta["params"].items())
+        run = str(meta["run"])
+    except (KeyError, TypeError, ValueError, AttributeError):
+        return None
+    names = [n.removesuffix(".fraction") for n in schema.names if n.endswith(".fraction")]
+    layout = Layout(params, tuple(names), run)
+    return layout if layout.schema.equals(schema, check_metadata=True) else None
+
+
+class TableError(ValueError):
+    """A Parquet file whose columns or metadata are not those of a dockctl cases table."""
+
+
+class Table:
+    """A run's cases table read back by column (the cases in index order)."""
+
+    def __init__(self, path: Path):
+        self.path = path
+        self.file = pq.ParquetFile(path)
+        layout = layout_of(self.file.schema_arrow)
+        if layout is None:
+            raise TableError(f"{path}: not a dockctl cases table (its columns or metadata)")
+        self.layout = layout
+
+    def __len__(self) -> int:
+        return self.file.metadata.num_rows
+
+    def column(self, name: str) -> np.ndarray:
+        """A column as numpy: numbers as float64 with NaN for null (counts too, when any is
+        null), flags as bool, text as objects (None for null; one object per distinct text,
+        not per row)."""
+        col = self.file.read(columns=[name]).column(0)
+        if pa.types.is_string(col.type):
+            d = pc.dictionary_encode(col).combine_chunks()
+            values = np.array([*d.dictionary.to_pylist(), None], dtype=object)
+            return values[d.indices.fill_null(len(values) - 1).to_numpy()]
+        return col.to_numpy()
+
+    def rows(self, positions: np.ndarray | list[int] | None = None) -> list[tuple[int, CaseRow]]:
+        """(index, row) of the rows at positions (all rows when None), in that order, reading
+        only the row groups that hold them."""
+        if positions is None:
+            return self.layout.rows(self.file.read())
+        return self.layout.rows(self.take(positions))
+
+    def take(self, positions: np.ndarray | list[int]) -> pa.Table:
+        """The rows at positions, in that order, read from the row groups that hold them."""
+        at = np.asarray(positions, dtype=np.int64)
+        if not len(at):
+            return self.layout.schema.empty_table()
+        meta = self.file.metadata
+        sizes = np.array([meta.row_group(g).num_rows for g in range(meta.num_row_groups)])
+        starts = np.concatenate([[0], np.cumsum(sizes)])
+        g = np.searchsorted(starts, at, side="right") - 1  # each position's row group
+        groups = np.unique(g)
+        t = self.file.read_row_groups(groups.tolist())
+        offset = np.zeros(len(sizes), np.int64)  # where each group read starts in t
+        offset[groups] = np.concatenate([[0], np.cumsum(sizes[groups])[:-1]])
+        local = at - starts[g] + offset[g]
+        return t.take(pa.array(local))
+
+    def problem(self) -> str | None:
+        """Why the rows are not as dockctl writes them, or None: ids that are case ids of
+        their index, each case once, outcomes dockctl's and success theirs, finite numbers, a
+        log only at its case's own path. Read a column at a time."""
+        t = self.file.read(columns=["index", "id", "success", "outcome", "log"])
+        index, case_id = t.column("index"), t.column("id")
+        if len(pc.unique(index)) != len(index):
+            return "a case appears twice"
+        if not _all(pc.match_substring_regex(case_id, _CASE_ID)):
+            return "an id is not a case id (cNNNN and its swept values)"
+        if not _all(
+            pc.equal(pc.cast(pc.replace_substring_regex(case_id, _INDEX, r"\1"), pa.int64()), index)
+        ):
+            return "an id is not its index's case"
+        outcome = t.column("outcome")
+        if not _all(pc.is_in(outcome, pa.array(ALL_OUTCOMES))):
+            return "an outcome is not one of dockctl's"
+        won = pc.is_in(outcome, pa.array(sorted(SUCCESS_OUTCOMES)))
+        if not _all(pc.equal(won, t.column("success"))):
+            return "a success does not match its outcome"
+        own = pc.binary_join_element_wise("logs/", case_id, ".mcap", "")
+        if not _all(pc.or_kleene(pc.is_null(t.column("log")), pc.equal(t.column("log"), own))):
+            return "a log is not its case's own (logs/ID.mcap)"
+        for name in self.layout.schema.names:
+            if self.layout.schema.field(name).type == pa.float64():
+                col = self.file.read(columns=[name]).column(0)
+                if not _all(pc.or_kleene(pc.is_null(col), pc.is_finite(col))):
+                    return f"{name} is not a finite number"
+        return None
+
+    def sample(self, limit: int) -> list[CaseRow]:
+        """Every row, or limit of them evenly spaced when there are more (bounded work)."""
+        n = len(self)
+        at = np.arange(n) if n <= limit else np.linspace(0, n - 1, limit).round().astype(int)
+        return [r for _, r in self.rows(at)]
+
+    def positions(self, indices: Iterable[int]) -> np.ndarray:
+        """Where the rows of these case indices are (those the table has), in index order."""
+        index = self.column("index")
+        want = np.unique(np.fromiter(indices, np.int64))
+        at = np.searchsorted(index, want)
+        at = at[at < len(index)]
+        return at[np.isin(index[at], want)]
+
+    def batches(self, size: int = ROW_GROUP) -> Iterator[pa.RecordBatch]:
+        return self.file.iter_batches(batch_size=size)
+
+
+_CASE_ID = r"^c\d{1,18}(_[A-Za-z0-9._+-]*)*$"  # what campaign.Cases names
+_INDEX = r"^c(\d{1,18}).*$"
+
+
+def _all(flags: pa.ChunkedArray | pa.Array) -> bool:
+    """Every flag holds (a null does not)."""
+    return pc.all(pc.fill_null(flags, False)).as_py() is not False
+
+
+def rows_of(run_dir: Path) -> list[CaseRow]:
+    """Every row of a run's table, in index order (for small runs, tests and scripts)."""
+    return [r for _, r in Table(run_dir / TABLE).rows()]
+
+
+def write_csv(table: Table, out: io.TextIOBase) -> None:
+    """The table as CSV (its columns but the index; bools as True/False, null empty),
+    written a row group at a time."""
+    names = [n for n in table.layout.schema.names if n != "index"]
+    w = csv.writer(out, lineterminator="\n")
+    w.writerow(names)
+    for b in table.batches():
+        cols = [b.column(n).to_pylist() for n in names]
+        w.writerows(zip(*cols, strict=True))

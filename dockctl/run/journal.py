@@ -1,0 +1,197 @@
+"""The journal of a run: what --resume reads back, with no row written twice.
+
+Each finished batch's rows are written, as the batch finishes, as one Parquet file of the
+cases table's layout under journal/ (numbered in the order written, fsynced, under its final
+name only when whole). When the run finishes (or is interrupted), the table and the parts
+are merged into cases.parquet (the cases in index order, a later row of a case replacing an
+earlier one, in row groups of table.ROW_GROUP), and the parts are removed. So the table
+itself is the journal of a run that stopped: a resumed run reads cases.parquet and any parts
+after it, and its table has the same bytes as a run that never stopped.
+
+What a run keeps in memory of its cases is the Ledger: a few flags a case, never its row.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import pyarrow as pa
+import pyarrow.compute as pc
+import pyarrow.parquet as pq
+
+from dockctl.fsutil import atomic_file
+from dockctl.report.table import ROW_GROUP, TABLE, Layout, Table, TableError
+from dockctl.run.directory import PARTS
+
+NOTICES_SHOWN = 5  # parts skipped named one by one; the rest are counted
+_WRITE = {"compression": "zstd", "use_dictionary": True, "write_statistics": True}
+
+
+def write_table(path: Path, batches, schema: pa.Schema) -> None:
+    """Record batches written as one Parquet file at path, atomically (row groups of at most
+    ROW_GROUP rows, cut at multiples of it so that the bytes depend on the rows alone)."""
+    with atomic_file(path) as f, pq.ParquetWriter(f, schema, **_WRITE) as w:
+        for b in batches:
+            w.write_batch(b, row_group_size=ROW_GROUP)
+
+
+@dataclass
+class Ledger:
+    """Per case of a campaign of n cases: finished, succeeded, in error, with a log, with a
+    log that could not be written; and which source (0 the table, k the k-th part) holds
+    its row at which position, for the merge. Logged cases' log paths by index."""
+
+    n: int
+    done: np.ndarray = field(init=False)
+    success: np.ndarray = field(init=False)
+    error: np.ndarray = field(init=False)
+    log_error: np.ndarray = field(init=False)
+    source: np.ndarray = field(init=False)
+    position: np.ndarray = field(init=False)
+    logs: dict[int, str] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        for name in ("done", "success", "error", "log_error"):
+            setattr(self, name, np.zeros(self.n, bool))
+        self.source = np.full(self.n, -1, np.int32)
+        self.position = np.zeros(self.n, np.int64)
+
+    def __len__(self) -> int:
+        return int(self.done.sum())
+
+    @property
+    def succeeded(self) -> int:
+        return int((self.done & self.success).sum())
+
+    def add(self, rows: pa.RecordBatch | pa.Table, source: int) -> None:
+        """The rows of one source: each replaces what the ledger held of its case."""
+        i = rows.column("index").to_numpy()
+        self.done[i] = True
+        self.success[i] = rows.column("success").to_numpy(zero_copy_only=False)
+        self.error[i] = _flags(pc.equal(rows.column("outcome"), "error"))
+        self.log_error[i] = _flags(pc.is_valid(rows.column("log_error")))
+        self.source[i], self.position[i] = source, np.arange(len(i))
+        logged = _flags(pc.is_valid(rows.column("log")))
+        for k in np.flatnonzero(logged):
+            self.logs[int(i[k])] = str(rows.column("log")[int(k)])
+        for k in np.flatnonzero(~logged):
+            self.logs.pop(int(i[k]), None)
+
+    def drop(self, indices: list[int]) -> None:
+        self.done[indices] = False
+        for i in indices:
+            self.logs.pop(i, None)
+
+    def failed(self) -> np.ndarray:
+        """The failed cases by index (a case in error has nothing to log)."""
+        return np.flatnonzero(self.done & ~self.success & ~self.error)
+
+
+def log_errors(rows: pa.RecordBatch) -> list[tuple[str, str]]:
+    """(id, why) of the rows whose log could not be written."""
+    bad = rows.filter(pc.is_valid(rows.column("log_error")))
+    return list(zip(bad.column("id").to_pylist(), bad.column("log_error").to_pylist(), strict=True))
+
+
+def _flags(a: pa.Array | pa.ChunkedArray) -> np.ndarray:
+    return np.asarray(a.to_numpy(zero_copy_only=False), dtype=bool)
+
+
+class Journal:
+    """The sources of a run's rows (its table, then its parts), read back checked, and the
+    parts this run appends."""
+
+    def __init__(self, run_dir: Path, layout: Layout, n: int, selected: list[int] | None):
+        self.dir, self.layout, self.n = run_dir, layout, n
+        self.keep = None if selected is None else np.isin(np.arange(n), selected)
+        self.ledger = Ledger(n)
+        self.sources: list[Path] = []
+        self.next_part = 0
+
+    @property
+    def parts(self) -> Path:
+        return self.dir / PARTS
+
+    def read(self) -> list[str]:
+        """The table and the parts of an earlier run into the ledger; a notice for each
+        source skipped (its cases run again)."""
+        skipped = []
+        names = sorted(self.parts.glob("*.parquet")) if self.parts.is_dir() else []
+        self.next_part = 1 + max((_number(p) for p in names), default=-1)
+        for path in [p for p in (self.dir / TABLE,) if p.exists()] + names:
+            got = self._checked(path)
+            if isinstance(got, str):
+                skipped.append(f"{path}: skipped, {got}")
+                continue
+            self.sources.append(path)
+            self.ledger.add(got, len(self.sources) - 1)
+        if len(skipped) > NOTICES_SHOWN:
+            more = len(skipped) - NOTICES_SHOWN
+            skipped = [*skipped[:NOTICES_SHOWN], f"... and {more} more parts skipped"]
+        return [*skipped, "the cases of skipped parts run again"] if skipped else []
+
+    def _checked(self, path: Path) -> pa.Table | str:
+        """The columns the ledger needs of a source, or why it does not count."""
+        try:
+            table = Table(path)
+            if table.layout != self.layout:
+                return "written by another run (its campaign, --seed or --set differ)"
+            problem = table.problem()
+            t = table.file.read(columns=["index", "success", "outcome", "log", "log_error"])
+        except TableError:
+            return "not a dockctl cases table"
+        except (OSError, pa.ArrowException) as exc:
+            return f"not readable as Parquet ({exc})"
+        i = t.column("index").to_numpy()
+        if problem is None and len(i) and (i.min() < 0 or i.max() >= self.n):
+            problem = "an index is not a case of this run"
+        if problem is None and self.keep is not None and not self.keep[i].all():
+            problem = "a case is not of this run's selection"
+        return problem or t
+
+    def append(self, rows: pa.RecordBatch) -> None:
+        """A finished batch's rows, durable before the ledger counts them."""
+        self.parts.mkdir(exist_ok=True)
+        path = self.parts / f"{self.next_part:08d}.parquet"
+        write_table(path, [rows], self.layout.schema)
+        self.next_part += 1
+        self.sources.append(path)
+        self.ledger.add(rows, len(self.sources) - 1)
+
+    def merge(self) -> None:
+        """cases.parquet from every source, each finished case's latest row in index order;
+        the parts then removed."""
+        ledger = self.ledger
+        wanted = np.flatnonzero(ledger.done)
+        sources = [Table(p) for p in self.sources]
+
+        def chunks():
+            for s in range(0, len(wanted), ROW_GROUP):
+                idx = wanted[s : s + ROW_GROUP]
+                pieces = []
+                for k in np.unique(ledger.source[idx]):
+                    at = np.sort(ledger.position[idx[ledger.source[idx] == k]])
+                    pieces.append(sources[k].take(at))
+                t = pa.concat_tables(pieces)
+                yield from t.take(pc.sort_indices(t.column("index"))).to_batches()
+
+        write_table(self.dir / TABLE, chunks(), self.layout.schema)
+        if self.parts.is_dir():  # merged, or skipped with a notice: the table replaces them
+            for path in self.parts.glob("*.parquet"):
+                path.unlink()
+            if not any(self.parts.iterdir()):
+                self.parts.rmdir()
+        table = self.dir / TABLE
+        self.sources = [table]
+        ledger.source[wanted], ledger.position[wanted] = 0, np.arange(len(wanted))
+        ledger.source[~ledger.done] = -1
+        self.next_part = 0
+
+
+def _number(path: Path) -> int:
+    try:
+        return int(path.stem)
+    except ValueError:
+        return -1
