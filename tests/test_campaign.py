@@ -144,7 +144,7 @@ def test_samplers_are_reproducible_and_follow_their_distribution(tmp_path, sampl
     """
     c = campaign.load(write(tmp_path, text)).campaign
     a, b = campaign.Cases(c), campaign.Cases(c)
-    assert a.draws == b.draws
+    assert all(list(a.draws[p]) == list(b.draws[p]) for p in a.draws)
     speed = np.array(a.draws["current.speed"])
     assert speed.min() >= 0.1 and speed.max() <= 0.3
     y = np.array(a.draws["start.y"])

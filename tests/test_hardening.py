@@ -247,8 +247,8 @@ def test_draws_beyond_floating_point_are_a_located_validation_error(tmp_path):
         """,
     )
     message = (
-        f"{f}:6:14: monte_carlo.params.start.y: 4 of 4 draws are not finite numbers (the "
-        "first: nan); the distribution is beyond floating point\n"
+        f"{f}:6:14: monte_carlo.params.start.y: draws are not finite numbers (the first: "
+        "nan); the distribution is beyond floating point\n"
     )
     for command in ("validate", "cases", "run"):
         r = dockctl(command, f, *(["-o", tmp_path / "out"] if command == "run" else []))

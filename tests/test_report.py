@@ -108,11 +108,15 @@ def test_the_ks_distance_is_scipys():
 
 def _columns(arrays: dict, params: dict) -> Columns:
     """Columns of a table held in memory: these arrays, these parameters."""
-    table = SimpleNamespace(
-        column=arrays.__getitem__,
-        layout=SimpleNamespace(params=tuple(params.items()), saturation=()),
-    )
-    return Columns(table, np.arange(len(arrays["success"])))
+
+    class InMemory:
+        layout = SimpleNamespace(params=tuple(params.items()), saturation=())
+        column = staticmethod(arrays.__getitem__)
+
+        def __len__(self) -> int:
+            return len(arrays["success"])
+
+    return Columns(InMemory())
 
 
 def test_failed_cases_are_named_with_their_reason_log_and_rerun(drawn_run):

@@ -151,7 +151,7 @@ batch_size: 2
 base:
   steps: docking
   time_limit_s: 12
-  dt: 0.002  # five times the steps: the compiled core would finish before a signal lands
+  dt: 0.001  # ten times the steps: the compiled core would finish before a signal lands
   camera: {pixel_noise_px: 0.5}
 sweep:
   start.x: [-0.4, -0.2, 0.0, 0.2]

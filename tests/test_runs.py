@@ -32,7 +32,7 @@ def test_a_resumed_run_redoes_only_the_batches_it_had_not_finished(tmp_path):
     f = write(tmp_path, QUICK)
     c = campaign.load(f).campaign
     run = runs.Run.create(c, f, tmp_path / "r", ONE_PROCESS)
-    assert run.pending() == [[0, 1], [2, 3], [4, 5]]  # batch_size 2
+    assert list(map(list, run.pending())) == [[0, 1], [2, 3], [4, 5]]  # batch_size 2
     run.execute()
     with pytest.raises(runs.RunError, match="another dockctl run is writing there"):
         runs.Run.resume(c, f, tmp_path / "r")  # while the first one holds it
@@ -41,7 +41,9 @@ def test_a_resumed_run_redoes_only_the_batches_it_had_not_finished(tmp_path):
     run.close()
     parts[2].unlink()  # the last batch's part never written: a crash
     again = runs.Run.resume(c, f, tmp_path / "r")
-    assert again.pending() == [[4, 5]] and np.flatnonzero(again.ledger.done).tolist() == [
+    assert list(map(list, again.pending())) == [[4, 5]] and np.flatnonzero(
+        again.ledger.done
+    ).tolist() == [
         0,
         1,
         2,
@@ -51,7 +53,10 @@ def test_a_resumed_run_redoes_only_the_batches_it_had_not_finished(tmp_path):
     assert not (tmp_path / "r" / runs.PARTS).exists() and len(cases(tmp_path / "r")) == 4
     kept_rows(tmp_path / "r", lambda i: i < 3)  # c0003 lost
     again = runs.Run.resume(c, f, tmp_path / "r")
-    assert again.pending() == [[2, 3], [4, 5]]  # a batch partly in the table runs again whole
+    assert list(map(list, again.pending())) == [
+        [2, 3],
+        [4, 5],
+    ]  # a batch partly in the table runs again whole
     assert np.flatnonzero(again.ledger.done).tolist() == [0, 1]
     again.close()
     with pytest.raises(runs.RunError, match="content hash differs"):

@@ -8,6 +8,7 @@ common_random_numbers).
 
 from __future__ import annotations
 
+import functools
 import itertools
 import math
 import re
@@ -58,8 +59,25 @@ class DrawError(ValueError):
         super().__init__(f"{path}: {message}")
 
 
-def draws(mc: MonteCarlo, seed: int) -> dict[str, list[Any]]:
-    """Every Monte-Carlo draw, per path: mc.cases values each."""
+class Picked:
+    """A parameter's draws from a set: the values and, per case, which one (as an array)."""
+
+    def __init__(self, values: list[Any], which: np.ndarray):
+        self.values, self.which = values, which
+
+    def __len__(self) -> int:
+        return len(self.which)
+
+    def __getitem__(self, j: int) -> Any:
+        return self.values[self.which[j]]
+
+
+Draws = np.ndarray | Picked  # one parameter's draws: numbers (float64 or int64), or picks
+
+
+def draws(mc: MonteCarlo, seed: int) -> dict[str, Draws]:
+    """Every Monte-Carlo draw, per path: mc.cases values each, as arrays (a million cases
+    of ten parameters are 80 MB, not the 350 MB of Python floats)."""
     if not mc.params:
         return {}
     from scipy import stats  # imported here: a third of a second, only Monte-Carlo needs it
@@ -83,7 +101,26 @@ def draws(mc: MonteCarlo, seed: int) -> dict[str, list[Any]]:
         }
 
 
-def _values(path: str, dist: Any, u: np.ndarray, stats: Any) -> list[Any]:
+EXTREMES = np.array([0.0, 1e-6, 0.5, 1 - 1e-6, 1.0])  # clipped to 1e-12 and 1 - 1e-12
+
+
+def draws_problem(mc: MonteCarlo) -> DrawError | None:
+    """Whether a distribution's draws can fail to be finite numbers, without drawing them:
+    each draw is its inverse CDF at a uniform number clipped into [1e-12, 1 - 1e-12], which
+    never falls as the number grows, so that the extremes bound every draw."""
+    from scipy import stats
+
+    with warnings.catch_warnings(), np.errstate(all="ignore"):
+        warnings.simplefilter("ignore")
+        for path, dist in mc.params.items():
+            try:
+                _values(path, dist, EXTREMES, stats)
+            except DrawError as exc:
+                return exc
+    return None
+
+
+def _values(path: str, dist: Any, u: np.ndarray, stats: Any) -> Draws:
     """One parameter's draws from its uniform numbers u, clipped to the field's bounds."""
     uj = np.clip(u, 1e-12, 1 - 1e-12)
     if isinstance(dist, Uniform):
@@ -98,19 +135,24 @@ def _values(path: str, dist: Any, u: np.ndarray, stats: Any) -> list[Any]:
         w = np.ones(len(dist.values)) if dist.weights is None else np.array(dist.weights)
         edges = np.cumsum(w / w.sum())
         idx = np.minimum(np.searchsorted(edges, uj, side="right"), len(dist.values) - 1)
-        return [dist.values[i] for i in idx]
+        return Picked(list(dist.values), idx)
     bad = ~np.isfinite(vals)
     if bad.any():
         raise DrawError(
             path,
-            f"{int(bad.sum())} of {len(vals)} draws are not finite numbers (the first: "
-            f"{vals[bad][0]}); the distribution is beyond floating point",
+            f"draws are not finite numbers (the first: {vals[bad][0]}); the distribution "
+            "is beyond floating point",
         )
     leaf = SCENARIO_LEAVES[path]
     vals = _clip_to(vals, leaf.bounds)
     if int in get_args(leaf.annotation) or leaf.annotation is int:
-        return [int(v) for v in np.round(vals)]
-    return [float(v) for v in vals]
+        return np.round(vals).astype(np.int64)
+    return np.asarray(vals, dtype=np.float64)
+
+
+def _scalar(v: Any) -> Any:
+    """A drawn number as Python's (float or int), any other value as it is."""
+    return v.item() if isinstance(v, np.generic) else v
 
 
 def _clip_to(vals: np.ndarray, bounds: tuple) -> np.ndarray:
@@ -144,30 +186,46 @@ class Case:
 
 
 class Cases:
-    """The expanded cases of a campaign, built on demand so that memory stays bounded."""
+    """The expanded cases of a campaign, built on demand so that memory stays bounded: the
+    draws are made where a case's values are first asked for (a worker), never for its id or
+    seed alone (the process that runs the campaign)."""
 
     def __init__(self, campaign: Campaign):
         self.campaign = campaign
         self.grid = list(itertools.product(*campaign.sweep.values()))
         self.per_point = campaign.monte_carlo.cases if campaign.monte_carlo else 1
-        self.draws = draws(campaign.monte_carlo, campaign.seed) if campaign.monte_carlo else {}
         self.width = max(4, len(str(len(self) - 1)))
         self._base = campaign.base.model_dump()
 
+    @functools.cached_property
+    def draws(self) -> dict[str, Draws]:
+        mc = self.campaign.monte_carlo
+        return draws(mc, self.campaign.seed) if mc else {}
+
     def __len__(self) -> int:
         return len(self.grid) * self.per_point
+
+    def __getstate__(self) -> dict[str, Any]:
+        return {k: v for k, v in self.__dict__.items() if k != "draws"}  # drawn where needed
+
+    def id(self, i: int) -> str:
+        """Case i's id: its index and swept values."""
+        swept = zip(self.campaign.sweep, self.grid[i // self.per_point], strict=True)
+        return "_".join([f"c{i:0{self.width}d}", *(_id_part(p, v) for p, v in swept)])
+
+    def seed(self, i: int) -> int:
+        """Case i's noise seed."""
+        seeds = self.campaign.case_seeds
+        by = i % self.per_point if self.campaign.common_random_numbers else i
+        return seeds[i] if seeds is not None else case_seed(self.campaign.seed, by)
 
     def __getitem__(self, i: int) -> Case:
         if not 0 <= i < len(self):
             raise IndexError(i)
         g, j = divmod(i, self.per_point)
         swept = dict(zip(self.campaign.sweep, self.grid[g], strict=True))
-        overrides = {**swept, **{p: v[j] for p, v in self.draws.items()}}
-        name = "_".join([f"c{i:0{self.width}d}", *(_id_part(p, v) for p, v in swept.items())])
-        seeds = self.campaign.case_seeds
-        by = j if self.campaign.common_random_numbers else i
-        seed = seeds[i] if seeds is not None else case_seed(self.campaign.seed, by)
-        return Case(i, name, seed, overrides)
+        drawn = {p: _scalar(v[j]) for p, v in self.draws.items()}
+        return Case(i, self.id(i), self.seed(i), {**swept, **drawn})
 
     def __iter__(self) -> Iterator[Case]:
         return (self[i] for i in range(len(self)))

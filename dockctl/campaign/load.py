@@ -15,7 +15,7 @@ from typing import Any, get_args
 from pydantic import BaseModel, ValidationError
 
 from dockctl.campaign import faults, vehicle, yamlsrc
-from dockctl.campaign.cases import DrawError, case_count, draws
+from dockctl.campaign.cases import case_count, draws_problem
 from dockctl.campaign.models import Campaign, Choice, Normal
 from dockctl.campaign.paths import SCENARIO_LEAVES, Leaf, set_path
 from dockctl.campaign.scenario import Scenario
@@ -276,15 +276,13 @@ def _fault_problems(c: Campaign, src: yamlsrc.Source) -> list[str]:
 
 
 def check_draws(c: Campaign, src: yamlsrc.Source) -> None:
-    """Every Monte-Carlo draw of c (with its seed) is a finite number: a distribution beyond
-    floating point is a located ScenarioError, found before any case runs."""
+    """Every Monte-Carlo draw of c is a finite number: a distribution beyond floating point
+    is a located ScenarioError, found before any case runs (and without drawing them)."""
     if c.monte_carlo is None:
         return
-    try:
-        draws(c.monte_carlo, c.seed)
-    except DrawError as exc:
+    if (exc := draws_problem(c.monte_carlo)) is not None:
         where = ("monte_carlo", "params", exc.path)
-        raise ScenarioError([src.locate(where, exc.message)]) from None
+        raise ScenarioError([src.locate(where, exc.message)])
 
 
 def _in_file_order(problems: list[str], src: yamlsrc.Source) -> list[str]:

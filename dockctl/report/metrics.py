@@ -26,9 +26,13 @@ def wilson_interval(k: int, n: int, z: float = 1.959963984540054) -> tuple[float
     return (max(0.0, centre - half), min(1.0, centre + half))
 
 
+CACHED_ROWS = 100_000  # a larger table's columns are read again where used, not kept
+
+
 class Columns:
     """The columns of a cases table (report.table.Table) for the cases at positions (all when
-    None): each column is read once for all the groups that slice it."""
+    None): each column of a table of up to CACHED_ROWS is read once for all the groups that
+    slice it."""
 
     def __init__(self, table: Any, at: np.ndarray | None = None, cache: dict | None = None):
         self.table, self.at = table, at
@@ -38,9 +42,11 @@ class Columns:
         return len(self.table) if self.at is None else len(self.at)
 
     def __getitem__(self, name: str) -> np.ndarray:
-        if name not in self.cache:
-            self.cache[name] = self.table.column(name)
-        full = self.cache[name]
+        full = self.cache.get(name)
+        if full is None:
+            full = self.table.column(name)
+            if len(self.table) <= CACHED_ROWS:
+                self.cache[name] = full
         return full if self.at is None else full[self.at]
 
     def where(self, mask: np.ndarray) -> Columns:

@@ -36,7 +36,7 @@ from dockctl.sim.row import ALL_OUTCOMES, CaseRow, Saturation
 from dockctl.sim.vehicle import ACTUATORS
 
 TABLE = "cases.parquet"
-ROW_GROUP = 65_536  # rows a row group: a column of one is at most half a megabyte
+ROW_GROUP = 16_384  # rows a row group: what a merge or a read holds at a time (5 MB)
 FORMAT = 1  # of the schema's dockctl metadata
 NUMBERS = (
     "time_to_dock_s",
@@ -187,6 +187,9 @@ class Table:
     def __len__(self) -> int:
         return self.file.metadata.num_rows
 
+    def close(self) -> None:
+        self.file.close()
+
     def column(self, name: str) -> np.ndarray:
         """A column as numpy: numbers as float64 with NaN for null (counts too, when any is
         null), flags as bool, text as objects (None for null; one object per distinct text,
@@ -206,20 +209,24 @@ class Table:
         return self.layout.rows(self.take(positions))
 
     def take(self, positions: np.ndarray | list[int]) -> pa.Table:
-        """The rows at positions, in that order, read from the row groups that hold them."""
+        """The rows at positions, in that order, read a row group at a time (the groups that
+        hold them), so that memory holds one group and the rows taken."""
         at = np.asarray(positions, dtype=np.int64)
         if not len(at):
             return self.layout.schema.empty_table()
         meta = self.file.metadata
         sizes = np.array([meta.row_group(g).num_rows for g in range(meta.num_row_groups)])
         starts = np.concatenate([[0], np.cumsum(sizes)])
-        g = np.searchsorted(starts, at, side="right") - 1  # each position's row group
-        groups = np.unique(g)
-        t = self.file.read_row_groups(groups.tolist())
-        offset = np.zeros(len(sizes), np.int64)  # where each group read starts in t
-        offset[groups] = np.concatenate([[0], np.cumsum(sizes[groups])[:-1]])
-        local = at - starts[g] + offset[g]
-        return t.take(pa.array(local))
+        order = np.argsort(at, kind="stable")
+        ordered = at[order]
+        group = np.searchsorted(starts, ordered, side="right") - 1
+        pieces = []
+        for g in np.unique(group):
+            local = ordered[group == g] - starts[g]
+            pieces.append(self.file.read_row_group(int(g)).take(pa.array(local)))
+        back = np.empty(len(at), np.int64)
+        back[order] = np.arange(len(at))
+        return pa.concat_tables(pieces).take(pa.array(back))
 
     def problem(self) -> str | None:
         """Why the rows are not as dockctl writes them, or None: ids that are case ids of

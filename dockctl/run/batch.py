@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import os
 import traceback
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Protocol
@@ -32,6 +32,7 @@ from dockctl.sim.row import CaseRow, case_row, error_row
 BATCH = 20  # cases a batch: small enough to keep the workers evenly busy to the end
 MAX_BATCHES = 500  # a larger campaign has larger batches: each is a part of the journal
 LOG_MODES = ("all", "failures", "none")
+Batch = Sequence[int]  # the case indices of a batch (a range, or a selection's list)
 TRACK_RATE_HZ = 2.0  # points per second of a logged case's plan-view track
 
 
@@ -60,7 +61,7 @@ class Done:
         )
 
     @classmethod
-    def errors(cls, plan: Plan, cases: Cases, batch: list[int], why: str) -> Done:
+    def errors(cls, plan: Plan, cases: Cases, batch: Batch, why: str) -> Done:
         """Every case of batch recorded as `error`, with why."""
         return cls.of(plan.table, [(i, _error(cases[i], why), None, None) for i in batch])
 
@@ -94,10 +95,11 @@ class Plan:
             return self.campaign.batch_size
         return max(1, min(BATCH, -(-n // 2)), -(-n // MAX_BATCHES))
 
-    def batches(self, n: int) -> list[list[int]]:
-        """Index lists of every batch of a campaign of n cases."""
+    def batches(self, n: int) -> list[Batch]:
+        """The cases of every batch of a campaign of n cases (ranges: a million cases' worth
+        of Python integers would take 36 MB)."""
         b = self.batch_size(n)
-        return [list(range(s, min(s + b, n))) for s in range(0, n, b)]
+        return [range(s, min(s + b, n)) for s in range(0, n, b)]
 
 
 class Executor(Protocol):
@@ -111,7 +113,7 @@ class Executor(Protocol):
     def execute(
         self,
         plan: Plan,
-        batches: Iterable[list[int]],
+        batches: Iterable[Batch],
         on_batch: Callable[[Done], None],
         notify: Callable[[str], None],
         stops: Callable[[], int],
@@ -146,7 +148,7 @@ def _writes_logs_here(plan: Plan) -> bool:
         return False
 
 
-def run_batch(indices: list[int]) -> Done:
+def run_batch(indices: Batch) -> Done:
     """Simulate one batch: its rows, tracks and logs.
 
     If the batch raises, its cases are simulated one at a time, so that only the case that

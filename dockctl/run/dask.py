@@ -29,6 +29,7 @@ from dockctl.fsutil import atomic_write_text
 from dockctl.run.batch import (
     _WORKER,
     TOKEN_FILE,
+    Batch,
     Done,
     Plan,
     _init_worker,
@@ -46,7 +47,7 @@ WORKERS_S = 10.0  # a scheduler with no worker by then is an error
 DEADLINE_POLL_S = 2.0  # the scheduler is asked which tasks its workers run at most this often
 
 
-def batch_task(packed_plan: bytes, indices: list[int]) -> Done:
+def batch_task(packed_plan: bytes, indices: Batch) -> Done:
     """One batch in a Dask worker: the local worker's code, with the campaign expanded once
     per worker and run. The plan travels with each task, pickled once by the client, rather
     than scattered once: a copy scattered to every worker is reduced to one by the scheduler's
@@ -79,7 +80,7 @@ def scheduler_address(
 
 def execute_dask(
     plan: Plan,
-    batches: Iterable[list[int]],
+    batches: Iterable[Batch],
     jobs: int,
     on_batch: Callable[[Done], None],
     notify: Callable[[str], None],
@@ -194,7 +195,7 @@ class Dask:
     def execute(
         self,
         plan: Plan,
-        batches: Iterable[list[int]],
+        batches: Iterable[Batch],
         on_batch: Callable[[Done], None],
         notify: Callable[[str], None],
         stops: Callable[[], int],
@@ -212,7 +213,7 @@ class _Deadlines:
     def __init__(
         self,
         client: Any,
-        futures: dict[Any, list[int]],
+        futures: dict[Any, Batch],
         deadline_s: Callable[[int], float],
         notify: Callable[[str], None],
     ) -> None:
@@ -251,7 +252,7 @@ def _kill_worker_process(dask_worker: Any) -> None:
     os.kill(dask_worker.process.pid, signal.SIGKILL)
 
 
-def _rows(fut, batch: list[int], scheduler: str, missed_s: float | None = None) -> Done:
+def _rows(fut, batch: Batch, scheduler: str, missed_s: float | None = None) -> Done:
     """The batch's rows, or error rows with the reason when its task failed (SchedulerLost
     when its result cannot be fetched)."""
     try:

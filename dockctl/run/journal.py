@@ -13,6 +13,7 @@ What a run keeps in memory of its cases is the Ledger: a few flags a case, never
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -79,7 +80,7 @@ class Ledger:
         for k in np.flatnonzero(~logged):
             self.logs.pop(int(i[k]), None)
 
-    def drop(self, indices: list[int]) -> None:
+    def drop(self, indices: Sequence[int]) -> None:
         self.done[indices] = False
         for i in indices:
             self.logs.pop(i, None)
@@ -165,15 +166,26 @@ class Journal:
         the parts then removed."""
         ledger = self.ledger
         wanted = np.flatnonzero(ledger.done)
-        sources = [Table(p) for p in self.sources]
+        table = Table(self.sources[0]) if self.sources and self.sources[0].name == TABLE else None
+
+        def rows(k: int, at: np.ndarray) -> pa.Table:
+            if k == 0 and table is not None:
+                return table.take(at)
+            part = Table(self.sources[k])  # opened for this chunk only: 500 open parts
+            try:  # would hold a hundred megabytes of buffers
+                return part.take(at)
+            finally:
+                part.close()
+                pa.default_memory_pool().release_unused()  # what the part's read held
 
         def chunks():
             for s in range(0, len(wanted), ROW_GROUP):
                 idx = wanted[s : s + ROW_GROUP]
                 pieces = []
                 for k in np.unique(ledger.source[idx]):
-                    at = np.sort(ledger.position[idx[ledger.source[idx] == k]])
-                    pieces.append(sources[k].take(at))
+                    pieces.append(
+                        rows(int(k), np.sort(ledger.position[idx[ledger.source[idx] == k]]))
+                    )
                 t = pa.concat_tables(pieces)
                 yield from t.take(pc.sort_indices(t.column("index"))).to_batches()
 

@@ -33,7 +33,7 @@ from dockctl.report.html import preload, write_report
 from dockctl.report.summary import build_summary, write_summary
 from dockctl.report.table import TABLE, Layout, Table
 from dockctl.run import state
-from dockctl.run.batch import Done, Executor, Plan, default_jobs, write_returned_logs
+from dockctl.run.batch import Batch, Done, Executor, Plan, default_jobs, write_returned_logs
 from dockctl.run.directory import (
     MANIFEST,
     RESOLVED,
@@ -203,7 +203,7 @@ class Run:
             return Plan(campaign=self.campaign, logs="none", log_dir=None, layout=self.layout)
         return self._logged_plan
 
-    def pending(self) -> list[list[int]]:
+    def pending(self) -> list[Batch]:
         """The batches still to run. The partition is the whole campaign's (so that numbers
         and batches do not depend on a selection); a batch counts as finished only when all
         its cases are: a partly journalled batch runs again whole (its rows are dropped), as
@@ -216,7 +216,7 @@ class Run:
         todo = [b for b in batches if b and not finished[b].all()]
         for b in todo:
             self.ledger.drop(b)
-            for i in b:
+            for i in b if self.tracks else ():
                 self.tracks.pop(i, None)
         return todo
 

@@ -24,7 +24,7 @@ from pathlib import Path
 from typing import Any
 
 from dockctl.campaign import Cases, field_range
-from dockctl.run.batch import _WORKER, Done, Plan, _init_worker, run_batch
+from dockctl.run.batch import _WORKER, Batch, Done, Plan, _init_worker, run_batch
 from dockctl.sim.pack import step_count
 
 GRACE_S = 3.0  # on interruption, running batches get this long to finish
@@ -105,11 +105,11 @@ class _Worker:
         child_out.close()
         os.set_blocking(self.results.fileno(), False)
         self.received = bytearray()
-        self.batch: list[int] | None = None
+        self.batch: Batch | None = None
         self.attempt = 0
         self.limit_s, self.due = 0.0, 0.0  # the running batch's deadline (see run)
 
-    def run(self, batch: list[int], attempt: int, limit_s: float) -> None:
+    def run(self, batch: Batch, attempt: int, limit_s: float) -> None:
         self.batch, self.attempt = batch, attempt
         self.limit_s, self.due = limit_s, time.monotonic() + limit_s
         self.conn.send(batch)
@@ -181,7 +181,7 @@ class FinishingStops:
 
 def execute(
     plan: Plan,
-    batches: Iterable[list[int]],
+    batches: Iterable[Batch],
     jobs: int,
     on_batch: Callable[[Done], None],
     notify: Callable[[str], None] = lambda message: None,
@@ -245,7 +245,7 @@ class Local:
     def execute(
         self,
         plan: Plan,
-        batches: Iterable[list[int]],
+        batches: Iterable[Batch],
         on_batch: Callable[[Done], None],
         notify: Callable[[str], None],
         stops: Callable[[], int],
@@ -315,10 +315,10 @@ class _Pool:
             why = f"no result within the batch's deadline of {w.limit_s:.0f} s (a stopped worker?)"
             self.retry(w.batch, w.attempt, why)
 
-    def retry(self, batch: list[int], attempt: int, why: str) -> None:
+    def retry(self, batch: Batch, attempt: int, why: str) -> None:
         """A failed batch runs once more in a fresh process, then its cases are errors."""
         cases: Cases = _WORKER["cases"]
-        span = f"cases {cases[batch[0]].id} to {cases[batch[-1]].id}"
+        span = f"cases {cases.id(batch[0])} to {cases.id(batch[-1])}"
         if attempt == 0:
             self.notify(f"{span}: {why}; running them again in a fresh process")
             self.pending.appendleft((batch, 1))

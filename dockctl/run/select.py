@@ -22,8 +22,8 @@ def select_ids(campaign: Campaign, ids: list[str]) -> list[int]:
     out = set()
     for w in wanted:
         i = case_index(w)
-        if not 0 <= i < len(cases) or ("_" in w and cases[i].id != w):
-            last = cases[len(cases) - 1].id.split("_")[0]
+        if not 0 <= i < len(cases) or ("_" in w and cases.id(i) != w):
+            last = cases.id(len(cases) - 1).split("_")[0]
             shown = w if len(w) <= 40 else f"{w[:40]}..."
             raise RunError(
                 f"--only {shown}: no such case in {campaign.name} "
@@ -51,8 +51,8 @@ def select_failed(run_dir: Path, campaign: Campaign) -> list[int]:
     out = []
     for case_id, seed in failed:
         i = case_index(str(case_id))
-        here = cases[i] if 0 <= i < len(cases) else None
-        if here is None or here.id != case_id or here.seed != seed:
+        here = (cases.id(i), cases.seed(i)) if 0 <= i < len(cases) else None
+        if here != (case_id, seed):
             raise RunError(
                 f"--failed-from {run_dir}: case {case_id} (seed {seed}) is not a case of "
                 f"{campaign.name} (another campaign or seed); rerun with the run's {RESOLVED}"

@@ -155,12 +155,13 @@ class Owner:
     @classmethod
     def of(cls, run: str, cases: Cases, selected: list[int] | None = None) -> Owner:
         keep = None if selected is None else frozenset(selected)
+        mc = cases.campaign.monte_carlo
+        params = frozenset([*cases.campaign.sweep, *(mc.params if mc else ())])
 
         def case(i: int) -> tuple[str, int, frozenset[str]] | None:
             if not 0 <= i < len(cases) or (keep is not None and i not in keep):
                 return None
-            c = cases[i]
-            return c.id, c.seed, frozenset(c.overrides)
+            return cases.id(i), cases.seed(i), params
 
         return cls(run, case)
 
