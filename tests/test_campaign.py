@@ -1,4 +1,5 @@
 import textwrap
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -6,6 +7,8 @@ import pytest
 from dockctl import campaign
 from dockctl.errors import ScenarioError
 from dockctl.report.metrics import wilson_interval
+
+ROOT = Path(__file__).resolve().parent.parent
 
 
 def write(tmp_path, text, name="c.yaml"):
@@ -172,3 +175,37 @@ def test_wilson_interval():
     assert lo == pytest.approx(0.8241, abs=1e-4) and hi == 1.0
     lo, hi = wilson_interval(50, 100)
     assert lo == pytest.approx(0.4038, abs=1e-4) and hi == pytest.approx(0.5962, abs=1e-4)
+
+
+@pytest.mark.parametrize(
+    "name",
+    ["monte_carlo", "at_sea", "rough_sea", "moving_sea", "current_limit", "paper_vs_robust"],
+)
+def test_a_case_s_scenario_is_the_one_validating_it_whole_gives(name):
+    """Cases.scenario copies the sections a case's values set rather than validating the
+    whole: the same scenario, field for field and type for type (its JSON)."""
+    from dockctl.campaign.paths import set_path
+    from dockctl.campaign.scenario import Scenario
+
+    cases = campaign.Cases(campaign.load(ROOT / "scenarios" / f"{name}.yaml").campaign)
+    for i in range(0, len(cases), max(1, len(cases) // 40)):
+        c = cases[i]
+        doc = cases.campaign.base.model_dump()
+        for path, value in c.overrides.items():
+            doc = set_path(doc, path, value)
+        whole = Scenario.model_validate(doc)
+        assert cases.scenario(c).model_dump_json() == whole.model_dump_json(), c.id
+
+
+def test_a_combination_that_breaks_a_rule_of_the_whole_is_refused(tmp_path):
+    """Each swept value is valid alone; together 0.05 s of mission at dt 0.1 s is none."""
+    text = """\
+    name: rule
+    sweep:
+      time_limit_s: [0.05, 1]
+      dt: [0.01, 0.1]
+    """
+    cases = campaign.Cases(campaign.load(write(tmp_path, text)).campaign)
+    assert cases.scenario(cases[0]).dt == 0.01
+    with pytest.raises(ValueError, match="shorter than one step of dt = 0.1 s"):
+        cases.scenario(cases[1])

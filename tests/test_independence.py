@@ -88,9 +88,9 @@ def test_a_second_process_loads_the_core_from_the_cache():
     """make install compiles the core into numba's cache (and this test session has used
     it): another process finds every entry point there and compiles nothing."""
     code = (
-        "from dockctl.sim import mission, phases\n"
+        "from dockctl.sim import mission\n"
         "mission.warm()\n"
-        "fs = (mission.run_steps, phases.start, phases.may_switch_within)\n"
+        "fs = mission.ENTRY_POINTS\n"
         "print(sum(sum(f.stats.cache_hits.values()) for f in fs),"
         " sum(sum(f.stats.cache_misses.values()) for f in fs))\n"
     )

@@ -150,6 +150,62 @@ def _values(path: str, dist: Any, u: np.ndarray, stats: Any) -> Draws:
     return np.asarray(vals, dtype=np.float64)
 
 
+def _copyable(values: dict[str, Any]) -> bool:
+    """Whether values can be set by copying the sections along their paths: plain values, and
+    every model rule along them an after-validator (one that checks a whole model)."""
+    plain = all(isinstance(v, bool | int | float | str) or v is None for v in values.values())
+    return plain and all(_AFTER_ONLY.get(p.rpartition(".")[0], False) for p in values)
+
+
+def _nested(values: dict[str, Any]) -> dict[str, Any]:
+    """Dotted paths' values as nested updates: {"a.b": 1, "a.c": 2} is {"a": {"b": 1, "c": 2}}."""
+    out: dict[str, Any] = {}
+    for path, value in values.items():
+        *sections, leaf = path.split(".")
+        node = out
+        for key in sections:
+            node = node.setdefault(key, {})
+        node[leaf] = value
+    return out
+
+
+def _copied(model: Any, update: dict[str, Any]) -> Any:
+    """model with its fields updated, a section (a nested dict) copied once with all of its."""
+    changes = {
+        k: _copied(getattr(model, k), v) if isinstance(v, dict) else v for k, v in update.items()
+    }
+    return model.model_copy(update=changes)
+
+
+def _models_along(s: Scenario, values: dict[str, Any]) -> list[Any]:
+    """The scenario and every section on the paths of values, each once, innermost first."""
+    out: dict[int, Any] = {}
+    for path in values:
+        node, chain = s, [s]
+        for key in path.split(".")[:-1]:
+            node = getattr(node, key)
+            chain.append(node)
+        out.update((id(m), m) for m in reversed(chain))
+    return sorted(out.values(), key=lambda m: m is s)  # the whole last: it reads the sections
+
+
+def _after_only(model: type, prefix: str = "") -> dict[str, bool]:
+    """Per section path (the scenario's is ""), whether every rule of it and of the sections
+    above it is an after-validator."""
+    rules = model.__pydantic_decorators__.model_validators.values()
+    ok = all(r.info.mode == "after" for r in rules)
+    out = {prefix.rstrip("."): ok}
+    for name, f in model.model_fields.items():
+        ann = f.annotation
+        if isinstance(ann, type) and hasattr(ann, "__pydantic_decorators__"):
+            inner = _after_only(ann, f"{prefix}{name}.")
+            out.update({k: ok and v for k, v in inner.items()})
+    return out
+
+
+_AFTER_ONLY = _after_only(Scenario)
+
+
 def _scalar(v: Any) -> Any:
     """A drawn number as Python's (float or int), any other value as it is."""
     return v.item() if isinstance(v, np.generic) else v
@@ -196,6 +252,7 @@ class Cases:
         self.per_point = campaign.monte_carlo.cases if campaign.monte_carlo else 1
         self.width = max(4, len(str(len(self) - 1)))
         self._base = campaign.base.model_dump()
+        self._coerced: dict[tuple[str, Any], Any] = {}
 
     @functools.cached_property
     def draws(self) -> dict[str, Draws]:
@@ -230,11 +287,42 @@ class Cases:
     def __iter__(self) -> Iterator[Case]:
         return (self[i] for i in range(len(self)))
 
+    @functools.cached_property
+    def _base_scenario(self) -> Scenario:
+        return Scenario.model_validate(self._base)
+
     def scenario(self, case: Case) -> Scenario:
-        doc = self._base
-        for path, value in case.overrides.items():
-            doc = set_path(doc, path, value)
-        return Scenario.model_validate(doc)
+        """The case's scenario: the base with the case's values set. Each value was checked
+        with the campaign against its field (a swept or chosen value validated, a drawn one
+        clipped to the field's range), so the sections along its path are copied with it,
+        and the rules of every model copied (their model validators: what validating the
+        whole adds beyond each value) run again; a value that is no plain number or text,
+        or a model with a rule of another kind, has the whole scenario validated."""
+        try:
+            values = {p: self._validated(p, v) for p, v in case.overrides.items()}
+        except TypeError:  # unhashable: a list or a mapping
+            values = None
+        if values is None or not _copyable(values):
+            doc = self._base
+            for path, value in case.overrides.items():
+                doc = set_path(doc, path, value)
+            return Scenario.model_validate(doc)
+        s = _copied(self._base_scenario, _nested(values))
+        for model in _models_along(s, values):
+            for rule in type(model).__pydantic_decorators__.model_validators.values():
+                rule.func(model)
+        return s
+
+    def _validated(self, path: str, value: Any) -> Any:
+        """value as its field holds it once validated (an integer given for a number is a
+        float), for the values of a sweep or a choice; a drawn number is one already."""
+        if isinstance(value, float):
+            return value
+        key = (path, value)
+        if key not in self._coerced:
+            s = Scenario.model_validate(set_path(self._base, path, value))
+            self._coerced[key] = get_path(s, path)
+        return self._coerced[key]
 
     def params(self, case: Case, scenario: Scenario) -> dict[str, Any]:
         """The values the case uses for its swept and drawn paths, as validated and applied."""

@@ -170,28 +170,51 @@ def simulate_packed(consts: np.ndarray, seeds: Sequence[int], record: bool) -> l
     return [simulate_case(c, seed, record) for c, seed in zip(consts, seeds, strict=True)]
 
 
+# The entry points from Python take one-record arrays, not records: numba checks a record
+# argument's type at every call (46 us), an array's in one (1 us).
+
+
+@njit
+def _start(cs, ss) -> None:
+    phases.start(cs[0], ss[0])
+
+
+@njit
+def _run_steps(cs, ss, sigs, nav, pixels, current, fails, k_end: int, rec) -> None:
+    run_steps(cs[0], ss[0], sigs[0], nav, pixels, current, fails, k_end, rec)
+
+
+@njit
+def _may_switch_within(cs, ss, n: int) -> bool:
+    return phases.may_switch_within(cs[0], ss[0], n)
+
+
+ENTRY_POINTS = (_start, _run_steps, _may_switch_within)  # what Python calls of the core
+
+
 def simulate_case(c: np.void, seed: int, record: bool = False) -> CaseResult:
     """One mission from its packed constants c and its seed."""
-    s, sig = np.zeros(1, STATE)[0], np.zeros(1, SIGNALS)[0]
+    cs, ss, sigs = np.array([c]), np.zeros(1, STATE), np.zeros(1, SIGNALS)
+    c, s = cs[0], ss[0]
     noise = Noise(c, seed)
     s["heading_bias"] = noise.heading_bias(c)
     s["first_fix"] = noise.first_fix(c)
     s["cur_dev"] = noise.current_start(c)
     s["occluded"] = noise.occluded(c)
-    phases.start(c, s)
+    _start(cs, ss)
     n_rows = int(c["n_steps"]) // int(c["record_every"]) + 2 if record else 0
     rec = np.zeros((n_rows, N_CHANNELS))
     n_steps = int(c["n_steps"])
     if not noise.any:
         none = noise.NONE_NAV
-        run_steps(c, s, sig, none, noise.NONE_PIXELS, none, none, n_steps, rec)
+        _run_steps(cs, ss, sigs, none, noise.NONE_PIXELS, none, none, n_steps, rec)
     while s["phase"] != DONE:
         chunk = int(s["k"]) // NOISE_CHUNK
         k_end = min((chunk + 1) * NOISE_CHUNK, n_steps)
-        sees = s["phase"] == DOCKING or phases.may_switch_within(c, s, k_end - int(s["k"]))
+        sees = s["phase"] == DOCKING or _may_switch_within(cs, ss, k_end - int(s["k"]))
         pixels = noise.pixels(chunk) if sees else noise.NONE_PIXELS
         nav, current, fails = noise.navigation(chunk), noise.current(chunk), noise.fails(chunk)
-        run_steps(c, s, sig, nav, pixels, current, fails, k_end, rec)
+        _run_steps(cs, ss, sigs, nav, pixels, current, fails, k_end, rec)
     return _result(c, s, rec[: s["n_rec"]] if record else None)
 
 

@@ -2,15 +2,24 @@
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Sequence
+from dataclasses import dataclass
 
 import numpy as np
 
 from dockctl.campaign import faults
 from dockctl.campaign.propulsion import actuated, allocation_matrix
 from dockctl.campaign.scenario import DOCKING_PARAMS, PREDOCK_PARAMS, Scenario
-from dockctl.campaign.vehicle import damping, mass_matrix, restoring_scale, vehicle_model
+from dockctl.campaign.vehicle import (
+    VehicleModel,
+    added_mass,
+    damping,
+    restoring_scale,
+    rigid_body_mass,
+    vehicle_model,
+)
 from dockctl.sim.layout import CONSTANTS, NAV_MODES, PMAX, STEP_MODES, VARIANTS
 from dockctl.sim.vehicle import ACTUATORS, true_docking_theta, true_predock_theta
 
@@ -32,9 +41,67 @@ def pattern_points(grid: int, span: float, nested_side: float) -> np.ndarray:
     return np.concatenate(pts)
 
 
+@dataclass(frozen=True)
+class _Vehicle:
+    """What packing needs of a vehicle file, computed once a file (a case's dispersion scales
+    the truth's matrices): M_RB and M_A of the undispersed vehicle, the damping diagonal, the
+    nominal M and D (what the filter and the robust laws know, never the truth), and its
+    thruster layout's allocation matrix B and the pseudo-inverse of its actuated rows."""
+
+    M_RB: np.ndarray
+    M_A: np.ndarray
+    D: np.ndarray
+    M_nominal: np.ndarray
+    D_nominal: np.ndarray
+    theta_nominal: np.ndarray  # (12) of the nominal vehicle
+    theta_v_nominal: np.ndarray  # (13)
+    u_crit: float  # R1 of docs/robust.md, of the nominal vehicle
+    B: np.ndarray
+    B_pinv: np.ndarray
+
+    @classmethod
+    def of(cls, vm: VehicleModel) -> _Vehicle:
+        M_RB, M_A = rigid_body_mass(vm), added_mass(vm)
+        M, D = (1.0 + 0.0) * M_RB + (1.0 + 0.0) * M_A, damping(vm)  # mass_matrix(vm)'s bits
+        # R1: above U = sqrt(z_g W / (m_w - m_u)) the Munk moment outgrows the restoring one
+        u_crit = math.sqrt(restoring_scale(vm) / (M[2, 2] - M[0, 0]))
+        theta, theta_v = true_predock_theta(M, D), true_docking_theta(M, D)
+        B, pinv = allocation_matrix(vm.thrusters), np.linalg.pinv(actuated(vm.thrusters))
+        return cls(M_RB, M_A, np.array(vm.damping), M, D, theta, theta_v, u_crit, B, pinv)
+
+
+_VEHICLES: dict[int, tuple[VehicleModel, _Vehicle]] = {}  # by the vehicle file's model
+_PACKING: dict[str, tuple[VehicleModel, _Vehicle]] = {}  # by vehicle.file, in one pack()
+
+
+def _vehicle(ref: str) -> tuple[VehicleModel, _Vehicle]:
+    if (held := _PACKING.get(ref)) is not None:
+        return held
+    vm = vehicle_model(ref)  # one object while its file is unchanged
+    held = _VEHICLES.get(id(vm))
+    if held is None or held[0] is not vm:
+        held = _VEHICLES[id(vm)] = (vm, _Vehicle.of(vm))
+    _PACKING[ref] = held
+    return held
+
+
+@functools.lru_cache(maxsize=64)
+def _pattern(grid: int, span: float, nested_side: float) -> np.ndarray:
+    return pattern_points(grid, span, nested_side)
+
+
+@functools.lru_cache(maxsize=64)
+def _gate(p: float) -> tuple[float, float, float]:
+    """The chi-square gates of USBL (2), DVL (3) and depth (1) innovations at probability p."""
+    from scipy.stats import chi2  # only where a gate is asked (scipy.stats loads slowly)
+
+    return tuple(float(chi2.ppf(p, dof)) for dof in (2, 3, 1))
+
+
 def pack(scenarios: Sequence[Scenario]) -> np.ndarray:
     """The constants of each scenario, one CONSTANTS record each, (N,)."""
     out = np.zeros(len(scenarios), CONSTANTS)
+    _PACKING.clear()  # a vehicle file is read once a pack (an edit shows in the next)
     for rec, s in zip(out, scenarios, strict=True):
         _mission(rec, s)
         _navigation(rec, s)
@@ -106,8 +173,8 @@ def _navigation(c: np.void, s: Scenario) -> None:
     c["ahrs_sigma"] = (a.sigma_roll_pitch_rad, a.sigma_roll_pitch_rad, a.sigma_heading_rad)
     c["heading_bias_sigma"] = a.heading_bias_rad
     c["gyro_every"], c["gyro_sigma"] = _every(nav.gyro.rate_hz, s.dt), nav.gyro.sigma_radps
-    nominal = vehicle_model(s.vehicle.file)
-    M, D = mass_matrix(nominal), damping(nominal)  # the filter knows the nominal vehicle only
+    _, v = _vehicle(s.vehicle.file)
+    M, D = v.M_nominal, v.D_nominal  # the filter knows the nominal vehicle only
     c["nav_m"] = (M[0, 0], M[1, 1], M[2, 2])
     c["nav_d"] = (D[0], D[1], D[2])
     c["nav_q_current"] = nav.current_walk
@@ -137,21 +204,16 @@ def _failures(c: np.void, s: Scenario) -> None:
         (c["drop_p"] > 0).any() or (c["outlier_p"] > 0).any()
     )
     p = nav.gate_probability
-    if p is None:
-        c["gate"] = [math.inf] * 3
-    else:
-        from scipy.stats import chi2  # only where a gate is asked (scipy.stats loads slowly)
-
-        c["gate"] = [chi2.ppf(p, dof) for dof in (2, 3, 1)]
+    c["gate"] = [math.inf] * 3 if p is None else _gate(p)
 
 
 def _plant(c: np.void, s: Scenario) -> None:
     """The truth model (sec. 2) and the current."""
     v = s.vehicle
-    vm = vehicle_model(v.file)
-    M = mass_matrix(vm, v.mass_error, v.added_mass_error)
+    vm, known = _vehicle(v.file)
+    M = (1.0 + v.mass_error) * known.M_RB + (1.0 + v.added_mass_error) * known.M_A  # sec. 2
     c["M"], c["M_inv"] = M, np.linalg.inv(M)
-    c["D"] = damping(vm, v.damping_error)
+    c["D"] = (1.0 + v.damping_error) * known.D
     c["zg_W"] = restoring_scale(vm, v.mass_error)
     c["tau_max"] = [getattr(vm.bounds, a) for a in ACTUATORS]
     c["m_zg"] = vm.mass_kg * vm.z_g_m  # the nominal's: the law knows no dispersion
@@ -185,11 +247,13 @@ def _estimates(c: np.void, s: Scenario) -> None:
 def _thrusters(c: np.void, s: Scenario) -> None:
     """The thruster layout's allocation matrix, its pseudo-inverse and limits (sec. 2.2)."""
     p = s.propulsion
-    layout = p.thrusters or vehicle_model(s.vehicle.file).thrusters
+    vm, known = _vehicle(s.vehicle.file)
+    layout = p.thrusters or vm.thrusters
     n = len(layout)
     c["thr_on"], c["n_thr"] = p.model == "thrusters", n
-    c["thr_B"][:, :n] = allocation_matrix(layout)
-    c["thr_pinv"][:n] = np.linalg.pinv(actuated(layout))
+    own = p.thrusters is not None  # a layout of the scenario's own, not the vehicle file's
+    c["thr_B"][:, :n] = allocation_matrix(layout) if own else known.B
+    c["thr_pinv"][:n] = np.linalg.pinv(actuated(layout)) if own else known.B_pinv
     for j, t in enumerate(layout):
         c["thr_fwd"][j] = t.max_forward_n
         c["thr_rev"][j] = t.max_reverse_n or p.reverse_fraction * t.max_forward_n
@@ -240,10 +304,8 @@ def _robust(c: np.void, s: Scenario) -> None:
     """The robust variant's parameters (docs/robust.md), from the nominal vehicle: a
     controller knows the nominal model, never the truth."""
     r = s.control
-    nominal = vehicle_model(s.vehicle.file)
-    M, D = mass_matrix(nominal), damping(nominal)
-    # R1: above U = sqrt(z_g W / (m_w - m_u)) the Munk moment outgrows the restoring one
-    u_crit = math.sqrt(restoring_scale(nominal) / (M[2, 2] - M[0, 0]))
+    _, known = _vehicle(s.vehicle.file)
+    u_crit = known.u_crit
     c["u_max"] = r.surge_limit * u_crit
     c["u_quiet"] = (r.surge_limit_quiet or r.surge_limit) * u_crit
     c["omega_f"], c["eps_floor"], c["alpha_r_max"] = (
@@ -259,7 +321,7 @@ def _robust(c: np.void, s: Scenario) -> None:
     c["abort_offset"] = math.inf if r.abort_offset_m is None else r.abort_offset_m
     c["abort_tilt"] = math.inf if r.abort_tilt_rad is None else r.abort_tilt_rad
     lo, hi = r.estimate_bounds
-    for name, theta in (("theta", true_predock_theta(M, D)), ("theta_v", true_docking_theta(M, D))):
+    for name, theta in (("theta", known.theta_nominal), ("theta_v", known.theta_v_nominal)):
         a, b = lo * theta, hi * theta  # m_uv and m_vw have a sign: keep the interval ordered
         c[f"{name}_lo"], c[f"{name}_hi"] = np.minimum(a, b), np.maximum(a, b)
     c["h_floor"], c["level_height"] = r.h_floor_m, r.level_height_m
@@ -277,7 +339,7 @@ def _robust(c: np.void, s: Scenario) -> None:
 
 def _camera(c: np.void, s: Scenario) -> None:
     cam = s.camera
-    pts = pattern_points(cam.pattern.grid, cam.pattern.span_m, cam.pattern.nested_side_m)
+    pts = _pattern(cam.pattern.grid, cam.pattern.span_m, cam.pattern.nested_side_m)
     if len(pts) > PMAX:
         raise ValueError(f"a pattern of {len(pts)} points: at most {PMAX}")
     c["cam_enabled"], c["dead_reckoning"] = cam.enabled, cam.dead_reckoning
