@@ -24,6 +24,7 @@ from dockctl.sim.row import rounded as _num
 
 RESAMPLES = 200
 RESAMPLED_CASES = 20_000  # a larger campaign's intervals come from this many of its cases
+BLOCK = 25  # resamples computed at a time
 BINS = 5  # quantile bins of the failure rate, per numeric parameter
 
 
@@ -40,13 +41,16 @@ def failure_drivers(c: Columns, drawn: list[str]) -> list[dict[str, Any]]:
     m = len(sub)
     # one set of resamples for every parameter: bootstrap weights (how often each case is
     # drawn) and relabellings (which cases fail, at random, as many as did)
-    weights = rng.multinomial(m, np.full(m, 1.0 / m), size=RESAMPLES).astype(float)
-    relabelled = failed[sub][np.argsort(rng.random((RESAMPLES, m)), axis=1)]
+    weights = rng.multinomial(m, np.full(m, 1.0 / m), size=RESAMPLES)
+    fsub = failed[sub]  # a block of resamples drawn at a time: the same numbers as at once
+    relabelled = np.concatenate(
+        [fsub[np.argsort(rng.random((BLOCK, m)), axis=1)] for _ in range(0, RESAMPLES, BLOCK)]
+    )
     out = []
     for path in drawn:
         kind, values = c.params[path], c[f"param.{path}"]
         if kind in ("float", "int") and len(np.unique(values)) > BINS:
-            measure = _numeric(values.astype(float), failed, sub, weights, relabelled)
+            measure = _numeric(np.asarray(values, float), failed, sub, weights, relabelled)
         else:
             measure = _categorical(values, kind, failed, sub, weights, relabelled)
         out.append({"param": path, **measure})
@@ -58,14 +62,14 @@ def _numeric(x, failed, sub, weights, relabelled) -> dict[str, Any]:
     order = np.argsort(x, kind="stable")
     xs, fs = x[order], failed[order]
     step_end = np.append(xs[1:] != xs[:-1], True)  # the ECDFs are compared where x changes
-    d = _ks(fs[None, :].astype(float), (~fs)[None, :].astype(float), step_end)[0]
+    del xs
+    d = _ks(fs[None, :], ~fs[None, :], step_end)[0]
     if len(sub) < len(x):
         order = np.argsort(x[sub], kind="stable")
         xs, fs = x[sub][order], failed[sub][order]
         step_end = np.append(xs[1:] != xs[:-1], True)
-    w = weights[:, order]
-    d_boot = _ks(w * fs, w * ~fs, step_end)
-    d_null = _ks(relabelled.astype(float), (~relabelled).astype(float), step_end)
+    d_boot = _by_block(lambda w: _ks(w * fs, w * ~fs, step_end), weights[:, order])
+    d_null = _by_block(lambda r: _ks(r, ~r, step_end), relabelled)
     edges = np.unique(np.quantile(x, np.linspace(0, 1, BINS + 1)))
     which = np.clip(np.searchsorted(edges, x, side="right") - 1, 0, len(edges) - 2)
     bins = [
@@ -90,19 +94,25 @@ def _categorical(values, kind, failed, sub, weights, relabelled) -> dict[str, An
     d = _tv(counts(codes[failed], minlength=k)[None], counts(codes[~failed], minlength=k)[None])[0]
     onehot = np.eye(k)[codes[sub]]  # (resampled cases, categories)
     fsub = failed[sub]
-    d_boot = _tv((weights * fsub) @ onehot, (weights * ~fsub) @ onehot)
-    d_null = _tv(relabelled @ onehot, (~relabelled) @ onehot)
+    d_boot = _by_block(lambda w: _tv((w * fsub) @ onehot, (w * ~fsub) @ onehot), weights)
+    d_null = _by_block(lambda r: _tv(r @ onehot, (~r) @ onehot), relabelled)
     shown = [param_value(values[i], kind) for i in np.sort(first)]
     bins = [_bin(failed[codes == j], value=shown[j]) for j in range(k)]
     return _measure("tv", d, d_boot, d_null, failed, bins)
 
 
+def _by_block(f, resamples: np.ndarray) -> np.ndarray:
+    """f of each row of resamples, BLOCK rows at a time: f's temporaries are a block's, not
+    every resample's (rows are independent, and what they sum are integers: exact)."""
+    return np.concatenate([f(resamples[k : k + BLOCK]) for k in range(0, len(resamples), BLOCK)])
+
+
 def _ks(in_failed: np.ndarray, in_rest: np.ndarray, step_end: np.ndarray) -> np.ndarray:
     """KS distance per row between two weighted samples over the same sorted values."""
-    with np.errstate(divide="ignore", invalid="ignore"):
-        f = np.cumsum(in_failed, axis=1) / in_failed.sum(axis=1, keepdims=True)
-        s = np.cumsum(in_rest, axis=1) / in_rest.sum(axis=1, keepdims=True)
-    return np.nan_to_num(np.abs(f - s)[:, step_end].max(axis=1))
+    with np.errstate(divide="ignore", invalid="ignore"):  # counts or weights: sums exact
+        f = np.cumsum(in_failed, axis=1)[:, step_end] / in_failed.sum(axis=1, keepdims=True)
+        s = np.cumsum(in_rest, axis=1)[:, step_end] / in_rest.sum(axis=1, keepdims=True)
+    return np.nan_to_num(np.abs(f - s).max(axis=1))
 
 
 def _tv(counts_failed: np.ndarray, counts_rest: np.ndarray) -> np.ndarray:

@@ -160,7 +160,9 @@ def aggregate(c: Columns) -> dict[str, Any]:
     outcome = c["outcome"]
     counts = Counter(outcome.tolist())
     has = ~np.isnan(c["tau_u.fraction"])
-    worst = np.max([c[f"{a}.fraction"][has] for a in ACTUATORS], axis=0) if n else np.empty(0)
+    worst = c[f"{ACTUATORS[0]}.fraction"][has]
+    for a in ACTUATORS[1:]:
+        worst = np.maximum(worst, c[f"{a}.fraction"][has])
     return {
         "cases": n,
         "succeeded": k,
@@ -172,7 +174,7 @@ def aggregate(c: Columns) -> dict[str, Any]:
         "docked_by_attempt": docked_by_attempt(c),
         "time_to_dock_by_attempt": time_to_dock_by_attempt(c),
         "outcomes": {o: counts[o] for o in ALL_OUTCOMES if counts[o]},
-        "log_errors": int(sum(e is not None for e in c["log_error"])),
+        "log_errors": int(np.count_nonzero(c["log_error"] != None)),  # noqa: E711
         "saturation": _saturation(c),
         "saturated_fraction_worst": _stats(worst, ("p50", "p95", "max")),
     }

@@ -198,8 +198,12 @@ class Table:
         if pa.types.is_string(col.type):
             d = pc.dictionary_encode(col).combine_chunks()
             values = np.array([*d.dictionary.to_pylist(), None], dtype=object)
-            return values[d.indices.fill_null(len(values) - 1).to_numpy()]
-        return col.to_numpy()
+            out = values[d.indices.fill_null(len(values) - 1).to_numpy()]
+        else:
+            out = col.to_numpy()
+        del col
+        pa.default_memory_pool().release_unused()  # the pages read: not kept by the allocator
+        return out
 
     def rows(self, positions: np.ndarray | list[int] | None = None) -> list[tuple[int, CaseRow]]:
         """(index, row) of the rows at positions (all rows when None), in that order, reading
