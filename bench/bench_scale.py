@@ -47,15 +47,18 @@ class Watched:
     def __init__(self, args: list[str], stop_at: float | None = None):
         self.t0 = time.perf_counter()
         cmd = [sys.executable, "-m", "dockctl", *args]
-        self.proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+        self.err = tempfile.TemporaryFile()  # noqa: SIM115 - closed in wait; not a pipe: the
+        # process is waited for before its output is read
+        self.proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=self.err)
         self.peak_kib = 0
         self.stop_at = stop_at
+        self.exited = threading.Event()
         self.sampler = threading.Thread(target=self._sample, daemon=True)
         self.sampler.start()
 
     def _sample(self) -> None:
         sent = False
-        while self.proc.poll() is None:
+        while not self.exited.is_set():  # never poll(): that would reap it before wait reads
             try:
                 status = Path(f"/proc/{self.proc.pid}/status").read_text()
                 hwm = next(x for x in status.splitlines() if x.startswith("VmHWM"))
@@ -71,15 +74,19 @@ class Watched:
         os.waitid(os.P_PID, self.proc.pid, os.WEXITED | os.WNOWAIT)  # exited, not reaped
         fields = Path(f"/proc/{self.proc.pid}/stat").read_text().rsplit(")", 1)[1].split()
         cpu = (int(fields[11]) + int(fields[12])) / TICK  # utime + stime of itself alone
-        out, err = self.proc.communicate()
-        wall = time.perf_counter() - self.t0
+        self.exited.set()
         self.sampler.join()
+        self.proc.wait()
+        wall = time.perf_counter() - self.t0
+        self.err.seek(0)
+        stderr = self.err.read().decode()[-2000:]
+        self.err.close()
         return {
             "code": self.proc.returncode,
             "wall_s": wall,
             "cpu_s": cpu,
             "peak_mib": self.peak_kib / 1024,
-            "stderr": err.decode()[-2000:],
+            "stderr": stderr,
         }
 
 
