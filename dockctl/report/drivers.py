@@ -41,7 +41,7 @@ def failure_drivers(c: Columns, drawn: list[str]) -> list[dict[str, Any]]:
     m = len(sub)
     # one set of resamples for every parameter: bootstrap weights (how often each case is
     # drawn) and relabellings (which cases fail, at random, as many as did)
-    weights = rng.multinomial(m, np.full(m, 1.0 / m), size=RESAMPLES)
+    weights = rng.multinomial(m, np.full(m, 1.0 / m), size=RESAMPLES).astype(np.int32)
     fsub = failed[sub]  # a block of resamples drawn at a time: the same numbers as at once
     relabelled = np.concatenate(
         [fsub[np.argsort(rng.random((BLOCK, m)), axis=1)] for _ in range(0, RESAMPLES, BLOCK)]
@@ -59,15 +59,10 @@ def failure_drivers(c: Columns, drawn: list[str]) -> list[dict[str, Any]]:
 
 
 def _numeric(x, failed, sub, weights, relabelled) -> dict[str, Any]:
-    order = np.argsort(x, kind="stable")
-    xs, fs = x[order], failed[order]
+    d = _ks_of(x, failed)
+    order = np.argsort(x[sub], kind="stable")
+    xs, fs = x[sub][order], failed[sub][order]
     step_end = np.append(xs[1:] != xs[:-1], True)  # the ECDFs are compared where x changes
-    del xs
-    d = _ks(fs[None, :], ~fs[None, :], step_end)[0]
-    if len(sub) < len(x):
-        order = np.argsort(x[sub], kind="stable")
-        xs, fs = x[sub][order], failed[sub][order]
-        step_end = np.append(xs[1:] != xs[:-1], True)
     d_boot = _by_block(lambda w: _ks(w * fs, w * ~fs, step_end), weights[:, order])
     d_null = _by_block(lambda r: _ks(r, ~r, step_end), relabelled)
     edges = np.unique(np.quantile(x, np.linspace(0, 1, BINS + 1)))
@@ -99,6 +94,16 @@ def _categorical(values, kind, failed, sub, weights, relabelled) -> dict[str, An
     shown = [param_value(values[i], kind) for i in np.sort(first)]
     bins = [_bin(failed[codes == j], value=shown[j]) for j in range(k)]
     return _measure("tv", d, d_boot, d_null, failed, bins)
+
+
+def _ks_of(x: np.ndarray, failed: np.ndarray) -> float:
+    """The KS distance between x's values in the failed cases and in the others."""
+    order = np.argsort(x, kind="stable")
+    xs, fs = x[order], failed[order]
+    del order
+    step_end = np.append(xs[1:] != xs[:-1], True)  # the ECDFs are compared where x changes
+    del xs
+    return float(_ks(fs[None, :], ~fs[None, :], step_end)[0])
 
 
 def _by_block(f, resamples: np.ndarray) -> np.ndarray:

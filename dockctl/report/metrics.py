@@ -158,7 +158,7 @@ def aggregate(c: Columns) -> dict[str, Any]:
     k = int(c["success"].sum())
     lo, hi = wilson_interval(k, n)
     outcome = c["outcome"]
-    counts = Counter(outcome.tolist())
+    counts = Counter(outcome)  # one distinct text an outcome: no list of a million
     has = ~np.isnan(c["tau_u.fraction"])
     worst = c[f"{ACTUATORS[0]}.fraction"][has]
     for a in ACTUATORS[1:]:

@@ -57,7 +57,7 @@ class Ledger:
         for name in ("done", "success", "error", "log_error"):
             setattr(self, name, np.zeros(self.n, bool))
         self.source = np.full(self.n, -1, np.int32)
-        self.position = np.zeros(self.n, np.int64)
+        self.position = np.zeros(self.n, np.int32)
 
     def __len__(self) -> int:
         return int(self.done.sum())

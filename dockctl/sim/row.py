@@ -1,6 +1,6 @@
-"""A case's result as its summary row (CaseRow): what summary.json, cases.jsonl, the CSV,
-JUnit, the logs and the terminal show of it. Plain Python, so that summaries and logs are built
-without loading the compiled core."""
+"""A case's result as its summary row (CaseRow): what the cases table (a row each),
+summary.json (its failed cases), JUnit, the logs and the terminal show of it. Plain Python,
+so that summaries and logs are built without loading the compiled core."""
 
 from __future__ import annotations
 
@@ -37,8 +37,8 @@ class Saturation(TypedDict):
 
 
 class CaseRow(TypedDict):
-    """One case's summary row, from the simulation's result to summary.json, cases.jsonl, the
-    CSV, JUnit and the terminal (the keys and their order are the JSON written)."""
+    """One case's summary row, from the simulation's result to the cases table, summary.json,
+    JUnit and the terminal (the keys and their order are the JSON written)."""
 
     __pydantic_config__ = _EXACT
 
@@ -67,7 +67,7 @@ class CaseRow(TypedDict):
 def case_row(
     case_id: str, params: dict[str, Any], seed: int, r: CaseResult, log: str | None
 ) -> CaseRow:
-    """The summary row of one case, as written to summary.json and cases.jsonl."""
+    """The summary row of one case, as the cases table and summary.json hold it."""
     return {
         "id": case_id,
         "params": params,
