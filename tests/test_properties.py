@@ -13,6 +13,7 @@ from hypothesis import strategies as st
 
 from dockctl import campaign
 from dockctl.campaign import yamlsrc
+from dockctl.campaign.paths import nested
 from dockctl.errors import ScenarioError
 
 SETTINGS = settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
@@ -44,17 +45,6 @@ def value_for(path: str) -> st.SearchStrategy:
     return st.floats(lo, hi, exclude_min=lo_open, exclude_max=hi_open, allow_nan=False)
 
 
-def nest(flat: dict) -> dict:
-    out: dict = {}
-    for path, v in flat.items():
-        *parents, leaf = path.split(".")
-        node = out
-        for k in parents:
-            node = node.setdefault(k, {})
-        node[leaf] = v
-    return out
-
-
 paths = st.sampled_from(sorted(NUMERIC))
 
 
@@ -65,7 +55,7 @@ def valid_documents(draw):
     base["steps"] = draw(st.sampled_from(["both", "predock", "docking"]))
     doc = {
         "name": draw(st.from_regex(r"[A-Za-z][A-Za-z0-9_-]{0,12}", fullmatch=True)),
-        "base": nest(base),
+        "base": nested(base),
     }
     if draw(st.booleans()):
         doc["seed"] = draw(st.integers(0, 2**62))
@@ -122,9 +112,11 @@ def test_invalid_documents_raise_located_errors_only(doc, mutation, path, data):
         else:
             base["zz_unknown"] = 1
     elif mutation == "out_of_range":
-        base.update(nest({path: data.draw(st.sampled_from([lo - 1 - abs(lo), hi + 1 + abs(hi)]))}))
+        base.update(
+            nested({path: data.draw(st.sampled_from([lo - 1 - abs(lo), hi + 1 + abs(hi)]))})
+        )
     elif mutation == "wrong_type":
-        base.update(nest({path: data.draw(st.sampled_from(["fast", [1, 2], {"a": 1}]))}))
+        base.update(nested({path: data.draw(st.sampled_from(["fast", [1, 2], {"a": 1}]))}))
     elif mutation == "bad_sweep_path":
         doc["sweep"] = {path + "x": [1]}
     else:

@@ -20,7 +20,7 @@ from typing import Any, get_args
 import numpy as np
 
 from dockctl.campaign.models import Campaign, MonteCarlo, Normal, TruncNormal, Uniform
-from dockctl.campaign.paths import SCENARIO_LEAVES, get_path, set_path
+from dockctl.campaign.paths import SCENARIO_LEAVES, get_path, nested, set_path
 from dockctl.campaign.scenario import Scenario
 
 _SAMPLER_KEY = (1 << 32,)  # spawn key of the sampler's stream, apart from the cases' (i,)
@@ -155,18 +155,6 @@ def _copyable(values: dict[str, Any]) -> bool:
     every model rule along them an after-validator (one that checks a whole model)."""
     plain = all(isinstance(v, bool | int | float | str) or v is None for v in values.values())
     return plain and all(_AFTER_ONLY.get(p.rpartition(".")[0], False) for p in values)
-
-
-def _nested(values: dict[str, Any]) -> dict[str, Any]:
-    """Dotted paths' values as nested updates: {"a.b": 1, "a.c": 2} is {"a": {"b": 1, "c": 2}}."""
-    out: dict[str, Any] = {}
-    for path, value in values.items():
-        *sections, leaf = path.split(".")
-        node = out
-        for key in sections:
-            node = node.setdefault(key, {})
-        node[leaf] = value
-    return out
 
 
 def _copied(model: Any, update: dict[str, Any]) -> Any:
@@ -307,7 +295,7 @@ class Cases:
             for path, value in case.overrides.items():
                 doc = set_path(doc, path, value)
             return Scenario.model_validate(doc)
-        s = _copied(self._base_scenario, _nested(values))
+        s = _copied(self._base_scenario, nested(values))
         for model in _models_along(s, values):
             for rule in type(model).__pydantic_decorators__.model_validators.values():
                 rule.func(model)

@@ -24,6 +24,18 @@ def set_path(doc: dict, path: str, value: object) -> dict:
     return out
 
 
+def nested(flat: dict[str, Any]) -> dict[str, Any]:
+    """Dotted paths' values as nested dicts: {"a.b": 1, "a.c": 2} is {"a": {"b": 1, "c": 2}}."""
+    out: dict[str, Any] = {}
+    for path, value in flat.items():
+        *parents, leaf = path.split(".")
+        node = out
+        for key in parents:
+            node = node.setdefault(key, {})
+        node[leaf] = value
+    return out
+
+
 def with_overrides(scenario: Scenario, overrides: dict[str, object]) -> Scenario:
     """A validated copy of scenario with dotted paths set, e.g. {"current.speed": 0.2}."""
     doc = scenario.model_dump()

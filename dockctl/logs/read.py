@@ -12,6 +12,7 @@ from typing import Any
 import numpy as np
 from mcap.reader import make_reader
 
+from dockctl.campaign.paths import nested
 from dockctl.errors import LogError
 from dockctl.fsutil import RefusedError, open_regular
 from dockctl.logs import mcap
@@ -103,7 +104,7 @@ def read_series(path: Path) -> tuple[dict[str, dict[str, np.ndarray]], dict[str,
 def _parsed(path: Path, name: str, flat: dict[str, str]) -> dict[str, Any]:
     """A metadata record written as dotted keys of JSON values, nested again."""
     try:
-        return _unflat({k: json.loads(v) for k, v in flat.items()})
+        return nested({k: json.loads(v) for k, v in flat.items()})
     except (ValueError, RecursionError):
         raise LogError(f"{path}: its {name} metadata is not JSON values") from None
     except AttributeError:  # a key both a value and a section
@@ -118,14 +119,3 @@ def _check_outcome(path: Path, flat: dict[str, str] | None) -> None:
     why = row_problem({**outcome, "params": {}, "log": None, "log_error": None})
     if why is not None:
         raise LogError(f"{path}: its outcome metadata is not a case's outcome ({why})")
-
-
-def _unflat(flat: dict[str, Any]) -> dict[str, Any]:
-    out: dict[str, Any] = {}
-    for key, v in flat.items():
-        *parents, leaf = key.split(".")
-        node = out
-        for p in parents:
-            node = node.setdefault(p, {})
-        node[leaf] = v
-    return out
