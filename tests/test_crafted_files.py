@@ -349,3 +349,16 @@ def test_an_lz4_chunk_that_keeps_its_word_is_read(tmp_path, log):
     r = dockctl("inspect", good)
     assert r.returncode == 0, r.stderr
     assert r.stdout == dockctl("inspect", log).stdout.replace(str(log), str(good))
+
+
+def test_a_run_of_an_earlier_dockctl_says_so(tmp_path, finished):
+    """A summary that kept every row in it (a list of cases, no table) is an earlier dockctl's."""
+    _, run_dir = finished
+    d = copied_run(run_dir, tmp_path / "r")
+    _edited_summary(d, lambda s: (s.pop("table"), s.update(cases=s.pop("failed_cases"))))
+    r = dockctl("report", d)
+    assert (r.returncode, r.stderr) == (
+        2,
+        f"{d / 'summary.json'}: not a dockctl summary (written by an earlier dockctl, before "
+        "the cases table: run it again)\n",
+    )

@@ -296,11 +296,22 @@ def read_summary(out_dir: Path) -> Summary:
         if e["type"] == "json_invalid":
             raise StateError(f"{path}: not valid JSON ({e['msg']})") from None
         problem = validation_problem(exc)
+        if _earlier(data):
+            problem = "written by an earlier dockctl, before the cases table: run it again"
     else:
         problem = _summary_problem(s)
     if problem:
         raise StateError(f"{path}: not a dockctl summary ({problem})")
     return s
+
+
+def _earlier(data: bytes) -> bool:
+    """Whether a summary is one of a dockctl that kept every row in it (a list of `cases`)."""
+    try:
+        doc = json.loads(data)
+    except (ValueError, RecursionError):
+        return False
+    return isinstance(doc, dict) and isinstance(doc.get("cases"), list) and "table" not in doc
 
 
 def _summary_problem(s: Summary) -> str | None:
