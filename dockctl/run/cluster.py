@@ -169,7 +169,11 @@ def _host(jobs: int, up: int, life: int, parent: int) -> NoReturn:
 
         dask_config()  # for good in this process: for workers restarted later too
         cluster = LocalCluster(
-            n_workers=jobs, threads_per_worker=1, processes=True, dashboard_address=":0"
+            n_workers=jobs,
+            threads_per_worker=1,
+            processes=True,
+            dashboard_address=":0",
+            silence_logs=_SILENT,  # in its workers too: a closing one's heartbeat traceback
         )
         quiet_logs()  # after the cluster, which sets its own level
         with Client(cluster) as client:
@@ -186,6 +190,9 @@ def _host(jobs: int, up: int, life: int, parent: int) -> NoReturn:
             os.write(up, json.dumps(error).encode() + b"\n")
     finally:
         os._exit(code)
+
+
+_SILENT = False if os.environ.get("DOCKCTL_DEBUG") else logging.CRITICAL + 1
 
 
 def quiet_logs() -> None:
