@@ -16,6 +16,7 @@ kind, so that a table (or a part of the journal, run.journal) is tied to its run
 from __future__ import annotations
 
 import csv
+import functools
 import io
 import json
 from collections.abc import Iterable, Iterator
@@ -94,7 +95,7 @@ class Layout:
         thrusters = THRUSTER_NAMES if _may_use_thrusters(campaign) else ()
         return cls(tuple((p, _kind(p)) for p in paths), (*ACTUATORS, *thrusters), run)
 
-    @property
+    @functools.cached_property
     def schema(self) -> pa.Schema:
         fields = [
             ("index", pa.int64()),

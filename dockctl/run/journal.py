@@ -189,14 +189,17 @@ class Journal:
                 t = pa.concat_tables(pieces)
                 yield from t.take(pc.sort_indices(t.column("index"))).to_batches()
 
-        write_table(self.dir / TABLE, chunks(), self.layout.schema)
+        try:
+            write_table(self.dir / TABLE, chunks(), self.layout.schema)
+        finally:
+            if table is not None:
+                table.close()  # the table replaced: its reader held the old file
         if self.parts.is_dir():  # merged, or skipped with a notice: the table replaces them
             for path in self.parts.glob("*.parquet"):
                 path.unlink()
             if not any(self.parts.iterdir()):
                 self.parts.rmdir()
-        table = self.dir / TABLE
-        self.sources = [table]
+        self.sources = [self.dir / TABLE]
         ledger.source[wanted], ledger.position[wanted] = 0, np.arange(len(wanted))
         ledger.source[~ledger.done] = -1
         self.next_part = 0
