@@ -145,23 +145,21 @@ def _int_list(v: Any) -> bool:
 
 @dataclass(frozen=True)
 class Owner:
-    """What a journal line must carry to count: its run's campaign hash (unless run is None)
-    and the id and seed of the case at its index; case(i) is (id, seed, the paths of its
-    params, None not to check them) of this run's case i, None if it has no such case."""
+    """What a line of tracks.jsonl must carry to count: its run's campaign hash (unless run
+    is None) and the id and seed of the case at its index; case(i) is (id, seed) of this
+    run's case i, None if it has no such case."""
 
     run: str | None
-    case: Callable[[int], tuple[str, int, frozenset[str] | None] | None]
+    case: Callable[[int], tuple[str, int] | None]
 
     @classmethod
     def of(cls, run: str, cases: Cases, selected: list[int] | None = None) -> Owner:
         keep = None if selected is None else frozenset(selected)
-        mc = cases.campaign.monte_carlo
-        params = frozenset([*cases.campaign.sweep, *(mc.params if mc else ())])
 
-        def case(i: int) -> tuple[str, int, frozenset[str]] | None:
+        def case(i: int) -> tuple[str, int] | None:
             if not 0 <= i < len(cases) or (keep is not None and i not in keep):
                 return None
-            return cases.id(i), cases.seed(i), params
+            return cases.id(i), cases.seed(i)
 
         return cls(run, case)
 
@@ -176,7 +174,7 @@ class Owner:
         expected = self.case(i)
         if expected is None:
             return f"index {i} is not a case of this run"
-        if (entry.get("id"), entry.get("seed")) != expected[:2]:
+        if (entry.get("id"), entry.get("seed")) != expected:
             return f"not case {expected[0]} (seed {expected[1]}), which has index {i}"
         return None
 
@@ -348,7 +346,7 @@ def read_report_tracks(out_dir: Path, table: Table) -> tuple[list[dict[str, Any]
     logged = table.file.read(columns=["index", "id", "seed", "log"])
     logged = logged.filter(pc.is_valid(logged.column("log")))
     cols = [logged.column(k).to_pylist() for k in ("index", "id", "seed")]
-    by_index = {i: (case_id, seed, None) for i, case_id, seed in zip(*cols, strict=True)}
+    by_index = {i: (case_id, seed) for i, case_id, seed in zip(*cols, strict=True)}
     owner = Owner(None, by_index.get)
     left_out = "the plan view leaves out the cases of skipped lines"
     tracks, skipped = read_lines(out_dir / "tracks.jsonl", owner, then=left_out)
