@@ -362,3 +362,15 @@ def test_a_run_of_an_earlier_dockctl_says_so(tmp_path, finished):
         f"{d / 'summary.json'}: not a dockctl summary (written by an earlier dockctl, before "
         "the cases table: run it again)\n",
     )
+
+
+def test_a_run_of_a_dockctl_before_the_margins_says_so(tmp_path, finished):
+    _, run_dir = finished
+    d = copied_run(run_dir, tmp_path / "r")
+    _edited_summary(d, lambda s: s["aggregate"].pop("margin"))
+    r = dockctl("report", d)
+    assert (r.returncode, r.stderr) == (
+        2,
+        f"{d / 'summary.json'}: not a dockctl summary (written by an earlier dockctl, before "
+        "the margins: run it again)\n",
+    )

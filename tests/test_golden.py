@@ -165,6 +165,8 @@ def test_the_envelope_ends_exactly_the_cases_that_leave_it():
             tumbled += 1
             assert b["end_time_s"] <= a["end_time_s"] and not b["success"]
             assert max(b["max_roll_rad"], b["max_pitch_rad"]) > 0.785
-        else:
-            assert a == b
+        else:  # the same case; only a case under an envelope has the envelope's margin
+            assert {**a, "margin": None, "margins": None} == {**b, "margin": None, "margins": None}
+            assert {**a["margins"], "envelope": None} == {**b["margins"], "envelope": None}
+            assert a["margins"]["envelope"] is None and b["margins"]["envelope"] > 0
     assert tumbled == 184  # the step-1 tumbles and the landings that rolled past 45 degrees

@@ -67,7 +67,7 @@ def test_the_sweep_report_shows_both_axes_and_every_trajectory(sweep_run):
         "Outcome counts",
         "Sweep heat maps",
         "Success rate and time to dock per axis",
-        "Time to dock, landing offset, saturation",
+        "Time to dock, landing offset, least margin, saturation",
         "Plan view",
     ]
     assert "http" not in html.replace("http-equiv", "") and "<script" not in html

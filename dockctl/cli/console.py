@@ -15,7 +15,7 @@ from rich.table import Table
 from dockctl.errors import printable
 from dockctl.fsutil import RefusedError, atomic_write_text, check_output
 from dockctl.report.html import REPORT
-from dockctl.report.metrics import attempt_lines, logs_lines
+from dockctl.report.metrics import attempt_lines, logs_lines, spread_lines
 from dockctl.report.summary import FAILED_SHOWN, failed_cases
 from dockctl.report.table import TABLE
 from dockctl.report.table import Table as CasesTable
@@ -155,25 +155,13 @@ def print_summary(
             failed=[not r["success"] for r in rows],
         )
     lo, hi = agg["success_rate_ci95"]
-    ttd = agg["time_to_dock_s"]
     rate = agg["success_rate"] or 0.0
     out.print(
         f"{agg['succeeded']}/{agg['cases']} succeeded ({100 * rate:.1f}%, "
         f"95% CI {100 * lo:.1f}-{100 * hi:.1f}%)",
         markup=False,
     )
-    if ttd["p50"] is not None:
-        out.print(
-            f"time to dock: p50 {ttd['p50']:.2f} s, p90 {ttd['p90']:.2f} s, max {ttd['max']:.2f} s",
-            markup=False,
-        )
-    if (energy := agg["energy_j"])["p50"] is not None:
-        out.print(
-            f"energy: p50 {energy['p50'] / 1000:.2f} kJ, p90 {energy['p90'] / 1000:.2f} kJ, "
-            f"max {energy['max'] / 1000:.2f} kJ",
-            markup=False,
-        )
-    for line in attempt_lines(agg) + logs_lines(summary["campaign"]):
+    for line in spread_lines(agg) + attempt_lines(agg) + logs_lines(summary["campaign"]):
         out.print(line, markup=False)
     fails = {k: v for k, v in agg["outcomes"].items() if k not in ("docked", "positioned")}
     if fails:

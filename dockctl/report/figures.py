@@ -79,11 +79,12 @@ def outcomes(agg: dict[str, Any]) -> bytes:
 
 
 def distributions(rows: list[dict[str, Any]]) -> bytes:
-    """Time to dock (ECDF) and landing offset (histogram) when cases docked; the saturated
-    fraction per actuator."""
+    """Time to dock (ECDF) and landing offset (histogram) when cases docked; the least
+    margin (model.md sec. 7.2), docked and failed; the saturated fraction per actuator."""
     ttd = np.sort([r["time_to_dock_s"] for r in rows if r["time_to_dock_s"] is not None])
     off = [1000 * r["landing_offset_m"] for r in rows if r["outcome"] == "docked"]
-    n = 3 if len(ttd) else 1
+    margin = np.array([r["margin"] for r in rows if r["margin"] is not None])
+    n = (3 if len(ttd) else 1) + (len(margin) > 0)
     fig, ax = figure(3.2 * n, 2.9, 1, n, squeeze=False)
     ax = ax[0]
     if len(ttd):
@@ -93,6 +94,8 @@ def distributions(rows: list[dict[str, Any]]) -> bytes:
         ax[1].hist(off, bins=min(30, max(5, len(off) // 5)), color="#4c72b0")
         ax[1].set(xlabel="landing offset [mm]", ylabel="docked cases")
         ax[1].set_title("Landing offset", loc="left", fontsize=10)
+    if len(margin):
+        _margins(ax[-2], margin)
     sat = [
         [100 * (r["saturation"][a]["fraction"] or 0) for r in rows if r["saturation"][a]]
         for a in ACTUATORS
@@ -104,6 +107,16 @@ def distributions(rows: list[dict[str, Any]]) -> bytes:
         _tidy(a)
     fig.subplots_adjust(left=0.22 / n, right=0.98, bottom=0.18, top=0.88, wspace=0.35)
     return png(fig)
+
+
+def _margins(ax: Any, margin: np.ndarray) -> None:
+    """The least margin's histogram, the failed cases (below 0) apart from the others."""
+    edges = np.histogram_bin_edges(margin, bins=min(30, max(5, len(margin) // 5)))
+    ok = margin >= 0
+    ax.hist([margin[ok], margin[~ok]], bins=edges, stacked=True, color=["#2a9d55", "#c0392b"])
+    ax.axvline(0.0, color="#555", lw=0.8, ls="--")
+    ax.set(xlabel="least margin (below 0: failed)", ylabel="cases")
+    ax.set_title("Least margin to a limit", loc="left", fontsize=10)
 
 
 # --- sweeps ----------------------------------------------------------------------------------

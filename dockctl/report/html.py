@@ -110,7 +110,11 @@ def render(
                 f"{len(rows):,} of the {len(table):,} cases, evenly spaced by index; the "
                 "tables and the other figures count every case.</p>"
             )
-        parts.append(_Figure("distributions", (rows,), "Time to dock, landing offset, saturation"))
+        parts.append(
+            _Figure(
+                "distributions", (rows,), "Time to dock, landing offset, least margin, saturation"
+            )
+        )
         parts += _plan_view(tracks, table)
         for r in detail_rows(table, list(detail)):
             parts.append(f"<h2>Case {_e(r['id'])}</h2>")

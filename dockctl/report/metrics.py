@@ -66,15 +66,19 @@ class Columns:
 def _stats(
     values: np.ndarray, keys: tuple[str, ...] = ("mean", "p50", "p90", "p99", "max")
 ) -> dict[str, float | None]:
-    """mean, max and percentiles pNN of values (None each when there are none)."""
+    """mean, min, max and percentiles pNN of values (None each when there are none)."""
     if not len(values):
         return dict.fromkeys(keys)
     a = np.asarray(values)
+    whole = {"mean": np.mean, "min": np.min, "max": np.max}
     out = {}
     for k in keys:
-        v = a.mean() if k == "mean" else a.max() if k == "max" else np.percentile(a, int(k[1:]))
+        v = whole[k](a) if k in whole else np.percentile(a, int(k[1:]))
         out[k] = _num(float(v))
     return out
+
+
+MARGIN_STATS = ("min", "p1", "p5", "p50")  # the low end is what a margin is read for
 
 
 def _present(a: np.ndarray) -> np.ndarray:
@@ -106,6 +110,27 @@ def within_attempts(by_attempt: dict[str, int], cases: int) -> str:
         total += n
         parts.append(f"within {k} descent{'s' if k != '1' else ''} {100 * total / cases:.1f}%")
     return ", ".join(parts)
+
+
+def spread_lines(agg: dict[str, Any]) -> list[str]:
+    """Time to dock, energy and the least margin over the cases that have them."""
+    ttd, energy, margin = agg["time_to_dock_s"], agg["energy_j"], agg["margin"]
+    lines = []
+    if ttd["p50"] is not None:
+        lines.append(
+            f"time to dock: p50 {ttd['p50']:.2f} s, p90 {ttd['p90']:.2f} s, max {ttd['max']:.2f} s"
+        )
+    if energy["p50"] is not None:
+        kj = {k: energy[k] / 1000 for k in ("p50", "p90", "max")}
+        lines.append(
+            f"energy: p50 {kj['p50']:.2f} kJ, p90 {kj['p90']:.2f} kJ, max {kj['max']:.2f} kJ"
+        )
+    if margin["min"] is not None:
+        lines.append(
+            f"least margin: min {margin['min']:.3f}, p5 {margin['p5']:.3f}, "
+            f"p50 {margin['p50']:.3f} (below 0: failed)"
+        )
+    return lines
 
 
 def attempt_lines(agg: dict[str, Any]) -> list[str]:
@@ -171,6 +196,7 @@ def aggregate(c: Columns) -> dict[str, Any]:
         "time_to_dock_s": _stats(_present(c["time_to_dock_s"])),
         "landing_offset_m": _stats(c["landing_offset_m"][outcome == "docked"]),
         "energy_j": _stats(_present(c["energy_j"])),
+        "margin": _stats(_present(c["margin"]), MARGIN_STATS),
         "docked_by_attempt": docked_by_attempt(c),
         "time_to_dock_by_attempt": time_to_dock_by_attempt(c),
         "outcomes": {o: counts[o] for o in ALL_OUTCOMES if counts[o]},

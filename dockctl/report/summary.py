@@ -171,6 +171,7 @@ def _headline(agg: dict[str, Any]) -> list[str]:
         " / ".join(_fmt(agg[key][q]) for q in ("p50", "p90", "max"))
         for key in ("time_to_dock_s", "energy_j")
     ]
+    spread.append(" / ".join(_fmt(agg["margin"][q]) for q in ("min", "p5", "p50")))
     return _md_table(
         [
             "cases",
@@ -179,6 +180,7 @@ def _headline(agg: dict[str, Any]) -> list[str]:
             "95% CI",
             "time to dock p50 / p90 / max [s]",
             "energy p50 / p90 / max [J]",
+            "least margin min / p5 / p50",
         ],
         [
             [

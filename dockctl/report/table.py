@@ -32,13 +32,13 @@ import pyarrow.parquet as pq
 from dockctl.campaign import Campaign
 from dockctl.campaign.paths import SCENARIO_LEAVES
 from dockctl.campaign.propulsion import THRUSTER_NAMES
-from dockctl.sim.result import SUCCESS_OUTCOMES
-from dockctl.sim.row import ALL_OUTCOMES, CaseRow, Saturation
+from dockctl.sim.result import MARGINS, SUCCESS_OUTCOMES
+from dockctl.sim.row import ALL_OUTCOMES, CaseRow, Margins, Saturation
 from dockctl.sim.vehicle import ACTUATORS
 
 TABLE = "cases.parquet"
 ROW_GROUP = 16_384  # rows a row group: what a merge or a read holds at a time (5 MB)
-FORMAT = 1  # of the schema's dockctl metadata
+FORMAT = 2  # of the schema's dockctl metadata (2: the margins)
 NUMBERS = (
     "time_to_dock_s",
     "switch_time_s",
@@ -49,6 +49,7 @@ NUMBERS = (
     "max_pitch_rad",
     "max_lateral_deviation_m",
     "energy_j",
+    "margin",
 )
 COUNTS = ("attempts", "diverged_step")
 SATURATION = ("fraction", "duration_s", "peak_command")
@@ -105,6 +106,7 @@ class Layout:
             ("outcome", pa.string()),
             *((n, pa.float64()) for n in NUMBERS),
             *((n, pa.int64()) for n in COUNTS),
+            *((f"margin.{m}", pa.float64()) for m in MARGINS),
             *((f"param.{p}", _KINDS.get(k, pa.string())) for p, k in self.params),
             *((f"{a}.{s}", pa.float64()) for a in self.saturation for s in SATURATION),
             *((n, pa.string()) for n in TEXTS),
@@ -119,6 +121,7 @@ class Layout:
         cols: list[list[Any]] = [[i for i, _ in pairs]]
         cols += [[r[k] for r in rows] for k in ("id", "seed", "success", "outcome")]
         cols += [[r[k] for r in rows] for k in (*NUMBERS, *COUNTS)]
+        cols += [[r["margins"][m] for r in rows] for m in MARGINS]
         for p, kind in self.params:
             values = [r["params"].get(p) for r in rows]
             cols.append([_stored(v) for v in values] if kind == "json" else values)
@@ -147,7 +150,8 @@ class Layout:
                     sat[a] = s
             row = {"id": d["id"], "params": params, "seed": d["seed"]}
             row |= {k: d[k] for k in ("success", "outcome", *NUMBERS, *COUNTS)}
-            row |= {"saturation": sat, **{k: d[k] for k in TEXTS}}
+            margins = Margins(**{m: d[f"margin.{m}"] for m in MARGINS})
+            row |= {"saturation": sat, "margins": margins, **{k: d[k] for k in TEXTS}}
             out.append((d["index"], CaseRow(**row)))
         return out
 
@@ -157,13 +161,15 @@ def _stored(v: Any) -> str | None:
 
 
 def layout_of(schema: pa.Schema) -> Layout | None:
-    """The layout a table's schema was written with (None: not a dockctl table); its
-    saturation names read from its columns."""
+    """The layout a table's schema was written with (None: not a dockctl table of this
+    format); its saturation names read from its columns."""
     try:
         meta = json.loads(schema.metadata[b"dockctl"])
         params = tuple((str(p), str(k)) for p, k in meta["params"].items())
         run = str(meta["run"])
     except (KeyError, TypeError, ValueError, AttributeError):
+        return None
+    if meta.get("format") != FORMAT:
         return None
     names = [n.removesuffix(".fraction") for n in schema.names if n.endswith(".fraction")]
     layout = Layout(params, tuple(names), run)
@@ -174,6 +180,17 @@ class TableError(ValueError):
     """A Parquet file whose columns or metadata are not those of a dockctl cases table."""
 
 
+def _not_a_table(schema: pa.Schema) -> str:
+    """Why a Parquet file's schema is not a cases table this dockctl reads."""
+    try:
+        written = json.loads(schema.metadata[b"dockctl"]).get("format")
+    except (KeyError, TypeError, ValueError, AttributeError):
+        written = None
+    if isinstance(written, int) and written != FORMAT:
+        return f"written by another dockctl (table format {written}, this one reads {FORMAT})"
+    return "its columns or metadata"
+
+
 class Table:
     """A run's cases table read back by column (the cases in index order)."""
 
@@ -182,7 +199,7 @@ class Table:
         self.file = pq.ParquetFile(path)
         layout = layout_of(self.file.schema_arrow)
         if layout is None:
-            raise TableError(f"{path}: not a dockctl cases table (its columns or metadata)")
+            raise TableError(_not_a_table(self.file.schema_arrow))
         self.layout = layout
 
     def __len__(self) -> int:

@@ -36,6 +36,9 @@ class Stats(TypedDict, total=False):
     __pydantic_config__ = _EXACT
 
     mean: float | None
+    min: float | None
+    p1: float | None
+    p5: float | None
     p50: float | None
     p90: float | None
     p95: float | None
@@ -67,6 +70,7 @@ class Outcomes(TypedDict):
     time_to_dock_s: Stats
     landing_offset_m: Stats
     energy_j: Stats  # the propulsive energy of every finished case [J]
+    margin: Stats  # the least margin of every case that has one (model.md sec. 7.2)
     docked_by_attempt: dict[str, int]  # docked cases by the descent that docked (R11)
     time_to_dock_by_attempt: dict[str, float]  # and their median time to dock [s]
     outcomes: dict[str, int]

@@ -141,8 +141,8 @@ class Journal:
                 return "written by another run (its campaign, --seed or --set differ)"
             problem = table.problem()
             t = table.file.read(columns=["index", "success", "outcome", "log", "log_error"])
-        except TableError:
-            return "not a dockctl cases table"
+        except TableError as exc:
+            return f"not a dockctl cases table ({exc})"
         except (OSError, pa.ArrowException) as exc:
             return f"not readable as Parquet ({exc})"
         i = t.column("index").to_numpy()

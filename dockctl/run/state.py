@@ -294,8 +294,8 @@ def read_summary(out_dir: Path) -> Summary:
         if e["type"] == "json_invalid":
             raise StateError(f"{path}: not valid JSON ({e['msg']})") from None
         problem = validation_problem(exc)
-        if _earlier(data):
-            problem = "written by an earlier dockctl, before the cases table: run it again"
+        if before := _earlier(data):
+            problem = f"written by an earlier dockctl, before {before}: run it again"
     else:
         problem = _summary_problem(s)
     if problem:
@@ -303,13 +303,21 @@ def read_summary(out_dir: Path) -> Summary:
     return s
 
 
-def _earlier(data: bytes) -> bool:
-    """Whether a summary is one of a dockctl that kept every row in it (a list of `cases`)."""
+def _earlier(data: bytes) -> str | None:
+    """What an earlier dockctl's summary predates: the cases table (it kept every row in a
+    list of `cases`) or the margins (its aggregate has none); None for any other file."""
     try:
         doc = json.loads(data)
     except (ValueError, RecursionError):
-        return False
-    return isinstance(doc, dict) and isinstance(doc.get("cases"), list) and "table" not in doc
+        return None
+    if not isinstance(doc, dict):
+        return None
+    if isinstance(doc.get("cases"), list) and "table" not in doc:
+        return "the cases table"
+    aggregate = doc.get("aggregate")
+    if "table" in doc and isinstance(aggregate, dict) and "margin" not in aggregate:
+        return "the margins"
+    return None
 
 
 def _summary_problem(s: Summary) -> str | None:
@@ -331,8 +339,8 @@ def read_table(out_dir: Path) -> Table:
     try:
         table = Table(path)
         problem = table.problem()
-    except TableError:
-        problem = "its columns or metadata"
+    except TableError as exc:
+        problem = str(exc)
     except (OSError, pa.ArrowException) as exc:
         problem = f"not readable as Parquet: {exc}"
     if problem:

@@ -38,6 +38,7 @@ from dockctl.sim.result import (
     SUCCESS_OUTCOMES,
     CaseResult,
     Saturation,
+    margins,
 )
 from dockctl.sim.vehicle import ACTUATORS
 
@@ -220,7 +221,7 @@ def simulate_case(c: np.void, seed: int, record: bool = False) -> CaseResult:
 
 def _result(c: np.void, s: np.void, rows: np.ndarray | None) -> CaseResult:
     name = OUTCOMES[s["outcome"]]
-    return CaseResult(
+    r = CaseResult(
         outcome=name,
         success=name in SUCCESS_OUTCOMES,
         end_time_s=float(s["end_t"]),
@@ -243,6 +244,8 @@ def _result(c: np.void, s: np.void, rows: np.ndarray | None) -> CaseResult:
         if rows is None
         else {ch: rows[:, j].copy() for j, ch in enumerate(CHANNEL_NAMES)},
     )
+    r.margins = margins(c, r)
+    return r
 
 
 def _saturation(c: np.void, s: np.void) -> dict[str, Saturation]:

@@ -5,6 +5,7 @@ Plain Python, so that summaries and logs are built without loading the compiled 
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -20,10 +21,14 @@ __all__ = [
     "SAMPLE_CHANNELS",
     "OUTCOMES",
     "CaseResult",
+    "MARGINS",
     "Saturation",
+    "margins",
 ]
 
 SUCCESS_OUTCOMES = frozenset({"docked", "positioned"})
+LANDINGS = frozenset({"docked", "missed_platform", "hard_landing", "tilted_landing"})
+MARGINS = ("offset", "speed", "tilt", "time", "envelope")  # model.md sec. 7.2
 # why a descent was abandoned (sim.layout.ABORT_LOST, ABORT_OFFSET, ABORT_TILT; R11)
 ABORT_REASONS = {1: "target lost", 2: "offset past abort_offset_m", 3: "tilt past abort_tilt_rad"}
 
@@ -135,3 +140,40 @@ class CaseResult:
     current_n: np.ndarray  # (2,) true current, NED [m/s]
     final_state: np.ndarray  # (12,) the last (finite) state
     trajectory: dict[str, np.ndarray] | None = field(default=None, repr=False)
+    margins: dict[str, float | None] = field(default_factory=dict)  # by MARGINS (margins)
+
+
+def margins(c: np.void, r: CaseResult) -> dict[str, float | None]:
+    """The case's margin to each limit (model.md sec. 7.2), from its packed constants c (the
+    limits as the core judged them): (limit - value) / limit, positive inside the limit and
+    negative past it. A landing has all four (time: to the time limit); a case the time limit
+    or a lost target ended above the platform has, as its time margin, minus the share of
+    the descent still to go; the safety envelope's, when there is one, is every case's but a
+    diverged one, which has none (a tumble is just past it)."""
+    out: dict[str, float | None] = dict.fromkeys(MARGINS)
+    if r.outcome == "diverged":
+        return out
+    x = r.final_state
+    if r.outcome in LANDINGS:
+        out["offset"] = _margin(c["max_offset"], r.landing_offset_m)
+        out["speed"] = _margin(c["max_speed"], r.touchdown_speed_mps)
+        out["tilt"] = _margin(c["max_tilt"], max(abs(x[3]), abs(x[4])))  # as sec. 7 judges
+        out["time"] = _margin(c["n_steps"] * c["dt"], r.end_time_s)
+    elif r.outcome in ("timeout", "target_lost") and c["platform"][2] > c["x0"][2]:
+        out["time"] = float(-(c["platform"][2] - x[2]) / (c["platform"][2] - c["x0"][2]))
+    if math.isfinite(c["max_attitude"]):
+        out["envelope"] = _margin(c["max_attitude"], max(r.max_roll_rad, r.max_pitch_rad))
+    return out
+
+
+def _margin(limit: float, value: float) -> float:
+    """(limit - value) / limit: 0 exactly at the limit (the subtraction is zero only for
+    equal numbers), so that its sign is the judgement's."""
+    return float((limit - value) / limit)
+
+
+def least_margin(m: dict[str, float | None]) -> float | None:
+    """The normalised minimum of a case's margins: non-negative exactly when it succeeded
+    (docked, or positioned); None for a case with no margin (diverged)."""
+    known = [v for v in m.values() if v is not None]
+    return min(known) if known else None

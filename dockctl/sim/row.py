@@ -12,7 +12,7 @@ from pydantic import ConfigDict, TypeAdapter, ValidationError
 from typing_extensions import TypedDict  # pydantic checks these on Python 3.11 (run.state)
 
 from dockctl.campaign.propulsion import THRUSTER_NAMES
-from dockctl.sim.result import OUTCOMES, SUCCESS_OUTCOMES, CaseResult
+from dockctl.sim.result import MARGINS, OUTCOMES, SUCCESS_OUTCOMES, CaseResult, least_margin
 from dockctl.sim.vehicle import ACTUATORS
 
 _EXACT = ConfigDict(strict=True, extra="forbid", allow_inf_nan=False)  # rows read back
@@ -36,6 +36,19 @@ class Saturation(TypedDict):
     peak_command: float | None  # largest |command| before the clip [N or N m]
 
 
+class Margins(TypedDict):
+    """A case's margin to each limit (model.md sec. 7.2; sim.result.MARGINS), None where it
+    has none."""
+
+    __pydantic_config__ = _EXACT
+
+    offset: float | None
+    speed: float | None
+    tilt: float | None
+    time: float | None
+    envelope: float | None
+
+
 class CaseRow(TypedDict):
     """One case's summary row, from the simulation's result to the cases table, summary.json,
     JUnit and the terminal (the keys and their order are the JSON written)."""
@@ -56,9 +69,11 @@ class CaseRow(TypedDict):
     max_pitch_rad: float | None
     max_lateral_deviation_m: float | None
     energy_j: float | None  # the mission's propulsive energy [J]
+    margin: float | None  # the least of margins: >= 0 exactly when the case succeeded
     attempts: int | None  # descents started (control.max_attempts)
     diverged_step: int | None
     saturation: dict[str, Saturation]  # by actuator
+    margins: Margins
     log: str | None  # the log's path in the run directory
     error: str | None  # why a case ended in error
     log_error: str | None  # why its log could not be written (the result stands)
@@ -83,6 +98,7 @@ def case_row(
         "max_pitch_rad": rounded(r.max_pitch_rad),
         "max_lateral_deviation_m": rounded(r.max_lateral_deviation_m),
         "energy_j": rounded(r.energy_j),
+        "margin": rounded(least_margin(r.margins)),
         "attempts": r.attempts,
         "diverged_step": r.diverged_step,
         "saturation": {
@@ -93,6 +109,7 @@ def case_row(
             }
             for a, s in r.saturation.items()
         },
+        "margins": Margins(**{m: rounded(r.margins[m]) for m in MARGINS}),
         "log": log,
         "error": None,
         "log_error": None,
@@ -128,6 +145,7 @@ def error_row(case_id: str, params: dict[str, Any], seed: int, reason: str) -> C
     empty = Saturation(fraction=None, duration_s=None, peak_command=None)
     row.update(id=case_id, params=params, seed=seed, success=False, outcome="error")
     row.update(saturation={a: dict(empty) for a in ACTUATORS}, error=reason)
+    row.update(margins=Margins(**dict.fromkeys(MARGINS)))
     return CaseRow(**row)
 
 
