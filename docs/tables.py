@@ -4,10 +4,11 @@
 
 Runs at_sea.yaml, moving_sea.yaml and rough_sea.yaml with their own seeds and three others
 (the last two under the paper's laws too), current_limit.yaml, monte_carlo.yaml
-under both controller variants and paper_vs_robust.yaml (the at-sea draws under both), prints
-the tables in Markdown and, with --write, records them in docs/tables.md, one block under
-each `<!-- name -->` line; the README quotes every block verbatim (tests/test_layout.py
-checks that it does). About eight minutes on two cores.
+under both controller variants and paper_vs_robust.yaml (the at-sea draws under both, then
+`dockctl compare` of its two variants case by case), prints the tables in Markdown and, with
+--write, records them in docs/tables.md, one block under each `<!-- name -->` line (--only
+NAME: that block alone, the others kept); the README quotes every block verbatim
+(tests/test_layout.py checks that it does). About eight minutes on two cores.
 """
 
 from __future__ import annotations
@@ -22,6 +23,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
+from dockctl.report import compare
 from dockctl.report.table import rows_of
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -181,21 +183,52 @@ def paper_against_robust(tmp: Path, jobs: int) -> str:
     return "\n".join(lines) + "\n\n" + _tumbles(paper["cases"]) + "\n"
 
 
+def case_by_case(tmp: Path, jobs: int) -> str:
+    """`dockctl compare DIR --axis control.variant` of paper_vs_robust.yaml, as Markdown."""
+    if not (tmp / "at_sea" / "cases.parquet").exists():  # run by the block before, unless --only
+        _run("paper_vs_robust.yaml", tmp / "at_sea", jobs)
+    cmd = [sys.executable, "-m", "dockctl", "compare", str(tmp / "at_sea")]
+    cmd += ["--axis", "control.variant", "--json"]
+    doc = json.loads(subprocess.run(cmd, check=True, capture_output=True, text=True).stdout)
+    s, a, b = doc["success"], doc["a"], doc["b"]
+    lo, hi = s["ci95"]
+    lines = [
+        "| A | B | pairs | docked A | docked B | B - A [points] (95% CI) "
+        "| docked under B only / A only | exact McNemar p |",
+        "|---|---|---|---|---|---|---|---|",
+        f"| {a['label']} | {b['label']} | {a['cases']} | {100 * a['success_rate']:.1f}% "
+        f"| {100 * b['success_rate']:.1f}% | {100 * s['difference']:+.1f} "
+        f"({100 * lo:+.1f} to {100 * hi:+.1f}) | {s['only_b']} / {s['only_a']} "
+        f"| {s['p_value']:.3g} |",
+        "",
+    ]
+    for head, rows in (compare.transition_table(doc), compare.metric_table(doc)):
+        lines.append("| " + " | ".join(head) + " |")
+        lines.append("|" + "---|" * len(head))
+        lines += ["| " + " | ".join(r) + " |" for r in rows]
+        lines.append("")
+    return "\n".join(lines)
+
+
 TABLES = {
     "at_sea.yaml by seed": at_sea_by_seed,
     "current_limit.yaml": current_limit,
     "moving_sea.yaml": by_seed_and_variant("moving_sea.yaml", MOVING_SEA_SEEDS),
     "rough_sea.yaml": by_seed_and_variant("rough_sea.yaml", ROUGH_SEA_SEEDS),
     "paper against robust": paper_against_robust,
+    "paper against robust, case by case": case_by_case,
 }
 
 
-def tables(jobs: int) -> str:
-    blocks = []
+def tables(jobs: int, only: list[str]) -> str:
+    """Every block (or those of only, the others as recorded), in TABLES' order."""
+    recorded = blocks(RECORDED.read_text()) if only else {}
+    out = []
     with tempfile.TemporaryDirectory() as tmp:
         for name, table in TABLES.items():
-            blocks.append(f"<!-- {name} -->\n" + table(Path(tmp), jobs))
-    return "\n".join(blocks)
+            body = table(Path(tmp), jobs) if not only or name in only else recorded[name]
+            out.append(f"<!-- {name} -->\n" + body)
+    return "\n".join(out)
 
 
 def blocks(text: str) -> dict[str, str]:
@@ -211,8 +244,9 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--write", action="store_true", help=f"record them in {RECORDED.name}")
     ap.add_argument("-j", "--jobs", type=int, default=2)
+    ap.add_argument("--only", action="append", default=[], choices=list(TABLES), metavar="NAME")
     args = ap.parse_args()
-    text = tables(args.jobs)
+    text = tables(args.jobs, args.only)
     print(text, end="")
     if args.write:
         RECORDED.write_text(text)

@@ -9,7 +9,7 @@ import sys
 
 import typer
 
-from dockctl.cli import campaign, logs, report, run
+from dockctl.cli import campaign, compare, logs, report, run
 from dockctl.cli.app import Command, app
 from dockctl.cli.console import EXIT_INPUT, EXIT_INTERNAL, EXIT_INTERRUPTED, err
 from dockctl.errors import DockctlError, ScenarioError
@@ -23,6 +23,7 @@ for _command in (
     logs.inspect,
     logs.plot,
     report.report,
+    compare.compare,
 ):
     app.command(cls=Command)(_command)
 

@@ -143,3 +143,42 @@ Verbose = Annotated[
         "-v", "--verbose", help="Also the run's set-up, every batch and every case's row."
     ),
 ]
+
+
+# compare's arguments and options
+EXIT_WORSE = 1  # compare --fail-if-worse, when B succeeds significantly less often than A
+RunA = Annotated[Path, typer.Argument(metavar="DIR_A", help="A run directory: side A.")]
+RunB = Annotated[
+    Path | None,
+    typer.Argument(metavar="DIR_B", help="Another run directory: side B (not with --axis)."),
+]
+CompareAxis = Annotated[
+    str | None,
+    typer.Option(
+        metavar="PATH[=A,B]",
+        help="Compare two values of DIR_A's swept parameter PATH (its two, or A and B).",
+        show_default=False,
+    ),
+]
+Paired = Annotated[
+    bool, typer.Option("--paired", help="Refuse to compare unless the cases pair up.")
+]
+Unpaired = Annotated[
+    bool, typer.Option("--unpaired", help="Compare as two samples even if they pair up.")
+]
+Alpha = Annotated[
+    float,
+    typer.Option(metavar="P", min=1e-9, max=0.5, help="Level of the success test for the verdict."),
+]
+HtmlPage = Annotated[
+    Path | None,
+    typer.Option(
+        metavar="FILE", help="Write the comparison as an HTML page to FILE.", show_default=False
+    ),
+]
+FailIfWorse = Annotated[
+    bool,
+    typer.Option(
+        "--fail-if-worse", help=f"Exit {EXIT_WORSE} when B succeeds significantly less than A."
+    ),
+]

@@ -134,6 +134,31 @@ def render(
     )
 
 
+def compare_page(doc: dict[str, Any], margins: tuple[Any, Any]) -> str:
+    """`dockctl compare --html`: the comparison's lines and tables, and the least margins."""
+    from dockctl.report import compare
+
+    lines = compare.text_lines(doc)
+    head = "".join(f"<p>{_e(line)}</p>" for line in lines[: lines.index("")])
+    tables = [
+        compare.transition_table(doc) if doc["paired"] else compare.outcome_table(doc),
+        compare.metric_table(doc),
+    ]
+    figure = figures.compared_margins(
+        *margins, doc["paired"], (doc["a"]["label"], doc["b"]["label"])
+    )
+    body = f"<h1>{_e(doc['a']['label'])} against {_e(doc['b']['label'])}</h1>{head}"
+    for cols, rows in tables:
+        body += "<table><tr>" + "".join(f"<th>{_e(c)}</th>" for c in cols) + "</tr>"
+        body += "".join("<tr>" + "".join(f"<td>{_e(c)}</td>" for c in r) + "</tr>" for r in rows)
+        body += "</table>"
+    body += _img(figure, "Least margin, A against B")
+    return (
+        f'<!DOCTYPE html>\n<html lang="en"><head><meta charset="utf-8"><title>dockctl compare'
+        f"</title><style>{_CSS}</style></head><body>\n{body}\n</body></html>\n"
+    )
+
+
 def _e(v: Any) -> str:
     return html.escape(str(v))
 
