@@ -28,7 +28,7 @@ _SAMPLER_KEY = (1 << 32,)  # spawn key of the sampler's stream, apart from the c
 
 def case_count(c: Campaign) -> int:
     grid = math.prod(len(v) for v in c.sweep.values())
-    return grid * (c.monte_carlo.cases if c.monte_carlo else 1)
+    return grid * (c.monte_carlo.draws if c.monte_carlo else 1)
 
 
 def field_range(c: Campaign, path: str) -> tuple[float, float]:
@@ -76,7 +76,7 @@ Draws = np.ndarray | Picked  # one parameter's draws: numbers (float64 or int64)
 
 
 def draws(mc: MonteCarlo, seed: int) -> dict[str, Draws]:
-    """Every Monte-Carlo draw, per path: mc.cases values each, as arrays (a million cases
+    """Every Monte-Carlo draw, per path: mc.draws values each, as arrays (a million cases
     of ten parameters are 80 MB, not the 350 MB of Python floats)."""
     if not mc.params:
         return {}
@@ -87,7 +87,9 @@ def draws(mc: MonteCarlo, seed: int) -> dict[str, Draws]:
     d = len(mc.params)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # Sobol balance warning for non-powers of two
-        if mc.sampler == "sobol":
+        if mc.sampler == "saltelli":
+            u = saltelli_design(mc, rng)
+        elif mc.sampler == "sobol":
             u = qmc.Sobol(d, scramble=True, rng=rng).random(mc.cases)
         elif mc.sampler == "lhs":
             u = qmc.LatinHypercube(d, rng=rng).random(mc.cases)
@@ -99,6 +101,19 @@ def draws(mc: MonteCarlo, seed: int) -> dict[str, Draws]:
             path: _values(path, dist, u[:, j], stats)
             for j, (path, dist) in enumerate(mc.params.items())
         }
+
+
+def saltelli_design(mc: MonteCarlo, rng: np.random.Generator) -> np.ndarray:
+    """Saltelli's design in the unit cube (SALib, scrambled Sobol): mc.draws rows, one
+    column a parameter, each then mapped through its distribution's inverse CDF."""
+    from SALib.sample import sobol as design  # imported here: a second (it loads pandas)
+
+    cube = {
+        "num_vars": len(mc.params),
+        "names": list(mc.params),
+        "bounds": [[0.0, 1.0]] * len(mc.params),
+    }
+    return design.sample(cube, mc.cases, calc_second_order=mc.second_order, seed=rng)
 
 
 EXTREMES = np.array([0.0, 1e-6, 0.5, 1 - 1e-6, 1.0])  # clipped to 1e-12 and 1 - 1e-12
@@ -237,7 +252,7 @@ class Cases:
     def __init__(self, campaign: Campaign):
         self.campaign = campaign
         self.grid = list(itertools.product(*campaign.sweep.values()))
-        self.per_point = campaign.monte_carlo.cases if campaign.monte_carlo else 1
+        self.per_point = campaign.monte_carlo.draws if campaign.monte_carlo else 1
         self.width = max(4, len(str(len(self) - 1)))
         self._base = campaign.base.model_dump()
         self._coerced: dict[tuple[str, Any], Any] = {}

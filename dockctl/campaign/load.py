@@ -196,6 +196,7 @@ def from_source(src: yamlsrc.Source, text: str, problems: Sequence[str] = ()) ->
         raise ScenarioError(_in_file_order(validation_problems(exc, src) + problems, src)) from None
     problems += _check_values(campaign, src) + _vehicle_problems(src)
     problems += [] if problems else _fault_problems(campaign, src)
+    problems += _sobol_problems(campaign, src)
     if problems:
         raise ScenarioError(_in_file_order(problems, src))
     check_draws(campaign, src)
@@ -310,6 +311,27 @@ def _unknown_paths(src: yamlsrc.Source) -> list[str]:
                 msg = f"unknown scenario field{_suggest(str(path), leaves)}"
                 out.append(src.locate((*section, path), msg, prefer_key=True))
     return out
+
+
+def _sobol_problems(c: Campaign, src: yamlsrc.Source) -> list[str]:
+    """Saltelli's design and the Sobol indices: what they need of the campaign."""
+    mc, problems = c.monte_carlo, []
+    if mc is not None and mc.sampler == "saltelli":
+        n = mc.cases
+        if n & (n - 1):
+            lower = 1 << (n.bit_length() - 1)
+            msg = f"{n}: Saltelli's design takes a power of 2 base samples (such as {lower})"
+            problems.append(src.locate(("monte_carlo", "cases"), msg))
+        if not mc.params:
+            problems.append(src.locate(("monte_carlo", "sampler"), "saltelli: no params to draw"))
+    if c.analysis.sobol:
+        at_ = ("analysis", "sobol")
+        if mc is None or mc.sampler != "saltelli":
+            problems.append(src.locate(at_, "Sobol indices need monte_carlo.sampler: saltelli"))
+        if c.sweep:
+            msg = "Sobol indices are of a campaign without a sweep: draw the swept parameter"
+            problems.append(src.locate(at_, msg))
+    return problems
 
 
 def _check_values(c: Campaign, src: yamlsrc.Source) -> list[str]:

@@ -79,12 +79,58 @@ Distribution = Annotated[Union[Uniform, Normal, TruncNormal, Choice], Field(disc
 class MonteCarlo(_Model):
     """Random draws of scenario fields, by dotted path."""
 
-    cases: int = Field(ge=1, le=MAX_CASES, description="Draws per grid point.")
-    sampler: Literal["random", "sobol", "lhs"] = Field(
-        "random", description="Pseudo-random, scrambled Sobol or Latin hypercube."
+    cases: int = Field(
+        ge=1,
+        le=MAX_CASES,
+        description="Draws per grid point (saltelli: its base samples N, a power of 2).",
+    )
+    sampler: Literal["random", "sobol", "lhs", "saltelli"] = Field(
+        "random",
+        description="Pseudo-random, scrambled Sobol, Latin hypercube, or Saltelli's design for "
+        "Sobol indices (N (D + 2) draws of D parameters; analysis.sobol).",
+    )
+    second_order: bool = Field(
+        False,
+        description="saltelli: also the second-order indices, N (2D + 2) draws in all.",
     )
     params: dict[str, Distribution] = Field(
         default_factory=dict, description="Dotted scenario path -> distribution."
+    )
+
+    @property
+    def draws(self) -> int:
+        """The draws per grid point: cases, or for Saltelli's design N (D + 2) (second order:
+        N (2D + 2))."""
+        if self.sampler != "saltelli":
+            return self.cases
+        d = len(self.params)
+        return self.cases * (2 * d + 2 if self.second_order else d + 2)
+
+
+SOBOL_METRICS = (
+    "success",
+    "margin",
+    "margin.offset",
+    "margin.speed",
+    "margin.tilt",
+    "margin.time",
+    "margin.envelope",
+    "energy_j",
+    "end_time_s",
+    "max_roll_rad",
+    "max_pitch_rad",
+    "max_lateral_deviation_m",
+)
+
+
+class Analysis(_Model):
+    """Analyses of the campaign's cases beyond the aggregate and the failure drivers."""
+
+    sobol: list[Literal[SOBOL_METRICS]] = Field(  # type: ignore[valid-type]
+        default_factory=list,
+        description="Metrics whose first- and total-order Sobol indices to estimate, over the "
+        "drawn parameters (monte_carlo.sampler: saltelli): success (0 or 1), margin, "
+        "margin.offset, ..., energy_j, end_time_s, max_roll_rad, ...",
     )
 
 
@@ -166,4 +212,7 @@ class Campaign(_Model):
     )
     report: ReportOptions = Field(
         default_factory=ReportOptions, description="What report.html shows beyond the rest."
+    )
+    analysis: Analysis = Field(
+        default_factory=Analysis, description="Sobol indices of the drawn parameters."
     )

@@ -16,6 +16,7 @@ from dockctl.errors import printable
 from dockctl.fsutil import RefusedError, atomic_write_text, check_output
 from dockctl.report.html import REPORT
 from dockctl.report.metrics import attempt_lines, logs_lines, spread_lines
+from dockctl.report.sobol import terminal_lines
 from dockctl.report.summary import FAILED_SHOWN, failed_cases
 from dockctl.report.table import TABLE
 from dockctl.report.table import Table as CasesTable
@@ -161,7 +162,8 @@ def print_summary(
         f"95% CI {100 * lo:.1f}-{100 * hi:.1f}%)",
         markup=False,
     )
-    for line in spread_lines(agg) + attempt_lines(agg) + logs_lines(summary["campaign"]):
+    sobol = terminal_lines(summary["sobol"]) if "sobol" in summary else []
+    for line in spread_lines(agg) + attempt_lines(agg) + logs_lines(summary["campaign"]) + sobol:
         out.print(line, markup=False)
     fails = {k: v for k, v in agg["outcomes"].items() if k not in ("docked", "positioned")}
     if fails:

@@ -147,6 +147,29 @@ def compared_margins(a: np.ndarray, b: np.ndarray, paired: bool, labels: tuple[s
     return png(fig)
 
 
+def sobol_bars(metrics: dict[str, Any]) -> bytes:
+    """Each metric's first- and total-order indices per parameter, with their intervals."""
+    shown = {m: e for m, e in metrics.items() if e.get("params")}
+    n = len(shown)
+    rows = max(len(e["params"]) for e in shown.values())
+    fig, axes = figure(4.4 * n, 0.9 + 0.32 * rows, 1, n, squeeze=False)
+    for ax, (metric, entry) in zip(axes[0], shown.items(), strict=True):
+        params = sorted(entry["params"], key=lambda r: r["ST"] or 0.0)
+        y = np.arange(len(params))
+        for key, colour, dy in (("S1", "#4c72b0", -0.18), ("ST", "#c0392b", 0.18)):
+            v = np.array([r[key] or 0.0 for r in params])
+            ci = [r[f"{key}_ci95"] or [r[key] or 0.0] * 2 for r in params]
+            err = np.abs(np.array([[c[0] for c in ci], [c[1] for c in ci]]) - v)
+            ax.barh(y + dy, v, height=0.34, xerr=err, color=colour, label=key, capsize=2)
+        ax.set_yticks(y, [r["param"] for r in params], fontsize=7)
+        ax.set(xlabel="Sobol index", xlim=(min(0.0, ax.get_xlim()[0]), None))
+        ax.set_title(metric, loc="left", fontsize=10)
+        ax.legend(fontsize=7, loc="lower right")
+        _tidy(ax)
+    fig.tight_layout()
+    return png(fig)
+
+
 # --- sweeps ----------------------------------------------------------------------------------
 
 

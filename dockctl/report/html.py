@@ -18,7 +18,7 @@ from urllib.parse import quote
 from dockctl.campaign import case_index
 from dockctl.errors import LogError
 from dockctl.fsutil import atomic_write_text
-from dockctl.report import figures
+from dockctl.report import figures, sobol
 from dockctl.report.metrics import attempt_lines
 from dockctl.report.summary import DRIVERS_NOTE, failed_cases
 from dockctl.report.table import TABLE, Table
@@ -103,6 +103,7 @@ def render(
         parts.append(_Figure("outcomes", (agg,), "Outcome counts"))
         parts += _sweep(agg["by_axis"], rows)
         parts += _drivers(agg.get("drivers") or [], rows)
+        parts += _sobol(summary.get("sobol"))
         parts.append("<h2>Distributions</h2>")
         if len(rows) < len(table):
             parts.append(
@@ -297,6 +298,26 @@ def _drivers(drivers: list[dict[str, Any]], rows: list[dict[str, Any]]) -> list[
     ]
     if len(drivers) >= 2:
         out.append(_Figure("driver_scatter", (rows, drivers[:2]), "Top two drivers"))
+    return out
+
+
+def _sobol(s: dict[str, Any] | None) -> list[Part]:
+    if s is None:
+        return []
+    out: list[Part] = ["<h2>Sobol indices</h2>", f'<p class="note">{_e(sobol.sobol_note(s))}</p>']
+    for metric, entry in s["metrics"].items():
+        if "why_none" in entry:
+            out.append(f"<p>{_e(metric)}: none ({_e(entry['why_none'])}).</p>")
+            continue
+        head, rows = sobol.table(entry)
+        cells = "".join(f"<th>{_e(h)}</th>" for h in head)
+        cells += "".join("<tr>" + "".join(f"<td>{_e(v)}</td>" for v in r) + "</tr>" for r in rows)
+        out.append(f"<h3>{_e(metric)}</h3><table><tr>{cells}</table>")
+        out += [
+            f'<p class="bad">{_e(line)}.</p>' for line in sobol.interaction_lines(metric, entry)
+        ]
+    if any(e.get("params") for e in s["metrics"].values()):
+        out.append(_Figure("sobol_bars", (s["metrics"],), "Sobol indices, S1 and ST"))
     return out
 
 

@@ -11,10 +11,12 @@ from typing import Any
 
 import numpy as np
 
-from dockctl.campaign import Expect
+from dockctl.campaign import Expect, MonteCarlo
 from dockctl.fsutil import atomic_write_text
 from dockctl.report.drivers import failure_drivers
 from dockctl.report.metrics import Columns, aggregate, attempt_lines, by_axis, logs_lines
+from dockctl.report.sobol import independent, interaction_lines, sobol_indices, sobol_note
+from dockctl.report.sobol import table as sobol_table
 from dockctl.report.table import TABLE, Table
 from dockctl.sim.row import failure_reason
 
@@ -95,17 +97,21 @@ def build_summary(
     table: Table,
     axes: list[str],
     expect: Expect | None,
-    drawn: list[str] = (),
+    mc: MonteCarlo | None = None,
+    sobol: list[str] = (),
 ) -> dict[str, Any]:
     """The summary of a run's cases table: the aggregate (by swept axis too), the failure
-    drivers among the drawn parameters, the expectations judged, and the first FAILED_KEPT
-    failed cases."""
+    drivers among the drawn parameters (of Saltelli's design, its independent rows), the
+    expectations judged, the first FAILED_KEPT failed cases, and the Sobol indices of the
+    metrics sobol names."""
     c = Columns(table)
     agg = aggregate(c)
     agg["by_axis"] = by_axis(c, axes)
-    agg["drivers"] = failure_drivers(c, list(drawn))
+    drawn = list(mc.params) if mc else []
+    design = mc is not None and mc.sampler == "saltelli"
+    agg["drivers"] = failure_drivers(c.where(independent(c, mc)) if design else c, drawn)
     failed = np.flatnonzero(~c["success"])
-    return {
+    out = {
         "campaign": meta,
         "aggregate": agg,
         "expectations": check_expectations(expect, agg),
@@ -113,6 +119,9 @@ def build_summary(
         "failed_total": len(failed),
         "failed_cases": [r for _, r in table.rows(failed[:FAILED_KEPT])],
     }
+    if sobol:
+        out["sobol"] = sobol_indices(c, mc, list(sobol))
+    return out
 
 
 def _fmt(v: Any, digits: int = 4) -> str:
@@ -236,6 +245,7 @@ def to_markdown(summary: dict[str, Any], table: Table, run_dir: Path, rerun_file
             f"- {'ok' if e['ok'] else 'FAILED'}: {e['reason']}" for e in summary["expectations"]
         ]
     lines += _md_drivers(summary["aggregate"].get("drivers") or [])
+    lines += _md_sobol(summary.get("sobol"))
     lines += _md_failed(failed_cases(summary, run_dir, rerun_file), summary["failed_total"])
     shown = [r for _, r in table.rows(np.arange(min(len(table), CASES_SHOWN)))]
     lines += ["", "## Cases", ""]
@@ -257,6 +267,20 @@ def _md_drivers(drivers: list[dict[str, Any]]) -> list[str]:
     ]
     header = ["parameter", "measure", "D", "95% CI", "chance 95%"]
     return ["", "## Failure drivers", "", DRIVERS_NOTE, "", *_md_table(header, rows)]
+
+
+def _md_sobol(sobol: dict[str, Any] | None) -> list[str]:
+    if sobol is None:
+        return []
+    lines = ["", "## Sobol indices", "", sobol_note(sobol)]
+    for metric, entry in sobol["metrics"].items():
+        lines += ["", f"### {metric}", ""]
+        if "why_none" in entry:
+            lines.append(f"None: {entry['why_none']}.")
+            continue
+        lines += _md_table(*sobol_table(entry))
+        lines += [f"\n- {line}." for line in interaction_lines(metric, entry)]
+    return lines
 
 
 def _md_failed(failed: list[dict[str, Any]], total: int) -> list[str]:

@@ -128,6 +128,50 @@ class Expectation(TypedDict):
     reason: str
 
 
+class SobolParam(TypedDict):
+    """One drawn parameter's Sobol indices of a metric, each with its 95% interval."""
+
+    __pydantic_config__ = _EXACT
+
+    param: str
+    S1: float | None
+    S1_ci95: tuple[float, float] | None
+    ST: float | None
+    ST_ci95: tuple[float, float] | None
+    interaction: float | None  # ST - S1
+
+
+class SobolPair(TypedDict):
+    """A pair of parameters' second-order index (monte_carlo.second_order)."""
+
+    __pydantic_config__ = _EXACT
+
+    params: tuple[str, str]
+    S2: float | None
+    S2_ci95: tuple[float, float] | None
+
+
+class SobolMetric(TypedDict, total=False):
+    """A metric's indices, or why it has none (a missing value, no variance)."""
+
+    __pydantic_config__ = _EXACT
+
+    params: list[SobolParam]
+    S2: list[SobolPair]
+    why_none: str
+
+
+class Sobol(TypedDict):
+    """The Sobol indices of analysis.sobol (report.sobol)."""
+
+    __pydantic_config__ = _EXACT
+
+    base_samples: int
+    cases: int  # of Saltelli's design
+    metrics: dict[str, SobolMetric]
+    missing: NotRequired[int]  # cases of the design not finished: no indices
+
+
 class Summary(TypedDict):
     """A run's summary: summary.json."""
 
@@ -139,3 +183,4 @@ class Summary(TypedDict):
     table: str  # the cases table, in the run directory (report.table)
     failed_total: int  # the failed cases
     failed_cases: list[CaseRow]  # the first of them by index (summary.FAILED_KEPT)
+    sobol: NotRequired[Sobol]  # when the campaign asks for them (analysis.sobol)

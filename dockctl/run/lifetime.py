@@ -320,8 +320,8 @@ class Run:
             meta["logs_left_out"] = max(0, len(self.ledger.failed()) - self.max_logs)
         self.journal.merge()
         c = self.campaign
-        drawn = list(c.monte_carlo.params) if c.monte_carlo else []
-        return build_summary(meta, Table(self.dir / TABLE), list(c.sweep), c.expect, drawn)
+        table = Table(self.dir / TABLE)
+        return build_summary(meta, table, list(c.sweep), c.expect, c.monte_carlo, c.analysis.sobol)
 
     def finish(self, report: bool | None = None) -> dict[str, Any]:
         """Write cases.parquet (the journal merged), summary.json, .md and (with the report
