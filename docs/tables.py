@@ -14,6 +14,7 @@ NAME: that block alone, the others kept); the README quotes every block verbatim
 from __future__ import annotations
 
 import argparse
+import itertools
 import json
 import subprocess
 import sys
@@ -183,6 +184,63 @@ def paper_against_robust(tmp: Path, jobs: int) -> str:
     return "\n".join(lines) + "\n\n" + _tumbles(paper["cases"]) + "\n"
 
 
+def _grid_crossing(rates: dict[float, float], level: float) -> float | None:
+    """Where a grid's success rates (by speed) first fall below level, interpolated."""
+    speeds = sorted(rates)
+    for v0, v1 in itertools.pairwise(speeds):
+        r0, r1 = rates[v0], rates[v1]
+        if r0 >= level > r1:
+            return v0 + (v1 - v0) * (r0 - level) / (r0 - r1)
+    return None
+
+
+def current_limit_found(tmp: Path, jobs: int) -> str:
+    """`dockctl boundary current_limit.yaml --axis current.speed` beside the grid's crossings
+    (interpolated between its speeds), by direction."""
+    grid = tmp / "current_limit"
+    if not (grid / "cases.parquet").exists():  # run by the block before, unless --only
+        _run("current_limit.yaml", grid, jobs)
+    cmd = [
+        sys.executable,
+        "-m",
+        "dockctl",
+        "boundary",
+        str(ROOT / "scenarios" / "current_limit.yaml"),
+    ]
+    cmd += ["--axis", "current.speed", "--json", "-j", str(jobs)]
+    doc = json.loads(subprocess.run(cmd, check=True, capture_output=True, text=True).stdout)
+    by = defaultdict(lambda: defaultdict(list))
+    for r in rows_of(grid):
+        by[r["params"]["current.direction_deg"]][r["params"]["current.speed"]].append(r["success"])
+    lines = [
+        "| direction [deg] | p 0.9: found (95% CI) | grid | p 0.5: found (95% CI) | grid | runs |",
+        "|---|---|---|---|---|---|",
+    ]
+    inside = 0
+    for point in doc["points"]:
+        d = point["at"]["current.direction_deg"]
+        rates = {v: sum(s) / len(s) for v, s in by[d].items()}
+        cells = []
+        for c in sorted(point["crossings"], key=lambda c: -c["level"]):
+            g = _grid_crossing(rates, c["level"])
+            lo, hi = c["ci95"]
+            held = c["beyond"] == "above" if g is None else lo <= g <= hi
+            inside += held
+            found = (
+                "above 0.8" if c["beyond"] == "above" else f"{c['value']:.3f} ({lo:.3f}-{hi:.3f})"
+            )
+            cells += [found, "above 0.8" if g is None else f"{g:.3f}"]
+        lines.append(f"| {d:g} | " + " | ".join(cells) + f" | {point['runs']} |")
+    n = 2 * len(doc["points"])
+    lines += [
+        "",
+        f"{doc['runs']} runs against the grid's {doc['grid_runs']}; the grid's crossing (its "
+        f"success rates interpolated between speeds) is inside the interval found in {inside} "
+        f"of {n}.",
+    ]
+    return "\n".join(lines) + "\n"
+
+
 def case_by_case(tmp: Path, jobs: int) -> str:
     """`dockctl compare DIR --axis control.variant` of paper_vs_robust.yaml, as Markdown."""
     if not (tmp / "at_sea" / "cases.parquet").exists():  # run by the block before, unless --only
@@ -213,6 +271,7 @@ def case_by_case(tmp: Path, jobs: int) -> str:
 TABLES = {
     "at_sea.yaml by seed": at_sea_by_seed,
     "current_limit.yaml": current_limit,
+    "current limit, found adaptively": current_limit_found,
     "moving_sea.yaml": by_seed_and_variant("moving_sea.yaml", MOVING_SEA_SEEDS),
     "rough_sea.yaml": by_seed_and_variant("rough_sea.yaml", ROUGH_SEA_SEEDS),
     "paper against robust": paper_against_robust,

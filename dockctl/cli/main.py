@@ -9,7 +9,7 @@ import sys
 
 import typer
 
-from dockctl.cli import campaign, compare, logs, report, run
+from dockctl.cli import boundary, campaign, compare, logs, report, run
 from dockctl.cli.app import Command, app
 from dockctl.cli.console import EXIT_INPUT, EXIT_INTERNAL, EXIT_INTERRUPTED, err
 from dockctl.errors import DockctlError, ScenarioError
@@ -24,6 +24,7 @@ for _command in (
     logs.plot,
     report.report,
     compare.compare,
+    boundary.boundary,
 ):
     app.command(cls=Command)(_command)
 

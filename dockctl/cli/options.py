@@ -182,3 +182,32 @@ FailIfWorse = Annotated[
         "--fail-if-worse", help=f"Exit {EXIT_WORSE} when B succeeds significantly less than A."
     ),
 ]
+
+
+# boundary's arguments and options
+CampaignFile = Annotated[Path, typer.Argument(metavar="FILE", help="A campaign file.")]
+SearchAxis = Annotated[str, typer.Option(metavar="PATH", help="The numeric field to search along.")]
+Over = Annotated[
+    list[str] | None,
+    typer.Option(
+        metavar="PATH=V1,V2,...",
+        help="Points of another field to search at (repeatable: their grid); default: the "
+        "campaign's other swept fields.",
+        show_default=False,
+    ),
+]
+SearchRange = Annotated[
+    str | None,
+    typer.Option("--range", metavar="LO,HI", help="Default: the axis's swept values' span."),
+]
+Resolution = Annotated[
+    float | None,
+    typer.Option(metavar="R", help="Default: the sweep's step, or a 20th of the range."),
+]
+Levels = Annotated[str, typer.Option(metavar="L1,L2", help="Success probabilities.")]
+Repeats = Annotated[int, typer.Option(metavar="N", min=1, help="Runs a batch at one value.")]
+MaxRuns = Annotated[int, typer.Option(metavar="N", min=3, help="Runs a point at most.")]
+BoundaryDir = Annotated[
+    Path | None,
+    typer.Option("-o", "--output", metavar="DIR", help="Write boundary.json and boundary.html."),
+]

@@ -18,6 +18,7 @@ import numpy as np
 
 from dockctl.errors import DockctlError
 from dockctl.report import paired as stats
+from dockctl.report.figures import figure, png, tidy
 from dockctl.report.metrics import Columns, axis_groups
 from dockctl.report.table import Table
 from dockctl.sim.row import ALL_OUTCOMES
@@ -191,6 +192,34 @@ def margins(a: Side, b: Side, pairing: Pairing) -> tuple[np.ndarray, np.ndarray]
     ma, mb = ma[pairing.a], mb[pairing.b]
     both = np.isfinite(ma) & np.isfinite(mb)
     return ma[both], mb[both]
+
+
+def margins_figure(a: np.ndarray, b: np.ndarray, paired: bool, labels: tuple[str, str]) -> bytes:
+    """The least margin under A against B, case by case (paired), or each side's histogram."""
+    fig, ax = figure(5.0, 4.2 if paired else 3.0)
+    if paired:
+        for name, keep, colour in (
+            ("docked under both", (a >= 0) & (b >= 0), "#2a9d55"),
+            ("under B only", (a < 0) & (b >= 0), "#4c72b0"),
+            ("under A only", (a >= 0) & (b < 0), "#e69f00"),
+            ("under neither", (a < 0) & (b < 0), "#c0392b"),
+        ):
+            ax.scatter(a[keep], b[keep], s=6, color=colour, label=f"{name} ({keep.sum()})")
+        ax.axhline(0.0, color="#555", lw=0.8, ls="--")
+        ax.axvline(0.0, color="#555", lw=0.8, ls="--")
+        ax.set(xlabel=f"least margin, A: {labels[0]}", ylabel=f"least margin, B: {labels[1]}")
+        ax.legend(fontsize=7, loc="best")
+    else:
+        edges = np.histogram_bin_edges(np.concatenate([a, b]), bins=30)
+        for values, label, colour in ((a, "A", "#e69f00"), (b, "B", "#4c72b0")):
+            ax.hist(values, bins=edges, alpha=0.55, color=colour, label=f"{label} ({len(values)})")
+        ax.axvline(0.0, color="#555", lw=0.8, ls="--")
+        ax.set(xlabel="least margin (below 0: failed)", ylabel="cases")
+        ax.legend(fontsize=7)
+    ax.set_title("Least margin to a limit", loc="left", fontsize=10)
+    tidy(ax)
+    fig.tight_layout()
+    return png(fig)
 
 
 def _summary(s: Side) -> dict[str, Any]:

@@ -54,7 +54,7 @@ def png(fig: Any) -> bytes:
     return buf.getvalue()
 
 
-def _tidy(ax: Any) -> None:
+def tidy(ax: Any) -> None:
     ax.grid(True, alpha=0.3)
     for side in ("top", "right"):
         ax.spines[side].set_visible(False)
@@ -73,7 +73,7 @@ def outcomes(agg: dict[str, Any]) -> bytes:
     ax.invert_yaxis()
     ax.set_xlabel("cases")
     ax.set_title("Outcomes", loc="left", fontsize=10)
-    _tidy(ax)
+    tidy(ax)
     fig.subplots_adjust(left=0.22, right=0.95, bottom=0.2, top=0.86)
     return png(fig)
 
@@ -104,7 +104,7 @@ def distributions(rows: list[dict[str, Any]]) -> bytes:
     ax[-1].set(ylabel="time saturated [%]")
     ax[-1].set_title("Saturation per actuator", loc="left", fontsize=10)
     for a in ax:
-        _tidy(a)
+        tidy(a)
     fig.subplots_adjust(left=0.22 / n, right=0.98, bottom=0.18, top=0.88, wspace=0.35)
     return png(fig)
 
@@ -117,34 +117,6 @@ def _margins(ax: Any, margin: np.ndarray) -> None:
     ax.axvline(0.0, color="#555", lw=0.8, ls="--")
     ax.set(xlabel="least margin (below 0: failed)", ylabel="cases")
     ax.set_title("Least margin to a limit", loc="left", fontsize=10)
-
-
-def compared_margins(a: np.ndarray, b: np.ndarray, paired: bool, labels: tuple[str, str]) -> bytes:
-    """The least margin under A against B, case by case (paired), or each side's histogram."""
-    fig, ax = figure(5.0, 4.2 if paired else 3.0)
-    if paired:
-        for name, keep, colour in (
-            ("docked under both", (a >= 0) & (b >= 0), "#2a9d55"),
-            ("under B only", (a < 0) & (b >= 0), "#4c72b0"),
-            ("under A only", (a >= 0) & (b < 0), "#e69f00"),
-            ("under neither", (a < 0) & (b < 0), "#c0392b"),
-        ):
-            ax.scatter(a[keep], b[keep], s=6, color=colour, label=f"{name} ({keep.sum()})")
-        ax.axhline(0.0, color="#555", lw=0.8, ls="--")
-        ax.axvline(0.0, color="#555", lw=0.8, ls="--")
-        ax.set(xlabel=f"least margin, A: {labels[0]}", ylabel=f"least margin, B: {labels[1]}")
-        ax.legend(fontsize=7, loc="best")
-    else:
-        edges = np.histogram_bin_edges(np.concatenate([a, b]), bins=30)
-        for values, label, colour in ((a, "A", "#e69f00"), (b, "B", "#4c72b0")):
-            ax.hist(values, bins=edges, alpha=0.55, color=colour, label=f"{label} ({len(values)})")
-        ax.axvline(0.0, color="#555", lw=0.8, ls="--")
-        ax.set(xlabel="least margin (below 0: failed)", ylabel="cases")
-        ax.legend(fontsize=7)
-    ax.set_title("Least margin to a limit", loc="left", fontsize=10)
-    _tidy(ax)
-    fig.tight_layout()
-    return png(fig)
 
 
 def sobol_bars(metrics: dict[str, Any]) -> bytes:
@@ -165,7 +137,41 @@ def sobol_bars(metrics: dict[str, Any]) -> bytes:
         ax.set(xlabel="Sobol index", xlim=(min(0.0, ax.get_xlim()[0]), None))
         ax.set_title(metric, loc="left", fontsize=10)
         ax.legend(fontsize=7, loc="lower right")
-        _tidy(ax)
+        tidy(ax)
+    fig.tight_layout()
+    return png(fig)
+
+
+def boundary(doc: dict[str, Any]) -> bytes:
+    """Each level's crossing with its interval at each point of the other axis: a polar plot
+    of the axis's value by direction when the other axis is current.direction_deg."""
+    points = doc["points"]
+    names = list(points[0]["at"]) if points else []
+    polar = names == ["current.direction_deg"]
+    fig = figure(4.6, 4.2)[0] if polar else figure(5.4, 3.2)[0]
+    fig.clf()
+    ax = fig.add_subplot(projection="polar") if polar else fig.add_subplot()
+    x = [p["at"][names[0]] if len(names) == 1 else k for k, p in enumerate(points)]
+    order = np.argsort(x)
+    for j, level in enumerate(doc["levels"]):
+        cross = [points[k]["crossings"][j] for k in order]
+        v = np.array([c["value"] for c in cross])
+        lo, hi = (np.array([c["ci95"][i] for c in cross]) for i in (0, 1))
+        xs = np.radians(np.array(x, float)[order]) if polar else np.array(x, float)[order]
+        if polar:  # north up, clockwise like the plan view; the curve closes
+            xs, v, lo, hi = (np.append(a, a[0]) for a in (xs, v, lo, hi))
+        ax.plot(xs, v, "o-", ms=3, label=f"p = {level:g}")
+        ax.fill_between(xs, lo, hi, alpha=0.25)
+    if polar:
+        ax.set_theta_zero_location("N")
+        ax.set_theta_direction(-1)
+        ax.set_title(
+            f"{doc['axis']} where success crosses each level, by current direction", fontsize=9
+        )
+    else:
+        ax.set(xlabel=names[0] if len(names) == 1 else "point", ylabel=doc["axis"])
+        tidy(ax)
+    ax.legend(fontsize=7, loc="lower left")
     fig.tight_layout()
     return png(fig)
 
@@ -210,7 +216,7 @@ def sweep_lines(by_axis: dict[str, dict[str, Any]]) -> bytes:
         for a in ax[:, j]:
             if x is None:
                 a.set_xticks(pos, labels)
-            _tidy(a)
+            tidy(a)
     fig.subplots_adjust(
         left=0.08, right=0.98, bottom=0.22 / nrows, top=0.96, hspace=0.35, wspace=0.3
     )
@@ -297,7 +303,7 @@ def driver_bins(drivers: list[dict[str, Any]], top: int = 6) -> bytes:
         a.set_xticks(range(len(b)), labels, fontsize=7, rotation=30, ha="right")
         a.set(ylim=(0, 1), ylabel="failure rate")
         a.set_title(f"{d['param']}  (D = {d['distance']:.2f})", loc="left", fontsize=9)
-        _tidy(a)
+        tidy(a)
     fig.subplots_adjust(left=0.08, right=0.98, bottom=0.2, top=0.9, hspace=0.7, wspace=0.35)
     return png(fig)
 
@@ -316,7 +322,7 @@ def driver_scatter(rows: list[dict[str, Any]], drivers: list[dict[str, Any]]) ->
         fontsize=8, markerscale=1.6, frameon=False, loc="center left", bbox_to_anchor=(1, 0.5)
     )
     ax.set_title("The two strongest drivers", loc="left", fontsize=10)
-    _tidy(ax)
+    tidy(ax)
     fig.subplots_adjust(left=0.12, right=0.74, bottom=0.12, top=0.92)
     return png(fig)
 
@@ -358,7 +364,7 @@ def plan_view(tracks: list[dict[str, Any]], outcome: dict[str, str]) -> bytes:
         loc="left",
         fontsize=10,
     )
-    _tidy(ax)
+    tidy(ax)
     fig.subplots_adjust(left=0.1, right=0.97, bottom=0.09, top=0.93)
     return png(fig)
 

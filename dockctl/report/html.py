@@ -126,7 +126,7 @@ def render(
         drawn = dict(zip((id(f) for f in todo), _draw(todo), strict=True))
     finally:
         _CASES.clear()
-    body = "\n".join(p if isinstance(p, str) else _img(drawn[id(p)], p.alt) for p in parts)
+    body = "\n".join(p if isinstance(p, str) else img(drawn[id(p)], p.alt) for p in parts)
     title = html.escape(f"{c['name']} - dockctl report")
     return (
         f'<!DOCTYPE html>\n<html lang="en"><head><meta charset="utf-8">'
@@ -145,17 +145,20 @@ def compare_page(doc: dict[str, Any], margins: tuple[Any, Any]) -> str:
         compare.transition_table(doc) if doc["paired"] else compare.outcome_table(doc),
         compare.metric_table(doc),
     ]
-    figure = figures.compared_margins(
-        *margins, doc["paired"], (doc["a"]["label"], doc["b"]["label"])
-    )
+    figure = compare.margins_figure(*margins, doc["paired"], (doc["a"]["label"], doc["b"]["label"]))
     body = f"<h1>{_e(doc['a']['label'])} against {_e(doc['b']['label'])}</h1>{head}"
     for cols, rows in tables:
         body += "<table><tr>" + "".join(f"<th>{_e(c)}</th>" for c in cols) + "</tr>"
         body += "".join("<tr>" + "".join(f"<td>{_e(c)}</td>" for c in r) + "</tr>" for r in rows)
         body += "</table>"
-    body += _img(figure, "Least margin, A against B")
+    body += img(figure, "Least margin, A against B")
+    return page("dockctl compare", body)
+
+
+def page(title: str, body: str) -> str:
+    """A self-contained page of a command's result (compare, boundary), the report's style."""
     return (
-        f'<!DOCTYPE html>\n<html lang="en"><head><meta charset="utf-8"><title>dockctl compare'
+        f'<!DOCTYPE html>\n<html lang="en"><head><meta charset="utf-8"><title>{_e(title)}'
         f"</title><style>{_CSS}</style></head><body>\n{body}\n</body></html>\n"
     )
 
@@ -210,7 +213,7 @@ def _draw_one(name: str, args: tuple) -> bytes:
     return getattr(figures, name)(*args)
 
 
-def _img(data: bytes, alt: str) -> str:
+def img(data: bytes, alt: str) -> str:
     b64 = base64.b64encode(data).decode("ascii")
     return f'<img alt="{_e(alt)}" src="data:image/png;base64,{b64}">'
 
