@@ -19,6 +19,7 @@ from dockctl.cli import options as o
 from dockctl.cli.console import fail, out, write_output
 from dockctl.run import boundary as b
 from dockctl.run.batch import default_jobs
+from dockctl.run.runs import Runs
 from dockctl.sim.row import validation_problem
 
 BOUNDARY = "boundary.json"
@@ -50,11 +51,8 @@ def boundary(
     searches = [
         b.Search(plan.lo, plan.hi, plan.resolution, chosen, repeats, max_runs) for _ in plan.points
     ]
-    runner = b.Runner(plan, jobs or default_jobs())
-    try:
-        b.search_all(searches, runner)
-    finally:
-        runner.close()
+    with Runs(jobs or default_jobs()) as runs:
+        b.search_all(searches, b.Runner(plan, runs))
     per_value = c.monte_carlo.cases if c.monte_carlo else repeats
     doc = {
         "file": str(file),

@@ -19,8 +19,6 @@ campaign's own randomness.
 from __future__ import annotations
 
 import math
-import multiprocessing as mp
-import signal
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
@@ -29,7 +27,7 @@ import numpy as np
 from dockctl.campaign import Campaign, Cases, MonteCarlo
 from dockctl.campaign.models import Analysis
 from dockctl.campaign.paths import with_overrides
-from dockctl.campaign.scenario import Scenario
+from dockctl.run.runs import Runs
 
 LEVELS = (0.5, 0.9)
 REPEATS = 10  # runs of a batch at one value
@@ -187,16 +185,12 @@ def pool_of(c: Campaign, runs: int) -> Campaign:
 
 
 class Runner:
-    """Runs of the plan's points in worker processes that load the core once (or in this
-    process with one job): a run is (point, value), taking the point's next draw."""
+    """Runs of the plan's points (run.runs): a run is (point, value), taking the point's next
+    draw."""
 
-    def __init__(self, plan: Plan, jobs: int):
-        self.plan, self.cases = plan, Cases(plan.pool)
+    def __init__(self, plan: Plan, runs: Runs):
+        self.plan, self.cases, self.runs = plan, Cases(plan.pool), runs
         self.next = [0] * len(plan.points)
-        self.pool = None
-        if jobs > 1:
-            ctx = mp.get_context("fork" if "fork" in mp.get_all_start_methods() else "spawn")
-            self.pool = ctx.Pool(jobs, initializer=_init)
 
     def __call__(self, todo: list[tuple[int, float, int]]) -> list[int]:
         work, sizes = [], []
@@ -209,33 +203,9 @@ class Runner:
                 for j in js
             ]
             sizes.append(n)
-        chunks = [work[k : k + CHUNK] for k in range(0, len(work), CHUNK)]
-        done = self.pool.map(_succeeded, chunks) if self.pool else [_succeeded(w) for w in chunks]
-        flat = [ok for part in done for ok in part]
+        flat = [ok for ok, _ in self.runs(work)]
         out, at = [], 0
         for n in sizes:
             out.append(sum(flat[at : at + n]))
             at += n
         return out
-
-    def close(self) -> None:
-        if self.pool is not None:
-            self.pool.terminate()
-            self.pool.join()
-
-
-CHUNK = 4  # runs a worker takes at a time
-
-
-def _init() -> None:
-    signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent decides when to stop
-    from dockctl.sim.mission import warm
-
-    warm()
-
-
-def _succeeded(work: list[tuple[Scenario, int]]) -> list[bool]:
-    from dockctl.sim.mission import simulate
-
-    results = simulate([s for s, _ in work], [seed for _, seed in work])
-    return [r.success for r in results]
