@@ -9,7 +9,7 @@ import sys
 
 import typer
 
-from dockctl.cli import boundary, campaign, compare, logs, report, run
+from dockctl.cli import boundary, campaign, compare, estimate, logs, report, run
 from dockctl.cli.app import Command, app
 from dockctl.cli.console import EXIT_INPUT, EXIT_INTERNAL, EXIT_INTERRUPTED, err
 from dockctl.errors import DockctlError, ScenarioError
@@ -25,6 +25,7 @@ for _command in (
     report.report,
     compare.compare,
     boundary.boundary,
+    estimate.estimate,
 ):
     app.command(cls=Command)(_command)
 

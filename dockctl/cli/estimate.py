@@ -1,0 +1,163 @@
+"""dockctl estimate: a campaign's failure probability, by subset simulation (rates too small to
+sample), then importance sampling, or plain Monte-Carlo, with its interval, where the failures
+concentrate, and the runs it took (run.rare)."""
+
+from __future__ import annotations
+
+import enum
+import json
+from typing import Annotated, Any
+
+import numpy as np
+import typer
+
+from dockctl.campaign import Campaign, Case, Cases, case_seed, load
+from dockctl.cli import options as o
+from dockctl.cli.console import fail, out
+from dockctl.run import rare
+from dockctl.run.batch import default_jobs
+from dockctl.run.runs import Runs
+
+Method = enum.Enum(
+    "Method",
+    {"subset": "subset", "importance": "importance", "monte-carlo": "monte-carlo"},
+    type=str,
+)
+SEARCHES = {"subset": rare.subset_simulation, "importance": rare.importance_sampling}
+_Z_KEY = (2 << 32,)  # spawn key of the search's normal numbers, apart from the cases' (i,)
+
+
+def estimate(
+    file: o.CampaignFile,
+    method: Annotated[
+        Method,
+        typer.Option(help="Subset simulation, importance sampling, or plain Monte-Carlo."),
+    ] = Method.importance,
+    samples: Annotated[
+        int,
+        typer.Option(
+            metavar="N",
+            min=10,
+            help="Samples a level, and importance sampling's (monte-carlo: in all).",
+        ),
+    ] = rare.SAMPLES,
+    p0: Annotated[
+        float,
+        typer.Option(
+            min=0.01, max=0.5, help="The share of a subset simulation's level seeding the next."
+        ),
+    ] = rare.P0,
+    jobs: o.Jobs = None,
+    seed: o.Seed = None,
+    set_: o.Sets = None,
+    as_json: o.JsonOption = False,
+) -> None:
+    """Estimate the probability that a case of the campaign fails (its least margin below
+    0) over its drawn parameters and noise: the estimate, its 95% interval and coefficient
+    of variation, the runs it took, and the plain Monte-Carlo runs the same precision takes."""
+    c = load(file, set_ or []).campaign
+    if seed is not None:
+        c = c.model_copy(update={"seed": seed})
+    if c.sweep:
+        raise fail(f"{file}: estimate is of one point: a campaign without a sweep")
+    if not (c.monte_carlo and c.monte_carlo.params):
+        raise fail(f"{file}: no drawn parameters (monte_carlo.params) to estimate over")
+    rng = np.random.default_rng(np.random.SeedSequence(c.seed, spawn_key=_Z_KEY))
+    with Runs(jobs or default_jobs()) as runs:
+        g = Margins(c, runs)
+        dims = len(c.monte_carlo.params)
+        if method.value in SEARCHES:
+            try:
+                doc = SEARCHES[method.value](g, dims, g.seeds, rng, samples, p0)
+            except ValueError as exc:
+                raise fail(f"--samples {samples} --p0 {p0:g}: {exc}") from None
+            doc["failure_region"] = g.at(np.array(doc["failure_region"]))
+        else:
+            doc = rare.monte_carlo(g, dims, g.seeds, rng, samples)
+    doc = {"file": str(file), **doc, "samples": samples}
+    if as_json:
+        typer.echo(json.dumps(doc, indent=1, allow_nan=False))
+    else:
+        for line in lines(doc, p0):
+            out.print(line, markup=False)
+
+
+class Margins:
+    """The least margin of each (z, seed): the campaign's drawn values at Phi(z), simulated."""
+
+    def __init__(self, c: Campaign, runs: Runs):
+        from scipy import stats
+
+        self.c, self.cases, self.runs, self.stats = c, Cases(c), runs, stats
+        self.issued = 0
+
+    def seeds(self, n: int) -> np.ndarray:
+        """n noise seeds not given before (the campaign's case seeds in turn)."""
+        out = [case_seed(self.c.seed, self.issued + i) for i in range(n)]
+        self.issued += n
+        return np.array(out, dtype=np.uint64)
+
+    def drawn(self, z: np.ndarray) -> dict[str, Any]:
+        """Each drawn parameter's values at the rows of z."""
+        from dockctl.campaign.cases import _values
+
+        u = self.stats.norm.cdf(z)
+        params = self.c.monte_carlo.params.items()
+        return {p: _values(p, d, u[:, k], self.stats) for k, (p, d) in enumerate(params)}
+
+    def at(self, z: np.ndarray) -> dict[str, dict[str, Any]]:
+        """Each drawn parameter's normal score and value at one point z."""
+        from dockctl.campaign.cases import _scalar
+
+        values = self.drawn(z[None, :])
+        return {
+            p: {"z": float(zk), "value": _scalar(values[p][0])}
+            for p, zk in zip(values, z, strict=True)
+        }
+
+    def __call__(self, z: np.ndarray, seeds: np.ndarray) -> np.ndarray:
+        from dockctl.campaign.cases import _scalar
+
+        drawn = self.drawn(z)
+        work = []
+        for i, s in enumerate(seeds.tolist()):
+            values = {p: _scalar(v[i]) for p, v in drawn.items()}
+            work.append((self.cases.scenario(Case(i, f"c{i:04d}", s, values)), s))
+        return np.array([m for _, m in self.runs(work)])
+
+
+def lines(doc: dict[str, Any], p0: float) -> list[str]:
+    p, (lo, hi) = doc["probability"], doc["ci95"]
+    how = {
+        "subset": f"subset simulation, {doc['samples']} samples a level, p0 {p0:g}",
+        "importance": f"subset simulation then importance sampling, {doc['samples']} samples a "
+        f"level, p0 {p0:g}",
+        "monte-carlo": f"plain Monte-Carlo, {doc['runs']} runs, {doc.get('failed')} failed",
+    }[doc["method"]]
+    ci = f"{lo:.3g} - {hi:.3g}" if hi is not None else "no failure seen"
+    cv = "" if doc["cv"] is None else f", coefficient of variation {doc['cv']:.2f}"
+    out = [f"failure probability of {doc['file']} ({how}): {p:.3g} (95% CI {ci}){cv}"]
+    if doc["method"] != "monte-carlo":
+        search = doc.get("subset", doc)
+        steps = ", ".join(
+            f"{lv['conditional']:.3g} below {lv['threshold']:.3g}"
+            if k
+            else f"{lv['conditional']:.3g}"
+            for k, lv in enumerate(search["levels"])
+        )
+        out.append(f"levels: {steps} (the last: below 0, a failure)")
+        if doc["method"] == "importance":
+            p, lo, hi = search["probability"], *search["ci95"]
+            out.append(
+                f"importance sampling around them: {doc['failed']} of {doc['samples']} failed "
+                f"(the subset simulation alone: {p:.3g}, {lo:.3g} - {hi:.3g})"
+            )
+        top = sorted(doc["failure_region"].items(), key=lambda kv: -abs(kv[1]["z"]))[:3]
+        at = ", ".join(f"{p} {v['value']:.4g} (z {v['z']:+.2f})" for p, v in top)
+        out.append(f"failures concentrate at {at}")
+        bf = doc["brute_force_runs"]
+        more = f"; plain Monte-Carlo needs about {bf:,} for the same precision" if bf else ""
+        out.append(f"{doc['runs']:,} runs{more}")
+    if doc.get("below"):
+        out.append(f"stopped after {rare.MAX_LEVELS} levels: the rate is at most this")
+    return out
