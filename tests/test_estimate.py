@@ -172,3 +172,31 @@ def test_what_cannot_be_estimated_is_said_in_one_line(tmp_path, change, args, me
     plain = write(tmp_path, "name: one\n", "one.yaml")
     r = dockctl("estimate", plain)
     assert r.stderr == f"{plain}: no drawn parameters (monte_carlo.params) to estimate over\n"
+
+
+def test_a_campaign_that_does_not_fail_is_said_to_have_shown_no_failure(tmp_path):
+    f = write(tmp_path, NEVER)
+    r = dockctl("estimate", f, "--samples", "20", "--method", "subset", "-j", "1", "--json")
+    doc = json.loads(r.stdout)
+    assert r.returncode == 0 and doc["probability"] == 0 and doc["ci95"] == [0.0, None]
+    assert doc["cv"] is None and doc["brute_force_runs"] is None
+    b = doc["stopped_at"]
+    assert b > 0 and doc["levels"][-1]["threshold"] == pytest.approx(b, rel=1e-6)  # a plateau
+    text = dockctl("estimate", f, "--samples", "20", "-j", "1").stdout.splitlines()
+    assert text[0].endswith("0 (95% CI no failure seen)")
+    assert text[3].startswith("the lowest margins lie at start.x ")
+    assert (
+        text[-1]
+        == f"the search stopped with its margins at {b:.3g}, short of 0: it found no failure"
+    )
+
+
+NEVER = """
+name: never
+seed: 3
+base: {steps: docking, start: {x: 0.2, y: 0.2}, time_limit_s: 60, control: {variant: robust}}
+monte_carlo:
+  cases: 10
+  params:
+    start.x: {dist: uniform, low: 0.1, high: 0.2}
+"""

@@ -126,15 +126,20 @@ class Margins:
         return np.array([m for _, m in self.runs(work)])
 
 
+def _ci(ci95: list[float | None]) -> str:
+    lo, hi = ci95
+    return f"{lo:.3g} - {hi:.3g}" if hi is not None else "no failure seen"
+
+
 def lines(doc: dict[str, Any], p0: float) -> list[str]:
-    p, (lo, hi) = doc["probability"], doc["ci95"]
+    p = doc["probability"]
     how = {
         "subset": f"subset simulation, {doc['samples']} samples a level, p0 {p0:g}",
         "importance": f"subset simulation then importance sampling, {doc['samples']} samples a "
         f"level, p0 {p0:g}",
         "monte-carlo": f"plain Monte-Carlo, {doc['runs']} runs, {doc.get('failed')} failed",
     }[doc["method"]]
-    ci = f"{lo:.3g} - {hi:.3g}" if hi is not None else "no failure seen"
+    ci = _ci(doc["ci95"])
     cv = "" if doc["cv"] is None else f", coefficient of variation {doc['cv']:.2f}"
     out = [f"failure probability of {doc['file']} ({how}): {p:.3g} (95% CI {ci}){cv}"]
     if doc["method"] != "monte-carlo":
@@ -145,19 +150,24 @@ def lines(doc: dict[str, Any], p0: float) -> list[str]:
             else f"{lv['conditional']:.3g}"
             for k, lv in enumerate(search["levels"])
         )
-        out.append(f"levels: {steps} (the last: below 0, a failure)")
+        out.append(f"levels: {steps}" + ("" if search["stopped_at"] else " (the last below 0)"))
         if doc["method"] == "importance":
-            p, lo, hi = search["probability"], *search["ci95"]
+            alone = f"{search['probability']:.3g}, {_ci(search['ci95'])}"
             out.append(
                 f"importance sampling around them: {doc['failed']} of {doc['samples']} failed "
-                f"(the subset simulation alone: {p:.3g}, {lo:.3g} - {hi:.3g})"
+                f"(the subset simulation alone: {alone})"
             )
         top = sorted(doc["failure_region"].items(), key=lambda kv: -abs(kv[1]["z"]))[:3]
         at = ", ".join(f"{p} {v['value']:.4g} (z {v['z']:+.2f})" for p, v in top)
-        out.append(f"failures concentrate at {at}")
+        where = "failures concentrate" if doc["probability"] > 0 else "the lowest margins lie"
+        out.append(f"{where} at {at}")
         bf = doc["brute_force_runs"]
         more = f"; plain Monte-Carlo needs about {bf:,} for the same precision" if bf else ""
         out.append(f"{doc['runs']:,} runs{more}")
-    if doc.get("below"):
-        out.append(f"stopped after {rare.MAX_LEVELS} levels: the rate is at most this")
+    stopped = doc.get("subset", doc).get("stopped_at")
+    if stopped is not None:
+        out.append(
+            f"the search stopped with its margins at {stopped:.3g}, short of 0: it found "
+            f"{'no failure' if doc['probability'] == 0 else 'too few failures to trust'}"
+        )
     return out

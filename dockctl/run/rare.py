@@ -42,7 +42,7 @@ FRESH_SEED = 0.3  # the share of a chain's steps that propose fresh noise (the r
 LAMBDA_0 = 0.6  # adaptive conditional sampling: lambda's first value
 ACCEPT = 0.44  # and the acceptance it is adapted towards
 SPREAD = 2.0  # importance sampling: the spread of the samples' normal score towards the failures
-MAX_LEVELS = 12  # below p0^12 the estimate says "less than"
+MAX_LEVELS = 12  # levels at most: a search that has found no failure by then stops
 Margins = Callable[[np.ndarray, np.ndarray], np.ndarray]  # (z (n, D), seeds (n,)) -> g (n,)
 
 
@@ -71,7 +71,9 @@ def subset_simulation(
     while True:
         order = np.argsort(y, kind="stable")
         b = 0.5 * (y[order[nc - 1]] + y[order[nc]])
-        last = b <= 0 or len(levels) + 1 >= MAX_LEVELS
+        # a margin no level can split (to its sixth digit): the search would go no further
+        plateau = threshold is not None and b >= threshold - 1e-6 * abs(threshold)
+        last = b <= 0 or plateau or len(levels) + 1 >= MAX_LEVELS
         hit = y < 0 if last else y <= b
         p = float(hit.mean()) if last else nc / n
         cv = math.sqrt((1 - p) / (n * p) * (1 + _gamma(hit, chains, p))) if p > 0 else math.inf
@@ -84,8 +86,9 @@ def subset_simulation(
         z, s, y, chains, runs = _chains(g, seeds, z[keep], s[keep], y[keep], b, n // nc, rng)
     probability = math.prod(lv.conditional for lv in levels)
     cv = math.sqrt(sum(lv.cv**2 for lv in levels))
-    doc = _result(probability, cv, levels, below=not b <= 0)
-    return {**doc, "failure_region": z[hit].mean(axis=0).tolist()}  # mean z of the failures
+    doc = _result(probability, cv, levels, stopped=None if b <= 0 else float(b))
+    region = hit if hit.any() else y <= b  # none failed: the lowest margins
+    return {**doc, "failure_region": z[region].mean(axis=0).tolist()}  # the failures' mean z
 
 
 def _chains(g: Margins, seeds, z, s, y, b: float, length: int, rng) -> tuple:
@@ -146,7 +149,7 @@ def _interval(p: float, cv: float) -> list[float | None]:
     return [p * math.exp(-1.96 * spread), p * math.exp(1.96 * spread)]
 
 
-def _result(probability: float, cv: float, levels: list[Level], below: bool) -> dict:
+def _result(probability: float, cv: float, levels: list[Level], stopped: float | None) -> dict:
     runs = sum(lv.runs for lv in levels)
     return {
         "method": "subset",
@@ -155,7 +158,9 @@ def _result(probability: float, cv: float, levels: list[Level], below: bool) -> 
         "cv": _finite(cv),
         "runs": runs,
         "levels": [{**vars(lv), "cv": _finite(lv.cv)} for lv in levels],
-        "below": below,  # stopped at MAX_LEVELS: the rate is at most the estimate
+        # the threshold where the search stopped short of 0 (MAX_LEVELS, or a margin it could
+        # not split), having found no failure or too few to trust: None when it reached 0
+        "stopped_at": stopped,
         "brute_force_runs": brute_force_runs(probability, cv),
     }
 
