@@ -78,7 +78,12 @@ def test_sigterm_during_start_up_exits_130_without_a_traceback(tmp_path, delay):
     time.sleep(delay)
     p.send_signal(signal.SIGTERM)
     _, err = p.communicate(timeout=120)
-    assert p.returncode in (130, 0), (p.returncode, err)
+    if p.returncode == -signal.SIGTERM:  # before the interpreter reached dockctl's handler (its
+        # own start-up can take longer than 0.1 s on a loaded machine): killed as any program
+        # is, and nothing written
+        assert delay == 0.1 and err == "" and not (tmp_path / "r").exists()
+    else:
+        assert p.returncode in (130, 0), (p.returncode, err)
     assert "Traceback" not in err
 
 
