@@ -10,8 +10,15 @@ import numpy as np
 import pytest
 from commands import dockctl, write
 from scipy.stats import norm
+from scipy.stats import t as t_dist
 
-from dockctl.run.rare import brute_force_runs, importance_sampling, monte_carlo, subset_simulation
+from dockctl.run.rare import (
+    brute_force_runs,
+    importance_sampling,
+    monte_carlo,
+    pooled,
+    subset_simulation,
+)
 
 
 def plane(beta: float):
@@ -100,6 +107,22 @@ def test_importance_sampling_finds_a_known_probability_within_its_interval(share
     assert r["failure_region"][0] == pytest.approx(3.8 if share else 2.8, abs=0.3)
 
 
+def test_pooled_searches_take_their_interval_from_their_spread():
+    g, truth = known(3.719, 0.5), norm.sf(3.719)
+    held = 0
+    for k in range(20):  # the same 80 searches as above, in fours
+        docs = [subset_simulation(g, 3, fresh_seeds(j << 20), np.random.default_rng(j)) for j in range(4 * k, 4 * k + 4)]  # fmt: skip
+        d = pooled(docs)
+        p = np.array([x["probability"] for x in docs])
+        assert d["probability"] == pytest.approx(p.mean()) and d["runs"] == sum(
+            x["runs"] for x in docs
+        )
+        half = t_dist.ppf(0.975, 3) * p.std(ddof=1) / 2
+        assert d["ci95"] == pytest.approx([max(0, p.mean() - half), p.mean() + half])
+        held += d["ci95"][0] <= truth <= d["ci95"][1]
+    assert held >= 17  # 18 of 20, where each search's own interval held it in 63 of 80
+
+
 def test_a_rate_of_1e_4_takes_a_tenth_of_the_runs_of_plain_monte_carlo():
     r = subset_simulation(plane(3.719), 3, no_seeds, np.random.default_rng(0))
     assert len(r["levels"]) in (4, 5) and r["runs"] == sum(lv["runs"] for lv in r["levels"])
@@ -155,6 +178,22 @@ def test_the_command_estimates_a_campaigns_failure_rate(tmp_path):
     )
     assert text[3].startswith("failures concentrate at current.speed ")
     assert text[4].startswith(f"{imp['runs']:,} runs; plain Monte-Carlo needs about ")
+    args = ("--samples", "100", "--method", "subset", "--repeats", "2", "-j", "2")
+    both = json.loads(dockctl("estimate", f, *args, "--json").stdout)
+    first = {k: v for k, v in doc.items() if k not in ("file", "samples")}
+    assert both["repeats"][0] == first and both["runs"] == doc["runs"] + both["repeats"][1]["runs"]
+    assert both["probability"] == pytest.approx(
+        (doc["probability"] + both["repeats"][1]["probability"]) / 2
+    )
+    text = dockctl("estimate", f, *args).stdout.splitlines()
+    lo, hi = both["ci95"]
+    assert text[0] == (
+        f"failure probability of {f} (2 searches of subset simulation, 100 samples a level, "
+        f"p0 0.1): {both['probability']:.3g} (95% CI {lo:.3g} - {hi:.3g}, from their spread), "
+        f"coefficient of variation {both['cv']:.2f}"
+    )
+    each = [f"{d['probability']:.3g}" for d in both["repeats"]]
+    assert text[1] == f"the searches: {', '.join(each)}"
 
 
 @pytest.mark.parametrize(

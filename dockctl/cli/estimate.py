@@ -47,6 +47,15 @@ def estimate(
             min=0.01, max=0.5, help="The share of a subset simulation's level seeding the next."
         ),
     ] = rare.P0,
+    repeats: Annotated[
+        int,
+        typer.Option(
+            metavar="R",
+            min=2,
+            help="R independent searches pooled: their mean, its interval from their spread.",
+            show_default=False,
+        ),
+    ] = None,
     jobs: o.Jobs = None,
     seed: o.Seed = None,
     set_: o.Sets = None,
@@ -62,24 +71,29 @@ def estimate(
         raise fail(f"{file}: estimate is of one point: a campaign without a sweep")
     if not (c.monte_carlo and c.monte_carlo.params):
         raise fail(f"{file}: no drawn parameters (monte_carlo.params) to estimate over")
-    rng = np.random.default_rng(np.random.SeedSequence(c.seed, spawn_key=_Z_KEY))
     with Runs(jobs or default_jobs()) as runs:
         g = Margins(c, runs)
-        dims = len(c.monte_carlo.params)
-        if method.value in SEARCHES:
-            try:
-                doc = SEARCHES[method.value](g, dims, g.seeds, rng, samples, p0)
-            except ValueError as exc:
-                raise fail(f"--samples {samples} --p0 {p0:g}: {exc}") from None
-            doc["failure_region"] = g.at(np.array(doc["failure_region"]))
-        else:
-            doc = rare.monte_carlo(g, dims, g.seeds, rng, samples)
-    doc = {"file": str(file), **doc, "samples": samples}
+        docs = [search(method, g, samples, p0, k) for k in range(repeats or 1)]
+    doc = {"file": str(file), **(rare.pooled(docs) if repeats else docs[0]), "samples": samples}
     if as_json:
         typer.echo(json.dumps(doc, indent=1, allow_nan=False))
     else:
         for line in lines(doc, p0):
             out.print(line, markup=False)
+
+
+def search(method: Method, g: Margins, samples: int, p0: float, k: int = 0) -> dict[str, Any]:
+    """The k-th independent search of the campaign's failure probability."""
+    key = _Z_KEY + ((k,) if k else ())  # the first is the search of one
+    rng = np.random.default_rng(np.random.SeedSequence(g.c.seed, spawn_key=key))
+    dims = len(g.c.monte_carlo.params)
+    if method.value not in SEARCHES:
+        return rare.monte_carlo(g, dims, g.seeds, rng, samples)
+    try:
+        doc = SEARCHES[method.value](g, dims, g.seeds, rng, samples, p0)
+    except ValueError as exc:
+        raise fail(f"--samples {samples} --p0 {p0:g}: {exc}") from None
+    return {**doc, "failure_region": g.at(np.array(doc["failure_region"]))}
 
 
 class Margins:
@@ -126,6 +140,11 @@ class Margins:
         return np.array([m for _, m in self.runs(work)])
 
 
+def _plain(doc: dict[str, Any]) -> str:
+    bf = doc["brute_force_runs"]
+    return f"; plain Monte-Carlo needs about {bf:,} for the same precision" if bf else ""
+
+
 def _ci(ci95: list[float | None]) -> str:
     lo, hi = ci95
     return f"{lo:.3g} - {hi:.3g}" if hi is not None else "no failure seen"
@@ -137,10 +156,19 @@ def lines(doc: dict[str, Any], p0: float) -> list[str]:
         "subset": f"subset simulation, {doc['samples']} samples a level, p0 {p0:g}",
         "importance": f"subset simulation then importance sampling, {doc['samples']} samples a "
         f"level, p0 {p0:g}",
-        "monte-carlo": f"plain Monte-Carlo, {doc['runs']} runs, {doc.get('failed')} failed",
+        "monte-carlo": f"plain Monte-Carlo, {doc['samples']} runs"
+        + (f", {doc['failed']} failed" if "failed" in doc else ""),
     }[doc["method"]]
     ci = _ci(doc["ci95"])
     cv = "" if doc["cv"] is None else f", coefficient of variation {doc['cv']:.2f}"
+    if "repeats" in doc:
+        each = ", ".join(f"{d['probability']:.3g}" for d in doc["repeats"])
+        return [
+            f"failure probability of {doc['file']} ({len(doc['repeats'])} searches of "
+            f"{how}): {p:.3g} (95% CI {ci}, from their spread){cv}",
+            f"the searches: {each}",
+            f"{doc['runs']:,} runs" + _plain(doc),
+        ]
     out = [f"failure probability of {doc['file']} ({how}): {p:.3g} (95% CI {ci}){cv}"]
     if doc["method"] != "monte-carlo":
         search = doc.get("subset", doc)
@@ -161,9 +189,7 @@ def lines(doc: dict[str, Any], p0: float) -> list[str]:
         at = ", ".join(f"{p} {v['value']:.4g} (z {v['z']:+.2f})" for p, v in top)
         where = "failures concentrate" if doc["probability"] > 0 else "the lowest margins lie"
         out.append(f"{where} at {at}")
-        bf = doc["brute_force_runs"]
-        more = f"; plain Monte-Carlo needs about {bf:,} for the same precision" if bf else ""
-        out.append(f"{doc['runs']:,} runs{more}")
+        out.append(f"{doc['runs']:,} runs" + _plain(doc))
     stopped = doc.get("subset", doc).get("stopped_at")
     if stopped is not None:
         out.append(

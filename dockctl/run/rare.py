@@ -214,6 +214,28 @@ def importance_sampling(
     }
 
 
+def pooled(docs: list[dict]) -> dict:
+    """R independent estimates as one: their mean, its 95% interval from their spread
+    (Student's t, R - 1 degrees of freedom), which holds however well each search's own
+    coefficient of variation does (noise and all), and the runs of all."""
+    from scipy import stats
+
+    p = np.array([d["probability"] for d in docs])
+    m, r = float(p.mean()), len(p)
+    sd = float(p.std(ddof=1))
+    half = float(stats.t.ppf(0.975, r - 1)) * sd / math.sqrt(r)
+    cv = sd / (math.sqrt(r) * m) if m > 0 else math.inf
+    return {
+        "method": docs[0]["method"],
+        "probability": m,
+        "ci95": [max(0.0, m - half), m + half] if m > 0 else [0.0, None],
+        "cv": _finite(cv),
+        "runs": sum(d["runs"] for d in docs),
+        "brute_force_runs": brute_force_runs(m, cv),
+        "repeats": docs,
+    }
+
+
 def _log_phi(x: np.ndarray) -> np.ndarray:
     return -0.5 * x * x - 0.5 * math.log(2 * math.pi)
 
