@@ -4,9 +4,8 @@ concentrate, and the runs it took (run.rare)."""
 
 from __future__ import annotations
 
-import enum
 import json
-from typing import Annotated, Any
+from typing import Any
 
 import numpy as np
 import typer
@@ -18,44 +17,17 @@ from dockctl.run import rare
 from dockctl.run.batch import default_jobs
 from dockctl.run.runs import Runs
 
-Method = enum.Enum(
-    "Method",
-    {"subset": "subset", "importance": "importance", "monte-carlo": "monte-carlo"},
-    type=str,
-)
+Method = o.EstimateMethod
 SEARCHES = {"subset": rare.subset_simulation, "importance": rare.importance_sampling}
 _Z_KEY = (2 << 32,)  # spawn key of the search's normal numbers, apart from the cases' (i,)
 
 
 def estimate(
     file: o.CampaignFile,
-    method: Annotated[
-        Method,
-        typer.Option(help="Subset simulation, importance sampling, or plain Monte-Carlo."),
-    ] = Method.importance,
-    samples: Annotated[
-        int,
-        typer.Option(
-            metavar="N",
-            min=10,
-            help="Samples a level, and importance sampling's (monte-carlo: in all).",
-        ),
-    ] = rare.SAMPLES,
-    p0: Annotated[
-        float,
-        typer.Option(
-            min=0.01, max=0.5, help="The share of a subset simulation's level seeding the next."
-        ),
-    ] = rare.P0,
-    repeats: Annotated[
-        int,
-        typer.Option(
-            metavar="R",
-            min=2,
-            help="R independent searches pooled: their mean, its interval from their spread.",
-            show_default=False,
-        ),
-    ] = None,
+    method: o.MethodOption = Method.importance,
+    samples: o.Samples = rare.SAMPLES,
+    p0: o.P0 = rare.P0,
+    repeats: o.Pooled = None,
     jobs: o.Jobs = None,
     seed: o.Seed = None,
     set_: o.Sets = None,

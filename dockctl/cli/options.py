@@ -20,6 +20,11 @@ LogFile = Annotated[Path, typer.Argument(metavar="LOG.mcap", help="A case's MCAP
 LogMode = enum.Enum("LogMode", {m: m for m in LOG_MODES}, type=str)  # choices, completed
 PlotFormat = enum.Enum("PlotFormat", {"png": "png", "svg": "svg"}, type=str)
 Executor = enum.Enum("Executor", {"local": "local", "dask": "dask"}, type=str)
+EstimateMethod = enum.Enum(
+    "EstimateMethod",
+    {"subset": "subset", "importance": "importance", "monte-carlo": "monte-carlo"},
+    type=str,
+)
 LogsVia = enum.Enum("LogsVia", {m: m for m in ("auto", "worker", "scheduler")}, type=str)
 
 
@@ -210,4 +215,35 @@ MaxRuns = Annotated[int, typer.Option(metavar="N", min=3, help="Runs a point at 
 BoundaryDir = Annotated[
     Path | None,
     typer.Option("-o", "--output", metavar="DIR", help="Write boundary.json and boundary.html."),
+]
+
+
+# estimate's options
+MethodOption = Annotated[
+    EstimateMethod,
+    typer.Option("--method", help="Subset simulation, importance sampling, or plain Monte-Carlo."),
+]
+Samples = Annotated[
+    int,
+    typer.Option(
+        metavar="N",
+        min=10,
+        help="Samples a level, and importance sampling's (monte-carlo: in all).",
+    ),
+]
+P0 = Annotated[
+    float,
+    typer.Option(
+        min=0.01, max=0.5, help="The share of a subset simulation's level seeding the next."
+    ),
+]
+Pooled = Annotated[
+    int | None,
+    typer.Option(
+        "--repeats",
+        metavar="R",
+        min=2,
+        help="R independent searches pooled: their mean, its interval from their spread.",
+        show_default=False,
+    ),
 ]
