@@ -169,7 +169,12 @@ def _copyable(values: dict[str, Any]) -> bool:
     """Whether values can be set by copying the sections along their paths: plain values, and
     every model rule along them an after-validator (one that checks a whole model)."""
     plain = all(isinstance(v, bool | int | float | str) or v is None for v in values.values())
-    return plain and all(_AFTER_ONLY.get(p.rpartition(".")[0], False) for p in values)
+    return plain and _after_only_along(tuple(values))
+
+
+@functools.lru_cache(maxsize=256)
+def _after_only_along(paths: tuple[str, ...]) -> bool:
+    return all(_AFTER_ONLY.get(p.rpartition(".")[0], False) for p in paths)
 
 
 def _copied(model: Any, update: dict[str, Any]) -> Any:
@@ -177,19 +182,38 @@ def _copied(model: Any, update: dict[str, Any]) -> Any:
     changes = {
         k: _copied(getattr(model, k), v) if isinstance(v, dict) else v for k, v in update.items()
     }
-    return model.model_copy(update=changes)
+    if model.__pydantic_extra__ is not None or model.__pydantic_private__ is not None:
+        return model.model_copy(update=changes)
+    # model_copy(update=changes) without its copies of what a frozen model with neither extra
+    # fields nor private attributes never changes
+    m = type(model).__new__(type(model))
+    object.__setattr__(m, "__dict__", {**model.__dict__, **changes})
+    object.__setattr__(m, "__pydantic_extra__", None)
+    object.__setattr__(m, "__pydantic_fields_set__", model.__pydantic_fields_set__ | changes.keys())
+    object.__setattr__(m, "__pydantic_private__", None)
+    return m
 
 
 def _models_along(s: Scenario, values: dict[str, Any]) -> list[Any]:
     """The scenario and every section on the paths of values, each once, innermost first."""
-    out: dict[int, Any] = {}
-    for path in values:
-        node, chain = s, [s]
-        for key in path.split(".")[:-1]:
+    out = []
+    for section in _sections_along(tuple(values)):
+        node = s
+        for key in section:
             node = getattr(node, key)
-            chain.append(node)
-        out.update((id(m), m) for m in reversed(chain))
-    return sorted(out.values(), key=lambda m: m is s)  # the whole last: it reads the sections
+        out.append(node)
+    return out
+
+
+@functools.lru_cache(maxsize=256)
+def _sections_along(paths: tuple[str, ...]) -> tuple[tuple[str, ...], ...]:
+    """The section paths along paths, each once, innermost first, the scenario's () last (its
+    rules read the sections)."""
+    out: dict[tuple[str, ...], None] = {}
+    for path in paths:
+        keys = tuple(path.split(".")[:-1])
+        out.update((keys[:n], None) for n in range(len(keys), 0, -1))
+    return (*out, ())
 
 
 def _after_only(model: type, prefix: str = "") -> dict[str, bool]:

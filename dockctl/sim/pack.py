@@ -5,22 +5,16 @@ from __future__ import annotations
 import functools
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
 
 import numpy as np
 
 from dockctl.campaign import faults
 from dockctl.campaign.propulsion import actuated, allocation_matrix
 from dockctl.campaign.scenario import DOCKING_PARAMS, PREDOCK_PARAMS, Scenario
-from dockctl.campaign.vehicle import (
-    VehicleModel,
-    added_mass,
-    damping,
-    restoring_scale,
-    rigid_body_mass,
-    vehicle_model,
-)
+from dockctl.campaign.vehicle import restoring_scale
 from dockctl.sim.layout import CONSTANTS, NAV_MODES, PMAX, STEP_MODES, VARIANTS
+from dockctl.sim.nominal import PACKING
+from dockctl.sim.nominal import vehicle as _vehicle
 from dockctl.sim.vehicle import ACTUATORS, true_docking_theta, true_predock_theta
 
 PAPER_INITIAL_CURRENT = (0.2, 0.2)  # v^_w(0) of the paper's step-1 run [m/s]
@@ -41,50 +35,6 @@ def pattern_points(grid: int, span: float, nested_side: float) -> np.ndarray:
     return np.concatenate(pts)
 
 
-@dataclass(frozen=True)
-class _Vehicle:
-    """What packing needs of a vehicle file, computed once a file (a case's dispersion scales
-    the truth's matrices): M_RB and M_A of the undispersed vehicle, the damping diagonal, the
-    nominal M and D (what the filter and the robust laws know, never the truth), and its
-    thruster layout's allocation matrix B and the pseudo-inverse of its actuated rows."""
-
-    M_RB: np.ndarray
-    M_A: np.ndarray
-    D: np.ndarray
-    M_nominal: np.ndarray
-    D_nominal: np.ndarray
-    theta_nominal: np.ndarray  # (12) of the nominal vehicle
-    theta_v_nominal: np.ndarray  # (13)
-    u_crit: float  # R1 of docs/robust.md, of the nominal vehicle
-    B: np.ndarray
-    B_pinv: np.ndarray
-
-    @classmethod
-    def of(cls, vm: VehicleModel) -> _Vehicle:
-        M_RB, M_A = rigid_body_mass(vm), added_mass(vm)
-        M, D = (1.0 + 0.0) * M_RB + (1.0 + 0.0) * M_A, damping(vm)  # mass_matrix(vm)'s bits
-        # R1: above U = sqrt(z_g W / (m_w - m_u)) the Munk moment outgrows the restoring one
-        u_crit = math.sqrt(restoring_scale(vm) / (M[2, 2] - M[0, 0]))
-        theta, theta_v = true_predock_theta(M, D), true_docking_theta(M, D)
-        B, pinv = allocation_matrix(vm.thrusters), np.linalg.pinv(actuated(vm.thrusters))
-        return cls(M_RB, M_A, np.array(vm.damping), M, D, theta, theta_v, u_crit, B, pinv)
-
-
-_VEHICLES: dict[int, tuple[VehicleModel, _Vehicle]] = {}  # by the vehicle file's model
-_PACKING: dict[str, tuple[VehicleModel, _Vehicle]] = {}  # by vehicle.file, in one pack()
-
-
-def _vehicle(ref: str) -> tuple[VehicleModel, _Vehicle]:
-    if (held := _PACKING.get(ref)) is not None:
-        return held
-    vm = vehicle_model(ref)  # one object while its file is unchanged
-    held = _VEHICLES.get(id(vm))
-    if held is None or held[0] is not vm:
-        held = _VEHICLES[id(vm)] = (vm, _Vehicle.of(vm))
-    _PACKING[ref] = held
-    return held
-
-
 @functools.lru_cache(maxsize=64)
 def _pattern(grid: int, span: float, nested_side: float) -> np.ndarray:
     return pattern_points(grid, span, nested_side)
@@ -99,17 +49,40 @@ def _gate(p: float) -> tuple[float, float, float]:
 
 
 def pack(scenarios: Sequence[Scenario]) -> np.ndarray:
-    """The constants of each scenario, one CONSTANTS record each, (N,)."""
+    """The constants of each scenario, one CONSTANTS record each, (N,).
+
+    The cases of a campaign share most of their sections (Cases.scenario copies only those
+    on a case's swept and drawn paths, the others are the base's own objects), so each case
+    starts as a copy of the first one's record and packs again only the parts whose fields
+    are not the first case's: the same bytes as packing every part of every case."""
     out = np.zeros(len(scenarios), CONSTANTS)
-    _PACKING.clear()  # a vehicle file is read once a pack (an edit shows in the next)
-    for rec, s in zip(out, scenarios, strict=True):
-        _mission(rec, s)
-        _navigation(rec, s)
-        _plant(rec, s)
-        _estimates(rec, s)
-        _gains(rec, s)
-        _camera(rec, s)
+    PACKING.clear()  # a vehicle file is read once a pack (an edit shows in the next)
+    if not len(scenarios):
+        return out
+    first = scenarios[0]
+    for part, _ in PARTS:
+        part(out[0], first)
+    out[1:] = out[0]
+    own = first.__dict__
+    for rec, s in zip(out[1:], scenarios[1:], strict=True):
+        changed = {k for k, v in s.__dict__.items() if v is not own[k]}
+        for part, sections, within in _READS:
+            if not sections.isdisjoint(changed) or any(
+                top in changed and _differs(s, first, path, but) for top, path, but in within
+            ):
+                part(rec, s)
     return out
+
+
+def _differs(s: Scenario, first: Scenario, path: str, but: str) -> bool:
+    """Whether s's field at path is not first's own object (with but, a section: whether
+    any of its other fields is not)."""
+    a, b = s, first
+    for key in path.split("."):
+        a, b = getattr(a, key), getattr(b, key)
+    if a is b or not but:
+        return a is not b
+    return any(getattr(a, k) is not getattr(b, k) for k in type(a).model_fields if k != but)
 
 
 def _mission(c: np.void, s: Scenario) -> None:
@@ -122,10 +95,6 @@ def _mission(c: np.void, s: Scenario) -> None:
     c["platform"] = (pf.x, pf.y, pf.depth_m)
     c["Z_r"] = pf.z_r
     c["z_dp"] = pf.depth_m - pf.z_r
-    st = s.start
-    c["x0"][:6] = (pf.x + st.x, pf.y + st.y, c["z_dp"] + st.depth_offset, 0.0, 0.0, 0.0)
-    c["x0"][5] = math.radians(st.heading_deg)
-    c["x0"][6:9] = (st.u, st.v, st.w)
     n = s.noise
     c["nav_sigma"] = np.repeat([n.position_m, n.attitude_rad, n.velocity_mps, n.rate_radps], 3)
     ok = s.success
@@ -136,6 +105,14 @@ def _mission(c: np.void, s: Scenario) -> None:
     c["lost_timeout"] = ok.lost_timeout_s
     c["max_attitude"] = math.inf if ok.max_attitude_rad is None else ok.max_attitude_rad
     c["record_every"] = record_every(s.record_rate_hz, s.dt, int(c["n_steps"]))
+
+
+def _start(c: np.void, s: Scenario) -> None:
+    """The initial state x(0), relative to the point above the platform."""
+    pf, st = s.platform, s.start
+    c["x0"][:6] = (pf.x + st.x, pf.y + st.y, c["z_dp"] + st.depth_offset, 0.0, 0.0, 0.0)
+    c["x0"][5] = math.radians(st.heading_deg)
+    c["x0"][6:9] = (st.u, st.v, st.w)
 
 
 def step_count(time_limit_s: float, dt: float) -> int:
@@ -186,6 +163,7 @@ def _outages(out: np.ndarray, windows: list, s: Scenario, kind: str | None) -> i
     after its own; how many."""
     fault = faults.window(s.faults, kind) if kind else None
     windows = [*windows, *([fault] if fault else [])]
+    out[...] = 0.0  # beyond the windows: a record copied from another case's may hold its
     for j, window in enumerate(windows):
         out[j] = window
     return len(windows)
@@ -208,7 +186,7 @@ def _failures(c: np.void, s: Scenario) -> None:
 
 
 def _plant(c: np.void, s: Scenario) -> None:
-    """The truth model (sec. 2) and the current."""
+    """The truth model (sec. 2), a case's dispersion of its vehicle file's."""
     v = s.vehicle
     vm, known = _vehicle(v.file)
     M = (1.0 + v.mass_error) * known.M_RB + (1.0 + v.added_mass_error) * known.M_A  # sec. 2
@@ -217,10 +195,6 @@ def _plant(c: np.void, s: Scenario) -> None:
     c["zg_W"] = restoring_scale(vm, v.mass_error)
     c["tau_max"] = [getattr(vm.bounds, a) for a in ACTUATORS]
     c["m_zg"] = vm.mass_kg * vm.z_g_m  # the nominal's: the law knows no dispersion
-    _thrusters(c, s)
-    psi_w = math.radians(s.current.direction_deg)
-    c["v_c_n"] = (s.current.speed * math.cos(psi_w), s.current.speed * math.sin(psi_w), 0.0)
-    _current(c, s)
     c["theta_true"] = true_predock_theta(M, c["D"])
     c["theta_v_true"] = true_docking_theta(M, c["D"])
 
@@ -250,6 +224,8 @@ def _thrusters(c: np.void, s: Scenario) -> None:
     vm, known = _vehicle(s.vehicle.file)
     layout = p.thrusters or vm.thrusters
     n = len(layout)
+    for name in ("thr_B", "thr_pinv", "thr_fwd", "thr_rev", "thr_deadband", "thr_eff"):
+        c[name] = 0.0  # beyond n: a record copied from another case's may hold its thrusters
     c["thr_on"], c["n_thr"] = p.model == "thrusters", n
     own = p.thrusters is not None  # a layout of the scenario's own, not the vehicle file's
     c["thr_B"][:, :n] = allocation_matrix(layout) if own else known.B
@@ -266,8 +242,10 @@ def _thrusters(c: np.void, s: Scenario) -> None:
 
 
 def _current(c: np.void, s: Scenario) -> None:
-    """The current's variation in time and with height (model.md sec. 2.1)."""
+    """The current's mean and its variation in time and with height (model.md sec. 2.1)."""
     cur = s.current
+    psi_w = math.radians(cur.direction_deg)
+    c["v_c_n"] = (cur.speed * math.cos(psi_w), cur.speed * math.sin(psi_w), 0.0)
     var, prof, step = cur.variation, cur.profile, cur.step
     c["cur_mean"] = (cur.speed, math.radians(cur.direction_deg))
     c["cur_tau"] = var.tau_s
@@ -347,8 +325,8 @@ def _camera(c: np.void, s: Scenario) -> None:
     c["size"] = (cam.width_px, cam.height_px)
     c["centre"] = (0.5 * cam.width_px, 0.5 * cam.height_px)
     c["n_points"] = len(pts)
+    c["pattern"] = 0.0
     c["pattern"][: len(pts)] = pts
-    c["pixel_noise"] = cam.pixel_noise_px
     c["frame_loss"], c["hide_p"] = cam.frame_loss, cam.occlusion.per_frame
     c["water_c"] = s.water.c
     det, out = cam.detection, cam.outliers
@@ -362,3 +340,51 @@ def _camera(c: np.void, s: Scenario) -> None:
     c["occlusion_fraction"] = cam.occlusion.fixed_fraction
     c["frame_every"] = _every(cam.frame_rate_hz or math.inf, s.dt)
     c["n_cam_outages"] = _outages(c["cam_outages"], cam.outages_s, s, "camera")
+
+
+def _pixel_noise(c: np.void, s: Scenario) -> None:
+    c["pixel_noise"] = s.camera.pixel_noise_px  # apart: the camera's field most often drawn
+
+
+# The parts of a record, in order, and every scenario field each one reads: a path, or a
+# section but one of its fields ("camera!pixel_noise_px"); a part that reads another's
+# constants reads that one's fields too (_estimates starts from the truth's).
+PARTS = (
+    (
+        _mission,
+        (
+            "dt",
+            "time_limit_s",
+            "steps",
+            "predock_hold",
+            "control",
+            "platform",
+            "noise",
+            "success",
+            "record_rate_hz",
+        ),
+    ),
+    (_start, ("platform", "start")),
+    (_navigation, ("navigation", "dt", "vehicle.file", "faults")),
+    (_plant, ("vehicle",)),
+    (_thrusters, ("propulsion", "vehicle.file", "faults")),
+    (_current, ("current",)),
+    (_estimates, ("estimates", "observer", "steps", "vehicle", "current")),
+    (_gains, ("observer", "predock", "docking", "control", "vehicle.file")),
+    (_camera, ("camera!pixel_noise_px", "water", "dt", "faults")),
+    (_pixel_noise, ("camera.pixel_noise_px",)),
+)
+
+
+def _reads(reads: tuple[str, ...]) -> tuple[frozenset[str], tuple[tuple[str, str, str], ...]]:
+    """A part's reads as the whole sections it reads, and (section, path, but) of the others."""
+    whole = frozenset(f for f in reads if "." not in f and "!" not in f)
+    within = []
+    for f in reads:
+        if f not in whole:
+            path, _, but = f.partition("!")
+            within.append((path.split(".")[0], path, but))
+    return whole, tuple(within)
+
+
+_READS = [(part, *_reads(reads)) for part, reads in PARTS]

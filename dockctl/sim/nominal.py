@@ -1,0 +1,66 @@
+"""What packing (sim.pack) needs of a vehicle file, computed once a file: the truth's
+undispersed matrices, and the nominal model, which is all that a controller or the
+navigation filter may know of the vehicle (model.md sec. 2)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from dockctl.campaign.propulsion import actuated, allocation_matrix
+from dockctl.campaign.vehicle import (
+    VehicleModel,
+    added_mass,
+    damping,
+    restoring_scale,
+    rigid_body_mass,
+    vehicle_model,
+)
+from dockctl.sim.vehicle import true_docking_theta, true_predock_theta
+
+
+@dataclass(frozen=True)
+class Known:
+    """What packing needs of a vehicle file, computed once a file (a case's dispersion scales
+    the truth's matrices): M_RB and M_A of the undispersed vehicle, the damping diagonal, the
+    nominal M and D (what the filter and the robust laws know, never the truth), and its
+    thruster layout's allocation matrix B and the pseudo-inverse of its actuated rows."""
+
+    M_RB: np.ndarray
+    M_A: np.ndarray
+    D: np.ndarray
+    M_nominal: np.ndarray
+    D_nominal: np.ndarray
+    theta_nominal: np.ndarray  # (12) of the nominal vehicle
+    theta_v_nominal: np.ndarray  # (13)
+    u_crit: float  # R1 of docs/robust.md, of the nominal vehicle
+    B: np.ndarray
+    B_pinv: np.ndarray
+
+    @classmethod
+    def of(cls, vm: VehicleModel) -> Known:
+        M_RB, M_A = rigid_body_mass(vm), added_mass(vm)
+        M, D = (1.0 + 0.0) * M_RB + (1.0 + 0.0) * M_A, damping(vm)  # mass_matrix(vm)'s bits
+        # R1: above U = sqrt(z_g W / (m_w - m_u)) the Munk moment outgrows the restoring one
+        u_crit = math.sqrt(restoring_scale(vm) / (M[2, 2] - M[0, 0]))
+        theta, theta_v = true_predock_theta(M, D), true_docking_theta(M, D)
+        B, pinv = allocation_matrix(vm.thrusters), np.linalg.pinv(actuated(vm.thrusters))
+        return cls(M_RB, M_A, np.array(vm.damping), M, D, theta, theta_v, u_crit, B, pinv)
+
+
+_VEHICLES: dict[int, tuple[VehicleModel, Known]] = {}  # by the vehicle file's model
+PACKING: dict[str, tuple[VehicleModel, Known]] = {}  # by vehicle.file, in one pack()
+
+
+def vehicle(ref: str) -> tuple[VehicleModel, Known]:
+    """The vehicle file's model and what packing needs of it, read once a pack."""
+    if (held := PACKING.get(ref)) is not None:
+        return held
+    vm = vehicle_model(ref)  # one object while its file is unchanged
+    held = _VEHICLES.get(id(vm))
+    if held is None or held[0] is not vm:
+        held = _VEHICLES[id(vm)] = (vm, Known.of(vm))
+    PACKING[ref] = held
+    return held
