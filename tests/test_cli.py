@@ -49,6 +49,7 @@ def test_run_writes_every_output_and_the_summary_adds_up(tmp_path):
         "file": str(f),
         "seed": 3,
         "dockctl_version": s["campaign"]["dockctl_version"],
+        "controllers": {"paper": f"dockctl {s['campaign']['dockctl_version']}"},
         "case_count": 6,
         "complete": True,
     }

@@ -245,7 +245,11 @@ def test_events_metadata_and_scene(run_dir):
     assert "switch to step 2 (visual-servo docking)" in events
     assert any(e.startswith("touchdown: offset") for e in events)
     assert events[-1] == "outcome: docked"
-    assert set(meta) == {"scenario", "case", "dockctl", "outcome"}
+    assert set(meta) == {"scenario", "case", "dockctl", "controller", "outcome"}
+    assert meta["controller"] == {
+        "name": "paper",
+        "package": f"dockctl {meta['dockctl']['version']}",
+    }
     assert json.loads(meta["outcome"]["outcome"]) == "docked"
     assert json.loads(meta["scenario"]["current.speed"]) == 0.3
     assert meta["case"]["id"] == "c0000_direction_deg150"

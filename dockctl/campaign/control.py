@@ -3,21 +3,42 @@
 
 from __future__ import annotations
 
-from typing import Literal
+from typing import Any, Literal
 
-from pydantic import Field
+from pydantic import Field, field_validator
 
+from dockctl.campaign import controllers
 from dockctl.campaign.base import Floats
 from dockctl.campaign.base import Section as _Model
 
 
 class Control(_Model):
-    """Which laws steer the vehicle: the paper's (model.md secs. 4, 5) or the robust
-    variant (docs/robust.md)."""
+    """Which laws steer the vehicle: the paper's (model.md secs. 4, 5), the robust variant
+    (docs/robust.md), or an installed controller's (docs/controllers.md)."""
 
-    variant: Literal["paper", "robust"] = Field(
-        "paper", description="paper: the paper's laws exactly; robust: docs/robust.md."
+    variant: str = Field(
+        "paper",
+        description="paper: the paper's laws exactly; robust: docs/robust.md; or the name of "
+        "an installed controller (dockctl controllers lists them).",
     )
+    params: dict[str, Any] = Field(
+        default_factory=dict,
+        description="Installed controllers' parameters, by controller name (each validated "
+        "by its own model; a controller not given here flies with its defaults).",
+    )
+
+    @field_validator("variant")
+    @classmethod
+    def _installed(cls, v: str) -> str:
+        if problem := controllers.variant_problem(v):
+            raise ValueError(problem)
+        return v
+
+    @field_validator("params")
+    @classmethod
+    def _own_models(cls, v: dict[str, Any]) -> dict[str, Any]:
+        return controllers.validated_params(v)
+
     # the robust variant's own parameters (docs/robust.md, R1-R11); the paper's laws ignore them
     surge_limit_quiet: float | None = Field(
         None,

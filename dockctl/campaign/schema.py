@@ -40,6 +40,7 @@ def campaign_schema() -> dict[str, Any]:
     doc = Campaign.model_json_schema()
     defs = doc["$defs"]
     mc = defs["MonteCarlo"]["properties"]
+    _controllers(defs)
     doc["properties"]["sweep"] = _sweep(defs, doc["properties"]["sweep"])
     mc["params"] = _params(defs, mc["params"])
     _describe(doc, defs)
@@ -49,6 +50,26 @@ def campaign_schema() -> dict[str, Any]:
     doc["description"] += f" Also checked by `dockctl validate`, beyond this schema: {beyond}."
     doc.pop("title")
     return {"$schema": DRAFT, "$id": ID, "title": "dockctl campaign file", **doc}
+
+
+def _controllers(defs: dict[str, Any]) -> None:
+    """control.variant: the controllers installed where the schema is made (the shipped file:
+    the built-in two); control.params: each installed controller's parameters."""
+    from dockctl.campaign.controllers import controllers
+
+    known = {n: c for n, c in controllers().items() if not c.problem}
+    props = defs["Control"]["properties"]
+    props["variant"]["enum"] = list(known)
+    params = props["params"]
+    params.pop("additionalProperties", None)
+    params["properties"] = {}
+    for name, c in known.items():
+        if c.params is not None:
+            sub = c.params.model_json_schema(ref_template=f"#/$defs/{name}.{{model}}")
+            for k, v in sub.pop("$defs", {}).items():
+                defs[f"{name}.{k}"] = v
+            params["properties"][name] = sub
+    params["additionalProperties"] = False
 
 
 def schema_text() -> str:

@@ -9,7 +9,7 @@ import sys
 
 import typer
 
-from dockctl.cli import boundary, campaign, compare, estimate, logs, report, run
+from dockctl.cli import boundary, campaign, compare, controllers, estimate, logs, report, run
 from dockctl.cli.app import Command, app
 from dockctl.cli.console import EXIT_INPUT, EXIT_INTERNAL, EXIT_INTERRUPTED, err
 from dockctl.errors import DockctlError, ScenarioError
@@ -26,6 +26,8 @@ for _command in (
     compare.compare,
     boundary.boundary,
     estimate.estimate,
+    controllers.controllers,
+    controllers.check_controller,
 ):
     app.command(cls=Command)(_command)
 

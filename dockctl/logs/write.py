@@ -21,6 +21,7 @@ import yaml
 
 from dockctl import __version__
 from dockctl.campaign import faults
+from dockctl.campaign.controllers import version_of
 from dockctl.campaign.scenario import DOCKING_PARAMS, PREDOCK_PARAMS, Scenario
 from dockctl.errors import LogError
 from dockctl.fsutil import atomic_write
@@ -218,6 +219,8 @@ class CaseLog:
             },
         )
         w.add_metadata("dockctl", {"version": __version__, "epoch_ns": str(EPOCH_NS)})
+        variant = case.scenario.control.variant
+        w.add_metadata("controller", {"name": variant, "package": version_of(variant)})
         w.add_metadata("outcome", _flat({k: v for k, v in row.items() if k not in _NOT_OUTCOME}))
         data = reproduction_yaml(case.id, case.seed, case.scenario).encode()
         w.add_attachment(ATTACHMENT, "application/yaml", data, log_time=EPOCH_NS)

@@ -20,7 +20,7 @@ from dockctl.errors import LogError
 from dockctl.fsutil import atomic_write_text
 from dockctl.report import figures, sobol
 from dockctl.report.metrics import attempt_lines
-from dockctl.report.summary import DRIVERS_NOTE, failed_cases
+from dockctl.report.summary import DRIVERS_NOTE, controllers_line, failed_cases
 from dockctl.report.table import TABLE, Table
 
 REPORT = "report.html"
@@ -232,6 +232,7 @@ def _header(c: dict[str, Any], agg: dict[str, Any]) -> str:
         f'<p><span class="badge {state}">{_e(label)}</span> '
         f"<code>{_e(c['file'])}</code>, seed {_e(c['seed'])}, {agg['cases']} of "
         f"{c['case_count']} cases, dockctl {_e(c['dockctl_version'])}.</p>",
+        *(f"<p>{_e(line)}</p>" for line in controllers_line(c)),
         f"<p><b>{agg['succeeded']}/{agg['cases']} succeeded</b> ({_pct(agg['success_rate'])}, "
         f"95% Wilson interval {_pct(lo)} to {_pct(hi)})",
     ]

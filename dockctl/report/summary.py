@@ -173,6 +173,14 @@ def failed_cases(summary: dict[str, Any], run_dir: Path, rerun_file: Path) -> li
     return out
 
 
+def controllers_line(c: dict[str, Any]) -> list[str]:
+    """The controllers flown, when one is a plugin's (the built-in two are dockctl's own)."""
+    flown = c.get("controllers") or {}
+    if all(v.startswith("dockctl ") for v in flown.values()):
+        return []
+    return ["Controllers: " + ", ".join(f"{k} ({v})" for k, v in flown.items()) + "."]
+
+
 def _headline(agg: dict[str, Any]) -> list[str]:
     """The campaign's success, time to dock and energy, as a one-row table."""
     lo, hi = agg["success_rate_ci95"]
@@ -211,6 +219,7 @@ def to_markdown(summary: dict[str, Any], table: Table, run_dir: Path, rerun_file
         "",
         f"{state} run of `{c['file']}`: {agg['cases']} of {c['case_count']} cases, "
         f"seed {c['seed']}, dockctl {c['dockctl_version']}.",
+        *controllers_line(c),
         "",
         *_headline(agg),
         "",

@@ -24,6 +24,7 @@ class Meta(TypedDict):
     file: str  # the campaign file as given to dockctl run
     seed: int
     dockctl_version: str
+    controllers: NotRequired[dict[str, str]]  # each controller flown: its package and version
     case_count: int  # cases in the campaign (or selected from it)
     complete: bool  # every case finished
     max_logs: NotRequired[int]  # --logs failures: the first this many failed cases have logs

@@ -184,7 +184,7 @@ def _simulate_and_log(plan: Plan, cases: Cases, specs) -> list[tuple[int, CaseRo
     """Each case, then (plan.logs all) its log while its trajectory is in memory. --logs
     failures runs the cases unrecorded, then the failed ones it keeps a log of again, recorded
     (run.lifetime.Run._log_failures): the same bits."""
-    from dockctl.sim.mission import simulate_case  # the compiled core, only where it runs
+    from dockctl.sim import plugins  # the compiled core, only where it runs
 
     scenarios = [cases.scenario(c) for c in specs]
     consts = pack(scenarios)
@@ -192,7 +192,7 @@ def _simulate_and_log(plan: Plan, cases: Cases, specs) -> list[tuple[int, CaseRo
     out = []
     for c, s, k in zip(specs, scenarios, consts, strict=True):
         logged = plan.logs == "all"
-        r = simulate_case(k, c.seed, record=logged)
+        r = plugins.simulate(k, c.seed, logged, s.control.variant)
         params = cases.params(c, s)
         row = case_row(c.id, params, c.seed, r, f"logs/{c.id}.mcap" if logged else None)
         track = data = None

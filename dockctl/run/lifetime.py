@@ -48,6 +48,7 @@ from dockctl.run.directory import (
 from dockctl.run.journal import Journal, Ledger, log_errors
 from dockctl.run.local import Local
 from dockctl.run.recording import MAX_LOGS, default_logs, logs_to_write, recording_notices
+from dockctl.run.select import controller_versions
 
 OnBatch = Callable[[int, int], None]  # a batch's cases, and how many of them succeeded
 
@@ -312,6 +313,7 @@ class Run:
             "file": self.file,
             "seed": self.campaign.seed,
             "dockctl_version": __version__,
+            "controllers": controller_versions(self.campaign),
             "case_count": self.case_count,
             "complete": self.complete,
         }

@@ -6,7 +6,8 @@ from pathlib import Path
 
 import pyarrow.compute as pc
 
-from dockctl.campaign import Campaign, Cases, case_index, check_draws, load
+from dockctl.campaign import Campaign, Cases, Loaded, case_index, check_draws, load
+from dockctl.campaign.controllers import BUILTIN, version_of
 from dockctl.errors import ScenarioError
 from dockctl.run import state
 from dockctl.run.directory import RESOLVED, RunError
@@ -83,6 +84,8 @@ def requests(
             loaded.append(load(f, sets))
         except ScenarioError as exc:
             problems += [p for p in exc.problems if p not in problems]  # --set lines once
+    for ld in loaded:
+        problems += controller_problems(ld)
     if problems:
         raise ScenarioError(problems)
     out = []
@@ -95,4 +98,32 @@ def requests(
             chosen = select_ids(c, list(only))
             selected = chosen if selected is None else sorted(set(selected) & set(chosen))
         out.append((str(f), c, selected))
+    return out
+
+
+def variants_flown(c: Campaign) -> dict[str, tuple[str, ...]]:
+    """The controllers a campaign's cases fly, each with the first field that chooses it."""
+    chosen = {c.base.control.variant: ("base", "control", "variant")}
+    for v in c.sweep.get("control.variant", []):
+        chosen.setdefault(v, ("sweep", "control.variant"))
+    d = c.monte_carlo.params.get("control.variant") if c.monte_carlo else None
+    for v in getattr(d, "values", None) or []:
+        chosen.setdefault(v, ("monte_carlo", "params", "control.variant"))
+    return chosen
+
+
+def controller_versions(c: Campaign) -> dict[str, str]:
+    """Each controller the campaign flies, with its package and version (the summary's)."""
+    return {name: version_of(name) for name in variants_flown(c)}
+
+
+def controller_problems(ld: Loaded) -> list[str]:
+    """The plugin controllers a campaign flies, each refused before any case runs when it
+    does not conform (run.conformance.preflight), located at the field that chooses it."""
+    from dockctl.run.conformance import preflight
+
+    out = []
+    for name, where in variants_flown(ld.campaign).items():
+        if name not in BUILTIN:
+            out += [ld.source.locate(where, f"controller {name!r}: {p}") for p in preflight(name)]
     return out

@@ -1,8 +1,8 @@
 """The controllers of each step, reached by variant (model.md secs. 4, 5).
 
-`layout.VARIANTS` names the variants a scenario may choose; `control` runs the chosen
-one's law for the case's current step. A new variant adds an entry and a branch here,
-not a change to the mission loop. Each law writes the commanded thrust into sig.tau_cmd and
+`layout.VARIANTS` names the built-in variants; `control` runs the chosen one's law for the
+case's current step, or a plugin's hooks h (sim.hooks: a controller of its own package,
+which the loop is not compiled anew for). Each law writes the commanded thrust into sig.tau_cmd and
 advances its own states (alpha of the previous step, parameter estimates) by forward Euler.
 """
 
@@ -11,12 +11,13 @@ from __future__ import annotations
 import math
 
 from dockctl.sim import docking, predock, robust
+from dockctl.sim.hooks import ABORT, SWITCH, plugin_law, plugin_rule
 from dockctl.sim.jit import njit
-from dockctl.sim.layout import DOCKING, PAPER, PREDOCK, ROBUST
+from dockctl.sim.layout import ABORT_PLUGIN, DOCKING, PAPER, PLUGIN, PREDOCK, ROBUST
 
 
 @njit
-def control(c, s, sig) -> None:
+def control(c, s, sig, h) -> None:
     """The control law of the case's step, or zero thrust once it is done."""
     sig.tau_cmd[:] = 0.0
     sig.alpha1[:] = 0.0
@@ -33,6 +34,11 @@ def control(c, s, sig) -> None:
             robust.predock_law(c, s, sig)
         elif s.phase == DOCKING:
             robust.docking_law(c, s, sig)
+    elif c.variant == PLUGIN:  # h: the plugin's hooks (sim.hooks), step 1's law first
+        if s.phase == PREDOCK:
+            plugin_law(c, s, sig, h[0])
+        elif s.phase == DOCKING:
+            plugin_law(c, s, sig, h[1])
 
 
 @njit
@@ -54,15 +60,19 @@ def current_for_laws(c, s) -> tuple[float, float]:
 
 
 @njit
-def ready_to_switch(c, s, sig) -> bool:
+def ready_to_switch(c, s, sig, h) -> bool:
     """The variant's own condition for the switch to step 2, beside sec. 7's."""
+    if c.variant == PLUGIN:
+        return plugin_rule(c, s, sig, h[2], SWITCH) == 1
     return robust.still(c, s, sig) if c.variant == ROBUST else True
 
 
 @njit
-def abort_reason(c, s, sig) -> int:
+def abort_reason(c, s, sig, h) -> int:
     """Why the variant abandons this descent (layout.ABORT_*), or 0: the robust variant's
-    rule (R11); the paper's laws never do."""
+    rule (R11), a plugin's abort rule; the paper's laws never do."""
+    if c.variant == PLUGIN:
+        return ABORT_PLUGIN if plugin_rule(c, s, sig, h[3], ABORT) == 1 else 0
     return robust.abort_reason(c, s, sig) if c.variant == ROBUST else 0
 
 

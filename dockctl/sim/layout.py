@@ -22,9 +22,13 @@ STEP_MODES = {"both": BOTH, "predock": PREDOCK_ONLY, "docking": DOCKING_ONLY}
 (RUNNING, DOCKED, POSITIONED, TIMEOUT, TARGET_LOST, DIVERGED, MISSED, HARD, TILTED, TUMBLED) = (
     range(10)
 )
-# Controller variants a scenario may choose (sim.control has their laws).
-PAPER, ROBUST = 0, 1
+# Controller variants (sim.control has their laws): the built-in two, and a plugin's
+# (sim.hooks), whatever its name.
+PAPER, ROBUST, PLUGIN = 0, 1, 2
 VARIANTS = {"paper": PAPER, "robust": ROBUST}
+# a plugin's arrays (sim.hooks): its observations, the nominal vehicle, its parameters and
+# its own state
+N_OBS, N_NOMINAL, MAX_PARAMS, MAX_STATE = 30, 18, 32, 32
 # Navigation modes (sim.phases.measure): the truth plus white noise, the truth, the filter.
 NAV_WHITE, NAV_IDEAL, NAV_FILTERED = 0, 1, 2
 NAV_MODES = {"white": NAV_WHITE, "ideal": NAV_IDEAL, "filtered": NAV_FILTERED}
@@ -44,7 +48,7 @@ FRAME_FAIL = N_FAILS
 POINT_OUTLIER = FRAME_FAIL + 1 + PMAX
 N_DRAWS = POINT_OUTLIER + 2 * PMAX  # the columns of a step's failure draws
 # why a descent was abandoned (R11; sim.result.ABORT_REASONS names them)
-ABORT_LOST, ABORT_OFFSET, ABORT_TILT = 1, 2, 3
+ABORT_LOST, ABORT_OFFSET, ABORT_TILT, ABORT_PLUGIN = 1, 2, 3, 4
 
 CONSTANTS = np.dtype(
     [
@@ -53,7 +57,9 @@ CONSTANTS = np.dtype(
         ("n_steps", "i8"),  # steps before the time limit
         ("steps_mode", "i8"),  # BOTH, PREDOCK_ONLY or DOCKING_ONLY
         ("predock_hold", "b1"),  # step 1 only: hold until the time limit
-        ("variant", "i8"),  # controller variant (VARIANTS)
+        ("variant", "i8"),  # controller variant (VARIANTS, or PLUGIN)
+        ("ctl_params", "f8", (MAX_PARAMS,)),  # a plugin's parameters, in its model's order
+        ("ctl_nominal", "f8", (N_NOMINAL,)),  # the nominal vehicle (sim.hooks.NOMINAL)
         # truth plant (sec. 2)
         ("M", "f8", (6, 6)),  # total mass M_RB + M_A
         ("M_inv", "f8", (6, 6)),
@@ -247,6 +253,9 @@ STATE = np.dtype(
         ("occluded", "u1", (PMAX,)),  # 1 where hidden for the whole case (camera.occlusion)
         ("attempts", "i8"),  # R11: descents started
         ("abort_reason", "i8"),  # R11: why the last descent was abandoned (ABORT_*), 0 for none
+        ("ctl_x", "f8", (MAX_STATE,)),  # a plugin's own state
+        ("ctl_error", "i8"),  # the status of a plugin's hook that failed, 0 for none
+        ("ctl_hook", "i8"),  # which hook (1 step-1 law, 2 step-2 law, 3 switch, 4 abort)
         ("fresh1", "b1"),  # first step of step 1: alpha_dot = 0
         ("fresh2", "b1"),
         # mission phase (sec. 7)
@@ -317,6 +326,8 @@ SIGNALS = np.dtype(
         ("alpha2", "f8", (3,)),  # (alpha_u2, alpha_p, alpha_w)
         ("z2", "f8", (3,)),  # (z_u2, z_p, z_w)
         ("tau_cmd", "f8", (4,)),  # commanded (tau_u, tau_w, tau_p, tau_r)
+        ("ctl_obs", "f8", (N_OBS,)),  # what a plugin is given (sim.hooks.OBS)
+        ("ctl_tau", "f8", (4,)),  # what its law returned
         ("tau", "f8", (4,)),  # applied (saturated)
         ("saturated", "f8", (4,)),  # 1 where |commanded| > bound
         ("n_vis", "f8"),  # points this step's frame detected and used

@@ -19,6 +19,7 @@ from dockctl.campaign.scenario import DOCKING_PARAMS, PREDOCK_PARAMS, Scenario
 from dockctl.sim import phases, sea
 from dockctl.sim.control import control
 from dockctl.sim.frames import rot_zyx
+from dockctl.sim.hooks import HOOKS, NO_HOOKS, PluginError
 from dockctl.sim.jit import njit
 from dockctl.sim.layout import (
     DOCKING,
@@ -46,17 +47,18 @@ N_CHANNELS = len(CHANNELS)
 
 
 @njit
-def step(c, s, sig, nav, pixels, current, fails, rec: np.ndarray) -> None:
-    """One control step of the mission, phase by phase (see sim.phases)."""
+def step(c, s, sig, nav, pixels, current, fails, rec: np.ndarray, h) -> None:
+    """One control step of the mission, phase by phase (see sim.phases); h: a plugin's
+    hooks (sim.hooks)."""
     record = rec.shape[0] > 0
     sea.advance(c, s, current)
     phases.measure(c, s, sig, nav, fails)
-    phases.switch(c, s, sig)
+    phases.switch(c, s, sig, h)
     if s.phase == DONE:
         return  # positioned: step 1 alone ends as soon as the switch condition holds
     phases.see(c, s, sig, pixels, fails, record)
-    phases.abandon(c, s, sig)
-    control(c, s, sig)
+    phases.abandon(c, s, sig, h)
+    control(c, s, sig, h)
     phases.actuate(c, s, sig)
     phases.estimate(c, s, sig)
     phases.accumulate(c, s, sig)
@@ -72,7 +74,7 @@ def step(c, s, sig, nav, pixels, current, fails, rec: np.ndarray) -> None:
 
 
 @njit
-def run_steps(c, s, sig, nav, pixels, current, fails, k_end: int, rec) -> None:
+def run_steps(c, s, sig, nav, pixels, current, fails, k_end: int, rec, h) -> None:
     """Steps from s.k until k_end or the mission's end. nav (NOISE_CHUNK, 12), pixels
     (NOISE_CHUNK, PMAX, 2), current (NOISE_CHUNK, 2) and fails (NOISE_CHUNK, N_FAILS) are the
     noise of the chunk that holds the steps (or empty)."""
@@ -88,6 +90,7 @@ def run_steps(c, s, sig, nav, pixels, current, fails, k_end: int, rec) -> None:
             current[j] if current.shape[0] else no_nav,
             fails[j] if fails.shape[0] else no_nav,
             rec,
+            h,
         )
         s.k += 1
 
@@ -162,8 +165,14 @@ def simulate(
     seeds drive the measurement noise (default: the case index). With record, every channel
     of CHANNELS is kept at each scenario's record rate.
     """
+    from dockctl.sim import plugins
+
     seeds = range(len(scenarios)) if seeds is None else seeds
-    return simulate_packed(pack(scenarios), seeds, record)
+    consts = pack(scenarios)
+    return [
+        plugins.simulate(c, seed, record, s.control.variant)
+        for c, seed, s in zip(consts, seeds, scenarios, strict=True)
+    ]
 
 
 def simulate_packed(consts: np.ndarray, seeds: Sequence[int], record: bool) -> list[CaseResult]:
@@ -181,8 +190,8 @@ def _start(cs, ss) -> None:
 
 
 @njit
-def _run_steps(cs, ss, sigs, nav, pixels, current, fails, k_end: int, rec) -> None:
-    run_steps(cs[0], ss[0], sigs[0], nav, pixels, current, fails, k_end, rec)
+def _run_steps(cs, ss, sigs, nav, pixels, current, fails, k_end: int, rec, h) -> None:
+    run_steps(cs[0], ss[0], sigs[0], nav, pixels, current, fails, k_end, rec, h)
 
 
 @njit
@@ -193,8 +202,11 @@ def _may_switch_within(cs, ss, n: int) -> bool:
 ENTRY_POINTS = (_start, _run_steps, _may_switch_within)  # what Python calls of the core
 
 
-def simulate_case(c: np.void, seed: int, record: bool = False) -> CaseResult:
-    """One mission from its packed constants c and its seed."""
+def simulate_case(
+    c: np.void, seed: int, record: bool = False, hooks: tuple = NO_HOOKS
+) -> CaseResult:
+    """One mission from its packed constants c and its seed; hooks: a plugin controller's
+    (sim.hooks), for a case whose variant is one."""
     cs, ss, sigs = np.array([c]), np.zeros(1, STATE), np.zeros(1, SIGNALS)
     c, s = cs[0], ss[0]
     noise = Noise(c, seed)
@@ -208,14 +220,16 @@ def simulate_case(c: np.void, seed: int, record: bool = False) -> CaseResult:
     n_steps = int(c["n_steps"])
     if not noise.any:
         none = noise.NONE_NAV
-        _run_steps(cs, ss, sigs, none, noise.NONE_PIXELS, none, none, n_steps, rec)
+        _run_steps(cs, ss, sigs, none, noise.NONE_PIXELS, none, none, n_steps, rec, hooks)
     while s["phase"] != DONE:
         chunk = int(s["k"]) // NOISE_CHUNK
         k_end = min((chunk + 1) * NOISE_CHUNK, n_steps)
         sees = s["phase"] == DOCKING or _may_switch_within(cs, ss, k_end - int(s["k"]))
         pixels = noise.pixels(chunk) if sees else noise.NONE_PIXELS
         nav, current, fails = noise.navigation(chunk), noise.current(chunk), noise.fails(chunk)
-        _run_steps(cs, ss, sigs, nav, pixels, current, fails, k_end, rec)
+        _run_steps(cs, ss, sigs, nav, pixels, current, fails, k_end, rec, hooks)
+    if s["ctl_error"]:
+        raise PluginError(HOOKS[s["ctl_hook"] - 1], int(s["ctl_error"]), float(s["end_t"]))
     return _result(c, s, rec[: s["n_rec"]] if record else None)
 
 

@@ -1,6 +1,7 @@
 """What packing (sim.pack) needs of a vehicle file, computed once a file: the truth's
 undispersed matrices, and the nominal model, which is all that a controller or the
-navigation filter may know of the vehicle (model.md sec. 2)."""
+navigation filter may know of the vehicle (model.md sec. 2); and a plugin controller's
+constants (sim.hooks): its parameters and that nominal model."""
 
 from __future__ import annotations
 
@@ -9,7 +10,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from dockctl.campaign import controllers
 from dockctl.campaign.propulsion import actuated, allocation_matrix
+from dockctl.campaign.scenario import Scenario
 from dockctl.campaign.vehicle import (
     VehicleModel,
     added_mass,
@@ -18,7 +21,7 @@ from dockctl.campaign.vehicle import (
     rigid_body_mass,
     vehicle_model,
 )
-from dockctl.sim.vehicle import true_docking_theta, true_predock_theta
+from dockctl.sim.vehicle import ACTUATORS, true_docking_theta, true_predock_theta
 
 
 @dataclass(frozen=True)
@@ -64,3 +67,17 @@ def vehicle(ref: str) -> tuple[VehicleModel, Known]:
         held = _VEHICLES[id(vm)] = (vm, Known.of(vm))
     PACKING[ref] = held
     return held
+
+
+def pack_plugin(c: np.void, s: Scenario) -> None:
+    """A plugin's constants: its parameters (its model's defaults where not given) and the
+    nominal vehicle (sim.hooks.NOMINAL), what any controller may know of it."""
+    c["ctl_params"] = 0.0
+    params = controllers.params_of(s.control.variant, s.control.params)
+    if params is not None:
+        values = controllers.flat(params)
+        c["ctl_params"][: len(values)] = values
+    vm, known = vehicle(s.vehicle.file)
+    bounds = [getattr(vm.bounds, a) for a in ACTUATORS]
+    nominal = [*np.diag(known.M_nominal), *known.D_nominal, *bounds, vm.mass_kg * vm.z_g_m]
+    c["ctl_nominal"] = [*nominal, restoring_scale(vm)]

@@ -12,8 +12,8 @@ from dockctl.campaign import faults
 from dockctl.campaign.propulsion import actuated, allocation_matrix
 from dockctl.campaign.scenario import DOCKING_PARAMS, PREDOCK_PARAMS, Scenario
 from dockctl.campaign.vehicle import restoring_scale
-from dockctl.sim.layout import CONSTANTS, NAV_MODES, PMAX, STEP_MODES, VARIANTS
-from dockctl.sim.nominal import PACKING
+from dockctl.sim.layout import CONSTANTS, NAV_MODES, PLUGIN, PMAX, STEP_MODES, VARIANTS
+from dockctl.sim.nominal import PACKING, pack_plugin
 from dockctl.sim.nominal import vehicle as _vehicle
 from dockctl.sim.vehicle import ACTUATORS, true_docking_theta, true_predock_theta
 
@@ -90,7 +90,7 @@ def _mission(c: np.void, s: Scenario) -> None:
     c["n_steps"] = step_count(s.time_limit_s, s.dt)
     c["steps_mode"] = STEP_MODES[s.steps]
     c["predock_hold"] = s.predock_hold
-    c["variant"] = VARIANTS[s.control.variant]
+    c["variant"] = VARIANTS.get(s.control.variant, PLUGIN)
     pf = s.platform
     c["platform"] = (pf.x, pf.y, pf.depth_m)
     c["Z_r"] = pf.z_r
@@ -294,7 +294,7 @@ def _robust(c: np.void, s: Scenario) -> None:
     c["eps_near"], c["k_x"], c["k_i"], c["k_lat"] = r.near_distance_m, r.k_x, r.k_i, r.k_lat
     c["k_hold"], c["hold_time"] = r.k_hold, r.hold_time_s
     c["track_current"] = r.track_current
-    c["max_attempts"] = r.max_attempts if s.control.variant == "robust" else 1
+    c["max_attempts"] = r.max_attempts if s.control.variant != "paper" else 1
     c["abort_height"] = r.abort_height_m
     c["abort_offset"] = math.inf if r.abort_offset_m is None else r.abort_offset_m
     c["abort_tilt"] = math.inf if r.abort_tilt_rad is None else r.abort_tilt_rad
@@ -371,6 +371,7 @@ PARTS = (
     (_current, ("current",)),
     (_estimates, ("estimates", "observer", "steps", "vehicle", "current")),
     (_gains, ("observer", "predock", "docking", "control", "vehicle.file")),
+    (pack_plugin, ("control", "vehicle.file")),
     (_camera, ("camera!pixel_noise_px", "water", "dt", "faults")),
     (_pixel_noise, ("camera.pixel_noise_px",)),
 )

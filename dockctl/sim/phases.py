@@ -119,7 +119,7 @@ def measure(c, s, sig, nav: np.ndarray, fails: np.ndarray) -> None:
 
 
 @njit
-def switch(c, s, sig) -> None:
+def switch(c, s, sig, h) -> None:
     """Step 1 -> step 2 (sec. 7): target seen, eps < eps_switch and the heading antiparallel
     to the estimated current (skipped under weak current), held for t_settle."""
     if s.phase != PREDOCK:
@@ -133,7 +133,7 @@ def switch(c, s, sig) -> None:
     cond = s.seen and near and (heading_ok or sig.V_hat < c.min_current)
     if cond:
         s.waited += c.dt  # near, seen and heading right: the variant's own gate may follow
-    cond = cond and control.ready_to_switch(c, s, sig)
+    cond = cond and control.ready_to_switch(c, s, sig, h)
     s.settle = s.settle + c.dt if cond else 0.0
     if not (cond and s.settle >= c.settle - SETTLE_TOL):
         return
@@ -159,13 +159,13 @@ def blacked_out(c, s) -> bool:
 
 
 @njit
-def abandon(c, s, sig) -> None:
+def abandon(c, s, sig, h) -> None:
     """R11: a descent the variant's rule abandons, while attempts are left, goes back to step
     1, whose laws climb to the DP plane and hold there until the switch condition holds
     again (sec. 7); the next descent starts afresh."""
     if s.phase != DOCKING or s.attempts >= c.max_attempts:
         return
-    reason = control.abort_reason(c, s, sig)
+    reason = control.abort_reason(c, s, sig, h)
     if reason:
         s.phase, s.fresh1, s.abort_reason = PREDOCK, True, reason
         s.settle = s.waited = s.unseen = 0.0

@@ -1,0 +1,172 @@
+"""The controllers a scenario may choose (`control.variant`): the built-in two and those that
+installed packages declare under the entry-point group `dockctl.controllers`, each with the
+pydantic model of its own parameters (docs/controllers.md).
+
+Finding a controller reads its package's declaration only (a light module: its name,
+parameters and the import path of its hooks); the hooks, compiled or plain Python, are loaded
+where a case runs (sim.plugins).
+"""
+
+from __future__ import annotations
+
+import functools
+from dataclasses import dataclass, replace
+from importlib import metadata
+from typing import Any
+
+from pydantic import BaseModel
+
+from dockctl import __version__
+
+GROUP = "dockctl.controllers"
+BUILTIN = ("paper", "robust")
+
+
+@dataclass(frozen=True)
+class Controller:
+    """A controller, as a package declares it (its entry point names this object).
+
+    hooks is the "module:attribute" of its hooks: a dockctl.controller.Hooks of numba cfuncs,
+    or a dockctl.controller.PythonController subclass (plain Python, at its own speed).
+    params is the pydantic model of its parameters: fields of numbers (floats, ints, bools
+    or tuples of them), packed in the model's order; state_size the length of its own state.
+    """
+
+    name: str
+    hooks: str = ""
+    params: type[BaseModel] | None = None
+    state_size: int = 0
+    description: str = ""
+    package: str = ""  # filled in from the package that declares it
+    version: str = ""
+    problem: str = ""  # why the declaration could not be loaded ("" when it could)
+
+    @property
+    def builtin(self) -> bool:
+        return self.name in BUILTIN and self.package == "dockctl"
+
+
+_BUILTINS = (
+    Controller(
+        "paper",
+        description="the paper's laws exactly (model.md secs. 4, 5)",
+        package="dockctl",
+        version=__version__,
+    ),
+    Controller(
+        "robust",
+        description="the robust variant (docs/robust.md); its parameters: the control section",
+        package="dockctl",
+        version=__version__,
+    ),
+)
+
+
+@functools.cache
+def controllers() -> dict[str, Controller]:
+    """Every controller by name: the built-in two, then the installed packages' in name order
+    (one that cannot be loaded is kept, with its problem, so that it is named as such)."""
+    out = {c.name: c for c in _BUILTINS}
+    for ep in sorted(metadata.entry_points(group=GROUP), key=lambda e: e.name):
+        dist = ep.dist
+        package, version = (dist.name, dist.version) if dist else ("?", "?")
+        try:
+            declared = ep.load()
+            if not isinstance(declared, Controller):
+                raise TypeError(f"{ep.value} is a {type(declared).__name__}, not a Controller")
+            if declared.name != ep.name:
+                raise TypeError(
+                    f"{ep.value} is named {declared.name!r}, its entry point {ep.name!r}"
+                )
+            problem = declaration_problem(declared)
+            c = replace(declared, package=package, version=version, problem=problem)
+        except Exception as exc:  # noqa: BLE001 - a broken plugin is named, not fatal
+            c = Controller(ep.name, package=package, version=version, problem=_said(exc))
+        if ep.name in out and out[ep.name].builtin:
+            continue  # a package cannot replace a built-in
+        out[ep.name] = c
+    return out
+
+
+def _said(exc: BaseException) -> str:
+    return f"{type(exc).__name__}: {exc}".strip()
+
+
+def declaration_problem(c: Controller) -> str:
+    """What is wrong with a declaration, "" when nothing: its hooks' path, its parameters'
+    model (numbers only, within the core's MAX_PARAMS), its state size."""
+    if ":" not in c.hooks:
+        return f"hooks {c.hooks!r} is not 'module:attribute'"
+    if not 0 <= c.state_size <= MAX_STATE:
+        return f"state_size {c.state_size}: between 0 and {MAX_STATE}"
+    if c.params is None:
+        return ""
+    try:
+        n = len(flat(c.params()))
+    except Exception as exc:  # noqa: BLE001 - no defaults, or a field that is no number
+        return f"params {c.params.__name__}: {_said(exc)}"
+    return f"params: {n} numbers, at most {MAX_PARAMS}" if n > MAX_PARAMS else ""
+
+
+MAX_PARAMS, MAX_STATE = 32, 32  # sim.layout's (checked there)
+
+
+def flat(params: BaseModel) -> list[float]:
+    """A controller's parameters as the core's numbers, its model's fields in order (a tuple
+    field one number per item)."""
+    out: list[float] = []
+    for name in type(params).model_fields:
+        v = getattr(params, name)
+        items = v if isinstance(v, tuple | list) else (v,)
+        for x in items:
+            if not isinstance(x, bool | int | float):
+                raise TypeError(f"{name} is a {type(x).__name__}, not a number")
+            out.append(float(x))
+    return out
+
+
+def get(name: str) -> Controller:
+    """The controller of that name (KeyError: no such controller)."""
+    return controllers()[name]
+
+
+def variant_problem(name: str) -> str:
+    """Why no case can choose that variant, "" when one can."""
+    if name in BUILTIN:
+        return ""  # without reading the installed packages' declarations
+    known = controllers()
+    if name not in known:
+        return f"no controller {name!r}: installed are {', '.join(known)} (dockctl controllers)"
+    if known[name].problem:
+        return (
+            f"controller {name!r} of {known[name].package} cannot be loaded: {known[name].problem}"
+        )
+    return ""
+
+
+def validated_params(params: dict[str, Any]) -> dict[str, Any]:
+    """control.params: each controller's parameters validated by its own model (its errors
+    located under control.params.NAME)."""
+    out = {}
+    for name, values in params.items():
+        if problem := variant_problem(name):
+            raise ValueError(problem)
+        model = controllers()[name].params
+        if model is None:
+            raise ValueError(f"controller {name!r} takes no parameters here")
+        out[name] = values if isinstance(values, model) else model.model_validate(values)
+    return out
+
+
+def params_of(name: str, params: dict[str, Any]) -> BaseModel | None:
+    """The parameters a case's controller flies with: those given, else its model's defaults."""
+    c = controllers().get(name)
+    if c is None or c.params is None:
+        return None
+    return params.get(name) or c.params()
+
+
+def version_of(name: str) -> str:
+    """The controller's package and version, as rows, logs and reports name it."""
+    c = controllers().get(name) if name not in BUILTIN else _BUILTINS[BUILTIN.index(name)]
+    return f"{c.package} {c.version}" if c else "?"

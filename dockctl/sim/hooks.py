@@ -1,0 +1,206 @@
+"""The controller interface inside the core (docs/controllers.md): what a controller plugin
+is given each step, what it returns, and the core's calls of its hooks.
+
+A plugin's hooks are C-callable functions (numba cfuncs of the signatures LAW and RULE, or a
+plain-Python controller's methods behind ctypes callbacks), passed into the compiled loop as
+first-class functions: the loop is compiled once for any plugin, and a hook receives four
+arrays, never the case's records, so that it cannot reach the truth:
+
+- obs (N_OBS): this step's observations, by the indices of OBS: time, phase, the navigation
+  estimate (model.md sec. 3), the target, the estimated current, the visual measurement
+  (sec. 6) and the heading step 2 holds;
+- params (MAX_PARAMS): the controller's parameters, its pydantic model's fields in order;
+- nominal (N_NOMINAL): the nominal vehicle (NOMINAL), what any controller may know of it;
+- state (MAX_STATE): the controller's own state, zero at the start of a case, kept between
+  steps and phases.
+
+A law writes the generalised demand (tau_u [N], tau_w [N], tau_p [N m], tau_r [N m]) into
+tau and returns 0; a rule returns 0 or 1; any negative return is the plugin's error code,
+which ends the case as an error.
+"""
+
+from __future__ import annotations
+
+import warnings
+
+from numba import carray, cfunc, types
+from numba.core.errors import NumbaExperimentalFeatureWarning
+
+from dockctl.sim.jit import njit
+from dockctl.sim.layout import DOCKING, DONE, MAX_PARAMS, MAX_STATE, N_NOMINAL, N_OBS
+
+# first-class functions are what lets the loop call any plugin without being compiled anew
+warnings.filterwarnings("ignore", category=NumbaExperimentalFeatureWarning)
+F8P = types.CPointer(types.float64)
+LAW = types.int64(F8P, F8P, F8P, F8P, F8P)  # (obs, params, nominal, state, tau) -> status
+RULE = types.int64(F8P, F8P, F8P, F8P)  # (obs, params, nominal, state) -> 0, 1 or < 0
+
+# obs: name, unit, meaning (the order is the array's)
+OBS = (
+    ("t", "s", "time since the mission's start"),
+    ("dt", "s", "control step"),
+    ("phase", "", "1 in step 1 (return and hold), 2 in step 2 (landing)"),
+    ("first", "", "1 at the first step of this phase (of this descent), else 0"),
+    ("x", "m", "estimated north position"),
+    ("y", "m", "estimated east position"),
+    ("z", "m", "estimated depth"),
+    ("phi", "rad", "estimated roll"),
+    ("theta", "rad", "estimated pitch"),
+    ("psi", "rad", "estimated heading"),
+    ("u", "m/s", "estimated surge speed through the water"),
+    ("v", "m/s", "estimated sway speed through the water"),
+    ("w", "m/s", "estimated heave speed"),
+    ("p", "rad/s", "estimated roll rate"),
+    ("q", "rad/s", "estimated pitch rate"),
+    ("r", "rad/s", "estimated yaw rate"),
+    ("x_dp", "m", "north of the point above the platform (the DP point)"),
+    ("y_dp", "m", "east of the DP point"),
+    ("z_dp", "m", "depth of the DP plane"),
+    ("z_platform", "m", "depth of the platform"),
+    ("v_wx", "m/s", "estimated current, north"),
+    ("v_wy", "m/s", "estimated current, east"),
+    ("eps", "m", "estimated horizontal distance to the DP point (sec. 4)"),
+    ("gamma", "rad", "bearing of the DP point relative to the heading (sec. 4)"),
+    ("seen", "", "1 when the camera sees the platform (or dead-reckons it), else 0"),
+    ("e_u", "m", "visual error: the platform's offset ahead in F_r (sec. 6)"),
+    ("e_v", "m", "visual error: starboard"),
+    ("e_w", "m", "visual error: height above the platform"),
+    ("unseen", "s", "time the camera has not seen the platform"),
+    ("psi_ref", "rad", "heading step 2 holds, set at the switch"),
+)
+NOMINAL = (
+    *((f"m_{i}{i}", "kg or kg m^2", f"nominal mass matrix, diagonal {i}") for i in range(1, 7)),
+    *((f"d_{i}", "N s/m or N m s", f"nominal linear damping, axis {i}") for i in range(1, 7)),
+    ("tau_u_max", "N", "surge force bound"),
+    ("tau_w_max", "N", "heave force bound"),
+    ("tau_p_max", "N m", "roll moment bound"),
+    ("tau_r_max", "N m", "yaw moment bound"),
+    ("m_zg", "kg m", "mass times the centre of gravity's depth below the origin"),
+    ("zg_W", "N m", "restoring scale z_g W"),
+)
+TAU = (("tau_u", "N"), ("tau_w", "N"), ("tau_p", "N m"), ("tau_r", "N m"))
+STEP1, STEP2, SWITCH, ABORT = 1, 2, 3, 4  # the hooks, as STATE.ctl_hook names them
+HOOKS = ("step-1 law", "step-2 law", "switch rule", "abort rule")
+if (len(OBS), len(NOMINAL)) != (N_OBS, N_NOMINAL):
+    raise ImportError("layout.N_OBS and N_NOMINAL must count OBS and NOMINAL")
+_I = {name: i for i, (name, _, _) in enumerate(OBS)}
+T, DT, PHASE, FIRST, Y, TARGET = _I["t"], _I["dt"], _I["phase"], _I["first"], _I["x"], _I["x_dp"]
+CURRENT, EPS, SEEN, E, UNSEEN, PSI_REF = (
+    _I["v_wx"],
+    _I["eps"],
+    _I["seen"],
+    _I["e_u"],
+    _I["unseen"],
+    _I["psi_ref"],
+)
+
+
+class PluginError(RuntimeError):
+    """A plugin's hook returned an error status (or a rule an answer other than 0 or 1)."""
+
+    def __init__(self, hook: str, status: int, t: float, why: str = ""):
+        self.hook, self.status, self.t = hook, status, t
+        said = f": {why}" if why else ""
+        super().__init__(f"the controller's {hook} returned {status} at t = {t:g} s{said}")
+
+
+@njit
+def views(obs, params, nominal, state, tau):
+    """The arrays behind a law's pointers (tau: the demand it writes), for a plugin's cfunc:
+    `o, p, n, x, tau = views(obs, params, nominal, state, tau)`."""
+    return (
+        carray(obs, N_OBS),
+        carray(params, MAX_PARAMS),
+        carray(nominal, N_NOMINAL),
+        carray(state, MAX_STATE),
+        carray(tau, 4),
+    )
+
+
+@njit
+def rule_views(obs, params, nominal, state):
+    """The arrays behind a rule's pointers."""
+    return (
+        carray(obs, N_OBS),
+        carray(params, MAX_PARAMS),
+        carray(nominal, N_NOMINAL),
+        carray(state, MAX_STATE),
+    )
+
+
+@cfunc(LAW, cache=True)
+def no_law(obs, params, nominal, state, tau):
+    """The hook of a law a controller does not provide: no demand."""
+    carray(tau, 4)[:] = 0.0
+    return 0
+
+
+@cfunc(RULE, cache=True)
+def no_objection(obs, params, nominal, state):
+    """The hook of a rule a controller does not provide: switch when sec. 7 says, never abort."""
+    return 0
+
+
+@cfunc(RULE, cache=True)
+def ready(obs, params, nominal, state):
+    return 1
+
+
+NO_HOOKS = (no_law, no_law, ready, no_objection)  # step 1, step 2, switch, abort
+
+
+@njit
+def observe(c, s, sig, first: bool) -> None:
+    """sig.ctl_obs: what a plugin is given this step, from estimates only."""
+    o = sig.ctl_obs
+    o[T], o[DT], o[PHASE], o[FIRST] = s.k * c.dt, c.dt, float(s.phase), 1.0 if first else 0.0
+    for i in range(12):
+        o[Y + i] = sig.y[i]
+    o[TARGET], o[TARGET + 1], o[TARGET + 2] = c.platform[0], c.platform[1], c.z_dp
+    o[TARGET + 3] = c.platform[2]
+    o[CURRENT], o[CURRENT + 1] = s.v_wx, s.v_wy
+    o[EPS], o[EPS + 1] = sig.eps, sig.gamma
+    o[SEEN] = 1.0 if s.seen else 0.0
+    for i in range(3):
+        o[E + i] = s.e[i]
+    o[UNSEEN], o[PSI_REF] = s.unseen, s.psi_ref
+
+
+@njit
+def plugin_law(c, s, sig, law) -> None:
+    """A plugin's law of this step into sig.tau_cmd; a negative status ends the case."""
+    first = s.fresh2 if s.phase == DOCKING else s.fresh1
+    observe(c, s, sig, first)
+    if s.phase == DOCKING:
+        s.fresh2 = False
+    else:
+        s.fresh1 = False
+    status = law(
+        sig.ctl_obs.ctypes,
+        c.ctl_params.ctypes,
+        c.ctl_nominal.ctypes,
+        s.ctl_x.ctypes,
+        sig.ctl_tau.ctypes,
+    )
+    if status != 0:
+        _failed(c, s, STEP2 if s.phase == DOCKING else STEP1, status)
+        return
+    for i in range(4):
+        sig.tau_cmd[i] = sig.ctl_tau[i]
+
+
+@njit
+def plugin_rule(c, s, sig, rule, hook: int) -> int:
+    """A plugin's rule's answer (0 or 1); any other ends the case."""
+    observe(c, s, sig, False)
+    answer = rule(sig.ctl_obs.ctypes, c.ctl_params.ctypes, c.ctl_nominal.ctypes, s.ctl_x.ctypes)
+    if answer != 0 and answer != 1:
+        _failed(c, s, hook, answer)
+        return 0
+    return answer
+
+
+@njit
+def _failed(c, s, hook: int, status: int) -> None:
+    """A hook that failed ends the case (simulate_case raises: the case is an error)."""
+    s.ctl_hook, s.ctl_error, s.end_t, s.phase = hook, status, s.k * c.dt, DONE

@@ -1,0 +1,188 @@
+"""A plugin controller where its cases run (docs/controllers.md): its hooks loaded once a
+process, compiled (numba cfuncs) or plain Python (behind ctypes callbacks, at Python's
+speed). Its constants are packed by sim.nominal.pack_plugin."""
+
+from __future__ import annotations
+
+import ctypes
+import functools
+import importlib
+import traceback
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import numba.experimental.function_type  # noqa: F401 - registers first-class function typing
+import numpy as np
+from numba.core import types
+
+from dockctl.campaign import controllers
+from dockctl.sim.hooks import LAW, NO_HOOKS, RULE, PluginError
+from dockctl.sim.layout import MAX_PARAMS, MAX_STATE, N_NOMINAL, N_OBS
+
+HOOK_NAMES = ("step1", "step2", "switch", "abort")
+
+
+@dataclass(frozen=True)
+class Hooks:
+    """A compiled controller's hooks: numba cfuncs of sim.hooks.LAW (step1, step2) and RULE
+    (switch, abort); a hook left None is the default (no demand; switch when sec. 7 says;
+    never abort)."""
+
+    step1: Any = None
+    step2: Any = None
+    switch: Any = None
+    abort: Any = None
+
+
+class PythonController:
+    """A plain-Python controller: override the hooks it provides. Each is given numpy views
+    of obs (sim.hooks.OBS), params (its model's fields in order), nominal (sim.hooks.NOMINAL)
+    and state (its own, zero at a case's start: keep every state there, never in self, so
+    that a case depends on its inputs alone). A law returns the demand (tau_u, tau_w, tau_p,
+    tau_r); a rule returns a bool."""
+
+    def step1(self, obs, params, nominal, state):
+        return (0.0, 0.0, 0.0, 0.0)
+
+    def step2(self, obs, params, nominal, state):
+        return (0.0, 0.0, 0.0, 0.0)
+
+    def switch(self, obs, params, nominal, state) -> bool:
+        return True
+
+    def abort(self, obs, params, nominal, state) -> bool:
+        return False
+
+
+class LoadError(Exception):
+    """A controller whose hooks cannot be used: the message says which and where."""
+
+
+@dataclass
+class Loaded:
+    """A controller's hooks as the core takes them, and (plain Python) the last failure."""
+
+    fns: tuple
+    python: bool = False
+    failure: list[str] = field(default_factory=list)
+    keep: list[Any] = field(default_factory=list)  # the ctypes callbacks must outlive the run
+
+
+@functools.cache
+def load(name: str) -> Loaded:
+    """The hooks of the controller of that name, once a process."""
+    c = controllers.get(name)
+    if c.builtin:
+        return Loaded(NO_HOOKS)
+    module, _, attr = c.hooks.partition(":")
+    try:
+        obj = getattr(importlib.import_module(module), attr)
+    except Exception as exc:  # noqa: BLE001 - the plugin's own problem, named
+        raise LoadError(f"controller {name!r}: cannot load its hooks {c.hooks}: {exc}") from exc
+    if isinstance(obj, Hooks):
+        return Loaded(tuple(_compiled(name, obj, i) for i in range(4)))
+    if isinstance(obj, type) and issubclass(obj, PythonController):
+        return _python(obj())
+    raise LoadError(
+        f"controller {name!r}: {c.hooks} is a {type(obj).__name__}, not a Hooks of cfuncs "
+        "or a PythonController subclass"
+    )
+
+
+def _compiled(name: str, hooks: Hooks, i: int) -> Any:
+    fn = getattr(hooks, HOOK_NAMES[i])
+    if fn is None:
+        return NO_HOOKS[i]
+    want = LAW if i < 2 else RULE
+    sig = getattr(fn, "_sig", None)
+    if sig is None or not hasattr(fn, "address"):
+        raise LoadError(f"controller {name!r}: its {HOOK_NAMES[i]} is not a numba cfunc")
+    if sig != want:
+        raise LoadError(f"controller {name!r}: its {HOOK_NAMES[i]} is a cfunc of {sig}, not {want}")
+    return fn
+
+
+_P = ctypes.POINTER(ctypes.c_double)
+_LAW_C = ctypes.CFUNCTYPE(ctypes.c_int64, _P, _P, _P, _P, _P)
+_RULE_C = ctypes.CFUNCTYPE(ctypes.c_int64, _P, _P, _P, _P)
+_SIZES = (N_OBS, MAX_PARAMS, N_NOMINAL, MAX_STATE)
+
+
+class _Address(types.WrapperAddressProtocol):
+    """A ctypes callback as a numba first-class function."""
+
+    def __init__(self, callback: Any, sig: Any):
+        self.callback, self.sig = callback, sig
+
+    def __wrapper_address__(self) -> int:
+        return ctypes.cast(self.callback, ctypes.c_void_p).value
+
+    def signature(self) -> Any:
+        return self.sig
+
+
+def _python(ctl: PythonController) -> Loaded:
+    """A plain-Python controller's methods behind ctypes callbacks: each gets numpy views of
+    the core's arrays (one a pointer, kept while its case runs); an exception or a demand of
+    another shape is the hook's failure (-1), its message kept for the case's error row."""
+    loaded = Loaded((), python=True)
+    views: dict[int, np.ndarray] = {}
+
+    def arrays(*ptrs: Any) -> list[np.ndarray]:
+        out = []
+        for ptr, n in zip(ptrs, _SIZES, strict=False):
+            addr = ctypes.addressof(ptr.contents)
+            v = views.get(addr)
+            if v is None or len(v) != n:
+                if len(views) > 64:
+                    views.clear()  # the arrays of earlier cases
+                v = views[addr] = np.ctypeslib.as_array(ptr, shape=(n,))
+            out.append(v)
+        return out
+
+    def guarded(hook: Callable[..., int]) -> Callable[..., int]:
+        def call(*ptrs: Any) -> int:
+            try:
+                return hook(*ptrs)
+            except Exception:  # noqa: BLE001 - the case is the error, not the process
+                loaded.failure[:] = [traceback.format_exc(limit=-1).strip().splitlines()[-1]]
+                return -1
+
+        return call
+
+    def law(method: Callable) -> Any:
+        def call(obs, params, nominal, state, tau) -> int:
+            out = np.asarray(method(*arrays(obs, params, nominal, state)), dtype=float)
+            if out.shape != (4,):
+                raise ValueError(
+                    f"returned shape {out.shape}, not (4,) (tau_u, tau_w, tau_p, tau_r)"
+                )
+            np.ctypeslib.as_array(tau, shape=(4,))[:] = out
+            return 0
+
+        return _LAW_C(guarded(call))
+
+    def rule(method: Callable) -> Any:
+        return _RULE_C(guarded(lambda *ptrs: 1 if method(*arrays(*ptrs)) else 0))
+
+    loaded.keep = [law(ctl.step1), law(ctl.step2), rule(ctl.switch), rule(ctl.abort)]
+    loaded.fns = tuple(_Address(cb, LAW if i < 2 else RULE) for i, cb in enumerate(loaded.keep))
+    return loaded
+
+
+def simulate(c: np.void, seed: int, record: bool, variant: str) -> Any:
+    """One case of that controller (sim.mission.simulate_case with its hooks); a hook that
+    fails raises PluginError, with a plain-Python hook's own exception."""
+    from dockctl.sim.mission import simulate_case
+
+    loaded = load(variant)
+    if not loaded.python and loaded.fns is NO_HOOKS:
+        return simulate_case(c, seed, record)
+    loaded.failure.clear()
+    try:
+        return simulate_case(c, seed, record, loaded.fns)
+    except PluginError as exc:
+        if loaded.failure:
+            raise PluginError(exc.hook, exc.status, exc.t, loaded.failure[0]) from None
+        raise
