@@ -5,14 +5,17 @@ STAMP := $(VENV)/.installed
 
 .PHONY: install run test lint bench tables clean
 
-$(STAMP): pyproject.toml
+# the example controller plugin (docs/controllers.md), installed beside dockctl
+EXAMPLE := examples/dockctl-los-pid
+
+$(STAMP): pyproject.toml $(EXAMPLE)/pyproject.toml
 	test -d $(VENV) || $(PYTHON) -m venv $(VENV)
 	# uv resolves and installs the same versions from the same index as pip, in seconds rather
 	# than half a minute; pip does it where uv cannot be had or cannot reach the index
 	$(BIN)/python -m pip install --quiet uv && $(BIN)/uv pip install --quiet \
 		--python $(BIN)/python $${PIP_INDEX_URL:+--index-url $$PIP_INDEX_URL} \
-		$${PIP_FIND_LINKS:+--find-links $$PIP_FIND_LINKS} -e '.[dev,dask]' \
-		|| $(BIN)/python -m pip install --quiet --no-compile -e '.[dev,dask]'
+		$${PIP_FIND_LINKS:+--find-links $$PIP_FIND_LINKS} -e '.[dev,dask]' -e $(EXAMPLE) \
+		|| $(BIN)/python -m pip install --quiet --no-compile -e '.[dev,dask]' -e $(EXAMPLE)
 	# byte-compiled on every core at once rather than file by file by pip, dockctl's own
 	# modules too: where PYTHONDONTWRITEBYTECODE is set, every process would compile them
 	# (not the packages' own tests, nor the installers, which no dockctl process imports)

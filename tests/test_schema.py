@@ -59,7 +59,8 @@ def test_sweep_and_draw_paths_are_listed_with_their_fields_types_and_ranges():
     assert (speed["items"]["minimum"], speed["items"]["maximum"]) == (0.0, 3.0)
     assert "m/s" in speed["description"]
     assert sweep["properties"]["camera.width_px"]["items"]["type"] == "integer"
-    assert sweep["properties"]["control.variant"]["items"]["enum"] == ["paper", "robust"]
+    variants = sweep["properties"]["control.variant"]["items"]["enum"]
+    assert variants == ["paper", "robust", "los_pid", "los_pid_py"]  # with the example's
     params = SHIPPED_SCHEMA["$defs"]["MonteCarlo"]["properties"]["params"]
     draws = params["properties"]["start.x"]
     ref = draws["$ref"].rsplit("/", 1)[-1]

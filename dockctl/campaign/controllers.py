@@ -14,7 +14,7 @@ from dataclasses import dataclass, replace
 from importlib import metadata
 from typing import Any
 
-from pydantic import BaseModel
+from pydantic import BaseModel, ValidationError
 
 from dockctl import __version__
 
@@ -154,7 +154,11 @@ def validated_params(params: dict[str, Any]) -> dict[str, Any]:
         model = controllers()[name].params
         if model is None:
             raise ValueError(f"controller {name!r} takes no parameters here")
-        out[name] = values if isinstance(values, model) else model.model_validate(values)
+        try:
+            out[name] = values if isinstance(values, model) else model.model_validate(values)
+        except ValidationError as exc:  # located under the controller's name
+            errors = [{**e, "loc": (name, *e["loc"])} for e in exc.errors(include_url=False)]
+            raise ValidationError.from_exception_data(model.__name__, errors) from None
     return out
 
 

@@ -16,6 +16,7 @@ from __future__ import annotations
 import ast
 import ctypes
 import importlib
+import importlib.util
 import inspect
 import sys
 import time
@@ -96,17 +97,23 @@ def _params_said(c: controllers.Controller) -> str:
 
 
 def _sources(c: controllers.Controller) -> list[Path]:
-    """The files of the packages that declare the controller and hold its hooks."""
-    roots = {c.hooks.partition(":")[0].split(".")[0]}
-    files: list[Path] = []
-    for root in sorted(roots):
-        spec = importlib.util.find_spec(root)
-        if spec and spec.submodule_search_locations:
-            for loc in spec.submodule_search_locations:
-                files += sorted(Path(loc).rglob("*.py"))
-        elif spec and spec.origin:
-            files.append(Path(spec.origin))
-    return [f for f in files if "tests" not in f.parts]
+    """The files of the hooks' module and of the modules of its package it imports, in turn."""
+    module = c.hooks.partition(":")[0]
+    root = module.split(".")[0]
+    todo, seen, files = [module], set(), []
+    while todo:
+        name = todo.pop()
+        spec = importlib.util.find_spec(name) if name not in seen else None
+        seen.add(name)
+        if spec is None or not spec.origin or not spec.origin.endswith(".py"):
+            continue
+        files.append(Path(spec.origin))
+        for node in ast.walk(ast.parse(Path(spec.origin).read_text())):
+            if isinstance(node, ast.ImportFrom) and node.module and node.module.startswith(root):
+                todo += [node.module, *(f"{node.module}.{a.name}" for a in node.names)]
+            elif isinstance(node, ast.Import):
+                todo += [a.name for a in node.names if a.name.startswith(root)]
+    return files
 
 
 def _reads_beyond(c: controllers.Controller) -> list[str]:
@@ -159,8 +166,7 @@ def _probe(c: controllers.Controller) -> list[Check]:
         arrays = probe_arrays(c)
         tau = np.full(4, np.nan)
         ptrs = [a.ctypes.data_as(ctypes.POINTER(ctypes.c_double)) for a in (*arrays, tau)]
-        fn = loaded.fns[i]
-        call = fn.ctypes if hasattr(fn, "ctypes") else loaded.keep[i]
+        call = loaded.fns[i].ctypes
         loaded.failure.clear()
         status = call(*ptrs) if i < 2 else call(*ptrs[:4])
         where = _where(c, loaded, i)

@@ -103,13 +103,13 @@ def requests(
 
 def variants_flown(c: Campaign) -> dict[str, tuple[str, ...]]:
     """The controllers a campaign's cases fly, each with the first field that chooses it."""
-    chosen = {c.base.control.variant: ("base", "control", "variant")}
+    d = c.monte_carlo.params.get("control.variant") if c.monte_carlo else None
+    chosen: dict[str, tuple[str, ...]] = {}
     for v in c.sweep.get("control.variant", []):
         chosen.setdefault(v, ("sweep", "control.variant"))
-    d = c.monte_carlo.params.get("control.variant") if c.monte_carlo else None
     for v in getattr(d, "values", None) or []:
         chosen.setdefault(v, ("monte_carlo", "params", "control.variant"))
-    return chosen
+    return chosen or {c.base.control.variant: ("base", "control", "variant")}
 
 
 def controller_versions(c: Campaign) -> dict[str, str]:

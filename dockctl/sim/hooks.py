@@ -3,7 +3,8 @@ is given each step, what it returns, and the core's calls of its hooks.
 
 A plugin's hooks are C-callable functions (numba cfuncs of the signatures LAW and RULE, or a
 plain-Python controller's methods behind ctypes callbacks), passed into the compiled loop as
-first-class functions: the loop is compiled once for any plugin, and a hook receives four
+their addresses (an int64 array: typed as fast as any array at each call) and called there
+as first-class functions: the loop is compiled once for any plugin, and a hook receives four
 arrays, never the case's records, so that it cannot reach the truth:
 
 - obs (N_OBS): this step's observations, by the indices of OBS: time, phase, the navigation
@@ -23,8 +24,11 @@ from __future__ import annotations
 
 import warnings
 
+import numpy as np
 from numba import carray, cfunc, types
+from numba.core import cgutils
 from numba.core.errors import NumbaExperimentalFeatureWarning
+from numba.extending import intrinsic
 
 from dockctl.sim.jit import njit
 from dockctl.sim.layout import DOCKING, DONE, MAX_PARAMS, MAX_STATE, N_NOMINAL, N_OBS
@@ -149,6 +153,34 @@ def ready(obs, params, nominal, state):
 NO_HOOKS = (no_law, no_law, ready, no_objection)  # step 1, step 2, switch, abort
 
 
+def addresses(hooks: tuple) -> np.ndarray:
+    """The hooks as the loop takes them: their C addresses, (4,) int64 (the objects must
+    outlive the calls)."""
+    return np.array([h.address for h in hooks], dtype=np.int64)
+
+
+def _function_at(signature):
+    """An intrinsic: the first-class function of that signature at a C address."""
+    fnty = types.FunctionType(signature)
+
+    @intrinsic
+    def at(typingctx, addr):
+        def codegen(context, builder, sig, args):
+            f = cgutils.create_struct_proxy(fnty)(context, builder)
+            void_p = context.get_value_type(types.voidptr)
+            f.c_addr = builder.inttoptr(args[0], void_p)
+            f.jit_addr = cgutils.get_null_value(void_p)  # a C function: called by c_addr
+            f.py_addr = builder.ptrtoint(cgutils.get_null_value(void_p), void_p)
+            return f._getvalue()
+
+        return fnty(types.int64), codegen
+
+    return at
+
+
+law_at, rule_at = _function_at(LAW), _function_at(RULE)
+
+
 @njit
 def observe(c, s, sig, first: bool) -> None:
     """sig.ctl_obs: what a plugin is given this step, from estimates only."""
@@ -167,7 +199,7 @@ def observe(c, s, sig, first: bool) -> None:
 
 
 @njit
-def plugin_law(c, s, sig, law) -> None:
+def plugin_law(c, s, sig, addr: int) -> None:
     """A plugin's law of this step into sig.tau_cmd; a negative status ends the case."""
     first = s.fresh2 if s.phase == DOCKING else s.fresh1
     observe(c, s, sig, first)
@@ -175,6 +207,7 @@ def plugin_law(c, s, sig, law) -> None:
         s.fresh2 = False
     else:
         s.fresh1 = False
+    law = law_at(addr)
     status = law(
         sig.ctl_obs.ctypes,
         c.ctl_params.ctypes,
@@ -190,9 +223,10 @@ def plugin_law(c, s, sig, law) -> None:
 
 
 @njit
-def plugin_rule(c, s, sig, rule, hook: int) -> int:
+def plugin_rule(c, s, sig, addr: int, hook: int) -> int:
     """A plugin's rule's answer (0 or 1); any other ends the case."""
     observe(c, s, sig, False)
+    rule = rule_at(addr)
     answer = rule(sig.ctl_obs.ctypes, c.ctl_params.ctypes, c.ctl_nominal.ctypes, s.ctl_x.ctypes)
     if answer != 0 and answer != 1:
         _failed(c, s, hook, answer)

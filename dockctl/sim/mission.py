@@ -19,7 +19,7 @@ from dockctl.campaign.scenario import DOCKING_PARAMS, PREDOCK_PARAMS, Scenario
 from dockctl.sim import phases, sea
 from dockctl.sim.control import control
 from dockctl.sim.frames import rot_zyx
-from dockctl.sim.hooks import HOOKS, NO_HOOKS, PluginError
+from dockctl.sim.hooks import HOOKS, NO_HOOKS, PluginError, addresses
 from dockctl.sim.jit import njit
 from dockctl.sim.layout import (
     DOCKING,
@@ -209,6 +209,7 @@ def simulate_case(
     (sim.hooks), for a case whose variant is one."""
     cs, ss, sigs = np.array([c]), np.zeros(1, STATE), np.zeros(1, SIGNALS)
     c, s = cs[0], ss[0]
+    h = addresses(hooks)
     noise = Noise(c, seed)
     s["heading_bias"] = noise.heading_bias(c)
     s["first_fix"] = noise.first_fix(c)
@@ -220,14 +221,14 @@ def simulate_case(
     n_steps = int(c["n_steps"])
     if not noise.any:
         none = noise.NONE_NAV
-        _run_steps(cs, ss, sigs, none, noise.NONE_PIXELS, none, none, n_steps, rec, hooks)
+        _run_steps(cs, ss, sigs, none, noise.NONE_PIXELS, none, none, n_steps, rec, h)
     while s["phase"] != DONE:
         chunk = int(s["k"]) // NOISE_CHUNK
         k_end = min((chunk + 1) * NOISE_CHUNK, n_steps)
         sees = s["phase"] == DOCKING or _may_switch_within(cs, ss, k_end - int(s["k"]))
         pixels = noise.pixels(chunk) if sees else noise.NONE_PIXELS
         nav, current, fails = noise.navigation(chunk), noise.current(chunk), noise.fails(chunk)
-        _run_steps(cs, ss, sigs, nav, pixels, current, fails, k_end, rec, hooks)
+        _run_steps(cs, ss, sigs, nav, pixels, current, fails, k_end, rec, h)
     if s["ctl_error"]:
         raise PluginError(HOOKS[s["ctl_hook"] - 1], int(s["ctl_error"]), float(s["end_t"]))
     return _result(c, s, rec[: s["n_rec"]] if record else None)

@@ -12,9 +12,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
-import numba.experimental.function_type  # noqa: F401 - registers first-class function typing
 import numpy as np
-from numba.core import types
 
 from dockctl.campaign import controllers
 from dockctl.sim.hooks import LAW, NO_HOOKS, RULE, PluginError
@@ -63,10 +61,9 @@ class LoadError(Exception):
 class Loaded:
     """A controller's hooks as the core takes them, and (plain Python) the last failure."""
 
-    fns: tuple
+    fns: tuple  # each with its C address, and .ctypes to call it from Python
     python: bool = False
     failure: list[str] = field(default_factory=list)
-    keep: list[Any] = field(default_factory=list)  # the ctypes callbacks must outlive the run
 
 
 @functools.cache
@@ -109,17 +106,15 @@ _RULE_C = ctypes.CFUNCTYPE(ctypes.c_int64, _P, _P, _P, _P)
 _SIZES = (N_OBS, MAX_PARAMS, N_NOMINAL, MAX_STATE)
 
 
-class _Address(types.WrapperAddressProtocol):
-    """A ctypes callback as a numba first-class function."""
+class _Callback:
+    """A ctypes callback with the address the loop calls it by (as a cfunc has)."""
 
-    def __init__(self, callback: Any, sig: Any):
-        self.callback, self.sig = callback, sig
+    def __init__(self, callback: Any):
+        self.callback = callback
+        self.address = ctypes.cast(callback, ctypes.c_void_p).value
 
-    def __wrapper_address__(self) -> int:
-        return ctypes.cast(self.callback, ctypes.c_void_p).value
-
-    def signature(self) -> Any:
-        return self.sig
+    def ctypes(self, *ptrs: Any) -> int:
+        return self.callback(*ptrs)
 
 
 def _python(ctl: PythonController) -> Loaded:
@@ -166,8 +161,8 @@ def _python(ctl: PythonController) -> Loaded:
     def rule(method: Callable) -> Any:
         return _RULE_C(guarded(lambda *ptrs: 1 if method(*arrays(*ptrs)) else 0))
 
-    loaded.keep = [law(ctl.step1), law(ctl.step2), rule(ctl.switch), rule(ctl.abort)]
-    loaded.fns = tuple(_Address(cb, LAW if i < 2 else RULE) for i, cb in enumerate(loaded.keep))
+    callbacks = [law(ctl.step1), law(ctl.step2), rule(ctl.switch), rule(ctl.abort)]
+    loaded.fns = tuple(_Callback(cb) for cb in callbacks)
     return loaded
 
 

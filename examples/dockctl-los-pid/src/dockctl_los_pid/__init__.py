@@ -18,7 +18,7 @@ class Params(BaseModel):
 
     model_config = ConfigDict(extra="forbid", frozen=True, strict=True)
 
-    u_max: float = Field(0.8, gt=0, le=2, description="Surge speed bound [m/s].")
+    u_max: float = Field(0.5, gt=0, le=2, description="Surge speed bound [m/s].")
     k_x: float = Field(0.25, gt=0, le=5, description="Ground speed per metre to go [1/s].")
     hold_radius_m: float = Field(
         1.5, gt=0, le=50, description="Within this the heading turns into the current [m]."
@@ -36,7 +36,7 @@ class Params(BaseModel):
     k_phi: float = Field(1.0, ge=0, le=20, description="Roll loop, P [1/s^2].")
     k_p: float = Field(2.0, ge=0, le=20, description="Roll rate loop, P [1/s].")
     k_eu: float = Field(0.3, gt=0, le=5, description="Servo: surge per m ahead [1/s].")
-    k_ev: float = Field(0.5, ge=0, le=5, description="Servo: roll rate per m aside [1/(m s)].")
+    k_ev: float = Field(0.2, ge=0, le=5, description="Servo: roll rate per m aside [1/(m s)].")
     k_ew: float = Field(0.2, gt=0, le=5, description="Servo: descent per m of height [1/s].")
     w_0: float = Field(0.05, ge=0, le=1, description="Servo: least descent speed [m/s].")
     switch_r_max: float = Field(

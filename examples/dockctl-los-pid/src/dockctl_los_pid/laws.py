@@ -84,7 +84,9 @@ def step2(o, p, n, x, tau):
     tau[0] = n[M11] * p[K_U] * (u_d - o[U]) + n[D1] * u_d
     w_d = p[K_EW] * h + p[W_0]
     tau[1] = n[M33] * p[K_W] * (w_d - o[W]) + n[D3] * w_d
-    p_d = (o[V] + v_w) / h + p[K_EV] * o[E_V]
+    # roll the platform onto the optical axis; near it the 1/h term would take over, and
+    # roll itself is held within reach of level
+    p_d = clip((o[V] + v_w) / max(h, 0.5) + p[K_EV] * o[E_V], -0.1, 0.1) - 0.5 * o[PHI]
     tau[2] = n[M44] * p[K_P] * (p_d - o[P]) + n[D4] * p_d + n[ZGW] * math.sin(o[PHI])
     r_d = clip(p[K_PSI] * wrap(o[PSI_REF] - o[PSI]), -p[R_MAX], p[R_MAX])
     tau[3] = n[M66] * p[K_R] * (r_d - o[R]) + n[D6] * r_d

@@ -1,0 +1,50 @@
+# yaml-language-server: $schema=../schema/campaign.schema.json
+# Three controllers on the same draws and noise (common random numbers): the paper's laws,
+# the robust variant and the example plugin los_pid (examples/dockctl-los-pid, which make
+# install installs), on the draws of paper_vs_robust.yaml. Compare them case by case:
+#   dockctl run scenarios/controllers.yaml -o runs/controllers
+#   dockctl compare runs/controllers --axis control.variant=paper,los_pid
+#   dockctl compare runs/controllers --axis control.variant=robust,los_pid
+name: controllers
+seed: 2025
+common_random_numbers: true
+base:
+  time_limit_s: 200
+  success: {tilt_rad: 0.2}
+  control:  # the robust variant's settings of at_sea.yaml; the other laws ignore them
+    surge_limit: 0.85
+    surge_limit_quiet: 0.97
+    max_roll_rad: 0.12
+    k_roll: 1.0
+    level_height_m: 0.1
+    switch_wait_s: 20
+    k_lat_docking: 0.5
+    k_roll_lateral: 6
+    current_estimate: filter
+    touchdown_speed_mps: 0.1
+  navigation: {mode: filtered}
+  camera: {frame_rate_hz: 15}
+sweep:
+  control.variant: [paper, robust, los_pid]
+monte_carlo:
+  cases: 300
+  sampler: lhs
+  params:
+    current.speed: {dist: uniform, low: 0.0, high: 0.7}
+    current.direction_deg: {dist: uniform, low: -180, high: 180}
+    start.x: {dist: uniform, low: -15, high: -5}
+    start.y: {dist: uniform, low: -4, high: 4}
+    start.heading_deg: {dist: uniform, low: -45, high: 45}
+    estimates.predock_error.m_u: {dist: truncnormal, mean: 0, std: 0.3, low: -0.6, high: 0.6}
+    estimates.predock_error.d_u: {dist: truncnormal, mean: 0, std: 0.3, low: -0.6, high: 0.6}
+    estimates.docking_error.m_w: {dist: truncnormal, mean: 0, std: 0.3, low: -0.6, high: 0.6}
+    vehicle.mass_error: {dist: truncnormal, mean: 0, std: 0.05, low: -0.15, high: 0.15}
+    vehicle.damping_error: {dist: truncnormal, mean: 0, std: 0.1, low: -0.3, high: 0.3}
+    navigation.usbl.sigma_m: {dist: uniform, low: 0.025, high: 0.1}
+    navigation.dvl.sigma_mps: {dist: uniform, low: 0.005, high: 0.02}
+    navigation.depth.sigma_m: {dist: uniform, low: 0.005, high: 0.02}
+    navigation.ahrs.sigma_roll_pitch_rad: {dist: uniform, low: 0.0015, high: 0.006}
+    navigation.ahrs.sigma_heading_rad: {dist: uniform, low: 0.005, high: 0.02}
+    navigation.ahrs.heading_bias_rad: {dist: uniform, low: 0.01, high: 0.04}
+    navigation.gyro.sigma_radps: {dist: uniform, low: 0.001, high: 0.004}
+    camera.pixel_noise_px: {dist: uniform, low: 0.5, high: 2.0}

@@ -1,0 +1,267 @@
+"""Controller plugins (docs/controllers.md): the example package installed with pip into a
+fresh directory, found by its entry points, run in campaigns, compiled and plain Python
+giving the same numbers; plugins that read what they are not given, return the wrong shape
+or raise, refused before any case runs; one that fails inside a case, an error row."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
+
+import pytest
+from commands import cases, dockctl, write
+
+from dockctl.campaign import controllers
+from dockctl.sim import plugins
+
+ROOT = Path(__file__).resolve().parent.parent
+EXAMPLE = ROOT / "examples" / "dockctl-los-pid"
+
+BAD = {  # plugins that must be refused, by what they do wrong
+    "reads_truth": """
+        from dockctl.controller import PythonController
+        from dockctl.sim import mission  # the core's records: what a controller is not given
+
+        class Hooks(PythonController):
+            pass
+    """,
+    "wrong_shape": """
+        from dockctl.controller import PythonController
+
+        class Hooks(PythonController):
+            def step1(self, obs, params, nominal, state):
+                return (1.0, 2.0, 3.0)
+    """,
+    "raises": """
+        from dockctl.controller import PythonController
+
+        class Hooks(PythonController):
+            def step1(self, obs, params, nominal, state):
+                return 1.0 / 0.0
+    """,
+    "fails_later": """
+        from dockctl.controller import PythonController
+
+        class Hooks(PythonController):
+            def step1(self, obs, params, nominal, state):
+                if obs[0] > 1.0:
+                    raise RuntimeError("the estimator diverged")
+                return (0.0, 0.0, 0.0, 0.0)
+    """,
+}
+
+
+def _bad_package(root: Path) -> None:
+    """A distribution of the bad plugins, installed as pip would lay it out (a package and
+    its dist-info with the entry points)."""
+    pkg = root / "bad_plugins"
+    pkg.mkdir()
+    decl = ["from dockctl.controller import Controller"]
+    for name, src in BAD.items():
+        (pkg / f"{name}.py").write_text(textwrap.dedent(src))
+        decl.append(f'{name.upper()} = Controller("{name}", hooks="bad_plugins.{name}:Hooks")')
+    (pkg / "__init__.py").write_text("\n".join(decl) + "\n")
+    info = root / "bad_plugins-0.2.dist-info"
+    info.mkdir()
+    (info / "METADATA").write_text("Metadata-Version: 2.1\nName: bad-plugins\nVersion: 0.2\n")
+    eps = [f"{n} = bad_plugins:{n.upper()}" for n in BAD]
+    (info / "entry_points.txt").write_text("[dockctl.controllers]\n" + "\n".join(eps) + "\n")
+
+
+@pytest.fixture(scope="module")
+def installed(tmp_path_factory):
+    """The example package pip-installed into a fresh directory, and the bad plugins beside
+    it, on this process's path while the module's tests run."""
+    root = tmp_path_factory.mktemp("site")
+    subprocess.run(
+        [sys.executable, "-m", "pip", "install", "-q", "--no-deps", "--target", root, EXAMPLE],
+        check=True,
+        capture_output=True,
+        timeout=600,
+    )
+    _bad_package(root)
+    sys.path.insert(0, str(root))
+    controllers.controllers.cache_clear()
+    plugins.load.cache_clear()
+    yield root
+    sys.path.remove(str(root))
+    for name in [m for m in sys.modules if m.split(".")[0] in ("dockctl_los_pid", "bad_plugins")]:
+        del sys.modules[name]
+    controllers.controllers.cache_clear()
+    plugins.load.cache_clear()
+
+
+def test_the_installed_example_is_listed_with_its_package_version_and_parameters(installed):
+    r = dockctl("controllers", "--json")
+    assert r.returncode == 0, r.stderr
+    rows = {c["name"]: c for c in json.loads(r.stdout)["controllers"]}
+    assert list(rows)[:2] == ["paper", "robust"]
+    los = rows["los_pid"]
+    assert (los["package"], los["version"], los["state_size"]) == ("dockctl-los-pid", "0.1.0", 2)
+    assert los["params"]["k_x"] == 0.25 and len(los["params"]) == 19
+    assert rows["los_pid_py"]["hooks"] == "dockctl_los_pid.twin:LosPid"
+    text = dockctl("controllers").stdout.splitlines()
+    assert text[0].split()[:3] == ["paper", "dockctl", rows["paper"]["version"]]
+    assert any(line.split()[:3] == ["los_pid", "dockctl-los-pid", "0.1.0"] for line in text)
+
+
+@pytest.mark.parametrize("name", ["los_pid", "los_pid_py"])
+def test_the_example_passes_check_controller(installed, name):
+    r = dockctl("check-controller", name, "--json")
+    assert r.returncode == 0, r.stdout + r.stderr
+    doc = json.loads(r.stdout)
+    checks = {c["check"]: c for c in doc["checks"]}
+    assert doc["ok"] and all(c["ok"] for c in doc["checks"])
+    assert list(checks) == [
+        "declaration", "hooks", "no truth", "step1", "step2", "switch", "abort",
+        "determinism", "smoke", "time per step",
+    ]  # fmt: skip
+    assert checks["smoke"]["said"].startswith("4 of 4 smoke cases docked")
+    kind = "plain Python" if name.endswith("_py") else "compiled (numba cfuncs)"
+    assert checks["hooks"]["said"].endswith(kind)
+
+
+CAMPAIGN = """
+    name: twins
+    seed: 5
+    common_random_numbers: true
+    base:
+      time_limit_s: 120
+      camera: {pixel_noise_px: 0.5}
+      noise: {position_m: 0.01}
+      control:
+        params:
+          los_pid: {k_x: 0.3}
+          los_pid_py: {k_x: 0.3}
+    sweep:
+      control.variant: [los_pid, los_pid_py]
+    monte_carlo:
+      cases: 3
+      params:
+        current.speed: {dist: uniform, low: 0.0, high: 0.3}
+        start.y: {dist: uniform, low: -3, high: 3}
+"""
+
+
+def test_the_plain_python_twin_flies_the_compiled_controller_s_numbers(installed, tmp_path):
+    f = write(tmp_path, CAMPAIGN)
+    r = dockctl("run", f, "-o", tmp_path / "run", "--logs", "all", "-j", 1, "-q", "--no-report")
+    assert r.returncode in (0, 1), r.stderr
+    rows = cases(tmp_path / "run")
+    compiled, python = rows[:3], rows[3:]
+    assert all(row["outcome"] != "error" for row in rows)
+    assert sum(row["success"] for row in compiled) >= 2  # it docks, in a current
+    numbers = ("end_time_s", "time_to_dock_s", "landing_offset_m", "energy_j", "margin")
+    for a, b in zip(compiled, python, strict=True):
+        assert a["outcome"] == b["outcome"]
+        for key in numbers:
+            if a[key] is not None:
+                assert b[key] == pytest.approx(a[key], rel=1e-9, abs=1e-12), key
+    s = json.loads((tmp_path / "run" / "summary.json").read_text())
+    assert s["campaign"]["controllers"] == {
+        "los_pid": "dockctl-los-pid 0.1.0",
+        "los_pid_py": "dockctl-los-pid 0.1.0",
+    }
+    md = (tmp_path / "run" / "summary.md").read_text()
+    assert "Controllers: los_pid (dockctl-los-pid 0.1.0), los_pid_py (dockctl-los-pid 0.1.0)." in md
+    info = json.loads(dockctl("inspect", tmp_path / "run" / rows[0]["log"], "--json").stdout)
+    assert info["metadata"]["controller"] == {"name": "los_pid", "package": "dockctl-los-pid 0.1.0"}
+
+
+@pytest.mark.parametrize(
+    ("name", "said"),
+    [
+        ("reads_truth", "bad_plugins/reads_truth.py:3: dockctl.sim: a controller is given its arrays only"),
+        ("wrong_shape", "step1: ValueError: returned shape (3,), not (4,) (tau_u, tau_w, tau_p, tau_r)"),
+        ("raises", "step1: ZeroDivisionError: float division by zero"),
+    ],
+)  # fmt: skip
+def test_run_refuses_a_plugin_that_does_not_conform_before_any_case(
+    installed, tmp_path, name, said
+):
+    f = write(tmp_path, f"name: bad\nbase:\n  control: {{variant: {name}}}\n")
+    out = tmp_path / "run"
+    r = dockctl("run", f, "-o", out, "--logs", "none", "-j", 1)
+    assert r.returncode == 2 and r.stdout == ""
+    [line] = r.stderr.strip().splitlines()
+    assert line.startswith(f"{f}:3:") and f"base.control.variant: controller '{name}': " in line
+    assert said in line
+    assert not out.exists()  # nothing written
+    check = dockctl("check-controller", name)
+    assert check.returncode == 1 and f"{name}: does not conform" in check.stdout
+    assert said in check.stdout
+
+
+def test_a_plugin_that_fails_inside_a_case_makes_that_case_an_error_row(installed, tmp_path):
+    text = "name: later\nbase: {time_limit_s: 5}\nsweep:\n  control.variant: [paper, fails_later]\n"
+    out = tmp_path / "run"
+    r = dockctl("run", write(tmp_path, text), "-o", out, "--logs", "none", "-j", 1, "-q")
+    assert r.returncode != 2, r.stderr
+    paper, failing = cases(out)
+    assert paper["outcome"] == "timeout"  # 5 s: no time to dock, but no error
+    assert failing["outcome"] == "error"
+    assert "the controller's step-1 law returned -1 at t = 1.01 s" in failing["error"]
+    assert "RuntimeError: the estimator diverged" in failing["error"]
+
+
+def test_a_variant_or_parameters_no_controller_takes_are_located_errors(installed, tmp_path):
+    f = write(
+        tmp_path,
+        """
+        name: wrong
+        base:
+          control:
+            variant: nope
+            params:
+              los_pid: {k_x: -1.0, lookahead: 3.0}
+        """,
+    )
+    r = dockctl("validate", f)
+    assert r.returncode == 2
+    lines = r.stderr.strip().splitlines()
+    assert (
+        lines[0].startswith(f"{f}:5:")
+        and "base.control.variant: Value error, no controller 'nope'" in lines[0]
+    )
+    assert any(
+        ":7:" in x and "base.control.params.los_pid.k_x: Input should be greater than 0" in x
+        for x in lines
+    )
+    assert any("base.control.params.los_pid.lookahead: unknown key 'lookahead'" in x for x in lines)
+
+
+def test_the_installed_controllers_are_in_the_json_schema(installed):
+    r = dockctl("schema")
+    doc = json.loads(r.stdout)
+    control = doc["$defs"]["Control"]["properties"]
+    assert (
+        control["variant"]["enum"][:2] == ["paper", "robust"]
+        and "los_pid" in control["variant"]["enum"]
+    )
+    assert control["params"]["properties"]["los_pid"]["properties"]["k_x"]["default"] == 0.25
+
+
+def test_the_example_package_s_own_tests_pass(installed):
+    r = subprocess.run(
+        [sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", EXAMPLE / "tests"],
+        capture_output=True,
+        text=True,
+        timeout=600,
+        env={**os.environ, "PYTHONPATH": str(installed)},
+        cwd=installed,
+    )
+    assert r.returncode == 0, r.stdout + r.stderr
+    assert " passed" in r.stdout
+
+
+def test_docs_list_every_observation_and_nominal_value_at_its_index():
+    from dockctl.sim.hooks import NOMINAL, OBS
+
+    text = (ROOT / "docs" / "controllers.md").read_text()
+    for table in (OBS, NOMINAL):
+        for i, (name, unit, meaning) in enumerate(table):
+            assert f"| {i} | `{name}` | {unit or '-'} | {meaning} |" in text, name
