@@ -154,6 +154,8 @@ def test_the_plain_python_twin_flies_the_compiled_controller_s_numbers(installed
     rows = cases(tmp_path / "run")
     compiled, python = rows[:3], rows[3:]
     assert all(row["outcome"] != "error" for row in rows)
+    assert {row["controller"] for row in compiled} == {"los_pid (dockctl-los-pid 0.1.0)"}
+    assert {row["controller"] for row in python} == {"los_pid_py (dockctl-los-pid 0.1.0)"}
     assert sum(row["success"] for row in compiled) >= 2  # it docks, in a current
     numbers = ("end_time_s", "time_to_dock_s", "landing_offset_m", "energy_j", "margin")
     for a, b in zip(compiled, python, strict=True):

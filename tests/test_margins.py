@@ -150,5 +150,5 @@ def test_a_table_of_the_format_before_the_margins_is_named_so(tmp_path):
     assert res.returncode == 2
     assert res.stderr.strip() == (
         f"{out / 'cases.parquet'}: not a dockctl cases table (written by another dockctl "
-        "(table format 1, this one reads 2))"
+        "(table format 1, this one reads 3))"
     )

@@ -38,7 +38,7 @@ from dockctl.sim.vehicle import ACTUATORS
 
 TABLE = "cases.parquet"
 ROW_GROUP = 16_384  # rows a row group: what a merge or a read holds at a time (5 MB)
-FORMAT = 2  # of the schema's dockctl metadata (2: the margins)
+FORMAT = 3  # of the schema's dockctl metadata (2: the margins; 3: the controller)
 NUMBERS = (
     "time_to_dock_s",
     "switch_time_s",
@@ -53,7 +53,7 @@ NUMBERS = (
 )
 COUNTS = ("attempts", "diverged_step")
 SATURATION = ("fraction", "duration_s", "peak_command")
-TEXTS = ("log", "error", "log_error")
+TEXTS = ("controller", "log", "error", "log_error")
 _KINDS = {"float": pa.float64(), "int": pa.int64(), "bool": pa.bool_(), "str": pa.string()}
 
 
@@ -128,7 +128,7 @@ class Layout:
         for a in self.saturation:
             sat = [r["saturation"].get(a) or {} for r in rows]
             cols += [[s.get(k) for s in sat] for k in SATURATION]
-        cols += [[r[k] for r in rows] for k in TEXTS]
+        cols += [[r.get(k) for r in rows] for k in TEXTS]
         return pa.RecordBatch.from_arrays(
             [pa.array(c, f.type) for c, f in zip(cols, self.schema, strict=True)],
             schema=self.schema,

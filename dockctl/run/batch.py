@@ -22,6 +22,7 @@ import numpy as np
 import pyarrow as pa
 
 from dockctl.campaign import Campaign, Case, Cases
+from dockctl.campaign.controllers import version_of
 from dockctl.errors import LogError
 from dockctl.fsutil import atomic_write
 from dockctl.logs.write import CaseLog, LoggedCase
@@ -194,7 +195,8 @@ def _simulate_and_log(plan: Plan, cases: Cases, specs) -> list[tuple[int, CaseRo
         logged = plan.logs == "all"
         r = plugins.simulate(k, c.seed, logged, s.control.variant)
         params = cases.params(c, s)
-        row = case_row(c.id, params, c.seed, r, f"logs/{c.id}.mcap" if logged else None)
+        log_path = f"logs/{c.id}.mcap" if logged else None
+        row = case_row(c.id, params, c.seed, r, log_path, controller_of(s.control.variant))
         track = data = None
         if logged:
             case = LoggedCase(c.id, c.seed, plan.campaign.name, params, s)
@@ -207,6 +209,11 @@ def _simulate_and_log(plan: Plan, cases: Cases, specs) -> list[tuple[int, CaseRo
                 unwritten(row, str(exc))
         out.append((c.index, row, track, data))
     return out
+
+
+def controller_of(variant: str) -> str:
+    """The controller as a row names it: its name, package and version."""
+    return f"{variant} ({version_of(variant)})"
 
 
 def write_returned_logs(run_dir: Path, layout: Layout, done: Done) -> pa.RecordBatch:

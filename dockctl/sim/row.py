@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import math
 import re
-from typing import Any
+from typing import Any, NotRequired
 
 from pydantic import ConfigDict, TypeAdapter, ValidationError
 from typing_extensions import TypedDict  # pydantic checks these on Python 3.11 (run.state)
@@ -60,6 +60,8 @@ class CaseRow(TypedDict):
     seed: int
     success: bool
     outcome: str  # one of sim.result.OUTCOMES, or "error"
+    # the controller flown, with its package and version: "los_pid (dockctl-los-pid 0.1.0)"
+    controller: NotRequired[str | None]
     time_to_dock_s: float | None
     switch_time_s: float | None
     end_time_s: float | None
@@ -80,7 +82,12 @@ class CaseRow(TypedDict):
 
 
 def case_row(
-    case_id: str, params: dict[str, Any], seed: int, r: CaseResult, log: str | None
+    case_id: str,
+    params: dict[str, Any],
+    seed: int,
+    r: CaseResult,
+    log: str | None,
+    controller: str | None = None,
 ) -> CaseRow:
     """The summary row of one case, as the cases table and summary.json hold it."""
     return {
@@ -89,6 +96,7 @@ def case_row(
         "seed": seed,
         "success": r.success,
         "outcome": r.outcome,
+        "controller": controller,
         "time_to_dock_s": rounded(r.time_to_dock_s),
         "switch_time_s": rounded(r.switch_time_s),
         "end_time_s": rounded(r.end_time_s),
