@@ -30,6 +30,7 @@ from numba.core import cgutils
 from numba.core.errors import NumbaExperimentalFeatureWarning
 from numba.extending import intrinsic
 
+from dockctl.campaign import controllers
 from dockctl.sim.jit import njit
 from dockctl.sim.layout import DOCKING, DONE, MAX_PARAMS, MAX_STATE, N_NOMINAL, N_OBS
 
@@ -87,6 +88,8 @@ STEP1, STEP2, SWITCH, ABORT = 1, 2, 3, 4  # the hooks, as STATE.ctl_hook names t
 HOOKS = ("step-1 law", "step-2 law", "switch rule", "abort rule")
 if (len(OBS), len(NOMINAL)) != (N_OBS, N_NOMINAL):
     raise ImportError("layout.N_OBS and N_NOMINAL must count OBS and NOMINAL")
+if (controllers.MAX_PARAMS, controllers.MAX_STATE) != (MAX_PARAMS, MAX_STATE):
+    raise ImportError("campaign.controllers checks declarations against layout's sizes")
 _I = {name: i for i, (name, _, _) in enumerate(OBS)}
 T, DT, PHASE, FIRST, Y, TARGET = _I["t"], _I["dt"], _I["phase"], _I["first"], _I["x"], _I["x_dp"]
 CURRENT, EPS, SEEN, E, UNSEEN, PSI_REF = (
