@@ -297,10 +297,10 @@ def test_a_case_that_raises_is_recorded_and_its_batch_goes_on(tmp_path, monkeypa
 
     real = mission.simulate_case
 
-    def flaky(c, seed, record=False):
+    def flaky(c, seed, *rest):
         if tuple(c["x0"][:2]) == (0.0, 0.3):  # the case starting at x = 0, y = 0.3
             raise FloatingPointError("boom")
-        return real(c, seed, record=record)
+        return real(c, seed, *rest)
 
     monkeypatch.setattr(mission, "simulate_case", flaky)
     done = []

@@ -44,6 +44,7 @@ from dockctl.sim.result import (
 from dockctl.sim.vehicle import ACTUATORS
 
 N_CHANNELS = len(CHANNELS)
+NO_ADDRESSES = addresses(NO_HOOKS)  # the built-in variants' (their hooks are never called)
 
 
 @njit
@@ -203,13 +204,12 @@ ENTRY_POINTS = (_start, _run_steps, _may_switch_within)  # what Python calls of 
 
 
 def simulate_case(
-    c: np.void, seed: int, record: bool = False, hooks: tuple = NO_HOOKS
+    c: np.void, seed: int, record: bool = False, hooks: np.ndarray = NO_ADDRESSES
 ) -> CaseResult:
     """One mission from its packed constants c and its seed; hooks: a plugin controller's
-    (sim.hooks), for a case whose variant is one."""
+    addresses (sim.hooks, sim.plugins.Loaded), for a case whose variant is one."""
     cs, ss, sigs = np.array([c]), np.zeros(1, STATE), np.zeros(1, SIGNALS)
     c, s = cs[0], ss[0]
-    h = addresses(hooks)
     noise = Noise(c, seed)
     s["heading_bias"] = noise.heading_bias(c)
     s["first_fix"] = noise.first_fix(c)
@@ -221,14 +221,14 @@ def simulate_case(
     n_steps = int(c["n_steps"])
     if not noise.any:
         none = noise.NONE_NAV
-        _run_steps(cs, ss, sigs, none, noise.NONE_PIXELS, none, none, n_steps, rec, h)
+        _run_steps(cs, ss, sigs, none, noise.NONE_PIXELS, none, none, n_steps, rec, hooks)
     while s["phase"] != DONE:
         chunk = int(s["k"]) // NOISE_CHUNK
         k_end = min((chunk + 1) * NOISE_CHUNK, n_steps)
         sees = s["phase"] == DOCKING or _may_switch_within(cs, ss, k_end - int(s["k"]))
         pixels = noise.pixels(chunk) if sees else noise.NONE_PIXELS
         nav, current, fails = noise.navigation(chunk), noise.current(chunk), noise.fails(chunk)
-        _run_steps(cs, ss, sigs, nav, pixels, current, fails, k_end, rec, h)
+        _run_steps(cs, ss, sigs, nav, pixels, current, fails, k_end, rec, hooks)
     if s["ctl_error"]:
         raise PluginError(HOOKS[s["ctl_hook"] - 1], int(s["ctl_error"]), float(s["end_t"]))
     return _result(c, s, rec[: s["n_rec"]] if record else None)

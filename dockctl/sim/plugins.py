@@ -15,7 +15,7 @@ from typing import Any
 import numpy as np
 
 from dockctl.campaign import controllers
-from dockctl.sim.hooks import LAW, NO_HOOKS, RULE, PluginError
+from dockctl.sim.hooks import LAW, NO_HOOKS, RULE, PluginError, addresses
 from dockctl.sim.layout import MAX_PARAMS, MAX_STATE, N_NOMINAL, N_OBS
 
 HOOK_NAMES = ("step1", "step2", "switch", "abort")
@@ -64,6 +64,11 @@ class Loaded:
     fns: tuple  # each with its C address, and .ctypes to call it from Python
     python: bool = False
     failure: list[str] = field(default_factory=list)
+
+    @functools.cached_property
+    def addresses(self) -> np.ndarray:
+        """The hooks as the loop takes them, made once a process."""
+        return addresses(self.fns)
 
 
 @functools.cache
@@ -172,11 +177,9 @@ def simulate(c: np.void, seed: int, record: bool, variant: str) -> Any:
     from dockctl.sim.mission import simulate_case
 
     loaded = load(variant)
-    if not loaded.python and loaded.fns is NO_HOOKS:
-        return simulate_case(c, seed, record)
     loaded.failure.clear()
     try:
-        return simulate_case(c, seed, record, loaded.fns)
+        return simulate_case(c, seed, record, loaded.addresses)
     except PluginError as exc:
         if loaded.failure:
             raise PluginError(exc.hook, exc.status, exc.t, loaded.failure[0]) from None
