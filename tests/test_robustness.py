@@ -295,14 +295,14 @@ def test_a_case_that_raises_is_recorded_and_its_batch_goes_on(tmp_path, monkeypa
     plan, n = _plan(tmp_path, SLOW.replace("time_limit_s: 12", "time_limit_s: 0.5"))
     from dockctl.sim import mission
 
-    real = mission.simulate_case
+    real = mission.fly  # an unrecorded case's mission
 
-    def flaky(c, seed, *rest):
-        if tuple(c["x0"][:2]) == (0.0, 0.3):  # the case starting at x = 0, y = 0.3
+    def flaky(cs, *rest):
+        if tuple(cs[0]["x0"][:2]) == (0.0, 0.3):  # the case starting at x = 0, y = 0.3
             raise FloatingPointError("boom")
-        return real(c, seed, *rest)
+        return real(cs, *rest)
 
-    monkeypatch.setattr(mission, "simulate_case", flaky)
+    monkeypatch.setattr(mission, "fly", flaky)
     done = []
     execute(plan, plan.batches(n), 1, done.append)
     by_id = {r["id"]: r for d in done for _, r in plan.table.rows(d.rows)}

@@ -13,7 +13,7 @@ import itertools
 import math
 import re
 import warnings
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from typing import Any, get_args
 
@@ -22,6 +22,7 @@ import numpy as np
 from dockctl.campaign.models import Campaign, MonteCarlo, Normal, TruncNormal, Uniform
 from dockctl.campaign.paths import SCENARIO_LEAVES, get_path, nested, set_path
 from dockctl.campaign.scenario import Scenario
+from dockctl.campaign.seeds import spawned_seeds
 
 _SAMPLER_KEY = (1 << 32,)  # spawn key of the sampler's stream, apart from the cases' (i,)
 
@@ -303,13 +304,30 @@ class Cases:
         by = i % self.per_point if self.campaign.common_random_numbers else i
         return seeds[i] if seeds is not None else case_seed(self.campaign.seed, by)
 
+    def seeds(self, indices: Sequence[int]) -> np.ndarray:
+        """The noise seeds of the cases at indices, (N,) uint64: seed(i) of each, at once."""
+        i = np.asarray(indices, dtype=np.int64)
+        if self.campaign.case_seeds is not None:
+            return np.array([self.campaign.case_seeds[k] for k in i], dtype=np.uint64)
+        by = i % self.per_point if self.campaign.common_random_numbers else i
+        return spawned_seeds(self.campaign.seed, by)
+
     def __getitem__(self, i: int) -> Case:
         if not 0 <= i < len(self):
             raise IndexError(i)
+        return self._case(i, self.seed(i))
+
+    def batch(self, indices: Sequence[int]) -> list[Case]:
+        """The cases at indices (their seeds made at once)."""
+        if any(not 0 <= i < len(self) for i in indices):
+            raise IndexError(indices)
+        return [self._case(i, int(s)) for i, s in zip(indices, self.seeds(indices), strict=True)]
+
+    def _case(self, i: int, seed: int) -> Case:
         g, j = divmod(i, self.per_point)
         swept = dict(zip(self.campaign.sweep, self.grid[g], strict=True))
         drawn = {p: _scalar(v[j]) for p, v in self.draws.items()}
-        return Case(i, self.id(i), self.seed(i), {**swept, **drawn})
+        return Case(i, self.id(i), seed, {**swept, **drawn})
 
     def __iter__(self) -> Iterator[Case]:
         return (self[i] for i in range(len(self)))

@@ -124,11 +124,16 @@ class Layout:
         cols += [[r["margins"][m] for r in rows] for m in MARGINS]
         for p, kind in self.params:
             values = [r["params"].get(p) for r in rows]
-            cols.append([_stored(v) for v in values] if kind == "json" else values)
+            cols.append([stored(v) for v in values] if kind == "json" else values)
         for a in self.saturation:
             sat = [r["saturation"].get(a) or {} for r in rows]
             cols += [[s.get(k) for s in sat] for k in SATURATION]
         cols += [[r.get(k) for r in rows] for k in TEXTS]
+        return self.assembled(cols)
+
+    def assembled(self, cols: list[list[Any]]) -> pa.RecordBatch:
+        """A record batch of this layout from its columns' values, in the schema's order (a
+        parameter of kind json as its JSON text)."""
         return pa.RecordBatch.from_arrays(
             [pa.array(c, f.type) for c, f in zip(cols, self.schema, strict=True)],
             schema=self.schema,
@@ -156,7 +161,8 @@ class Layout:
         return out
 
 
-def _stored(v: Any) -> str | None:
+def stored(v: Any) -> str | None:
+    """A parameter of kind json as the table holds it."""
     return None if v is None else json.dumps(v)
 
 

@@ -11,6 +11,7 @@ batches. A case that raises is recorded as `error` and its batch goes on. Both e
 
 from __future__ import annotations
 
+import functools
 import os
 import traceback
 from collections.abc import Callable, Iterable, Sequence
@@ -27,6 +28,7 @@ from dockctl.errors import LogError
 from dockctl.fsutil import atomic_write
 from dockctl.logs.write import CaseLog, LoggedCase
 from dockctl.report.table import Layout
+from dockctl.run.rows import batch_rows
 from dockctl.sim.pack import pack
 from dockctl.sim.row import CaseRow, case_row, error_row
 
@@ -60,6 +62,13 @@ class Done:
             },
             {i: b for i, _, _, b in finished if b is not None},
         )
+
+    @classmethod
+    def merged(cls, parts: list[Done]) -> Done:
+        """The parts of a batch as one (their rows in the parts' order)."""
+        rows = pa.Table.from_batches([p.rows for p in parts]).combine_chunks().to_batches()
+        tracks = {i: t for p in parts for i, t in p.tracks.items()}
+        return cls(rows[0], tracks, {i: b for p in parts for i, b in p.logs.items()})
 
     @classmethod
     def errors(cls, plan: Plan, cases: Cases, batch: Batch, why: str) -> Done:
@@ -157,19 +166,19 @@ def run_batch(indices: Batch) -> Done:
     """
     plan: Plan = _WORKER["plan"]
     cases: Cases = _WORKER["cases"]
-    specs = [cases[i] for i in indices]
+    specs = cases.batch(indices)
     try:
-        return Done.of(plan.table, _simulate_and_log(plan, cases, specs))
+        return _simulate_and_log(plan, cases, specs)
     except Exception:  # noqa: BLE001 - isolate the failing case below
         if len(specs) == 1:
             return Done.of(plan.table, [(specs[0].index, _error(specs[0], _raised()), None, None)])
-    out = []
+    parts = []
     for c in specs:
         try:
-            out += _simulate_and_log(plan, cases, [c])
+            parts.append(_simulate_and_log(plan, cases, [c]))
         except Exception:  # noqa: BLE001
-            out.append((c.index, _error(c, _raised()), None, None))
-    return Done.of(plan.table, out)
+            parts.append(Done.of(plan.table, [(c.index, _error(c, _raised()), None, None)]))
+    return Done.merged(parts)
 
 
 def _raised() -> str:
@@ -181,36 +190,61 @@ def _error(c: Case, why: str) -> CaseRow:
     return error_row(c.id, c.overrides, c.seed, why)
 
 
-def _simulate_and_log(plan: Plan, cases: Cases, specs) -> list[tuple[int, CaseRow, Any, Any]]:
-    """Each case, then (plan.logs all) its log while its trajectory is in memory. --logs
-    failures runs the cases unrecorded, then the failed ones it keeps a log of again, recorded
-    (run.lifetime.Run._log_failures): the same bits."""
-    from dockctl.sim import plugins  # the compiled core, only where it runs
-
+def _simulate_and_log(plan: Plan, cases: Cases, specs: list[Case]) -> Done:
+    """The batch's cases: with plan.logs all, each recorded and its log written while its
+    trajectory is in memory; else each unrecorded, its end state kept in an array of the
+    batch's and the rows made from those arrays (run.rows). --logs failures runs the cases
+    unrecorded, then the failed ones it keeps a log of again, recorded
+    (run.lifetime.Run._log_failures): the same bits. A case that raises is an error row."""
     scenarios = [cases.scenario(c) for c in specs]
     consts = pack(scenarios)
-    here = plan.logs == "none" or _writes_logs_here(plan)
+    if plan.logs == "all":
+        return Done.of(plan.table, _recorded(plan, cases, specs, scenarios, consts))
+    from dockctl.sim import plugins  # the compiled core, only where it runs
+    from dockctl.sim.layout import SIGNALS, STATE
+
+    states, sigs, blank = np.zeros(len(specs), STATE), np.zeros(1, SIGNALS), np.zeros(1, SIGNALS)
+    errors = {}
+    for k, (c, s) in enumerate(zip(specs, scenarios, strict=True)):
+        sigs[:] = blank
+        try:
+            plugins.fly(consts[k : k + 1], states[k : k + 1], sigs, c.seed, s.control.variant)
+        except Exception:  # noqa: BLE001 - the case is an error row, its batch goes on
+            errors[k] = _raised()
+    params = [
+        c.overrides if k in errors else cases.params(c, s)
+        for k, (c, s) in enumerate(zip(specs, scenarios, strict=True))
+    ]
+    flown = [controller_of(s.control.variant) for s in scenarios]
+    rows = batch_rows(plan.table, specs, params, consts, states, errors, flown)
+    return Done(rows, {}, {})
+
+
+def _recorded(plan: Plan, cases: Cases, specs, scenarios, consts) -> list[tuple]:
+    """Each case recorded, with its row, its track and (when the caller writes the logs)
+    its log's bytes."""
+    from dockctl.sim import plugins
+
+    here = _writes_logs_here(plan)
     out = []
     for c, s, k in zip(specs, scenarios, consts, strict=True):
-        logged = plan.logs == "all"
-        r = plugins.simulate(k, c.seed, logged, s.control.variant)
+        r = plugins.simulate(k, c.seed, True, s.control.variant)
         params = cases.params(c, s)
-        log_path = f"logs/{c.id}.mcap" if logged else None
+        log_path = f"logs/{c.id}.mcap"
         row = case_row(c.id, params, c.seed, r, log_path, controller_of(s.control.variant))
-        track = data = None
-        if logged:
-            case = LoggedCase(c.id, c.seed, plan.campaign.name, params, s)
-            track, data = plan_track(r, s), None
-            try:
-                with CaseLog(plan.log_dir / f"{c.id}.mcap" if here else None, case) as log:
-                    log.write(r, row)
-                data = None if here else log.data
-            except LogError as exc:  # a full disk: the case's result stands without its log
-                unwritten(row, str(exc))
+        case = LoggedCase(c.id, c.seed, plan.campaign.name, params, s)
+        track, data = plan_track(r, s), None
+        try:
+            with CaseLog(plan.log_dir / f"{c.id}.mcap" if here else None, case) as log:
+                log.write(r, row)
+            data = None if here else log.data
+        except LogError as exc:  # a full disk: the case's result stands without its log
+            unwritten(row, str(exc))
         out.append((c.index, row, track, data))
     return out
 
 
+@functools.lru_cache(maxsize=64)
 def controller_of(variant: str) -> str:
     """The controller as a row names it: its name, package and version."""
     return f"{variant} ({version_of(variant)})"

@@ -76,9 +76,9 @@ def step(c, s, sig, nav, pixels, current, fails, rec: np.ndarray, h) -> None:
 
 @njit
 def run_steps(c, s, sig, nav, pixels, current, fails, k_end: int, rec, h) -> None:
-    """Steps from s.k until k_end or the mission's end. nav (NOISE_CHUNK, 12), pixels
-    (NOISE_CHUNK, PMAX, 2), current (NOISE_CHUNK, 2) and fails (NOISE_CHUNK, N_FAILS) are the
-    noise of the chunk that holds the steps (or empty)."""
+    """Steps from s.k until k_end or the mission's end. nav (rows, 12), pixels (rows, PMAX,
+    2), current (rows, 2) and fails (rows, N_FAILS) are the noise of the chunk that holds the
+    steps, a row a step from the chunk's first up to k_end at least (or empty)."""
     no_nav, no_pixels = np.empty(0), np.empty((0, 2))
     while s.k < k_end and s.phase != DONE:
         j = s.k % NOISE_CHUNK
@@ -209,6 +209,16 @@ def simulate_case(
     """One mission from its packed constants c and its seed; hooks: a plugin controller's
     addresses (sim.hooks, sim.plugins.Loaded), for a case whose variant is one."""
     cs, ss, sigs = np.array([c]), np.zeros(1, STATE), np.zeros(1, SIGNALS)
+    rows = fly(cs, ss, sigs, seed, record, hooks)
+    return _result(cs, ss, rows)
+
+
+def fly(
+    cs: np.ndarray, ss: np.ndarray, sigs: np.ndarray, seed: int, record: bool, hooks: np.ndarray
+) -> np.ndarray | None:
+    """One mission on one-record arrays (a case's constants, a zero state and signals: views
+    into a batch's arrays will do), its end in ss[0]; its recorded rows, with record. A
+    plugin's hook that fails raises PluginError."""
     c, s = cs[0], ss[0]
     noise = Noise(c, seed)
     s["heading_bias"] = noise.heading_bias(c)
@@ -225,16 +235,20 @@ def simulate_case(
     while s["phase"] != DONE:
         chunk = int(s["k"]) // NOISE_CHUNK
         k_end = min((chunk + 1) * NOISE_CHUNK, n_steps)
+        rows = k_end - chunk * NOISE_CHUNK  # the steps of the chunk the mission can reach
         sees = s["phase"] == DOCKING or _may_switch_within(cs, ss, k_end - int(s["k"]))
-        pixels = noise.pixels(chunk) if sees else noise.NONE_PIXELS
-        nav, current, fails = noise.navigation(chunk), noise.current(chunk), noise.fails(chunk)
+        pixels = noise.pixels(chunk, rows) if sees else noise.NONE_PIXELS
+        nav, current = noise.navigation(chunk, rows), noise.current(chunk, rows)
+        fails = noise.fails(chunk, rows)
         _run_steps(cs, ss, sigs, nav, pixels, current, fails, k_end, rec, hooks)
     if s["ctl_error"]:
         raise PluginError(HOOKS[s["ctl_hook"] - 1], int(s["ctl_error"]), float(s["end_t"]))
-    return _result(c, s, rec[: s["n_rec"]] if record else None)
+    return rec[: s["n_rec"]] if record else None
 
 
-def _result(c: np.void, s: np.void, rows: np.ndarray | None) -> CaseResult:
+def _result(cs: np.ndarray, ss: np.ndarray, rows: np.ndarray | None) -> CaseResult:
+    """The result of the case whose constants and end state are the records of cs and ss."""
+    c, s = cs[0], ss[0]
     name = OUTCOMES[s["outcome"]]
     r = CaseResult(
         outcome=name,
@@ -259,7 +273,7 @@ def _result(c: np.void, s: np.void, rows: np.ndarray | None) -> CaseResult:
         if rows is None
         else {ch: rows[:, j].copy() for j, ch in enumerate(CHANNEL_NAMES)},
     )
-    r.margins = margins(c, r)
+    r.margins = {m: _opt(v[0]) for m, v in margins(cs, ss).items()}
     return r
 
 

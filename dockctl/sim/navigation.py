@@ -2,15 +2,18 @@
 
 Chunk j of a stream holds steps j NOISE_CHUNK to (j + 1) NOISE_CHUNK - 1 and comes from its own
 generator seeded by (case seed, stream, j): a step's noise depends only on the case's seed and
-the step index, and a chunk is drawn only when the case needs it. Streams: NAVIGATION (12
-unit normals a step: white noise, or the sensors of the filtered mode), PIXELS (two a pattern
-point, scaled by the pixel noise), BIAS (the AHRS heading bias, one draw a case), FIRST_FIX
-(the filter's first USBL fix), CURRENT (two a step, the current's Gauss-Markov process, sim.sea),
-CURRENT_START (its first deviation), FAILS (N_FAILS uniform draws a step, the sensors'
-dropouts and outliers, sim.navfilter), CAMERA_FAILS (1 + PMAX a step: the frame's loss and
-each point's hiding or detection, sim.camera), OCCLUSION (which points a fixed occlusion
-hides, one draw a case) and CAMERA_OUTLIERS (2 PMAX a step: each point's being an outlier and
-its direction): a stream's draws do not depend on the others'.
+the step index, and a chunk is drawn only when the case needs it, and only as far as it needs
+it (its first `rows` steps: a generator fills an array in order, so that a chunk's first rows
+are the same numbers however many follow; a mission of 20 steps draws 20, not NOISE_CHUNK).
+
+Streams: NAVIGATION (12 unit normals a step: white noise, or the sensors of the filtered mode),
+PIXELS (two a pattern point, scaled by the pixel noise), BIAS (the AHRS heading bias, one draw
+a case), FIRST_FIX (the filter's first USBL fix), CURRENT (two a step, the current's Gauss-
+Markov process, sim.sea), CURRENT_START (its first deviation), FAILS (N_FAILS uniform draws a
+step, the sensors' dropouts and outliers, sim.navfilter), CAMERA_FAILS (1 + PMAX a step: the
+frame's loss and each point's hiding or detection, sim.camera), OCCLUSION (which points a fixed
+occlusion hides, one draw a case) and CAMERA_OUTLIERS (2 PMAX a step: each point's being an
+outlier and its direction): a stream's draws do not depend on the others'.
 """
 
 from __future__ import annotations
@@ -49,43 +52,45 @@ class Noise:
         self.outliers_on = c["point_outlier_p"] > 0 and bool(c["cam_enabled"])
         self.any = self.nav_on or self.sigma_px > 0 or self.current_on
 
-    def _draw(self, stream: int, chunk: int, width: int) -> np.ndarray:
+    def _draw(self, stream: int, chunk: int, width: int, rows: int) -> np.ndarray:
         rng = np.random.default_rng([self.seed, stream, chunk])
-        return rng.standard_normal((NOISE_CHUNK, width))
+        return rng.standard_normal((rows, width))
 
-    def navigation(self, chunk: int) -> np.ndarray:
-        """Unit navigation noise of the chunk's steps (NOISE_CHUNK, 12), or empty."""
-        return self._draw(NAVIGATION, chunk, 12) if self.nav_on else self.NONE_NAV
+    def _uniform(self, stream: int, chunk: int, width: int, rows: int) -> np.ndarray:
+        return np.random.default_rng([self.seed, stream, chunk]).random((rows, width))
 
-    def pixels(self, chunk: int) -> np.ndarray:
-        """Pixel noise [px] of the chunk's steps (NOISE_CHUNK, PMAX, 2), or empty."""
+    def navigation(self, chunk: int, rows: int = NOISE_CHUNK) -> np.ndarray:
+        """Unit navigation noise of the chunk's first rows steps (rows, 12), or empty."""
+        return self._draw(NAVIGATION, chunk, 12, rows) if self.nav_on else self.NONE_NAV
+
+    def pixels(self, chunk: int, rows: int = NOISE_CHUNK) -> np.ndarray:
+        """Pixel noise [px] of the chunk's first rows steps (rows, PMAX, 2), or empty."""
         if self.sigma_px == 0:
             return self.NONE_PIXELS
-        out = np.zeros((NOISE_CHUNK, PMAX, 2))
-        draw = self._draw(PIXELS, chunk, 2 * self.P).reshape(NOISE_CHUNK, self.P, 2)
+        out = np.zeros((rows, PMAX, 2))
+        draw = self._draw(PIXELS, chunk, 2 * self.P, rows).reshape(rows, self.P, 2)
         out[:, : self.P] = self.sigma_px * draw
         return out
 
-    def current(self, chunk: int) -> np.ndarray:
-        """Unit normals of the current's Gauss-Markov process (NOISE_CHUNK, 2), or empty."""
-        return self._draw(CURRENT, chunk, 2) if self.current_on else self.NONE_NAV
+    def current(self, chunk: int, rows: int = NOISE_CHUNK) -> np.ndarray:
+        """Unit normals of the current's Gauss-Markov process (rows, 2), or empty."""
+        return self._draw(CURRENT, chunk, 2, rows) if self.current_on else self.NONE_NAV
 
-    def fails(self, chunk: int) -> np.ndarray:
-        """Uniform draws in [0, 1) for the failures (NOISE_CHUNK, N_DRAWS): the sensors' in the
+    def fails(self, chunk: int, rows: int = NOISE_CHUNK) -> np.ndarray:
+        """Uniform draws in [0, 1) for the failures (rows, N_DRAWS): the sensors' in the
         first N_FAILS columns, the camera's after them (zeros where none can happen, which
         no probability of 0 passes), or empty."""
         if not (self.fails_on or self.cam_fails_on or self.outliers_on):
             return self.NONE_NAV
-        out = np.zeros((NOISE_CHUNK, N_DRAWS))
+        out = np.zeros((rows, N_DRAWS))
         if self.fails_on:
-            rng = np.random.default_rng([self.seed, FAILS, chunk])
-            out[:, :N_FAILS] = rng.random((NOISE_CHUNK, N_FAILS))
+            out[:, :N_FAILS] = self._uniform(FAILS, chunk, N_FAILS, rows)
         if self.cam_fails_on:
-            rng = np.random.default_rng([self.seed, CAMERA_FAILS, chunk])
-            out[:, N_FAILS:POINT_OUTLIER] = rng.random((NOISE_CHUNK, POINT_OUTLIER - N_FAILS))
+            width = POINT_OUTLIER - N_FAILS
+            out[:, N_FAILS:POINT_OUTLIER] = self._uniform(CAMERA_FAILS, chunk, width, rows)
         if self.outliers_on:
-            rng = np.random.default_rng([self.seed, CAMERA_OUTLIERS, chunk])
-            out[:, POINT_OUTLIER:] = rng.random((NOISE_CHUNK, N_DRAWS - POINT_OUTLIER))
+            width = N_DRAWS - POINT_OUTLIER
+            out[:, POINT_OUTLIER:] = self._uniform(CAMERA_OUTLIERS, chunk, width, rows)
         return out
 
     def occluded(self, c: np.void) -> np.ndarray:

@@ -4,11 +4,12 @@ speed). Its constants are packed by sim.nominal.pack_plugin."""
 
 from __future__ import annotations
 
+import contextlib
 import ctypes
 import functools
 import importlib
 import traceback
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -177,9 +178,26 @@ def simulate(c: np.void, seed: int, record: bool, variant: str) -> Any:
     from dockctl.sim.mission import simulate_case
 
     loaded = load(variant)
+    with _reported(loaded):
+        return simulate_case(c, seed, record, loaded.addresses)
+
+
+def fly(cs: np.ndarray, ss: np.ndarray, sigs: np.ndarray, seed: int, variant: str) -> None:
+    """One case of that controller, unrecorded, on one-record arrays (sim.mission.fly): its
+    end state in ss[0]; a hook that fails raises PluginError as simulate's does."""
+    from dockctl.sim import mission
+
+    loaded = load(variant)
+    with _reported(loaded):
+        mission.fly(cs, ss, sigs, seed, False, loaded.addresses)
+
+
+@contextlib.contextmanager
+def _reported(loaded: Loaded) -> Iterator[None]:
+    """A PluginError raised inside, with the plain-Python hook's own exception, if any."""
     loaded.failure.clear()
     try:
-        return simulate_case(c, seed, record, loaded.addresses)
+        yield
     except PluginError as exc:
         if loaded.failure:
             raise PluginError(exc.hook, exc.status, exc.t, loaded.failure[0]) from None

@@ -5,7 +5,6 @@ Plain Python, so that summaries and logs are built without loading the compiled 
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -28,6 +27,8 @@ __all__ = [
 
 SUCCESS_OUTCOMES = frozenset({"docked", "positioned"})
 LANDINGS = frozenset({"docked", "missed_platform", "hard_landing", "tilted_landing"})
+_LANDING_CODES = [OUTCOMES.index(o) for o in sorted(LANDINGS)]
+_ABOVE_CODES = [OUTCOMES.index(o) for o in ("timeout", "target_lost")]  # ended above it
 MARGINS = ("offset", "speed", "tilt", "time", "envelope")  # model.md sec. 7.2
 # why a descent was abandoned (sim.layout.ABORT_LOST, ABORT_OFFSET, ABORT_TILT; R11)
 ABORT_REASONS = {1: "target lost", 2: "offset past abort_offset_m", 3: "tilt past abort_tilt_rad"}
@@ -143,33 +144,47 @@ class CaseResult:
     margins: dict[str, float | None] = field(default_factory=dict)  # by MARGINS (margins)
 
 
-def margins(c: np.void, r: CaseResult) -> dict[str, float | None]:
-    """The case's margin to each limit (model.md sec. 7.2), from its packed constants c (the
-    limits as the core judged them): (limit - value) / limit, positive inside the limit and
-    negative past it. A landing has all four (time: to the time limit); a case the time limit
-    or a lost target ended above the platform has, as its time margin, minus the share of
-    the descent still to go; the safety envelope's, when there is one, is every case's but a
-    diverged one, which has none (a tumble is just past it)."""
-    out: dict[str, float | None] = dict.fromkeys(MARGINS)
-    if r.outcome == "diverged":
-        return out
-    x = r.final_state
-    if r.outcome in LANDINGS:
-        out["offset"] = _margin(c["max_offset"], r.landing_offset_m)
-        out["speed"] = _margin(c["max_speed"], r.touchdown_speed_mps)
-        out["tilt"] = _margin(c["max_tilt"], max(abs(x[3]), abs(x[4])))  # as sec. 7 judges
-        out["time"] = _margin(c["n_steps"] * c["dt"], r.end_time_s)
-    elif r.outcome in ("timeout", "target_lost") and c["platform"][2] > c["x0"][2]:
-        out["time"] = float(-(c["platform"][2] - x[2]) / (c["platform"][2] - c["x0"][2]))
-    if math.isfinite(c["max_attitude"]):
-        out["envelope"] = _margin(c["max_attitude"], max(r.max_roll_rad, r.max_pitch_rad))
+def margins(c: np.ndarray, s: np.ndarray) -> dict[str, np.ndarray]:
+    """Each case's margin to each limit (model.md sec. 7.2), from the records of its packed
+    constants c (the limits as the core judged them) and its end state s, (N,) each: (limit -
+    value) / limit, positive inside the limit and negative past it, NaN where it has none. A
+    landing has all four (time: to the time limit); a case the time limit or a lost target
+    ended above the platform has, as its time margin, minus the share of the descent still
+    to go; the safety envelope's, when there is one, is every case's but a diverged one,
+    which has none (a tumble is just past it)."""
+    code, x = s["outcome"], s["x"]
+    none = np.full(len(s), np.nan)
+    landed = np.isin(code, _LANDING_CODES)
+    z_plat, z0 = c["platform"][:, 2], c["x0"][:, 2]
+    above = np.isin(code, _ABOVE_CODES) & (z_plat > z0)
+    with np.errstate(all="ignore"):  # the cases np.where leaves out may divide by zero
+        tilt = np.maximum(np.abs(x[:, 3]), np.abs(x[:, 4]))  # as sec. 7 judges
+        to_go = -(z_plat - x[:, 2]) / (z_plat - z0)
+        out = {
+            "offset": np.where(landed, _margin(c["max_offset"], s["td_offset"]), none),
+            "speed": np.where(landed, _margin(c["max_speed"], s["td_speed"]), none),
+            "tilt": np.where(landed, _margin(c["max_tilt"], tilt), none),
+            "time": np.where(
+                landed,
+                _margin(c["n_steps"] * c["dt"], s["end_t"]),
+                np.where(above, to_go, none),
+            ),
+            "envelope": np.where(
+                np.isfinite(c["max_attitude"]),
+                _margin(c["max_attitude"], np.maximum(s["max_roll"], s["max_pitch"])),
+                none,
+            ),
+        }
+    diverged = code == OUTCOMES.index("diverged")
+    for v in out.values():
+        v[diverged] = np.nan
     return out
 
 
-def _margin(limit: float, value: float) -> float:
+def _margin(limit: np.ndarray, value: np.ndarray) -> np.ndarray:
     """(limit - value) / limit: 0 exactly at the limit (the subtraction is zero only for
     equal numbers), so that its sign is the judgement's."""
-    return float((limit - value) / limit)
+    return (limit - value) / limit
 
 
 def least_margin(m: dict[str, float | None]) -> float | None:
