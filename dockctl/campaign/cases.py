@@ -20,7 +20,7 @@ from typing import Any, get_args
 import numpy as np
 
 from dockctl.campaign.models import Campaign, MonteCarlo, Normal, TruncNormal, Uniform
-from dockctl.campaign.paths import SCENARIO_LEAVES, get_path, nested, set_path
+from dockctl.campaign.paths import SCENARIO_LEAVES, get_path, set_path
 from dockctl.campaign.scenario import Scenario
 from dockctl.campaign.seeds import spawned_seeds
 
@@ -178,11 +178,35 @@ def _after_only_along(paths: tuple[str, ...]) -> bool:
     return all(_AFTER_ONLY.get(p.rpartition(".")[0], False) for p in paths)
 
 
-def _copied(model: Any, update: dict[str, Any]) -> Any:
-    """model with its fields updated, a section (a nested dict) copied once with all of its."""
-    changes = {
-        k: _copied(getattr(model, k), v) if isinstance(v, dict) else v for k, v in update.items()
-    }
+Tree = tuple[tuple[tuple[str, int], ...], tuple[tuple[str, "Tree"], ...]]
+
+
+@functools.lru_cache(maxsize=256)
+def _tree(paths: tuple[str, ...]) -> Tree:
+    """The dotted paths as a tree of a section: its own fields (name, the path's position)
+    and its sections on the paths (name, their tree)."""
+    root: tuple[dict, dict] = ({}, {})
+    for i, path in enumerate(paths):
+        *parents, leaf = path.split(".")
+        node = root
+        for key in parents:
+            node = node[1].setdefault(key, ({}, {}))
+        node[0][leaf] = i
+    return _frozen(root)
+
+
+def _frozen(node: tuple[dict, dict]) -> Tree:
+    leaves, sections = node
+    return tuple(leaves.items()), tuple((k, _frozen(s)) for k, s in sections.items())
+
+
+def _copied(model: Any, tree: Tree, values: tuple[Any, ...]) -> Any:
+    """model with the fields of tree set to values (by their position), each section on the
+    paths copied once with all of its."""
+    leaves, sections = tree
+    changes = {k: values[i] for k, i in leaves}
+    for k, sub in sections:
+        changes[k] = _copied(getattr(model, k), sub, values)
     if model.__pydantic_extra__ is not None or model.__pydantic_private__ is not None:
         return model.model_copy(update=changes)
     # model_copy(update=changes) without its copies of what a frozen model with neither extra
@@ -352,7 +376,7 @@ class Cases:
             for path, value in case.overrides.items():
                 doc = set_path(doc, path, value)
             return Scenario.model_validate(doc)
-        s = _copied(self._base_scenario, nested(values))
+        s = _copied(self._base_scenario, _tree(tuple(values)), tuple(values.values()))
         for model in _models_along(s, values):
             for rule in type(model).__pydantic_decorators__.model_validators.values():
                 rule.func(model)

@@ -3,6 +3,9 @@ types and ranges (SCENARIO_LEAVES), reading them back."""
 
 from __future__ import annotations
 
+import functools
+import operator
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any, get_args, get_origin
 
@@ -82,7 +85,10 @@ SCENARIO_LEAVES = _leaves(Scenario)
 
 
 def get_path(scenario: Scenario, path: str) -> Any:
-    node: Any = scenario
-    for key in path.split("."):
-        node = getattr(node, key)
+    node = _getter(path)(scenario)
     return list(node) if isinstance(node, tuple) else node
+
+
+@functools.lru_cache(maxsize=1024)
+def _getter(path: str) -> Callable[[Any], Any]:
+    return operator.attrgetter(path)  # getattr along the dotted path, without splitting it
