@@ -28,12 +28,15 @@ from dockctl.run.directory import PARTS
 
 NOTICES_SHOWN = 5  # parts skipped named one by one; the rest are counted
 _WRITE = {"compression": "zstd", "use_dictionary": True, "write_statistics": True}
+# a part is read once, by the merge (or a resume): lz4 without dictionaries writes in less
+# than half zstd's time and reads in a fifth, at about the same size
+_PART = {"compression": "lz4", "use_dictionary": False, "write_statistics": False}
 
 
-def write_table(path: Path, batches, schema: pa.Schema) -> None:
+def write_table(path: Path, batches, schema: pa.Schema, settings: dict = _WRITE) -> None:
     """Record batches written as one Parquet file at path, atomically (row groups of at most
     ROW_GROUP rows, cut at multiples of it so that the bytes depend on the rows alone)."""
-    with atomic_file(path) as f, pq.ParquetWriter(f, schema, **_WRITE) as w:
+    with atomic_file(path) as f, pq.ParquetWriter(f, schema, **settings) as w:
         for b in batches:
             w.write_batch(b, row_group_size=ROW_GROUP)
 
@@ -156,7 +159,7 @@ class Journal:
         """A finished batch's rows, durable before the ledger counts them."""
         self.parts.mkdir(exist_ok=True)
         path = self.parts / f"{self.next_part:08d}.parquet"
-        write_table(path, [rows], self.layout.schema)
+        write_table(path, [rows], self.layout.schema, _PART)
         self.next_part += 1
         self.sources.append(path)
         self.ledger.add(rows, len(self.sources) - 1)
