@@ -16,6 +16,7 @@ from dockctl.report import table as tables
 from dockctl.run import journal
 from dockctl.run.local import Local
 from dockctl.sim.row import error_row
+from dockctl.sim.vehicle import ACTUATORS
 
 SWEPT = """\
 name: kinds
@@ -103,4 +104,22 @@ def test_an_empty_or_one_case_table_still_reads(tmp_path, n):
     summary = run.finish(report=False)
     t = tables.Table(run.dir / "cases.parquet")
     assert len(t) == summary["aggregate"]["cases"] == n and t.problem() is None
-    assert t.rows(np.arange(n)) == t.rows() and t.sample(10) == [r for _, r in t.rows()]
+    assert t.rows(np.arange(n)) == t.rows() and t.sample(10) == [_drawn(r) for _, r in t.rows()]
+
+
+def _drawn(row: dict) -> dict:
+    """What Table.sample gives of a row: the figures' fields of its CaseRow."""
+    sat = {a: {"fraction": s["fraction"]} for a, s in row["saturation"].items() if a in ACTUATORS}
+    return {k: row[k] for k in tables.DRAWN} | {"params": row["params"], "saturation": sat}
+
+
+def test_a_sample_draws_the_rows_evenly_with_the_figures_fields(tmp_path):
+    f = write(tmp_path, QUICK)
+    c = campaign.load(f).campaign
+    run = runs.Run.create(c, f, tmp_path / "r", runs.Options(logs="none"))
+    run.execute()
+    run.finish(report=False)
+    t = tables.Table(run.dir / "cases.parquet")
+    n = len(t)
+    at = np.linspace(0, n - 1, 3).round().astype(int)
+    assert n > 3 and t.sample(3) == [_drawn(r) for _, r in t.rows(at)]

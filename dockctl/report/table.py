@@ -54,6 +54,11 @@ NUMBERS = (
 COUNTS = ("attempts", "diverged_step")
 SATURATION = ("fraction", "duration_s", "peak_command")
 TEXTS = ("controller", "log", "error", "log_error")
+# what the report's figures draw of a row (Table.sample), beside its params and saturation
+DRAWN = (
+    *("id", "success", "outcome", "time_to_dock_s", "landing_offset_m", "energy_j", "margin"),
+    "log",
+)
 _KINDS = {"float": pa.float64(), "int": pa.int64(), "bool": pa.bool_(), "str": pa.string()}
 
 
@@ -236,12 +241,14 @@ class Table:
             return self.layout.rows(self.file.read())
         return self.layout.rows(self.take(positions))
 
-    def take(self, positions: np.ndarray | list[int]) -> pa.Table:
-        """The rows at positions, in that order, read a row group at a time (the groups that
-        hold them), so that memory holds one group and the rows taken."""
+    def take(self, positions: np.ndarray | list[int], columns: list[str] | None = None) -> pa.Table:
+        """The rows at positions, in that order (with columns, those columns alone), read a
+        row group at a time (the groups that hold them), so that memory holds one group and
+        the rows taken."""
         at = np.asarray(positions, dtype=np.int64)
         if not len(at):
-            return self.layout.schema.empty_table()
+            empty = self.layout.schema.empty_table()
+            return empty if columns is None else empty.select(columns)
         meta = self.file.metadata
         sizes = np.array([meta.row_group(g).num_rows for g in range(meta.num_row_groups)])
         starts = np.concatenate([[0], np.cumsum(sizes)])
@@ -251,7 +258,8 @@ class Table:
         pieces = []
         for g in np.unique(group):
             local = ordered[group == g] - starts[g]
-            pieces.append(self.file.read_row_group(int(g)).take(pa.array(local)))
+            group_rows = self.file.read_row_group(int(g), columns=columns)
+            pieces.append(group_rows.take(pa.array(local)))
         back = np.empty(len(at), np.int64)
         back[order] = np.arange(len(at))
         return pa.concat_tables(pieces).take(pa.array(back))
@@ -286,11 +294,27 @@ class Table:
                     return f"{name} is not a finite number"
         return None
 
-    def sample(self, limit: int) -> list[CaseRow]:
-        """Every row, or limit of them evenly spaced when there are more (bounded work)."""
+    def sample(self, limit: int) -> list[dict[str, Any]]:
+        """Every row, or limit of them evenly spaced when there are more (bounded work), with
+        what the report's figures draw of a row: the fields DRAWN, its params and each axis's
+        saturation fraction, as its CaseRow holds them (only those columns read: a row
+        drawn is a third of a whole one)."""
         n = len(self)
         at = np.arange(n) if n <= limit else np.linspace(0, n - 1, limit).round().astype(int)
-        return [r for _, r in self.rows(at)]
+        params = [p for p, _ in self.layout.params]
+        json_params = {p for p, k in self.layout.params if k == "json"}
+        fractions = [f"{a}.fraction" for a in ACTUATORS]
+        t = self.take(at, [*DRAWN, *(f"param.{p}" for p in params), *fractions])
+        out = []
+        for d in t.to_pylist():
+            row = {k: d[k] for k in DRAWN}
+            row["params"] = {
+                p: json.loads(v) if p in json_params and v is not None else v
+                for p, v in ((p, d[f"param.{p}"]) for p in params)
+            }
+            row["saturation"] = {a: {"fraction": d[f"{a}.fraction"]} for a in ACTUATORS}
+            out.append(row)
+        return out
 
     def positions(self, indices: Iterable[int]) -> np.ndarray:
         """Where the rows of these case indices are (those the table has), in index order."""
