@@ -60,11 +60,13 @@ def pack(scenarios: Sequence[Scenario]) -> np.ndarray:
     if not len(scenarios):
         return out
     first = scenarios[0]
+    rec = _Record({name: out[name] for name in CONSTANTS.names})
     for part, _ in PARTS:
-        part(out[0], first)
+        part(rec, first)
     out[1:] = out[0]
     own = first.__dict__
-    for rec, s in zip(out[1:], scenarios[1:], strict=True):
+    for k, s in enumerate(scenarios[1:], 1):
+        rec.k = k
         changed = {k for k, v in s.__dict__.items() if v is not own[k]}
         for part, sections, within in _READS:
             if not sections.isdisjoint(changed) or any(
@@ -72,6 +74,23 @@ def pack(scenarios: Sequence[Scenario]) -> np.ndarray:
             ):
                 part(rec, s)
     return out
+
+
+class _Record:
+    """Record k of the packed array as the parts read and write it (rec["dt"] = ...): by
+    its fields' columns, an element of an array each, in a fraction of the time a record
+    (a numpy void) takes to look a field up; a field with a shape is a view of its row."""
+
+    __slots__ = ("columns", "k")
+
+    def __init__(self, columns: dict[str, np.ndarray]):
+        self.columns, self.k = columns, 0
+
+    def __getitem__(self, name: str):
+        return self.columns[name][self.k]
+
+    def __setitem__(self, name: str, value) -> None:
+        self.columns[name][self.k] = value
 
 
 def _differs(s: Scenario, first: Scenario, path: str, but: str) -> bool:
