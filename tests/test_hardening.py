@@ -401,7 +401,8 @@ def test_a_record_rate_above_one_per_step_is_announced(tmp_path):
 
 def test_a_long_recording_is_thinned_to_bound_memory_and_a_large_one_is_announced(tmp_path):
     from dockctl.campaign.scenario import Scenario
-    from dockctl.sim.pack import MAX_RECORDED_SAMPLES, pack
+    from dockctl.sim.pack import pack
+    from dockctl.sim.timing import MAX_RECORDED_SAMPLES
 
     [k] = pack([Scenario(time_limit_s=36000.0, record_rate_hz=100.0)])
     assert int(k["n_steps"]) // int(k["record_every"]) + 2 <= MAX_RECORDED_SAMPLES + 2

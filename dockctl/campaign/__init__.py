@@ -1,11 +1,11 @@
 """campaign: what a user writes, validated, and the cases it expands into.
 
-Owns the scenario (scenario: every field, unit and default, with its sections in base,
-sensors, camera, control, propulsion and faults), the vehicle as a data file (vehicle),
-fields by dotted path (paths), safe YAML with positions (yamlsrc), the campaign models
-(models), loading with located errors and --set (load), expansion into cases (cases) and the
-JSON Schema (schema). Imports nothing of dockctl but errors and fsutil; the names a caller
-needs are here."""
+Owns the scenario (scenario: every field, unit and default, with its sections in base, sensors,
+camera, control, propulsion and faults), the vehicle as a data file (vehicle), fields by dotted
+path (paths), safe YAML with positions (yamlsrc), the campaign models (models), loading with
+located errors and --set (load), expansion into cases (cases, with the Monte-Carlo draws in
+draws and the noise seeds in seeds) and the JSON Schema (schema). Imports nothing of dockctl
+but errors and fsutil; the names a caller needs are here."""
 
 from dockctl.campaign.cases import (
     Case,

@@ -12,19 +12,17 @@ import functools
 import itertools
 import math
 import re
-import warnings
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
-from typing import Any, get_args
+from typing import Any
 
 import numpy as np
 
-from dockctl.campaign.models import Campaign, MonteCarlo, Normal, TruncNormal, Uniform
-from dockctl.campaign.paths import SCENARIO_LEAVES, get_path, set_path
+from dockctl.campaign.draws import Draws, draws, scalar, taken
+from dockctl.campaign.models import Campaign, Normal, TruncNormal, Uniform
+from dockctl.campaign.paths import get_path, set_path
 from dockctl.campaign.scenario import Scenario
 from dockctl.campaign.seeds import spawned_seeds
-
-_SAMPLER_KEY = (1 << 32,)  # spawn key of the sampler's stream, apart from the cases' (i,)
 
 
 def case_count(c: Campaign) -> int:
@@ -50,120 +48,6 @@ def case_seed(campaign_seed: int, index: int) -> int:
     """The case's seed: SeedSequence(campaign_seed).spawn(...)[index], as a 64-bit integer."""
     ss = np.random.SeedSequence(campaign_seed, spawn_key=(index,))
     return int(ss.generate_state(1, np.uint64)[0])
-
-
-class DrawError(ValueError):
-    """A distribution whose draws are not numbers (mean 1e300 with std 1e-300, ...)."""
-
-    def __init__(self, path: str, message: str):
-        self.path, self.message = path, message
-        super().__init__(f"{path}: {message}")
-
-
-class Picked:
-    """A parameter's draws from a set: the values and, per case, which one (as an array)."""
-
-    def __init__(self, values: list[Any], which: np.ndarray):
-        self.values, self.which = values, which
-
-    def __len__(self) -> int:
-        return len(self.which)
-
-    def __getitem__(self, j: int) -> Any:
-        return self.values[self.which[j]]
-
-
-Draws = np.ndarray | Picked  # one parameter's draws: numbers (float64 or int64), or picks
-
-
-def draws(mc: MonteCarlo, seed: int) -> dict[str, Draws]:
-    """Every Monte-Carlo draw, per path: mc.draws values each, as arrays (a million cases
-    of ten parameters are 80 MB, not the 350 MB of Python floats)."""
-    if not mc.params:
-        return {}
-    from scipy import stats  # imported here: a third of a second, only Monte-Carlo needs it
-    from scipy.stats import qmc
-
-    rng = np.random.default_rng(np.random.SeedSequence(seed, spawn_key=_SAMPLER_KEY))
-    d = len(mc.params)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")  # Sobol balance warning for non-powers of two
-        if mc.sampler == "saltelli":
-            u = saltelli_design(mc, rng)
-        elif mc.sampler == "sobol":
-            u = qmc.Sobol(d, scramble=True, rng=rng).random(mc.cases)
-        elif mc.sampler == "lhs":
-            u = qmc.LatinHypercube(d, rng=rng).random(mc.cases)
-        else:
-            u = rng.random((mc.cases, d))
-    with warnings.catch_warnings(), np.errstate(all="ignore"):  # overflow: checked by value
-        warnings.simplefilter("ignore")
-        return {
-            path: _values(path, dist, u[:, j], stats)
-            for j, (path, dist) in enumerate(mc.params.items())
-        }
-
-
-def saltelli_design(mc: MonteCarlo, rng: np.random.Generator) -> np.ndarray:
-    """Saltelli's design in the unit cube (SALib, scrambled Sobol): mc.draws rows, one
-    column a parameter, each then mapped through its distribution's inverse CDF."""
-    from SALib.sample import sobol as design  # imported here: a second (it loads pandas)
-
-    cube = {
-        "num_vars": len(mc.params),
-        "names": list(mc.params),
-        "bounds": [[0.0, 1.0]] * len(mc.params),
-    }
-    return design.sample(cube, mc.cases, calc_second_order=mc.second_order, seed=rng)
-
-
-EXTREMES = np.array([0.0, 1e-6, 0.5, 1 - 1e-6, 1.0])  # clipped to 1e-12 and 1 - 1e-12
-
-
-def draws_problem(mc: MonteCarlo) -> DrawError | None:
-    """Whether a distribution's draws can fail to be finite numbers, without drawing them:
-    each draw is its inverse CDF at a uniform number clipped into [1e-12, 1 - 1e-12], which
-    never falls as the number grows, so that the extremes bound every draw."""
-    from scipy import stats
-
-    with warnings.catch_warnings(), np.errstate(all="ignore"):
-        warnings.simplefilter("ignore")
-        for path, dist in mc.params.items():
-            try:
-                _values(path, dist, EXTREMES, stats)
-            except DrawError as exc:
-                return exc
-    return None
-
-
-def _values(path: str, dist: Any, u: np.ndarray, stats: Any) -> Draws:
-    """One parameter's draws from its uniform numbers u, clipped to the field's bounds."""
-    uj = np.clip(u, 1e-12, 1 - 1e-12)
-    if isinstance(dist, Uniform):
-        vals = dist.low + uj * (dist.high - dist.low)
-    elif isinstance(dist, Normal):
-        vals = stats.norm.ppf(uj, loc=dist.mean, scale=dist.std)
-    elif isinstance(dist, TruncNormal):
-        a, b = (dist.low - dist.mean) / dist.std, (dist.high - dist.mean) / dist.std
-        vals = stats.truncnorm.ppf(uj, a, b, loc=dist.mean, scale=dist.std)
-        vals = np.clip(vals, dist.low, dist.high)
-    else:
-        w = np.ones(len(dist.values)) if dist.weights is None else np.array(dist.weights)
-        edges = np.cumsum(w / w.sum())
-        idx = np.minimum(np.searchsorted(edges, uj, side="right"), len(dist.values) - 1)
-        return Picked(list(dist.values), idx)
-    bad = ~np.isfinite(vals)
-    if bad.any():
-        raise DrawError(
-            path,
-            f"draws are not finite numbers (the first: {vals[bad][0]}); the distribution "
-            "is beyond floating point",
-        )
-    leaf = SCENARIO_LEAVES[path]
-    vals = _clip_to(vals, leaf.bounds)
-    if int in get_args(leaf.annotation) or leaf.annotation is int:
-        return np.round(vals).astype(np.int64)
-    return np.asarray(vals, dtype=np.float64)
 
 
 def _copyable(values: dict[str, Any]) -> bool:
@@ -258,21 +142,6 @@ def _after_only(model: type, prefix: str = "") -> dict[str, bool]:
 _AFTER_ONLY = _after_only(Scenario)
 
 
-def _scalar(v: Any) -> Any:
-    """A drawn number as Python's (float or int), any other value as it is."""
-    return v.item() if isinstance(v, np.generic) else v
-
-
-def _clip_to(vals: np.ndarray, bounds: tuple) -> np.ndarray:
-    """Keep draws inside a field's bounds (open bounds: the nearest float inside)."""
-    lo, hi, lo_open, hi_open = bounds
-    if lo is not None:
-        vals = np.maximum(vals, np.nextafter(lo, np.inf) if lo_open else lo)
-    if hi is not None:
-        vals = np.minimum(vals, np.nextafter(hi, -np.inf) if hi_open else hi)
-    return vals
-
-
 def case_index(case_id: str) -> int:
     """The index a case id starts with (c0042_speed0.2 is 42); -1 if it is not a case id."""
     m = re.fullmatch(r"c(\d{1,18})(_.*)?", case_id)  # no index has more digits
@@ -342,16 +211,26 @@ class Cases:
         return self._case(i, self.seed(i))
 
     def batch(self, indices: Sequence[int]) -> list[Case]:
-        """The cases at indices (their seeds made at once)."""
-        if any(not 0 <= i < len(self) for i in indices):
+        """The cases at indices, their seeds and drawn values taken at once (each as
+        __getitem__ gives it)."""
+        at = np.asarray(indices, dtype=np.int64)
+        if len(at) and (at.min() < 0 or at.max() >= len(self)):
             raise IndexError(indices)
-        return [self._case(i, int(s)) for i, s in zip(indices, self.seeds(indices), strict=True)]
+        j = (at % self.per_point).tolist()
+        columns = [(p, taken(v, j)) for p, v in self.draws.items()]
+        seeds = self.seeds(at).tolist()
+        return [
+            Case(i, self.id(i), seeds[n], {**self._swept(i), **{p: c[n] for p, c in columns}})
+            for n, i in enumerate(at.tolist())
+        ]
 
     def _case(self, i: int, seed: int) -> Case:
-        g, j = divmod(i, self.per_point)
-        swept = dict(zip(self.campaign.sweep, self.grid[g], strict=True))
-        drawn = {p: _scalar(v[j]) for p, v in self.draws.items()}
-        return Case(i, self.id(i), seed, {**swept, **drawn})
+        j = i % self.per_point
+        drawn = {p: scalar(v[j]) for p, v in self.draws.items()}
+        return Case(i, self.id(i), seed, {**self._swept(i), **drawn})
+
+    def _swept(self, i: int) -> dict[str, Any]:
+        return dict(zip(self.campaign.sweep, self.grid[i // self.per_point], strict=True))
 
     def __iter__(self) -> Iterator[Case]:
         return (self[i] for i in range(len(self)))

@@ -15,7 +15,8 @@ from typing import Any, get_args
 from pydantic import BaseModel, ValidationError
 
 from dockctl.campaign import faults, vehicle, yamlsrc
-from dockctl.campaign.cases import case_count, draws_problem
+from dockctl.campaign.cases import case_count
+from dockctl.campaign.draws import draws_problem
 from dockctl.campaign.models import Campaign, Choice, Normal
 from dockctl.campaign.paths import SCENARIO_LEAVES, Leaf, set_path
 from dockctl.campaign.scenario import Scenario

@@ -85,7 +85,7 @@ class Margins:
 
     def drawn(self, z: np.ndarray) -> dict[str, Any]:
         """Each drawn parameter's values at the rows of z."""
-        from dockctl.campaign.cases import _values
+        from dockctl.campaign.draws import _values
 
         u = self.stats.norm.cdf(z)
         params = self.c.monte_carlo.params.items()
@@ -93,21 +93,21 @@ class Margins:
 
     def at(self, z: np.ndarray) -> dict[str, dict[str, Any]]:
         """Each drawn parameter's normal score and value at one point z."""
-        from dockctl.campaign.cases import _scalar
+        from dockctl.campaign.draws import scalar
 
         values = self.drawn(z[None, :])
         return {
-            p: {"z": float(zk), "value": _scalar(values[p][0])}
+            p: {"z": float(zk), "value": scalar(values[p][0])}
             for p, zk in zip(values, z, strict=True)
         }
 
     def __call__(self, z: np.ndarray, seeds: np.ndarray) -> np.ndarray:
-        from dockctl.campaign.cases import _scalar
+        from dockctl.campaign.draws import scalar
 
         drawn = self.drawn(z)
         work = []
         for i, s in enumerate(seeds.tolist()):
-            values = {p: _scalar(v[i]) for p, v in drawn.items()}
+            values = {p: scalar(v[i]) for p, v in drawn.items()}
             work.append((self.cases.scenario(Case(i, f"c{i:04d}", s, values)), s))
         return np.array([m for _, m in self.runs(work)])
 

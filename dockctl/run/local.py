@@ -25,7 +25,7 @@ from typing import Any
 
 from dockctl.campaign import Cases, field_range
 from dockctl.run.batch import _WORKER, Batch, Done, Plan, _init_worker, run_batch
-from dockctl.sim.pack import step_count
+from dockctl.sim.timing import step_count
 
 GRACE_S = 3.0  # on interruption, running batches get this long to finish
 POLL_S = 0.2  # how often the scheduler looks for finished batches and stop requests

@@ -8,7 +8,7 @@ from typing import Any
 
 from dockctl.campaign import Campaign, field_range
 from dockctl.logs.write import LOG_BYTES_PER_SAMPLE
-from dockctl.sim.pack import MAX_RECORDED_SAMPLES, record_every, step_count
+from dockctl.sim.timing import MAX_RECORDED_SAMPLES, record_every, step_count
 
 AUTO_LOGS_UP_TO = 100  # campaigns up to this many cases log every case by default
 MAX_LOGS = 100  # --logs failures keeps the logs of at most this many cases by default

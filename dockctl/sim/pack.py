@@ -15,6 +15,7 @@ from dockctl.campaign.vehicle import restoring_scale
 from dockctl.sim.layout import CONSTANTS, NAV_MODES, PLUGIN, PMAX, STEP_MODES, VARIANTS
 from dockctl.sim.nominal import PACKING, pack_plugin
 from dockctl.sim.nominal import vehicle as _vehicle
+from dockctl.sim.timing import every, record_every, step_count
 from dockctl.sim.vehicle import ACTUATORS, true_docking_theta, true_predock_theta
 
 PAPER_INITIAL_CURRENT = (0.2, 0.2)  # v^_w(0) of the paper's step-1 run [m/s]
@@ -134,41 +135,19 @@ def _start(c: np.void, s: Scenario) -> None:
     c["x0"][6:9] = (st.u, st.v, st.w)
 
 
-def step_count(time_limit_s: float, dt: float) -> int:
-    """Control steps before the time limit."""
-    return math.ceil(time_limit_s / dt - 1e-9)
-
-
-MAX_RECORDED_SAMPLES = 200_000  # a recorded case's rows: its log costs ~5 kB each to write
-
-
-def record_every(rate_hz: float, dt: float, n_steps: int) -> int:
-    """Steps between record rows: record_rate_hz's (every step at most), fewer if the mission
-    would record more than MAX_RECORDED_SAMPLES rows, so that memory stays bounded."""
-    return max(_every(rate_hz, dt), -(-n_steps // MAX_RECORDED_SAMPLES))
-
-
-def _every(rate_hz: float, dt: float) -> int:
-    """Steps between samples of a sensor or camera of the given rate (at least one; a rate so
-    low that it never samples stays within the record's integer)."""
-    samples_per_step = rate_hz * dt  # 0 when it underflows: a rate that never samples
-    every = 1.0 / samples_per_step if samples_per_step > 0 else math.inf
-    return max(1, round(every)) if every < 2**62 else 2**62  # inf: a rate of 1e-300 Hz
-
-
 def _navigation(c: np.void, s: Scenario) -> None:
     """The navigation mode and, for the filtered one, its sensors and model (sec. 3)."""
     nav = s.navigation
     c["nav_mode"] = NAV_MODES[nav.mode]
-    c["usbl_every"], c["usbl_sigma"] = _every(nav.usbl.rate_hz, s.dt), nav.usbl.sigma_m
+    c["usbl_every"], c["usbl_sigma"] = every(nav.usbl.rate_hz, s.dt), nav.usbl.sigma_m
     c["usbl_delay"] = round(nav.usbl.latency_s / s.dt)  # below NAV_HISTORY (validated)
-    c["dvl_every"], c["dvl_sigma"] = _every(nav.dvl.rate_hz, s.dt), nav.dvl.sigma_mps
-    c["depth_every"], c["depth_sigma"] = _every(nav.depth.rate_hz, s.dt), nav.depth.sigma_m
+    c["dvl_every"], c["dvl_sigma"] = every(nav.dvl.rate_hz, s.dt), nav.dvl.sigma_mps
+    c["depth_every"], c["depth_sigma"] = every(nav.depth.rate_hz, s.dt), nav.depth.sigma_m
     a = nav.ahrs
-    c["ahrs_every"] = _every(a.rate_hz, s.dt)
+    c["ahrs_every"] = every(a.rate_hz, s.dt)
     c["ahrs_sigma"] = (a.sigma_roll_pitch_rad, a.sigma_roll_pitch_rad, a.sigma_heading_rad)
     c["heading_bias_sigma"] = a.heading_bias_rad
-    c["gyro_every"], c["gyro_sigma"] = _every(nav.gyro.rate_hz, s.dt), nav.gyro.sigma_radps
+    c["gyro_every"], c["gyro_sigma"] = every(nav.gyro.rate_hz, s.dt), nav.gyro.sigma_radps
     _, v = _vehicle(s.vehicle.file)
     M, D = v.M_nominal, v.D_nominal  # the filter knows the nominal vehicle only
     c["nav_m"] = (M[0, 0], M[1, 1], M[2, 2])
@@ -357,7 +336,7 @@ def _camera(c: np.void, s: Scenario) -> None:
         cam.frame_loss > 0 or cam.occlusion.per_frame > 0 or s.water.c > 0 or c["ransac"]
     )
     c["occlusion_fraction"] = cam.occlusion.fixed_fraction
-    c["frame_every"] = _every(cam.frame_rate_hz or math.inf, s.dt)
+    c["frame_every"] = every(cam.frame_rate_hz or math.inf, s.dt)
     c["n_cam_outages"] = _outages(c["cam_outages"], cam.outages_s, s, "camera")
 
 

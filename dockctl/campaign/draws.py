@@ -1,0 +1,151 @@
+"""A campaign's Monte-Carlo draws: each parameter's values for every case, as arrays, from
+its distribution through a sampler's unit numbers (campaign.cases gives case i its draw
+i % draws)."""
+
+from __future__ import annotations
+
+import warnings
+from typing import Any, get_args
+
+import numpy as np
+
+from dockctl.campaign.models import MonteCarlo, Normal, TruncNormal, Uniform
+from dockctl.campaign.paths import SCENARIO_LEAVES
+
+_SAMPLER_KEY = (1 << 32,)  # spawn key of the sampler's stream, apart from the cases' (i,)
+
+
+class DrawError(ValueError):
+    """A distribution whose draws are not numbers (mean 1e300 with std 1e-300, ...)."""
+
+    def __init__(self, path: str, message: str):
+        self.path, self.message = path, message
+        super().__init__(f"{path}: {message}")
+
+
+class Picked:
+    """A parameter's draws from a set: the values and, per case, which one (as an array)."""
+
+    def __init__(self, values: list[Any], which: np.ndarray):
+        self.values, self.which = values, which
+
+    def __len__(self) -> int:
+        return len(self.which)
+
+    def __getitem__(self, j: int) -> Any:
+        return self.values[self.which[j]]
+
+
+Draws = np.ndarray | Picked  # one parameter's draws: numbers (float64 or int64), or picks
+
+
+def draws(mc: MonteCarlo, seed: int) -> dict[str, Draws]:
+    """Every Monte-Carlo draw, per path: mc.draws values each, as arrays (a million cases
+    of ten parameters are 80 MB, not the 350 MB of Python floats)."""
+    if not mc.params:
+        return {}
+    from scipy import stats  # imported here: a third of a second, only Monte-Carlo needs it
+    from scipy.stats import qmc
+
+    rng = np.random.default_rng(np.random.SeedSequence(seed, spawn_key=_SAMPLER_KEY))
+    d = len(mc.params)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # Sobol balance warning for non-powers of two
+        if mc.sampler == "saltelli":
+            u = saltelli_design(mc, rng)
+        elif mc.sampler == "sobol":
+            u = qmc.Sobol(d, scramble=True, rng=rng).random(mc.cases)
+        elif mc.sampler == "lhs":
+            u = qmc.LatinHypercube(d, rng=rng).random(mc.cases)
+        else:
+            u = rng.random((mc.cases, d))
+    with warnings.catch_warnings(), np.errstate(all="ignore"):  # overflow: checked by value
+        warnings.simplefilter("ignore")
+        return {
+            path: _values(path, dist, u[:, j], stats)
+            for j, (path, dist) in enumerate(mc.params.items())
+        }
+
+
+def saltelli_design(mc: MonteCarlo, rng: np.random.Generator) -> np.ndarray:
+    """Saltelli's design in the unit cube (SALib, scrambled Sobol): mc.draws rows, one
+    column a parameter, each then mapped through its distribution's inverse CDF."""
+    from SALib.sample import sobol as design  # imported here: a second (it loads pandas)
+
+    cube = {
+        "num_vars": len(mc.params),
+        "names": list(mc.params),
+        "bounds": [[0.0, 1.0]] * len(mc.params),
+    }
+    return design.sample(cube, mc.cases, calc_second_order=mc.second_order, seed=rng)
+
+
+EXTREMES = np.array([0.0, 1e-6, 0.5, 1 - 1e-6, 1.0])  # clipped to 1e-12 and 1 - 1e-12
+
+
+def draws_problem(mc: MonteCarlo) -> DrawError | None:
+    """Whether a distribution's draws can fail to be finite numbers, without drawing them:
+    each draw is its inverse CDF at a uniform number clipped into [1e-12, 1 - 1e-12], which
+    never falls as the number grows, so that the extremes bound every draw."""
+    from scipy import stats
+
+    with warnings.catch_warnings(), np.errstate(all="ignore"):
+        warnings.simplefilter("ignore")
+        for path, dist in mc.params.items():
+            try:
+                _values(path, dist, EXTREMES, stats)
+            except DrawError as exc:
+                return exc
+    return None
+
+
+def _values(path: str, dist: Any, u: np.ndarray, stats: Any) -> Draws:
+    """One parameter's draws from its uniform numbers u, clipped to the field's bounds."""
+    uj = np.clip(u, 1e-12, 1 - 1e-12)
+    if isinstance(dist, Uniform):
+        vals = dist.low + uj * (dist.high - dist.low)
+    elif isinstance(dist, Normal):
+        vals = stats.norm.ppf(uj, loc=dist.mean, scale=dist.std)
+    elif isinstance(dist, TruncNormal):
+        a, b = (dist.low - dist.mean) / dist.std, (dist.high - dist.mean) / dist.std
+        vals = stats.truncnorm.ppf(uj, a, b, loc=dist.mean, scale=dist.std)
+        vals = np.clip(vals, dist.low, dist.high)
+    else:
+        w = np.ones(len(dist.values)) if dist.weights is None else np.array(dist.weights)
+        edges = np.cumsum(w / w.sum())
+        idx = np.minimum(np.searchsorted(edges, uj, side="right"), len(dist.values) - 1)
+        return Picked(list(dist.values), idx)
+    bad = ~np.isfinite(vals)
+    if bad.any():
+        raise DrawError(
+            path,
+            f"draws are not finite numbers (the first: {vals[bad][0]}); the distribution "
+            "is beyond floating point",
+        )
+    leaf = SCENARIO_LEAVES[path]
+    vals = _clip_to(vals, leaf.bounds)
+    if int in get_args(leaf.annotation) or leaf.annotation is int:
+        return np.round(vals).astype(np.int64)
+    return np.asarray(vals, dtype=np.float64)
+
+
+def scalar(v: Any) -> Any:
+    """A drawn number as Python's (float or int), any other value as it is."""
+    return v.item() if isinstance(v, np.generic) else v
+
+
+def taken(d: Draws, j: list[int]) -> list[Any]:
+    """A parameter's draws j, as Python's numbers (or the values picked)."""
+    if isinstance(d, Picked):
+        return [d.values[w] for w in d.which[j].tolist()]
+    return d[j].tolist()
+
+
+def _clip_to(vals: np.ndarray, bounds: tuple) -> np.ndarray:
+    """Keep draws inside a field's bounds (open bounds: the nearest float inside)."""
+    lo, hi, lo_open, hi_open = bounds
+    if lo is not None:
+        vals = np.maximum(vals, np.nextafter(lo, np.inf) if lo_open else lo)
+    if hi is not None:
+        vals = np.minimum(vals, np.nextafter(hi, -np.inf) if hi_open else hi)
+    return vals
