@@ -18,7 +18,7 @@ from typing import Any
 
 import numpy as np
 
-from dockctl.campaign.draws import Draws, draws, scalar, taken
+from dockctl.campaign.draws import Draws, draws, taken
 from dockctl.campaign.models import Campaign, Normal, TruncNormal, Uniform
 from dockctl.campaign.paths import get_path, set_path
 from dockctl.campaign.scenario import Scenario
@@ -208,11 +208,11 @@ class Cases:
     def __getitem__(self, i: int) -> Case:
         if not 0 <= i < len(self):
             raise IndexError(i)
-        return self._case(i, self.seed(i))
+        return self.batch([i])[0]
 
     def batch(self, indices: Sequence[int]) -> list[Case]:
-        """The cases at indices, their seeds and drawn values taken at once (each as
-        __getitem__ gives it)."""
+        """The cases at indices, their seeds and drawn values taken at once (a drawn number
+        as Python's float or int)."""
         at = np.asarray(indices, dtype=np.int64)
         if len(at) and (at.min() < 0 or at.max() >= len(self)):
             raise IndexError(indices)
@@ -223,11 +223,6 @@ class Cases:
             Case(i, self.id(i), seeds[n], {**self._swept(i), **{p: c[n] for p, c in columns}})
             for n, i in enumerate(at.tolist())
         ]
-
-    def _case(self, i: int, seed: int) -> Case:
-        j = i % self.per_point
-        drawn = {p: scalar(v[j]) for p, v in self.draws.items()}
-        return Case(i, self.id(i), seed, {**self._swept(i), **drawn})
 
     def _swept(self, i: int) -> dict[str, Any]:
         return dict(zip(self.campaign.sweep, self.grid[i // self.per_point], strict=True))
