@@ -193,12 +193,11 @@ class Cases:
 
     def seed(self, i: int) -> int:
         """Case i's noise seed."""
-        seeds = self.campaign.case_seeds
-        by = i % self.per_point if self.campaign.common_random_numbers else i
-        return seeds[i] if seeds is not None else case_seed(self.campaign.seed, by)
+        return int(self.seeds([i])[0])
 
     def seeds(self, indices: Sequence[int]) -> np.ndarray:
-        """The noise seeds of the cases at indices, (N,) uint64: seed(i) of each, at once."""
+        """The noise seeds of the cases at indices, (N,) uint64: each the campaign's given
+        seed, or case_seed of its index (of its draw, with common random numbers)."""
         i = np.asarray(indices, dtype=np.int64)
         if self.campaign.case_seeds is not None:
             return np.array([self.campaign.case_seeds[k] for k in i], dtype=np.uint64)
