@@ -1,11 +1,12 @@
 import numpy as np
 import pytest
 
+from dockctl.campaign.camera import pattern_points
 from dockctl.campaign.scenario import Scenario
 from dockctl.sim import camera, docking
 from dockctl.sim.frames import rot_zyx
 from dockctl.sim.layout import PMAX, SIGNALS, STATE
-from dockctl.sim.pack import pack, pattern_points
+from dockctl.sim.pack import pack
 from dockctl.sim.phases import reference_image
 
 rng = np.random.default_rng(7)

@@ -1,6 +1,7 @@
 """Packing a batch (sim.pack): each case packs again only the parts whose scenario fields are
-not the batch's first case's, which must give the bytes of packing every case alone, and
-each part must declare every field it reads."""
+not the batch's first case's, or the parts its drawn numbers reach pack every case at once
+by columns (pack_columns), which must give the bytes of packing every case alone; and each
+part must declare every field it reads."""
 
 from __future__ import annotations
 
@@ -11,11 +12,13 @@ import numpy as np
 import pytest
 from pydantic import BaseModel
 
-from dockctl.campaign import Cases
+from dockctl.campaign import Campaign, Cases
 from dockctl.campaign.load import load
+from dockctl.campaign.paths import SCENARIO_LEAVES, get_path
 from dockctl.campaign.scenario import Scenario
 from dockctl.sim.layout import CONSTANTS
-from dockctl.sim.pack import PARTS, pack
+from dockctl.sim.pack import pack, pack_columns
+from dockctl.sim.parts import COLUMNWISE, PARTS
 
 ROOT = Path(__file__).resolve().parent.parent
 SHIPPED = sorted((ROOT / "scenarios").glob("*.yaml"))
@@ -99,3 +102,71 @@ def test_every_part_declares_the_fields_it_reads(path):
             assert seen, part.__name__
             missed = sorted(p for p in seen if not _covered(p, reads))
             assert not missed, f"{part.__name__} reads {missed}, not in its declared {reads}"
+
+
+def _by_columns(cases: Cases, indices: list[int]) -> np.ndarray | None:
+    """The batch packed by columns (None where it is packed case by case), after checking
+    that its params are those of each case's own scenario."""
+    specs = cases.batch(indices)
+    columns = cases.columns(specs)
+    if columns is None:
+        return None
+    for k, c in enumerate(specs):
+        used = cases.params(c, cases.scenario(c))
+        assert {p: col[k] for p, col in columns.params.items()} == used
+    return pack_columns(columns)
+
+
+@pytest.mark.parametrize("path", SHIPPED, ids=lambda p: p.stem)
+def test_a_batch_packed_by_columns_is_each_case_packed_alone(path):
+    cases = Cases(load(path).campaign)
+    for start, n in ((0, 1), (0, 2), (3, 3), (7, 20)):
+        indices = list(range(start, min(start + n, len(cases))))
+        if not indices:
+            continue
+        got = _by_columns(cases, indices)
+        # the shipped campaigns draw numbers the rules do not read, but for the faults and
+        # the choices of text rough_sea draws
+        assert (got is None) == (path.stem == "rough_sea" and len(indices) > 1), path.stem
+        if got is not None:
+            scenarios = [cases.scenario(c) for c in cases.batch(indices)]
+            assert _unlike(got, _alone(scenarios)) == []
+
+
+def _read_floats(s: Scenario) -> dict[str, float]:
+    """Every float field a part that packs by columns reads, with the base's value."""
+    seen: set[str] = set()
+    for part, _ in PARTS:
+        if part in COLUMNWISE:
+            part(np.zeros(1, CONSTANTS)[0], _Reads(s, seen))
+    values = {p: get_path(s, p) for p in sorted(seen)}
+    return {p: v for p, v in values.items() if type(v) is float}
+
+
+def test_each_float_a_columnwise_part_reads_packs_by_columns_as_alone(tmp_path):
+    base = Scenario(propulsion={"model": "thrusters"}, navigation={"mode": "filtered"})
+    fields = _read_floats(base)
+    assert {"current.speed", "vehicle.mass_error", "navigation.usbl.sigma_m"} <= set(fields)
+    by_columns = []
+    for path, v in fields.items():
+        lo, hi = SCENARIO_LEAVES[path].bounds[:2]
+        a, b = (v, v + 0.1) if v == 0 else sorted((0.8 * v, 1.2 * v))
+        a, b = max(a, lo) if lo is not None else a, min(b, hi) if hi is not None else b
+        campaign = Campaign(
+            name="columns",
+            base=base,
+            monte_carlo={"cases": 6, "params": {path: {"dist": "uniform", "low": a, "high": b}}},
+        )
+        cases = Cases(campaign)
+        got = _by_columns(cases, list(range(6)))
+        if got is not None:
+            scenarios = [cases.scenario(c) for c in cases]
+            assert _unlike(got, _alone(scenarios)) == [], path
+            by_columns.append(path)
+    # the others: a sensor's rate, which a part tests; the latency, which a rule reads
+    # case by case: what a rule reads (dt, the latency), what a part tests (a sensor's rate
+    # sets how many steps between its samples), and what reaches a part that does not pack
+    # by columns (the platform's place the mission's, a fault the camera's)
+    rates = {f"navigation.{s}.rate_hz" for s in ("ahrs", "depth", "dvl", "gyro", "usbl")}
+    others = {"dt", "navigation.usbl.latency_s", "platform.x", "platform.y"}
+    assert set(fields) - set(by_columns) == rates | others | {"faults.thruster.efficiency"}

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 from typing import Literal
 
+import numpy as np
 from pydantic import Field
 
 from dockctl.campaign.base import Section as _Model
@@ -121,3 +122,18 @@ class Water(_Model):
         if self.attenuation_per_m is not None:
             return self.attenuation_per_m
         return WATER_PRESETS.get(self.preset, 0.0)
+
+
+def focal_length(width: float, hfov_deg: float) -> float:
+    """f [px] of a pinhole camera with horizontal field of view hfov_deg."""
+    return 0.5 * width / np.tan(0.5 * np.radians(hfov_deg))
+
+
+def pattern_points(grid: int, span: float, nested_side: float) -> np.ndarray:
+    """Pattern in the platform plane, centred on the platform, (P, 2) [m]: grid + nested square."""
+    g = np.linspace(-0.5 * span, 0.5 * span, grid)
+    pts = [np.array([(a, b) for a in g for b in g])]
+    if nested_side > 0:
+        s = 0.5 * nested_side
+        pts.append(np.array([(-s, -s), (-s, s), (s, -s), (s, s)]))
+    return np.concatenate(pts)

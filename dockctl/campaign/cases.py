@@ -20,6 +20,7 @@ import numpy as np
 
 from dockctl.campaign.draws import Draws, draws, taken
 from dockctl.campaign.models import Campaign, Normal, TruncNormal, Uniform
+from dockctl.campaign.overlay import Overlay, Tree, column, rules_read, tree
 from dockctl.campaign.paths import get_path, set_path
 from dockctl.campaign.scenario import Scenario
 from dockctl.campaign.seeds import spawned_seeds
@@ -60,28 +61,6 @@ def _copyable(values: dict[str, Any]) -> bool:
 @functools.lru_cache(maxsize=256)
 def _after_only_along(paths: tuple[str, ...]) -> bool:
     return all(_AFTER_ONLY.get(p.rpartition(".")[0], False) for p in paths)
-
-
-Tree = tuple[tuple[tuple[str, int], ...], tuple[tuple[str, "Tree"], ...]]
-
-
-@functools.lru_cache(maxsize=256)
-def _tree(paths: tuple[str, ...]) -> Tree:
-    """The dotted paths as a tree of a section: its own fields (name, the path's position)
-    and its sections on the paths (name, their tree)."""
-    root: tuple[dict, dict] = ({}, {})
-    for i, path in enumerate(paths):
-        *parents, leaf = path.split(".")
-        node = root
-        for key in parents:
-            node = node[1].setdefault(key, ({}, {}))
-        node[0][leaf] = i
-    return _frozen(root)
-
-
-def _frozen(node: tuple[dict, dict]) -> Tree:
-    leaves, sections = node
-    return tuple(leaves.items()), tuple((k, _frozen(s)) for k, s in sections.items())
 
 
 def _copied(model: Any, tree: Tree, values: tuple[Any, ...]) -> Any:
@@ -160,6 +139,23 @@ class Case:
     id: str
     seed: int
     overrides: dict[str, Any]  # swept and drawn values, by dotted path
+
+
+@dataclass(frozen=True)
+class Columns:
+    """A batch of cases as one scenario: base, the campaign's with the values its cases
+    share, and view, base with each path they set differently read as the array of their
+    values; params, the values each case uses (Cases.params), by path in the cases' order."""
+
+    base: Scenario
+    view: Overlay
+    varying: tuple[str, ...]  # the paths view reads as arrays
+    params: dict[str, list[Any]]
+
+    def __len__(self) -> int:
+        return self.n
+
+    n: int = 0
 
 
 class Cases:
@@ -249,7 +245,7 @@ class Cases:
             for path, value in case.overrides.items():
                 doc = set_path(doc, path, value)
             return Scenario.model_validate(doc)
-        s = _copied(self._base_scenario, _tree(tuple(values)), tuple(values.values()))
+        s = _copied(self._base_scenario, tree(tuple(values)), tuple(values.values()))
         for model in _models_along(s, values):
             for rule in type(model).__pydantic_decorators__.model_validators.values():
                 rule.func(model)
@@ -265,6 +261,32 @@ class Cases:
             s = Scenario.model_validate(set_path(self._base, path, value))
             self._coerced[key] = get_path(s, path)
         return self._coerced[key]
+
+    def columns(self, specs: Sequence[Case]) -> Columns | None:
+        """The cases as columns (Columns), where the values they set differently are all
+        floats that no model rule reads; None otherwise (each case is its own scenario)."""
+        if not specs:
+            return None
+        shared, varying = {}, {}
+        for p, v in specs[0].overrides.items():
+            try:
+                values = [self._validated(p, c.overrides[p]) for c in specs]
+            except TypeError:  # unhashable: a list or a mapping
+                return None
+            if all(x == values[0] and type(x) is type(values[0]) for x in values):
+                shared[p] = v
+            elif (col := column(values)) is not None:
+                varying[p] = col
+            else:
+                return None
+        base = self.scenario(Case(-1, "", 0, shared))
+        paths = tuple(varying)
+        if rules_read(base, paths):
+            return None
+        params = {p: [get_path(base, p)] * len(specs) for p in shared}  # as validated
+        params.update((p, col.tolist()) for p, col in varying.items())
+        view = Overlay(base, tree(paths), tuple(varying.values()))
+        return Columns(base, view, paths, params, len(specs))
 
     def params(self, case: Case, scenario: Scenario) -> dict[str, Any]:
         """The values the case uses for its swept and drawn paths, as validated and applied."""

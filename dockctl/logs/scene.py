@@ -11,11 +11,11 @@ from typing import Any
 
 import numpy as np
 
+from dockctl.campaign.camera import pattern_points
 from dockctl.campaign.scenario import Scenario
 from dockctl.logs import cdr
 from dockctl.logs.channels import json_channel
 from dockctl.logs.mcap import McapFile
-from dockctl.sim.pack import pattern_points
 
 SCENE_RATE_HZ = 2.0  # the scene carries the growing trajectory line: a few Hz is enough
 TRAIL_RATE_HZ = 5.0  # points per second of the trajectory line

@@ -29,7 +29,7 @@ from dockctl.fsutil import atomic_write
 from dockctl.logs.write import CaseLog, LoggedCase
 from dockctl.report.table import Layout
 from dockctl.run.rows import batch_rows
-from dockctl.sim.pack import pack
+from dockctl.sim.pack import pack, pack_columns
 from dockctl.sim.row import CaseRow, case_row, error_row
 
 BATCH = 20  # cases a batch: small enough to keep the workers evenly busy to the end
@@ -196,26 +196,38 @@ def _simulate_and_log(plan: Plan, cases: Cases, specs: list[Case]) -> Done:
     batch's and the rows made from those arrays (run.rows). --logs failures runs the cases
     unrecorded, then the failed ones it keeps a log of again, recorded
     (run.lifetime.Run._log_failures): the same bits. A case that raises is an error row."""
-    scenarios = [cases.scenario(c) for c in specs]
-    consts = pack(scenarios)
     if plan.logs == "all":
-        return Done.of(plan.table, _recorded(plan, cases, specs, scenarios, consts))
+        scenarios = [cases.scenario(c) for c in specs]
+        return Done.of(plan.table, _recorded(plan, cases, specs, scenarios, pack(scenarios)))
+    columns = cases.columns(specs)
+    consts = None if columns is None else pack_columns(columns)
+    if consts is not None:
+        variants, params = [columns.base.control.variant] * len(specs), columns.params
+    else:  # a value that is not a number, or one that a model rule reads: case by case
+        scenarios = [cases.scenario(c) for c in specs]
+        consts, variants = pack(scenarios), [s.control.variant for s in scenarios]
+        used = [cases.params(c, s) for c, s in zip(specs, scenarios, strict=True)]
+        params = {p: [u[p] for u in used] for p in specs[0].overrides} if specs else {}
+    return _unrecorded(plan, specs, consts, variants, params)
+
+
+def _unrecorded(plan: Plan, specs, consts, variants, params) -> Done:
+    """The cases flown unrecorded (params: the values each uses, by path) and their rows."""
     from dockctl.sim import plugins  # the compiled core, only where it runs
     from dockctl.sim.layout import SIGNALS, STATE
 
     states, sigs, blank = np.zeros(len(specs), STATE), np.zeros(1, SIGNALS), np.zeros(1, SIGNALS)
     errors = {}
-    for k, (c, s) in enumerate(zip(specs, scenarios, strict=True)):
+    for k, (c, variant) in enumerate(zip(specs, variants, strict=True)):
         sigs[:] = blank
         try:
-            plugins.fly(consts[k : k + 1], states[k : k + 1], sigs, c.seed, s.control.variant)
+            plugins.fly(consts[k : k + 1], states[k : k + 1], sigs, c.seed, variant)
         except Exception:  # noqa: BLE001 - the case is an error row, its batch goes on
             errors[k] = _raised()
-    params = [
-        c.overrides if k in errors else cases.params(c, s)
-        for k, (c, s) in enumerate(zip(specs, scenarios, strict=True))
-    ]
-    flown = [controller_of(s.control.variant) for s in scenarios]
+    for k in errors:  # its row gives the values it was given
+        for p, col in params.items():
+            col[k] = specs[k].overrides[p]
+    flown = [controller_of(v) for v in variants]
     rows = batch_rows(plan.table, specs, params, consts, states, errors, flown)
     return Done(rows, {}, {})
 

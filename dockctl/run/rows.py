@@ -26,15 +26,15 @@ _SUCCESS_CODES = [OUTCOMES.index(o) for o in sorted(SUCCESS_OUTCOMES)]
 def batch_rows(
     layout: Layout,
     cases: Sequence[Case],
-    params: Sequence[dict[str, Any]],
+    params: dict[str, list[Any]],
     consts: np.ndarray,
     states: np.ndarray,
     errors: dict[int, str],
     controllers: Sequence[str],
 ) -> pa.RecordBatch:
-    """The rows of cases (params: the values each used, by path; consts and states: their
-    records, (N,) each; errors: why, by position, of those that raised; controllers: what
-    each flew, as rows name it)."""
+    """The rows of cases (params: the values they used, by path, in their order; consts and
+    states: their records, (N,) each; errors: why, by position, of those that raised;
+    controllers: what each flew, as rows name it)."""
     ok = np.ones(len(cases), bool)
     ok[list(errors)] = False
     code = states["outcome"]
@@ -51,7 +51,7 @@ def batch_rows(
     cols.append(_where(diverged, states["diverged_step"].tolist()))
     cols += [_rounded(m[k], ok) for k in MARGINS]
     for p, kind in layout.params:
-        values = [v.get(p) for v in params]
+        values = params.get(p, [None] * len(cases))
         cols.append([stored(v) for v in values] if kind == "json" else values)
     for a in layout.saturation:
         cols += _saturation(a, consts, states, ok)
