@@ -5,7 +5,6 @@ bits), but no CaseResult or row dict a case. A case that raised has error_row's 
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 from typing import Any
 
@@ -102,12 +101,18 @@ def _saturation(a: str, c: np.ndarray, s: np.ndarray, ok: np.ndarray) -> list[li
     return [_rounded(k / n_ctl, has), _rounded(k * c["dt"], has), _rounded(peak, has)]
 
 
+_ROUND = f"{{:.{FLOAT_DIGITS}g}}".format  # sim.row.rounded's format, made once
+
+
 def _rounded(v: np.ndarray, keep: np.ndarray) -> list[float | None]:
     """sim.row.rounded of each value kept (None for the others)."""
-    return [
-        float(f"{x:.{FLOAT_DIGITS}g}") if k and math.isfinite(x) else None
-        for x, k in zip(v.tolist(), keep.tolist(), strict=True)
-    ]
+    kept = keep & np.isfinite(v)
+    if kept.all():
+        return list(map(float, map(_ROUND, v.tolist())))
+    out: list[float | None] = [None] * len(v)
+    for i, x in zip(np.flatnonzero(kept).tolist(), v[kept].tolist(), strict=True):
+        out[i] = float(_ROUND(x))
+    return out
 
 
 def _where(keep: np.ndarray, values: list[Any]) -> list[Any]:
