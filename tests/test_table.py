@@ -4,6 +4,9 @@ there."""
 
 from __future__ import annotations
 
+import subprocess
+import sys
+
 import numpy as np
 import pyarrow as pa
 import pyarrow.parquet as pq
@@ -123,3 +126,14 @@ def test_a_sample_draws_the_rows_evenly_with_the_figures_fields(tmp_path):
     n = len(t)
     at = np.linspace(0, n - 1, 3).round().astype(int)
     assert n > 3 and t.sample(3) == [_drawn(r) for _, r in t.rows(at)]
+
+
+def test_a_conversion_leaves_pandas_unloaded_and_importable():
+    # pyarrow would import pandas (SALib's) at the first pa.array of every dockctl process
+    code = (
+        "import sys; import pyarrow as pa; import dockctl.report.table; "
+        "pa.array([1.0, None]); pa.array(['a']); print('pandas' in sys.modules); "
+        "import pandas; print(pa.table({'a': [1, 2]}).to_pandas().shape)"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.split("\n")[:2] == ["False", "(2, 1)"]

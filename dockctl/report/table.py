@@ -19,6 +19,7 @@ import csv
 import functools
 import io
 import json
+import sys
 from collections.abc import Iterable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
@@ -35,6 +36,33 @@ from dockctl.campaign.propulsion import THRUSTER_NAMES
 from dockctl.sim.result import MARGINS, SUCCESS_OUTCOMES
 from dockctl.sim.row import ALL_OUTCOMES, CaseRow, Margins, Saturation
 from dockctl.sim.vehicle import ACTUATORS
+
+
+class _PandasAbsent:
+    """A finder on sys.meta_path that answers `import pandas` with ImportError."""
+
+    @staticmethod
+    def find_spec(name: str, path: Any = None, target: Any = None) -> None:
+        if name.partition(".")[0] == "pandas":
+            raise ImportError("pandas left unloaded by dockctl")
+
+
+def _pandas_unprobed() -> None:
+    """pyarrow asks once a process whether pandas can be imported, at its first conversion
+    (any pa.array), and imports it where it is installed (SALib needs it): 54 MB and a few
+    tenths of a second in every dockctl process, for nothing dockctl asks of pandas. Asked
+    while pandas cannot be imported, its answer is no; pandas stays importable (SALib
+    imports it for itself, and pyarrow would where a conversion to pandas asked for it)."""
+    if "pandas" in sys.modules:
+        return
+    sys.meta_path.insert(0, _PandasAbsent)
+    try:
+        pa.array([0])
+    finally:
+        sys.meta_path.remove(_PandasAbsent)
+
+
+_pandas_unprobed()
 
 TABLE = "cases.parquet"
 ROW_GROUP = 16_384  # rows a row group: what a merge or a read holds at a time (5 MB)
