@@ -251,12 +251,15 @@ class Table:
         """A column as numpy: numbers as float64 with NaN for null (counts too, when any is
         null), flags as bool, text as objects (None for null; one object per distinct text,
         not per row)."""
-        col = self.file.read(columns=[name]).column(0)
-        if pa.types.is_string(col.type):
-            d = pc.dictionary_encode(col).combine_chunks()
+        if pa.types.is_string(self.file.schema_arrow.field(name).type):
+            # read as the dictionary Parquet holds it: a million short texts (or nulls) are
+            # never each made, which takes several times the column's size at its peak
+            col = pq.ParquetFile(self.path, read_dictionary=[name]).read(columns=[name])
+            d = col.column(0).unify_dictionaries().combine_chunks()
             values = np.array([*d.dictionary.to_pylist(), None], dtype=object)
             out = values[d.indices.fill_null(len(values) - 1).to_numpy()]
         else:
+            col = self.file.read(columns=[name]).column(0)
             out = col.to_numpy()
         del col
         pa.default_memory_pool().release_unused()  # the pages read: not kept by the allocator

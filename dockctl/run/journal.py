@@ -197,6 +197,7 @@ class Journal:
         finally:
             if table is not None:
                 table.close()  # the table replaced: its reader held the old file
+            pa.default_memory_pool().release_unused()  # the writer's: 35 MB of a million rows
         if self.parts.is_dir():  # merged, or skipped with a notice: the table replaces them
             for path in self.parts.glob("*.parquet"):
                 path.unlink()
