@@ -32,11 +32,11 @@ def test_sensors_sample_at_their_own_rates():
 
 def test_the_heading_bias_is_drawn_once_per_case_from_its_seed():
     c = pack([Scenario(**FILTERED)])[0]
-    biases = [Noise(c, seed).heading_bias(c) for seed in range(400)]
-    assert Noise(c, 7).heading_bias(c) == biases[7]
+    biases = [Noise(c, seed).heading_bias() for seed in range(400)]
+    assert Noise(c, 7).heading_bias() == biases[7]
     assert np.std(biases) == pytest.approx(0.02, rel=0.1)
     white = pack([Scenario()])[0]
-    assert Noise(white, 7).heading_bias(white) == 0.0
+    assert Noise(white, 7).heading_bias() == 0.0
 
 
 def test_the_filter_estimates_position_and_current_from_its_sensors():

@@ -139,7 +139,7 @@ def test_with_30_percent_of_the_pattern_hidden_the_error_stays_within_1_cm_at_1_
     c = pack([Scenario(camera={"pixel_noise_px": 0.5, "occlusion": {"fixed_fraction": 0.3}})])[0]
     worst = 0.0
     for seed in range(50):
-        occluded = Noise(c, seed).occluded(c)
+        occluded = Noise(c, seed).occluded()
         assert occluded.sum() == round(0.3 * c["n_points"])
         x = random_state(c, (1.0, 1.0))
         x[3:5] *= 0.2  # a docking attitude

@@ -110,10 +110,10 @@ def test_a_case_that_raises_is_an_error_row_and_its_batch_goes_on(monkeypatch):
     plan = batch.Plan(campaign, "none", None)
     flown = plugins.fly
 
-    def fly(cs, ss, sigs, seed, variant):
+    def fly(cs, ss, sigs, seed, variant, plan):
         if seed == Cases(campaign).seed(1):
             raise ZeroDivisionError("a stand-in for a case that fails")
-        flown(cs, ss, sigs, seed, variant)
+        flown(cs, ss, sigs, seed, variant, plan)
 
     monkeypatch.setattr(plugins, "fly", fly)
     rows = plan.table.rows(_batched(plan, [0, 1, 2]).rows)

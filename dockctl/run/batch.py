@@ -215,13 +215,15 @@ def _unrecorded(plan: Plan, specs, consts, variants, params) -> Done:
     """The cases flown unrecorded (params: the values each uses, by path) and their rows."""
     from dockctl.sim import plugins  # the compiled core, only where it runs
     from dockctl.sim.layout import SIGNALS, STATE
+    from dockctl.sim.navigation import noise_plans
 
     states, sigs, blank = np.zeros(len(specs), STATE), np.zeros(1, SIGNALS), np.zeros(1, SIGNALS)
     errors = {}
+    plans = noise_plans(consts)
     for k, (c, variant) in enumerate(zip(specs, variants, strict=True)):
         sigs[:] = blank
         try:
-            plugins.fly(consts[k : k + 1], states[k : k + 1], sigs, c.seed, variant)
+            plugins.fly(consts[k : k + 1], states[k : k + 1], sigs, c.seed, variant, plans[k])
         except Exception:  # noqa: BLE001 - the case is an error row, its batch goes on
             errors[k] = _raised()
     for k in errors:  # its row gives the values it was given

@@ -214,17 +214,24 @@ def simulate_case(
 
 
 def fly(
-    cs: np.ndarray, ss: np.ndarray, sigs: np.ndarray, seed: int, record: bool, hooks: np.ndarray
+    cs: np.ndarray,
+    ss: np.ndarray,
+    sigs: np.ndarray,
+    seed: int,
+    record: bool,
+    hooks: np.ndarray,
+    plan: tuple | None = None,
 ) -> np.ndarray | None:
     """One mission on one-record arrays (a case's constants, a zero state and signals: views
-    into a batch's arrays will do), its end in ss[0]; its recorded rows, with record. A
+    into a batch's arrays will do), its end in ss[0]; its recorded rows, with record; plan:
+    its noise plan (sim.navigation.noise_plans), where a batch made them at once. A
     plugin's hook that fails raises PluginError."""
     c, s = cs[0], ss[0]
-    noise = Noise(c, seed)
-    s["heading_bias"] = noise.heading_bias(c)
-    s["first_fix"] = noise.first_fix(c)
-    s["cur_dev"] = noise.current_start(c)
-    s["occluded"] = noise.occluded(c)
+    noise = Noise(c, seed, plan)
+    s["heading_bias"] = noise.heading_bias()
+    s["first_fix"] = noise.first_fix()
+    s["cur_dev"] = noise.current_start()
+    s["occluded"] = noise.occluded()
     _start(cs, ss)
     n_rows = int(c["n_steps"]) // int(c["record_every"]) + 2 if record else 0
     rec = np.zeros((n_rows, N_CHANNELS))

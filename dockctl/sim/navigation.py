@@ -34,22 +34,53 @@ NAVIGATION, PIXELS, BIAS, FIRST_FIX, CURRENT, CURRENT_START = 0, 1, 2, 3, 4, 5  
 FAILS, CAMERA_FAILS, OCCLUSION, CAMERA_OUTLIERS = 6, 7, 8, 9
 
 
+def noise_plans(cs: np.ndarray) -> list[tuple]:
+    """Each case's noise plan from its constants (cs, (N,) records, read as arrays): which of
+    its streams it draws (Noise's flags) and what its one-off draws scale or shape, one
+    tuple a case in Noise's order."""
+    cam, mode, P = cs["cam_enabled"].astype(bool), cs["nav_mode"], cs["n_points"]
+    columns = (
+        (mode == NAV_FILTERED) | ((mode != NAV_IDEAL) & (cs["nav_sigma"] > 0).any(axis=-1)),
+        np.where(cam, cs["pixel_noise"], 0.0),
+        P,
+        cs["cur_varies"].astype(bool) & (cs["cur_sigma"] > 0).any(axis=-1),
+        cs["fails_on"].astype(bool),
+        cs["cam_fails_on"].astype(bool) & cam,
+        (cs["point_outlier_p"] > 0) & cam,
+        mode == NAV_FILTERED,
+        cs["heading_bias_sigma"],
+        cs["usbl_sigma"],
+        cs["x0"][:, :2],
+        cs["cur_sigma"],
+        np.round(cs["occlusion_fraction"] * P).astype(np.int64),  # as Python's round
+    )
+    return list(zip(*(col.tolist() for col in columns), strict=True))
+
+
 class Noise:
-    """The unit navigation noise and the pixel noise [px] of one case."""
+    """The unit navigation noise and the pixel noise [px] of one case (c: its constants
+    record; plan: its noise_plans tuple, where a batch made them at once)."""
 
     NONE_NAV = np.zeros((0, 12))
     NONE_PIXELS = np.zeros((0, PMAX, 2))
 
-    def __init__(self, c: np.void, seed: int):
+    def __init__(self, c: np.void, seed: int, plan: tuple | None = None):
         self.seed = seed
-        mode = c["nav_mode"]
-        self.nav_on = mode == NAV_FILTERED or (mode != NAV_IDEAL and (c["nav_sigma"] > 0).any())
-        self.sigma_px = float(c["pixel_noise"]) if c["cam_enabled"] else 0.0
-        self.P = int(c["n_points"])
-        self.current_on = bool(c["cur_varies"]) and bool((c["cur_sigma"] > 0).any())
-        self.fails_on = bool(c["fails_on"])
-        self.cam_fails_on = bool(c["cam_fails_on"]) and bool(c["cam_enabled"])
-        self.outliers_on = c["point_outlier_p"] > 0 and bool(c["cam_enabled"])
+        (
+            self.nav_on,
+            self.sigma_px,
+            self.P,
+            self.current_on,
+            self.fails_on,
+            self.cam_fails_on,
+            self.outliers_on,
+            self.filtered,
+            self.bias_sigma,
+            self.fix_sigma,
+            self.start,
+            self.cur_sigma,
+            self.hidden,
+        ) = noise_plans(np.array([c]))[0] if plan is None else plan
         self.any = self.nav_on or self.sigma_px > 0 or self.current_on
 
     def _draw(self, stream: int, chunk: int, width: int, rows: int) -> np.ndarray:
@@ -93,35 +124,35 @@ class Noise:
             out[:, POINT_OUTLIER:] = self._uniform(CAMERA_OUTLIERS, chunk, width, rows)
         return out
 
-    def occluded(self, c: np.void) -> np.ndarray:
+    def occluded(self) -> np.ndarray:
         """The points a fixed occlusion hides for the whole case (PMAX,): the first share of
         a permutation of the pattern drawn per case."""
         out = np.zeros(PMAX, dtype=bool)
-        n = round(float(c["occlusion_fraction"]) * int(c["n_points"]))
-        if n:
-            order = np.random.default_rng([self.seed, OCCLUSION, 0]).permutation(int(c["n_points"]))
-            out[order[:n]] = True
+        if self.hidden:
+            order = np.random.default_rng([self.seed, OCCLUSION, 0]).permutation(self.P)
+            out[order[: self.hidden]] = True
         return out
 
-    def current_start(self, c: np.void) -> np.ndarray:
+    def current_start(self) -> np.ndarray:
         """The process's deviation at t = 0, a draw of its stationary distribution."""
         if not self.current_on:
             return np.zeros(2)
         draw = np.random.default_rng([self.seed, CURRENT_START, 0]).standard_normal(2)
-        return np.asarray(c["cur_sigma"]) * draw
+        return np.asarray(self.cur_sigma) * draw
 
-    def heading_bias(self, c: np.void) -> float:
+    def heading_bias(self) -> float:
         """The AHRS heading bias of the case [rad]: one draw of N(0, sigma^2), filtered mode."""
-        sigma = float(c["heading_bias_sigma"])
-        if c["nav_mode"] != NAV_FILTERED or sigma == 0:
+        if not self.filtered or self.bias_sigma == 0:
             return 0.0
-        return sigma * float(np.random.default_rng([self.seed, BIAS, 0]).standard_normal())
+        return self.bias_sigma * float(
+            np.random.default_rng([self.seed, BIAS, 0]).standard_normal()
+        )
 
-    def first_fix(self, c: np.void) -> np.ndarray:
+    def first_fix(self) -> np.ndarray:
         """The USBL fix the navigation filter starts from: the start position with one draw of
         the fix noise, filtered mode (else the start position) [m]."""
-        fix = np.array(c["x0"][:2], dtype=np.float64)
-        if c["nav_mode"] == NAV_FILTERED:
+        fix = np.array(self.start, dtype=np.float64)
+        if self.filtered:
             draw = np.random.default_rng([self.seed, FIRST_FIX, 0]).standard_normal(2)
-            fix += float(c["usbl_sigma"]) * draw
+            fix += self.fix_sigma * draw
         return fix

@@ -182,14 +182,22 @@ def simulate(c: np.void, seed: int, record: bool, variant: str) -> Any:
         return simulate_case(c, seed, record, loaded.addresses)
 
 
-def fly(cs: np.ndarray, ss: np.ndarray, sigs: np.ndarray, seed: int, variant: str) -> None:
-    """One case of that controller, unrecorded, on one-record arrays (sim.mission.fly): its
-    end state in ss[0]; a hook that fails raises PluginError as simulate's does."""
+def fly(
+    cs: np.ndarray,
+    ss: np.ndarray,
+    sigs: np.ndarray,
+    seed: int,
+    variant: str,
+    plan: tuple | None = None,
+) -> None:
+    """One case of that controller, unrecorded, on one-record arrays (sim.mission.fly, plan
+    its noise plan): its end state in ss[0]; a hook that fails raises PluginError as
+    simulate's does."""
     from dockctl.sim import mission
 
     loaded = load(variant)
     with _reported(loaded):
-        mission.fly(cs, ss, sigs, seed, False, loaded.addresses)
+        mission.fly(cs, ss, sigs, seed, False, loaded.addresses, plan)
 
 
 @contextlib.contextmanager
