@@ -209,3 +209,28 @@ def test_a_combination_that_breaks_a_rule_of_the_whole_is_refused(tmp_path):
     assert cases.scenario(cases[0]).dt == 0.01
     with pytest.raises(ValueError, match="shorter than one step of dt = 0.1 s"):
         cases.scenario(cases[1])
+
+
+def test_the_quantile_functions_are_scipy_stats_own_bits():
+    from scipy import stats
+
+    from dockctl.campaign.quantiles import norm_ppf, truncnorm_ppf
+
+    rng = np.random.default_rng(3)
+    ends = np.array([1e-12, 1e-6, 0.5, 1 - 1e-6, 1 - 1e-12])
+    for trial in range(300):
+        mean = rng.normal() * 10.0 ** rng.integers(-3, 4)
+        std = abs(rng.normal()) * 10.0 ** rng.integers(-3, 3) + 1e-9
+        low = mean + 5 * std * rng.normal()
+        high = low + 6 * std * abs(rng.normal()) + 1e-9
+        if trial % 3:  # far in either tail, where the truncated normal is computed in logs
+            side = 1 if trial % 3 == 1 else -1
+            low, high = sorted((mean + side * 38 * std, mean + side * 40 * std))
+        u = np.concatenate([rng.random(20), ends])
+        a, b = (low - mean) / std, (high - mean) / std
+        want = stats.truncnorm.ppf(u, a, b, loc=mean, scale=std)
+        assert truncnorm_ppf(u, a, b, mean, std).tobytes() == want.tobytes(), (mean, std, a, b)
+        want = stats.norm.ppf(u, loc=mean, scale=std)
+        assert norm_ppf(u, mean, std).tobytes() == want.tobytes()
+    a = b = (1.0 - 1e300) / 1e-300  # beyond floating point: not a distribution
+    assert np.isnan(truncnorm_ppf(ends, a, b, 1e300, 1e-300)).all()

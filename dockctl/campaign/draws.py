@@ -11,6 +11,7 @@ import numpy as np
 
 from dockctl.campaign.models import MonteCarlo, Normal, TruncNormal, Uniform
 from dockctl.campaign.paths import SCENARIO_LEAVES
+from dockctl.campaign.quantiles import norm_ppf, truncnorm_ppf
 
 _SAMPLER_KEY = (1 << 32,)  # spawn key of the sampler's stream, apart from the cases' (i,)
 
@@ -44,9 +45,6 @@ def draws(mc: MonteCarlo, seed: int) -> dict[str, Draws]:
     of ten parameters are 80 MB, not the 350 MB of Python floats)."""
     if not mc.params:
         return {}
-    from scipy import stats  # imported here: a third of a second, only Monte-Carlo needs it
-    from scipy.stats import qmc
-
     rng = np.random.default_rng(np.random.SeedSequence(seed, spawn_key=_SAMPLER_KEY))
     d = len(mc.params)
     with warnings.catch_warnings():
@@ -54,17 +52,22 @@ def draws(mc: MonteCarlo, seed: int) -> dict[str, Draws]:
         if mc.sampler == "saltelli":
             u = saltelli_design(mc, rng)
         elif mc.sampler == "sobol":
-            u = qmc.Sobol(d, scramble=True, rng=rng).random(mc.cases)
+            u = _qmc().Sobol(d, scramble=True, rng=rng).random(mc.cases)
         elif mc.sampler == "lhs":
-            u = qmc.LatinHypercube(d, rng=rng).random(mc.cases)
+            u = _qmc().LatinHypercube(d, rng=rng).random(mc.cases)
         else:
             u = rng.random((mc.cases, d))
     with warnings.catch_warnings(), np.errstate(all="ignore"):  # overflow: checked by value
         warnings.simplefilter("ignore")
-        return {
-            path: _values(path, dist, u[:, j], stats)
-            for j, (path, dist) in enumerate(mc.params.items())
-        }
+        params = enumerate(mc.params.items())
+        return {path: drawn_values(path, dist, u[:, j]) for j, (path, dist) in params}
+
+
+def _qmc() -> Any:
+    """scipy.stats.qmc, imported where a sampler needs it: scipy.stats takes 1.3 s to load."""
+    from scipy.stats import qmc
+
+    return qmc
 
 
 def saltelli_design(mc: MonteCarlo, rng: np.random.Generator) -> np.ndarray:
@@ -87,28 +90,26 @@ def draws_problem(mc: MonteCarlo) -> DrawError | None:
     """Whether a distribution's draws can fail to be finite numbers, without drawing them:
     each draw is its inverse CDF at a uniform number clipped into [1e-12, 1 - 1e-12], which
     never falls as the number grows, so that the extremes bound every draw."""
-    from scipy import stats
-
     with warnings.catch_warnings(), np.errstate(all="ignore"):
         warnings.simplefilter("ignore")
         for path, dist in mc.params.items():
             try:
-                _values(path, dist, EXTREMES, stats)
+                drawn_values(path, dist, EXTREMES)
             except DrawError as exc:
                 return exc
     return None
 
 
-def _values(path: str, dist: Any, u: np.ndarray, stats: Any) -> Draws:
+def drawn_values(path: str, dist: Any, u: np.ndarray) -> Draws:
     """One parameter's draws from its uniform numbers u, clipped to the field's bounds."""
     uj = np.clip(u, 1e-12, 1 - 1e-12)
     if isinstance(dist, Uniform):
         vals = dist.low + uj * (dist.high - dist.low)
     elif isinstance(dist, Normal):
-        vals = stats.norm.ppf(uj, loc=dist.mean, scale=dist.std)
+        vals = norm_ppf(uj, dist.mean, dist.std)
     elif isinstance(dist, TruncNormal):
         a, b = (dist.low - dist.mean) / dist.std, (dist.high - dist.mean) / dist.std
-        vals = stats.truncnorm.ppf(uj, a, b, loc=dist.mean, scale=dist.std)
+        vals = truncnorm_ppf(uj, a, b, dist.mean, dist.std)
         vals = np.clip(vals, dist.low, dist.high)
     else:
         w = np.ones(len(dist.values)) if dist.weights is None else np.array(dist.weights)

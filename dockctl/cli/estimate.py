@@ -85,11 +85,11 @@ class Margins:
 
     def drawn(self, z: np.ndarray) -> dict[str, Any]:
         """Each drawn parameter's values at the rows of z."""
-        from dockctl.campaign.draws import _values
+        from dockctl.campaign.draws import drawn_values
 
         u = self.stats.norm.cdf(z)
         params = self.c.monte_carlo.params.items()
-        return {p: _values(p, d, u[:, k], self.stats) for k, (p, d) in enumerate(params)}
+        return {p: drawn_values(p, d, u[:, k]) for k, (p, d) in enumerate(params)}
 
     def at(self, z: np.ndarray) -> dict[str, dict[str, Any]]:
         """Each drawn parameter's normal score and value at one point z."""
