@@ -151,11 +151,10 @@ class Columns:
     view: Overlay
     varying: tuple[str, ...]  # the paths view reads as arrays
     params: dict[str, list[Any]]
+    n: int  # cases
 
     def __len__(self) -> int:
         return self.n
-
-    n: int = 0
 
 
 class Cases:

@@ -54,9 +54,8 @@ class Overlay:
                 raise ReachedError(name)
             return self._values[self._leaves[name]]
         if name in self._sections:
-            sub = Overlay(getattr(self._model, name), self._sections[name], self._values)
-            sub._strict = self._strict
-            return sub
+            model, tree = getattr(self._model, name), self._sections[name]
+            return Overlay(model, tree, self._values, self._strict)
         return getattr(self._model, name)
 
 

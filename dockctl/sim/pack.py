@@ -21,15 +21,10 @@ def pack(scenarios: Sequence[Scenario]) -> np.ndarray:
     on a case's swept and drawn paths, the others are the base's own objects), so each case
     starts as a copy of the first one's record and packs again only the parts whose fields
     are not the first case's: the same bytes as packing every part of every case."""
-    out = np.zeros(len(scenarios), CONSTANTS)
-    PACKING.clear()  # a vehicle file is read once a pack (an edit shows in the next)
     if not len(scenarios):
-        return out
+        return np.zeros(0, CONSTANTS)
     first = scenarios[0]
-    rec = _Record({name: out[name] for name in CONSTANTS.names})
-    for part, _ in PARTS:
-        part(rec, first)
-    out[1:] = out[0]
+    out, rec = _copies(first, len(scenarios))
     own = first.__dict__
     for k, s in enumerate(scenarios[1:], 1):
         rec.k = k
@@ -48,14 +43,7 @@ def pack_columns(cases: Columns) -> np.ndarray | None:
     case at once, reading the cases' values as arrays (the bytes pack gives each case's
     scenario); None where a part they reach does not pack by columns (COLUMNWISE) or cannot
     take them."""
-    base, view = cases.base, cases.view
-    out = np.zeros(len(cases), CONSTANTS)
-    PACKING.clear()
-    columns = {name: out[name] for name in CONSTANTS.names}
-    rec = _Record(columns)
-    for part, _ in PARTS:
-        part(rec, base)
-    out[1:] = out[0]
+    out, rec = _copies(cases.base, len(cases))
     rec.k = slice(None)  # every case's record
     paths = cases.varying
     reached = [part for part, reads in PARTS if any(_reaches(r, p) for r in reads for p in paths)]
@@ -63,10 +51,21 @@ def pack_columns(cases: Columns) -> np.ndarray | None:
         return None
     try:
         for part in reached:
-            part(rec, view)
+            part(rec, cases.view)
     except (TypeError, ValueError):  # a value a part tests or indexes by: case by case
         return None
     return out
+
+
+def _copies(s: Scenario, n: int) -> tuple[np.ndarray, _Record]:
+    """n records, each s packed (once, and copied), and the first as the parts write it."""
+    out = np.zeros(n, CONSTANTS)
+    PACKING.clear()  # a vehicle file is read once a pack (an edit shows in the next)
+    rec = _Record({name: out[name] for name in CONSTANTS.names})
+    for part, _ in PARTS:
+        part(rec, s)
+    out[1:] = out[0]
+    return out, rec
 
 
 def _reaches(read: str, path: str) -> bool:
