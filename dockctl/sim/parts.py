@@ -19,7 +19,7 @@ from dockctl.sim.layout import NAV_MODES, PLUGIN, PMAX, STEP_MODES, VARIANTS
 from dockctl.sim.nominal import pack_plugin
 from dockctl.sim.nominal import vehicle as _vehicle
 from dockctl.sim.timing import every, record_every, step_count
-from dockctl.sim.vehicle import ACTUATORS, true_docking_theta, true_predock_theta
+from dockctl.sim.vehicle import ACTUATORS, stacked, true_docking_theta, true_predock_theta
 
 PAPER_INITIAL_CURRENT = (0.2, 0.2)  # v^_w(0) of the paper's step-1 run [m/s]
 
@@ -35,12 +35,6 @@ def _gate(p: float) -> tuple[float, float, float]:
     from scipy.stats import chi2  # only where a gate is asked (scipy.stats loads slowly)
 
     return tuple(float(chi2.ppf(p, dof)) for dof in (2, 3, 1))
-
-
-def _stack(*values) -> np.ndarray:
-    """Numbers, or the cases' arrays of them, as the last axis of a field (either a record's
-    or every case's column, in pack_columns)."""
-    return np.stack(np.broadcast_arrays(*values), axis=-1)
 
 
 def _each(f, x):
@@ -81,10 +75,10 @@ def _mission(c: np.void, s: Scenario) -> None:
 def _start(c: np.void, s: Scenario) -> None:
     """The initial state x(0), relative to the point above the platform."""
     pf, st = s.platform, s.start
-    c["x0"][..., :3] = _stack(pf.x + st.x, pf.y + st.y, c["z_dp"] + st.depth_offset)
+    c["x0"][..., :3] = stacked(pf.x + st.x, pf.y + st.y, c["z_dp"] + st.depth_offset)
     c["x0"][..., 3:5] = 0.0
     c["x0"][..., 5] = _each(math.radians, st.heading_deg)
-    c["x0"][..., 6:9] = _stack(st.u, st.v, st.w)
+    c["x0"][..., 6:9] = stacked(st.u, st.v, st.w)
 
 
 def _navigation(c: np.void, s: Scenario) -> None:
@@ -97,7 +91,7 @@ def _navigation(c: np.void, s: Scenario) -> None:
     c["depth_every"], c["depth_sigma"] = every(nav.depth.rate_hz, s.dt), nav.depth.sigma_m
     a = nav.ahrs
     c["ahrs_every"] = every(a.rate_hz, s.dt)
-    c["ahrs_sigma"] = _stack(a.sigma_roll_pitch_rad, a.sigma_roll_pitch_rad, a.sigma_heading_rad)
+    c["ahrs_sigma"] = stacked(a.sigma_roll_pitch_rad, a.sigma_roll_pitch_rad, a.sigma_heading_rad)
     c["heading_bias_sigma"] = a.heading_bias_rad
     c["gyro_every"], c["gyro_sigma"] = every(nav.gyro.rate_hz, s.dt), nav.gyro.sigma_radps
     _, v = _vehicle(s.vehicle.file)
@@ -115,7 +109,7 @@ def _outages(out: np.ndarray, windows: list, s: Scenario, kind: str | None) -> i
     windows = [*windows, *([fault] if fault else [])]
     out[...] = 0.0  # beyond the windows: a record copied from another case's may hold its
     for j, window in enumerate(windows):
-        out[..., j, :] = _stack(*window)
+        out[..., j, :] = stacked(*window)
     return len(windows)
 
 
@@ -151,7 +145,7 @@ def _plant(c: np.void, s: Scenario) -> None:
 
 def _initial(truth: np.ndarray, absolute, errors, params: tuple[str, ...]) -> np.ndarray:
     """Initial estimates: truth * (1 + error) where an error is given, else the absolute value."""
-    given = _stack(*(getattr(absolute, p) for p in params)).astype(float)
+    given = stacked(*(getattr(absolute, p) for p in params)).astype(float)
     out = np.broadcast_to(given, truth.shape).copy()
     for i, p in enumerate(params):
         if (err := getattr(errors, p)) is not None:
@@ -189,23 +183,24 @@ def _thrusters(c: np.void, s: Scenario) -> None:
     c["thr_tau"] = p.time_constant_s
     fault = faults.window(s.faults, "thruster")
     c["fault_thr"] = -1 if fault is None else s.faults.thruster.thruster - 1
-    c["fault_eff"], c["fault_window"] = s.faults.thruster.efficiency, _stack(*fault or (0.0, 0.0))
+    c["fault_eff"], c["fault_window"] = s.faults.thruster.efficiency, stacked(*fault or (0.0, 0.0))
 
 
 def _current(c: np.void, s: Scenario) -> None:
     """The current's mean and its variation in time and with height (model.md sec. 2.1)."""
     cur = s.current
     psi_w = _each(math.radians, cur.direction_deg)
-    c["v_c_n"] = _stack(cur.speed * _each(math.cos, psi_w), cur.speed * _each(math.sin, psi_w), 0.0)
+    U = cur.speed
+    c["v_c_n"] = stacked(U * _each(math.cos, psi_w), U * _each(math.sin, psi_w), 0.0)
     var, prof, step = cur.variation, cur.profile, cur.step
-    c["cur_mean"] = _stack(cur.speed, psi_w)
+    c["cur_mean"] = stacked(cur.speed, psi_w)
     c["cur_tau"] = var.tau_s
-    c["cur_sigma"] = _stack(
+    c["cur_sigma"] = stacked(
         var.sigma_mps + var.sigma_fraction * cur.speed,
         _each(math.radians, var.sigma_direction_deg),
     )
     c["cur_step_t"] = math.inf if step.time_s is None else step.time_s
-    c["cur_step"] = _stack(step.speed_change_mps, _each(math.radians, step.direction_change_deg))
+    c["cur_step"] = stacked(step.speed_change_mps, _each(math.radians, step.direction_change_deg))
     c["cur_exponent"] = prof.exponent if prof.kind == "power_law" else 0.0
     c["cur_h_ref"] = prof.reference_height_m
     c["cur_varies"] = (
@@ -328,7 +323,7 @@ PARTS = (
 
 
 # the parts written so that the same lines pack a record or every case's columns at once
-# (a field indexed along its last axes, math by _each, tuples by _stack, no `if` on a value)
+# (a field indexed along its last axes, math by _each, tuples by stacked, no `if` on a value)
 COLUMNWISE = frozenset(
     {_start, _navigation, _plant, _thrusters, _current, _estimates, _gains, _pixel_noise}
 )
