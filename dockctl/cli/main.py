@@ -3,9 +3,11 @@ exit 3 (DOCKCTL_DEBUG=1 shows their traceback), an interruption 130."""
 
 from __future__ import annotations
 
+import atexit
 import contextlib
 import os
 import sys
+import threading
 
 import typer
 
@@ -37,7 +39,7 @@ def main() -> None:
     code = invoke()
     if code == EXIT_INTERRUPTED:
         _interrupted_exit()
-    sys.exit(code)
+    _exit(code)
 
 
 def invoke(args: list[str] | None = None) -> int:
@@ -90,6 +92,21 @@ def _caused_by_interrupt(exc: BaseException | None) -> bool:
             return True
         exc = exc.__cause__ or exc.__context__
     return False
+
+
+def _exit(code: int) -> None:
+    """End the process with code once the exit handlers have run and the output is flushed,
+    without Python's own finalisation: tearing down the modules of numba, LLVM and
+    matplotlib takes 0.3 s, a sixth of a one-mission run, and every file is closed by then.
+    A thread still running (none should) gets the ordinary exit, which waits for it."""
+    others = [t for t in threading.enumerate() if t is not threading.current_thread()]
+    if any(not t.daemon for t in others):
+        sys.exit(code)
+    atexit._run_exitfuncs()  # multiprocessing's and dask's clean-up, as at a normal exit
+    for stream in (sys.stdout, sys.stderr):
+        with contextlib.suppress(Exception):
+            stream.flush()
+    os._exit(code)
 
 
 def _interrupted_exit() -> None:
