@@ -172,6 +172,8 @@ def test_plot_draws_the_paper_s_step_2_figures_from_a_log(tmp_path):
     assert r.returncode == 0 and (tmp_path / "svg/fig12_forces.svg").read_text().startswith("<?xml")
     html = (out / "report.html").read_text()  # a one-case campaign details its case
     assert "Case c0000" in html and f"{log.stem}: fig10_visual_errors" in html
+    # one case's outcome and distributions are its row: its figures are its own
+    assert _images(html) == ["Plan view"] + [f"{log.stem}: {Path(n).stem}" for n in names]
     bad = write(tmp_path, "not a log\n", "x.mcap")
     r = dockctl("plot", bad)
     assert r.returncode == 2

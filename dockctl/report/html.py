@@ -98,24 +98,14 @@ def render(
 ) -> str:
     c, agg = summary["campaign"], summary["aggregate"]
     parts: list[Part] = [_header(c, agg), _expectations(summary["expectations"])]
-    if len(table):
+    if len(table) > 1:  # one case's counts and distributions are its row of the table
         rows = table.sample(DRAWN_ROWS)
         parts.append(_Figure("outcomes", (agg,), "Outcome counts"))
         parts += _sweep(agg["by_axis"], rows)
         parts += _drivers(agg.get("drivers") or [], rows)
         parts += _sobol(summary.get("sobol"))
-        parts.append("<h2>Distributions</h2>")
-        if len(rows) < len(table):
-            parts.append(
-                f'<p class="note">The scatter, the heat maps and the distributions draw '
-                f"{len(rows):,} of the {len(table):,} cases, evenly spaced by index; the "
-                "tables and the other figures count every case.</p>"
-            )
-        parts.append(
-            _Figure(
-                "distributions", (rows,), "Time to dock, landing offset, least margin, saturation"
-            )
-        )
+        parts += _distributions(rows, len(table))
+    if len(table):
         parts += _plan_view(tracks, table)
         for r in detail_rows(table, list(detail)):
             parts.append(f"<h2>Case {_e(r['id'])}</h2>")
@@ -133,6 +123,18 @@ def render(
         f'<meta name="viewport" content="width=device-width,initial-scale=1">'
         f"<title>{title}</title><style>{_CSS}</style></head><body>\n{body}\n</body></html>\n"
     )
+
+
+def _distributions(rows: list[dict[str, Any]], cases: int) -> list[Part]:
+    parts: list[Part] = ["<h2>Distributions</h2>"]
+    if len(rows) < cases:
+        parts.append(
+            f'<p class="note">The scatter, the heat maps and the distributions draw '
+            f"{len(rows):,} of the {cases:,} cases, evenly spaced by index; the tables and the "
+            "other figures count every case.</p>"
+        )
+    alt = "Time to dock, landing offset, least margin, saturation"
+    return [*parts, _Figure("distributions", (rows,), alt)]
 
 
 def compare_page(doc: dict[str, Any], margins: tuple[Any, Any]) -> str:
