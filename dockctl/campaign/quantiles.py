@@ -7,11 +7,19 @@ same bits (tests/test_campaign.py compares them), without importing scipy.stats,
 from __future__ import annotations
 
 import numpy as np
-from scipy import special as sc
+
+
+def _sc():
+    """scipy.special, imported when a campaign first draws from a normal (a fifth of a
+    second a process that draws none need not spend)."""
+    from scipy import special
+
+    return special
 
 
 def norm_ppf(q: np.ndarray, loc: float, scale: float) -> np.ndarray:
     """The N(loc, scale^2) quantiles of q (NaN outside (0, 1) or for a scale <= 0)."""
+    sc = _sc()
     out = np.full(np.shape(q), np.nan)
     ok = (q > 0) & (q < 1)
     if scale > 0 and loc == loc:
@@ -22,6 +30,7 @@ def norm_ppf(q: np.ndarray, loc: float, scale: float) -> np.ndarray:
 def truncnorm_ppf(q: np.ndarray, a: float, b: float, loc: float, scale: float) -> np.ndarray:
     """The quantiles of q of N(loc, scale^2) truncated to [a, b] standard deviations of loc
     (NaN outside (0, 1), unless a < b and scale > 0): from the nearer tail, in log space."""
+    sc = _sc()
     out = np.full(np.shape(q), np.nan)
     ok = (q > 0) & (q < 1)
     if not (a < b and scale > 0 and loc == loc):
@@ -37,12 +46,14 @@ def truncnorm_ppf(q: np.ndarray, a: float, b: float, loc: float, scale: float) -
 
 
 def _log_sum(log_p: np.ndarray, log_q: np.ndarray) -> np.ndarray:
+    sc = _sc()
     return sc.logsumexp([log_p, log_q], axis=0)
 
 
 def _log_gauss_mass(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """log of the standard normal's mass in [a, b]: in the left tail (the right one by
     symmetry), or as 1 less the two tails' around the centre."""
+    sc = _sc()
     left, right = b <= 0, a > 0
     centre = ~(left | right)
     out = np.full_like(a, np.nan, dtype=np.complex128)
@@ -56,4 +67,5 @@ def _log_gauss_mass(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 
 def _log_diff(log_p: np.ndarray, log_q: np.ndarray) -> np.ndarray:
+    sc = _sc()
     return sc.logsumexp([log_p, log_q + np.pi * 1j], axis=0)
