@@ -211,6 +211,19 @@ def test_a_combination_that_breaks_a_rule_of_the_whole_is_refused(tmp_path):
         cases.scenario(cases[1])
 
 
+def test_the_latin_hypercube_is_scipy_stats_own():
+    from scipy.stats import qmc
+
+    from dockctl.campaign.draws import latin_hypercube
+
+    for seed, n, d in [(0, 1, 1), (1, 7, 3), (2, 1000, 4), (3, 513, 12)]:
+        ours = latin_hypercube(np.random.default_rng(seed), n, d)
+        want = qmc.LatinHypercube(d, rng=np.random.default_rng(seed)).random(n)
+        assert ours.tobytes() == want.tobytes(), (seed, n, d)
+        strata = np.sort(np.floor(ours * n), axis=0)  # one point in each stratum, each column
+        assert (strata == np.arange(n)[:, None]).all()
+
+
 def test_the_quantile_functions_are_scipy_stats_own_bits():
     from scipy import stats
 

@@ -54,13 +54,28 @@ def draws(mc: MonteCarlo, seed: int) -> dict[str, Draws]:
         elif mc.sampler == "sobol":
             u = _qmc().Sobol(d, scramble=True, rng=rng).random(mc.cases)
         elif mc.sampler == "lhs":
-            u = _qmc().LatinHypercube(d, rng=rng).random(mc.cases)
+            u = latin_hypercube(rng, mc.cases, d)
         else:
             u = rng.random((mc.cases, d))
     with warnings.catch_warnings(), np.errstate(all="ignore"):  # overflow: checked by value
         warnings.simplefilter("ignore")
         params = enumerate(mc.params.items())
         return {path: drawn_values(path, dist, u[:, j]) for j, (path, dist) in params}
+
+
+def latin_hypercube(rng: np.random.Generator, n: int, d: int) -> np.ndarray:
+    """n points of a d-dimensional Latin hypercube: each column's points one in each of n
+    equal strata, at a uniform place within it, the strata in random order. It is
+    scipy.stats.qmc.LatinHypercube(d, rng=rng).random(n) (the same draws from rng in the
+    same order, from a child of rng as its engine spawns one: the same bits,
+    tests/test_campaign.py), without the 1.3 s that importing scipy.stats costs each
+    process that draws."""
+    rng = rng.spawn(1)[0]
+    within = rng.uniform(size=(n, d))
+    strata = np.tile(np.arange(1, n + 1), (d, 1))
+    for i in range(d):
+        rng.shuffle(strata[i, :])
+    return (strata.T - within) / n
 
 
 def _qmc() -> Any:
