@@ -43,6 +43,10 @@ def main() -> None:
     sys.unraisablehook = _reraise_lost_interrupt
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, _quit)
+    if sys.argv[1:2] == ["run"]:
+        from dockctl import prefork
+
+        prefork.start()  # its first worker loads the core while the CLI loads
     from dockctl.cli.main import main as cli_main  # after the thread limits: numpy reads them
 
     signal.signal(signal.SIGINT, signal.default_int_handler)

@@ -256,7 +256,7 @@ def test_a_killed_worker_loses_only_its_batch_which_runs_again(tmp_path, uninter
     out = tmp_path / "run"
     proc = _start(["run", f, "-o", out, "--logs", "all", "-j", 2])
     t0 = time.monotonic()
-    while not children(proc.pid):
+    while len(children(proc.pid)) < 2:  # the pool's two (the first forked as dockctl starts)
         assert time.monotonic() - t0 < 60 and proc.poll() is None
         time.sleep(0.02)
     time.sleep(0.3)

@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import json
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -99,3 +101,38 @@ def test_two_runs_cannot_write_one_directory(tmp_path):
     clean = tmp_path / "clean"
     assert dockctl("run", "--no-report", f, "-o", clean, "--logs", "none").returncode == 0
     assert (out / "cases.parquet").read_bytes() == (clean / "cases.parquet").read_bytes()
+
+
+ADOPTED = """\
+import sys
+from dockctl import prefork
+prefork.start()
+[(forked, _, _)] = prefork._FORKED
+from dockctl.run import local
+started = []
+init = local._Worker.__init__
+def watched(self, ctx, plan):
+    init(self, ctx, plan)
+    started.append(self.proc.pid)
+local._Worker.__init__ = watched
+from dockctl.cli.main import invoke
+code = invoke(sys.argv[1:])
+forked.join(10)
+print(code, [pid == forked.pid for pid in started], prefork._FORKED, forked.exitcode is not None)
+"""
+
+
+@pytest.mark.parametrize("jobs", ["1", "2"])
+def test_the_worker_forked_as_the_command_starts_is_the_run_s_first(tmp_path, jobs):
+    """`dockctl run` forks its first worker before loading the CLI (dockctl.prefork): the
+    pool adopts it, or a run in this process ends it, and the table is the same."""
+    f = write(tmp_path, QUICK)
+    args = ["run", str(f), "-o", str(tmp_path / jobs), "-q", "--no-report", "-j", jobs]
+    r = subprocess.run([sys.executable, "-c", ADOPTED, *args], capture_output=True, text=True)
+    adopted = "[]" if jobs == "1" else "[True, False]"  # 3 batches of 2 on two workers
+    assert (r.stdout, r.stderr) == (f"0 {adopted} [] True\n", "")
+    assert (
+        dockctl("run", f, "-o", tmp_path / "here", "-q", "--no-report", "-j", "1").returncode == 0
+    )
+    here = (tmp_path / "here/cases.parquet").read_bytes()
+    assert (tmp_path / jobs / "cases.parquet").read_bytes() == here

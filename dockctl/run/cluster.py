@@ -17,8 +17,9 @@ import time
 from collections.abc import Callable, Iterator
 from typing import Any, NoReturn
 
+from dockctl import prefork
 from dockctl.errors import DockctlError
-from dockctl.run.local import die_with_parent
+from dockctl.prefork import die_with_parent
 
 # A worker's own monitors share the cores with the simulation: the statistical profiler (a
 # stack sample every 10 ms), the event loop's tick check and memory and system sampling. A
@@ -75,6 +76,7 @@ def local_cluster(jobs: int, notify: Callable[[str], None]) -> Iterator[Callable
     address (and notifies its dashboard). Start it as early as possible: the host loads the
     compiled core once and starts the cluster, whose workers are forked from it with the core
     loaded, while this process goes on (loading the campaign, say) on the other core."""
+    prefork.discard()  # the cluster's workers run the cases
     host = _Host(jobs)
     address: list[str] = []
 

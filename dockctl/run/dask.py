@@ -24,6 +24,7 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
+from dockctl import prefork
 from dockctl.campaign import Cases
 from dockctl.fsutil import atomic_write_text
 from dockctl.run.batch import (
@@ -91,6 +92,7 @@ def execute_dask(
     """Run the batches on Dask, at scheduler (or on a local cluster of jobs workers started
     for them); on_batch gets each batch's rows as it finishes. A stop request cancels what
     has not finished and raises Interrupted."""
+    prefork.discard()  # Dask's workers run the cases
     if scheduler is None:
         with local_cluster(jobs, notify) as address:
             scheduler = address()

@@ -8,13 +8,11 @@ process and then recorded as `error`. Workers die with the parent process.
 from __future__ import annotations
 
 import contextlib
-import ctypes
 import multiprocessing as mp
 import os
 import pickle
 import signal
 import struct
-import sys
 import time
 from collections import deque
 from collections.abc import Callable, Iterable
@@ -23,7 +21,9 @@ from multiprocessing.connection import wait
 from pathlib import Path
 from typing import Any
 
+from dockctl import prefork
 from dockctl.campaign import Cases, field_range
+from dockctl.prefork import die_with_parent
 from dockctl.run.batch import _WORKER, Batch, Done, Plan, _init_worker, run_batch
 from dockctl.sim.timing import step_count
 
@@ -43,31 +43,25 @@ def batch_deadline(plan: Plan) -> Callable[[int], float]:
     return lambda n: DEADLINE_S + S_PER_STEP * case_steps * n
 
 
-_PR_SET_PDEATHSIG = 1  # prctl's option, from <linux/prctl.h>
-
-
-def die_with_parent(parent: int | None = None) -> None:
-    """Have the kernel kill this process when its parent dies (Linux's PR_SET_PDEATHSIG): a
-    worker of a killed dockctl must not go on writing into a run directory that a resumed
-    run now owns. parent: the parent's pid, if known, to catch a parent that died first."""
-    if sys.platform.startswith("linux"):
-        with contextlib.suppress(OSError, AttributeError):
-            ctypes.CDLL(None, use_errno=True).prctl(_PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0)
-    if parent is not None and os.getppid() != parent:
-        os._exit(1)
-
-
 def _serve(plan: Plan, conn, out, parent: int) -> None:
-    """A worker process: simulate each batch it is sent on conn until it is sent None, each
-    result written to out (see _send). A batch that escapes run_batch's own error handling
-    (MemoryError, ...) ends the process."""
+    """A worker process forked for plan (see serve)."""
     die_with_parent(parent)
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent decides when a run stops
     signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    serve(plan, conn, out)
+
+
+def serve(plan: Plan | None, conn, out) -> None:
+    """A worker: simulate each batch it is sent on conn until it is sent None, each result
+    written to out (see _send). plan None: forked before the run existed (dockctl.prefork),
+    told its plan first. A batch that escapes run_batch's own error handling (MemoryError,
+    ...) ends the process."""
     try:
         from dockctl.sim.mission import warm
 
         warm()  # the compiled core, while the parent expands the campaign
+        if plan is None:
+            plan = conn.recv()
         if _WORKER.get("plan") is not plan:  # forked before the campaign was expanded
             _WORKER.update(plan=plan, cases=conn.recv())
         while (indices := conn.recv()) is not None:
@@ -95,19 +89,35 @@ class _Worker:
     conn, results come back on results, read without blocking."""
 
     def __init__(self, ctx: Any, plan: Plan):
-        self.needs_cases = _WORKER.get("plan") is not plan  # as _serve sees it
-        self.conn, child = ctx.Pipe()
-        self.results, child_out = ctx.Pipe(duplex=False)
-        args = (plan, child, child_out, os.getpid())
-        self.proc = ctx.Process(target=_serve, args=args, daemon=True)
-        self.proc.start()
-        child.close()
-        child_out.close()
+        if not self._adopted(plan):
+            self.needs_cases = _WORKER.get("plan") is not plan  # as serve sees it
+            self.conn, child = ctx.Pipe()
+            self.results, child_out = ctx.Pipe(duplex=False)
+            args = (plan, child, child_out, os.getpid())
+            self.proc = ctx.Process(target=_serve, args=args, daemon=True)
+            self.proc.start()
+            child.close()
+            child_out.close()
         os.set_blocking(self.results.fileno(), False)
         self.received = bytearray()
         self.batch: Batch | None = None
         self.attempt = 0
         self.limit_s, self.due = 0.0, 0.0  # the running batch's deadline (see run)
+
+    def _adopted(self, plan: Plan) -> bool:
+        """Whether this is the worker forked as the command started (dockctl.prefork), told
+        its plan now; False when there is none, or it has ended (its imports failed)."""
+        forked = prefork.take()
+        if forked is None:
+            return False
+        self.proc, self.conn, self.results = forked
+        try:
+            self.conn.send(plan)
+        except OSError:
+            self.close(kill=True)
+            return False
+        self.needs_cases = True
+        return True
 
     def run(self, batch: Batch, attempt: int, limit_s: float) -> None:
         self.batch, self.attempt = batch, attempt
@@ -198,6 +208,7 @@ def execute(
     """
     batches = list(batches)
     if jobs <= 1:
+        prefork.discard()
         _init_worker(plan)
         for b in batches:
             on_batch(run_batch(b))
