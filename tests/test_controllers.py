@@ -43,6 +43,13 @@ BAD = {  # plugins that must be refused, by what they do wrong
             def step1(self, obs, params, nominal, state):
                 return 1.0 / 0.0
     """,
+    "wrong_reason": """
+        from dockctl.controller import PythonController
+
+        class Hooks(PythonController):
+            def abort(self, obs, params, nominal, state):
+                return 7  # no reason of the interface's (0 to 4)
+    """,
     "fails_later": """
         from dockctl.controller import PythonController
 
@@ -180,6 +187,7 @@ def test_the_plain_python_twin_flies_the_compiled_controller_s_numbers(installed
         ("reads_truth", "bad_plugins/reads_truth.py:3: dockctl.sim: a controller is given its arrays only"),
         ("wrong_shape", "step1: ValueError: returned shape (3,), not (4,) (tau_u, tau_w, tau_p, tau_r)"),
         ("raises", "step1: ZeroDivisionError: float division by zero"),
+        ("wrong_reason", "abort: returned 7"),
     ],
 )  # fmt: skip
 def test_run_refuses_a_plugin_that_does_not_conform_before_any_case(
@@ -267,3 +275,25 @@ def test_docs_list_every_observation_and_nominal_value_at_its_index():
     for table in (OBS, NOMINAL):
         for i, (name, unit, meaning) in enumerate(table):
             assert f"| {i} | `{name}` | {unit or '-'} | {meaning} |" in text, name
+
+
+def test_the_built_in_controllers_are_plugins_declared_and_checked_like_any_other():
+    """paper and robust: dockctl's own entry points, hooks of the interface that pass the
+    conformance check (the goldens, tests/test_golden.py, are their numbers unchanged)."""
+    from importlib import metadata
+
+    own = {
+        ep.name: ep.value
+        for ep in metadata.entry_points(group=controllers.GROUP)
+        if ep.dist and ep.dist.name == "dockctl"
+    }
+    assert own == {
+        "paper": "dockctl.campaign.controllers:PAPER",
+        "robust": "dockctl.campaign.controllers:ROBUST",
+    }
+    assert controllers.get("robust").hooks == "dockctl.sim.builtin:ROBUST"
+    r = dockctl("check-controller", "robust")
+    assert r.returncode == 0, r.stdout
+    lines = r.stdout.splitlines()
+    assert lines[1] == "ok   hooks: dockctl.sim.builtin:ROBUST: compiled (numba cfuncs)"
+    assert lines[-1] == "robust: conforms"

@@ -10,7 +10,8 @@ where a case runs (sim.plugins).
 from __future__ import annotations
 
 import functools
-from dataclasses import dataclass, replace
+from collections.abc import Mapping
+from dataclasses import dataclass, field, replace
 from importlib import metadata
 from typing import Any
 
@@ -29,7 +30,9 @@ class Controller:
     hooks is the "module:attribute" of its hooks: a dockctl.controller.Hooks of numba cfuncs,
     or a dockctl.controller.PythonController subclass (plain Python, at its own speed).
     params is the pydantic model of its parameters: fields of numbers (floats, ints, bools
-    or tuples of them), packed in the model's order; state_size the length of its own state.
+    or tuples of them), packed in the model's order; state_size the length of its own state;
+    channels where in that state it keeps what the logs show as its estimates and its alpha
+    and z (CHANNELS_KEPT: the offset of each it keeps).
     """
 
     name: str
@@ -37,6 +40,7 @@ class Controller:
     params: type[BaseModel] | None = None
     state_size: int = 0
     description: str = ""
+    channels: Mapping[str, int] = field(default_factory=dict)
     package: str = ""  # filled in from the package that declares it
     version: str = ""
     problem: str = ""  # why the declaration could not be loaded ("" when it could)
@@ -46,19 +50,27 @@ class Controller:
         return self.name in BUILTIN and self.package == "dockctl"
 
 
-_BUILTINS = (
-    Controller(
-        "paper",
-        description="the paper's laws exactly (model.md secs. 4, 5)",
-        package="dockctl",
-        version=__version__,
-    ),
-    Controller(
-        "robust",
-        description="the robust variant (docs/robust.md); its parameters: the control section",
-        package="dockctl",
-        version=__version__,
-    ),
+# The built-in two, declared as any plugin is (dockctl's own entry points name them). Their
+# parameters are the scenario's sections (control, predock, docking), packed from the case's
+# constants (sim.pack); sim.builtin checks their state's numbers against its records.
+_KEPT = {"theta_hat": 3, "theta_v_hat": 9, "alpha": 69, "z": 71, "alpha2": 73, "z2": 76}
+PAPER = Controller(
+    "paper",
+    hooks="dockctl.sim.builtin:PAPER",
+    state_size=96,
+    description="the paper's laws exactly (model.md secs. 4, 5)",
+    package="dockctl",
+    version=__version__,
+    channels=_KEPT,
+)
+ROBUST = Controller(
+    "robust",
+    hooks="dockctl.sim.builtin:ROBUST",
+    state_size=96,
+    description="the robust variant (docs/robust.md); its parameters: the control section",
+    package="dockctl",
+    version=__version__,
+    channels=_KEPT,
 )
 
 
@@ -66,8 +78,9 @@ _BUILTINS = (
 def controllers() -> dict[str, Controller]:
     """Every controller by name: the built-in two, then the installed packages' in name order
     (one that cannot be loaded is kept, with its problem, so that it is named as such)."""
-    out = {c.name: c for c in _BUILTINS}
-    for ep in sorted(metadata.entry_points(group=GROUP), key=lambda e: e.name):
+    out: dict[str, Controller] = {}
+    points = metadata.entry_points(group=GROUP)
+    for ep in sorted(points, key=lambda e: (e.value.split(".")[0] != "dockctl", e.name)):
         dist = ep.dist
         package, version = (dist.name, dist.version) if dist else ("?", "?")
         try:
@@ -99,6 +112,11 @@ def declaration_problem(c: Controller) -> str:
         return f"hooks {c.hooks!r} is not 'module:attribute'"
     if not 0 <= c.state_size <= MAX_STATE:
         return f"state_size {c.state_size}: between 0 and {MAX_STATE}"
+    for name, at in dict(c.channels).items():
+        if name not in CHANNELS_KEPT:
+            return f"channels: {name!r} is none of {', '.join(CHANNELS_KEPT)}"
+        if not (isinstance(at, int) and 0 <= at <= c.state_size - CHANNELS_KEPT[name]):
+            return f"channels: {name} at {at!r} does not fit its state of {c.state_size}"
     if c.params is None:
         return ""
     try:
@@ -108,7 +126,9 @@ def declaration_problem(c: Controller) -> str:
     return f"params: {n} numbers, at most {MAX_PARAMS}" if n > MAX_PARAMS else ""
 
 
-MAX_PARAMS, MAX_STATE = 32, 32  # sim.layout's (checked there)
+MAX_PARAMS, MAX_STATE = 128, 128  # sim.layout's (checked there)
+# what a controller may keep for the logs (Controller.channels), with each one's length
+CHANNELS_KEPT = {"theta_hat": 6, "theta_v_hat": 8, "alpha": 2, "z": 2, "alpha2": 3, "z2": 3}
 
 
 def flat(params: BaseModel) -> list[float]:
@@ -172,5 +192,5 @@ def params_of(name: str, params: dict[str, Any]) -> BaseModel | None:
 
 def version_of(name: str) -> str:
     """The controller's package and version, as rows, logs and reports name it."""
-    c = controllers().get(name) if name not in BUILTIN else _BUILTINS[BUILTIN.index(name)]
+    c = controllers().get(name) if name not in BUILTIN else (PAPER, ROBUST)[BUILTIN.index(name)]
     return f"{c.package} {c.version}" if c else "?"

@@ -6,7 +6,7 @@ checks, and the part of it (`preflight`) that `dockctl run` checks before any ca
 3. its sources read nothing they are not given: no import of dockctl beyond
    dockctl.controller, nor of what reaches into other objects (gc, inspect, ctypes, frames);
 4. each hook, on a probe observation, returns what the interface says (a finite demand of
-   four, a rule 0 or 1) without raising;
+   four, a rule 0 or 1, an abort rule's reason up to 4) without raising;
 5. determinism: the smoke cases twice give the same bits;
 6. the smoke cases' outcomes, and the time per step against the paper's laws.
 """
@@ -66,8 +66,6 @@ def _static(name: str) -> list[Check]:
     c = controllers.controllers().get(name)
     if c is None:
         return [Check("declaration", False, controllers.variant_problem(name))]
-    if c.builtin:
-        return [Check("declaration", True, f"{name}: built into dockctl {c.version}")]
     if c.problem:
         return [Check("declaration", False, f"{name} of {c.package}: {c.problem}")]
     out = [Check("declaration", True, f"{name} of {c.package} {c.version}: {_params_said(c)}")]
@@ -77,19 +75,18 @@ def _static(name: str) -> list[Check]:
         return [*out, Check("hooks", False, str(exc))]
     kind = "plain Python" if loaded.python else "compiled (numba cfuncs)"
     out.append(Check("hooks", True, f"{c.hooks}: {kind}"))
-    reads = _reads_beyond(c)
-    out.append(
-        Check(
-            "no truth",
-            not reads,
-            "; ".join(reads) or "its sources import only dockctl.controller of dockctl",
-        )
-    )
+    reads = [] if c.builtin else _reads_beyond(c)
+    imported = "its sources import only dockctl.controller of dockctl"
+    if c.builtin:  # its sources are the core's own laws
+        imported = "its hooks read records over their four arrays only (dockctl/sim/builtin.py)"
+    out.append(Check("no truth", not reads, "; ".join(reads) or imported))
     out += _probe(c)
     return out
 
 
 def _params_said(c: controllers.Controller) -> str:
+    if c.builtin:
+        return "its parameters: the scenario's control, predock and docking sections"
     if c.params is None:
         return "no parameters"
     n, fields = len(controllers.flat(c.params())), ", ".join(c.params.model_fields)
@@ -159,6 +156,7 @@ def probe_arrays(c: controllers.Controller) -> list[np.ndarray]:
 def _probe(c: controllers.Controller) -> list[Check]:
     """Each hook on the probe, called as the core calls it."""
     from dockctl.sim import plugins
+    from dockctl.sim.hooks import ABORT_CODES
 
     loaded = plugins.load(c.name)
     out = []
@@ -170,7 +168,7 @@ def _probe(c: controllers.Controller) -> list[Check]:
         loaded.failure.clear()
         status = call(*ptrs) if i < 2 else call(*ptrs[:4])
         where = _where(c, loaded, i)
-        if status < 0 or (i >= 2 and status not in (0, 1)):
+        if status < 0 or status > (1, 1, 1, len(ABORT_CODES) - 1)[i]:
             why = loaded.failure[0] if loaded.failure else f"returned {status}"
             out.append(Check(hook, False, f"{where}{hook}: {why}"))
         elif i < 2 and not np.isfinite(tau).all():

@@ -16,8 +16,11 @@ arrays, never the case's records, so that it cannot reach the truth:
   steps and phases.
 
 A law writes the generalised demand (tau_u [N], tau_w [N], tau_p [N m], tau_r [N m]) into
-tau and returns 0; a rule returns 0 or 1; any negative return is the plugin's error code,
-which ends the case as an error.
+tau and returns 0; a rule returns 0 or 1, an abort rule also its reason (ABORT_CODES), and a
+switch rule may set the heading step 2 holds (obs psi_ref); any other return is the plugin's
+error code, which ends the case as an error. The channels a plugin declares it keeps in its
+state (its estimates, its alpha and z) are the loop's after each law. The built-in two are
+plugins like any other (sim.builtin).
 """
 
 from __future__ import annotations
@@ -32,7 +35,19 @@ from numba.extending import intrinsic
 
 from dockctl.campaign import controllers
 from dockctl.sim.jit import njit
-from dockctl.sim.layout import DOCKING, DONE, MAX_PARAMS, MAX_STATE, N_NOMINAL, N_OBS
+from dockctl.sim.layout import (
+    ABORT_LOST,
+    ABORT_OFFSET,
+    ABORT_PLUGIN,
+    ABORT_TILT,
+    CHANNELS_KEPT,
+    DOCKING,
+    DONE,
+    MAX_PARAMS,
+    MAX_STATE,
+    N_NOMINAL,
+    N_OBS,
+)
 
 # first-class functions are what lets the loop call any plugin without being compiled anew
 warnings.filterwarnings("ignore", category=NumbaExperimentalFeatureWarning)
@@ -71,7 +86,15 @@ OBS = (
     ("e_v", "m", "visual error: starboard"),
     ("e_w", "m", "visual error: height above the platform"),
     ("unseen", "s", "time the camera has not seen the platform"),
-    ("psi_ref", "rad", "heading step 2 holds, set at the switch"),
+    ("psi_ref", "rad", "heading step 2 holds, set at the switch (see the switch rule)"),
+    ("V_w", "m/s", "estimated current speed, V^_w (sec. 4)"),
+    ("psi_w", "rad", "estimated current direction (towards), psi^_w"),
+    ("u_c", "m/s", "estimated current in the body frame, along x"),
+    ("v_c", "m/s", "estimated current in the body frame, along y"),
+    ("w_c", "m/s", "estimated current in the body frame, along z"),
+    ("waited", "s", "time sec. 7's switch condition (near, seen, heading) has held"),
+    ("var_x", "m^2", "the navigation filter's variance of x (0 outside the filtered mode)"),
+    ("var_y", "m^2", "the navigation filter's variance of y"),
 )
 NOMINAL = (
     *((f"m_{i}{i}", "kg or kg m^2", f"nominal mass matrix, diagonal {i}") for i in range(1, 7)),
@@ -88,7 +111,11 @@ STEP1, STEP2, SWITCH, ABORT = 1, 2, 3, 4  # the hooks, as STATE.ctl_hook names t
 HOOKS = ("step-1 law", "step-2 law", "switch rule", "abort rule")
 if (len(OBS), len(NOMINAL)) != (N_OBS, N_NOMINAL):
     raise ImportError("layout.N_OBS and N_NOMINAL must count OBS and NOMINAL")
-if (controllers.MAX_PARAMS, controllers.MAX_STATE) != (MAX_PARAMS, MAX_STATE):
+if (controllers.MAX_PARAMS, controllers.MAX_STATE, tuple(controllers.CHANNELS_KEPT)) != (
+    MAX_PARAMS,
+    MAX_STATE,
+    CHANNELS_KEPT,
+):
     raise ImportError("campaign.controllers checks declarations against layout's sizes")
 _I = {name: i for i, (name, _, _) in enumerate(OBS)}
 T, DT, PHASE, FIRST, Y, TARGET = _I["t"], _I["dt"], _I["phase"], _I["first"], _I["x"], _I["x_dp"]
@@ -100,6 +127,9 @@ CURRENT, EPS, SEEN, E, UNSEEN, PSI_REF = (
     _I["unseen"],
     _I["psi_ref"],
 )
+V_W, NU_C, WAITED, VAR = _I["V_w"], _I["u_c"], _I["waited"], _I["var_x"]
+# what an abort rule returns for each reason (sim.layout.ABORT_*): 0 goes on
+ABORT_CODES = (0, ABORT_PLUGIN, ABORT_LOST, ABORT_OFFSET, ABORT_TILT)
 
 
 class PluginError(RuntimeError):
@@ -185,6 +215,15 @@ law_at, rule_at = _function_at(LAW), _function_at(RULE)
 
 
 @njit
+def current_for_laws(c, s) -> tuple[float, float]:
+    """(v_wx, v_wy), the NED current the laws are given: observer (19)'s, or, for the robust
+    variant with current_estimate: filter, the navigation filter's (R9)."""
+    if c.current_from_filter:
+        return s.nav_X[6], s.nav_X[7]
+    return s.v_wx, s.v_wy
+
+
+@njit
 def observe(c, s, sig, first: bool) -> None:
     """sig.ctl_obs: what a plugin is given this step, from estimates only."""
     o = sig.ctl_obs
@@ -193,20 +232,25 @@ def observe(c, s, sig, first: bool) -> None:
         o[Y + i] = sig.y[i]
     o[TARGET], o[TARGET + 1], o[TARGET + 2] = c.platform[0], c.platform[1], c.z_dp
     o[TARGET + 3] = c.platform[2]
-    o[CURRENT], o[CURRENT + 1] = s.v_wx, s.v_wy
+    o[CURRENT], o[CURRENT + 1] = current_for_laws(c, s)
     o[EPS], o[EPS + 1] = sig.eps, sig.gamma
     o[SEEN] = 1.0 if s.seen else 0.0
     for i in range(3):
         o[E + i] = s.e[i]
+        o[NU_C + i] = sig.nu_c_hat[i]
     o[UNSEEN], o[PSI_REF] = s.unseen, s.psi_ref
+    o[V_W], o[V_W + 1], o[WAITED] = sig.V_hat, sig.psi_w_hat, s.waited
+    o[VAR], o[VAR + 1] = s.nav_P[0, 0], s.nav_P[1, 1]
 
 
 @njit
 def plugin_law(c, s, sig, addr: int) -> None:
-    """A plugin's law of this step into sig.tau_cmd; a negative status ends the case."""
-    first = s.fresh2 if s.phase == DOCKING else s.fresh1
-    observe(c, s, sig, first)
-    if s.phase == DOCKING:
+    """A plugin's law of this step into sig.tau_cmd, and the channels it keeps in its state
+    (its estimates and this step's alpha and z) into the loop's; a negative status ends the
+    case."""
+    docking = s.phase == DOCKING
+    observe(c, s, sig, s.fresh2 if docking else s.fresh1)
+    if docking:
         s.fresh2 = False
     else:
         s.fresh1 = False
@@ -219,19 +263,41 @@ def plugin_law(c, s, sig, addr: int) -> None:
         sig.ctl_tau.ctypes,
     )
     if status != 0:
-        _failed(c, s, STEP2 if s.phase == DOCKING else STEP1, status)
+        _failed(c, s, STEP2 if docking else STEP1, status)
         return
     for i in range(4):
         sig.tau_cmd[i] = sig.ctl_tau[i]
+    at = c.ctl_channels
+    _kept(s.ctl_x, at[0], s.theta)
+    _kept(s.ctl_x, at[1], s.theta_v)
+    if docking:
+        _kept(s.ctl_x, at[4], sig.alpha2)
+        _kept(s.ctl_x, at[5], sig.z2)
+    else:
+        _kept(s.ctl_x, at[2], sig.alpha1)
+        _kept(s.ctl_x, at[3], sig.z1)
+
+
+@njit
+def _kept(x: np.ndarray, at: int, out: np.ndarray) -> None:
+    """A channel the plugin keeps at offset at of its state x (none where at < 0)."""
+    if at >= 0:
+        for i in range(out.shape[0]):
+            out[i] = x[at + i]
 
 
 @njit
 def plugin_rule(c, s, sig, addr: int, hook: int) -> int:
-    """A plugin's rule's answer (0 or 1); any other ends the case."""
+    """A plugin's rule's answer: 0 or 1, or for an abort rule a reason of ABORT_CODES; any
+    other ends the case. The switch rule is given the heading now as psi_ref, and may set
+    the heading step 2 is to hold there (the loop takes it at the switch)."""
     observe(c, s, sig, False)
+    if hook == SWITCH:
+        sig.ctl_obs[PSI_REF] = sig.y[5]
     rule = rule_at(addr)
     answer = rule(sig.ctl_obs.ctypes, c.ctl_params.ctypes, c.ctl_nominal.ctypes, s.ctl_x.ctypes)
-    if answer != 0 and answer != 1:
+    top = len(ABORT_CODES) - 1 if hook == ABORT else 1
+    if answer < 0 or answer > top:
         _failed(c, s, hook, answer)
         return 0
     return answer

@@ -22,13 +22,14 @@ STEP_MODES = {"both": BOTH, "predock": PREDOCK_ONLY, "docking": DOCKING_ONLY}
 (RUNNING, DOCKED, POSITIONED, TIMEOUT, TARGET_LOST, DIVERGED, MISSED, HARD, TILTED, TUMBLED) = (
     range(10)
 )
-# Controller variants (sim.control has their laws): the built-in two, and a plugin's
-# (sim.hooks), whatever its name.
+# Controller variants: the built-in two (sim.builtin, whose parameters packing takes from
+# the case's own constants), and any other plugin (sim.hooks), whatever its name.
 PAPER, ROBUST, PLUGIN = 0, 1, 2
 VARIANTS = {"paper": PAPER, "robust": ROBUST}
 # a plugin's arrays (sim.hooks): its observations, the nominal vehicle, its parameters and
-# its own state
-N_OBS, N_NOMINAL, MAX_PARAMS, MAX_STATE = 30, 18, 32, 32
+# its own state; and the state offsets of the channels it keeps (CHANNELS_KEPT)
+N_OBS, N_NOMINAL, MAX_PARAMS, MAX_STATE = 38, 18, 128, 128
+CHANNELS_KEPT = ("theta_hat", "theta_v_hat", "alpha", "z", "alpha2", "z2")
 # Navigation modes (sim.phases.measure): the truth plus white noise, the truth, the filter.
 NAV_WHITE, NAV_IDEAL, NAV_FILTERED = 0, 1, 2
 NAV_MODES = {"white": NAV_WHITE, "ideal": NAV_IDEAL, "filtered": NAV_FILTERED}
@@ -60,6 +61,7 @@ CONSTANTS = np.dtype(
         ("variant", "i8"),  # controller variant (VARIANTS, or PLUGIN)
         ("ctl_params", "f8", (MAX_PARAMS,)),  # a plugin's parameters, in its model's order
         ("ctl_nominal", "f8", (N_NOMINAL,)),  # the nominal vehicle (sim.hooks.NOMINAL)
+        ("ctl_channels", "i8", (len(CHANNELS_KEPT),)),  # their offsets in its state, or -1
         # truth plant (sec. 2)
         ("M", "f8", (6, 6)),  # total mass M_RB + M_A
         ("M_inv", "f8", (6, 6)),
@@ -242,14 +244,6 @@ STATE = np.dtype(
         ("v_wy", "f8"),
         ("theta", "f8", (6,)),  # theta^
         ("theta_v", "f8", (8,)),  # theta^_v
-        ("alpha1_prev", "f8", (2,)),  # (alpha_u, alpha_r) of the previous step
-        ("alpha2_prev", "f8", (3,)),  # (alpha_u2, alpha_p, alpha_w)
-        ("alpha1_f", "f8", (2, 2)),  # command filters of (alpha_u, alpha_r): value, rate
-        ("alpha2_f", "f8", (3, 2)),  # of (alpha_u2, alpha_p, alpha_w)
-        ("xi", "f8"),  # integral of the along-heading error near the target [m s]
-        ("hold_f", "f8"),  # low-passed yaw rate demand of the hold near the target [rad/s]
-        ("crab_f", "f8"),  # low-passed heading offset of step 2 [rad]
-        ("track_f", "f8"),  # R10: low-passed turn of step 2's heading after the current [rad]
         ("occluded", "u1", (PMAX,)),  # 1 where hidden for the whole case (camera.occlusion)
         ("attempts", "i8"),  # R11: descents started
         ("abort_reason", "i8"),  # R11: why the last descent was abandoned (ABORT_*), 0 for none
@@ -336,12 +330,71 @@ SIGNALS = np.dtype(
         ("residual", "f8"),  # reprojection RMS of this step's fit [px]
         ("uv", "f8", (PMAX, 2)),  # this frame's pixels
         ("vis", "u1", (PMAX,)),
-        ("theta_dot", "f8", (6,)),  # theta^_dot of this step
-        ("theta_v_dot", "f8", (8,)),
-        ("alpha2_dot", "f8", (3,)),
         ("rk4", "f8", (6, 12)),  # RK4 stages and trial state
         ("thr_work", "f8", (4, MAX_THRUSTERS)),  # the allocation's thrusts (sim.thrusters)
         ("x_new", "f8", (12,)),
     ],
     align=True,
 )
+
+# The built-in controllers' records over a plugin's arrays (sim.builtin): their parameters are
+# the constants of the case that their laws read, under the record's own names (packed from it
+# by sim.pack), and their state holds the laws' own states and the signals they read and write,
+# under the names sim.builtin's and sim.robust's laws give them, so that the same functions
+# give the same bits as in the loop.
+BUILTIN_PARAMS = np.dtype(
+    [
+        (name, "f8", CONSTANTS.fields[name][0].shape)
+        for name in (
+            *("dt", "z_dp", "platform", "tau_max", "m_zg", "Z_r", "w_0", "theta0", "theta_v0"),
+            *("k_u", "k_r", "k_tu", "k_tr", "Gamma", "k_z", "k_w", "k_phi", "k_p"),
+            *("k_eu", "k_ev", "k_ew", "k_tu2", "k_tw", "k_tp", "k_psi", "k_rr", "Gamma_v"),
+            *("u_max", "u_quiet", "omega_f", "eps_floor", "alpha_r_max", "eps_near", "k_x"),
+            *("k_i", "k_lat", "k_hold", "hold_time", "track_current", "min_current"),
+            *("lost_timeout", "blind_height", "abort_height", "abort_offset", "abort_tilt"),
+            *("theta_lo", "theta_hi", "theta_v_lo", "theta_v_hi", "h_floor", "level_height"),
+            *("phi_max", "k_roll", "switch_r_max", "switch_v_max", "switch_eps_max"),
+            *("switch_wait", "k_crab", "k_roll_lat"),
+        )
+    ]
+)
+BUILTIN_STATE = np.dtype(
+    [
+        ("started", "f8"),  # 1 once its estimates have their initial values
+        ("fresh1", "f8"),  # first step of this step 1
+        ("fresh2", "f8"),
+        ("theta", "f8", (6,)),  # theta^
+        ("theta_v", "f8", (8,)),  # theta^_v
+        ("alpha1_prev", "f8", (2,)),  # (alpha_u, alpha_r) of the previous step
+        ("alpha2_prev", "f8", (3,)),  # (alpha_u2, alpha_p, alpha_w)
+        ("alpha1_f", "f8", (2, 2)),  # command filters of (alpha_u, alpha_r): value, rate
+        ("alpha2_f", "f8", (3, 2)),  # of (alpha_u2, alpha_p, alpha_w)
+        ("xi", "f8"),  # integral of the along-heading error near the target [m s]
+        ("hold_f", "f8"),  # low-passed yaw rate demand of the hold near the target [rad/s]
+        ("crab_f", "f8"),  # low-passed heading offset of step 2 [rad]
+        ("track_f", "f8"),  # R10: low-passed turn of step 2's heading after the current [rad]
+        # what it is given this step (sim.hooks.OBS), as the laws name it
+        ("y", "f8", (12,)),
+        ("eps", "f8"),
+        ("gamma", "f8"),
+        ("V_hat", "f8"),
+        ("psi_w_hat", "f8"),
+        ("nu_c_hat", "f8", (3,)),
+        ("e", "f8", (3,)),
+        ("psi_ref", "f8"),
+        ("unseen", "f8"),
+        ("waited", "f8"),
+        ("nav_P", "f8", (2, 2)),  # the navigation filter's variances of x and y, diagonal
+        # what the laws write this step
+        ("tau_cmd", "f8", (4,)),
+        ("alpha1", "f8", (2,)),
+        ("z1", "f8", (2,)),
+        ("alpha2", "f8", (3,)),
+        ("z2", "f8", (3,)),
+        ("theta_dot", "f8", (6,)),
+        ("theta_v_dot", "f8", (8,)),
+        ("alpha2_dot", "f8", (3,)),
+    ]
+)
+if BUILTIN_PARAMS.itemsize > 8 * MAX_PARAMS or BUILTIN_STATE.itemsize > 8 * MAX_STATE:
+    raise ImportError("the built-in controllers' records must fit a plugin's arrays")

@@ -19,7 +19,7 @@ from dockctl.campaign.scenario import DOCKING_PARAMS, PREDOCK_PARAMS, Scenario
 from dockctl.sim import phases, sea
 from dockctl.sim.control import control
 from dockctl.sim.frames import rot_zyx
-from dockctl.sim.hooks import HOOKS, NO_HOOKS, PluginError, addresses
+from dockctl.sim.hooks import HOOKS, PluginError
 from dockctl.sim.jit import njit
 from dockctl.sim.layout import (
     DOCKING,
@@ -28,6 +28,7 @@ from dockctl.sim.layout import (
     NOISE_CHUNK,
     SIGNALS,
     STATE,
+    VARIANTS,
 )
 from dockctl.sim.navigation import Noise
 from dockctl.sim.pack import pack
@@ -44,7 +45,7 @@ from dockctl.sim.result import (
 from dockctl.sim.vehicle import ACTUATORS
 
 N_CHANNELS = len(CHANNELS)
-NO_ADDRESSES = addresses(NO_HOOKS)  # the built-in variants' (their hooks are never called)
+BUILTIN = {code: name for name, code in VARIANTS.items()}
 
 
 @njit
@@ -204,10 +205,14 @@ ENTRY_POINTS = (_start, _run_steps, _may_switch_within)  # what Python calls of 
 
 
 def simulate_case(
-    c: np.void, seed: int, record: bool = False, hooks: np.ndarray = NO_ADDRESSES
+    c: np.void, seed: int, record: bool = False, hooks: np.ndarray | None = None
 ) -> CaseResult:
-    """One mission from its packed constants c and its seed; hooks: a plugin controller's
-    addresses (sim.hooks, sim.plugins.Loaded), for a case whose variant is one."""
+    """One mission from its packed constants c and its seed; hooks: its controller's
+    addresses (sim.hooks, sim.plugins.Loaded), those of its built-in variant by default."""
+    if hooks is None:
+        from dockctl.sim import plugins
+
+        hooks = plugins.load(BUILTIN[int(c["variant"])]).addresses
     cs, ss, sigs = np.array([c]), np.zeros(1, STATE), np.zeros(1, SIGNALS)
     rows = fly(cs, ss, sigs, seed, record, hooks)
     return _result(cs, ss, rows)

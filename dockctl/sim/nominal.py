@@ -21,6 +21,7 @@ from dockctl.campaign.vehicle import (
     rigid_body_mass,
     vehicle_model,
 )
+from dockctl.sim.layout import CHANNELS_KEPT
 from dockctl.sim.vehicle import ACTUATORS, true_docking_theta, true_predock_theta
 
 
@@ -70,9 +71,14 @@ def vehicle(ref: str) -> tuple[VehicleModel, Known]:
 
 
 def pack_plugin(c: np.void, s: Scenario) -> None:
-    """A plugin's constants: its parameters (its model's defaults where not given) and the
-    nominal vehicle (sim.hooks.NOMINAL), what any controller may know of it."""
+    """A plugin's constants: its parameters (its model's defaults where not given; a built-in's
+    are packed from the case's own, sim.pack), where its state keeps the channels it declares,
+    and the nominal vehicle (sim.hooks.NOMINAL), what any controller may know of it."""
     c["ctl_params"] = 0.0
+    c["ctl_channels"] = -1
+    declared = controllers.controllers().get(s.control.variant)
+    for name, at in dict(declared.channels if declared else {}).items():
+        c["ctl_channels"][..., CHANNELS_KEPT.index(name)] = at
     params = controllers.params_of(s.control.variant, s.control.params)
     if params is not None:
         values = controllers.flat(params)

@@ -9,7 +9,7 @@ import numpy as np
 
 from dockctl.campaign.cases import Columns
 from dockctl.campaign.scenario import Scenario
-from dockctl.sim.layout import CONSTANTS
+from dockctl.sim.layout import BUILTIN_PARAMS, CONSTANTS, PLUGIN
 from dockctl.sim.nominal import PACKING
 from dockctl.sim.parts import COLUMNWISE, PARTS
 
@@ -34,6 +34,7 @@ def pack(scenarios: Sequence[Scenario]) -> np.ndarray:
                 top in changed and _differs(s, first, path, but) for top, path, but in within
             ):
                 part(rec, s)
+    _builtin_params(out)
     return out
 
 
@@ -54,7 +55,21 @@ def pack_columns(cases: Columns) -> np.ndarray | None:
             part(rec, cases.view)
     except (TypeError, ValueError):  # a value a part tests or indexes by: case by case
         return None
+    _builtin_params(out)
     return out
+
+
+def _builtin_params(out: np.ndarray) -> None:
+    """The built-in controllers' parameters: the constants of its case that their laws read
+    (layout.BUILTIN_PARAMS, in its order), copied from each such case's record."""
+    builtin = out["variant"] != PLUGIN
+    if not builtin.any():
+        return
+    params, at = out["ctl_params"], 0
+    for name in BUILTIN_PARAMS.names:
+        values = out[name][builtin].reshape(int(builtin.sum()), -1)
+        params[builtin, at : at + values.shape[1]] = values
+        at += values.shape[1]
 
 
 def _copies(s: Scenario, n: int) -> tuple[np.ndarray, _Record]:

@@ -254,7 +254,8 @@ def _robust(c: np.void, s: Scenario) -> None:
     c["switch_eps_max"] = r.switch_max_eps_m
     c["k_crab"] = r.k_lat_docking
     c["k_roll_lat"] = r.k_roll_lateral
-    c["current_from_filter"] = r.current_estimate == "filter"
+    # R9 is the robust variant's: the paper's laws, and a plugin's, take the observer's
+    c["current_from_filter"] = r.current_estimate == "filter" and r.variant == "robust"
     if s.control.variant == "robust" and r.touchdown_speed_mps is not None:
         c["w_0"] = r.touchdown_speed_mps  # R8: law (31)'s w_0, the paper's gain, left alone
     c["switch_wait"] = math.inf if r.switch_wait_s is None else r.switch_wait_s

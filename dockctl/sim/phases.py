@@ -1,8 +1,8 @@
 """The phases of one control step, in the order of the physics (model.md secs. 2-7).
 
-measure (sec. 3) -> switch (sec. 7) -> see (secs. 5, 6) -> control (secs. 4, 5, in
-sim.control) -> actuate (sec. 2) -> estimate (sec. 4 observer (19), sec. 5 e_dot) ->
-accumulate -> advance (sec. 2, RK4) -> judge (sec. 7). c is the case's constants record,
+measure (sec. 3) -> switch (sec. 7) -> see (secs. 5, 6) -> control (secs. 4, 5: the
+controller's hooks, sim.control) -> actuate (sec. 2) -> estimate (sec. 4 observer (19), sec.
+5 e_dot) -> accumulate -> advance (sec. 2, RK4) -> judge (sec. 7). c is the case's constants record,
 s its loop state and sig this step's signals (sim.layout).
 """
 
@@ -14,6 +14,7 @@ import numpy as np
 
 from dockctl.sim import camera, control, docking, navfilter, predock, sea, thrusters
 from dockctl.sim.frames import rot_zyx, wrap
+from dockctl.sim.hooks import current_for_laws
 from dockctl.sim.jit import njit
 from dockctl.sim.layout import (
     AHRS_S,
@@ -111,7 +112,7 @@ def measure(c, s, sig, nav: np.ndarray, fails: np.ndarray) -> None:
     y = sig.y
     if not nav.shape[0]:
         sig.R_true[:, :] = sig.R_m
-    v_wx, v_wy = control.current_for_laws(c, s)
+    v_wx, v_wy = current_for_laws(c, s)
     sig.V_hat, sig.psi_w_hat = predock.current_estimate(v_wx, v_wy)
     for j in range(3):
         sig.nu_c_hat[j] = sig.R_m[0, j] * v_wx + sig.R_m[1, j] * v_wy
@@ -143,7 +144,7 @@ def switch(c, s, sig, h) -> None:
     if c.steps_mode == PREDOCK_ONLY and not c.predock_hold:
         finish(c, s, POSITIONED, t)
     elif c.steps_mode == BOTH:
-        s.phase, s.psi_ref = DOCKING, control.switch_heading(c, sig)
+        s.phase, s.psi_ref = DOCKING, control.switch_heading(sig)
         s.attempts += 1
         if math.isnan(s.switch_t):
             s.switch_t = t  # the first descent's: the row's switch time
@@ -169,7 +170,6 @@ def abandon(c, s, sig, h) -> None:
     if reason:
         s.phase, s.fresh1, s.abort_reason = PREDOCK, True, reason
         s.settle = s.waited = s.unseen = 0.0
-        s.crab_f = s.track_f = 0.0
 
 
 @njit

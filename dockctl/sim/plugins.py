@@ -39,7 +39,7 @@ class PythonController:
     of obs (sim.hooks.OBS), params (its model's fields in order), nominal (sim.hooks.NOMINAL)
     and state (its own, zero at a case's start: keep every state there, never in self, so
     that a case depends on its inputs alone). A law returns the demand (tau_u, tau_w, tau_p,
-    tau_r); a rule returns a bool."""
+    tau_r); a rule returns a bool (an abort rule may return a reason, sim.hooks.ABORT_CODES)."""
 
     def step1(self, obs, params, nominal, state):
         return (0.0, 0.0, 0.0, 0.0)
@@ -76,8 +76,6 @@ class Loaded:
 def load(name: str) -> Loaded:
     """The hooks of the controller of that name, once a process."""
     c = controllers.get(name)
-    if c.builtin:
-        return Loaded(NO_HOOKS)
     module, _, attr = c.hooks.partition(":")
     try:
         obj = getattr(importlib.import_module(module), attr)
@@ -164,10 +162,14 @@ def _python(ctl: PythonController) -> Loaded:
 
         return _LAW_C(guarded(call))
 
-    def rule(method: Callable) -> Any:
-        return _RULE_C(guarded(lambda *ptrs: 1 if method(*arrays(*ptrs)) else 0))
+    def rule(method: Callable, reasons: bool = False) -> Any:
+        def call(*ptrs: Any) -> int:
+            answer = method(*arrays(*ptrs))
+            return answer if reasons and type(answer) is int else 1 if answer else 0
 
-    callbacks = [law(ctl.step1), law(ctl.step2), rule(ctl.switch), rule(ctl.abort)]
+        return _RULE_C(guarded(call))
+
+    callbacks = [law(ctl.step1), law(ctl.step2), rule(ctl.switch), rule(ctl.abort, True)]
     loaded.fns = tuple(_Callback(cb) for cb in callbacks)
     return loaded
 

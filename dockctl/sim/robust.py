@@ -7,10 +7,10 @@ bounds and frozen while an actuator saturates (R4), a roll law with roll-angle f
 bounded 1/h and a level final descent (R5), and a switch that waits for the vehicle to be
 still, with a bounded wait (R6), a step-2 heading that crabs across the current onto the
 target (R7) and a step-2 roll that steers the lateral offset (R8); the current the laws read
-may come from the navigation filter (R9, sim.control.current_for_laws); in a sea that moves,
+may come from the navigation filter (R9, sim.hooks.current_for_laws); in a sea that moves,
 a quicker hold and a step-2 heading that follows the current (R10); a descent that goes wrong
-abandoned for another (R11). c is the case's constants record, s its state, sig this step's
-signals.
+abandoned for another (R11). c is the controller's parameters record, s its state and sig
+its signals (sim.builtin: both the record over its state).
 """
 
 from __future__ import annotations
