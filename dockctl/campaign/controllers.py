@@ -54,23 +54,23 @@ class Controller:
 # parameters are the scenario's sections (control, predock, docking), packed from the case's
 # constants (sim.pack); sim.builtin checks their state's numbers against its records.
 _KEPT = {"theta_hat": 3, "theta_v_hat": 9, "alpha": 69, "z": 71, "alpha2": 73, "z2": 76}
-PAPER = Controller(
-    "paper",
-    hooks="dockctl.sim.builtin:PAPER",
-    state_size=96,
-    description="the paper's laws exactly (model.md secs. 4, 5)",
-    package="dockctl",
-    version=__version__,
-    channels=_KEPT,
-)
-ROBUST = Controller(
-    "robust",
-    hooks="dockctl.sim.builtin:ROBUST",
-    state_size=96,
-    description="the robust variant (docs/robust.md); its parameters: the control section",
-    package="dockctl",
-    version=__version__,
-    channels=_KEPT,
+
+
+def _builtin(name: str, description: str) -> Controller:
+    return Controller(
+        name,
+        hooks=f"dockctl.sim.builtin:{name.upper()}",
+        state_size=96,
+        description=description,
+        package="dockctl",
+        version=__version__,
+        channels=_KEPT,
+    )
+
+
+PAPER = _builtin("paper", "the paper's laws exactly (model.md secs. 4, 5)")
+ROBUST = _builtin(
+    "robust", "the robust variant (docs/robust.md); its parameters: the control section"
 )
 
 

@@ -152,22 +152,43 @@ def paper_docking(c, s, sig) -> None:
         s.theta_v[i] += c.dt * sig.theta_v_dot[i]
 
 
-@cfunc(LAW, cache=True)
-def paper_step1(obs, params, nominal, state, tau):
+@njit
+def _step1(obs, params, state, tau, robust_laws: bool) -> int:
+    """Step 1's law (the paper's, or the robust variant's) over the records of the arrays;
+    its demand into tau."""
     o, cs, xs = _records(obs, params, state)
     c, x = cs[0], xs[0]
     x.fresh1 = o[FIRST]
-    paper_predock(c, x, x)
+    if x.fresh1:  # R11: a descent abandoned leaves no heading offsets to the next
+        x.crab_f = x.track_f = 0.0
+    if robust_laws:
+        robust.predock_law(c, x, x)
+    else:
+        paper_predock(c, x, x)
     return _demand(x, tau)
+
+
+@njit
+def _step2(obs, params, state, tau, robust_laws: bool) -> int:
+    """Step 2's law, likewise, its estimates from theta^_v(0) at each descent's start."""
+    o, cs, xs = _records(obs, params, state)
+    c, x = cs[0], xs[0]
+    _descent(o, c, x)
+    if robust_laws:
+        robust.docking_law(c, x, x)
+    else:
+        paper_docking(c, x, x)
+    return _demand(x, tau)
+
+
+@cfunc(LAW, cache=True)
+def paper_step1(obs, params, nominal, state, tau):
+    return _step1(obs, params, state, tau, False)
 
 
 @cfunc(LAW, cache=True)
 def paper_step2(obs, params, nominal, state, tau):
-    o, cs, xs = _records(obs, params, state)
-    c, x = cs[0], xs[0]
-    _descent(o, c, x)
-    paper_docking(c, x, x)
-    return _demand(x, tau)
+    return _step2(obs, params, state, tau, False)
 
 
 # --- the robust variant ----------------------------------------------------------------------
@@ -175,22 +196,12 @@ def paper_step2(obs, params, nominal, state, tau):
 
 @cfunc(LAW, cache=True)
 def robust_step1(obs, params, nominal, state, tau):
-    o, cs, xs = _records(obs, params, state)
-    c, x = cs[0], xs[0]
-    x.fresh1 = o[FIRST]
-    if x.fresh1:  # R11: a descent abandoned leaves no heading offsets to the next
-        x.crab_f = x.track_f = 0.0
-    robust.predock_law(c, x, x)
-    return _demand(x, tau)
+    return _step1(obs, params, state, tau, True)
 
 
 @cfunc(LAW, cache=True)
 def robust_step2(obs, params, nominal, state, tau):
-    o, cs, xs = _records(obs, params, state)
-    c, x = cs[0], xs[0]
-    _descent(o, c, x)
-    robust.docking_law(c, x, x)
-    return _demand(x, tau)
+    return _step2(obs, params, state, tau, True)
 
 
 @cfunc(RULE, cache=True)
