@@ -70,7 +70,7 @@ def _serve(conn: Any, out: Any, parent: int) -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent decides when a run stops
     signal.signal(signal.SIGTERM, signal.SIG_DFL)
     try:
-        from dockctl.run.local import serve
+        from dockctl.runner.local import serve
     except BaseException:  # noqa: BLE001 - the parent, which imports the same, says why
         os._exit(1)  # and the pool, which sees this worker gone, runs its batch in another
     serve(None, conn, out)

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 from commands import dockctl, write
 
-from dockctl.run.boundary import Search, grid_runs, search_all
+from dockctl.runner.boundary import Search, grid_runs, search_all
 
 
 def logistic(v0: float, s0: float, rises: bool = False):

@@ -273,7 +273,7 @@ def test_a_ctrl_c_in_the_terminal_stops_a_local_cluster_run_as_a_local_one(local
 
 
 def test_a_local_cluster_that_cannot_start_is_one_clear_error(monkeypatch):
-    from dockctl.run import dask as daskexec
+    from dockctl.runner import dask as daskexec
 
     def refuse(*args, **kwargs):
         raise OSError("no port is free")
@@ -308,8 +308,8 @@ def test_workers_that_see_the_run_directory_write_the_logs_themselves(tmp_path):
     """--logs-via auto: the token is where the workers look for it (it was written one folder
     up, so that every log came back through the scheduler)."""
     from dockctl import campaign
-    from dockctl.run.batch import TOKEN_FILE, Plan, _writes_logs_here
-    from dockctl.run.dask import Dask
+    from dockctl.runner.batch import TOKEN_FILE, Plan, _writes_logs_here
+    from dockctl.runner.dask import Dask
 
     c = campaign.load(write(tmp_path, CAMPAIGN)).campaign
     (tmp_path / "logs").mkdir()
@@ -362,7 +362,7 @@ def test_a_scheduler_address_that_is_none_is_refused_before_anything_is_written(
 
 
 def test_a_scheduler_with_no_workers_is_refused_before_anything_is_written(tmp_path, monkeypatch):
-    from dockctl.run import dask as daskexec
+    from dockctl.runner import dask as daskexec
 
     monkeypatch.setattr(daskexec, "WORKERS_S", 1.0)
     port = _free_port()
@@ -389,8 +389,8 @@ def test_a_scheduler_with_no_workers_is_refused_before_anything_is_written(tmp_p
 
 def test_a_stopped_dask_worker_s_task_is_rerun_after_the_batch_deadline(tmp_path, monkeypatch):
     from dockctl import campaign
-    from dockctl.run import dask as daskexec
-    from dockctl.run import local
+    from dockctl.runner import dask as daskexec
+    from dockctl.runner import local
 
     flag = tmp_path / "stopped-once"
     real = daskexec.run_batch

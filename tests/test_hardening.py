@@ -30,8 +30,8 @@ from commands import (
 from procs import HAS_PROC, alive, children
 
 from dockctl import campaign
-from dockctl import run as runs
-from dockctl.run.local import Local
+from dockctl import runner as runs
+from dockctl.runner.local import Local
 
 # --- bounded reads: regular files only, at most the limit -----------------------------------
 
@@ -519,7 +519,7 @@ def _first_time(flag: Path) -> bool:
 def _run_past_a_deadline(tmp_path, monkeypatch) -> list[str]:
     """QUICK's six cases on two workers with a batch deadline of 3 s, whichever worker the
     caller has patched to stop; checks that every case finished, and returns the notices."""
-    from dockctl.run import local as executor
+    from dockctl.runner import local as executor
 
     c = campaign.load(write(tmp_path, QUICK)).campaign
     plan = executor.Plan(campaign=c, logs="none", log_dir=None)
@@ -536,7 +536,7 @@ def _run_past_a_deadline(tmp_path, monkeypatch) -> list[str]:
 
 
 def test_a_stopped_worker_s_batch_is_retried_after_its_deadline(tmp_path, monkeypatch):
-    from dockctl.run import local as executor
+    from dockctl.runner import local as executor
 
     real, flag = executor.run_batch, tmp_path / "stopped-once"
 
@@ -598,7 +598,7 @@ def test_resume_retries_cases_in_error_when_asked(tmp_path, finished):
 def test_a_worker_stopped_halfway_through_sending_its_result_cannot_hang_the_run(
     tmp_path, monkeypatch
 ):
-    from dockctl.run import local as executor
+    from dockctl.runner import local as executor
 
     real, flag = executor._send, tmp_path / "stopped-once"
 

@@ -13,7 +13,7 @@ import pytest
 ROOT = Path(__file__).resolve().parent.parent
 PACKAGE = ROOT / "dockctl"
 # each package may import those before it in this order (and the shared base modules)
-LAYERS = ("campaign", "sim", "logs", "report", "run", "cli")
+LAYERS = ("campaign", "sim", "logs", "report", "runner", "cli")
 BASE = {"dockctl", "dockctl.errors", "dockctl.fsutil"}
 
 

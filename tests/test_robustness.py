@@ -15,9 +15,9 @@ from mcap.reader import make_reader
 from procs import children
 
 from dockctl import campaign
-from dockctl.run import local as executor
-from dockctl.run.batch import Plan
-from dockctl.run.local import execute
+from dockctl.runner import local as executor
+from dockctl.runner.batch import Plan
+from dockctl.runner.local import execute
 
 HOSTILE = {
     "empty": (b"", "{f}: the file is empty"),
@@ -130,8 +130,8 @@ def test_an_unwritable_output_directory_is_detected_before_simulating(tmp_path):
 
 
 def test_a_full_disk_is_detected_before_simulating(tmp_path, monkeypatch):
-    from dockctl import run as runs
-    from dockctl.run import directory
+    from dockctl import runner as runs
+    from dockctl.runner import directory
 
     def full(path):
         raise OSError(28, "No space left on device")

@@ -14,7 +14,7 @@ import time
 import pytest
 from commands import QUICK, copied_run, dockctl, finished_run, write
 
-from dockctl import run as runs
+from dockctl import runner as runs
 
 LOGGED = QUICK.replace("batch_size: 2", "batch_size: 2\nreport: {detail_cases: [c0000, c0001]}")
 

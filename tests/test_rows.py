@@ -14,7 +14,7 @@ import pytest
 from dockctl.campaign import Cases, case_seed
 from dockctl.campaign.load import load
 from dockctl.campaign.seeds import spawned_seeds
-from dockctl.run import batch
+from dockctl.runner import batch
 from dockctl.sim import plugins
 from dockctl.sim.pack import pack
 from dockctl.sim.row import case_row

@@ -11,8 +11,8 @@ import pytest
 from commands import QUICK, cases, dockctl, kept_rows, write
 
 from dockctl import campaign, logs
-from dockctl import run as runs
-from dockctl.run.local import Local
+from dockctl import runner as runs
+from dockctl.runner.local import Local
 
 ONE_PROCESS = runs.Options(logs="none", executor=Local(1))
 
@@ -108,7 +108,7 @@ import sys
 from dockctl import prefork
 prefork.start()
 [(forked, _, _)] = prefork._FORKED
-from dockctl.run import local
+from dockctl.runner import local
 started = []
 init = local._Worker.__init__
 def watched(self, ctx, plan):

@@ -14,10 +14,10 @@ import pytest
 from commands import QUICK, cases, dockctl, write
 
 from dockctl import campaign
-from dockctl import run as runs
+from dockctl import runner as runs
 from dockctl.report import table as tables
-from dockctl.run import journal
-from dockctl.run.local import Local
+from dockctl.runner import journal
+from dockctl.runner.local import Local
 from dockctl.sim.row import error_row
 from dockctl.sim.vehicle import ACTUATORS
 

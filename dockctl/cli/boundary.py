@@ -17,9 +17,9 @@ from dockctl.campaign import Campaign, load
 from dockctl.campaign.paths import SCENARIO_LEAVES, with_overrides
 from dockctl.cli import options as o
 from dockctl.cli.console import fail, out, write_output
-from dockctl.run import boundary as b
-from dockctl.run.batch import default_jobs
-from dockctl.run.runs import Runs
+from dockctl.runner import boundary as b
+from dockctl.runner.batch import default_jobs
+from dockctl.runner.runs import Runs
 from dockctl.sim.row import validation_problem
 
 BOUNDARY = "boundary.json"

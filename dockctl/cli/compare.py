@@ -12,8 +12,8 @@ from dockctl.cli.console import EXIT_OK, fail, out, write_output
 from dockctl.errors import DockctlError
 from dockctl.report import compare as c
 from dockctl.report.table import Table
-from dockctl.run.directory import refuse_overwriting
-from dockctl.run.state import read_table
+from dockctl.runner.directory import refuse_overwriting
+from dockctl.runner.state import read_table
 
 EXIT_WORSE = o.EXIT_WORSE
 

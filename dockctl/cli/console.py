@@ -20,7 +20,7 @@ from dockctl.report.sobol import terminal_lines
 from dockctl.report.summary import FAILED_SHOWN, failed_cases
 from dockctl.report.table import TABLE
 from dockctl.report.table import Table as CasesTable
-from dockctl.run import RESOLVED
+from dockctl.runner import RESOLVED
 
 # Exit codes: 0 all expectations met (or none given), 1 an expectation failed, 2 bad input or
 # usage, 3 an internal error (or a case ended in error), 130 interrupted.

@@ -61,7 +61,7 @@ def check_controller(
     smoke cases, and its time per step. Exit code 1 when a check fails, 2 for no such
     controller."""
     from dockctl.campaign.controllers import controllers as installed
-    from dockctl.run.conformance import check
+    from dockctl.runner.conformance import check
 
     if name not in installed():
         err.print(f"no controller {name!r}: installed are {', '.join(installed())}", markup=False)

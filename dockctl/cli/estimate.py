@@ -13,9 +13,9 @@ import typer
 from dockctl.campaign import Campaign, Case, Cases, case_seed, load
 from dockctl.cli import options as o
 from dockctl.cli.console import fail, out
-from dockctl.run import rare
-from dockctl.run.batch import default_jobs
-from dockctl.run.runs import Runs
+from dockctl.runner import rare
+from dockctl.runner.batch import default_jobs
+from dockctl.runner.runs import Runs
 
 Method = o.EstimateMethod
 SEARCHES = {"subset": rare.subset_simulation, "importance": rare.importance_sampling}

@@ -9,8 +9,8 @@ from typing import Annotated
 
 import typer
 
-from dockctl.run import AUTO_LOGS_UP_TO, MAX_LOGS
-from dockctl.run.batch import LOG_MODES
+from dockctl.runner import AUTO_LOGS_UP_TO, MAX_LOGS
+from dockctl.runner.batch import LOG_MODES
 
 JSON_HELP = "Print one JSON document on stdout instead, for scripts."
 JsonOption = Annotated[bool, typer.Option("--json", help=JSON_HELP)]

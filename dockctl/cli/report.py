@@ -10,8 +10,8 @@ import typer
 from dockctl.cli.console import err, exit_code, fail, out, print_summary
 from dockctl.errors import DockctlError
 from dockctl.fsutil import RefusedError
-from dockctl.run.directory import refuse_overwriting
-from dockctl.run.finished import export_csv, not_a_summary, rendered, rewritten
+from dockctl.runner.directory import refuse_overwriting
+from dockctl.runner.finished import export_csv, not_a_summary, rendered, rewritten
 
 
 def report(

@@ -31,11 +31,11 @@ from dockctl.cli.console import (
 from dockctl.errors import DockctlError
 from dockctl.report.junit import to_junit
 from dockctl.report.table import TABLE, Table
-from dockctl.run import Options, Run
-from dockctl.run.batch import Executor, default_jobs
-from dockctl.run.directory import RESOLVED, refuse_overwriting
-from dockctl.run.local import FinishingStops, Local, StopRequests
-from dockctl.run.select import requests
+from dockctl.runner import Options, Run
+from dockctl.runner.batch import Executor, default_jobs
+from dockctl.runner.directory import RESOLVED, refuse_overwriting
+from dockctl.runner.local import FinishingStops, Local, StopRequests
+from dockctl.runner.select import requests
 
 
 @dataclass(frozen=True)
@@ -122,7 +122,7 @@ def _check_usage(files, output, resume, failed_from, only, retry_errors, executo
         try:
             import distributed  # noqa: F401
         except ImportError:
-            from dockctl.run.dask import MISSING
+            from dockctl.runner.dask import MISSING
 
             raise fail(MISSING) from None
 
@@ -145,7 +145,7 @@ def _executor(
     if kind != "dask":
         yield lambda: Local(jobs)
         return
-    from dockctl.run.dask import Dask, scheduler_address
+    from dockctl.runner.dask import Dask, scheduler_address
 
     with scheduler_address(scheduler, jobs, quiet if show.quiet else notify) as address:
         yield lambda: Dask(jobs, address(), logs_via)

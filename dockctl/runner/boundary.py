@@ -27,7 +27,7 @@ import numpy as np
 from dockctl.campaign import Campaign, Cases, MonteCarlo
 from dockctl.campaign.models import Analysis
 from dockctl.campaign.paths import with_overrides
-from dockctl.run.runs import Runs
+from dockctl.runner.runs import Runs
 
 LEVELS = (0.5, 0.9)
 REPEATS = 10  # runs of a batch at one value

@@ -36,9 +36,9 @@ from dockctl.errors import DockctlError
 from dockctl.fsutil import RefusedError, open_regular, read_bounded
 from dockctl.report.table import TABLE, Table, TableError
 from dockctl.report.types import Summary
-from dockctl.run.batch import LOG_MODES
-from dockctl.run.directory import MANIFEST, MANIFEST_BYTES, RESOLVED, RunError
-from dockctl.run.recording import MAX_LOGS
+from dockctl.runner.batch import LOG_MODES
+from dockctl.runner.directory import MANIFEST, MANIFEST_BYTES, RESOLVED, RunError
+from dockctl.runner.recording import MAX_LOGS
 from dockctl.sim.row import row_problem, saturation_problem, validation_problem
 
 SUMMARY_BYTES = 1 << 28  # summary.json: aggregates and at most FAILED_KEPT rows

@@ -12,8 +12,8 @@ from dockctl.fsutil import atomic_file, check_output
 from dockctl.report.html import REPORT, write_report
 from dockctl.report.summary import SUMMARY_FILES, write_summary
 from dockctl.report.table import write_csv
-from dockctl.run import state
-from dockctl.run.directory import RESOLVED, RunError, lock
+from dockctl.runner import state
+from dockctl.runner.directory import RESOLVED, RunError, lock
 
 
 def rendered(

@@ -14,7 +14,7 @@ from typing import IO
 from dockctl.errors import DockctlError
 from dockctl.fsutil import read_bounded
 from dockctl.report.table import TABLE
-from dockctl.run.batch import TOKEN_FILE
+from dockctl.runner.batch import TOKEN_FILE
 
 RESOLVED = "campaign.yaml"  # the resolved campaign, every default filled in
 PARTS = "journal"  # the rows of the batches finished since the table was last written

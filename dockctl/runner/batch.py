@@ -28,7 +28,7 @@ from dockctl.errors import LogError
 from dockctl.fsutil import atomic_write
 from dockctl.logs.write import CaseLog, LoggedCase
 from dockctl.report.table import Layout
-from dockctl.run.rows import batch_rows
+from dockctl.runner.rows import batch_rows
 from dockctl.sim.pack import pack, pack_columns
 from dockctl.sim.row import CaseRow, case_row, error_row
 

@@ -32,9 +32,9 @@ from dockctl.fsutil import append_synced, atomic_write_text
 from dockctl.report.html import preload, write_report
 from dockctl.report.summary import build_summary, write_summary
 from dockctl.report.table import TABLE, Layout, Table
-from dockctl.run import state
-from dockctl.run.batch import Batch, Done, Executor, Plan, default_jobs, write_returned_logs
-from dockctl.run.directory import (
+from dockctl.runner import state
+from dockctl.runner.batch import Batch, Done, Executor, Plan, default_jobs, write_returned_logs
+from dockctl.runner.directory import (
     MANIFEST,
     RESOLVED,
     TRACKS,
@@ -45,10 +45,10 @@ from dockctl.run.directory import (
     fresh_dir,
     lock,
 )
-from dockctl.run.journal import Journal, Ledger, log_errors
-from dockctl.run.local import Local
-from dockctl.run.recording import MAX_LOGS, default_logs, logs_to_write, recording_notices
-from dockctl.run.select import controller_versions
+from dockctl.runner.journal import Journal, Ledger, log_errors
+from dockctl.runner.local import Local
+from dockctl.runner.recording import MAX_LOGS, default_logs, logs_to_write, recording_notices
+from dockctl.runner.select import controller_versions
 
 OnBatch = Callable[[int, int], None]  # a batch's cases, and how many of them succeeded
 

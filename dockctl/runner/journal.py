@@ -24,7 +24,7 @@ import pyarrow.parquet as pq
 
 from dockctl.fsutil import atomic_file
 from dockctl.report.table import ROW_GROUP, TABLE, Layout, Table, TableError
-from dockctl.run.directory import PARTS
+from dockctl.runner.directory import PARTS
 
 NOTICES_SHOWN = 5  # parts skipped named one by one; the rest are counted
 _WRITE = {"compression": "zstd", "use_dictionary": True, "write_statistics": True}

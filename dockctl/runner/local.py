@@ -24,7 +24,7 @@ from typing import Any
 from dockctl import prefork
 from dockctl.campaign import Cases, field_range
 from dockctl.prefork import die_with_parent
-from dockctl.run.batch import _WORKER, Batch, Done, Plan, _init_worker, run_batch
+from dockctl.runner.batch import _WORKER, Batch, Done, Plan, _init_worker, run_batch
 from dockctl.sim.timing import step_count
 
 GRACE_S = 3.0  # on interruption, running batches get this long to finish

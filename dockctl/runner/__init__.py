@@ -1,4 +1,4 @@
-"""run: a run directory's lifetime and where its batches run.
+"""runner: a run directory's lifetime and where its batches run.
 
 Owns the directory (directory: names, lock, fresh or unique), its state files read back and
 checked (state), the journal of finished batches and its merge into the cases table
@@ -9,11 +9,11 @@ run_campaign). May import campaign, sim, logs and report; nothing of cli, and it
 nothing.
 """
 
-from dockctl.run.directory import LOCK, MANIFEST, PARTS, RESOLVED, TRACKS, RunError
-from dockctl.run.lifetime import Options, Run, run_campaign
-from dockctl.run.recording import AUTO_LOGS_UP_TO, MAX_LOGS, recording_notices
-from dockctl.run.select import select_failed, select_ids
-from dockctl.run.state import campaign_hash
+from dockctl.runner.directory import LOCK, MANIFEST, PARTS, RESOLVED, TRACKS, RunError
+from dockctl.runner.lifetime import Options, Run, run_campaign
+from dockctl.runner.recording import AUTO_LOGS_UP_TO, MAX_LOGS, recording_notices
+from dockctl.runner.select import select_failed, select_ids
+from dockctl.runner.state import campaign_hash
 
 __all__ = [
     "AUTO_LOGS_UP_TO",

@@ -27,7 +27,7 @@ from typing import Any
 from dockctl import prefork
 from dockctl.campaign import Cases
 from dockctl.fsutil import atomic_write_text
-from dockctl.run.batch import (
+from dockctl.runner.batch import (
     _WORKER,
     TOKEN_FILE,
     Batch,
@@ -36,8 +36,15 @@ from dockctl.run.batch import (
     _init_worker,
     run_batch,
 )
-from dockctl.run.cluster import CLOSE_S, MISSING, DaskError, dask_config, local_cluster, quiet_logs
-from dockctl.run.local import (
+from dockctl.runner.cluster import (
+    CLOSE_S,
+    MISSING,
+    DaskError,
+    dask_config,
+    local_cluster,
+    quiet_logs,
+)
+from dockctl.runner.local import (
     POLL_S,
     Interrupted,
     batch_deadline,

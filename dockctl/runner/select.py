@@ -9,8 +9,8 @@ import pyarrow.compute as pc
 from dockctl.campaign import Campaign, Cases, Loaded, case_index, check_draws, load
 from dockctl.campaign.controllers import BUILTIN, version_of
 from dockctl.errors import ScenarioError
-from dockctl.run import state
-from dockctl.run.directory import RESOLVED, RunError
+from dockctl.runner import state
+from dockctl.runner.directory import RESOLVED, RunError
 
 
 def select_ids(campaign: Campaign, ids: list[str]) -> list[int]:
@@ -120,7 +120,7 @@ def controller_versions(c: Campaign) -> dict[str, str]:
 def controller_problems(ld: Loaded) -> list[str]:
     """The plugin controllers a campaign flies, each refused before any case runs when it
     does not conform (run.conformance.preflight), located at the field that chooses it."""
-    from dockctl.run.conformance import preflight
+    from dockctl.runner.conformance import preflight
 
     out = []
     for name, where in variants_flown(ld.campaign).items():
