@@ -5,7 +5,6 @@ case count). Every problem is one located line, all of them at once.
 
 from __future__ import annotations
 
-import difflib
 import re
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -21,11 +20,6 @@ from dockctl.campaign.models import Campaign, Choice, Normal
 from dockctl.campaign.paths import SCENARIO_LEAVES, Leaf, set_path
 from dockctl.campaign.scenario import Scenario
 from dockctl.errors import ScenarioError
-
-
-def _suggest(word: str, options: list[str]) -> str:
-    close = difflib.get_close_matches(word, options, n=1, cutoff=0.6)
-    return f" (did you mean {close[0]!r}?)" if close else ""
 
 
 @dataclass(frozen=True)
@@ -80,7 +74,7 @@ def validation_problems(
             key = str(loc[-1])
             parent = _model_at(loc[:-1], root)
             options = list(parent.model_fields) if parent else []
-            msg = f"unknown key {key!r}{_suggest(key, options)}"
+            msg = f"unknown key {key!r}{yamlsrc.suggest(key, options)}"
             lines.append(src.locate(path, msg, prefer_key=True))
             continue
         msg = err["msg"]
@@ -148,13 +142,13 @@ def _override_path(text: str) -> tuple[tuple[str, ...], str | None]:
     if parts[0] not in Campaign.model_fields:
         leaves = list(SCENARIO_LEAVES)
         if not any(p == text or p.startswith(text + ".") for p in leaves):
-            return (), f"unknown scenario field{_suggest(text, leaves)}"
+            return (), f"unknown scenario field{yamlsrc.suggest(text, leaves)}"
         return ("base", *parts), None
     for section, n in _WHOLE_KEY.items():
         if parts[:n] == section and len(parts) > n:
             key = ".".join(parts[n:])
             if key not in SCENARIO_LEAVES:
-                return (), f"unknown scenario field{_suggest(key, list(SCENARIO_LEAVES))}"
+                return (), f"unknown scenario field{yamlsrc.suggest(key, list(SCENARIO_LEAVES))}"
             return (*section, key), None
     return parts, None
 
@@ -309,7 +303,7 @@ def _unknown_paths(src: yamlsrc.Source) -> list[str]:
             node = node.get(key) if isinstance(node, dict) else None
         for path in node if isinstance(node, dict) else ():
             if path not in SCENARIO_LEAVES:
-                msg = f"unknown scenario field{_suggest(str(path), leaves)}"
+                msg = f"unknown scenario field{yamlsrc.suggest(str(path), leaves)}"
                 out.append(src.locate((*section, path), msg, prefer_key=True))
     return out
 

@@ -7,12 +7,14 @@ bombs (billion laughs) or deep nesting are refused before they cost memory.
 
 from __future__ import annotations
 
+import difflib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import yaml
 
+from dockctl.campaign import examples
 from dockctl.errors import ScenarioError
 from dockctl.fsutil import RefusedError, read_bounded
 
@@ -68,11 +70,17 @@ def format_path(path: Path_) -> str:
     return out or "(document)"
 
 
+def suggest(word: str, options: list[str]) -> str:
+    """A close match among the options, as a message's end: ' (did you mean 'x'?)'."""
+    close = difflib.get_close_matches(word, options, n=1, cutoff=0.6)
+    return f" (did you mean {close[0]!r}?)" if close else ""
+
+
 def load(file: str | Path) -> Source:
     """Read and parse a YAML file; every problem becomes a located ScenarioError."""
     name = str(file)
     try:
-        raw = read_bounded(Path(file), MAX_BYTES)
+        raw = read_bounded(examples.located(file), MAX_BYTES)
     except FileNotFoundError:
         raise ScenarioError([f"{name}: no such file"]) from None
     except RefusedError as exc:

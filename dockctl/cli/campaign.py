@@ -1,4 +1,5 @@
-"""dockctl validate, schema and cases: campaign files checked, described and expanded."""
+"""dockctl validate, schema, cases and examples: campaign files checked, described, expanded
+and the shipped ones listed or written out."""
 
 from __future__ import annotations
 
@@ -88,3 +89,50 @@ def cases(
 
 def _short(v: Any) -> str:
     return f"{v:.6g}" if isinstance(v, float) else str(v)
+
+
+def examples(
+    name: Annotated[
+        str | None,
+        typer.Argument(
+            metavar="NAME",
+            help="A shipped campaign: print it (or write it with -o). Without NAME: list them.",
+            show_default=False,
+        ),
+    ] = None,
+    output: Annotated[
+        Path | None,
+        typer.Option(
+            "-o", "--output", metavar="FILE", help="Write it to FILE.", show_default=False
+        ),
+    ] = None,
+    force: Annotated[bool, typer.Option("--force", help="Replace FILE if it exists.")] = False,
+    as_json: JsonOption = False,
+) -> None:
+    """The campaigns shipped with dockctl: listed, printed or written to a file to edit.
+    `dockctl run example:NAME` runs one as it is."""
+    from dockctl.api import examples as shipped
+    from dockctl.campaign import examples as files
+
+    if name is None:
+        if output is not None:
+            raise fail("examples: -o writes one example: name it")
+        listed = shipped()
+        if as_json:
+            typer.echo(json.dumps({"examples": listed}, indent=1))
+            return
+        width = max(map(len, listed))
+        for n, what in listed.items():
+            out.print(f"{n:<{width}}  {what}", markup=False)
+        return
+    try:
+        text = files.path(name).read_text("utf-8")
+    except ScenarioError as exc:
+        raise fail(exc.problems) from None
+    if as_json:
+        raise fail("examples: --json lists the examples; give no NAME")
+    if output is None:
+        typer.echo(text, nl=False)
+        return
+    write_output(output, text, replace=force)
+    out.print(f"{output}: written from example:{files.path(name).stem}", markup=False)

@@ -21,6 +21,7 @@ for _command in (
     campaign.validate,
     campaign.schema,
     campaign.cases,
+    campaign.examples,
     run.run,
     logs.inspect,
     logs.plot,
