@@ -2,6 +2,11 @@
 
 from __future__ import annotations
 
+from typing import Any
+
+# the exit codes of the command, which the API's results report too (RunResult.exit_code)
+EXIT_OK, EXIT_EXPECTATION, EXIT_INPUT, EXIT_INTERNAL, EXIT_INTERRUPTED = 0, 1, 2, 3, 130
+
 
 class DockctlError(Exception):
     """A problem the user can act on; the message says what and where."""
@@ -26,3 +31,14 @@ def printable(text: str) -> str:
     if text.isprintable():
         return text
     return "".join(c if c.isprintable() else c.encode("unicode_escape").decode() for c in text)
+
+
+def exit_code(summary: Any) -> int:
+    """A run's exit code from its summary, the worst of: a case in error (3), a log that could
+    not be written (2), an expectation that failed (1)."""
+    agg = summary["aggregate"]
+    return max(
+        EXIT_INTERNAL * bool(agg["outcomes"].get("error")),
+        EXIT_INPUT * bool(agg["log_errors"]),
+        EXIT_EXPECTATION * any(not e["ok"] for e in summary["expectations"]),
+    )

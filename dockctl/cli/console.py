@@ -12,7 +12,15 @@ from rich.console import Console
 from rich.markup import escape
 from rich.table import Table
 
-from dockctl.errors import printable
+from dockctl.errors import (  # noqa: F401 - the commands take the exit codes from here
+    EXIT_EXPECTATION,
+    EXIT_INPUT,
+    EXIT_INTERNAL,
+    EXIT_INTERRUPTED,
+    EXIT_OK,
+    exit_code,
+    printable,
+)
 from dockctl.fsutil import RefusedError, atomic_write_text, check_output
 from dockctl.report.html import REPORT
 from dockctl.report.metrics import attempt_lines, logs_lines, spread_lines
@@ -24,7 +32,6 @@ from dockctl.runner import RESOLVED
 
 # Exit codes: 0 all expectations met (or none given), 1 an expectation failed, 2 bad input or
 # usage, 3 an internal error (or a case ended in error), 130 interrupted.
-EXIT_OK, EXIT_EXPECTATION, EXIT_INPUT, EXIT_INTERNAL, EXIT_INTERRUPTED = 0, 1, 2, 3, 130
 
 
 class _Console(Console):
@@ -199,17 +206,6 @@ def print_failed(summary: dict[str, Any], out_dir: Path, verbose: bool) -> None:
     if summary["failed_total"] > len(shown):
         more = summary["failed_total"] - len(shown)
         out.print(f"  and {more} more ({out_dir / TABLE} has every case)", markup=False)
-
-
-def exit_code(summary: dict[str, Any]) -> int:
-    """The worst of: a case in error (3), a log that could not be written (2), an expectation
-    that failed (1)."""
-    agg = summary["aggregate"]
-    return max(
-        EXIT_INTERNAL * bool(agg["outcomes"].get("error")),
-        EXIT_INPUT * bool(agg["log_errors"]),
-        EXIT_EXPECTATION * any(not e["ok"] for e in summary["expectations"]),
-    )
 
 
 def checked_output(path: Path, replace: bool = True) -> None:

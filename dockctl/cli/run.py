@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import contextlib
 import json
-import signal
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, replace
 from pathlib import Path
@@ -13,6 +12,7 @@ from typing import Any
 
 import typer
 
+from dockctl import api
 from dockctl.cli import options as o
 from dockctl.cli.console import (
     EXIT_INPUT,
@@ -21,7 +21,6 @@ from dockctl.cli.console import (
     Progress,
     checked_output,
     err,
-    exit_code,
     fail,
     notify,
     print_summary,
@@ -34,8 +33,7 @@ from dockctl.report.table import TABLE, Table
 from dockctl.runner import Options, Run
 from dockctl.runner.batch import Executor, default_jobs
 from dockctl.runner.directory import RESOLVED, refuse_overwriting
-from dockctl.runner.local import FinishingStops, Local, StopRequests
-from dockctl.runner.select import requests
+from dockctl.runner.local import Local
 
 
 @dataclass(frozen=True)
@@ -80,8 +78,8 @@ def run(
     show = _Show(quiet=quiet_ or as_json, verbose=verbose, report=not no_report)
     jobs = jobs or default_jobs()
     with _executor(executor.value, scheduler, jobs, logs_via.value, show) as chosen:
-        loaded = requests(files or [], set_ or [], seed, failed_from, only or [])
-        if failed_from is not None and not loaded[0][2]:
+        loaded = api.campaigns(files or [], set=set_, seed=seed, only=only, failed_from=failed_from)
+        if failed_from is not None and not loaded[0].selected:
             if not quiet_:
                 err.print(f"{failed_from}: no failed cases to rerun", markup=False)
             raise typer.Exit(EXIT_OK)
@@ -94,7 +92,10 @@ def run(
             executor=chosen(),
             notify=notify,
         )
-        runs = [Run.open(c, f, output, replace(opts, selected=s), resume) for f, c, s in loaded]
+        runs = [
+            Run.open(c.model, c.file, output, replace(opts, selected=c.selected), resume)
+            for c in loaded
+        ]
         results = _run_all(runs, jobs, show)
     code = max((c_ for _, _, c_ in results), default=EXIT_OK)
     if junit is not None and results:
@@ -163,8 +164,8 @@ def _run_all(runs: list[Run], jobs: int, show: _Show) -> list[tuple[Run, dict[st
 
 
 def _run_one(run_: Run, jobs: int, show: _Show) -> tuple[dict[str, Any], int]:
-    """Execute a prepared run with its progress shown and signals counted as stop requests,
-    write its summary and print it: (summary, exit code)."""
+    """Execute a prepared run with its progress shown (api.execute), and print its summary:
+    (summary, exit code)."""
     n = run_.case_count
     if show.verbose and not show.quiet:
         err.print(
@@ -174,12 +175,21 @@ def _run_one(run_: Run, jobs: int, show: _Show) -> tuple[dict[str, Any], int]:
         )
     for notice in run_.notices:
         err.print(notice, markup=False)
-    failed = _execute(run_, jobs, show)
-    if failed is not None:  # the run could not go on (a full disk): keep what finished
-        err.print(str(failed), markup=False)
-        _finish(run_, report=False)
-        raise typer.Exit(EXIT_INPUT)
-    summary = _finish(run_, show.report)
+    progress = None
+    if not show.quiet:
+        done, ok = run_.finished, run_.ledger.succeeded
+        progress = Progress(n, done, ok, 0.0 if show.verbose else 5.0)
+    try:
+        result = api.execute(run_, jobs, progress.update if progress else None, notify)
+    except api.RunStoppedError as exc:  # the run could not go on (a full disk): kept what finished
+        err.print(str(exc), markup=False)
+        raise typer.Exit(EXIT_INPUT) from None
+    except DockctlError as exc:
+        raise fail(str(exc)) from None
+    finally:
+        if progress is not None:
+            progress.stop()
+    summary = result.summary
     if not show.quiet:
         print_summary(summary, run_.dir, show.verbose, show.report and not run_.report_skipped)
     else:
@@ -198,45 +208,4 @@ def _run_one(run_: Run, jobs: int, show: _Show) -> tuple[dict[str, Any], int]:
             f"dockctl run {run_.file} -o {run_.dir} --resume",
             markup=False,
         )
-        return summary, EXIT_INTERRUPTED
-    return summary, EXIT_INTERRUPTED if run_.report_skipped else exit_code(summary)
-
-
-def _execute(run_: Run, jobs: int, show: _Show) -> DockctlError | None:
-    """The run executed with its progress shown and SIGINT and SIGTERM counted as requests
-    to stop; the problem that ended it early, if one did."""
-    progress = None
-    if not show.quiet:
-        done, ok = run_.finished, run_.ledger.succeeded
-        progress = Progress(run_.case_count, done, ok, 0.0 if show.verbose else 5.0)
-    stops = StopRequests(immediate=jobs <= 1)
-    previous = {sig: signal.signal(sig, stops) for sig in (signal.SIGINT, signal.SIGTERM)}
-    try:
-        run_.execute(progress.update if progress else None, lambda: stops.count)
-    except DockctlError as exc:
-        return exc
-    finally:
-        for sig, handler in previous.items():
-            signal.signal(sig, handler)
-        if progress is not None:
-            progress.stop()
-    return None
-
-
-def _finish(run_: Run, report: bool) -> dict[str, Any]:
-    """The run's summary written (and its report); a file that cannot be written is named
-    with the cause and how to write it again (exit 2)."""
-    finishing = FinishingStops(lambda m: err.print(m, markup=False))
-    previous = {sig: signal.signal(sig, finishing) for sig in (signal.SIGINT, signal.SIGTERM)}
-    try:
-        return run_.finish(report=report)
-    except OSError as exc:
-        run_.close()
-        raise fail(
-            f"{exc.filename or run_.dir}: cannot write ({exc.strerror}); the finished cases "
-            f"are in {Path(run_.dir) / 'journal'}: free space, then dockctl run "
-            f"{run_.file} -o {run_.dir} --resume"
-        ) from None
-    finally:
-        for sig, handler in previous.items():
-            signal.signal(sig, handler)
+    return summary, result.exit_code
