@@ -3,7 +3,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: install run test lint bench tables clean
+.PHONY: install run test test-fast lint docs bench tables clean
 
 # the example controller plugin (docs/controllers.md), installed beside dockctl
 EXAMPLE := examples/dockctl-los-pid
@@ -28,8 +28,14 @@ install: $(STAMP)
 run: $(STAMP)
 	$(BIN)/dockctl run scenarios/current_sweep.yaml
 
+# the whole suite, its ten slowest tests named at its end
 test: $(STAMP)
-	$(BIN)/python -m pytest -q -n auto --dist loadfile
+	$(BIN)/python -m pytest -q -n auto --dist loadfile --durations=10
+
+# the tests that are neither slow nor start processes, Dask or a browser: under 30 s
+FAST := not slow and not process and not dask and not browser
+test-fast: $(STAMP)
+	$(BIN)/python -m pytest -q -n auto --dist loadfile --durations=5 -m "$(FAST)"
 
 lint: $(STAMP)
 	$(BIN)/ruff check .

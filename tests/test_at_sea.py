@@ -181,6 +181,7 @@ def test_robust_docks_the_main_job_within_2_cm(tmp_path):
 FIRST = ",".join(f"c{i:04d}" for i in range(200))
 
 
+@pytest.mark.slow
 def test_robust_docks_99_percent_of_monte_carlo(tmp_path):
     _, summary = _run(tmp_path, "monte_carlo", _robust("monte_carlo"), "--only", FIRST)
     assert summary["aggregate"]["cases"] == 200
@@ -188,6 +189,7 @@ def test_robust_docks_99_percent_of_monte_carlo(tmp_path):
     assert set(summary["aggregate"]["outcomes"]) <= {"docked", "timeout", "tilted_landing"}
 
 
+@pytest.mark.slow
 def test_at_sea_meets_its_expectations_under_robust(tmp_path):
     """Judged at 0.2 rad and 200 s with up to 0.7 m/s of current; 200 cases reach every bar
     of the campaign's (their interval's lower bound just: 98.1%)."""

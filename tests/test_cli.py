@@ -123,6 +123,7 @@ def test_bad_usage_exits_2_without_a_traceback(tmp_path, args, message):
     assert "Traceback" not in r.stderr
 
 
+@pytest.mark.slow
 def test_report_rerenders_a_finished_run(tmp_path):
     f = write(tmp_path, QUICK)
     out = tmp_path / "run"

@@ -102,6 +102,7 @@ def installed(tmp_path_factory):
     plugins.load.cache_clear()
 
 
+@pytest.mark.slow
 def test_the_installed_example_is_listed_with_its_package_version_and_parameters(installed):
     r = dockctl("controllers", "--json")
     assert r.returncode == 0, r.stderr
@@ -255,6 +256,7 @@ def test_the_installed_controllers_are_in_the_json_schema(installed):
     assert control["params"]["properties"]["los_pid"]["properties"]["k_x"]["default"] == 0.25
 
 
+@pytest.mark.slow
 def test_the_example_package_s_own_tests_pass(installed):
     r = subprocess.run(
         [sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", EXAMPLE / "tests"],

@@ -37,6 +37,7 @@ def _edited_summary(d, edit):
 # --- item 7: no injection in report.html ------------------------------------------------------
 
 
+@pytest.mark.slow
 def test_markup_in_a_summary_is_escaped_and_a_link_can_only_be_the_case_s_log(tmp_path, finished):
     _, run_dir = finished
     d = copied_run(run_dir, tmp_path / "r")
@@ -76,6 +77,7 @@ def test_markup_in_a_summary_is_escaped_and_a_link_can_only_be_the_case_s_log(tm
         assert not (tmp_path / "x.html").exists()
 
 
+@pytest.mark.slow
 def test_a_forged_table_row_with_a_link_is_refused_and_its_cases_run_again(tmp_path, finished):
     f, run_dir = finished
     d = copied_run(run_dir, tmp_path / "r")
@@ -114,6 +116,7 @@ def test_a_forged_table_row_with_a_link_is_refused_and_its_cases_run_again(tmp_p
         ({"index": 60, "id": "c0060", "log": None}, "an index is not a case of this run"),
     ],
 )
+@pytest.mark.slow
 def test_table_rows_that_are_not_what_dockctl_wrote_are_skipped(tmp_path, finished, edit, problem):
     f, run_dir = finished
     d = copied_run(run_dir, tmp_path / "r")
@@ -189,6 +192,7 @@ def test_a_summary_edited_out_of_shape_is_a_located_exit_2(tmp_path, finished, e
     assert not (tmp_path / "rerun").exists()
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["run.json", "summary.json", "tracks.jsonl"])
 def test_json_nested_too_deep_is_refused_not_a_crash(tmp_path, finished, name):
     f, run_dir = finished

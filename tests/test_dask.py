@@ -17,6 +17,8 @@ import pytest
 from commands import cases, dockctl, dockctl_process, write
 from procs import HAS_PROC, alive, descendants
 
+pytestmark = pytest.mark.dask  # every test runs on a Dask cluster
+
 distributed = pytest.importorskip("distributed", reason="the dask extra is not installed")
 
 DASK = Path(sys.executable).with_name("dask")

@@ -149,6 +149,7 @@ monte_carlo:
 """
 
 
+@pytest.mark.slow
 def test_the_command_estimates_a_campaigns_failure_rate(tmp_path):
     f = write(tmp_path, CAMPAIGN)
     r = dockctl("estimate", f, "--samples", "100", "--method", "subset", "-j", "1", "--json")

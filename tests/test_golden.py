@@ -108,6 +108,7 @@ def _is_final_maximum(key: str, r, s) -> bool:
     return math.isclose(getattr(r, key), final, rel_tol=1e-9)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", SCENARIOS)
 def test_case_rows_match_the_golden_outputs(name):
     assert differences(name) == []
@@ -148,6 +149,7 @@ def test_trajectories_match_the_golden_outputs(name, index):
         np.testing.assert_allclose(new, old, rtol=RTOL, atol=RTOL * scale, err_msg=ch)
 
 
+@pytest.mark.slow
 def test_the_envelope_ends_exactly_the_cases_that_leave_it():
     """With the default envelope (45 degrees), a case ends `tumbled` exactly when its roll or
     pitch would pass 45 degrees; every other case is unchanged. Every case that leaves is run

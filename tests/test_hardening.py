@@ -33,6 +33,8 @@ from dockctl import campaign
 from dockctl import runner as runs
 from dockctl.runner.local import Local
 
+pytestmark = pytest.mark.process  # worker pools, signals and dockctl processes
+
 # --- bounded reads: regular files only, at most the limit -----------------------------------
 
 
@@ -452,6 +454,7 @@ def test_a_long_recorded_mission_s_log_grows_linearly(tmp_path):
 LOST_INTERRUPT = """\
 import sys, time, weakref
 import dockctl.__main__ as entry
+
 sys.unraisablehook = entry._reraise_lost_interrupt  # as dockctl's entry point sets it
 class A: pass
 def callback(_): raise KeyboardInterrupt  # a Ctrl-C landing in a weakref callback

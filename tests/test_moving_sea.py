@@ -111,6 +111,7 @@ def test_step_2_s_surge_stays_below_the_munk_speed():
 FIRST = ",".join(f"c{i:04d}" for i in range(200))
 
 
+@pytest.mark.slow
 def test_moving_sea_meets_its_expectations_under_robust(tmp_path):
     out = tmp_path / "moving_sea"
     args = ("--only", FIRST, "--logs", "none", "--no-report", "-q")

@@ -1,4 +1,5 @@
 import numpy as np
+import pytest
 
 from dockctl.campaign.scenario import Scenario
 from dockctl.sim.frames import rot_zyx, wrap
@@ -65,6 +66,7 @@ def test_coriolis_does_no_work():
             assert abs(nu @ out) < 1e-12 * np.abs(nu).max() ** 3 * 100
 
 
+@pytest.mark.slow
 def test_kinetic_energy_never_increases_without_thrust_current_or_restoring():
     for _ in range(20):
         c = constants(dispersed=True, zg_W=0.0)

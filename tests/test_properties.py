@@ -83,6 +83,7 @@ def load(doc_or_text) -> campaign.Loaded:
     return campaign.from_source(yamlsrc.parse(text, "gen.yaml"), text)
 
 
+@pytest.mark.slow
 @SETTINGS
 @given(valid_documents())
 def test_valid_documents_load_and_agree_with_the_json_schema(doc):
@@ -191,6 +192,7 @@ def runnable_documents(draw):
     derandomize=True,
     phases=[Phase.explicit, Phase.generate],
 )
+@pytest.mark.slow
 @given(runnable_documents())
 def test_every_validated_campaign_runs_to_a_summary_and_a_judged_exit(tmp_path_factory, doc):
     from commands import dockctl

@@ -59,6 +59,7 @@ def _images(html: str) -> list[str]:
     return [part.split('"', 1)[0] for part in html.split('<img alt="')[1:]]
 
 
+@pytest.mark.slow
 def test_the_sweep_report_shows_both_axes_and_every_trajectory(sweep_run):
     out, r = sweep_run
     assert r.stdout.splitlines()[-1] == f"report: {out / 'report.html'}"
@@ -149,6 +150,7 @@ def test_report_command_writes_elsewhere_and_leaves_the_run_alone(drawn_run, tmp
     assert {p.name: p.stat().st_mtime_ns for p in out.iterdir()} == before
 
 
+@pytest.mark.slow
 def test_plot_draws_the_paper_s_step_2_figures_from_a_log(tmp_path):
     from matplotlib.image import imread
 
@@ -188,6 +190,7 @@ def test_paper_predock_covers_figures_5_to_9():
     assert cases[6]["values"] == {"current.speed": 0.4, "current.direction_deg": 150}
 
 
+@pytest.mark.browser
 @pytest.mark.skipif(chromium() is None, reason="no chromium (.ci/run installs it)")
 @pytest.mark.parametrize("which", ["sweep_run", "drawn_run"])
 def test_the_report_looks_right_in_a_browser(which, request):
@@ -202,6 +205,7 @@ def test_the_report_looks_right_in_a_browser(which, request):
     assert shot.shape[:2] == (1600, 1200) and shot.std() > 0.05  # not blank
 
 
+@pytest.mark.browser
 def test_browser_helper_runs_as_a_script(tmp_path, sweep_run):
     if chromium() is None:
         pytest.skip("no chromium (.ci/run installs it)")

@@ -19,6 +19,8 @@ from dockctl.runner import local as executor
 from dockctl.runner.batch import Plan
 from dockctl.runner.local import execute
 
+pytestmark = pytest.mark.process  # worker pools, signals and dockctl processes
+
 HOSTILE = {
     "empty": (b"", "{f}: the file is empty"),
     "garbage": (bytes(range(256)) * 4, "{f}: binary data, not a YAML file"),

@@ -16,6 +16,8 @@ from commands import QUICK, copied_run, dockctl, finished_run, write
 
 from dockctl import runner as runs
 
+pytestmark = pytest.mark.process  # worker pools, signals and dockctl processes
+
 LOGGED = QUICK.replace("batch_size: 2", "batch_size: 2\nreport: {detail_cases: [c0000, c0001]}")
 
 

@@ -91,6 +91,7 @@ def _same_rows(campaign) -> set[str]:
     return set(got.column("outcome").to_pylist())
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", CAMPAIGNS)
 def test_a_batch_gives_the_bytes_of_its_cases_one_at_a_time(name):
     file, changes, outcomes = CAMPAIGNS[name]

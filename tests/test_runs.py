@@ -14,6 +14,8 @@ from dockctl import campaign, logs
 from dockctl import runner as runs
 from dockctl.runner.local import Local
 
+pytestmark = pytest.mark.process  # worker pools, signals and dockctl processes
+
 ONE_PROCESS = runs.Options(logs="none", executor=Local(1))
 
 
@@ -116,6 +118,7 @@ def watched(self, ctx, plan):
     started.append(self.proc.pid)
 local._Worker.__init__ = watched
 from dockctl.cli.main import invoke
+
 code = invoke(sys.argv[1:])
 forked.join(10)
 print(code, [pid == forked.pid for pid in started], prefork._FORKED, forked.exitcode is not None)

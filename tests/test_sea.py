@@ -51,6 +51,7 @@ def _bartlett_sd(phi: float, lag: int, n: int) -> float:
     )
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("dt", [0.01, 0.005])
 def test_the_current_s_gauss_markov_statistics_hold_at_any_step(dt):
     """Mean, stationary standard deviation and autocorrelation exp(-lag / tau) of speed and

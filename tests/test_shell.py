@@ -9,10 +9,13 @@ import stat
 import subprocess
 import sys
 
+import pytest
 import yaml
 from commands import QUICK, cases, dockctl, refused, write
 
 from dockctl.report.summary import check_expectations
+
+pytestmark = pytest.mark.process  # worker pools, signals and dockctl processes
 
 
 def test_a_field_both_swept_and_drawn_is_a_located_error(tmp_path):

@@ -14,6 +14,8 @@ from commands import dockctl, refused, write
 from dockctl.campaign import Cases, load
 from dockctl.report.sobol import independent, interactions, leading, sobol_indices
 
+pytestmark = pytest.mark.slow  # Saltelli designs of hundreds of cases
+
 PI = math.pi
 ISHIGAMI = f"""
 name: ishigami

@@ -178,6 +178,7 @@ def test_a_mission_s_record_carries_the_points_rejected():
     assert 0.08 < rejected.sum() / (used + rejected).sum() < 0.12
 
 
+@pytest.mark.slow
 def test_rough_sea_docks_within_its_attempts(tmp_path):
     """60 cases of rough_sea.yaml (the full campaign is the tables script's): none tumbles,
     nearly all dock, most on the first descent."""
