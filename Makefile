@@ -14,8 +14,8 @@ $(STAMP): pyproject.toml $(EXAMPLE)/pyproject.toml
 	# than half a minute; pip does it where uv cannot be had or cannot reach the index
 	$(BIN)/python -m pip install --quiet uv && $(BIN)/uv pip install --quiet \
 		--python $(BIN)/python $${PIP_INDEX_URL:+--index-url $$PIP_INDEX_URL} \
-		$${PIP_FIND_LINKS:+--find-links $$PIP_FIND_LINKS} -e '.[dev,dask]' -e $(EXAMPLE) \
-		|| $(BIN)/python -m pip install --quiet --no-compile -e '.[dev,dask]' -e $(EXAMPLE)
+		$${PIP_FIND_LINKS:+--find-links $$PIP_FIND_LINKS} -e '.[dev,dask,docs]' -e $(EXAMPLE) \
+		|| $(BIN)/python -m pip install --quiet --no-compile -e '.[dev,dask,docs]' -e $(EXAMPLE)
 	# byte-compiled on every core at once rather than file by file by pip, dockctl's own
 	# modules too: where PYTHONDONTWRITEBYTECODE is set, every process would compile them
 	# (not the packages' own tests, nor the installers, which no dockctl process imports)
@@ -41,10 +41,15 @@ lint: $(STAMP)
 	$(BIN)/ruff check .
 	$(BIN)/ruff format --check .
 
+# the manual as a site (mkdocs-material), warnings as errors; the reference pages are generated
+# from the code at every build (docs/gen_reference.py)
+docs: $(STAMP)
+	NO_MKDOCS_2_WARNING=1 DISABLE_MKDOCS_2_WARNING=true $(BIN)/mkdocs build --strict --quiet
+
 bench: $(STAMP)
 	$(BIN)/python bench/bench_core.py
 
-tables: $(STAMP)  # the README's measured tables, recorded in docs/tables.md
+tables: $(STAMP)  # the guide's measured tables, recorded in docs/tables.md
 	$(BIN)/python docs/tables.py --write
 
 clean:

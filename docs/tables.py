@@ -1,4 +1,4 @@
-"""The README's measured tables, from the campaigns behind them (`make tables`).
+"""The guide's measured tables, from the campaigns behind them (`make tables`).
 
     .venv/bin/python docs/tables.py [--write] [-j N]
 
@@ -7,7 +7,7 @@ Runs at_sea.yaml, moving_sea.yaml and rough_sea.yaml with their own seeds and th
 under both controller variants and paper_vs_robust.yaml (the at-sea draws under both, then
 `dockctl compare` of its two variants case by case), prints the tables in Markdown and, with
 --write, records them in docs/tables.md, one block under each `<!-- name -->` line (--only
-NAME: that block alone, the others kept); the README quotes every block verbatim
+NAME: that block alone, the others kept); the guide's pages quote every block verbatim
 (tests/test_layout.py checks that it does). About eight minutes on two cores.
 """
 

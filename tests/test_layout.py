@@ -110,7 +110,7 @@ def _cited(text: str) -> list[str]:
 
 def test_every_model_md_citation_resolves_to_a_section():
     sections = set(SECTION.findall((ROOT / "docs" / "model.md").read_text()))
-    patterns = ("dockctl/**/*.py", "tests/*.py", "bench/*.py", "docs/*.md", "scenarios/*.yaml")
+    patterns = ("dockctl/**/*.py", "tests/*.py", "bench/*.py", "docs/**/*.md", "scenarios/*.yaml")
     files = [p for pattern in patterns for p in ROOT.glob(pattern)] + [ROOT / "README.md"]
     missing, count = [], 0
     for path in files:
@@ -139,14 +139,14 @@ def test_the_citation_pattern_reads_every_form():
     assert _cited("paper sec. 3.2; the paper's secs. 4.1, 4.2; Paper sec. 4.2") == []
 
 
-def test_the_readme_quotes_the_tables_script_s_recorded_output():
-    """docs/tables.py (make tables) runs the campaigns behind the README's measured tables
-    and records them in docs/tables.md; the README holds that output verbatim."""
+def test_the_guide_quotes_the_tables_script_s_recorded_output():
+    """docs/tables.py (make tables) runs the campaigns behind the guide's measured tables and
+    records them in docs/tables.md; the guide's pages hold that output verbatim."""
     spec = importlib.util.spec_from_file_location("tables", ROOT / "docs" / "tables.py")
     tables = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(tables)
     recorded = tables.blocks((ROOT / "docs" / "tables.md").read_text())
     assert list(recorded) == list(tables.TABLES)
-    readme = (ROOT / "README.md").read_text()
+    guide = "\n".join(p.read_text() for p in sorted((ROOT / "docs" / "guide").glob("*.md")))
     for name, block in recorded.items():
-        assert block.startswith("| ") and block in readme, name
+        assert block.startswith("| ") and block in guide, name

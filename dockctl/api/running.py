@@ -49,11 +49,11 @@ def run(
     Parameters
     ----------
     campaign : str, Path or Campaign
-        A campaign file, ``example:NAME``, or what :func:`load` returned.
+        A campaign file, ``example:NAME``, or what `load` returned.
     output : str or Path, optional
         The run's directory; default ``runs/<name>-<timestamp>`` (made unique).
     seed, set, only, failed_from
-        As for :func:`load` (a Campaign given is loaded again from its file with them).
+        As for `load` (a Campaign given is loaded again from its file with them).
     jobs : int, optional
         Worker processes; default all cores. 1 runs in this process.
     logs : {"all", "failures", "none"}, optional
