@@ -9,7 +9,6 @@ import types
 import typing
 from typing import Any, Literal, get_args, get_origin
 
-import annotated_types as at
 import click
 import mkdocs_gen_files
 import typer
@@ -17,6 +16,7 @@ from pydantic import BaseModel
 from pydantic_core import PydanticUndefined
 
 from dockctl.campaign.models import Campaign
+from dockctl.campaign.paths import bounds
 from dockctl.cli.main import app
 
 _UNIT = re.compile(r"\[([^\[\]]+)\]\s*\.?\s*$")
@@ -59,17 +59,7 @@ def _number(v: Any) -> str:
 
 
 def _range(metadata: list[Any]) -> str:
-    lo = hi = None
-    lo_open = hi_open = False
-    for m in metadata:
-        if isinstance(m, at.Ge):
-            lo = m.ge
-        elif isinstance(m, at.Gt):
-            lo, lo_open = m.gt, True
-        elif isinstance(m, at.Le):
-            hi = m.le
-        elif isinstance(m, at.Lt):
-            hi, hi_open = m.lt, True
+    lo, hi, lo_open, hi_open = bounds(metadata)
     if lo is None and hi is None:
         return ""
     left = "(" if lo_open or lo is None else "["

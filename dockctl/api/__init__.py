@@ -11,25 +11,19 @@ them and turn their errors into exit codes.
     >>> result.log("c0000").channel("/vehicle/state")  # a log's channel as columns
 """
 
-from dockctl.api.campaigns import Campaign, campaigns, examples, load
-from dockctl.api.comparing import compare
-from dockctl.api.results import Channel, Log, RunResult, open
-from dockctl.api.running import NothingToRunError, RunStoppedError, execute, run
-from dockctl.errors import DockctlError, ScenarioError
-
-__all__ = [
-    "Campaign",
-    "Channel",
-    "DockctlError",
-    "Log",
-    "NothingToRunError",
-    "RunResult",
-    "RunStoppedError",
-    "ScenarioError",
-    "compare",
-    "examples",
-    "load",
-    "open",
-    "run",
-]
-_ = (campaigns, execute)  # the commands' own entry points, outside __all__
+# the names dockctl's top level gives (its __all__, the one list of them), re-exported
+from dockctl.api.campaigns import Campaign as Campaign
+from dockctl.api.campaigns import campaigns as campaigns
+from dockctl.api.campaigns import examples as examples
+from dockctl.api.campaigns import load as load
+from dockctl.api.comparing import compare as compare
+from dockctl.api.results import Channel as Channel
+from dockctl.api.results import Log as Log
+from dockctl.api.results import RunResult as RunResult
+from dockctl.api.results import open as open
+from dockctl.api.running import NothingToRunError as NothingToRunError
+from dockctl.api.running import RunStoppedError as RunStoppedError
+from dockctl.api.running import execute as execute
+from dockctl.api.running import run as run
+from dockctl.errors import DockctlError as DockctlError
+from dockctl.errors import ScenarioError as ScenarioError

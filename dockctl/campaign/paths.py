@@ -66,19 +66,24 @@ def _leaves(model: type[BaseModel], prefix: str = "") -> dict[str, Leaf]:
         if isinstance(ann, type) and issubclass(ann, BaseModel):
             out.update(_leaves(ann, path + "."))
             continue
-        lo = hi = None
-        lo_open = hi_open = False
-        for m in f.metadata:
-            if isinstance(m, at.Ge):
-                lo = m.ge
-            elif isinstance(m, at.Gt):
-                lo, lo_open = m.gt, True
-            elif isinstance(m, at.Le):
-                hi = m.le
-            elif isinstance(m, at.Lt):
-                hi, hi_open = m.lt, True
-        out[path] = Leaf(ann, (lo, hi, lo_open, hi_open))
+        out[path] = Leaf(ann, bounds(f.metadata))
     return out
+
+
+def bounds(metadata: list[Any]) -> tuple[float | None, float | None, bool, bool]:
+    """A field's range from its constraints: low, high, low open, high open."""
+    lo = hi = None
+    lo_open = hi_open = False
+    for m in metadata:
+        if isinstance(m, at.Ge):
+            lo = m.ge
+        elif isinstance(m, at.Gt):
+            lo, lo_open = m.gt, True
+        elif isinstance(m, at.Le):
+            hi = m.le
+        elif isinstance(m, at.Lt):
+            hi, hi_open = m.lt, True
+    return lo, hi, lo_open, hi_open
 
 
 SCENARIO_LEAVES = _leaves(Scenario)
