@@ -276,6 +276,13 @@ class Success(_Model):
     lost_timeout_s: float = Field(
         2.0, ge=0, le=600, description="Target unseen this long above blind height: lost [s]."
     )
+    max_horizontal_speed_mps: float | None = Field(
+        None,
+        gt=0,
+        le=10,
+        description="Max horizontal ground speed at touchdown, which a platform's guides can "
+        "take (a landing that slides faster is a hard_landing); null for no limit [m/s].",
+    )
     max_attitude_rad: float | None = Field(
         0.785,
         gt=0,

@@ -102,6 +102,17 @@ class Gyro(_Model):
     sigma_radps: float = Field(0.002, ge=0, le=0.5, description="Noise per axis [rad/s].")
 
 
+class FilterTuning(_Model):
+    """The navigation filter's own figures of its sensors' noise (model.md sec. 3.1): its
+    initial covariance, measurement covariances and innovation gate take these, never the
+    sensors' true noise above (which a campaign may draw). The defaults are the sensors'
+    nominal figures."""
+
+    usbl_sigma_m: float = Field(0.05, gt=0, le=10, description="USBL fix, per axis [m].")
+    dvl_sigma_mps: float = Field(0.01, gt=0, le=1, description="DVL, per axis [m/s].")
+    depth_sigma_m: float = Field(0.01, gt=0, le=1, description="Depth sensor [m].")
+
+
 class Navigation(_Model):
     """What the controllers are told of the state (model.md sec. 3).
 
@@ -118,6 +129,7 @@ class Navigation(_Model):
     depth: DepthSensor = DepthSensor()
     ahrs: Ahrs = Ahrs()
     gyro: Gyro = Gyro()
+    filter: FilterTuning = FilterTuning()
     gate_probability: float | None = Field(
         None,
         gt=0,

@@ -22,7 +22,10 @@ base:
     k_roll_lateral: 6
     current_estimate: filter
     touchdown_speed_mps: 0.1
-  navigation: {mode: filtered}
+  # the filter is tuned to the noisiest sensors drawn below, not to each case's own
+  navigation:
+    mode: filtered
+    filter: {usbl_sigma_m: 0.1, dvl_sigma_mps: 0.02, depth_sigma_m: 0.02}
   camera: {frame_rate_hz: 15}
 sweep:
   control.variant: [paper, robust, los_pid]

@@ -33,7 +33,11 @@ base:
     track_current: true
     k_hold: 1.0
     hold_time_s: 0.5
-  navigation: {mode: filtered, current_walk: 0.001}
+  # the filter is tuned to the noisiest sensors drawn below, not to each case's own
+  navigation:
+    mode: filtered
+    filter: {usbl_sigma_m: 0.1, dvl_sigma_mps: 0.02, depth_sigma_m: 0.02}
+    current_walk: 0.001
   current:
     profile: {kind: power_law}
   propulsion: {model: thrusters}

@@ -32,8 +32,10 @@ base:
     hold_time_s: 0.5
     max_attempts: 3
     abort_offset_m: 0.3
+  # the filter is tuned to the noisiest sensors drawn below, not to each case's own
   navigation:
     mode: filtered
+    filter: {usbl_sigma_m: 0.1, dvl_sigma_mps: 0.02, depth_sigma_m: 0.02}
     current_walk: 0.001
     gate_probability: 0.999
     usbl: {outliers: {magnitude: 5.0}}

@@ -329,6 +329,18 @@ def consensus(c, s, sig, w: np.ndarray, u0: float) -> bool:
 
 
 @njit
+def sees(c, s, sig, u: np.ndarray) -> bool:
+    """Whether a frame detects the pattern well enough to fit it, as frame() would (the frame
+    not lost, the points in view, in the water and not hidden, in general position), without
+    the fit: step 1's "target seen" (sec. 7), before any reference image."""
+    if u.shape[0] and u[FRAME_FAIL] < c.frame_loss:
+        return False
+    project(c, sig.R_true, s.x[:3], sig.uv, sig.vis)
+    detect(c, s, sig, np.empty((0, 2)), u, False)
+    return general_position(c, sig.vis)
+
+
+@njit
 def frame(c, s, sig, noise: np.ndarray, u: np.ndarray, with_residual: bool) -> bool:
     """One camera frame from the true pose: True when the target is seen, and then the
     measured visual error in s.e. noise (P, 2) is this frame's pixel noise [px] (or empty),
@@ -344,7 +356,7 @@ def frame(c, s, sig, noise: np.ndarray, u: np.ndarray, with_residual: bool) -> b
         sig.n_vis = 0
         return False
     project(c, sig.R_true, s.x[:3], uv, w)
-    sig.n_vis = detect(c, s, sig, noise, u)
+    sig.n_vis = detect(c, s, sig, noise, u, True)
     if c.ransac and sig.n_vis >= 4:
         if not consensus(c, s, sig, w, u[FRAME_FAIL] if u.shape[0] else 0.5):
             return False

@@ -30,10 +30,11 @@ def detection_probability(c, C: float) -> float:
 
 
 @njit
-def detect(c, s, sig, noise: np.ndarray, u: np.ndarray) -> int:
+def detect(c, s, sig, noise: np.ndarray, u: np.ndarray, referenced: bool) -> int:
     """Which pattern points this frame detects (sig.vis), their noisy pixels (sig.uv) and
     weights (sig.weight); the count. Occlusion hides points; in attenuating water a point is
-    detected with the probability of its contrast and its pixel noise grows as 1 / C."""
+    detected with the probability of its contrast and its pixel noise grows as 1 / C. With
+    referenced, only the points the reference image holds count (step 2's fit)."""
     P, uv, w = c.n_points, sig.uv, sig.vis
     water, drawn = c.water_c > 0, u.shape[0] > 0
     n_vis = 0
@@ -47,7 +48,8 @@ def detect(c, s, sig, noise: np.ndarray, u: np.ndarray) -> int:
         else:
             hidden = s.occluded[i] == 1 or (drawn and u[FRAME_FAIL + 1 + i] < c.hide_p)
         sig.weight[i] = 1.0 / (gain * gain)
-        w[i] = w[i] & s.ref_vis[i]
+        if referenced:
+            w[i] = w[i] & s.ref_vis[i]
         if hidden:
             w[i] = False
         n_vis += w[i]

@@ -1,9 +1,6 @@
 """The records the compiled core works on: per-case constants, the loop state, one step's signals.
-
-Each is a numpy structured dtype, so that a case's numbers travel into the compiled loop as one
-typed record (numba reads and writes the fields by name) and a batch of cases is one array.
-Units follow model.md; angles in radians.
-"""
+Each a numpy structured dtype, so that a case's numbers travel into the compiled loop as one
+typed record and a batch of cases is one array. Units follow model.md; angles in radians."""
 
 from __future__ import annotations
 
@@ -39,11 +36,10 @@ NAV_HISTORY = USBL_MAX_DELAY_STEPS  # steps of position estimates kept for delay
 # phi, theta, psi), camera frame (t, e_u, e_v, e_w, points used, seen, points rejected); the
 # columns of sim.result.SAMPLE_CHANNELS
 USBL_S, DVL_S, DEPTH_S, AHRS_S, FRAME_S, N_SAMPLES = 0, 5, 10, 13, 17, 24
-# the sensors that may fail (dropouts, outliers, the filter's gate), by index
-USBL, DVL, DEPTH = 0, 1, 2
+USBL, DVL, DEPTH = 0, 1, 2  # the sensors that may fail (dropouts, outliers, the gate)
 N_FAILS = 10  # uniform draws a step for them (sim.navigation's FAILS stream; sim.navfilter)
 # and for the camera's (CAMERA_FAILS): the frame's loss, then each pattern point's hiding (or,
-# in attenuating water, its detection); then (CAMERA_OUTLIERS) each point's being an outlier
+# in attenuating water, its detection); then (CAMERA_OUTLIERS) each point's being an outlier,
 # and the direction it is displaced in
 FRAME_FAIL = N_FAILS
 POINT_OUTLIER = FRAME_FAIL + 1 + PMAX
@@ -184,6 +180,7 @@ CONSTANTS = np.dtype(
         ("nav_m", "f8", (3,)),  # the filter's model: nominal m_u, m_v, m_w [kg]
         ("nav_d", "f8", (3,)),  # nominal d_u, d_v, d_w [N s/m]
         ("nav_q_current", "f8"),  # the current's random walk [(m/s)^2/s]
+        ("kf_sigma", "f8", (3,)),  # the filter's own USBL, DVL, depth noise (not the truth's)
         # sensors that fail (by USBL, DVL, DEPTH), and the filter's innovation gate
         ("fails_on", "b1"),  # any dropout or outlier: the FAILS stream is drawn
         ("drop_p", "f8", (3,)),  # chance a sample is lost
@@ -224,6 +221,7 @@ CONSTANTS = np.dtype(
         ("settle", "f8"),
         ("max_offset", "f8"),
         ("max_speed", "f8"),
+        ("max_hspeed", "f8"),  # horizontal, at touchdown; inf for no limit
         ("max_tilt", "f8"),
         ("blind_height", "f8"),
         ("lost_timeout", "f8"),
@@ -282,7 +280,8 @@ STATE = np.dtype(
         ("energy", "f8"),  # propulsive energy so far [J]
         ("td_t", "f8"),  # touchdown time [s]
         ("td_offset", "f8"),  # [m]
-        ("td_speed", "f8"),  # [m/s]
+        ("td_speed", "f8"),  # vertical [m/s]
+        ("td_hspeed", "f8"),  # horizontal, over ground [m/s]
         ("end_t", "f8"),  # [s]
         ("outcome", "i8"),
         ("diverged_step", "i8"),  # -1 unless diverged
@@ -323,6 +322,7 @@ SIGNALS = np.dtype(
         ("ctl_obs", "f8", (N_OBS,)),  # what a plugin is given (sim.hooks.OBS)
         ("ctl_tau", "f8", (4,)),  # what its law returned
         ("tau", "f8", (4,)),  # applied (saturated)
+        ("tau_nav", "f8", (4,)),  # what the vehicle expects its thrusters give (no fault)
         ("saturated", "f8", (4,)),  # 1 where |commanded| > bound
         ("n_vis", "f8"),  # points this step's frame detected and used
         ("n_rejected", "f8"),  # detected points the robust fit rejected

@@ -55,7 +55,7 @@ def step(c, s, sig, nav, pixels, current, fails, rec: np.ndarray, h) -> None:
     record = rec.shape[0] > 0
     sea.advance(c, s, current)
     phases.measure(c, s, sig, nav, fails)
-    phases.switch(c, s, sig, h)
+    phases.switch(c, s, sig, fails, h)
     if s.phase == DONE:
         return  # positioned: step 1 alone ends as soon as the switch condition holds
     phases.see(c, s, sig, pixels, fails, record)

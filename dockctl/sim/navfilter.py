@@ -49,7 +49,7 @@ def start(c, s) -> None:
     s.nav_X[:6] = (s.first_fix[0], s.first_fix[1], c.x0[2], c.x0[6], c.x0[7], c.x0[8])
     s.nav_X[6:] = 0.0
     s.nav_P[:, :] = 0.0
-    s.nav_P[0, 0] = s.nav_P[1, 1] = c.usbl_sigma**2 + 1e-12
+    s.nav_P[0, 0] = s.nav_P[1, 1] = c.kf_sigma[USBL] ** 2 + 1e-12
     for i in range(2, N_X):
         s.nav_P[i, i] = P0[i - 2]
     s.nav_att[:] = c.x0[3:6]
@@ -148,7 +148,7 @@ def measure(c, s, sig, n: np.ndarray, u: np.ndarray) -> None:
     R = sig.R_m  # of the estimated attitude less the bias, for the model and the DVL
     rot_zyx(s.nav_att[0], s.nav_att[1], s.nav_att[2] - X[8], R)
     A = np.zeros((N_X, N_X))
-    X_dot = _model(c, X, R, s.nav_rate[2], sig.tau[0], sig.tau[1], A)
+    X_dot = _model(c, X, R, s.nav_rate[2], sig.tau_nav[0], sig.tau_nav[1], A)
     for i in range(N_X):
         X[i] += c.dt * X_dot[i]
     if s.k % COVARIANCE_EVERY == 0:
@@ -227,7 +227,7 @@ def _depth(c, s, n, u, X, P, H) -> None:
     outlier(c, DEPTH, u, err)
     z = s.x[2] + c.depth_sigma * n[2] + err[0]
     s.samples[DEPTH_S], s.samples[DEPTH_S + 1] = s.k * c.dt, z
-    var = c.depth_sigma**2 + 1e-12
+    var = c.kf_sigma[DEPTH] ** 2 + 1e-12
     H[2] = 1.0
     ok = not gated(P, H.reshape(1, N_X), np.array([z - X[2]]), var, c.gate[DEPTH])
     s.samples[DEPTH_S + 2] = 1.0 if ok else 0.0
@@ -253,7 +253,7 @@ def _dvl(c, s, R_true, R, n, u, X, P, H) -> None:
         Hs[i, 3 + i], Hs[i, 6], Hs[i, 7] = 1.0, R[0, i], R[1, i]
         Hs[i, 8] = R[1, i] * X[6] - R[0, i] * X[7]
         nu[i] = z[i] - (X[3 + i] + R[0, i] * X[6] + R[1, i] * X[7])
-    var = c.dvl_sigma**2 + 1e-12
+    var = c.kf_sigma[DVL] ** 2 + 1e-12
     ok = not gated(P, Hs, nu, var, c.gate[DVL])
     s.samples[DVL_S + 4] = 1.0 if ok else 0.0
     if not ok:
@@ -283,7 +283,7 @@ def _usbl(c, s, n, u, X, P, H) -> None:
         s.samples[USBL_S + 1 + i] = z[i]
         Hs[i, i] = 1.0
         nu[i] = z[i] - fix_x[i]  # (z + the estimate's motion since) - X
-    var = c.usbl_sigma**2 + 1e-12
+    var = c.kf_sigma[USBL] ** 2 + 1e-12
     ok = not gated(P, Hs, nu, var, c.gate[USBL])
     s.samples[USBL_S + 4] = 1.0 if ok else 0.0
     if not ok:

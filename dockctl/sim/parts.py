@@ -66,6 +66,8 @@ def _mission(c: np.void, s: Scenario) -> None:
     c["eps_switch"], c["heading_tol"] = ok.eps_switch_m, ok.heading_tolerance_rad
     c["min_current"], c["settle"] = ok.min_current_mps, ok.settle_s
     c["max_offset"], c["max_speed"] = ok.landing_offset_m, ok.touchdown_speed_mps
+    h = ok.max_horizontal_speed_mps
+    c["max_hspeed"] = math.inf if h is None else h
     c["max_tilt"], c["blind_height"] = ok.tilt_rad, ok.blind_height_m
     c["lost_timeout"] = ok.lost_timeout_s
     c["max_attitude"] = math.inf if ok.max_attitude_rad is None else ok.max_attitude_rad
@@ -99,6 +101,8 @@ def _navigation(c: np.void, s: Scenario) -> None:
     c["nav_m"] = (M[0, 0], M[1, 1], M[2, 2])
     c["nav_d"] = (D[0], D[1], D[2])
     c["nav_q_current"] = nav.current_walk
+    f = nav.filter  # its own tuning: the sensors' true noise above is drawn, not known
+    c["kf_sigma"] = stacked(f.usbl_sigma_m, f.dvl_sigma_mps, f.depth_sigma_m)
     _failures(c, s)
 
 

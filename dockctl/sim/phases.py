@@ -120,16 +120,18 @@ def measure(c, s, sig, nav: np.ndarray, fails: np.ndarray) -> None:
 
 
 @njit
-def switch(c, s, sig, h) -> None:
+def switch(c, s, sig, fails: np.ndarray, h) -> None:
     """Step 1 -> step 2 (sec. 7): target seen, eps < eps_switch and the heading antiparallel
-    to the estimated current (skipped under weak current), held for t_settle."""
+    to the estimated current (skipped under weak current), held for t_settle. Seen is a
+    frame's detection as step 2's (camera.sees: frame loss, water, occlusion, blackouts, at
+    the frame rate), without its fit."""
     if s.phase != PREDOCK:
         return
     near = sig.eps < c.eps_switch
-    s.seen = False
-    if near:
-        camera.project(c, sig.R_true, s.x[:3], sig.uv, sig.vis)
-        s.seen = camera.general_position(c, sig.vis) or not c.cam_enabled
+    if not near:
+        s.seen = False
+    elif s.k % c.frame_every == 0:  # a frame, whose verdict holds until the next
+        s.seen = not blacked_out(c, s) and (not c.cam_enabled or camera.sees(c, s, sig, fails))
     heading_ok = abs(wrap(sig.y[5] - sig.psi_w_hat - math.pi)) < c.heading_tol
     cond = s.seen and near and (heading_ok or sig.V_hat < c.min_current)
     if cond:
@@ -193,6 +195,7 @@ def see(c, s, sig, pixel_noise: np.ndarray, fails: np.ndarray, with_residual: bo
     for i in range(3):
         s.e[i] = 0.0 if s.fresh2 else s.e[i] + c.dt * s.e_dot[i]
     if (s.k - s.k2_start) % c.frame_every:
+        s.unseen = s.unseen + c.dt if not s.seen else 0.0  # the lost clock counts time
         return  # between frames the last frame's verdict holds
     if blacked_out(c, s):
         got = False
@@ -218,7 +221,7 @@ def actuate(c, s, sig) -> None:
         return
     for i in range(4):
         b, cmd = c.tau_max[i], sig.tau_cmd[i]
-        sig.tau[i] = min(max(cmd, -b), b)
+        sig.tau[i] = sig.tau_nav[i] = min(max(cmd, -b), b)
         sig.saturated[i] = 1.0 if abs(cmd) > b else 0.0
 
 
@@ -324,11 +327,12 @@ def judge(c, s, z_old: float) -> None:
         s.td_t = t + min(max((z_plat - z_old) / (z - z_old if z > z_old else 1.0), 0.0), 1.0) * c.dt
         s.td_offset = math.hypot(s.x[0] - c.platform[0], s.x[1] - c.platform[1])
         s.td_speed = (z - z_old) / c.dt
+        s.td_hspeed = ground_speed(s)
         tilt = max(abs(s.x[3]), abs(s.x[4]))
         verdict = DOCKED
         if s.td_offset > c.max_offset:
             verdict = MISSED
-        elif s.td_speed > c.max_speed:
+        elif s.td_speed > c.max_speed or s.td_hspeed > c.max_hspeed:
             verdict = HARD
         elif tilt > c.max_tilt:
             verdict = TILTED
@@ -341,6 +345,17 @@ def judge(c, s, z_old: float) -> None:
     elif s.k + 1 >= c.n_steps:  # a step-1-only mission that held its position succeeded
         held = c.steps_mode == PREDOCK_ONLY and not math.isnan(s.positioned_t)
         finish(c, s, POSITIONED if held else TIMEOUT, t + c.dt)
+
+
+@njit
+def ground_speed(s) -> float:
+    """The horizontal speed over ground, sqrt(xdot^2 + ydot^2) of R nu_r + v_c (secs. 1, 2)."""
+    R = np.empty((3, 3))
+    rot_zyx(s.x[3], s.x[4], s.x[5], R)
+    v = np.zeros(2)
+    for i in range(2):
+        v[i] = s.v_c[i] + R[i, 0] * s.x[6] + R[i, 1] * s.x[7] + R[i, 2] * s.x[8]
+    return math.hypot(v[0], v[1])
 
 
 @njit

@@ -144,6 +144,15 @@ class CaseResult:
     margins: dict[str, float | None] = field(default_factory=dict)  # by MARGINS (margins)
 
 
+def _speed_margin(c: np.ndarray, s: np.ndarray) -> np.ndarray:
+    """The touchdown speed's margin: the vertical speed's, or the horizontal's where that
+    limit is set and nearer (sec. 7.2)."""
+    vertical = _margin(c["max_speed"], s["td_speed"])
+    limited = np.isfinite(c["max_hspeed"])
+    horizontal = _margin(np.where(limited, c["max_hspeed"], 1.0), s["td_hspeed"])
+    return np.where(limited, np.minimum(vertical, horizontal), vertical)
+
+
 def margins(c: np.ndarray, s: np.ndarray) -> dict[str, np.ndarray]:
     """Each case's margin to each limit (model.md sec. 7.2), from the records of its packed
     constants c (the limits as the core judged them) and its end state s, (N,) each: (limit -
@@ -162,7 +171,7 @@ def margins(c: np.ndarray, s: np.ndarray) -> dict[str, np.ndarray]:
         to_go = -(z_plat - x[:, 2]) / (z_plat - z0)
         out = {
             "offset": np.where(landed, _margin(c["max_offset"], s["td_offset"]), none),
-            "speed": np.where(landed, _margin(c["max_speed"], s["td_speed"]), none),
+            "speed": np.where(landed, _speed_margin(c, s), none),
             "tilt": np.where(landed, _margin(c["max_tilt"], tilt), none),
             "time": np.where(
                 landed,

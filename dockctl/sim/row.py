@@ -137,7 +137,8 @@ def failure_reason(row: CaseRow) -> str:
     if o == "missed_platform":
         return f"landing offset {row['landing_offset_m']:.3f} m above the threshold"
     if o == "hard_landing":
-        return f"touchdown speed {row['touchdown_speed_mps']:.3f} m/s above the threshold"
+        v = row["touchdown_speed_mps"]
+        return f"touchdown too fast: vertical {v:.3f} m/s, or sliding above the horizontal limit"
     if o == "tilted_landing":
         return "roll or pitch above the threshold at touchdown"
     if o == "tumbled":

@@ -77,4 +77,7 @@ def allocate(c, s, sig, tau6: np.ndarray) -> None:
             met += c.thr_B[ACTUATED_DOF[i], j] * f[j]
         demand = sig.tau_cmd[i]
         sig.tau[i] = tau6[ACTUATED_DOF[i]]
+        sig.tau_nav[i] = 0.0  # what the vehicle's own thruster model expects: no efficiency
+        for j in range(n):
+            sig.tau_nav[i] += c.thr_B[ACTUATED_DOF[i], j] * s.thrust[j]
         sig.saturated[i] = 1.0 if abs(met - demand) > TOL * (1.0 + abs(demand)) else 0.0
