@@ -5,15 +5,17 @@
 # dispersions of monte_carlo.yaml (starts 5-15 m out, estimate and truth-model errors) with the
 # current up to 0.7 m/s, and every sensor's noise drawn between half and twice its nominal
 # level. Judged with margin: at most 0.2 rad of roll or pitch at touchdown (the paper keeps its
-# own landing within it) and 200 s. Under the robust controller (control.variant: robust,
-# docs/robust.md), with the surge bound raised while pitch is quiet, a bounded wait at the
-# switch, and in step 2 a crab across the current, the lateral offset steered by a roll kept
-# within 0.12 rad, a quicker blind touchdown and the current read from the navigation filter.
+# own landing within it), 0.1 m off the centre and 0.1 m/s over ground, and 200 s. Under the
+# robust controller (control.variant: robust, docs/robust.md), with the surge bound raised
+# while pitch is quiet, a bounded wait at the switch, and in step 2 a crab across the current,
+# the lateral offset steered by a roll kept within 0.12 rad, a quicker blind touchdown and the
+# current read from the navigation filter.
 name: at_sea
 seed: 2025
 base:
   time_limit_s: 200
-  success: {tilt_rad: 0.2}
+  # judged as a charging platform would: within 0.1 m of its centre, sliding at most 0.1 m/s
+  success: {tilt_rad: 0.2, landing_offset_m: 0.1, max_horizontal_speed_mps: 0.1}
   control:
     variant: robust
     surge_limit: 0.85
