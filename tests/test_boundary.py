@@ -12,6 +12,8 @@ from commands import dockctl, write
 
 from dockctl.runner.boundary import Search, grid_runs, search_all
 
+pytestmark = pytest.mark.slow  # searches of many runs
+
 
 def logistic(v0: float, s0: float, rises: bool = False):
     """Success with probability 1 / (1 + exp((v - v0) / s0)) (or rising), and its crossings."""
@@ -33,7 +35,6 @@ def searched(p, rng, lo=0.0, hi=0.8, res=0.05, **kw) -> dict:
     return s[0].result()
 
 
-@pytest.mark.slow
 def test_a_known_boundary_lies_in_its_intervals_with_fewer_runs_than_a_grid():
     """A boundary at 0.73 of width 0.02 (success 0.9 at 0.686), searched 100 times at a
     resolution of 0.05: each crossing's 95% interval holds it about as often as it should,
@@ -96,7 +97,6 @@ def searched_campaign(tmp_path_factory):
     return f, tmp, r
 
 
-@pytest.mark.slow
 def test_the_command_searches_each_point_of_the_other_axes(searched_campaign):
     f, tmp, r = searched_campaign
     doc = json.loads((tmp / "b" / "boundary.json").read_text())

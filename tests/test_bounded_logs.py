@@ -6,9 +6,12 @@ from __future__ import annotations
 
 import json
 
+import pytest
 from commands import cases, dockctl, edited_table, write
 
 from dockctl.report.table import Table
+
+pytestmark = pytest.mark.slow  # campaigns of failures and their logs
 
 # every case times out: a mission of 0.5 s cannot dock
 FAILING = """\

@@ -13,6 +13,8 @@ from commands import dockctl, write
 from dockctl.report import compare as c
 from dockctl.report import paired
 
+pytestmark = pytest.mark.slow  # each module fixture runs campaigns to compare
+
 CAMPAIGN = """
 name: pair
 seed: 7
@@ -93,7 +95,6 @@ def _side(label: str, success: np.ndarray, seed: np.ndarray) -> c.Side:
                   seed, {}, outcome, success, metrics)  # fmt: skip
 
 
-@pytest.mark.slow
 @pytest.mark.parametrize("is_paired", [True, False])
 def test_two_sides_alike_are_called_different_at_about_the_tests_level(is_paired):
     """B against A when both succeed with the same probability, 2000 times: the verdict
@@ -115,7 +116,6 @@ def test_two_sides_alike_are_called_different_at_about_the_tests_level(is_paired
 # --- pairing and the command ---------------------------------------------------------------
 
 
-@pytest.mark.slow
 def test_a_run_against_itself_differs_in_nothing(runs):
     r = dockctl("compare", runs / "a", runs / "a", "--json")
     assert r.returncode == 0, r.stderr
@@ -217,7 +217,6 @@ def test_what_cannot_be_compared_is_said_in_one_line(runs, tmp_path, args, messa
     assert r.stderr.startswith(message.format(**fill)) and r.stderr.count("\n") == 1
 
 
-@pytest.mark.slow
 def test_an_axis_without_common_random_numbers_is_compared_as_two_samples(tmp_path):
     f = write(
         tmp_path, CAMPAIGN.replace("common_random_numbers: true", "common_random_numbers: false")

@@ -18,6 +18,8 @@ from commands import cases, dockctl, write
 from dockctl.campaign import controllers
 from dockctl.sim import plugins
 
+pytestmark = pytest.mark.process  # the example plugin installed and run in processes
+
 ROOT = Path(__file__).resolve().parent.parent
 EXAMPLE = ROOT / "examples" / "dockctl-los-pid"
 

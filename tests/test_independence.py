@@ -11,6 +11,8 @@ import pytest
 from commands import cases, dockctl, write
 from mcap.reader import make_reader
 
+pytestmark = pytest.mark.slow  # campaigns run at several job counts and log modes
+
 CAMPAIGN = """\
 name: two_hundred
 seed: 11
@@ -55,7 +57,6 @@ def runs(tmp_path_factory):
     return tmp, out
 
 
-@pytest.mark.slow
 def test_every_case_is_the_same_at_any_jobs_and_log_mode(runs):
     _, out = runs
     j1, j2, failures = (_cases(out[k]) for k in ("j1_none", "j2_none", "j2_failures"))
@@ -85,7 +86,6 @@ def test_a_case_extracted_from_its_log_runs_alone_to_the_same_numbers_and_bytes(
         assert _messages(alone_log, topic) == _messages(log, topic), topic
 
 
-@pytest.mark.slow
 def test_a_second_process_loads_the_core_from_the_cache():
     """make install compiles the core into numba's cache (and this test session has used
     it): another process finds every entry point there and compiles nothing."""

@@ -15,6 +15,8 @@ from mcap.stream_reader import StreamReader
 
 from dockctl import logs
 
+pytestmark = pytest.mark.slow  # campaigns logged and every message decoded
+
 LOGGED = """\
 name: logged
 seed: 9
@@ -106,7 +108,6 @@ FILTERED_ONLY = {"/navigation/usbl", "/navigation/dvl", "/navigation/depth", "/n
 THRUSTERS_ONLY = {"/control/thrusters"}  # propulsion.model: thrusters
 
 
-@pytest.mark.slow
 def test_one_valid_mcap_per_case_and_every_message_decodes(run_dir):
     log_files = [run_dir / c["log"] for c in cases(run_dir)]
     assert len(log_files) == 2 and all(p.is_file() for p in log_files)
@@ -167,7 +168,6 @@ def sea_log(tmp_path_factory):
     return log
 
 
-@pytest.mark.slow
 def test_the_sensors_samples_are_logged_as_they_arrive(sea_log):
     """/navigation/usbl, dvl, depth, ahrs and /camera/frame: one message a sample at its
     arrival time, at each sensor's rate (camera frames in step 2 only); a USBL fix is of the
@@ -208,7 +208,6 @@ def test_the_sensors_samples_are_logged_as_they_arrive(sea_log):
     assert frames[0]["seen"] == 1
 
 
-@pytest.mark.slow
 def test_the_foxglove_layout_s_plot_paths_resolve_in_decoded_messages(run_dir, sea_log):
     """In the log of a case with ideal sensors and in one of the filtered mode's with
     thrusters."""
@@ -314,7 +313,6 @@ def test_inspect_rejects_a_non_mcap_file(tmp_path):
 @pytest.mark.parametrize(
     "scenario, cases", [("current_sweep", "c0014"), ("paper_docking", "c0000")]
 )
-@pytest.mark.slow
 def test_every_message_of_the_shipped_scenarios_logs_decodes(scenario, cases, tmp_path):
     """Whole logs of the shipped scenarios, every message decoded: the main job's case in its
     strongest current, 0.4 m/s towards 150 degrees (its 18 logs are written by the same code,
