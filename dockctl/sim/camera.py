@@ -336,7 +336,8 @@ def sees(c, s, sig, u: np.ndarray) -> bool:
     if u.shape[0] and u[FRAME_FAIL] < c.frame_loss:
         return False
     project(c, sig.R_true, s.x[:3], sig.uv, sig.vis)
-    detect(c, s, sig, np.empty((0, 2)), u, False)
+    if u.shape[0] or c.water_c > 0.0 or c.occlusion_fraction > 0.0:  # else it hides nothing
+        detect(c, s, sig, sig.uv[:0], u, False)  # no pixel noise: visibility alone
     return general_position(c, sig.vis)
 
 
