@@ -114,7 +114,7 @@ def test_the_installed_command_runs_the_smoke_campaign_from_another_directory(in
     assert names[:2] == ["paper", "robust"]
 
 
-def test_an_example_written_out_runs_and_the_api_runs_from_the_wheel(installed, tmp_path):
+def test_an_example_written_out_runs_and_the_api_reads_it_from_the_wheel(installed, tmp_path):
     bin_dir, _ = installed
     w = _in(bin_dir, tmp_path, "dockctl", "examples", "paper_docking", "-o", "docking.yaml")
     assert w.returncode == 0, w.stderr
@@ -123,9 +123,9 @@ def test_an_example_written_out_runs_and_the_api_runs_from_the_wheel(installed, 
     ).read_text()
     r = _in(bin_dir, tmp_path, "dockctl", "run", "docking.yaml", "-o", "docking", "-q")
     assert r.returncode == 0, r.stderr
-    code = (
-        "import dockctl; r = dockctl.run('example:smoke', output='api', jobs=1, logs='none');"
-        "print(r.cases.num_rows, r.success_rate, r.exit_code)"
+    code = (  # the API reads the run the command wrote, and the shipped campaigns
+        "import dockctl; r = dockctl.open('docking');"
+        "print(r.cases.num_rows, r.success_rate, dockctl.load('example:at_sea').case_count)"
     )
     api = _in(bin_dir, tmp_path, "python", "-c", code)
-    assert (api.returncode, api.stdout) == (0, "4 1.0 0\n"), api.stderr
+    assert (api.returncode, api.stdout) == (0, "1 1.0 1000\n"), api.stderr
