@@ -13,7 +13,7 @@ from dockctl.cli.options import JsonOption, LogFile, PlotFormat
 from dockctl.errors import LogError
 from dockctl.logs.read import inspect as inspect_log
 from dockctl.logs.write import ATTACHMENT
-from dockctl.runner.directory import RunError, refuse_overwriting
+from dockctl.runner.directory import LOGS, RunError, refuse_overwriting
 
 
 def inspect(
@@ -113,7 +113,8 @@ def _extract(file: Path, info: dict[str, Any], to: Path, quiet: bool, force: boo
     if data is None:
         raise fail(f"{file}: has no {ATTACHMENT} attachment")
     try:
-        refuse_overwriting(to, [file], [])
+        own_run = [file.parent.parent] if file.parent.name == LOGS else []  # its run's files
+        refuse_overwriting(to, [file], own_run)
     except RunError as exc:
         raise fail(str(exc)) from None
     try:

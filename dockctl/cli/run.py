@@ -13,6 +13,7 @@ from typing import Any
 import typer
 
 from dockctl import api
+from dockctl.campaign.vehicle import campaign_vehicles, is_shipped
 from dockctl.cli import options as o
 from dockctl.cli.console import (
     EXIT_INPUT,
@@ -70,15 +71,15 @@ def run(
     """Run campaigns: simulate every case, write logs and summaries, judge expectations.
 
     The exit code is the worst of the runs'."""
-    _check_usage(files, output, resume, failed_from, only, retry_errors, executor, scheduler)
-    if force and resume:
-        raise fail("--force: not with --resume (which continues the run in -o DIR)")
+    _check_usage(files, output, resume, force, failed_from, only, retry_errors, executor, scheduler)
     if junit is not None:
         _check_junit(junit, files or [], output, failed_from)
     show = _Show(quiet=quiet_ or as_json, verbose=verbose, report=not no_report)
     jobs = jobs or default_jobs()
     with _executor(executor.value, scheduler, jobs, logs_via.value, show) as chosen:
         loaded = api.campaigns(files or [], set=set_, seed=seed, only=only, failed_from=failed_from)
+        if junit is not None:
+            _refuse_vehicle_files(junit, loaded)
         if failed_from is not None and not loaded[0].selected:
             if not quiet_:
                 err.print(f"{failed_from}: no failed cases to rerun", markup=False)
@@ -109,8 +110,12 @@ def run(
     raise typer.Exit(code)
 
 
-def _check_usage(files, output, resume, failed_from, only, retry_errors, executor, scheduler):
+def _check_usage(
+    files, output, resume, force, failed_from, only, retry_errors, executor, scheduler
+):
     """Combinations of options that cannot hold, refused before anything is read."""
+    if force and resume:
+        raise fail("--force: not with --resume (which continues the run in -o DIR)")
     if scheduler is not None and executor.value != "dask":
         raise fail("--scheduler: only with --executor dask")
     if retry_errors and not resume:
@@ -126,6 +131,15 @@ def _check_usage(files, output, resume, failed_from, only, retry_errors, executo
             from dockctl.runner.dask import MISSING
 
             raise fail(MISSING) from None
+
+
+def _refuse_vehicle_files(junit: Path, loaded: list[api.Campaign]) -> None:
+    """--junit's file is not a vehicle file a campaign reads either (once they are loaded)."""
+    read = [Path(v) for c in loaded for v in campaign_vehicles(c.model) if not is_shipped(v)]
+    try:
+        refuse_overwriting(junit, read, [])
+    except DockctlError as exc:
+        raise fail(str(exc)) from None
 
 
 def _check_junit(junit: Path, files: list[Path], output: Path | None, failed_from: Path | None):

@@ -7,7 +7,9 @@ import datetime as dt
 import fcntl
 import json
 import os
+import re
 import stat
+import tempfile
 from pathlib import Path
 from typing import IO
 
@@ -62,9 +64,12 @@ def fresh_dir(name: str, output: Path | None, force: bool) -> tuple[Path, int]:
 PREVIOUS = (MANIFEST, RESOLVED, TABLE, TRACKS, TOKEN_FILE, "report.html")
 PREVIOUS += tuple(f"summary.{ext}" for ext in ("json", "md"))
 LOGS = "logs"
-# a case's log, one being written (the names dockctl gives them, cNNNN[_values].mcap), and
-# the token that tells Dask workers they see the run's directory
-CASE_LOGS = ("c[0-9]*.mcap", ".c[0-9]*.mcap.*.tmp", TOKEN_FILE)
+# a case's log, one being written (the names dockctl gives them, cNNNN[_values].mcap with at
+# least four digits), and the token that tells Dask workers they see the run's directory;
+# a journal's part (NNNNNNNN.parquet): what --force may remove of an earlier run, and nothing
+# else a user keeps beside it
+CASE_LOG = re.compile(r"\.?c[0-9]{4,}(_[^/]*)?\.mcap(\.[^/]*\.tmp)?")
+JOURNAL_PART = re.compile(r"[0-9]{8}\.parquet")
 MANIFEST_BYTES = 10_000_000  # run.json: a selection of a million cases fits
 
 
@@ -90,12 +95,14 @@ def clear_previous(directory: Path) -> None:
         (directory / name).unlink(missing_ok=True)
     logs = directory / LOGS
     if logs.is_dir() and not logs.is_symlink():
-        for p in [q for pattern in CASE_LOGS for q in logs.glob(pattern)]:
-            p.unlink(missing_ok=True)
+        for p in list(logs.iterdir()):
+            if CASE_LOG.fullmatch(p.name) or p.name == TOKEN_FILE:
+                p.unlink(missing_ok=True)
     parts = directory / PARTS
     if parts.is_dir() and not parts.is_symlink():
-        for p in parts.glob("*.parquet"):
-            p.unlink()
+        for p in list(parts.iterdir()):
+            if JOURNAL_PART.fullmatch(p.name):
+                p.unlink()
 
 
 def check_state_files(directory: Path) -> None:
@@ -158,15 +165,17 @@ def _unique_dir(stem: Path) -> Path:
 
 
 def probe_write(directory: Path) -> None:
-    """Write and remove a small file: a full or read-only disk shows before any simulation."""
-    probe = directory / ".dockctl-write-test"
+    """Write and remove a small file: a full or read-only disk shows before any simulation.
+    The file is a new one of a name of its own (O_EXCL), so that nothing planted in the
+    directory, a link above all, is written through."""
+    fd, name = tempfile.mkstemp(dir=directory, prefix=".dockctl-write-test.")
     try:
-        with open(probe, "wb") as f:
+        with os.fdopen(fd, "wb") as f:
             f.write(b"x" * 65536)
             f.flush()
             os.fsync(f.fileno())
     finally:
-        probe.unlink(missing_ok=True)
+        Path(name).unlink(missing_ok=True)
 
 
 def refuse_overwriting(output: Path, inputs: list[Path], run_dirs: list[Path]) -> None:

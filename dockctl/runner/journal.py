@@ -24,7 +24,7 @@ import pyarrow.parquet as pq
 
 from dockctl.fsutil import atomic_file
 from dockctl.report.table import ROW_GROUP, TABLE, Layout, Table, TableError
-from dockctl.runner.directory import PARTS
+from dockctl.runner.directory import JOURNAL_PART, PARTS
 
 NOTICES_SHOWN = 5  # parts skipped named one by one; the rest are counted
 _WRITE = {"compression": "zstd", "use_dictionary": True, "write_statistics": True}
@@ -122,7 +122,7 @@ class Journal:
         """The table and the parts of an earlier run into the ledger; a notice for each
         source skipped (its cases run again)."""
         skipped = []
-        names = sorted(self.parts.glob("*.parquet")) if self.parts.is_dir() else []
+        names = sorted(_parts(self.parts))
         self.next_part = 1 + max((_number(p) for p in names), default=-1)
         for path in [p for p in (self.dir / TABLE,) if p.exists()] + names:
             got = self._checked(path)
@@ -199,7 +199,7 @@ class Journal:
                 table.close()  # the table replaced: its reader held the old file
             pa.default_memory_pool().release_unused()  # the writer's: 35 MB of a million rows
         if self.parts.is_dir():  # merged, or skipped with a notice: the table replaces them
-            for path in self.parts.glob("*.parquet"):
+            for path in _parts(self.parts):
                 path.unlink()
             if not any(self.parts.iterdir()):
                 self.parts.rmdir()
@@ -207,6 +207,14 @@ class Journal:
         ledger.source[wanted], ledger.position[wanted] = 0, np.arange(len(wanted))
         ledger.source[~ledger.done] = -1
         self.next_part = 0
+
+
+def _parts(folder: Path) -> list[Path]:
+    """The journal's parts in folder, by the names dockctl gives them (a user's own Parquet
+    file there is neither read nor removed)."""
+    if not folder.is_dir():
+        return []
+    return [p for p in folder.iterdir() if JOURNAL_PART.fullmatch(p.name)]
 
 
 def _number(path: Path) -> int:

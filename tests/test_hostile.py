@@ -1,0 +1,72 @@
+"""Hardening, third round (issue 45), data loss: what a user keeps beside a run, or a campaign
+reads, is never written through, overwritten or removed by dockctl."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from tests.commands import dockctl
+
+ROOT = Path(__file__).resolve().parent.parent
+SMOKE = ROOT / "scenarios" / "smoke.yaml"
+
+
+def _run(out: Path, *args: str):
+    return dockctl("run", SMOKE, "-o", out, "--no-report", "-q", "-j", 1, *args)
+
+
+def test_force_does_not_write_through_a_link_planted_as_its_write_probe(tmp_path):
+    out, victim = tmp_path / "run", tmp_path / "victim.txt"
+    assert _run(out, "--logs", "none").returncode == 0
+    victim.write_text("keep me")
+    (out / ".dockctl-write-test").symlink_to(victim)
+    assert _run(out, "--logs", "none", "--force").returncode == 0
+    assert victim.read_text() == "keep me"
+    assert (out / ".dockctl-write-test").is_symlink()  # not dockctl's: left as it was
+
+
+def test_force_removes_only_the_files_the_earlier_run_wrote(tmp_path):
+    out = tmp_path / "run"
+    assert _run(out, "--logs", "all").returncode == 0
+    written = sorted(p.name for p in (out / "logs").iterdir())
+    kept = ["c1_field_trial.mcap", "c0000-notes.mcap", "notes.txt"]
+    for name in kept:
+        (out / "logs" / name).write_text("mine")
+    (out / "journal").mkdir(exist_ok=True)
+    (out / "journal" / "my_analysis.parquet").write_text("mine")
+    assert _run(out, "--logs", "none", "--force").returncode == 0
+    left = sorted(p.name for p in (out / "logs").iterdir())
+    assert left == sorted(kept)  # the earlier run's four logs went, the user's stayed
+    assert len(written) == 4 and not set(written) & set(left)
+    assert (out / "journal" / "my_analysis.parquet").read_text() == "mine"
+
+
+def test_junit_refuses_a_vehicle_file_the_campaign_reads(tmp_path):
+    vehicle = tmp_path / "my_vehicle.yaml"
+    vehicle.write_text((ROOT / "dockctl" / "vehicles" / "home_i.yaml").read_text())
+    campaign = tmp_path / "c.yaml"
+    campaign.write_text(SMOKE.read_text().replace("name: smoke", "name: smoke\n# own vehicle"))
+    before = vehicle.read_text()
+    r = dockctl(
+        "run", campaign, "-o", tmp_path / "out", "--set", f"vehicle.file={vehicle}",
+        "--junit", vehicle, "--no-report", "-q",
+    )  # fmt: skip
+    assert r.returncode == 2
+    assert (
+        r.stderr.strip() == f"{vehicle}: is an input of this command; refused (name another file)"
+    )
+    assert vehicle.read_text() == before and not (tmp_path / "out").exists()
+
+
+def test_extract_scenario_refuses_a_state_file_of_the_log_s_own_run(tmp_path):
+    out = tmp_path / "run"
+    assert _run(out, "--logs", "all").returncode == 0
+    log = sorted((out / "logs").glob("*.mcap"))[0]
+    summary = (out / "summary.json").read_text()
+    for target in ("summary.json", "campaign.yaml"):
+        r = dockctl("inspect", log, "--extract-scenario", out / target, "--force")
+        assert r.returncode == 2
+        assert "is a file of the run in" in r.stderr
+    assert (out / "summary.json").read_text() == summary
+    json.loads(summary)
