@@ -344,11 +344,11 @@ def test_a_lost_scheduler_is_an_interruption_that_resume_continues(cluster, loca
     [
         (
             "not a url",
-            "not a scheduler's address (tcp://HOST:PORT; schemes tcp, tls, ws, wss, inproc, ucx)",
+            "not a scheduler's address (tcp://HOST:PORT; schemes tcp, tls, ws, wss, ucx)",
         ),
         (
             "http://127.0.0.1:8787",
-            "not a scheduler's address (tcp://HOST:PORT; schemes tcp, tls, ws, wss, inproc, ucx)",
+            "not a scheduler's address (tcp://HOST:PORT; schemes tcp, tls, ws, wss, ucx)",
         ),
     ],
 )

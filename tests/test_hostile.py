@@ -70,3 +70,64 @@ def test_extract_scenario_refuses_a_state_file_of_the_log_s_own_run(tmp_path):
         assert "is a file of the run in" in r.stderr
     assert (out / "summary.json").read_text() == summary
     json.loads(summary)
+
+
+# Crashes and unbounded options: exit 2 with one line, never an internal error (items 17, 18)
+
+
+def test_resume_with_max_logs_of_a_run_that_keeps_no_failures_log_says_why(tmp_path):
+    out = tmp_path / "run"
+    assert _run(out, "--logs", "none").returncode == 0
+    r = dockctl("run", SMOKE, "-o", out, "--resume", "--max-logs", 3)
+    assert (r.returncode, r.stderr.strip()) == (
+        2,
+        f"--max-logs: the run in {out} keeps --logs none, not failures; resume without --max-logs",
+    )
+
+
+def test_a_bad_over_value_a_bad_scheduler_and_unbounded_counts_are_usage_errors(tmp_path):
+    limit = ROOT / "scenarios" / "current_limit.yaml"
+    cases = [
+        (
+            ("boundary", limit, "--axis", "current.speed", "--over", "current.direction_deg=[1"),
+            "--over current.direction_deg=[1: each value is YAML (V1,V2,... without brackets)",
+        ),
+        (
+            (
+                "run",
+                SMOKE,
+                "-o",
+                tmp_path / "d",
+                "--executor",
+                "dask",
+                "--scheduler",
+                "inproc://x:1",
+            ),
+            "--scheduler inproc://x:1: not a scheduler's address (tcp://HOST:PORT; schemes tcp, tls, ws, wss, ucx)",
+        ),
+        (
+            (
+                "run",
+                SMOKE,
+                "-o",
+                tmp_path / "e",
+                "--executor",
+                "dask",
+                "--scheduler",
+                "tcp://127.0.0.1:99999",
+            ),
+            "--scheduler tcp://127.0.0.1:99999: not a scheduler's address (tcp://HOST:PORT; schemes tcp, tls, ws, wss, ucx)",
+        ),
+        (
+            ("estimate", ROOT / "scenarios" / "rare_failure.yaml", "--samples", 10**12),
+            "Invalid value for '--samples': Input should be less than or equal to 1000000 (see dockctl estimate --help)",
+        ),
+        (
+            ("run", SMOKE, "-j", 100000),
+            "Invalid value for '-j' / '--jobs': Input should be less than or equal to 512 (see dockctl run --help)",
+        ),
+    ]
+    for args, message in cases:
+        r = dockctl(*args)
+        assert (r.returncode, r.stderr.strip()) == (2, message), args
+    assert not (tmp_path / "d").exists() and not (tmp_path / "e").exists()

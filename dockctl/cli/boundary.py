@@ -115,7 +115,10 @@ def _points(c: Campaign, axis: str, over: list[str]) -> list[dict[str, Any]]:
         path, sep, values = item.partition("=")
         if not sep or path not in SCENARIO_LEAVES or path == axis:
             raise fail(f"--over {item}: PATH=V1,V2,... of another scenario field")
-        axes[path] = [yaml.safe_load(v) for v in values.split(",")]
+        try:
+            axes[path] = [yaml.safe_load(v) for v in values.split(",")]
+        except yaml.YAMLError:
+            raise fail(f"--over {item}: each value is YAML (V1,V2,... without brackets)") from None
     if not over:
         axes = {p: v for p, v in c.sweep.items() if p != axis}
     return [dict(zip(axes, combo, strict=True)) for combo in itertools.product(*axes.values())]

@@ -9,8 +9,9 @@ from typing import Annotated
 
 import typer
 
+from dockctl.campaign.models import MAX_CASES
 from dockctl.runner import AUTO_LOGS_UP_TO, MAX_LOGS
-from dockctl.runner.batch import LOG_MODES
+from dockctl.runner.batch import LOG_MODES, MAX_JOBS
 
 JSON_HELP = "Print one JSON document on stdout instead, for scripts."
 JsonOption = Annotated[bool, typer.Option("--json", help=JSON_HELP)]
@@ -47,9 +48,10 @@ Output = Annotated[
     Path | None,
     typer.Option("-o", "--output", metavar="DIR", help="Output directory (one FILE)."),
 ]
+JOBS_HELP = "Worker processes (default: all cores)."
 Jobs = Annotated[
     int | None,
-    typer.Option("-j", "--jobs", metavar="N", help="Worker processes (default: all cores).", min=1),
+    typer.Option("-j", "--jobs", metavar="N", help=JOBS_HELP, min=1, max=MAX_JOBS),
 ]
 LogsOption = Annotated[
     LogMode | None,
@@ -165,12 +167,8 @@ CompareAxis = Annotated[
         show_default=False,
     ),
 ]
-Paired = Annotated[
-    bool, typer.Option("--paired", help="Refuse to compare unless the cases pair up.")
-]
-Unpaired = Annotated[
-    bool, typer.Option("--unpaired", help="Compare as two samples even if they pair up.")
-]
+Paired = Annotated[bool, typer.Option("--paired", help="Refuse unless the cases pair up.")]
+Unpaired = Annotated[bool, typer.Option("--unpaired", help="Two samples, even if they pair.")]
 Alpha = Annotated[
     float,
     typer.Option(metavar="P", min=1e-9, max=0.5, help="Level of the success test for the verdict."),
@@ -228,6 +226,7 @@ Samples = Annotated[
     typer.Option(
         metavar="N",
         min=10,
+        max=MAX_CASES,
         help="Samples a level, and importance sampling's (monte-carlo: in all).",
     ),
 ]

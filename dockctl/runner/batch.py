@@ -135,6 +135,9 @@ class Executor(Protocol):
         ...
 
 
+MAX_JOBS = 512  # worker processes: more than any one machine's cores, fewer than a fork bomb
+
+
 def default_jobs() -> int:
     return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
 

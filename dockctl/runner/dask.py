@@ -154,7 +154,8 @@ class SchedulerLost(Interrupted):
         )
 
 
-SCHEMES = ("tcp", "tls", "ws", "wss", "inproc", "ucx")  # distributed's transports
+# distributed's transports between processes (inproc:// is a scheduler inside this process)
+SCHEMES = ("tcp", "tls", "ws", "wss", "ucx")
 
 
 def _client(address: str) -> Any:
@@ -163,7 +164,7 @@ def _client(address: str) -> Any:
     from distributed import Client
 
     m = re.fullmatch(r"([a-z]+)://(\[[0-9a-fA-F:.]+\]|[A-Za-z0-9_.-]+):(\d{1,5})", address)
-    if m is None or m.group(1) not in SCHEMES:
+    if m is None or m.group(1) not in SCHEMES or not 0 < int(m.group(3)) < 65536:
         raise DaskError(
             f"--scheduler {address}: not a scheduler's address (tcp://HOST:PORT; "
             f"schemes {', '.join(SCHEMES)})"

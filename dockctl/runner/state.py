@@ -128,6 +128,11 @@ def checked_manifest(
         )
     if checked_logs(options.logs) not in (None, manifest["logs"]):
         raise RunError(f"--logs: the run in {output} was started with --logs {manifest['logs']}")
+    if options.max_logs is not None and manifest["logs"] != "failures":
+        raise RunError(
+            f"--max-logs: the run in {output} keeps --logs {manifest['logs']}, not failures; "
+            "resume without --max-logs"
+        )
     if options.max_logs not in (None, manifest.get("max_logs", MAX_LOGS)):
         raise RunError(f"--max-logs: the run in {output} was started with {manifest['max_logs']}")
     return manifest
