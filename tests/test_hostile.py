@@ -131,3 +131,26 @@ def test_a_bad_over_value_a_bad_scheduler_and_unbounded_counts_are_usage_errors(
         r = dockctl(*args)
         assert (r.returncode, r.stderr.strip()) == (2, message), args
     assert not (tmp_path / "d").exists() and not (tmp_path / "e").exists()
+
+
+def test_a_pipe_or_a_folder_named_as_a_journal_part_is_skipped_not_read(tmp_path):
+    """Item 15: a named pipe at journal/N.parquet hung --resume; a folder there let the cases
+    run, then failed the run's end. Both are said, left as they are, and the run resumes."""
+    import os
+    import subprocess
+    import sys
+
+    out = tmp_path / "run"
+    assert _run(out, "--logs", "none").returncode == 0
+    (out / "journal").mkdir()
+    os.mkfifo(out / "journal" / "00000000.parquet")
+    (out / "journal" / "00000001.parquet").mkdir()
+    r = subprocess.run(
+        [sys.executable, "-m", "dockctl", "run", SMOKE, "-o", out, "--resume", "--no-report", "-q"],
+        capture_output=True, text=True, timeout=120,
+    )  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    for name in ("00000000.parquet", "00000001.parquet"):
+        assert f"{out / 'journal' / name}: skipped, not a regular file (left as it is)" in r.stderr
+    assert (out / "journal" / "00000001.parquet").is_dir()
+    assert json.loads((out / "summary.json").read_text())["campaign"]["complete"]

@@ -13,6 +13,8 @@ What a run keeps in memory of its cases is the Ledger: a few flags a case, never
 
 from __future__ import annotations
 
+import os
+import stat
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -125,6 +127,9 @@ class Journal:
         names = sorted(_parts(self.parts))
         self.next_part = 1 + max((_number(p) for p in names), default=-1)
         for path in [p for p in (self.dir / TABLE,) if p.exists()] + names:
+            if path != self.dir / TABLE and not _regular(path):  # a pipe would hang a read
+                skipped.append(f"{path}: skipped, not a regular file (left as it is)")
+                continue
             got = self._checked(path)
             if isinstance(got, str):
                 skipped.append(f"{path}: skipped, {got}")
@@ -199,7 +204,7 @@ class Journal:
                 table.close()  # the table replaced: its reader held the old file
             pa.default_memory_pool().release_unused()  # the writer's: 35 MB of a million rows
         if self.parts.is_dir():  # merged, or skipped with a notice: the table replaces them
-            for path in _parts(self.parts):
+            for path in filter(_regular, _parts(self.parts)):
                 path.unlink()
             if not any(self.parts.iterdir()):
                 self.parts.rmdir()
@@ -215,6 +220,14 @@ def _parts(folder: Path) -> list[Path]:
     if not folder.is_dir():
         return []
     return [p for p in folder.iterdir() if JOURNAL_PART.fullmatch(p.name)]
+
+
+def _regular(path: Path) -> bool:
+    """A regular file itself, not a link, a directory or a named pipe."""
+    try:
+        return stat.S_ISREG(os.lstat(path).st_mode)
+    except OSError:
+        return False
 
 
 def _number(path: Path) -> int:
