@@ -154,3 +154,27 @@ def test_a_pipe_or_a_folder_named_as_a_journal_part_is_skipped_not_read(tmp_path
         assert f"{out / 'journal' / name}: skipped, not a regular file (left as it is)" in r.stderr
     assert (out / "journal" / "00000001.parquet").is_dir()
     assert json.loads((out / "summary.json").read_text())["campaign"]["complete"]
+
+
+def test_two_packages_declaring_one_controller_name_are_refused_naming_both(monkeypatch):
+    """Item 12: the later of two plugins of one name silently replaced the earlier."""
+    import types
+    from importlib import metadata
+
+    from dockctl.campaign import controllers as registry
+
+    def declared(package: str) -> metadata.EntryPoint:
+        ep = metadata.EntryPoint("los_pid", "dockctl_los_pid:COMPILED", registry.GROUP)
+        return ep._for(types.SimpleNamespace(name=package, version="1.0"))
+
+    points = [declared("pkg-a"), declared("pkg-b")]
+    monkeypatch.setattr(registry.metadata, "entry_points", lambda group: points)
+    registry.controllers.cache_clear()  # a process reads its entry points once
+    try:
+        c = registry.controllers()["los_pid"]
+    finally:
+        monkeypatch.undo()
+        registry.controllers.cache_clear()
+    assert c.problem == (
+        "declared by two installed packages (pkg-a 1.0 and pkg-b 1.0): uninstall one"
+    )

@@ -97,6 +97,11 @@ def controllers() -> dict[str, Controller]:
             c = Controller(ep.name, package=package, version=version, problem=_said(exc))
         if ep.name in out and out[ep.name].builtin:
             continue  # a package cannot replace a built-in
+        if ep.name in out:  # which one would fly is the order of the paths: refuse both
+            first = out[ep.name]
+            both = f"{first.package} {first.version} and {package} {version}"
+            why = f"declared by two installed packages ({both}): uninstall one"
+            c = Controller(ep.name, package=f"{first.package}, {package}", problem=why)
         out[ep.name] = c
     return out
 
