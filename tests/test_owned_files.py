@@ -8,6 +8,8 @@ import os
 import pytest
 from commands import QUICK, dockctl, write
 
+pytestmark = pytest.mark.slow  # runs whose outputs are tried against their inputs
+
 REFUSED = (
     "a run directory holds only the files dockctl writes (move it away, or name another -o DIR)"
 )

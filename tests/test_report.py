@@ -19,6 +19,8 @@ from commands import cases, dockctl, write
 from dockctl.report.drivers import failure_drivers
 from dockctl.report.metrics import Columns
 
+pytestmark = pytest.mark.slow  # its fixtures run campaigns and draw their reports
+
 ROOT = Path(__file__).resolve().parent.parent
 
 # docking from up to 2.5 m off in 18.5 s: the far starts time out, start.x drives that
@@ -59,7 +61,6 @@ def _images(html: str) -> list[str]:
     return [part.split('"', 1)[0] for part in html.split('<img alt="')[1:]]
 
 
-@pytest.mark.slow
 def test_the_sweep_report_shows_both_axes_and_every_trajectory(sweep_run):
     out, r = sweep_run
     assert r.stdout.splitlines()[-1] == f"report: {out / 'report.html'}"
@@ -150,7 +151,6 @@ def test_report_command_writes_elsewhere_and_leaves_the_run_alone(drawn_run, tmp
     assert {p.name: p.stat().st_mtime_ns for p in out.iterdir()} == before
 
 
-@pytest.mark.slow
 def test_plot_draws_the_paper_s_step_2_figures_from_a_log(tmp_path):
     from matplotlib.image import imread
 
