@@ -473,9 +473,16 @@ def test_a_ctrl_c_that_lands_in_a_weakref_callback_is_not_lost():
     lock has one): it prints "Exception ignored" and goes on, the Ctrl-C lost, which the test
     below met at 0.8 s. dockctl sends the signal again, to land where it can."""
     r = subprocess.run(
-        [sys.executable, "-c", LOST_INTERRUPT], capture_output=True, text=True, timeout=60
-    )
+        [sys.executable, "-c", LOST_INTERRUPT], capture_output=True, text=True, timeout=60,
+        preexec_fn=_default_sigint,  # a suite started in the background ignores SIGINT
+    )  # fmt: skip
     assert (r.stdout, r.stderr) == ("interrupted\n", "")
+
+
+def _default_sigint() -> None:
+    """Ctrl-C as a terminal delivers it: a shell's background job inherits it ignored, and
+    Python then installs no handler of its own."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
 
 
 def test_ctrl_c_during_start_up_exits_130_without_a_traceback(tmp_path):
