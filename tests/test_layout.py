@@ -64,15 +64,6 @@ def test_only_the_command_line_prints():
     assert printing == ["dockctl/sim/__main__.py:9"]
 
 
-def _docstring_lines(node: ast.FunctionDef | ast.AsyncFunctionDef) -> int:
-    """A function's docstring's lines: its size counts the code (an API function's numpydoc
-    parameters are long by nature)."""
-    first = node.body[0]
-    if isinstance(first, ast.Expr) and isinstance(getattr(first.value, "value", None), str):
-        return first.end_lineno - first.lineno + 1
-    return 0
-
-
 def test_modules_and_functions_stay_a_readable_size():
     too_long = []
     for path in _modules():
@@ -82,7 +73,7 @@ def test_modules_and_functions_stay_a_readable_size():
             too_long.append(f"{path.relative_to(ROOT)}: {len(lines)} lines (at most {limit})")
         for node in ast.walk(ast.parse("\n".join(lines))):
             if isinstance(node, ast.FunctionDef | ast.AsyncFunctionDef):
-                n = node.end_lineno - node.lineno + 1 - _docstring_lines(node)
+                n = node.end_lineno - node.lineno + 1
                 if n > 60:
                     too_long.append(f"{path.relative_to(ROOT)}:{node.lineno} {node.name}: {n}")
     assert not too_long

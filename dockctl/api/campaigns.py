@@ -104,7 +104,7 @@ def campaigns(
     campaign. The other parameters are load's."""
     asked = {"set": list(set or []), "seed": seed, "only": list(only or [])}
     earlier = None if failed_from is None else Path(failed_from)
-    files = [Path(p) if not str(p).startswith(examples_.PREFIX) else p for p in paths]
+    files = [Path(p) for p in paths]  # example:NAME too: campaign.examples reads it
     loaded = requests(files, asked["set"], seed, earlier, asked["only"])
     request = {**asked, "failed_from": earlier}
     return [Campaign(f, c, s, {**request, "path": f}) for f, c, s in loaded]

@@ -49,82 +49,63 @@ def run(
     Parameters
     ----------
     campaign : str, Path or Campaign
-        A campaign file, ``example:NAME``, or what `load` returned.
-    output : str or Path, optional
-        The run's directory; default ``runs/<name>-<timestamp>`` (made unique).
-    seed, set, only, failed_from
-        As for `load` (a Campaign given is loaded again from its file with them).
-    jobs : int, optional
-        Worker processes; default all cores. 1 runs in this process.
-    logs : {"all", "failures", "none"}, optional
-        MCAP logs of every case, of the failed ones, or none; default all up to 100 cases.
-    max_logs : int, optional
-        With ``logs="failures"``: logs of the first this many failed cases (default 100).
-    force : bool
-        Write into a non-empty ``output`` (an earlier run's files there are removed first).
-    resume : bool
-        Continue the interrupted run in ``output``.
-    retry_errors : bool
-        With resume: run the cases recorded as ``error`` again.
-    report : bool
-        Draw ``report.html`` beside the summary.
-    executor : {"local", "dask"}
-        Local worker processes, or a Dask cluster (the ``dask`` extra): at ``scheduler``'s
-        address, or a local cluster of ``jobs`` workers started for the run.
-    scheduler : str, optional
-        A Dask scheduler's address (``tcp://host:8786``).
+        A campaign file, ``example:NAME``, or what `load` returned (loaded again where any of
+        seed, set, only and failed_from, which are `load`'s, is given).
+    output, jobs, logs, max_logs, force, resume, retry_errors, report, executor, scheduler
+        ``dockctl run``'s ``-o``, ``-j`` (1: in this process), ``--logs``, ``--max-logs``,
+        ``--force``, ``--resume``, ``--retry-errors``, the report, ``--executor`` (``"dask"``
+        needs the ``dask`` extra) and ``--scheduler``: the command reference says each.
     on_progress : callable, optional
-        Called after each finished batch with its case count and how many of them succeeded.
+        Called after each batch with its case count and how many of them succeeded.
     notify : callable, optional
-        Hears what the user should know while the run goes (a worker that died and its batch
-        run again, a log that could not be written).
+        Hears what the user should know meanwhile (a worker that died, a log not written).
 
     Returns
     -------
     RunResult
-        The run's directory read back. A run stopped by Ctrl-C or SIGTERM returns too, with
-        ``interrupted`` set and every finished case kept: ``resume=True`` continues it.
+        The run read back. One stopped by Ctrl-C or SIGTERM returns too, ``interrupted`` set
+        and its finished cases kept: ``resume=True`` continues it.
 
     Raises
     ------
-    ScenarioError
-        The campaign's problems, located; nothing is written.
-    NothingToRunError
-        failed_from's run has no failed case.
-    DockctlError
-        A directory or file that cannot be used, or a run that could not go on (a full
-        disk: its finished cases are kept and its summary written).
+    ScenarioError, NothingToRunError, DockctlError
+        The campaign's located problems (nothing written); failed_from's run has no failed
+        case; a directory that cannot be used, or a run that could not go on.
     """
+    campaign = _requested(campaign, seed, set, only, failed_from)
+    jobs, say = jobs or default_jobs(), notify or _silent
+    with _executor(executor, scheduler, jobs, say) as chosen:
+        opts = Options(logs, max_logs, campaign.selected, force, retry_errors, report, chosen, say)
+        out = None if output is None else Path(output)
+        opened = _Run.open(campaign.model, campaign.file, out, opts, resume)
+        return execute(opened, jobs, on_progress, say)
+
+
+def _requested(
+    campaign: str | Path | Campaign,
+    seed: int | None,
+    sets: Sequence[str] | None,
+    only: Sequence[str] | None,
+    failed_from: str | Path | None,
+) -> Campaign:
+    """The campaign to run: a file loaded, or a loaded one loaded again with the options it
+    is given on top of those it was loaded with; one with nothing selected to rerun refused."""
     if isinstance(campaign, Campaign) and any(
-        v is not None for v in (seed, set, only, failed_from)
+        v is not None for v in (seed, sets, only, failed_from)
     ):
         r = campaign._request
         campaign = load(
             r.get("path", campaign.file),
-            set=[*r.get("set", []), *(set or [])],
+            set=[*r.get("set", []), *(sets or [])],
             seed=seed if seed is not None else r.get("seed"),
             only=only if only is not None else r.get("only"),
             failed_from=failed_from if failed_from is not None else r.get("failed_from"),
         )
     elif not isinstance(campaign, Campaign):
-        campaign = load(campaign, set=set, seed=seed, only=only, failed_from=failed_from)
+        campaign = load(campaign, set=sets, seed=seed, only=only, failed_from=failed_from)
     if campaign.selected == [] and campaign._request.get("failed_from") is not None:
         raise NothingToRunError(f"{campaign._request['failed_from']}: no failed cases to rerun")
-    jobs = jobs or default_jobs()
-    with _executor(executor, scheduler, jobs, notify or _silent) as chosen:
-        opts = Options(
-            logs=logs,
-            max_logs=max_logs,
-            selected=campaign.selected,
-            force=force,
-            retry_errors=retry_errors,
-            report=report,
-            executor=chosen,
-            notify=notify or _silent,
-        )
-        out = None if output is None else Path(output)
-        opened = _Run.open(campaign.model, campaign.file, out, opts, resume)
-        return execute(opened, jobs, on_progress, notify or _silent)
+    return campaign
 
 
 def execute(

@@ -102,12 +102,17 @@ def run(
     if junit is not None and results:
         write_output(junit, to_junit([(s, Table(r.dir / TABLE)) for r, s, _ in results]))
     if as_json:
-        doc = [
-            {"file": r.file, "run_dir": str(r.dir), "exit_code": c_, "summary": s}
-            for r, s, c_ in results
-        ]
-        typer.echo(json.dumps({"exit_code": code, "runs": doc}, indent=1, allow_nan=False))
+        _print_json(results, code)
     raise typer.Exit(code)
+
+
+def _print_json(results: list[tuple[Run, dict[str, Any], int]], code: int) -> None:
+    """--json: one document, each run's file, directory, exit code and summary."""
+    doc = [
+        {"file": r.file, "run_dir": str(r.dir), "exit_code": c_, "summary": s}
+        for r, s, c_ in results
+    ]
+    typer.echo(json.dumps({"exit_code": code, "runs": doc}, indent=1, allow_nan=False))
 
 
 def _check_usage(
