@@ -92,21 +92,40 @@ def test_sigma_zero_and_a_uniform_profile_give_the_constant_current_bit_for_bit(
 
 
 def test_the_power_law_profile_weakens_the_current_as_the_vehicle_descends():
-    """V (h / h_ref)^(1/7) at the vehicle's height h above the seabed, where the platform lies;
-    on the DP plane (h = h_ref = 3 m) the mean itself."""
+    """V (h / h_ref)^(1/7) at the vehicle's height h above the seabed: its height above the
+    platform plus the platform's 0.5 m, so that at touchdown the flow is not the seabed's
+    no-slip zero; the mean itself 3 m above the seabed."""
     s = Scenario(
         current={"speed": 0.2, "direction_deg": 150.0, "profile": {"kind": "power_law"}},
         time_limit_s=100.0,
     )
     [r] = simulate([s], record=True)
     T = {k: v[r.trajectory["phase"] < 3] for k, v in r.trajectory.items()}  # held over a step
-    h = s.platform.depth_m - T["z"]
+    h = s.platform.depth_m - T["z"] + 0.5
     V = np.hypot(T["v_cx"], T["v_cy"])
-    assert r.outcome == "docked" and V[0] == pytest.approx(0.2, rel=1e-9)
-    for height in (2.5, 1.0, 0.3):
+    assert r.outcome == "docked" and V[0] == pytest.approx(0.2 * (3.5 / 3.0) ** (1 / 7), rel=1e-9)
+    for height in (3.0, 1.0, 0.55):
         k = int(np.argmin(np.abs(h - height)))
         assert abs(h[k] - height) < 0.02
         assert V[k] == pytest.approx(0.2 * (h[k] / 3.0) ** (1 / 7), rel=1e-12)
+    assert V[-1] > 0.2 * (0.5 / 3.0) ** (1 / 7) * 0.99  # at touchdown: 77% of the DP plane's
+
+
+def test_a_platform_on_the_seabed_meets_the_no_slip_zero_at_touchdown():
+    s = Scenario(
+        current={
+            "speed": 0.2,
+            "direction_deg": 150.0,
+            "profile": {"kind": "power_law", "platform_height_m": 0.0},
+        },
+        time_limit_s=100.0,
+    )
+    [r] = simulate([s], record=True)
+    T = {k: v[r.trajectory["phase"] < 3] for k, v in r.trajectory.items()}
+    h = s.platform.depth_m - T["z"]
+    V = np.hypot(T["v_cx"], T["v_cy"])
+    np.testing.assert_allclose(V, 0.2 * (np.maximum(h, 0.0) / 3.0) ** (1 / 7), rtol=1e-12)
+    assert V[-1] < 0.2 * (0.05 / 3.0) ** (1 / 7)
 
 
 def test_a_gust_changes_the_mean_at_its_time():

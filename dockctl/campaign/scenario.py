@@ -71,6 +71,13 @@ class CurrentProfile(_Model):
     reference_height_m: float = Field(
         3.0, gt=0, le=1000, description="Height above the seabed where the speed is the mean [m]."
     )
+    platform_height_m: float = Field(
+        0.5,
+        ge=0,
+        le=100,
+        description="Height of the platform's surface above the seabed, and so of the vehicle's"
+        " centre at touchdown [m]: the flow there is not the seabed's no-slip zero.",
+    )
 
 
 class CurrentStep(_Model):

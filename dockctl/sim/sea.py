@@ -6,8 +6,10 @@ Gauss-Markov (Ornstein-Uhlenbeck) deviation from it discretised exactly,
     d[k+1] = exp(-dt / tau) d[k] + sigma sqrt(1 - exp(-2 dt / tau)) xi[k],
 
 started from its stationary distribution, the speed kept non-negative, and a power-law
-profile with the height h above the seabed, V (h / h_ref)^exponent. xi is the CURRENT noise
-stream's (sim.navigation). c is the case's constants record, s its state.
+profile with the height h above the seabed, V (h / h_ref)^exponent, h the height above the
+platform's surface plus the platform's (where the vehicle's centre stands at touchdown). xi
+is the CURRENT noise stream's (sim.navigation). c is the case's constants record, s its
+state.
 """
 
 from __future__ import annotations
@@ -52,6 +54,6 @@ def current_at_vehicle(c, s) -> None:
     V = max(V + s.cur_dev[0], 0.0)
     psi += s.cur_dev[1]
     if c.cur_exponent > 0.0:
-        h = max(c.platform[2] - s.x[2], 0.0)
-        V *= (h / c.cur_h_ref) ** c.cur_exponent
+        h = max(c.platform[2] - s.x[2], 0.0) + c.cur_h[1]
+        V *= (h / c.cur_h[0]) ** c.cur_exponent
     s.v_c[0], s.v_c[1], s.v_c[2] = V * math.cos(psi), V * math.sin(psi), 0.0
