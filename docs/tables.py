@@ -25,6 +25,7 @@ from pathlib import Path
 from typing import Any
 
 from dockctl.report import compare
+from dockctl.report.metrics import wilson_interval
 from dockctl.report.table import rows_of
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -32,6 +33,15 @@ RECORDED = ROOT / "docs" / "tables.md"
 SEEDS = (2025, 1, 2, 3)  # at_sea.yaml's own, then three others
 MOVING_SEA_SEEDS = (2024, 1, 2, 3)  # moving_sea.yaml's own, then three others
 ROUGH_SEA_SEEDS = (2025, 1, 2, 3)  # rough_sea.yaml's own, then three others
+UNTUNED_SEEDS = (31, 32, 33, 34)  # no campaign's gains were tried on these
+# Docked of 1000 a seed on UNTUNED_SEEDS, measured with dockctl at b7a22f0: the filter
+# driven by the thrust delivered and tuned to each case's noise, step 1 seeing by geometry,
+# the lost clock at the frame rate, and the judge of a vertical speed and 0.25 m.
+BEFORE = {
+    "at_sea.yaml": (997, 999, 999, 994),
+    "moving_sea.yaml": (997, 997, 994, 996),
+    "rough_sea.yaml": (995, 989, 995, 991),
+}
 AXES = ("tau_u", "tau_w", "tau_p", "tau_r")
 HEADER = (
     "| campaign | variant | docked (95% CI) | outcomes | p90 time to dock [s] "
@@ -129,6 +139,30 @@ def by_seed_and_variant(file: str, seeds: tuple[int, ...]) -> Callable[[Path, in
         return "\n".join(lines) + "\n"
 
     return table
+
+
+def honest_judge(tmp: Path, jobs: int) -> str:
+    """Every at-sea campaign on seeds nobody tuned on: before the oracles went and the judge
+    became a platform's (BEFORE, as recorded), and as shipped."""
+    lines = [
+        "| campaign | before: docked by seed (pooled) | as shipped: docked by seed "
+        "| pooled (95% CI) | outcomes, pooled |",
+        "|---|---|---|---|---|",
+    ]
+    for file, before in BEFORE.items():
+        docked, outcomes, n = [], Counter(), 0
+        for seed in UNTUNED_SEEDS:
+            agg = _run(file, tmp / f"{file}_honest_{seed}", jobs, f"seed={seed}")["aggregate"]
+            docked.append(agg["succeeded"])
+            outcomes.update(agg["outcomes"])
+            n += agg["cases"]
+        lo, hi = wilson_interval(sum(docked), n)
+        lines.append(
+            f"| {file} | {' / '.join(map(str, before))} ({100 * sum(before) / n:.2f}%) "
+            f"| {' / '.join(map(str, docked))} | {100 * sum(docked) / n:.2f}% "
+            f"({100 * lo:.1f}-{100 * hi:.1f}) | {_outcomes({'outcomes': outcomes})} |"
+        )
+    return "\n".join(lines) + "\n"
 
 
 def _mm_or_dash(v: float | None, scale: float) -> str:
@@ -274,6 +308,7 @@ TABLES = {
     "current limit, found adaptively": current_limit_found,
     "moving_sea.yaml": by_seed_and_variant("moving_sea.yaml", MOVING_SEA_SEEDS),
     "rough_sea.yaml": by_seed_and_variant("rough_sea.yaml", ROUGH_SEA_SEEDS),
+    "at sea, judged as a platform would": honest_judge,
     "paper against robust": paper_against_robust,
     "paper against robust, case by case": case_by_case,
 }

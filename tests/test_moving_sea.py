@@ -118,9 +118,10 @@ def test_moving_sea_meets_its_expectations_under_robust(tmp_path):
     r = dockctl("run", SCENARIOS / "moving_sea.yaml", "-o", out, *args)
     summary = json.loads((out / "summary.json").read_text())
     agg = summary["aggregate"]
-    assert agg["cases"] == 200 and agg["success_rate"] >= 0.99
-    assert set(agg["outcomes"]) <= {"docked", "timeout", "missed_platform"}  # no tumble
-    assert agg["landing_offset_m"]["p99"] <= 0.2 and agg["time_to_dock_s"]["p90"] <= 130
+    assert agg["cases"] == 200 and agg["success_rate"] >= 0.98
+    no_tumble = {"docked", "timeout", "missed_platform", "hard_landing"}
+    assert set(agg["outcomes"]) <= no_tumble
+    assert agg["landing_offset_m"]["p99"] <= 0.1 and agg["time_to_dock_s"]["p90"] <= 130
     assert [a for a in agg["saturation"] if a.startswith("thruster_")] == [
         "thruster_1",
         "thruster_2",

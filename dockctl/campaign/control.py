@@ -146,6 +146,13 @@ class Control(_Model):
         description="R7: step 2 turns its heading off the current's by k e_y / max(V^_w, 0.2) "
         "to move across it onto the target (0: none) [1/s].",
     )
+    crab_lead_s: float = Field(
+        0.0,
+        ge=0,
+        le=10,
+        description="R12: the crab steers the offset its lateral ground speed carries it to in "
+        "this time, e_y - T v_s, not e_y (0: the offset alone) [s].",
+    )
     k_roll_lateral: float = Field(
         0.0,
         ge=0,

@@ -1,6 +1,7 @@
 # yaml-language-server: $schema=../schema/campaign.schema.json
 # A sea that moves: the at-sea draws of at_sea.yaml (starts, estimate and truth-model errors,
-# every sensor's noise, judged at 0.2 rad and 200 s) in a current that varies (model.md
+# every sensor's noise, judged as a charging platform would: 0.2 rad, 0.10 m off the centre,
+# 0.1 m/s across the board, 200 s) in a current that varies (model.md
 # sec. 2.1): a Gauss-Markov deviation of its speed (sigma up to 30% of the mean) and direction
 # (up to 20 degrees) with a correlation time of 10 to 60 s, a gust in about half the cases
 # (the mean steps by up to 0.1 m/s and 30 degrees at a time drawn over twice the mission), and
@@ -11,12 +12,13 @@
 # 96.5%; beyond, the Munk speed). The robust controller (docs/robust.md) with R10: the
 # navigation filter lets its current estimate move (navigation.current_walk), the heading
 # hold follows it faster over a wider ring about the target, and step 2's heading follows the
-# current as it turns.
+# current as it turns; with R12, step 2's crab steers where the current is taking the vehicle
+# and its heading hold is stiffer.
 name: moving_sea
 seed: 2024
 base:
   time_limit_s: 200
-  success: {tilt_rad: 0.2}
+  success: {tilt_rad: 0.2, landing_offset_m: 0.1, max_horizontal_speed_mps: 0.1}
   control:
     variant: robust
     surge_limit: 0.85
@@ -25,14 +27,15 @@ base:
     k_roll: 1.0
     level_height_m: 0.1
     switch_wait_s: 20
-    k_lat_docking: 0.5
+    k_lat_docking: 1.0
+    crab_lead_s: 2
     k_roll_lateral: 6
     current_estimate: filter
     touchdown_speed_mps: 0.1
     near_distance_m: 3
     track_current: true
     k_hold: 1.0
-    hold_time_s: 0.5
+    hold_time_s: 0.25
   # the filter is tuned to the noisiest sensors drawn below, not to each case's own
   navigation:
     mode: filtered
@@ -41,6 +44,8 @@ base:
   current:
     profile: {kind: power_law}
   propulsion: {model: thrusters}
+  # R12: a stiffer heading hold in step 2, to follow a current that turns
+  docking: {k_psi: 14, k_rr: 5}
   camera: {frame_rate_hz: 15}
 monte_carlo:
   cases: 1000
@@ -73,9 +78,9 @@ monte_carlo:
     navigation.gyro.sigma_radps: {dist: uniform, low: 0.001, high: 0.004}
     camera.pixel_noise_px: {dist: uniform, low: 0.5, high: 2.0}
 expect:
-  min_success_rate: 0.99
-  min_success_rate_ci95_low: 0.98
-  max_p99_landing_offset_m: 0.2
+  min_success_rate: 0.98
+  min_success_rate_ci95_low: 0.97
+  max_p99_landing_offset_m: 0.1
   max_p90_time_to_dock_s: 130
   max_outcome_count: {tumbled: 0, diverged: 0}
   max_saturated_fraction_p95: 0.05

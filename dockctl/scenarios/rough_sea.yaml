@@ -1,19 +1,20 @@
 # yaml-language-server: $schema=../schema/campaign.schema.json
 # A rough sea: moving_sea.yaml's draws (a current that varies, gusts, the boundary layer,
-# thrusters with lag and deadband, every sensor's noise, judged at 0.2 rad and 200 s) where
+# thrusters with lag and deadband, every sensor's noise, judged as a charging platform would:
+# 0.2 rad, 0.10 m off the centre, 0.1 m/s across the board, 200 s) where
 # things go wrong as well (model.md secs. 3.1, 6.1, 6.2, 7.1): water from Petzold's clear
 # ocean (0.15 /m) to turbid coastal water (1.2 /m, three times his coastal sample; his turbid
 # harbor, 2.19 /m, hides the pattern from the 3 m DP plane), up to 30% of the pattern hidden
 # for the whole case, USBL outliers (2-5% of the fixes, 5 m) and dropouts (up to 20%), and in
 # 30% of the cases one fault: a thruster at 50% efficiency, a USBL outage of 10-30 s or a
-# camera blackout of 2-5 s. The robust controller of moving_sea.yaml gates the navigation
-# filter's measurements, fits the homography by RANSAC, and abandons a descent that loses
-# the target or drifts 0.3 m off below 1 m, to try again (up to 3 descents).
+# camera blackout of 2-5 s. The robust controller of moving_sea.yaml (R12 too) gates the
+# navigation filter's measurements, fits the homography by RANSAC, and abandons a descent that
+# loses the target or drifts 0.3 m off below 1 m, to try again (up to 3 descents).
 name: rough_sea
 seed: 2025
 base:
   time_limit_s: 200
-  success: {tilt_rad: 0.2}
+  success: {tilt_rad: 0.2, landing_offset_m: 0.1, max_horizontal_speed_mps: 0.1}
   control:
     variant: robust
     surge_limit: 0.85
@@ -22,14 +23,15 @@ base:
     k_roll: 1.0
     level_height_m: 0.1
     switch_wait_s: 20
-    k_lat_docking: 0.5
+    k_lat_docking: 1.0
+    crab_lead_s: 2
     k_roll_lateral: 6
     current_estimate: filter
     touchdown_speed_mps: 0.1
     near_distance_m: 3
     track_current: true
     k_hold: 1.0
-    hold_time_s: 0.5
+    hold_time_s: 0.25
     max_attempts: 3
     abort_offset_m: 0.3
   # the filter is tuned to the noisiest sensors drawn below, not to each case's own
@@ -42,6 +44,8 @@ base:
   current:
     profile: {kind: power_law}
   propulsion: {model: thrusters}
+  # R12: a stiffer heading hold in step 2, to follow a current that turns
+  docking: {k_psi: 14, k_rr: 5}
   camera: {frame_rate_hz: 15, fit: ransac}
   faults:
     thruster: {efficiency: 0.5}
@@ -89,9 +93,9 @@ monte_carlo:
     faults.camera.start_s: {dist: uniform, low: 20, high: 120}
     faults.camera.duration_s: {dist: uniform, low: 2, high: 5}
 expect:
-  min_success_rate: 0.99
-  min_success_rate_ci95_low: 0.98
-  max_p99_landing_offset_m: 0.2
+  min_success_rate: 0.98
+  min_success_rate_ci95_low: 0.97
+  max_p99_landing_offset_m: 0.1
   max_p90_time_to_dock_s: 130
   max_outcome_count: {tumbled: 0, diverged: 0}
   max_saturated_fraction_p95: 0.05

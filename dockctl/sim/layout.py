@@ -91,7 +91,7 @@ CONSTANTS = np.dtype(
         ("cur_step_t", "f8"),  # time of the step of the mean [s], inf for none
         ("cur_step", "f8", (2,)),  # its change of speed and direction
         ("cur_exponent", "f8"),  # of the power-law profile, 0 for uniform
-        ("cur_h_ref", "f8"),  # its reference height above the seabed [m]
+        ("cur_h", "f8", (2,)),  # its reference height, the platform's, above the seabed [m]
         ("theta_true", "f8", (6,)),  # reduced model (12) of the truth, for the record
         ("theta_v_true", "f8", (8,)),  # reduced model (13) of the truth
         # platform (sec. 4, 5)
@@ -157,7 +157,7 @@ CONSTANTS = np.dtype(
         ("switch_v_max", "f8"),  # R6 [m/s]
         ("switch_eps_max", "f8"),  # R6 [m]
         ("switch_wait", "f8"),  # R6 [s], inf for no relaxing
-        ("k_crab", "f8"),  # R7 [1/s]
+        ("k_crab", "f8", (2,)),  # R7's gain [1/s], R12's lead [s]
         ("k_roll_lat", "f8"),  # R8 [rad/m]
         ("current_from_filter", "b1"),  # R9
         ("u_quiet", "f8"),  # R1: bound of alpha_u while pitch is quiet [m/s]

@@ -206,7 +206,7 @@ def _current(c: np.void, s: Scenario) -> None:
     c["cur_step_t"] = math.inf if step.time_s is None else step.time_s
     c["cur_step"] = stacked(step.speed_change_mps, _each(math.radians, step.direction_change_deg))
     c["cur_exponent"] = prof.exponent if prof.kind == "power_law" else 0.0
-    c["cur_h_ref"] = prof.reference_height_m
+    c["cur_h"] = stacked(prof.reference_height_m, prof.platform_height_m)
     c["cur_varies"] = (
         (c["cur_sigma"][..., 0] > 0)
         | (np.asarray(var.sigma_direction_deg) > 0)
@@ -256,7 +256,7 @@ def _robust(c: np.void, s: Scenario) -> None:
     c["switch_r_max"] = r.switch_max_yaw_rate_rad_s
     c["switch_v_max"] = r.switch_max_lateral_speed_mps
     c["switch_eps_max"] = r.switch_max_eps_m
-    c["k_crab"] = r.k_lat_docking
+    c["k_crab"] = stacked(r.k_lat_docking, r.crab_lead_s)
     c["k_roll_lat"] = r.k_roll_lateral
     # R9 is the robust variant's: the paper's laws, and a plugin's, take the observer's
     c["current_from_filter"] = r.current_estimate == "filter" and r.variant == "robust"

@@ -198,10 +198,15 @@ def docking_law(c, s, sig) -> None:
 @njit
 def lateral_roll(c, s, sig) -> float:
     """R8: phi_d, the roll that tilts the heave thrust of the descent towards the target."""
-    phi = sig.y[3]
-    v_s = (sig.y[7] + sig.nu_c_hat[1]) * math.cos(phi) - sig.y[8] * math.sin(phi)
-    demand = c.k_roll_lat * (lateral_offset(c, s, sig) - LATERAL_DAMPING * v_s)
+    demand = c.k_roll_lat * (lateral_offset(c, s, sig) - LATERAL_DAMPING * lateral_speed(sig))
     return -min(max(demand, -c.phi_max), c.phi_max)
+
+
+@njit
+def lateral_speed(sig) -> float:
+    """v_s, the vehicle's starboard speed over ground in the level frame (R8)."""
+    phi = sig.y[3]
+    return (sig.y[7] + sig.nu_c_hat[1]) * math.cos(phi) - sig.y[8] * math.sin(phi)
 
 
 @njit
@@ -218,7 +223,8 @@ def crab_angle(c, s, sig, e_y: float) -> float:
     """R7: the heading offset from psi_ref that lets the current carry the vehicle across
     onto the target: the roll law turns the camera onto the target but moves the vehicle
     little, while a heading off the current by delta drifts it sideways at about V delta."""
-    crab = min(max(c.k_crab * e_y / max(sig.V_hat, CRAB_SPEED), -MAX_CRAB), MAX_CRAB)
+    e_ahead = e_y - c.k_crab[1] * lateral_speed(sig)  # R12: the offset it is drifting to
+    crab = min(max(c.k_crab[0] * e_ahead / max(sig.V_hat, CRAB_SPEED), -MAX_CRAB), MAX_CRAB)
     s.crab_f += c.dt / c.hold_time * (crab - s.crab_f)
     return s.crab_f
 
