@@ -95,6 +95,17 @@ class Control(_Model):
         description="R11: descents a mission may start; a descent that is abandoned climbs back "
         "to the DP plane, holds and descends again (1: none abandoned).",
     )
+    search_after_s: float | None = Field(
+        None,
+        gt=0,
+        le=3600,
+        description="Sec. 7's search descent: near the target without a sighting for this "
+        "long, step 1 holds search_step_m lower, down to search_floor_m (null: never) [s].",
+    )
+    search_step_m: float = Field(0.5, gt=0, le=10, description="Its step down [m].")
+    search_floor_m: float = Field(
+        1.0, gt=0, le=100, description="Its lowest height above the platform [m]."
+    )
     abort_height_m: float = Field(
         1.0, ge=0, le=50, description="R11: the offset and tilt rules hold below this [m]."
     )

@@ -26,6 +26,7 @@ from dockctl.sim.hooks import (
     NU_C,
     PSI_REF,
     RULE,
+    TARGET,
     UNSEEN,
     V_W,
     VAR,
@@ -79,6 +80,7 @@ def _given(o, c, x) -> None:
         x.nu_c_hat[i], x.e[i] = o[NU_C + i], o[E + i]
     x.unseen, x.psi_ref, x.waited = o[UNSEEN], o[PSI_REF], o[WAITED]
     x.nav_P[0, 0], x.nav_P[1, 1] = o[VAR], o[VAR + 1]
+    x.z_hold = o[TARGET + 2]
 
 
 @njit
@@ -118,7 +120,7 @@ def paper_predock(c, s, sig) -> None:
     tau_u, tau_r = predock.dynamic_law(
         s.theta, a_u_dot, a_r_dot, u, v, r, z_u, z_r, sig.eps, sig.gamma, c, sig.theta_dot
     )
-    tau_w, tau_p = predock.auxiliary_loops(y[2], w, y[3], p, c)
+    tau_w, tau_p = predock.auxiliary_loops(y[2], s.z_hold, w, y[3], p, c)
     sig.tau_cmd[0], sig.tau_cmd[1], sig.tau_cmd[2], sig.tau_cmd[3] = tau_u, tau_w, tau_p, tau_r
     s.alpha1_prev[0], s.alpha1_prev[1] = a_u, a_r
     for i in range(6):

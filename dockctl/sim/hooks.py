@@ -75,7 +75,7 @@ OBS = (
     ("r", "rad/s", "estimated yaw rate"),
     ("x_dp", "m", "north of the point above the platform (the DP point)"),
     ("y_dp", "m", "east of the DP point"),
-    ("z_dp", "m", "depth of the DP plane"),
+    ("z_dp", "m", "depth step 1 holds: the DP plane's, or lower while the mission searches"),
     ("z_platform", "m", "depth of the platform"),
     ("v_wx", "m/s", "estimated current, north"),
     ("v_wy", "m/s", "estimated current, east"),
@@ -230,7 +230,7 @@ def observe(c, s, sig, first: bool) -> None:
     o[T], o[DT], o[PHASE], o[FIRST] = s.k * c.dt, c.dt, float(s.phase), 1.0 if first else 0.0
     for i in range(12):
         o[Y + i] = sig.y[i]
-    o[TARGET], o[TARGET + 1], o[TARGET + 2] = c.platform[0], c.platform[1], c.z_dp
+    o[TARGET], o[TARGET + 1], o[TARGET + 2] = c.platform[0], c.platform[1], s.z_hold
     o[TARGET + 3] = c.platform[2]
     o[CURRENT], o[CURRENT + 1] = current_for_laws(c, s)
     o[EPS], o[EPS + 1] = sig.eps, sig.gamma

@@ -226,6 +226,7 @@ CONSTANTS = np.dtype(
         ("blind_height", "f8"),
         ("lost_timeout", "f8"),
         ("max_attitude", "f8"),  # safety envelope on |phi|, |theta|; inf for none [rad]
+        ("search", "f8", (3,)),  # search descent: wait [s] (inf: none), step, floor height [m]
     ],
     align=True,
 )
@@ -253,20 +254,20 @@ STATE = np.dtype(
         # mission phase (sec. 7)
         ("phase", "i8"),  # PREDOCK, DOCKING or DONE
         ("settle", "f8"),  # time the switch condition has held [s]
+        ("z_hold", "f8"),  # the depth step 1 holds: the DP plane's, or the search's [m]
+        ("search_t", "f8"),  # time near the target without a sighting, at this depth [s]
         ("waited", "f8"),  # time sec. 7's condition has held in all, without R6's [s]
         ("psi_ref", "f8"),  # heading of F_r [rad]
         ("k2_start", "i8"),  # step at which step 2 began
         ("positioned_t", "f8"),  # first time the switch condition held [s], NaN before
         ("switch_t", "f8"),  # [s], NaN when step 2 was not reached from step 1
-        # vision (sec. 6)
-        ("ref_uv", "f8", (PMAX, 2)),  # reference image [px]
+        ("ref_uv", "f8", (PMAX, 2)),  # vision (sec. 6): the reference image [px]
         ("ref_vis", "u1", (PMAX,)),  # 1 where visible
         ("e", "f8", (3,)),  # visual error in use (measured or dead-reckoned) [m]
         ("e_dot", "f8", (3,)),  # its rate, for the prediction to the next step [m/s]
         ("unseen", "f8"),  # time the target has not been seen [s]
         ("seen", "b1"),
         ("lost_frame", "b1"),  # this step had a frame that did not see the target
-        # metrics
         ("max_roll", "f8"),  # max |wrap(phi)| [rad]
         ("max_pitch", "f8"),  # max |theta| [rad]
         ("max_lat", "f8"),  # lateral deviation from the start-target line [m]
@@ -286,8 +287,7 @@ STATE = np.dtype(
         ("outcome", "i8"),
         ("diverged_step", "i8"),  # -1 unless diverged
         ("n_rec", "i8"),  # record rows written
-        # navigation filter (sim/navfilter.py)
-        ("heading_bias", "f8"),  # of the AHRS, drawn once per case [rad]
+        ("heading_bias", "f8"),  # navigation filter (sim.navfilter): the AHRS's, drawn [rad]
         ("first_fix", "f8", (2,)),  # the USBL fix the filter starts from [m]
         ("nav_X", "f8", (9,)),  # x, y, z, u_r, v_r, w, current north, east, heading bias
         ("nav_P", "f8", (9, 9)),  # its covariance
@@ -296,8 +296,7 @@ STATE = np.dtype(
         ("nav_hist", "f8", (NAV_HISTORY, 2)),  # estimated x, y of recent steps [m]
         ("true_hist", "f8", (NAV_HISTORY, 2)),  # true x, y of recent steps: what USBL saw
         ("samples", "f8", (N_SAMPLES,)),  # the sensors' last samples, as they arrived
-        # the sea (sec. 2.1)
-        ("cur_dev", "f8", (2,)),  # Gauss-Markov deviation of speed and direction from the mean
+        ("cur_dev", "f8", (2,)),  # the sea (sec. 2.1): deviation of speed and direction
         ("v_c", "f8", (3,)),  # current at the vehicle this step, NED [m/s]
         ("thrust", "f8", (MAX_THRUSTERS,)),  # each thruster's thrust [N]
     ],
@@ -394,6 +393,7 @@ BUILTIN_STATE = np.dtype(
         ("theta_dot", "f8", (6,)),
         ("theta_v_dot", "f8", (8,)),
         ("alpha2_dot", "f8", (3,)),
+        ("z_hold", "f8"),  # given: the depth step 1 holds (sec. 7's search may lower it) [m]
     ]
 )
 if BUILTIN_PARAMS.itemsize > 8 * MAX_PARAMS or BUILTIN_STATE.itemsize > 8 * MAX_STATE:

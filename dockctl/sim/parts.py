@@ -244,6 +244,8 @@ def _robust(c: np.void, s: Scenario) -> None:
     c["k_hold"], c["hold_time"] = r.k_hold, r.hold_time_s
     c["track_current"] = r.track_current
     c["max_attempts"] = r.max_attempts if s.control.variant != "paper" else 1
+    wait = math.inf if r.search_after_s is None else r.search_after_s
+    c["search"] = stacked(wait, r.search_step_m, r.search_floor_m)
     c["abort_height"] = r.abort_height_m
     c["abort_offset"] = math.inf if r.abort_offset_m is None else r.abort_offset_m
     c["abort_tilt"] = math.inf if r.abort_tilt_rad is None else r.abort_tilt_rad

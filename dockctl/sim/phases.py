@@ -60,6 +60,7 @@ def start(c, s) -> None:
     s.theta[:] = c.theta0
     s.theta_v[:] = c.theta_v0
     s.psi_ref = c.x0[5]
+    s.z_hold, s.search_t = c.z_dp, 0.0
     s.positioned_t, s.switch_t = np.nan, np.nan  # events that have not happened
     s.td_t, s.td_offset, s.td_speed = np.nan, np.nan, np.nan
     s.diverged_step = -1
@@ -132,6 +133,7 @@ def switch(c, s, sig, fails: np.ndarray, h) -> None:
         s.seen = False
     elif s.k % c.frame_every == 0:  # a frame, whose verdict holds until the next
         s.seen = not blacked_out(c, s) and (not c.cam_enabled or camera.sees(c, s, sig, fails))
+    search(c, s, near)
     heading_ok = abs(wrap(sig.y[5] - sig.psi_w_hat - math.pi)) < c.heading_tol
     cond = s.seen and near and (heading_ok or sig.V_hat < c.min_current)
     if cond:
@@ -153,6 +155,20 @@ def switch(c, s, sig, fails: np.ndarray, h) -> None:
         s.theta_v[:] = c.theta_v0
         s.fresh2, s.k2_start = True, s.k
         reference_image(c, s)
+
+
+@njit
+def search(c, s, near: bool) -> None:
+    """Sec. 7's search descent: near the target without a sighting for search[0] seconds,
+    step 1's hold depth goes down by search[1] (and its clock starts again), no lower than
+    search[2] above the platform; it stays there for the descents that follow."""
+    if not near or s.seen or c.steps_mode != BOTH:
+        s.search_t = 0.0
+        return
+    s.search_t += c.dt
+    if s.search_t >= c.search[0] - SETTLE_TOL:
+        s.z_hold = min(s.z_hold + c.search[1], max(c.platform[2] - c.search[2], c.z_dp))
+        s.search_t = 0.0
 
 
 @njit

@@ -97,6 +97,9 @@ def dynamic_law(
 
 
 @njit
-def auxiliary_loops(z: float, w: float, phi: float, p: float, c) -> tuple[float, float]:
-    """(tau_w, tau_p): depth hold on the DP plane and roll damping (not in the paper)."""
-    return -c.k_z * (z - c.z_dp) - c.k_w * w, -c.k_phi * phi - c.k_p * p
+def auxiliary_loops(
+    z: float, z_hold: float, w: float, phi: float, p: float, c
+) -> tuple[float, float]:
+    """(tau_w, tau_p): depth hold (on the DP plane, or where sec. 7's search has lowered it)
+    and roll damping (not in the paper)."""
+    return -c.k_z * (z - z_hold) - c.k_w * w, -c.k_phi * phi - c.k_p * p

@@ -145,7 +145,7 @@ def predock_law(c, s, sig) -> None:
     tau_u, tau_r = predock.dynamic_law(
         s.theta, a_u_dot, a_r_dot, u, v, r, z_u, z_r, eps, gamma, c, sig.theta_dot
     )
-    tau_w, tau_p = predock.auxiliary_loops(y[2], w, y[3], p, c)
+    tau_w, tau_p = predock.auxiliary_loops(y[2], s.z_hold, w, y[3], p, c)
     sig.tau_cmd[0], sig.tau_cmd[1], sig.tau_cmd[2], sig.tau_cmd[3] = tau_u, tau_w, tau_p, tau_r
     adapt(s.theta, sig.theta_dot, c.theta_lo, c.theta_hi, c, sig)
     sig.alpha1[0], sig.alpha1[1] = a_u, a_r
