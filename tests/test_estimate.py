@@ -149,6 +149,48 @@ monte_carlo:
 """
 
 
+TUMBLING = """
+name: tumbling
+seed: 5
+base: {time_limit_s: 60, control: {variant: paper}}
+monte_carlo:
+  cases: 100
+  params:
+    current.speed: {dist: uniform, low: 0.0, high: 0.5}
+    start.x: {dist: uniform, low: -15, high: -5}
+"""
+
+
+@pytest.mark.slow
+def test_the_tumble_is_an_event_of_its_own(tmp_path):
+    """--event tumbled counts the cases past the safety envelope (the paper's laws pitch over
+    beyond the Munk speed), a subset of the failures of the same draws; the robust variant's
+    R1 keeps every one inside it."""
+    f = write(tmp_path, TUMBLING)
+    args = ("--method", "monte-carlo", "--samples", "40", "-j", "2", "--json")
+    doc = {e: json.loads(dockctl("estimate", f, *args, "--event", e).stdout) for e in EVENTS}
+    assert [doc[e]["event"] for e in EVENTS] == list(EVENTS)
+    tumbled, failed = doc["tumbled"]["failed"], doc["failure"]["failed"]
+    assert 0 < tumbled < failed <= 40
+    assert doc["tumbled"]["probability"] == tumbled / 40
+    robust = ("--set", "base.control.variant=robust")
+    r = dockctl("estimate", f, *args, "--event", "tumbled", *robust)
+    assert json.loads(r.stdout)["failed"] == 0
+    text = dockctl("estimate", f, *args[:-1], "--event", "tumbled").stdout.splitlines()
+    assert text[0].startswith(
+        f"tumble probability of {f} (plain Monte-Carlo, 40 runs, {tumbled} tumbled): "
+    )
+    r = dockctl(
+        "estimate", f, *args, "--event", "tumbled", "--set", "base.success.max_attitude_rad=null"
+    )
+    assert r.returncode == 2 and r.stderr.strip().endswith(
+        "--event tumbled needs a safety envelope (success.max_attitude_rad)"
+    )
+
+
+EVENTS = ("failure", "tumbled")
+
+
 @pytest.mark.slow
 def test_the_command_estimates_a_campaigns_failure_rate(tmp_path):
     f = write(tmp_path, CAMPAIGN)
@@ -181,7 +223,7 @@ def test_the_command_estimates_a_campaigns_failure_rate(tmp_path):
     assert text[4].startswith(f"{imp['runs']:,} runs; plain Monte-Carlo needs about ")
     args = ("--samples", "100", "--method", "subset", "--repeats", "2", "-j", "2")
     both = json.loads(dockctl("estimate", f, *args, "--json").stdout)
-    first = {k: v for k, v in doc.items() if k not in ("file", "samples")}
+    first = {k: v for k, v in doc.items() if k not in ("file", "samples", "event")}
     assert both["repeats"][0] == first and both["runs"] == doc["runs"] + both["repeats"][1]["runs"]
     assert both["probability"] == pytest.approx(
         (doc["probability"] + both["repeats"][1]["probability"]) / 2

@@ -126,8 +126,9 @@ def test_a_batch_packed_by_columns_is_each_case_packed_alone(path):
             continue
         got = _by_columns(cases, indices)
         # the shipped campaigns draw numbers the rules do not read, but for the faults and
-        # the choices of text rough_sea draws
-        assert (got is None) == (path.stem == "rough_sea" and len(indices) > 1), path.stem
+        # the choices of text rough_sea and harsh_sea draw
+        faulty = path.stem in ("rough_sea", "harsh_sea")
+        assert (got is None) == (faulty and len(indices) > 1), path.stem
         if got is not None:
             scenarios = [cases.scenario(c) for c in cases.batch(indices)]
             assert _unlike(got, _alone(scenarios)) == []

@@ -4,8 +4,9 @@ concentrate, and the runs it took (run.rare)."""
 
 from __future__ import annotations
 
+import enum
 import json
-from typing import Any
+from typing import Annotated, Any
 
 import numpy as np
 import typer
@@ -20,6 +21,15 @@ from dockctl.runner.runs import Runs
 Method = o.EstimateMethod
 SEARCHES = {"subset": rare.subset_simulation, "importance": rare.importance_sampling}
 _Z_KEY = (2 << 32,)  # spawn key of the search's normal numbers, apart from the cases' (i,)
+Event = enum.Enum("Event", {e: e for e in ("failure", "tumbled")}, type=str)
+MARGIN = {"failure": None, "tumbled": "envelope"}  # the margin whose sign is the event's
+EventOption = Annotated[
+    Event,
+    typer.Option(
+        help="failure: any (the least margin below 0); tumbled: the roll or pitch past the "
+        "safety envelope (its margin; a diverged case counts)."
+    ),
+]
 
 
 def estimate(
@@ -31,11 +41,13 @@ def estimate(
     jobs: o.Jobs = None,
     seed: o.Seed = None,
     set_: o.Sets = None,
+    event: EventOption = Event.failure,
     as_json: o.JsonOption = False,
 ) -> None:
     """Estimate the probability that a case of the campaign fails (its least margin below
-    0) over its drawn parameters and noise: the estimate, its 95% interval and coefficient
-    of variation, the runs it took, and the plain Monte-Carlo runs the same precision takes."""
+    0), or tumbles, over its drawn parameters and noise: the estimate, its 95% interval and
+    coefficient of variation, the runs it took, and the plain Monte-Carlo runs the same
+    precision takes."""
     c = load(file, set_ or []).campaign
     if seed is not None:
         c = c.model_copy(update={"seed": seed})
@@ -43,10 +55,13 @@ def estimate(
         raise fail(f"{file}: estimate is of one point: a campaign without a sweep")
     if not (c.monte_carlo and c.monte_carlo.params):
         raise fail(f"{file}: no drawn parameters (monte_carlo.params) to estimate over")
+    if event is Event.tumbled and c.base.success.max_attitude_rad is None:
+        raise fail(f"{file}: --event tumbled needs a safety envelope (success.max_attitude_rad)")
     with Runs(jobs or default_jobs()) as runs:
-        g = Margins(c, runs)
+        g = Margins(c, runs, MARGIN[event.value])
         docs = [search(method, g, samples, p0, k) for k in range(repeats or 1)]
-    doc = {"file": str(file), **(rare.pooled(docs) if repeats else docs[0]), "samples": samples}
+    doc = {"file": str(file), "event": event.value, **(rare.pooled(docs) if repeats else docs[0])}
+    doc["samples"] = samples
     if as_json:
         typer.echo(json.dumps(doc, indent=1, allow_nan=False))
     else:
@@ -71,11 +86,11 @@ def search(method: Method, g: Margins, samples: int, p0: float, k: int = 0) -> d
 class Margins:
     """The least margin of each (z, seed): the campaign's drawn values at Phi(z), simulated."""
 
-    def __init__(self, c: Campaign, runs: Runs):
+    def __init__(self, c: Campaign, runs: Runs, margin: str | None = None):
         from scipy import stats
 
         self.c, self.cases, self.runs, self.stats = c, Cases(c), runs, stats
-        self.issued = 0
+        self.margin, self.issued = margin, 0
 
     def seeds(self, n: int) -> np.ndarray:
         """n noise seeds not given before (the campaign's case seeds in turn)."""
@@ -109,7 +124,7 @@ class Margins:
         for i, s in enumerate(seeds.tolist()):
             values = {p: scalar(v[i]) for p, v in drawn.items()}
             work.append((self.cases.scenario(Case(i, f"c{i:04d}", s, values)), s))
-        return np.array([m for _, m in self.runs(work)])
+        return np.array([m for _, m in self.runs(work, self.margin)])
 
 
 def _plain(doc: dict[str, Any]) -> str:
@@ -124,24 +139,26 @@ def _ci(ci95: list[float | None]) -> str:
 
 def lines(doc: dict[str, Any], p0: float) -> list[str]:
     p = doc["probability"]
+    what = "tumble" if doc.get("event") == "tumbled" else "failure"
+    verb = "tumbled" if what == "tumble" else "failed"
     how = {
         "subset": f"subset simulation, {doc['samples']} samples a level, p0 {p0:g}",
         "importance": f"subset simulation then importance sampling, {doc['samples']} samples a "
         f"level, p0 {p0:g}",
         "monte-carlo": f"plain Monte-Carlo, {doc['samples']} runs"
-        + (f", {doc['failed']} failed" if "failed" in doc else ""),
+        + (f", {doc['failed']} {verb}" if "failed" in doc else ""),
     }[doc["method"]]
     ci = _ci(doc["ci95"])
     cv = "" if doc["cv"] is None else f", coefficient of variation {doc['cv']:.2f}"
     if "repeats" in doc:
         each = ", ".join(f"{d['probability']:.3g}" for d in doc["repeats"])
         return [
-            f"failure probability of {doc['file']} ({len(doc['repeats'])} searches of "
+            f"{what} probability of {doc['file']} ({len(doc['repeats'])} searches of "
             f"{how}): {p:.3g} (95% CI {ci}, from their spread){cv}",
             f"the searches: {each}",
             f"{doc['runs']:,} runs" + _plain(doc),
         ]
-    out = [f"failure probability of {doc['file']} ({how}): {p:.3g} (95% CI {ci}){cv}"]
+    out = [f"{what} probability of {doc['file']} ({how}): {p:.3g} (95% CI {ci}){cv}"]
     if doc["method"] != "monte-carlo":
         search = doc.get("subset", doc)
         steps = ", ".join(
@@ -154,12 +171,12 @@ def lines(doc: dict[str, Any], p0: float) -> list[str]:
         if doc["method"] == "importance":
             alone = f"{search['probability']:.3g}, {_ci(search['ci95'])}"
             out.append(
-                f"importance sampling around them: {doc['failed']} of {doc['samples']} failed "
+                f"importance sampling around them: {doc['failed']} of {doc['samples']} {verb} "
                 f"(the subset simulation alone: {alone})"
             )
         top = sorted(doc["failure_region"].items(), key=lambda kv: -abs(kv[1]["z"]))[:3]
         at = ", ".join(f"{p} {v['value']:.4g} (z {v['z']:+.2f})" for p, v in top)
-        where = "failures concentrate" if doc["probability"] > 0 else "the lowest margins lie"
+        where = f"{what}s concentrate" if doc["probability"] > 0 else "the lowest margins lie"
         out.append(f"{where} at {at}")
         out.append(f"{doc['runs']:,} runs" + _plain(doc))
     stopped = doc.get("subset", doc).get("stopped_at")

@@ -5,6 +5,7 @@ gives its success and its least margin (model.md sec. 7.2; a diverged case's is 
 
 from __future__ import annotations
 
+import functools
 import math
 import multiprocessing as mp
 import signal
@@ -32,10 +33,14 @@ class Runs:
             self.pool.terminate()
             self.pool.join()
 
-    def __call__(self, work: Sequence[tuple[Scenario, int]]) -> list[tuple[bool, float]]:
-        """(success, least margin) of each (scenario, seed), in order."""
+    def __call__(
+        self, work: Sequence[tuple[Scenario, int]], margin: str | None = None
+    ) -> list[tuple[bool, float]]:
+        """(success, least margin) of each (scenario, seed), in order; with margin, that
+        margin of model.md sec. 7.2 instead of the least (the event that it falls below 0)."""
         chunks = [list(work[k : k + CHUNK]) for k in range(0, len(work), CHUNK)]
-        done = self.pool.map(_simulated, chunks) if self.pool else [_simulated(w) for w in chunks]
+        run = functools.partial(_simulated, margin=margin)
+        done = self.pool.map(run, chunks) if self.pool else [run(w) for w in chunks]
         return [r for part in done for r in part]
 
 
@@ -47,12 +52,14 @@ def _init() -> None:
     signal.signal(signal.SIGTERM, signal.SIG_DFL)
 
 
-def _simulated(work: list[tuple[Scenario, int]]) -> list[tuple[bool, float]]:
+def _simulated(
+    work: list[tuple[Scenario, int]], margin: str | None = None
+) -> list[tuple[bool, float]]:
     from dockctl.sim.mission import simulate
     from dockctl.sim.result import least_margin
 
     out = []
     for r in simulate([s for s, _ in work], [seed for _, seed in work]):
-        m = least_margin(r.margins)
-        out.append((r.success, -math.inf if m is None else m))
+        m = least_margin(r.margins) if margin is None else r.margins[margin]
+        out.append((r.success, -math.inf if m is None else m))  # a diverged case's is none
     return out
