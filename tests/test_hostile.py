@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from tests.commands import dockctl
+from tests.commands import dockctl, write
 
 pytestmark = pytest.mark.process  # attacks that run dockctl, in this process and as processes
 
@@ -87,6 +87,51 @@ def test_resume_with_max_logs_of_a_run_that_keeps_no_failures_log_says_why(tmp_p
         2,
         f"--max-logs: the run in {out} keeps --logs none, not failures; resume without --max-logs",
     )
+
+
+def test_max_logs_of_a_run_that_keeps_no_failures_log_is_refused(tmp_path):
+    """Item 21: --max-logs was ignored without --logs failures, silently."""
+    out = tmp_path / "run"
+    for logs in ("all", "none"):
+        r = dockctl("run", SMOKE, "-o", out, "--logs", logs, "--max-logs", 3)
+        assert (r.returncode, r.stderr.strip()) == (
+            2,
+            f"--max-logs keeps failed cases' logs: with --logs {logs} it has none",
+        )
+        assert not out.exists()
+
+
+def test_detail_cases_naming_no_case_are_located_problems(tmp_path):
+    """Item 21: a report.detail_cases entry naming no case was left out of the report."""
+    f = write(tmp_path, DETAIL)
+    for command in ("validate", "run"):
+        r = dockctl(command, f, "-o", tmp_path / "out") if command == "run" else dockctl(command, f)
+        assert r.returncode == 2 and r.stderr.splitlines() == [
+            f"{f}:6:25: report.detail_cases[1]: c0007: no such case "
+            "(ids c0000 to c0001, see dockctl cases)",
+        ]
+    assert not (tmp_path / "out").exists()
+
+
+DETAIL = """name: det
+base: {steps: docking, time_limit_s: 20}
+sweep:
+  current.speed: [0.0, 0.1]
+report:
+  detail_cases: [c0001, c0007]
+"""
+
+
+def test_report_refuses_one_file_named_for_both_the_page_and_the_csv(tmp_path):
+    out = tmp_path / "run"
+    assert _run(out, "--logs", "none").returncode == 0
+    same = tmp_path / "both"
+    r = dockctl("report", out, "-o", same, "--csv", same)
+    assert (r.returncode, r.stderr.strip()) == (
+        2,
+        f"{same}: named by both -o and --csv; name two files",
+    )
+    assert not same.exists()
 
 
 def test_a_bad_over_value_a_bad_scheduler_and_unbounded_counts_are_usage_errors(tmp_path):

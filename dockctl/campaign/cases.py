@@ -186,6 +186,16 @@ class Cases:
         swept = zip(self.campaign.sweep, self.grid[i // self.per_point], strict=True)
         return "_".join([f"c{i:0{self.width}d}", *(_id_part(p, v) for p, v in swept)])
 
+    def names_none(self, w: str) -> bool:
+        """Whether w (an id, or its cNNNN prefix) names no case of the campaign."""
+        i = case_index(w)
+        return not 0 <= i < len(self) or ("_" in w and self.id(i) != w)
+
+    def id_range(self) -> str:
+        """The ids there are, for a message about one that is not."""
+        last = self.id(len(self) - 1).split("_")[0]
+        return f"ids c{0:0{self.width}d} to {last}, see dockctl cases"
+
     def seed(self, i: int) -> int:
         """Case i's noise seed."""
         return int(self.seeds([i])[0])

@@ -14,7 +14,7 @@ from typing import Any, get_args
 from pydantic import BaseModel, ValidationError
 
 from dockctl.campaign import faults, vehicle, yamlsrc
-from dockctl.campaign.cases import case_count
+from dockctl.campaign.cases import Cases, case_count
 from dockctl.campaign.draws import draws_problem
 from dockctl.campaign.models import Campaign, Choice, Normal
 from dockctl.campaign.paths import SCENARIO_LEAVES, Leaf, set_path
@@ -203,7 +203,21 @@ def from_source(src: yamlsrc.Source, text: str, problems: Sequence[str] = ()) ->
         where = ("sweep",) if campaign.sweep else ("monte_carlo",)
         msg = f"{n:,} cases is more than max_cases ({campaign.max_cases:,})"
         raise ScenarioError([src.locate(where, msg)])
+    if problems := _detail_problems(campaign, src):
+        raise ScenarioError(problems)
     return Loaded(campaign, src, text)
+
+
+def _detail_problems(campaign: Campaign, src: yamlsrc.Source) -> list[str]:
+    """report.detail_cases that name no case (the report would leave each out, silently)."""
+    if not campaign.report.detail_cases:
+        return []
+    cases = Cases(campaign)
+    return [
+        src.locate(("report", "detail_cases", k), f"{w}: no such case ({cases.id_range()})")
+        for k, w in enumerate(campaign.report.detail_cases)
+        if cases.names_none(w)
+    ]
 
 
 _VEHICLE = "vehicle.file"

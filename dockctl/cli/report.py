@@ -63,6 +63,8 @@ def report(
 def _rendered(directory: Path, write: bool, output: Path | None, csv: Path | None) -> dict:
     """The run's summary printed, its files written as asked; a located exit 2 otherwise."""
     try:
+        if output is not None and csv is not None and output.resolve() == csv.resolve():
+            raise RefusedError(f"{output}: named by both -o and --csv; name two files")
         for path in (p for p in (output, csv) if p is not None):
             refuse_overwriting(path, [], [directory])
         summary, notices = rendered(directory, write, output)

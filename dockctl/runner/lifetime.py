@@ -141,6 +141,8 @@ class Run:
         sel = options.selected
         n = len(sel) if sel is not None else case_count(campaign)
         logs = state.checked_logs(options.logs) or default_logs(n)
+        if options.max_logs is not None and logs != "failures":
+            raise RunError(f"--max-logs keeps failed cases' logs: with --logs {logs} it has none")
         path, held = fresh_dir(campaign.name, output, options.force)
         max_logs = MAX_LOGS if options.max_logs is None else options.max_logs
         run = cls(path, campaign, str(file), logs, options, max_logs, lock_fd=held)

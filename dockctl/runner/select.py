@@ -20,18 +20,11 @@ def select_ids(campaign: Campaign, ids: list[str]) -> list[int]:
     wanted = [w.strip() for arg in ids for w in arg.split(",") if w.strip()]
     if not wanted:
         raise RunError("--only: names no case (ids or cNNNN prefixes, see dockctl cases)")
-    out = set()
     for w in wanted:
-        i = case_index(w)
-        if not 0 <= i < len(cases) or ("_" in w and cases.id(i) != w):
-            last = cases.id(len(cases) - 1).split("_")[0]
+        if cases.names_none(w):
             shown = w if len(w) <= 40 else f"{w[:40]}..."
-            raise RunError(
-                f"--only {shown}: no such case in {campaign.name} "
-                f"(ids c{0:0{cases.width}d} to {last}, see dockctl cases)"
-            )
-        out.add(i)
-    return sorted(out)
+            raise RunError(f"--only {shown}: no such case in {campaign.name} ({cases.id_range()})")
+    return sorted({case_index(w) for w in wanted})
 
 
 def select_failed(run_dir: Path, campaign: Campaign) -> list[int]:
