@@ -7,6 +7,7 @@ import json
 from pathlib import Path
 
 import pytest
+import yaml
 
 from tests.commands import dockctl, write
 
@@ -132,6 +133,18 @@ def test_report_refuses_one_file_named_for_both_the_page_and_the_csv(tmp_path):
         f"{same}: named by both -o and --csv; name two files",
     )
     assert not same.exists()
+
+
+@pytest.mark.parametrize(
+    "text, spelled", [("1e-12", "1.0e-12"), ("1e+308", "1.0e+308"), ("1e3", "1.0e+3 or 1000.0")]
+)
+def test_a_number_hint_offers_only_spellings_yaml_reads_as_numbers(tmp_path, text, spelled):
+    """Item 21: the hint for 1e-12 offered 1e-12 again, and 1e+308 for 1e+308."""
+    f = write(tmp_path, f"name: s\nbase:\n  current: {{speed: {text}}}\n")
+    r = dockctl("validate", f)
+    assert r.returncode == 2 and r.stderr.strip().endswith(f"as text: write {spelled})")
+    for s in spelled.split(" or "):
+        assert isinstance(yaml.safe_load(s), float)
 
 
 def test_a_bad_over_value_a_bad_scheduler_and_unbounded_counts_are_usage_errors(tmp_path):

@@ -96,7 +96,13 @@ def _read_as_text(err: dict) -> str:
     m = re.fullmatch(r"([-+]?\d+)([eE][-+]?\d+)", value) if isinstance(value, str) else None
     if m is None or not err["type"].startswith(("float", "int", "finite")):
         return ""
-    return f" (YAML reads {value}, with no dot, as text: write {m[1]}.0{m[2]} or {float(value)!r})"
+    e = m[2] if m[2][1] in "+-" else f"{m[2][0]}+{m[2][1:]}"  # YAML 1.1 wants its sign too
+    dotted = f"{m[1]}.0{e}"
+    plain = repr(float(value))
+    if "e" in plain and "." not in plain:  # 1e-12 itself: YAML would read it as text again
+        plain = plain.replace("e", ".0e")
+    other = "" if plain == dotted else f" or {plain}"
+    return f" (YAML reads {value}, with no dot, as text: write {dotted}{other})"
 
 
 def load(file: str | Path, overrides: Sequence[str] = ()) -> Loaded:
