@@ -155,6 +155,10 @@ def test_a_bad_over_value_a_bad_scheduler_and_unbounded_counts_are_usage_errors(
             "--over current.direction_deg=[1: each value is YAML (V1,V2,... without brackets)",
         ),
         (
+            ("boundary", limit, "--axis", "control.max_attempts", "--range", "1,3"),
+            "--axis control.max_attempts: a whole number, not a continuous field; sweep its values",
+        ),
+        (
             (
                 "run",
                 SMOKE,

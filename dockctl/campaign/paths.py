@@ -57,6 +57,13 @@ class Leaf:
         types = {a for a in get_args(self.annotation)} or {self.annotation}
         return bool(types & {int, float}) and get_origin(self.annotation) is not tuple
 
+    @property
+    def continuous(self) -> bool:
+        """A number that takes any value between two (a float), not a count."""
+        return self.numeric and float in (
+            {a for a in get_args(self.annotation)} or {self.annotation}
+        )
+
 
 def _leaves(model: type[BaseModel], prefix: str = "") -> dict[str, Leaf]:
     out: dict[str, Leaf] = {}

@@ -80,6 +80,8 @@ def _plan(
     leaf = SCENARIO_LEAVES.get(axis)
     if leaf is None or not leaf.numeric:
         raise fail(f"--axis {axis}: not a numeric scenario field")
+    if not leaf.continuous:
+        raise fail(f"--axis {axis}: a whole number, not a continuous field; sweep its values")
     swept = [float(v) for v in c.sweep.get(axis, [])]
     if range_ is not None:
         try:
