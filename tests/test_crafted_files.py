@@ -107,6 +107,14 @@ def test_a_forged_table_row_with_a_link_is_refused_and_its_cases_run_again(tmp_p
     [
         ({"time_to_dock_s": float("nan")}, "time_to_dock_s is not a finite number"),
         ({"tau_u.peak_command": float("inf")}, "tau_u.peak_command is not a finite number"),
+        # issue 45, item 16: numbers no mission can give
+        (
+            {"time_to_dock_s": 1e300},
+            "time_to_dock_s holds a number dockctl does not write (0 to 36000)",
+        ),
+        ({"attempts": 10**15}, "attempts holds a number dockctl does not write (0 to 10)"),
+        ({"margin": 7.0}, "margin holds a number dockctl does not write (-inf to 1)"),
+        ({"tau_u.fraction": -0.5}, "tau_u.fraction holds a number dockctl does not write (0 to 1)"),
         ({"log": "/tmp/elsewhere.mcap"}, "a log is not its case's own (logs/ID.mcap)"),
         ({"success": True}, "a success does not match its outcome"),
         ({"outcome": "landed"}, "an outcome is not one of dockctl's"),

@@ -81,6 +81,30 @@ class CaseRow(TypedDict):
     log_error: str | None  # why its log could not be written (the result stands)
 
 
+# What a row's numbers can be (the cases table read back is checked against them): a mission
+# ends within the largest time limit, 10 km off (sim.phases' ABSURD_DISTANCE), at 50 m/s.
+_T = 36000.0
+_RANGES = {
+    **dict.fromkeys(("time_to_dock_s", "switch_time_s", "end_time_s", "duration_s"), (0.0, _T)),
+    **dict.fromkeys(("landing_offset_m", "max_lateral_deviation_m"), (0.0, 1e5)),
+    **dict.fromkeys(("touchdown_speed_mps", "max_roll_rad", "max_pitch_rad"), (0.0, 1e3)),
+    **dict.fromkeys(("energy_j", "peak_command"), (0.0, 1e12)),
+    "attempts": (0, 10),  # control.max_attempts' bound
+    "diverged_step": (-1, 2**53),
+    "fraction": (0.0, 1.0),
+}
+
+
+def value_range(column: str) -> tuple[float, float] | None:
+    """(low, high) of what dockctl writes in a cases table's column (None: the campaign's
+    own values, or text); margins are (limit - value) / limit, at most 1."""
+    if column == "margin" or column.startswith("margin."):
+        return (-math.inf, 1.0)
+    if column.startswith("param."):
+        return None
+    return _RANGES.get(column, _RANGES.get(column.rsplit(".", 1)[-1]))
+
+
 def case_row(
     case_id: str,
     params: dict[str, Any],
