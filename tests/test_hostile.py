@@ -244,3 +244,17 @@ def test_two_packages_declaring_one_controller_name_are_refused_naming_both(monk
     assert c.problem == (
         "declared by two installed packages (pkg-a 1.0 and pkg-b 1.0): uninstall one"
     )
+
+
+def test_plugin_text_reaches_summary_md_as_text():
+    """Item 22: a plugin's exception (a case's error) and its package's name went into
+    summary.md raw: HTML a Markdown viewer renders, escape sequences a terminal obeys."""
+    from dockctl.report.summary import _md, _md_failed, controllers_line
+
+    hostile = "<img src=x onerror=alert(1)>\x1b[2J\u202e"
+    failed = {"id": "c0000", "outcome": "error", "reason": hostile, "values": "", "log": None}
+    text = "\n".join(_md_failed([{**failed, "command": "dockctl run f.yaml"}], 1))
+    assert "<img" not in text and "\x1b" not in text and "\u202e" not in text
+    assert "&lt;img src=x onerror=alert(1)&gt;\\x1b[2J\\u202e" in text
+    [line] = controllers_line({"controllers": {"evil": hostile}})
+    assert _md(line) == "Controllers: evil (&lt;img src=x onerror=alert(1)&gt;\\x1b[2J\\u202e)."

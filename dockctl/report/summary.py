@@ -4,6 +4,7 @@ whatever the campaign's size: every case is in the cases table (report.table).""
 
 from __future__ import annotations
 
+import html
 import json
 import shlex
 from pathlib import Path
@@ -12,6 +13,7 @@ from typing import Any
 import numpy as np
 
 from dockctl.campaign import Expect, MonteCarlo
+from dockctl.errors import printable
 from dockctl.fsutil import atomic_write_text
 from dockctl.report.drivers import failure_drivers
 from dockctl.report.metrics import Columns, aggregate, attempt_lines, by_axis, logs_lines
@@ -134,6 +136,12 @@ def _fmt(v: Any, digits: int = 4) -> str:
     return str(v)
 
 
+def _md(text: str) -> str:
+    """Text from a plugin or a file, as Markdown shows it: its control characters escaped
+    (errors.printable) and its HTML as text (a Markdown viewer would render it)."""
+    return html.escape(printable(text), quote=False)
+
+
 def _md_table(headers: list[str], rows: list[list[Any]]) -> list[str]:
     lines = ["| " + " | ".join(headers) + " |", "|" + "---|" * len(headers)]
     return lines + ["| " + " | ".join(_fmt(v) for v in r) + " |" for r in rows]
@@ -219,7 +227,7 @@ def to_markdown(summary: dict[str, Any], table: Table, run_dir: Path, rerun_file
         "",
         f"{state} run of `{c['file']}`: {agg['cases']} of {c['case_count']} cases, "
         f"seed {c['seed']}, dockctl {c['dockctl_version']}.",
-        *controllers_line(c),
+        *map(_md, controllers_line(c)),
         "",
         *_headline(agg),
         "",
@@ -298,7 +306,8 @@ def _md_failed(failed: list[dict[str, Any]], total: int) -> list[str]:
         return []
     lines = ["", f"## Failed cases ({total})", ""]
     for f in failed[:FAILED_SHOWN]:
-        lines.append(f"- `{f['id']}` {f['outcome']}: {f['reason']} ({f['values'] or 'base'})")
+        why, values = _md(f["reason"]), _md(f["values"] or "base")
+        lines.append(f"- `{f['id']}` {f['outcome']}: {why} ({values})")
         if f["log"]:
             lines.append(f"  log `{f['log']}`")
         lines.append(f"  rerun `{f['command']}`")
