@@ -258,3 +258,23 @@ def test_plugin_text_reaches_summary_md_as_text():
     assert "&lt;img src=x onerror=alert(1)&gt;\\x1b[2J\\u202e" in text
     [line] = controllers_line({"controllers": {"evil": hostile}})
     assert _md(line) == "Controllers: evil (&lt;img src=x onerror=alert(1)&gt;\\x1b[2J\\u202e)."
+
+
+def test_parameters_longer_than_the_core_s_record_are_refused_as_the_campaign_gives_them(
+    monkeypatch,
+):
+    """Item 13: a tuple parameter within the record at its default validated at any length,
+    then every case errored."""
+    from pydantic import BaseModel
+
+    from dockctl.campaign import controllers as registry
+
+    class Wide(BaseModel):
+        gains: tuple[float, ...] = (1.0, 2.0)
+
+    wide = registry.Controller("wide", hooks="somewhere:Hooks", params=Wide)
+    monkeypatch.setattr(registry, "controllers", lambda: {"wide": wide})
+    assert registry.declaration_problem(wide) == ""  # its defaults fit
+    assert registry.validated_params({"wide": {"gains": [0.5] * 128}})["wide"].gains[0] == 0.5
+    with pytest.raises(ValueError, match=r"^wide: 129 numbers, at most 128 \(the core's record\)$"):
+        registry.validated_params({"wide": {"gains": [0.5] * 129}})

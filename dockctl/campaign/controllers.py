@@ -184,6 +184,8 @@ def validated_params(params: dict[str, Any]) -> dict[str, Any]:
         except ValidationError as exc:  # located under the controller's name
             errors = [{**e, "loc": (name, *e["loc"])} for e in exc.errors(include_url=False)]
             raise ValidationError.from_exception_data(model.__name__, errors) from None
+        if (n := len(flat(out[name]))) > MAX_PARAMS:  # the values', not only the defaults'
+            raise ValueError(f"{name}: {n} numbers, at most {MAX_PARAMS} (the core's record)")
     return out
 
 
