@@ -278,3 +278,27 @@ def test_parameters_longer_than_the_core_s_record_are_refused_as_the_campaign_gi
     assert registry.validated_params({"wide": {"gains": [0.5] * 128}})["wide"].gains[0] == 0.5
     with pytest.raises(ValueError, match=r"^wide: 129 numbers, at most 128 \(the core's record\)$"):
         registry.validated_params({"wide": {"gains": [0.5] * 129}})
+
+
+def test_a_plugin_that_exits_at_import_is_named_and_the_others_stay(monkeypatch, tmp_path):
+    """Item 5: sys.exit(0) in a plugin's declaration module made controllers, validate and
+    run exit 0 having done nothing."""
+    import types
+    from importlib import metadata
+
+    from dockctl.campaign import controllers as registry
+
+    (tmp_path / "exiting_plugin.py").write_text("import sys\nsys.exit(0)\n")
+    monkeypatch.syspath_prepend(str(tmp_path))
+    ep = metadata.EntryPoint("exiting", "exiting_plugin:DECLARED", registry.GROUP)
+    ep = ep._for(types.SimpleNamespace(name="exiting-plugin", version="0.1"))
+    own = list(metadata.entry_points(group=registry.GROUP))
+    monkeypatch.setattr(registry.metadata, "entry_points", lambda group: [*own, ep])
+    registry.controllers.cache_clear()
+    try:
+        known = registry.controllers()
+    finally:
+        monkeypatch.undo()
+        registry.controllers.cache_clear()
+    assert known["exiting"].problem == "SystemExit: 0"
+    assert not known["paper"].problem and not known["robust"].problem

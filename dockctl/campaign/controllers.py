@@ -93,7 +93,9 @@ def controllers() -> dict[str, Controller]:
                 )
             problem = declaration_problem(declared)
             c = replace(declared, package=package, version=version, problem=problem)
-        except Exception as exc:  # noqa: BLE001 - a broken plugin is named, not fatal
+        except KeyboardInterrupt:
+            raise
+        except BaseException as exc:  # noqa: BLE001 - sys.exit at import too: named, not fatal
             c = Controller(ep.name, package=package, version=version, problem=_said(exc))
         if ep.name in out and out[ep.name].builtin:
             continue  # a package cannot replace a built-in

@@ -79,8 +79,11 @@ def load(name: str) -> Loaded:
     module, _, attr = c.hooks.partition(":")
     try:
         obj = getattr(importlib.import_module(module), attr)
-    except Exception as exc:  # noqa: BLE001 - the plugin's own problem, named
-        raise LoadError(f"controller {name!r}: cannot load its hooks {c.hooks}: {exc}") from exc
+    except KeyboardInterrupt:
+        raise
+    except BaseException as exc:  # noqa: BLE001 - its own problem (sys.exit too), named
+        why = f"{type(exc).__name__}: {exc}" if isinstance(exc, SystemExit) else str(exc)
+        raise LoadError(f"controller {name!r}: cannot load its hooks {c.hooks}: {why}") from exc
     if isinstance(obj, Hooks):
         return Loaded(tuple(_compiled(name, obj, i) for i in range(4)))
     if isinstance(obj, type) and issubclass(obj, PythonController):
