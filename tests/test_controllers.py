@@ -52,6 +52,13 @@ BAD = {  # plugins that must be refused, by what they do wrong
             def abort(self, obs, params, nominal, state):
                 return 7  # no reason of the interface's (0 to 4)
     """,
+    "not_finite": """
+        from dockctl.controller import PythonController
+
+        class Hooks(PythonController):
+            def step1(self, obs, params, nominal, state):
+                return (float("nan") if obs[0] > 1.0 else 0.0, 0.0, 0.0, 0.0)
+    """,
     "fails_later": """
         from dockctl.controller import PythonController
 
@@ -219,6 +226,22 @@ def test_a_plugin_that_fails_inside_a_case_makes_that_case_an_error_row(installe
     assert failing["outcome"] == "error"
     assert "the controller's step-1 law returned -1 at t = 1.01 s" in failing["error"]
     assert "RuntimeError: the estimator diverged" in failing["error"]
+
+
+def test_a_demand_that_is_not_a_number_is_the_controller_s_error_not_the_vehicle_s(
+    installed, tmp_path
+):
+    """Issue 45, item 7: a NaN demand was recorded as the vehicle diverging."""
+    text = "name: nan\nbase: {time_limit_s: 5, control: {variant: not_finite}}\n"
+    out = tmp_path / "run"
+    r = dockctl("run", write(tmp_path, text), "-o", out, "--logs", "none", "-j", 1, "-q")
+    assert r.returncode == 3, r.stderr
+    [row] = cases(out)
+    assert row["outcome"] == "error"
+    assert row["error"].endswith(
+        "PluginError: the controller's step-1 law returned a demand that is not a finite "
+        "number at t = 1.01 s"
+    )
 
 
 def test_a_variant_or_parameters_no_controller_takes_are_located_errors(installed, tmp_path):

@@ -108,6 +108,7 @@ NOMINAL = (
 )
 TAU = (("tau_u", "N"), ("tau_w", "N"), ("tau_p", "N m"), ("tau_r", "N m"))
 STEP1, STEP2, SWITCH, ABORT = 1, 2, 3, 4  # the hooks, as STATE.ctl_hook names them
+NOT_FINITE = -(2**31)  # the status of a law whose demand is NaN or infinite (no plugin's own)
 HOOKS = ("step-1 law", "step-2 law", "switch rule", "abort rule")
 if (len(OBS), len(NOMINAL)) != (N_OBS, N_NOMINAL):
     raise ImportError("layout.N_OBS and N_NOMINAL must count OBS and NOMINAL")
@@ -138,7 +139,8 @@ class PluginError(RuntimeError):
     def __init__(self, hook: str, status: int, t: float, why: str = ""):
         self.hook, self.status, self.t = hook, status, t
         said = f": {why}" if why else ""
-        super().__init__(f"the controller's {hook} returned {status} at t = {t:g} s{said}")
+        what = "a demand that is not a finite number" if status == NOT_FINITE else status
+        super().__init__(f"the controller's {hook} returned {what} at t = {t:g} s{said}")
 
 
 @njit
@@ -262,6 +264,9 @@ def plugin_law(c, s, sig, addr: int) -> None:
         s.ctl_x.ctypes,
         sig.ctl_tau.ctypes,
     )
+    for i in range(4):
+        if status == 0 and not np.isfinite(sig.ctl_tau[i]):
+            status = NOT_FINITE  # the plant would take it for the vehicle diverging
     if status != 0:
         _failed(c, s, STEP2 if docking else STEP1, status)
         return
