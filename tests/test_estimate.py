@@ -282,3 +282,32 @@ monte_carlo:
   params:
     start.x: {dist: uniform, low: 0.1, high: 0.2}
 """
+
+
+def test_a_failure_region_at_a_choice_is_said_as_the_choice():
+    """A drawn choice (faults.active) among the parameters the failures concentrate at is
+    text: the line says it as it is (formatting it as a number was an internal error)."""
+    from dockctl.cli.estimate import lines
+
+    doc = {
+        "file": "f.yaml",
+        "event": "tumbled",
+        "method": "subset",
+        "samples": 100,
+        "probability": 1e-3,
+        "ci95": [1e-4, 1e-2],
+        "cv": 0.5,
+        "runs": 300,
+        "brute_force_runs": 4000,
+        "levels": [{"conditional": 0.1, "threshold": 0.5}, {"conditional": 0.1, "threshold": 0.0}],
+        "stopped_at": None,
+        "failure_region": {
+            "faults.active": {"z": 2.0, "value": "thruster"},
+            "current.speed": {"z": 1.0, "value": 0.48},
+        },
+    }
+    text = lines(doc, 0.1)
+    assert (
+        text[2]
+        == "tumbles concentrate at faults.active thruster (z +2.00), current.speed 0.48 (z +1.00)"
+    )

@@ -127,6 +127,11 @@ class Margins:
         return np.array([m for _, m in self.runs(work, self.margin)])
 
 
+def _value(v: Any) -> str:
+    """A drawn value as the text says it: a number to 4 digits, a choice as it is."""
+    return f"{v:.4g}" if isinstance(v, int | float) and not isinstance(v, bool) else str(v)
+
+
 def _plain(doc: dict[str, Any]) -> str:
     bf = doc["brute_force_runs"]
     return f"; plain Monte-Carlo needs about {bf:,} for the same precision" if bf else ""
@@ -175,7 +180,7 @@ def lines(doc: dict[str, Any], p0: float) -> list[str]:
                 f"(the subset simulation alone: {alone})"
             )
         top = sorted(doc["failure_region"].items(), key=lambda kv: -abs(kv[1]["z"]))[:3]
-        at = ", ".join(f"{p} {v['value']:.4g} (z {v['z']:+.2f})" for p, v in top)
+        at = ", ".join(f"{p} {_value(v['value'])} (z {v['z']:+.2f})" for p, v in top)
         where = f"{what}s concentrate" if doc["probability"] > 0 else "the lowest margins lie"
         out.append(f"{where} at {at}")
         out.append(f"{doc['runs']:,} runs" + _plain(doc))
