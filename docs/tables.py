@@ -2,13 +2,14 @@
 
     .venv/bin/python docs/tables.py [--write] [-j N]
 
-Runs at_sea.yaml, moving_sea.yaml and rough_sea.yaml with their own seeds and three others
-(the last two under the paper's laws too), current_limit.yaml, monte_carlo.yaml
-under both controller variants and paper_vs_robust.yaml (the at-sea draws under both, then
-`dockctl compare` of its two variants case by case), prints the tables in Markdown and, with
---write, records them in docs/tables.md, one block under each `<!-- name -->` line (--only
-NAME: that block alone, the others kept); the guide's pages quote every block verbatim
-(tests/test_layout.py checks that it does). About eight minutes on two cores.
+Runs at_sea.yaml, moving_sea.yaml, rough_sea.yaml and harsh_sea.yaml with their own seeds and
+three others (the last three under the paper's laws too) and on seeds nobody tuned on,
+current_limit.yaml, monte_carlo.yaml under both controller variants and paper_vs_robust.yaml
+(the at-sea draws under both, then `dockctl compare` of its two variants case by case),
+prints the tables in Markdown and, with --write, records them in docs/tables.md, one block
+under each `<!-- name -->` line (--only NAME: that block alone, the others kept); the guide's
+pages quote every block verbatim (tests/test_layout.py checks that it does). About twelve
+minutes on two cores.
 """
 
 from __future__ import annotations
@@ -33,6 +34,7 @@ RECORDED = ROOT / "docs" / "tables.md"
 SEEDS = (2025, 1, 2, 3)  # at_sea.yaml's own, then three others
 MOVING_SEA_SEEDS = (2024, 1, 2, 3)  # moving_sea.yaml's own, then three others
 ROUGH_SEA_SEEDS = (2025, 1, 2, 3)  # rough_sea.yaml's own, then three others
+HARSH_SEA_SEEDS = (2026, 1, 2, 3)  # harsh_sea.yaml's own, then three others
 UNTUNED_SEEDS = (31, 32, 33, 34)  # no campaign's gains were tried on these
 # Docked of 1000 a seed on UNTUNED_SEEDS, measured with dockctl at b7a22f0: the filter
 # driven by the thrust delivered and tuned to each case's noise, step 1 seeing by geometry,
@@ -308,6 +310,7 @@ TABLES = {
     "current limit, found adaptively": current_limit_found,
     "moving_sea.yaml": by_seed_and_variant("moving_sea.yaml", MOVING_SEA_SEEDS),
     "rough_sea.yaml": by_seed_and_variant("rough_sea.yaml", ROUGH_SEA_SEEDS),
+    "harsh_sea.yaml": by_seed_and_variant("harsh_sea.yaml", HARSH_SEA_SEEDS),
     "at sea, judged as a platform would": honest_judge,
     "paper against robust": paper_against_robust,
     "paper against robust, case by case": case_by_case,

@@ -5,6 +5,7 @@ to a pitch that runs away, and moving_sea.yaml against the bars of its campaign.
 from __future__ import annotations
 
 import json
+import math
 from pathlib import Path
 
 import numpy as np
@@ -131,3 +132,26 @@ def test_moving_sea_meets_its_expectations_under_robust(tmp_path):
     # the interval's lower bound is the 1000 cases' bar: 200 reach it only with no failure
     failed = [e["name"] for e in summary["expectations"] if not e["ok"]]
     assert set(failed) <= {"success_rate_ci95_low"} and r.returncode == (1 if failed else 0)
+
+
+def test_a_descent_into_a_strong_current_is_no_faster_than_the_pitch_holds():
+    """R13: from the DP plane into a 0.75 m/s head current law (31) descends at about
+    k_ew h + w_0 = 0.6 m/s, and the Munk moment (m_w - m_u) u w pitches the vehicle to 0.55
+    rad; with descent_pitch_rad 0.15 the heave demand keeps alpha_w u within U_crit^2
+    sin(0.15) and the pitch peaks a third lower (the demand binds once u has built up)."""
+    kw = {"steps": "docking", "start": {"x": 0.0, "y": 0.0, "heading_deg": 180.0}}
+    kw["current"] = {"speed": 0.75}
+    robust = {**AT_SEA_STEP_2, "surge_limit": 0.85, "surge_limit_quiet": 0.97}
+    free, bounded = simulate(
+        [
+            Scenario(**kw, control=robust),
+            Scenario(**kw, control={**robust, "descent_pitch_rad": 0.15}),
+        ],
+        record=True,
+    )
+    u_crit2 = 0.8577**2  # HOME-I's U_crit (R1)
+    assert np.abs(free.trajectory["theta"]).max() > 0.5
+    T = bounded.trajectory
+    assert bounded.outcome == "docked" and np.abs(T["theta"]).max() < 0.33
+    k = T["phase"] == 2
+    assert (T["alpha_w"][k] * np.abs(T["u_r"][k])).max() <= u_crit2 * math.sin(0.15) * 1.2

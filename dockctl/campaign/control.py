@@ -164,6 +164,14 @@ class Control(_Model):
         description="R12: the crab steers the offset its lateral ground speed carries it to in "
         "this time, e_y - T v_s, not e_y (0: the offset alone) [s].",
     )
+    descent_pitch_rad: float | None = Field(
+        None,
+        gt=0,
+        le=1.0,
+        description="R13: step 2 descends no faster than keeps the Munk moment (m_w - m_u) u w "
+        "within what the restoring moment holds at this pitch, w <= U_crit^2 sin(pitch) / |u| "
+        "(null: no bound) [rad].",
+    )
     k_roll_lateral: float = Field(
         0.0,
         ge=0,

@@ -6,8 +6,9 @@
 # variant was measured to break, one stress at a time: a mean current to 0.6 m/s, its
 # direction wandering by up to 30 degrees and its speed by up to 50%, a faulty thruster down
 # to 25% of its thrust, a deadband to 7.5%, the vehicle's mass and added mass each off by up
-# to 20%. The robust controller of rough_sea.yaml, searching lower for a pattern it does not
-# see from the DP plane (model.md sec. 7).
+# to 20%. The robust controller of rough_sea.yaml (R13 too: a descent no faster than the
+# pitch holds), searching lower for a pattern it does not see from the DP plane (model.md
+# sec. 7). Its bars are where the variant has to get to, not where it is (docs/tables.md).
 name: harsh_sea
 seed: 2026
 base:
@@ -32,6 +33,7 @@ base:
     hold_time_s: 0.25
     max_attempts: 3
     abort_offset_m: 0.3
+    descent_pitch_rad: 0.15  # R13
     search_after_s: 20
   # the filter is tuned to the noisiest sensors drawn below, not to each case's own
   navigation:

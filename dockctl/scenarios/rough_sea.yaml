@@ -8,8 +8,9 @@
 # for the whole case, USBL outliers (2-5% of the fixes, 5 m) and dropouts (up to 20%), and in
 # 30% of the cases one fault: a thruster at 50% efficiency, a USBL outage of 10-30 s or a
 # camera blackout of 2-5 s. The robust controller of moving_sea.yaml (R12 too) gates the
-# navigation filter's measurements, fits the homography by RANSAC, and abandons a descent that
-# loses the target or drifts 0.3 m off below 1 m, to try again (up to 3 descents).
+# navigation filter's measurements, fits the homography by RANSAC, abandons a descent that
+# loses the target or drifts 0.3 m off below 1 m, to try again (up to 3 descents), and
+# descends no faster than its pitch holds against the Munk moment (R13).
 name: rough_sea
 seed: 2025
 base:
@@ -34,6 +35,7 @@ base:
     hold_time_s: 0.25
     max_attempts: 3
     abort_offset_m: 0.3
+    descent_pitch_rad: 0.15  # R13
   # the filter is tuned to the noisiest sensors drawn below, not to each case's own
   navigation:
     mode: filtered

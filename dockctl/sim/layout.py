@@ -19,8 +19,7 @@ STEP_MODES = {"both": BOTH, "predock": PREDOCK_ONLY, "docking": DOCKING_ONLY}
 (RUNNING, DOCKED, POSITIONED, TIMEOUT, TARGET_LOST, DIVERGED, MISSED, HARD, TILTED, TUMBLED) = (
     range(10)
 )
-# Controller variants: the built-in two (sim.builtin, whose parameters packing takes from
-# the case's own constants), and any other plugin (sim.hooks), whatever its name.
+# Controller variants: the built-in two (sim.builtin), and any other plugin (sim.hooks).
 PAPER, ROBUST, PLUGIN = 0, 1, 2
 VARIANTS = {"paper": PAPER, "robust": ROBUST}
 # a plugin's arrays (sim.hooks): its observations, the nominal vehicle, its parameters and
@@ -159,6 +158,7 @@ CONSTANTS = np.dtype(
         ("switch_wait", "f8"),  # R6 [s], inf for no relaxing
         ("k_crab", "f8", (2,)),  # R7's gain [1/s], R12's lead [s]
         ("k_roll_lat", "f8"),  # R8 [rad/m]
+        ("munk_uw", "f8"),  # R13: U_crit^2 sin(descent_pitch), bound of u w [m^2/s^2]
         ("current_from_filter", "b1"),  # R9
         ("u_quiet", "f8"),  # R1: bound of alpha_u while pitch is quiet [m/s]
         # navigation (sec. 3)
@@ -353,7 +353,7 @@ BUILTIN_PARAMS = np.dtype(
             *("lost_timeout", "blind_height", "abort_height", "abort_offset", "abort_tilt"),
             *("theta_lo", "theta_hi", "theta_v_lo", "theta_v_hi", "h_floor", "level_height"),
             *("phi_max", "k_roll", "switch_r_max", "switch_v_max", "switch_eps_max"),
-            *("switch_wait", "k_crab", "k_roll_lat"),
+            *("switch_wait", "k_crab", "k_roll_lat", "munk_uw"),
         )
     ]
 )

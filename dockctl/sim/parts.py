@@ -260,6 +260,8 @@ def _robust(c: np.void, s: Scenario) -> None:
     c["switch_eps_max"] = r.switch_max_eps_m
     c["k_crab"] = stacked(r.k_lat_docking, r.crab_lead_s)
     c["k_roll_lat"] = r.k_roll_lateral
+    pitch = r.descent_pitch_rad
+    c["munk_uw"] = math.inf if pitch is None else u_crit**2 * _each(math.sin, pitch)
     # R9 is the robust variant's: the paper's laws, and a plugin's, take the observer's
     c["current_from_filter"] = r.current_estimate == "filter" and r.variant == "robust"
     if s.control.variant == "robust" and r.touchdown_speed_mps is not None:

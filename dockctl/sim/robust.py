@@ -175,10 +175,11 @@ def docking_law(c, s, sig) -> None:
     u_w, v_w = sig.nu_c_hat[0], sig.nu_c_hat[1]
     h = max(c.Z_r - e[2], c.h_floor)
     e_y = lateral_offset(c, s, sig)
-    alpha = (  # R1's upper bound holds in step 2 too: a surge past it pitches over
-        min(max(-c.k_eu * e[0] - u_w, -c.u_quiet), c.u_quiet),
+    a_u = min(max(-c.k_eu * e[0] - u_w, -c.u_quiet), c.u_quiet)  # R1 holds in step 2 too
+    alpha = (
+        a_u,
         roll_rate_demand(c, s, sig, (y[7] + v_w) / h + c.k_ev * e[1]),
-        e[1] * y[9] - c.k_ew * (e[2] - c.Z_r) + c.w_0,
+        min(e[1] * y[9] - c.k_ew * (e[2] - c.Z_r) + c.w_0, munk_descent(c, y[6], a_u)),
     )
     nu_of_alpha = (y[6], y[9], y[8])  # (u_r, p, w): what alpha_u2, alpha_p, alpha_w steer
     for i in range(3):
@@ -193,6 +194,15 @@ def docking_law(c, s, sig) -> None:
     tau_r = docking.yaw_hold(y[5], heading, y[11], c)
     sig.tau_cmd[0], sig.tau_cmd[1], sig.tau_cmd[2], sig.tau_cmd[3] = tau_u, tau_w, tau_p, tau_r
     adapt(s.theta_v, sig.theta_v_dot, c.theta_v_lo, c.theta_v_hi, c, sig)
+
+
+@njit
+def munk_descent(c, u: float, alpha_u: float) -> float:
+    """R13: the descent speed whose Munk moment (m_w - m_u) u w the restoring moment z_g W
+    sin(theta) holds at descent_pitch: u w <= U_crit^2 sin(descent_pitch) (inf: no bound),
+    for u the surge speed or its demand, whichever is faster (at the switch the surge
+    builds up while the descent does)."""
+    return c.munk_uw / max(abs(u), abs(alpha_u), 1e-3)
 
 
 @njit
