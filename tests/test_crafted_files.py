@@ -20,6 +20,8 @@ from commands import (
 from mcap.reader import make_reader
 from mcap.writer import CompressionType, Writer
 
+from dockctl.report.table import TABLE, Table
+
 
 @pytest.fixture(scope="module")
 def finished(tmp_path_factory):
@@ -107,14 +109,8 @@ def test_a_forged_table_row_with_a_link_is_refused_and_its_cases_run_again(tmp_p
     [
         ({"time_to_dock_s": float("nan")}, "time_to_dock_s is not a finite number"),
         ({"tau_u.peak_command": float("inf")}, "tau_u.peak_command is not a finite number"),
-        # issue 45, item 16: numbers no mission can give
-        (
-            {"time_to_dock_s": 1e300},
-            "time_to_dock_s holds a number dockctl does not write (0 to 36000)",
-        ),
+        # issue 45, item 16: a number no mission can give (the others: the test below)
         ({"attempts": 10**15}, "attempts holds a number dockctl does not write (0 to 10)"),
-        ({"margin": 7.0}, "margin holds a number dockctl does not write (-inf to 1)"),
-        ({"tau_u.fraction": -0.5}, "tau_u.fraction holds a number dockctl does not write (0 to 1)"),
         ({"log": "/tmp/elsewhere.mcap"}, "a log is not its case's own (logs/ID.mcap)"),
         ({"success": True}, "a success does not match its outcome"),
         ({"outcome": "landed"}, "an outcome is not one of dockctl's"),
@@ -138,6 +134,28 @@ def test_table_rows_that_are_not_what_dockctl_wrote_are_skipped(tmp_path, finish
     ]
     assert notices[-1].startswith("[6/6] ") and "[0/6]" not in r.stderr  # every case again
     assert cases(d) == cases(run_dir)
+
+
+@pytest.mark.parametrize(
+    "edit, problem",
+    [
+        (
+            {"time_to_dock_s": 1e300},
+            "time_to_dock_s holds a number dockctl does not write (0 to 36000)",
+        ),
+        ({"margin": 7.0}, "margin holds a number dockctl does not write (-inf to 1)"),
+        ({"tau_u.fraction": -0.5}, "tau_u.fraction holds a number dockctl does not write (0 to 1)"),
+        ({"energy_j": -1.0}, "energy_j holds a number dockctl does not write (0 to 1e+12)"),
+    ],
+)
+def test_a_table_number_outside_what_dockctl_writes_is_its_problem(
+    tmp_path, finished, edit, problem
+):
+    """Issue 45, item 16: every path that reads a table asks Table.problem (the resume above)."""
+    d = copied_run(finished[1], tmp_path / "r")
+    assert Table(d / TABLE).problem() is None
+    edited_table(d, 0, **edit)
+    assert Table(d / TABLE).problem() == problem
 
 
 def test_a_part_of_another_run_is_skipped_and_a_part_cut_short_is_no_table(tmp_path, finished):
