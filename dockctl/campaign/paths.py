@@ -53,16 +53,18 @@ class Leaf:
     bounds: tuple[float | None, float | None, bool, bool]  # low, high, low open, high open
 
     @property
+    def types(self) -> set[Any]:
+        """The types it takes (those of a union, or the one)."""
+        return set(get_args(self.annotation)) or {self.annotation}
+
+    @property
     def numeric(self) -> bool:
-        types = {a for a in get_args(self.annotation)} or {self.annotation}
-        return bool(types & {int, float}) and get_origin(self.annotation) is not tuple
+        return bool(self.types & {int, float}) and get_origin(self.annotation) is not tuple
 
     @property
     def continuous(self) -> bool:
         """A number that takes any value between two (a float), not a count."""
-        return self.numeric and float in (
-            {a for a in get_args(self.annotation)} or {self.annotation}
-        )
+        return self.numeric and float in self.types
 
 
 def _leaves(model: type[BaseModel], prefix: str = "") -> dict[str, Leaf]:

@@ -319,8 +319,9 @@ class Table:
         if not _all(pc.or_kleene(pc.is_null(t.column("log")), pc.equal(t.column("log"), own))):
             return "a log is not its case's own (logs/ID.mcap)"
         for name in self.layout.schema.names:
-            if self.layout.schema.field(name).type == pa.float64() or value_range(name):
-                problem = _column_problem(name, self.file.read(columns=[name]).column(0))
+            bounds = value_range(name)
+            if self.layout.schema.field(name).type == pa.float64() or bounds:
+                problem = _column_problem(name, self.file.read(columns=[name]).column(0), bounds)
                 if problem:
                     return problem
         return None
@@ -363,13 +364,16 @@ _CASE_ID = r"^c\d{1,18}(_[A-Za-z0-9._+-]*)*$"  # what campaign.Cases names
 _INDEX = r"^c(\d{1,18}).*$"
 
 
-def _column_problem(name: str, col: pa.ChunkedArray) -> str | None:
-    """A number column's: not finite, or outside what dockctl writes (sim.row.value_range)."""
+def _column_problem(
+    name: str, col: pa.ChunkedArray, bounds: tuple[float, float] | None
+) -> str | None:
+    """A number column's: not finite, or outside bounds (what dockctl writes there)."""
     if col.type == pa.float64() and not _all(pc.or_kleene(pc.is_null(col), pc.is_finite(col))):
         return f"{name} is not a finite number"
-    bounds = value_range(name)
+    if bounds is None:
+        return None
     lo, hi = (v.as_py() for v in pc.min_max(col).values())
-    if bounds and lo is not None and not bounds[0] <= lo <= hi <= bounds[1]:
+    if lo is not None and not bounds[0] <= lo <= hi <= bounds[1]:
         return f"{name} holds a number dockctl does not write ({bounds[0]:g} to {bounds[1]:g})"
     return None
 

@@ -265,9 +265,10 @@ def plugin_law(c, s, sig, addr: int) -> None:
         s.ctl_x.ctypes,
         sig.ctl_tau.ctypes,
     )
-    for i in range(4):  # a plugin's, not the built-ins' (whose laws run off a state diverging)
-        if status == 0 and c.variant == PLUGIN and not np.isfinite(sig.ctl_tau[i]):
-            status = NOT_FINITE  # the plant would take it for the vehicle diverging
+    if status == 0 and c.variant == PLUGIN:  # not the built-ins' (they run off a diverging state)
+        for i in range(4):
+            if not np.isfinite(sig.ctl_tau[i]):
+                status = NOT_FINITE  # the plant would take it for the vehicle diverging
     if status != 0:
         _failed(c, s, STEP2 if docking else STEP1, status)
         return
