@@ -7,6 +7,8 @@ import json
 import shutil
 
 import lz4.frame
+import pyarrow as pa
+import pyarrow.parquet as pq
 import pytest
 from commands import (
     QUICK,
@@ -156,6 +158,49 @@ def test_a_table_number_outside_what_dockctl_writes_is_its_problem(
     assert Table(d / TABLE).problem() is None
     edited_table(d, 0, **edit)
     assert Table(d / TABLE).problem() == problem
+
+
+# --- issue 45, item 14: decompression bombs ----------------------------------------------------
+
+
+def test_a_part_that_inflates_to_far_more_than_its_rows_is_skipped_unread(tmp_path, finished):
+    """One row whose error text is 200 MB of one letter: 9 KB of zstd. Its size is read from
+    the metadata, and nothing of it is decompressed (the allocator stays below a megabyte)."""
+    f, run_dir = finished
+    d = copied_run(run_dir, tmp_path / "r")
+    t = pq.read_table(d / TABLE).slice(0, 1)
+    j = t.schema.get_field_index("error")
+    bomb = t.set_column(j, t.schema.field(j), pa.array(["x" * 200_000_000], pa.string()))
+    (d / "journal").mkdir()
+    part = d / "journal" / "00000000.parquet"
+    pq.write_table(bomb, part, compression="zstd")
+    del bomb, t
+    assert part.stat().st_size < 100_000
+    before = pa.total_allocated_bytes()
+    problem = Table(part).problem()
+    size, _, why = problem.partition(" bytes uncompressed, ")
+    assert int(size.replace(",", "")) > 200_000_000 and why == "more than dockctl writes in 1 rows"
+    assert pa.total_allocated_bytes() - before < 1_000_000
+    r = dockctl("run", f, "-o", d, "--resume", "--logs", "all", "-j", "1", "--no-report")
+    assert r.returncode == 0, r.stderr
+    assert r.stderr.splitlines()[0] == f"{part}: skipped, {problem}"
+    assert cases(d) == cases(run_dir) and not (d / "journal").exists()
+
+
+def test_a_table_of_more_rows_than_its_campaign_has_cases_is_refused(tmp_path, finished):
+    """Rows repeated to 3000 (a few kilobytes compressed): more than the 6 cases of the run
+    a resume reads it for, and the row count is all that is read."""
+    f, run_dir = finished
+    d = copied_run(run_dir, tmp_path / "r")
+    t = pq.read_table(d / TABLE)
+    pq.write_table(pa.concat_tables([t] * 500), d / TABLE, compression="zstd")
+    assert Table(d / TABLE).problem(6) == "3,000 rows, more than a campaign of 6 cases has"
+    r = dockctl("run", f, "-o", d, "--resume", "--logs", "all", "-j", "1", "--no-report")
+    assert r.returncode == 0, r.stderr
+    assert r.stderr.splitlines()[0] == (
+        f"{d / TABLE}: skipped, 3,000 rows, more than a campaign of 6 cases has"
+    )
+    assert cases(d) == cases(run_dir)
 
 
 def test_a_part_of_another_run_is_skipped_and_a_part_cut_short_is_no_table(tmp_path, finished):

@@ -7,7 +7,7 @@ Columns, in order: `index`, `id`, `seed`, `success`, `outcome`, the row's number
 field's type; a list or mapping as JSON text), `ACTUATOR.fraction`, `.duration_s` and
 `.peak_command` for each axis (then each thruster, where the campaign may use them), and
 `log`, `error`, `log_error`. A missing number is null. `dockctl report DIR --csv` exports
-the table with these names (write_csv).
+the table with these names (runner.finished.write_csv).
 
 The schema carries, under the key `dockctl`, the run's campaign hash and each parameter's
 kind, so that a table (or a part of the journal, run.journal) is tied to its run.
@@ -15,9 +15,7 @@ kind, so that a table (or a part of the journal, run.journal) is tied to its run
 
 from __future__ import annotations
 
-import csv
 import functools
-import io
 import json
 import sys
 from collections.abc import Iterable, Iterator
@@ -31,6 +29,7 @@ import pyarrow.compute as pc
 import pyarrow.parquet as pq
 
 from dockctl.campaign import Campaign
+from dockctl.campaign.models import MAX_CASES
 from dockctl.campaign.paths import SCENARIO_LEAVES
 from dockctl.campaign.propulsion import THRUSTER_NAMES
 from dockctl.sim.result import MARGINS, SUCCESS_OUTCOMES
@@ -66,6 +65,8 @@ _pandas_unprobed()
 
 TABLE = "cases.parquet"
 ROW_GROUP = 16_384  # rows a row group: what a merge or a read holds at a time (5 MB)
+ROW_BYTES = 4096  # a row's uncompressed bytes at most, on average (dockctl's: about 600)
+CASES_AT_MOST = 100 * MAX_CASES  # the largest campaign max_cases allows
 FORMAT = 3  # of the schema's dockctl metadata (2: the margins; 3: the controller)
 NUMBERS = (
     "time_to_dock_s",
@@ -295,10 +296,21 @@ class Table:
         back[order] = np.arange(len(at))
         return pa.concat_tables(pieces).take(pa.array(back))
 
-    def problem(self) -> str | None:
+    def problem(self, cases: int = CASES_AT_MOST) -> str | None:
         """Why the rows are not as dockctl writes them, or None: ids that are case ids of
         their index, each case once, outcomes dockctl's and success theirs, finite numbers, a
-        log only at its case's own path. Read a column at a time."""
+        log only at its case's own path; no more rows than cases, nor bytes than a row's
+        share (checked on the metadata before a column is read: a few kilobytes of
+        compressed Parquet can hold gigabytes). Read a column at a time."""
+        meta = self.file.metadata
+        n = meta.num_rows
+        if n > cases:
+            return f"{n:,} rows, more than a campaign of {cases:,} cases has"
+        groups = (meta.row_group(g) for g in range(meta.num_row_groups))
+        chunks = (g.column(k) for g in groups for k in range(g.num_columns))
+        size = sum(chunk.total_uncompressed_size for chunk in chunks)
+        if size > ROW_BYTES * (n + 256):
+            return f"{size:,} bytes uncompressed, more than dockctl writes in {n:,} rows"
         t = self.file.read(columns=["index", "id", "success", "outcome", "log"])
         index, case_id = t.column("index"), t.column("id")
         if len(pc.unique(index)) != len(index):
@@ -386,14 +398,3 @@ def _all(flags: pa.ChunkedArray | pa.Array) -> bool:
 def rows_of(run_dir: Path) -> list[CaseRow]:
     """Every row of a run's table, in index order (for small runs, tests and scripts)."""
     return [r for _, r in Table(run_dir / TABLE).rows()]
-
-
-def write_csv(table: Table, out: io.TextIOBase) -> None:
-    """The table as CSV (its columns but the index; bools as True/False, null empty),
-    written a row group at a time."""
-    names = [n for n in table.layout.schema.names if n != "index"]
-    w = csv.writer(out, lineterminator="\n")
-    w.writerow(names)
-    for b in table.batches():
-        cols = [b.column(n).to_pylist() for n in names]
-        w.writerows(zip(*cols, strict=True))

@@ -3,6 +3,7 @@ rendered again (`dockctl report`)."""
 
 from __future__ import annotations
 
+import csv
 import io
 import os
 from pathlib import Path
@@ -11,7 +12,7 @@ from typing import Any
 from dockctl.fsutil import atomic_file, check_output
 from dockctl.report.html import REPORT, write_report
 from dockctl.report.summary import SUMMARY_FILES, write_summary
-from dockctl.report.table import write_csv
+from dockctl.report.table import Table
 from dockctl.runner import state
 from dockctl.runner.directory import RESOLVED, RunError, lock
 
@@ -78,3 +79,14 @@ def not_a_summary(directory: Path, exc: Exception) -> RunError:
 def rewritten(directory: Path) -> list[Path]:
     """The files `dockctl report --write` renders again in the run in directory."""
     return [directory / name for name in (*SUMMARY_FILES, REPORT)]
+
+
+def write_csv(table: Table, out: io.TextIOBase) -> None:
+    """The table as CSV (its columns but the index; bools as True/False, null empty),
+    written a row group at a time."""
+    names = [n for n in table.layout.schema.names if n != "index"]
+    w = csv.writer(out, lineterminator="\n")
+    w.writerow(names)
+    for b in table.batches():
+        cols = [b.column(n).to_pylist() for n in names]
+        w.writerows(zip(*cols, strict=True))

@@ -147,7 +147,7 @@ class Journal:
             table = Table(path)
             if table.layout != self.layout:
                 return "written by another run (its campaign, --seed or --set differ)"
-            problem = table.problem()
+            problem = table.problem(self.n)
             t = table.file.read(columns=["index", "success", "outcome", "log", "log_error"])
         except TableError as exc:
             return f"not a dockctl cases table ({exc})"
