@@ -193,3 +193,29 @@ def test_the_propulsive_energy_of_a_hover_is_the_drag_s_work(V):
     assert ideal.outcome == thrusters.outcome == "positioned"
     assert ideal.energy_j == pytest.approx(8.0 * V**2 * 200.0, rel=0.03)
     assert thrusters.energy_j == pytest.approx(ideal.energy_j, rel=1e-6)
+
+
+def test_a_deadband_that_swallows_the_last_centimetres_of_descent_does_not_stop_the_landing():
+    """R14: below level_height the heave demand of a slow final descent is 2 x 1.9 N, inside a
+    deadband of 7.5% of 30 N a thruster; without the push the vehicle hovered 2.6 cm above
+    the pad until the time limit. With it, it lands within seconds of a vehicle without one."""
+    kw = {
+        "time_limit_s": 200.0,
+        "record_rate_hz": 10.0,
+        "current": {"speed": 0.1, "direction_deg": 180.0},
+        "control": {"variant": "robust", "level_height_m": 0.1, "touchdown_speed_mps": 0.1},
+    }
+    clean, deadband = simulate(
+        [
+            Scenario(**kw, propulsion={"model": "thrusters"}),
+            Scenario(**kw, propulsion={"model": "thrusters", "deadband_fraction": 0.075}),
+        ],
+        [1, 1],
+        record=True,
+    )
+    assert clean.outcome == deadband.outcome == "docked"
+    assert deadband.time_to_dock_s < clean.time_to_dock_s + 10.0
+    T = deadband.trajectory
+    low = T["t"][20.0 - T["z"] < 0.1]  # below level_height: the push's centimetres
+    assert low[-1] - low[0] < 5.0
+    assert deadband.touchdown_speed_mps < 0.1

@@ -60,7 +60,7 @@ def _builtin(name: str, description: str) -> Controller:
     return Controller(
         name,
         hooks=f"dockctl.sim.builtin:{name.upper()}",
-        state_size=97,
+        state_size=98,
         description=description,
         package="dockctl",
         version=__version__,

@@ -19,8 +19,7 @@ STEP_MODES = {"both": BOTH, "predock": PREDOCK_ONLY, "docking": DOCKING_ONLY}
 (RUNNING, DOCKED, POSITIONED, TIMEOUT, TARGET_LOST, DIVERGED, MISSED, HARD, TILTED, TUMBLED) = (
     range(10)
 )
-# Controller variants: the built-in two (sim.builtin), and any other plugin (sim.hooks).
-PAPER, ROBUST, PLUGIN = 0, 1, 2
+PAPER, ROBUST, PLUGIN = 0, 1, 2  # controller variants: sim.builtin's two, or a plugin
 VARIANTS = {"paper": PAPER, "robust": ROBUST}
 # a plugin's arrays (sim.hooks): its observations, the nominal vehicle, its parameters and
 # its own state; and the state offsets of the channels it keeps (CHANNELS_KEPT)
@@ -394,6 +393,7 @@ BUILTIN_STATE = np.dtype(
         ("theta_v_dot", "f8", (8,)),
         ("alpha2_dot", "f8", (3,)),
         ("z_hold", "f8"),  # given: the depth step 1 holds (sec. 7's search may lower it) [m]
+        ("xi_w", "f8"),  # R14: the integrated heave speed shortfall of the last centimetres [m]
     ]
 )
 if BUILTIN_PARAMS.itemsize > 8 * MAX_PARAMS or BUILTIN_STATE.itemsize > 8 * MAX_STATE:

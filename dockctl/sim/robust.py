@@ -1,4 +1,4 @@
-"""The robust variant of both steps' laws (docs/robust.md, R1-R11).
+"""The robust variant of both steps' laws (docs/robust.md, R1-R14).
 
 The paper's laws (sim.predock, sim.docking) with what they lack at sea: a surge demand below
 the Munk stability speed (R1), command filters for alpha and alpha_dot instead of a backward
@@ -7,10 +7,12 @@ bounds and frozen while an actuator saturates (R4), a roll law with roll-angle f
 bounded 1/h and a level final descent (R5), and a switch that waits for the vehicle to be
 still, with a bounded wait (R6), a step-2 heading that crabs across the current onto the
 target (R7) and a step-2 roll that steers the lateral offset (R8); the current the laws read
-may come from the navigation filter (R9, sim.hooks.current_for_laws); in a sea that moves,
-a quicker hold and a step-2 heading that follows the current (R10); a descent that goes wrong
-abandoned for another (R11). c is the controller's parameters record, s its state and sig
-its signals (sim.builtin: both the record over its state).
+may come from the navigation filter (R9, sim.hooks.current_for_laws); in a sea that moves, a
+quicker hold and a step-2 heading that follows the current (R10); a descent that goes wrong
+abandoned for another (R11); step 2 steering where the current takes it (R12), descending no
+faster than the pitch holds (R13), and pushing its last centimetres through a deadband
+(R14). c is the controller's parameters record, s its state and sig its signals
+(sim.builtin: both the record over its state).
 """
 
 from __future__ import annotations
@@ -33,6 +35,8 @@ PITCH_QUIET = 0.1  # R1: pitch at which the surge bound is back at surge_limit [
 PITCH_RATE_QUIET = 0.05  # and pitch rate [rad/s]
 PITCH_RECOVERY = 0.2  # R1: pitch beyond which the surge bound falls further [rad]
 LATERAL_DAMPING = 2.0  # R8: time constant of the lateral speed's term [s]
+PUSH_GAIN = 10.0  # R14: heave force per metre of the integrated speed shortfall [N/m]
+PUSH_AUTHORITY = 0.1  # and its share of the heave bound, at most
 
 
 @njit
@@ -190,10 +194,25 @@ def docking_law(c, s, sig) -> None:
     tau_u, tau_w, tau_p = docking.dynamic_law(
         s.theta_v, sig.alpha2_dot, e, y[6:], y[3], sig.z2, c, sig.theta_v_dot
     )
+    tau_w += touchdown_push(c, s, sig)
     heading = s.psi_ref + current_turn(c, s, sig) + crab_angle(c, s, sig, e_y)
     tau_r = docking.yaw_hold(y[5], heading, y[11], c)
     sig.tau_cmd[0], sig.tau_cmd[1], sig.tau_cmd[2], sig.tau_cmd[3] = tau_u, tau_w, tau_p, tau_r
     adapt(s.theta_v, sig.theta_v_dot, c.theta_v_lo, c.theta_v_hi, c, sig)
+
+
+@njit
+def touchdown_push(c, s, sig) -> float:
+    """R14: below level_height, the integral of the heave speed's shortfall from its demand,
+    so that a demand a deadband or a weak thruster swallows grows until the vehicle moves
+    (the law's own terms hold still at w = 0 and a constant demand); it only adds, and at
+    most PUSH_AUTHORITY of the heave bound."""
+    if c.Z_r - s.e[2] >= c.level_height:
+        s.xi_w = 0.0
+        return 0.0
+    xi_max = PUSH_AUTHORITY * c.tau_max[1] / PUSH_GAIN
+    s.xi_w = min(max(s.xi_w + c.dt * (sig.alpha2[2] - sig.y[8]), 0.0), xi_max)
+    return PUSH_GAIN * s.xi_w
 
 
 @njit
