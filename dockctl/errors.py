@@ -20,6 +20,11 @@ class ScenarioError(DockctlError):
         super().__init__("\n".join(problems))
 
 
+class CaseError(DockctlError):
+    """A case a search ran ended in error (its controller's, or its worker died): the search
+    cannot go on, and exits 3, as a run with a case in error does."""
+
+
 class LogError(DockctlError):
     """An MCAP log could not be written or read."""
 

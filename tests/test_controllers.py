@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import subprocess
 import sys
 import textwrap
@@ -66,6 +67,18 @@ BAD = {  # plugins that must be refused, by what they do wrong
             def step1(self, obs, params, nominal, state):
                 if obs[0] > 1.0:
                     raise RuntimeError("the estimator diverged")
+                return (0.0, 0.0, 0.0, 0.0)
+    """,
+    "dies": """
+        import os
+        import signal
+
+        from dockctl.controller import PythonController
+
+        class Hooks(PythonController):
+            def step1(self, obs, params, nominal, state):
+                if obs[0] > 1.0:
+                    os.kill(os.getpid(), signal.SIGKILL)  # as a crash in compiled code would
                 return (0.0, 0.0, 0.0, 0.0)
     """,
 }
@@ -241,6 +254,46 @@ def test_a_demand_that_is_not_a_number_is_the_controller_s_error_not_the_vehicle
     assert row["error"].endswith(
         "PluginError: the controller's step-1 law returned a demand that is not a finite "
         "number at t = 1.01 s"
+    )
+
+
+SEARCHED = """\
+name: searched
+base: {time_limit_s: 5, control: {variant: VARIANT}}
+monte_carlo:
+  cases: 20
+  params:
+    current.speed: {dist: uniform, low: 0.0, high: 0.5}
+"""
+
+
+@pytest.mark.parametrize("jobs", [1, 2])
+@pytest.mark.parametrize("command", ["estimate", "boundary"])
+def test_a_search_whose_controller_raises_stops_with_its_error(installed, tmp_path, command, jobs):
+    """Issue 45, item 10: at -j 2 the error could not be unpickled and the search hung; at
+    -j 1 it was an internal error."""
+    f = write(tmp_path, SEARCHED.replace("VARIANT", "fails_later"))
+    args = (
+        ("--samples", 20)
+        if command == "estimate"
+        else ("--axis", "current.speed", "--range", "0,0.5")
+    )
+    r = dockctl(command, f, *args, "-j", jobs)
+    assert r.returncode == 3 and r.stdout == "", r.stdout + r.stderr
+    assert re.fullmatch(
+        r"a run \(seed \d+\) ended in error: PluginError: the controller's step-1 law "
+        r"returned -1 at t = 1.01 s: RuntimeError: the estimator diverged\n",
+        r.stderr,
+    ), r.stderr
+
+
+def test_a_search_whose_worker_dies_stops_and_says_so(installed, tmp_path):
+    """Issue 45, item 10: the pool started another worker and waited for the lost runs."""
+    f = write(tmp_path, SEARCHED.replace("VARIANT", "dies"))
+    r = dockctl("estimate", f, "--samples", 20, "-j", 2)
+    assert r.returncode == 3, r.stdout + r.stderr
+    assert r.stderr == (
+        "a worker process died (killed, or its controller crashed it): the search stops\n"
     )
 
 

@@ -14,7 +14,7 @@ import typer
 from dockctl.cli import boundary, campaign, compare, controllers, estimate, logs, report, run
 from dockctl.cli.app import Command, app
 from dockctl.cli.console import EXIT_INPUT, EXIT_INTERNAL, EXIT_INTERRUPTED, err
-from dockctl.errors import DockctlError, ScenarioError
+from dockctl.errors import CaseError, DockctlError, ScenarioError
 
 # the commands, in the order of their help
 for _command in (
@@ -72,6 +72,9 @@ def invoke(args: list[str] | None = None) -> int:
         for line in exc.problems:
             err.print(line, markup=False)
         return EXIT_INPUT
+    except CaseError as exc:
+        err.print(str(exc), markup=False)
+        return EXIT_INTERNAL
     except DockctlError as exc:
         err.print(str(exc), markup=False)
         return EXIT_INPUT
