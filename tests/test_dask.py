@@ -339,6 +339,43 @@ def test_a_lost_scheduler_is_an_interruption_that_resume_continues(cluster, loca
     assert _cases(out) == expected
 
 
+def test_a_run_whose_every_worker_is_gone_says_so_and_stops_after_its_wait(
+    cluster, local, tmp_path
+):
+    """Issue 45, item 20: with every worker killed the scheduler held the tasks, and the run
+    waited without a word for ever."""
+    address, workers, _ = cluster
+    f, expected = local
+    out = tmp_path / "run"
+    p = _start(f, out, "--executor", "dask", "--scheduler", address, "--worker-wait", 3)
+    _wait_rows(out, 1)
+    for w in workers:
+        w.kill()
+    _, err = p.communicate(timeout=300)
+    err = err.decode()
+    assert p.returncode == 130, err
+    lines = err.splitlines()
+    assert (
+        f"dask: no worker is left at {address}; the run waits 3 s for one (--worker-wait), "
+        "then stops as interrupted"
+    ) in lines
+    assert (
+        f"dask: no worker at {address} for 3 s; the cases not finished are not recorded "
+        "(start workers, and --resume runs them)"
+    ) in lines
+    assert "Traceback" not in err and "distributed." not in err
+    assert json.loads((out / "summary.json").read_text())["campaign"]["complete"] is False
+    r = dockctl("run", "--no-report", f, "-o", out, "--resume")
+    assert r.returncode == 0, r.stderr
+    assert _cases(out) == expected
+
+
+def test_a_worker_wait_is_refused_without_dask(local, tmp_path):
+    r = dockctl("run", local[0], "-o", tmp_path / "r", "--worker-wait", 5)
+    assert (r.returncode, r.stderr) == (2, "--worker-wait: only with --executor dask\n")
+    assert not (tmp_path / "r").exists()
+
+
 @pytest.mark.parametrize(
     "address, problem",
     [

@@ -8,7 +8,7 @@ import json
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, replace
 from pathlib import Path
-from typing import Any
+from typing import Annotated, Any
 
 import typer
 
@@ -35,6 +35,19 @@ from dockctl.runner import Options, Run
 from dockctl.runner.batch import Executor, default_jobs
 from dockctl.runner.directory import RESOLVED, refuse_overwriting
 from dockctl.runner.local import Local
+
+WorkerWait = Annotated[
+    float | None,
+    typer.Option(
+        "--worker-wait",
+        min=1,
+        max=86_400,
+        metavar="SECONDS",
+        help="With --executor dask: how long a run left without any worker waits for one "
+        "before it stops as interrupted (--resume runs the rest).  [default: 120]",
+        show_default=False,
+    ),
+]
 
 
 @dataclass(frozen=True)
@@ -63,6 +76,7 @@ def run(
     executor: o.ExecutorOption = "local",
     scheduler: o.Scheduler = None,
     logs_via: o.LogsViaOption = "auto",
+    worker_wait: WorkerWait = None,
     no_report: o.NoReport = False,
     as_json: o.JsonOption = False,
     quiet_: o.Quiet = False,
@@ -76,7 +90,10 @@ def run(
         _check_junit(junit, files or [], output, failed_from)
     show = _Show(quiet=quiet_ or as_json, verbose=verbose, report=not no_report)
     jobs = jobs or default_jobs()
-    with _executor(executor.value, scheduler, jobs, logs_via.value, show) as chosen:
+    if worker_wait is not None and executor.value != "dask":
+        raise fail("--worker-wait: only with --executor dask")
+    dask = (scheduler, logs_via.value, worker_wait)
+    with _executor(executor.value, jobs, dask, show) as chosen:
         loaded = api.campaigns(files or [], set=set_, seed=seed, only=only, failed_from=failed_from)
         if junit is not None:
             _refuse_vehicle_files(junit, loaded)
@@ -158,17 +175,19 @@ def _check_junit(junit: Path, files: list[Path], output: Path | None, failed_fro
 
 @contextlib.contextmanager
 def _executor(
-    kind: str, scheduler: str | None, jobs: int, logs_via: str, show: _Show
+    kind: str, jobs: int, dask: tuple[str | None, str, float | None], show: _Show
 ) -> Iterator[Callable[[], Executor]]:
-    """A function giving the executor: local, or Dask at --scheduler's address or on a local
-    cluster started now, so that it starts while the campaign files are read."""
+    """A function giving the executor: local, or Dask (dask: --scheduler, --logs-via and
+    --worker-wait) at the scheduler's address or on a local cluster started now, so that it
+    starts while the campaign files are read."""
     if kind != "dask":
         yield lambda: Local(jobs)
         return
-    from dockctl.runner.dask import Dask, scheduler_address
+    from dockctl.runner.dask import WORKER_WAIT_S, Dask, scheduler_address
 
+    scheduler, logs_via, worker_wait = dask
     with scheduler_address(scheduler, jobs, quiet if show.quiet else notify) as address:
-        yield lambda: Dask(jobs, address(), logs_via)
+        yield lambda: Dask(jobs, address(), logs_via, worker_wait or WORKER_WAIT_S)
 
 
 def _run_all(runs: list[Run], jobs: int, show: _Show) -> list[tuple[Run, dict[str, Any], int]]:

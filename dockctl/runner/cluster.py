@@ -198,8 +198,10 @@ _SILENT = False if os.environ.get("DOCKCTL_DEBUG") else logging.CRITICAL + 1
 
 
 def quiet_logs() -> None:
-    """distributed's log lines silenced (its loggers share one handler): what goes wrong,
-    dockctl says itself; DOCKCTL_DEBUG=1 keeps them."""
+    """distributed's log lines silenced (its loggers share one handler), and asyncio's, which
+    reports the client's own tasks that a closing client ends: what goes wrong, dockctl says
+    itself; DOCKCTL_DEBUG=1 keeps them."""
     if not os.environ.get("DOCKCTL_DEBUG"):
         for handler in logging.getLogger("distributed").handlers:
             handler.setLevel(logging.CRITICAL + 1)
+        logging.getLogger("asyncio").setLevel(logging.CRITICAL + 1)

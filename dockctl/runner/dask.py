@@ -52,6 +52,8 @@ from dockctl.runner.local import (
 )
 
 WORKERS_S = 10.0  # a scheduler with no worker by then is an error
+FETCH_S = 10.0  # a finished task's result not fetched by then is on a worker that has gone
+WORKER_WAIT_S = 120.0  # a run whose every worker is gone waits this long for one (--worker-wait)
 DEADLINE_POLL_S = 2.0  # the scheduler is asked which tasks its workers run at most this often
 
 
@@ -95,15 +97,19 @@ def execute_dask(
     stops: Callable[[], int],
     meanwhile: Callable[[], None],
     scheduler: str | None = None,
+    worker_wait_s: float = WORKER_WAIT_S,
 ) -> None:
     """Run the batches on Dask, at scheduler (or on a local cluster of jobs workers started
     for them); on_batch gets each batch's rows as it finishes. A stop request cancels what
-    has not finished and raises Interrupted."""
+    has not finished and raises Interrupted, as a scheduler lost, or left without a worker
+    for worker_wait_s, does."""
     prefork.discard()  # Dask's workers run the cases
     if scheduler is None:
         with local_cluster(jobs, notify) as address:
             scheduler = address()
-            return execute_dask(plan, batches, jobs, on_batch, notify, stops, meanwhile, scheduler)
+            return execute_dask(
+                plan, batches, jobs, on_batch, notify, stops, meanwhile, scheduler, worker_wait_s
+            )
     try:
         from distributed import as_completed
     except ImportError:
@@ -116,7 +122,7 @@ def execute_dask(
         packed = pickle.dumps(plan)
         futures = {client.submit(batch_task, packed, b, retries=1, pure=False): b for b in batches}
         meanwhile()
-        deadlines = _Deadlines(client, futures, batch_deadline(plan), notify)
+        deadlines = _Deadlines(client, futures, batch_deadline(plan), notify, worker_wait_s)
         pending = as_completed(list(futures))
         while not pending.is_empty():
             if stops():
@@ -124,12 +130,18 @@ def execute_dask(
             for fut in pending.next_batch(block=False):
                 if fut.cancelled() or client.status != "running":
                     raise SchedulerLost(scheduler)
-                on_batch(_rows(fut, futures[fut], scheduler, deadlines.missed.get(fut.key)))
+                done = None
+                if fut.status in ("finished", "error"):  # not lost with a worker since
+                    done = _rows(fut, futures[fut], scheduler, deadlines.missed.get(fut.key))
+                if done is None:  # its result went with its worker: the scheduler reruns it
+                    pending.add(fut)
+                else:
+                    on_batch(done)
             if client.status != "running":
                 raise SchedulerLost(scheduler)
             deadlines.check()
             time.sleep(POLL_S / 4)
-    except SchedulerLost as exc:
+    except (SchedulerLost, WorkersGone) as exc:
         notify(str(exc))
         if plan.log_dir is not None:
             remove_partial_logs(plan.log_dir)
@@ -151,6 +163,17 @@ class SchedulerLost(Interrupted):
     def __init__(self, address: str) -> None:
         super().__init__(
             f"dask: lost the scheduler at {address}; the cases not finished are not recorded"
+        )
+
+
+class WorkersGone(Interrupted):
+    """Every worker left the scheduler, and none came back in time: the run stops as if
+    interrupted (a scheduler without workers holds its tasks for ever)."""
+
+    def __init__(self, address: str, wait_s: float) -> None:
+        super().__init__(
+            f"dask: no worker at {address} for {wait_s:g} s; the cases not finished are not "
+            "recorded (start workers, and --resume runs them)"
         )
 
 
@@ -194,6 +217,7 @@ class Dask:
     jobs: int
     scheduler: str | None = None
     logs_via: str = "auto"
+    worker_wait_s: float = WORKER_WAIT_S
 
     def plan_for(self, plan: Plan, run_dir: Path, run_hash: str) -> Plan:
         """The plan with this run's token for the workers (a remote worker writes logs only
@@ -211,7 +235,17 @@ class Dask:
         stops: Callable[[], int],
         meanwhile: Callable[[], None],
     ) -> None:
-        execute_dask(plan, batches, self.jobs, on_batch, notify, stops, meanwhile, self.scheduler)
+        execute_dask(
+            plan,
+            batches,
+            self.jobs,
+            on_batch,
+            notify,
+            stops,
+            meanwhile,
+            self.scheduler,
+            self.worker_wait_s,
+        )
 
 
 class _Deadlines:
@@ -226,8 +260,10 @@ class _Deadlines:
         futures: dict[Any, Batch],
         deadline_s: Callable[[int], float],
         notify: Callable[[str], None],
+        wait_s: float = WORKER_WAIT_S,
     ) -> None:
-        self.client, self.notify = client, notify
+        self.client, self.notify, self.wait_s = client, notify, wait_s
+        self.alone_since: float | None = None  # when the scheduler was last seen without workers
         self.limit_s = {f.key: deadline_s(len(b)) for f, b in futures.items()}
         # asked at a tenth of the shortest deadline (a task's start is known that closely)
         self.every_s = max(DEADLINE_POLL_S, min(self.limit_s.values(), default=0.0) / 10)
@@ -241,7 +277,9 @@ class _Deadlines:
         if now < self.next_poll:
             return
         self.next_poll = now + self.every_s
-        for worker, keys in self.client.processing().items():
+        processing = self.client.processing()  # every worker's tasks: {} when none is left
+        self._alone(processing, now)
+        for worker, keys in processing.items():
             for key in keys:
                 since = self.seen.setdefault((key, worker), now)
                 limit = self.limit_s.get(key)
@@ -255,6 +293,23 @@ class _Deadlines:
                     with contextlib.suppress(Exception):  # gone already, or no nanny
                         self.client.run(_kill_worker_process, workers=[worker], nanny=True)
 
+    def _alone(self, processing: dict, now: float) -> None:
+        """A notice when the last worker leaves and when one comes back; WorkersGone once
+        none has for wait_s."""
+        address = self.client.scheduler.address
+        if processing:
+            if self.alone_since is not None:
+                self.notify(f"dask: a worker joined {address} again; the run goes on")
+            self.alone_since = None
+        elif self.alone_since is None:
+            self.alone_since = now
+            self.notify(
+                f"dask: no worker is left at {address}; the run waits {self.wait_s:g} s for "
+                "one (--worker-wait), then stops as interrupted"
+            )
+        elif now - self.alone_since > self.wait_s:
+            raise WorkersGone(address, self.wait_s)
+
 
 def _kill_worker_process(dask_worker: Any) -> None:
     """Run on a nanny: kill its worker's process (a stopped or hung one would not stop when
@@ -262,11 +317,14 @@ def _kill_worker_process(dask_worker: Any) -> None:
     os.kill(dask_worker.process.pid, signal.SIGKILL)
 
 
-def _rows(fut, batch: Batch, scheduler: str, missed_s: float | None = None) -> Done:
+def _rows(fut, batch: Batch, scheduler: str, missed_s: float | None = None) -> Done | None:
     """The batch's rows, or error rows with the reason when its task failed (SchedulerLost
-    when its result cannot be fetched)."""
+    when its result cannot be fetched; None when it does not come within FETCH_S: the worker
+    that holds it has gone, and the task is to run again)."""
     try:
-        return fut.result()
+        return fut.result(timeout=FETCH_S)
+    except TimeoutError:
+        return None
     except Exception as exc:  # noqa: BLE001 - a failed task: its cases are errors
         # cancelled (by a lost scheduler: dockctl cancels only when it stops), or finished but
         # its result not to be had
