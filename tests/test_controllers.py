@@ -69,6 +69,16 @@ BAD = {  # plugins that must be refused, by what they do wrong
                     raise RuntimeError("the estimator diverged")
                 return (0.0, 0.0, 0.0, 0.0)
     """,
+    "slow": """
+        import time
+
+        from dockctl.controller import PythonController
+
+        class Hooks(PythonController):  # correct, but 3 ms a step: an estimator in Python
+            def step1(self, obs, params, nominal, state):
+                time.sleep(0.003)
+                return (0.0, 0.0, 0.0, 0.0)
+    """,
     "dies": """
         import os
         import signal
@@ -295,6 +305,27 @@ def test_a_search_whose_worker_dies_stops_and_says_so(installed, tmp_path):
     assert r.stderr == (
         "a worker process died (killed, or its controller crashed it): the search stops\n"
     )
+
+
+def test_a_slow_controller_gives_the_same_cases_at_any_jobs(installed, tmp_path, monkeypatch):
+    """Issue 45, item 8: a batch's deadline did not count a plugin's time a step, so that a
+    correct but slow controller's batches were killed at -j 2 (their cases errors) and ran at
+    -j 1. Here the deadline is cut to 0.5 s a batch of two 5 s cases (1.7 s of sleeping)."""
+    from dockctl.runner import local
+
+    monkeypatch.setattr(local, "DEADLINE_S", 0.5)
+    monkeypatch.setattr(local, "S_PER_STEP", 0.0)
+    text = "name: slow\nbatch_size: 2\nbase: {time_limit_s: 5, control: {variant: slow}}\n"
+    text += "sweep: {current.speed: [0.1, 0.2, 0.3, 0.4]}\n"
+    f = write(tmp_path, text)
+    runs = {}
+    for jobs in (1, 2):
+        out = tmp_path / f"j{jobs}"
+        r = dockctl("run", f, "-o", out, "--logs", "none", "--no-report", "-j", jobs, "-q")
+        assert r.returncode == 0, r.stderr
+        runs[jobs] = cases(out)
+    assert [row["outcome"] for row in runs[2]] == ["timeout"] * 4
+    assert runs[1] == runs[2]
 
 
 def test_a_variant_or_parameters_no_controller_takes_are_located_errors(installed, tmp_path):

@@ -85,14 +85,12 @@ def run(
     """Run campaigns: simulate every case, write logs and summaries, judge expectations.
 
     The exit code is the worst of the runs'."""
-    _check_usage(files, output, resume, force, failed_from, only, retry_errors, executor, scheduler)
+    dask = (scheduler, logs_via.value, worker_wait)
+    _check_usage(files, output, resume, force, failed_from, only, retry_errors, executor, dask)
     if junit is not None:
         _check_junit(junit, files or [], output, failed_from)
     show = _Show(quiet=quiet_ or as_json, verbose=verbose, report=not no_report)
     jobs = jobs or default_jobs()
-    if worker_wait is not None and executor.value != "dask":
-        raise fail("--worker-wait: only with --executor dask")
-    dask = (scheduler, logs_via.value, worker_wait)
     with _executor(executor.value, jobs, dask, show) as chosen:
         loaded = api.campaigns(files or [], set=set_, seed=seed, only=only, failed_from=failed_from)
         if junit is not None:
@@ -132,14 +130,13 @@ def _print_json(results: list[tuple[Run, dict[str, Any], int]], code: int) -> No
     typer.echo(json.dumps({"exit_code": code, "runs": doc}, indent=1, allow_nan=False))
 
 
-def _check_usage(
-    files, output, resume, force, failed_from, only, retry_errors, executor, scheduler
-):
+def _check_usage(files, output, resume, force, failed_from, only, retry_errors, executor, dask):
     """Combinations of options that cannot hold, refused before anything is read."""
     if force and resume:
         raise fail("--force: not with --resume (which continues the run in -o DIR)")
-    if scheduler is not None and executor.value != "dask":
-        raise fail("--scheduler: only with --executor dask")
+    for given, option in zip((dask[0], dask[2]), ("--scheduler", "--worker-wait"), strict=True):
+        if given is not None and executor.value != "dask":
+            raise fail(f"{option}: only with --executor dask")
     if retry_errors and not resume:
         raise fail("--retry-errors: only with --resume")
     if not files and failed_from is None:

@@ -15,9 +15,11 @@ from __future__ import annotations
 
 import ast
 import ctypes
+import functools
 import importlib
 import importlib.util
 import inspect
+import math
 import sys
 import time
 from dataclasses import dataclass
@@ -29,6 +31,7 @@ import numpy as np
 from dockctl.campaign import controllers
 from dockctl.campaign.scenario import Scenario
 
+LAW_CALLS = 3  # calls of each law law_time takes the best of
 ALLOWED = ("dockctl.controller",)  # the only part of dockctl a plugin's sources may import
 UNITS = "(tau_u [N], tau_w [N], tau_p [N m], tau_r [N m])"
 REACHING = {"gc", "inspect", "ctypes", "sys._getframe", "traceback.walk_stack"}
@@ -50,6 +53,29 @@ def preflight(name: str) -> list[str]:
     """The problems that refuse a plugin before any case runs (checks 1 to 4), each located
     in the plugin's sources where it can be."""
     return [c.said for c in _static(name) if not c.ok]
+
+
+@functools.cache
+def law_time(name: str) -> float:
+    """A plugin's slower law's time a call [s], measured on the probe (the best of
+    LAW_CALLS, after a first call that may compile or warm a cache); 0 for a built-in."""
+    from dockctl.sim import plugins
+
+    c = controllers.controllers().get(name)
+    if c is None or c.builtin:
+        return 0.0
+    loaded = plugins.load(name)
+    slowest = 0.0
+    for i in (0, 1):
+        arrays = probe_arrays(c)
+        ptrs = [a.ctypes.data_as(ctypes.POINTER(ctypes.c_double)) for a in (*arrays, np.zeros(4))]
+        best = math.inf
+        for _ in range(LAW_CALLS + 1):
+            t0 = time.perf_counter()
+            loaded.fns[i].ctypes(*ptrs)
+            best = min(best, time.perf_counter() - t0)
+        slowest = max(slowest, best)
+    return slowest
 
 
 def check(name: str, smoke_time_limit_s: float = 40.0) -> list[Check]:

@@ -127,18 +127,7 @@ def execute_dask(
         while not pending.is_empty():
             if stops():
                 raise Interrupted()
-            for fut in pending.next_batch(block=False):
-                if fut.cancelled() or client.status != "running":
-                    raise SchedulerLost(scheduler)
-                done = None
-                if fut.status in ("finished", "error"):  # not lost with a worker since
-                    done = _rows(fut, futures[fut], scheduler, deadlines.missed.get(fut.key))
-                if done is None:  # its result went with its worker: the scheduler reruns it
-                    pending.add(fut)
-                else:
-                    on_batch(done)
-            if client.status != "running":
-                raise SchedulerLost(scheduler)
+            _collect(pending, futures, client, scheduler, deadlines, on_batch)
             deadlines.check()
             time.sleep(POLL_S / 4)
     except (SchedulerLost, WorkersGone) as exc:
@@ -154,6 +143,23 @@ def execute_dask(
     finally:
         with contextlib.suppress(Exception):  # a lost scheduler's client closes as it can
             client.close(timeout=CLOSE_S)
+
+
+def _collect(pending, futures, client, scheduler: str, deadlines: _Deadlines, on_batch) -> None:
+    """The rows of the tasks that finished since last asked, to on_batch; a task whose result
+    went with its worker back into pending (the scheduler runs it again)."""
+    for fut in pending.next_batch(block=False):
+        if fut.cancelled() or client.status != "running":
+            raise SchedulerLost(scheduler)
+        done = None
+        if fut.status in ("finished", "error"):  # not lost with a worker since
+            done = _rows(fut, futures[fut], scheduler, deadlines.missed.get(fut.key))
+        if done is None:
+            pending.add(fut)
+        else:
+            on_batch(done)
+    if client.status != "running":
+        raise SchedulerLost(scheduler)
 
 
 class SchedulerLost(Interrupted):

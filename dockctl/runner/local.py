@@ -31,16 +31,23 @@ GRACE_S = 3.0  # on interruption, running batches get this long to finish
 POLL_S = 0.2  # how often the scheduler looks for finished batches and stop requests
 # A batch not finished within DEADLINE_S plus S_PER_STEP for each step of its cases (the
 # longest time limit over the shortest dt) is taken from its worker (stopped, hung), which is
-# killed, and runs again: ten times a recorded and logged step's cost, with room for a start.
+# killed, and runs again: ten times a recorded and logged step's cost, with room for a start;
+# a plugin's law adds LAW_SLACK times its measured time a call (a slow controller is not a hung
+# one, and what a case gives must not depend on -j).
 DEADLINE_S = 120.0
 S_PER_STEP = 5e-4
+LAW_SLACK = 4.0
 
 
 def batch_deadline(plan: Plan) -> Callable[[int], float]:
     """The deadline [s] of a batch of n cases of plan's campaign, for whichever executor."""
+    from dockctl.runner.conformance import law_time
+    from dockctl.runner.select import variants_flown
+
     c = plan.campaign
     case_steps = step_count(field_range(c, "time_limit_s")[1], field_range(c, "dt")[0])
-    return lambda n: DEADLINE_S + S_PER_STEP * case_steps * n
+    per_step = S_PER_STEP + LAW_SLACK * max(map(law_time, variants_flown(c)), default=0.0)
+    return lambda n: DEADLINE_S + per_step * case_steps * n
 
 
 def _serve(plan: Plan, conn, out, parent: int) -> None:
