@@ -8,6 +8,7 @@ from __future__ import annotations
 import json
 import os
 import re
+import shutil
 import subprocess
 import sys
 import textwrap
@@ -79,6 +80,19 @@ BAD = {  # plugins that must be refused, by what they do wrong
                 time.sleep(0.003)
                 return (0.0, 0.0, 0.0, 0.0)
     """,
+    "interrupted": """
+        import os
+
+        from dockctl.controller import PythonController
+
+        class Hooks(PythonController):  # a Ctrl-C that arrives while its law runs, once
+            def step1(self, obs, params, nominal, state):
+                flag = os.environ.get("DOCKCTL_TEST_CTRL_C", "")
+                if obs[0] > 1.0 and flag and os.path.exists(flag):
+                    os.remove(flag)
+                    raise KeyboardInterrupt
+                return (0.0, 0.0, 0.0, 0.0)
+    """,
     "dies": """
         import os
         import signal
@@ -114,10 +128,13 @@ def _bad_package(root: Path) -> None:
 @pytest.fixture(scope="module")
 def installed(tmp_path_factory):
     """The example package pip-installed into a fresh directory, and the bad plugins beside
-    it, on this process's path while the module's tests run."""
+    it, on this process's path while the module's tests run. It is built from a copy: a
+    build in the source tree leaves its build/ there, which an interrupted one leaves broken."""
     root = tmp_path_factory.mktemp("site")
+    source = tmp_path_factory.mktemp("example") / EXAMPLE.name
+    shutil.copytree(EXAMPLE, source, ignore=shutil.ignore_patterns("build", "*.egg-info"))
     subprocess.run(
-        [sys.executable, "-m", "pip", "install", "-q", "--no-deps", "--target", root, EXAMPLE],
+        [sys.executable, "-m", "pip", "install", "-q", "--no-deps", "--target", root, source],
         check=True,
         capture_output=True,
         timeout=600,
@@ -326,6 +343,30 @@ def test_a_slow_controller_gives_the_same_cases_at_any_jobs(installed, tmp_path,
         runs[jobs] = cases(out)
     assert [row["outcome"] for row in runs[2]] == ["timeout"] * 4
     assert runs[1] == runs[2]
+
+
+def test_a_ctrl_c_in_a_plain_python_law_is_an_interruption_that_resume_continues(
+    installed, tmp_path, monkeypatch
+):
+    """Issue 45, item 6: at -j 1 the KeyboardInterrupt was swallowed by the ctypes callback
+    and the case recorded as the controller's error (a garbage status), for good."""
+    flag = tmp_path / "ctrl-c"
+    monkeypatch.setenv("DOCKCTL_TEST_CTRL_C", str(flag))
+    text = "name: ctrlc\nbatch_size: 1\nbase: {time_limit_s: 3, control: {variant: interrupted}}"
+    f = write(tmp_path, text + "\nsweep: {current.speed: [0.1, 0.2, 0.3]}\n")
+    args = ("--logs", "none", "--no-report", "-j", 1, "-q")
+    whole = tmp_path / "whole"
+    assert dockctl("run", f, "-o", whole, *args).returncode == 0
+    flag.touch()
+    out = tmp_path / "run"
+    r = dockctl("run", f, "-o", out, *args)
+    assert r.returncode == 130, r.stderr
+    assert not flag.exists()
+    assert json.loads((out / "summary.json").read_text())["campaign"]["complete"] is False
+    assert [row["outcome"] for row in cases(out)] == []
+    r = dockctl("run", f, "-o", out, "--resume", *args)
+    assert r.returncode == 0, r.stderr
+    assert cases(out) == cases(whole)
 
 
 def test_a_variant_or_parameters_no_controller_takes_are_located_errors(installed, tmp_path):

@@ -65,6 +65,7 @@ class Loaded:
     fns: tuple  # each with its C address, and .ctypes to call it from Python
     python: bool = False
     failure: list[str] = field(default_factory=list)
+    interrupted: bool = False  # a Ctrl-C in a plain-Python hook, which a callback cannot raise
 
     @functools.cached_property
     def addresses(self) -> np.ndarray:
@@ -147,6 +148,9 @@ def _python(ctl: PythonController) -> Loaded:
         def call(*ptrs: Any) -> int:
             try:
                 return hook(*ptrs)
+            except KeyboardInterrupt:  # ends the case, and _reported raises it again
+                loaded.interrupted = True
+                return -1
             except Exception:  # noqa: BLE001 - the case is the error, not the process
                 loaded.failure[:] = [traceback.format_exc(limit=-1).strip().splitlines()[-1]]
                 return -1
@@ -207,11 +211,16 @@ def fly(
 
 @contextlib.contextmanager
 def _reported(loaded: Loaded) -> Iterator[None]:
-    """A PluginError raised inside, with the plain-Python hook's own exception, if any."""
+    """A PluginError raised inside, with the plain-Python hook's own exception, if any; the
+    KeyboardInterrupt a plain-Python hook was given, as itself (an interruption, not the
+    case's error)."""
     loaded.failure.clear()
+    loaded.interrupted = False
     try:
         yield
     except PluginError as exc:
+        if loaded.interrupted:
+            raise KeyboardInterrupt from None
         if loaded.failure:
             raise PluginError(exc.hook, exc.status, exc.t, loaded.failure[0]) from None
         raise
