@@ -50,7 +50,7 @@ def test_the_ishigami_functions_indices_lie_in_their_intervals(tmp_path, seed):
     mc = campaign.monte_carlo
     d = Cases(campaign).draws
     assert len(d["start.x"]) == mc.draws == 1024 * 5
-    x1, x2, x3 = d["start.x"], d["start.y"], d["current.direction_deg"]
+    x1, x2, x3 = (np.asarray(d[p]) for p in ("start.x", "start.y", "current.direction_deg"))
     y = np.sin(x1) + 7.0 * np.sin(x2) ** 2 + 0.1 * x3**4 * np.sin(x1)
     s = sobol_indices(Model(index=np.arange(len(y)), energy_j=y), mc, ["energy_j"])
     entry = s["metrics"]["energy_j"]
@@ -82,6 +82,73 @@ def test_the_design_has_its_size_and_its_independent_rows(tmp_path):
             assert np.array_equal(d[other][ab], d[other][a])
     r = dockctl("cases", f)
     assert r.returncode == 0 and len(r.stdout.splitlines()) == 1 + 80
+
+
+@pytest.mark.parametrize("second_order", [False, True])
+def test_the_design_is_salib_s_to_the_bit_drawn_where_a_case_asks(tmp_path, second_order):
+    """Issue 45, item 19: the design was SALib's matrix, every case's every draw at once (a
+    hundred parameters and half a million cases took 2.9 GB at -j 2); it is now crossed from
+    its base samples where a case asks, and each value is SALib's, mapped as before."""
+    from SALib.sample import sobol as design
+
+    from dockctl.campaign.draws import _SAMPLER_KEY, drawn_values, taken
+
+    f = write(tmp_path, SALTELLI_KINDS.format(second=str(second_order).lower()))
+    campaign = load(f).campaign
+    mc = campaign.monte_carlo
+    rng = np.random.default_rng(np.random.SeedSequence(campaign.seed, spawn_key=_SAMPLER_KEY))
+    cube = {"num_vars": 4, "names": list(mc.params), "bounds": [[0.0, 1.0]] * 4}
+    u = design.sample(cube, mc.cases, calc_second_order=second_order, seed=rng)
+    cases = Cases(campaign)
+    assert len(cases) == len(u) == mc.draws
+    rows = cases.batch(list(range(len(cases))))
+    for j, (path, dist) in enumerate(mc.params.items()):
+        expected = taken(drawn_values(path, dist, u[:, j]), list(range(len(u))))
+        assert [c.overrides[path] for c in rows] == expected, path
+
+
+SALTELLI_KINDS = """
+name: kinds
+seed: 11
+monte_carlo:
+  cases: 32
+  sampler: saltelli
+  second_order: {second}
+  params:
+    current.speed: {{dist: uniform, low: 0.0, high: 0.5}}
+    vehicle.mass_error: {{dist: truncnormal, mean: 0, std: 0.05, low: -0.15, high: 0.15}}
+    faults.active: {{dist: choice, values: [none, thruster, usbl], weights: [2, 1, 1]}}
+    control.max_attempts: {{dist: uniform, low: 1, high: 3}}
+"""
+
+
+def test_a_design_of_135_parameters_is_drawn_in_bounded_memory():
+    """Issue 45, item 19: 561,152 cases of 135 parameters; the matrix alone is 606 MB."""
+    import tracemalloc
+
+    from dockctl.campaign.draws import draws
+    from dockctl.campaign.models import MonteCarlo
+    from dockctl.campaign.paths import SCENARIO_LEAVES
+
+    params = {}
+    for path, leaf in [(p, v) for p, v in SCENARIO_LEAVES.items() if v.annotation is float][:135]:
+        lo = -1.0 if leaf.bounds[0] is None else leaf.bounds[0]
+        hi = lo + 2.0 if leaf.bounds[1] is None else leaf.bounds[1]
+        params[path] = {
+            "dist": "uniform",
+            "low": lo + 0.4 * (hi - lo),
+            "high": lo + 0.6 * (hi - lo),
+        }
+    mc = MonteCarlo(cases=4096, sampler="saltelli", second_order=False, params=params)
+    assert mc.draws == 561_152
+    tracemalloc.start()
+    try:
+        d = draws(mc, 7)
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    assert len(d) == 135 and len(next(iter(d.values()))) == 561_152
+    assert peak < 100e6, peak
 
 
 @pytest.mark.parametrize(

@@ -37,7 +37,45 @@ class Picked:
         return self.values[self.which[j]]
 
 
-Draws = np.ndarray | Picked  # one parameter's draws: numbers (float64 or int64), or picks
+class Crossed:
+    """A parameter's draws on Saltelli's design, made where they are asked for (the design of
+    a hundred parameters and half a million cases is 600 MB a process): its N base draws of A
+    and of B, and for draw k, in block k // R of R = D + 2 rows (2D + 2 with second order),
+    row r = k % R takes A's or B's as SALib's design crosses them: A, then AB_i (B's in column
+    i), then BA_i (A's in column i), then B."""
+
+    def __init__(self, a: np.ndarray | Picked, b: np.ndarray | Picked, col: int, d: int, both):
+        self.a, self.b, self.col, self.d, self.second = a, b, col, d, both
+        self.rows = 2 * d + 2 if both else d + 2
+
+    def __len__(self) -> int:
+        return len(self.a) * self.rows
+
+    def from_b(self, k: np.ndarray) -> np.ndarray:
+        """Whether draws k are B's (else A's)."""
+        r = k % self.rows
+        ab = r == 1 + self.col
+        ba = (r > self.d) & (r <= 2 * self.d) & (r != self.d + 1 + self.col) & self.second
+        return ab | ba | (r == self.rows - 1)
+
+    def take(self, j: list[int]) -> list[Any]:
+        k = np.asarray(j, dtype=np.int64)
+        i, b = k // self.rows, self.from_b(k)
+        if isinstance(self.a, Picked):
+            which = np.where(b, self.b.which[i], self.a.which[i])
+            return [self.a.values[w] for w in which.tolist()]
+        return np.where(b, self.b[i], self.a[i]).tolist()
+
+    def __getitem__(self, j: Any) -> Any:
+        """Draws j (an index, or an array of them), as numpy's."""
+        picked = np.asarray(self.take(np.atleast_1d(j).tolist()))
+        return picked if np.ndim(j) else picked[0]
+
+    def __array__(self, dtype: Any = None, copy: Any = None) -> np.ndarray:
+        return np.asarray(self.take(list(range(len(self)))), dtype=dtype)
+
+
+Draws = np.ndarray | Picked | Crossed  # one parameter's draws: numbers, picks, or crossed
 
 
 def draws(mc: MonteCarlo, seed: int) -> dict[str, Draws]:
@@ -47,11 +85,11 @@ def draws(mc: MonteCarlo, seed: int) -> dict[str, Draws]:
         return {}
     rng = np.random.default_rng(np.random.SeedSequence(seed, spawn_key=_SAMPLER_KEY))
     d = len(mc.params)
+    if mc.sampler == "saltelli":
+        return saltelli_draws(mc, rng)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # Sobol balance warning for non-powers of two
-        if mc.sampler == "saltelli":
-            u = saltelli_design(mc, rng)
-        elif mc.sampler == "sobol":
+        if mc.sampler == "sobol":
             u = _qmc().Sobol(d, scramble=True, rng=rng).random(mc.cases)
         elif mc.sampler == "lhs":
             u = latin_hypercube(rng, mc.cases, d)
@@ -85,17 +123,27 @@ def _qmc() -> Any:
     return qmc
 
 
-def saltelli_design(mc: MonteCarlo, rng: np.random.Generator) -> np.ndarray:
-    """Saltelli's design in the unit cube (SALib, scrambled Sobol): mc.draws rows, one
-    column a parameter, each then mapped through its distribution's inverse CDF."""
-    from SALib.sample import sobol as design  # imported here: a second (it loads pandas)
-
-    cube = {
-        "num_vars": len(mc.params),
-        "names": list(mc.params),
-        "bounds": [[0.0, 1.0]] * len(mc.params),
-    }
-    return design.sample(cube, mc.cases, calc_second_order=mc.second_order, seed=rng)
+def saltelli_draws(mc: MonteCarlo, rng: np.random.Generator) -> dict[str, Draws]:
+    """Saltelli's design as SALib.sample.sobol draws it in the unit cube (its base samples, N
+    points of a scrambled Sobol sequence in 2D dimensions: A the first D, B the others), each
+    parameter's A and B mapped through its distribution's inverse CDF, crossed where a case's
+    draw is asked for (Crossed; the same numbers, tests/test_sobol.py)."""
+    d = len(mc.params)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        base = _qmc().Sobol(d=2 * d, scramble=True, seed=rng).random(mc.cases)
+    with warnings.catch_warnings(), np.errstate(all="ignore"):
+        warnings.simplefilter("ignore")
+        return {
+            path: Crossed(
+                drawn_values(path, dist, base[:, j]),
+                drawn_values(path, dist, base[:, d + j]),
+                j,
+                d,
+                mc.second_order,
+            )
+            for j, (path, dist) in enumerate(mc.params.items())
+        }
 
 
 EXTREMES = np.array([0.0, 1e-6, 0.5, 1 - 1e-6, 1.0])  # clipped to 1e-12 and 1 - 1e-12
@@ -152,6 +200,8 @@ def scalar(v: Any) -> Any:
 
 def taken(d: Draws, j: list[int]) -> list[Any]:
     """A parameter's draws j, as Python's numbers (or the values picked)."""
+    if isinstance(d, Crossed):
+        return d.take(j)
     if isinstance(d, Picked):
         return [d.values[w] for w in d.which[j].tolist()]
     return d[j].tolist()
