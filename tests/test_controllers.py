@@ -11,7 +11,6 @@ import re
 import shutil
 import subprocess
 import sys
-import textwrap
 from pathlib import Path
 
 import pytest
@@ -25,97 +24,18 @@ pytestmark = pytest.mark.process  # the example plugin installed and run in proc
 ROOT = Path(__file__).resolve().parent.parent
 EXAMPLE = ROOT / "examples" / "dockctl-los-pid"
 
-BAD = {  # plugins that must be refused, by what they do wrong
-    "reads_truth": """
-        from dockctl.controller import PythonController
-        from dockctl.sim import mission  # the core's records: what a controller is not given
-
-        class Hooks(PythonController):
-            pass
-    """,
-    "wrong_shape": """
-        from dockctl.controller import PythonController
-
-        class Hooks(PythonController):
-            def step1(self, obs, params, nominal, state):
-                return (1.0, 2.0, 3.0)
-    """,
-    "raises": """
-        from dockctl.controller import PythonController
-
-        class Hooks(PythonController):
-            def step1(self, obs, params, nominal, state):
-                return 1.0 / 0.0
-    """,
-    "wrong_reason": """
-        from dockctl.controller import PythonController
-
-        class Hooks(PythonController):
-            def abort(self, obs, params, nominal, state):
-                return 7  # no reason of the interface's (0 to 4)
-    """,
-    "not_finite": """
-        from dockctl.controller import PythonController
-
-        class Hooks(PythonController):
-            def step1(self, obs, params, nominal, state):
-                return (float("nan") if obs[0] > 1.0 else 0.0, 0.0, 0.0, 0.0)
-    """,
-    "fails_later": """
-        from dockctl.controller import PythonController
-
-        class Hooks(PythonController):
-            def step1(self, obs, params, nominal, state):
-                if obs[0] > 1.0:
-                    raise RuntimeError("the estimator diverged")
-                return (0.0, 0.0, 0.0, 0.0)
-    """,
-    "slow": """
-        import time
-
-        from dockctl.controller import PythonController
-
-        class Hooks(PythonController):  # correct, but 3 ms a step: an estimator in Python
-            def step1(self, obs, params, nominal, state):
-                time.sleep(0.003)
-                return (0.0, 0.0, 0.0, 0.0)
-    """,
-    "interrupted": """
-        import os
-
-        from dockctl.controller import PythonController
-
-        class Hooks(PythonController):  # a Ctrl-C that arrives while its law runs, once
-            def step1(self, obs, params, nominal, state):
-                flag = os.environ.get("DOCKCTL_TEST_CTRL_C", "")
-                if obs[0] > 1.0 and flag and os.path.exists(flag):
-                    os.remove(flag)
-                    raise KeyboardInterrupt
-                return (0.0, 0.0, 0.0, 0.0)
-    """,
-    "dies": """
-        import os
-        import signal
-
-        from dockctl.controller import PythonController
-
-        class Hooks(PythonController):
-            def step1(self, obs, params, nominal, state):
-                if obs[0] > 1.0:
-                    os.kill(os.getpid(), signal.SIGKILL)  # as a crash in compiled code would
-                return (0.0, 0.0, 0.0, 0.0)
-    """,
-}
+HOSTILE = ROOT / "tests" / "hostile" / "bad_plugins"  # plugins that must be refused, or
+# that do what a plugin must not be able to do to a run (tests/hostile/README.md)
+BAD = sorted(p.stem for p in HOSTILE.glob("*.py"))
 
 
 def _bad_package(root: Path) -> None:
     """A distribution of the bad plugins, installed as pip would lay it out (a package and
     its dist-info with the entry points)."""
     pkg = root / "bad_plugins"
-    pkg.mkdir()
+    shutil.copytree(HOSTILE, pkg, ignore=shutil.ignore_patterns("__pycache__"))
     decl = ["from dockctl.controller import Controller"]
-    for name, src in BAD.items():
-        (pkg / f"{name}.py").write_text(textwrap.dedent(src))
+    for name in BAD:
         decl.append(f'{name.upper()} = Controller("{name}", hooks="bad_plugins.{name}:Hooks")')
     (pkg / "__init__.py").write_text("\n".join(decl) + "\n")
     info = root / "bad_plugins-0.2.dist-info"
@@ -234,7 +154,7 @@ def test_the_plain_python_twin_flies_the_compiled_controller_s_numbers(installed
 @pytest.mark.parametrize(
     ("name", "said"),
     [
-        ("reads_truth", "bad_plugins/reads_truth.py:3: dockctl.sim: a controller is given its arrays only"),
+        ("reads_truth", "bad_plugins/reads_truth.py:5: dockctl.sim: a controller is given its arrays only"),
         ("wrong_shape", "step1: ValueError: returned shape (3,), not (4,) (tau_u, tau_w, tau_p, tau_r)"),
         ("raises", "step1: ZeroDivisionError: float division by zero"),
         ("wrong_reason", "abort: returned 7"),
