@@ -289,6 +289,31 @@ def test_a_ctrl_c_in_a_plain_python_law_is_an_interruption_that_resume_continues
     assert cases(out) == cases(whole)
 
 
+@pytest.mark.parametrize(
+    "name, said",
+    [
+        ("loops_at_probe", "its hooks did not return within 2 s on the probe (a loop?)"),
+        ("crashes_at_probe", "its hooks ended the probe's process (signal SIGSEGV): a crash in a hook?"),
+    ],
+)  # fmt: skip
+def test_a_hook_that_loops_or_crashes_at_the_probe_is_refused_not_a_hang(
+    installed, tmp_path, monkeypatch, name, said
+):
+    """Issue 45, item 9: the probe ran in dockctl's process, which the loop hung (a compiled
+    one ignores Ctrl-C and SIGTERM) and the crash killed with no message."""
+    from dockctl.runner import conformance
+
+    monkeypatch.setattr(conformance, "PROBE_S", 2.0)
+    f = write(tmp_path, f"name: probe\nbase:\n  control: {{variant: {name}}}\n")
+    out = tmp_path / "run"
+    r = dockctl("run", f, "-o", out, "--logs", "none", "-j", 1)
+    assert r.returncode == 2 and r.stdout == "", r.stdout + r.stderr
+    assert r.stderr == f"{f}:3:22: base.control.variant: controller '{name}': {said}\n"
+    assert not out.exists()
+    check = dockctl("check-controller", name)
+    assert check.returncode == 1 and said in check.stdout
+
+
 def test_a_variant_or_parameters_no_controller_takes_are_located_errors(installed, tmp_path):
     f = write(
         tmp_path,

@@ -14,12 +14,16 @@ checks, and the part of it (`preflight`) that `dockctl run` checks before any ca
 from __future__ import annotations
 
 import ast
+import contextlib
 import ctypes
 import functools
 import importlib
 import importlib.util
 import inspect
 import math
+import multiprocessing as mp
+import os
+import signal
 import sys
 import time
 from dataclasses import dataclass
@@ -32,6 +36,7 @@ from dockctl.campaign import controllers
 from dockctl.campaign.scenario import Scenario
 
 LAW_CALLS = 3  # calls of each law law_time takes the best of
+PROBE_S = 30.0  # a plugin's probe (checks 1 to 4, and the time of its laws) ends by then [s]
 ALLOWED = ("dockctl.controller",)  # the only part of dockctl a plugin's sources may import
 UNITS = "(tau_u [N], tau_w [N], tau_p [N m], tau_r [N m])"
 REACHING = {"gc", "inspect", "ctypes", "sys._getframe", "traceback.walk_stack"}
@@ -52,13 +57,59 @@ class Check:
 def preflight(name: str) -> list[str]:
     """The problems that refuse a plugin before any case runs (checks 1 to 4), each located
     in the plugin's sources where it can be."""
-    return [c.said for c in _static(name) if not c.ok]
+    return [c.said for c in _probed(name)[0] if not c.ok]
 
 
-@functools.cache
 def law_time(name: str) -> float:
     """A plugin's slower law's time a call [s], measured on the probe (the best of
     LAW_CALLS, after a first call that may compile or warm a cache); 0 for a built-in."""
+    return _probed(name)[1]
+
+
+@functools.cache
+def _probed(name: str) -> tuple[tuple[Check, ...], float]:
+    """Checks 1 to 4 and law_time's measure; a plugin's in a child process forked for them,
+    so that a hook that loops or crashes its process is the plugin's failed check, said,
+    rather than a dockctl that hangs (a compiled loop ignores Ctrl-C) or dies with it."""
+    c = controllers.controllers().get(name)
+    if c is None or c.builtin or "fork" not in mp.get_all_start_methods():
+        checks = tuple(_static(name))
+        return checks, _timed(name) if all(k.ok for k in checks) else 0.0
+    ctx = mp.get_context("fork")
+    receive, send = ctx.Pipe(duplex=False)
+    child = ctx.Process(target=_probe_child, args=(name, send, os.getpid()), daemon=True)
+    child.start()
+    send.close()
+    deadline = time.monotonic() + PROBE_S
+    try:
+        while time.monotonic() < deadline:
+            if receive.poll(0.05):
+                with contextlib.suppress(EOFError):  # EOF: it died before it answered
+                    return receive.recv()
+                child.join(PROBE_S)
+            if not child.is_alive():
+                code = child.exitcode or 0
+                how = f"signal {signal.Signals(-code).name}" if code < 0 else f"exit code {code}"
+                why = f"its hooks ended the probe's process ({how}): a crash in a hook?"
+                return (Check("probe", False, why),), 0.0
+        why = f"its hooks did not return within {PROBE_S:g} s on the probe (a loop?)"
+        return (Check("probe", False, why),), 0.0
+    finally:
+        if child.is_alive():
+            child.kill()
+        child.join()
+
+
+def _probe_child(name: str, send: Any, parent: int) -> None:
+    from dockctl.prefork import die_with_parent
+
+    die_with_parent(parent)
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent stops it
+    checks = tuple(_static(name))
+    send.send((checks, _timed(name) if all(k.ok for k in checks) else 0.0))
+
+
+def _timed(name: str) -> float:
     from dockctl.sim import plugins
 
     c = controllers.controllers().get(name)
@@ -80,7 +131,7 @@ def law_time(name: str) -> float:
 
 def check(name: str, smoke_time_limit_s: float = 40.0) -> list[Check]:
     """Every check, in order; the dynamic ones only when the static ones pass."""
-    out = _static(name)
+    out = list(_probed(name)[0])
     if all(c.ok for c in out):
         out += _dynamic(name, smoke_time_limit_s)
     return out
