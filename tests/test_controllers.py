@@ -17,6 +17,7 @@ import pytest
 from commands import cases, dockctl, write
 
 from dockctl.campaign import controllers
+from dockctl.campaign.scenario import Scenario
 from dockctl.sim import plugins
 
 pytestmark = pytest.mark.process  # the example plugin installed and run in processes
@@ -265,28 +266,37 @@ def test_a_slow_controller_gives_the_same_cases_at_any_jobs(installed, tmp_path,
     assert runs[1] == runs[2]
 
 
-def test_a_ctrl_c_in_a_plain_python_law_is_an_interruption_that_resume_continues(
+def test_a_ctrl_c_in_a_plain_python_law_is_an_interruption_not_the_case_s_error(
     installed, tmp_path, monkeypatch
 ):
-    """Issue 45, item 6: at -j 1 the KeyboardInterrupt was swallowed by the ctypes callback
-    and the case recorded as the controller's error (a garbage status), for good."""
+    """Issue 45, item 6: in this process (the API's simulate, check-controller's smoke cases,
+    and a run's cases at -j 1 until they moved to a worker) the KeyboardInterrupt was
+    swallowed by the ctypes callback and the case recorded for good as the controller's
+    error, with a garbage status."""
+    from dockctl.sim.mission import simulate
+
     flag = tmp_path / "ctrl-c"
     monkeypatch.setenv("DOCKCTL_TEST_CTRL_C", str(flag))
-    text = "name: ctrlc\nbatch_size: 1\nbase: {time_limit_s: 3, control: {variant: interrupted}}"
-    f = write(tmp_path, text + "\nsweep: {current.speed: [0.1, 0.2, 0.3]}\n")
-    args = ("--logs", "none", "--no-report", "-j", 1, "-q")
-    whole = tmp_path / "whole"
-    assert dockctl("run", f, "-o", whole, *args).returncode == 0
     flag.touch()
-    out = tmp_path / "run"
-    r = dockctl("run", f, "-o", out, *args)
-    assert r.returncode == 130, r.stderr
+    s = Scenario(time_limit_s=3.0, control={"variant": "interrupted"})
+    with pytest.raises(KeyboardInterrupt):
+        simulate([s], [1])
     assert not flag.exists()
-    assert json.loads((out / "summary.json").read_text())["campaign"]["complete"] is False
-    assert [row["outcome"] for row in cases(out)] == []
-    r = dockctl("run", f, "-o", out, "--resume", *args)
-    assert r.returncode == 0, r.stderr
-    assert cases(out) == cases(whole)
+    [r] = simulate([s], [1])  # and the next case is none the worse for it
+    assert r.outcome == "timeout"
+
+
+def test_a_plugin_s_cases_at_one_job_run_in_a_worker_that_a_crash_cannot_take_dockctl_with(
+    installed, tmp_path
+):
+    """Issue 45, item 9: at -j 1 the cases ran in dockctl's process, which a hook that kills
+    its process (as a crash in compiled code would) took with it, exit 137 and no summary."""
+    f = write(tmp_path, "name: dies\nbase: {time_limit_s: 3, control: {variant: dies}}\n")
+    out = tmp_path / "run"
+    r = dockctl("run", f, "-o", out, "--logs", "none", "--no-report", "-j", 1, "-q")
+    assert r.returncode == 3, r.stderr
+    [row] = cases(out)
+    assert row["outcome"] == "error" and "worker" in row["error"], row["error"]
 
 
 @pytest.mark.parametrize(

@@ -15,7 +15,7 @@ from dockctl.errors import DockctlError
 from dockctl.runner import Options
 from dockctl.runner import Run as _Run
 from dockctl.runner.batch import Executor, default_jobs
-from dockctl.runner.local import FinishingStops, Local, StopRequests
+from dockctl.runner.local import FinishingStops, Local, StopRequests, in_process
 
 Logs = Literal["all", "failures", "none"]
 
@@ -117,7 +117,7 @@ def execute(
     """A prepared run (runner.Run.open) executed and finished: its summary and report written,
     SIGINT and SIGTERM counted as requests to stop while it goes (in the main thread)."""
     try:
-        with _signals(StopRequests(immediate=jobs <= 1)) as stops:
+        with _signals(StopRequests(immediate=in_process(opened.campaign, jobs))) as stops:
             opened.execute(on_progress, lambda: stops.count)
     except DockctlError as exc:  # the run could not go on (a full disk): keep what finished
         _finished(opened, False, notify)

@@ -62,8 +62,11 @@ def preflight(name: str) -> list[str]:
 
 def law_time(name: str) -> float:
     """A plugin's slower law's time a call [s], measured on the probe (the best of
-    LAW_CALLS, after a first call that may compile or warm a cache); 0 for a built-in."""
-    return _probed(name)[1]
+    LAW_CALLS, after a first call that may compile or warm a cache); 0 for a built-in,
+    whose hooks are not called (that would load the core in the process that runs the
+    campaign)."""
+    c = controllers.controllers().get(name)
+    return 0.0 if c is None or c.builtin else _probed(name)[1]
 
 
 @functools.cache

@@ -22,7 +22,7 @@ from pathlib import Path
 from typing import Any
 
 from dockctl import prefork
-from dockctl.campaign import Cases, field_range
+from dockctl.campaign import Campaign, Cases, field_range
 from dockctl.prefork import die_with_parent
 from dockctl.runner.batch import _WORKER, Batch, Done, Plan, _init_worker, run_batch
 from dockctl.sim.timing import step_count
@@ -196,6 +196,17 @@ class FinishingStops:
         self.notify("writing the summary and report (Ctrl-C again skips the report)")
 
 
+def in_process(campaign: Campaign, jobs: int) -> bool:
+    """Whether a run's batches run in this process: one job, and only built-in controllers.
+    A plugin's cases run in a worker even at -j 1, where a hook that loops meets the batch
+    deadline and one that crashes loses its worker, not dockctl."""
+    from dockctl.campaign import controllers
+    from dockctl.runner.select import variants_flown
+
+    flown = [controllers.controllers().get(name) for name in variants_flown(campaign)]
+    return jobs <= 1 and all(c is None or c.builtin for c in flown)
+
+
 def execute(
     plan: Plan,
     batches: Iterable[Batch],
@@ -205,7 +216,7 @@ def execute(
     stops: Callable[[], int] = lambda: 0,
     meanwhile: Callable[[], None] = lambda: None,
 ) -> None:
-    """Run batches on up to jobs processes (in this process for jobs = 1); on_batch gets each.
+    """Run batches on up to jobs processes (in this process where in_process); on_batch gets each.
 
     notify hears of worker processes that died and batches that are run again. stops tells
     how often the run has been asked to stop (signal handlers count; see StopRequests): after
@@ -214,14 +225,14 @@ def execute(
     once while the workers simulate their first batches (this process is idle then).
     """
     batches = list(batches)
-    if jobs <= 1:
+    if in_process(plan.campaign, jobs):
         prefork.discard()
         _init_worker(plan)
         for b in batches:
             on_batch(run_batch(b))
         return
     # the workers load the compiled core while this process expands the campaign
-    pool = _Pool(plan, jobs, batches, on_batch, notify)
+    pool = _Pool(plan, max(jobs, 1), batches, on_batch, notify)
     try:
         _init_worker(plan)
         pool.share(_WORKER["cases"])
