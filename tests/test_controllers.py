@@ -13,6 +13,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 from commands import cases, dockctl, write
 
@@ -322,6 +323,21 @@ def test_a_hook_that_loops_or_crashes_at_the_probe_is_refused_not_a_hang(
     assert not out.exists()
     check = dockctl("check-controller", name)
     assert check.returncode == 1 and said in check.stdout
+
+
+def test_a_hook_that_reads_past_its_arrays_reaches_nothing_of_the_loop(installed, monkeypatch):
+    """Issue 45, item 11: the hooks were given views of the loop's records, and a plugin that
+    passes check-controller read the true state past its own with as_strided."""
+    from dockctl.sim.layout import STATE
+    from dockctl.sim.mission import simulate
+
+    at = (STATE.fields["x"][1] - STATE.fields["ctl_x"][1]) // 8  # the true north position
+    monkeypatch.setenv("DOCKCTL_TEST_TRUTH_AT", str(at))
+    s = Scenario(time_limit_s=0.5, record_rate_hz=100.0, control={"variant": "reads_past"})
+    [r] = simulate([s], [1], record=True)
+    T = r.trajectory
+    assert abs(T["x"][0]) > 1.0  # the start, metres from the DP point
+    assert not np.any(np.isclose(T["tau_r_cmd"][:10], T["x"][:10], rtol=0, atol=1e-6))
 
 
 def test_a_variant_or_parameters_no_controller_takes_are_located_errors(installed, tmp_path):

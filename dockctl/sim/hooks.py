@@ -258,13 +258,20 @@ def plugin_law(c, s, sig, addr: int) -> None:
     else:
         s.fresh1 = False
     law = law_at(addr)
-    status = law(
-        sig.ctl_obs.ctypes,
-        c.ctl_params.ctypes,
-        c.ctl_nominal.ctypes,
-        s.ctl_x.ctypes,
-        sig.ctl_tau.ctypes,
-    )
+    if c.variant == PLUGIN:
+        obs, params, nominal, x = _own_arrays(c, s, sig)
+        tau = sig.ctl_tau.copy()
+        status = law(obs.ctypes, params.ctypes, nominal.ctypes, x.ctypes, tau.ctypes)
+        s.ctl_x[:] = x
+        sig.ctl_tau[:] = tau
+    else:
+        status = law(
+            sig.ctl_obs.ctypes,
+            c.ctl_params.ctypes,
+            c.ctl_nominal.ctypes,
+            s.ctl_x.ctypes,
+            sig.ctl_tau.ctypes,
+        )
     if status == 0 and c.variant == PLUGIN:  # not the built-ins' (they run off a diverging state)
         for i in range(4):
             if not np.isfinite(sig.ctl_tau[i]):
@@ -286,6 +293,15 @@ def plugin_law(c, s, sig, addr: int) -> None:
 
 
 @njit
+def _own_arrays(c, s, sig) -> tuple:
+    """What a plugin's hook is given, as arrays of its own (its state and demand written back
+    after the call): reading or writing past them, as numpy's as_strided or a cfunc's carray
+    can, reaches nothing of the loop's records, where the truth is. The built-ins, the core's
+    own laws, are given the records' fields."""
+    return sig.ctl_obs.copy(), c.ctl_params.copy(), c.ctl_nominal.copy(), s.ctl_x.copy()
+
+
+@njit
 def _kept(x: np.ndarray, at: int, out: np.ndarray) -> None:
     """A channel the plugin keeps at offset at of its state x (none where at < 0)."""
     if at >= 0:
@@ -302,7 +318,13 @@ def plugin_rule(c, s, sig, addr: int, hook: int) -> int:
     if hook == SWITCH:
         sig.ctl_obs[PSI_REF] = sig.y[5]
     rule = rule_at(addr)
-    answer = rule(sig.ctl_obs.ctypes, c.ctl_params.ctypes, c.ctl_nominal.ctypes, s.ctl_x.ctypes)
+    if c.variant == PLUGIN:
+        obs, params, nominal, x = _own_arrays(c, s, sig)
+        answer = rule(obs.ctypes, params.ctypes, nominal.ctypes, x.ctypes)
+        s.ctl_x[:] = x
+        sig.ctl_obs[PSI_REF] = obs[PSI_REF]
+    else:
+        answer = rule(sig.ctl_obs.ctypes, c.ctl_params.ctypes, c.ctl_nominal.ctypes, s.ctl_x.ctypes)
     top = len(ABORT_CODES) - 1 if hook == ABORT else 1
     if answer < 0 or answer > top:
         _failed(c, s, hook, answer)
