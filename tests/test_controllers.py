@@ -249,12 +249,12 @@ def test_a_search_whose_worker_dies_stops_and_says_so(installed, tmp_path):
 def test_a_slow_controller_gives_the_same_cases_at_any_jobs(installed, tmp_path, monkeypatch):
     """Issue 45, item 8: a batch's deadline did not count a plugin's time a step, so that a
     correct but slow controller's batches were killed at -j 2 (their cases errors) and ran at
-    -j 1. Here the deadline is cut to 0.5 s a batch of two 5 s cases (1.7 s of sleeping)."""
+    -j 1. Here the deadline is cut to 0.5 s a batch of two 3 s cases (1.2 s of sleeping)."""
     from dockctl.runner import local
 
     monkeypatch.setattr(local, "DEADLINE_S", 0.5)
     monkeypatch.setattr(local, "S_PER_STEP", 0.0)
-    text = "name: slow\nbatch_size: 2\nbase: {time_limit_s: 5, control: {variant: slow}}\n"
+    text = "name: slow\nbatch_size: 2\nbase: {time_limit_s: 3, control: {variant: slow}}\n"
     text += "sweep: {current.speed: [0.1, 0.2, 0.3, 0.4]}\n"
     f = write(tmp_path, text)
     runs = {}
