@@ -447,7 +447,7 @@ def test_a_stopped_dask_worker_s_task_is_rerun_after_the_batch_deadline(tmp_path
     monkeypatch.setattr(daskexec, "run_batch", stop_once)
     monkeypatch.setattr(local, "DEADLINE_S", 3.0)
     monkeypatch.setattr(local, "S_PER_STEP", 0.0)
-    monkeypatch.setattr(daskexec, "DEADLINE_POLL_S", 0.5)
+    monkeypatch.setattr(daskexec, "POLL_EVERY_S", 0.5)
     c = campaign.load(write(tmp_path, CAMPAIGN.replace("cases: 24", "cases: 6"))).campaign
     plan = local.Plan(campaign=c, logs="none", log_dir=None)
     done, notes = [], []

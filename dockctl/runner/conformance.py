@@ -76,8 +76,7 @@ def _probed(name: str) -> tuple[tuple[Check, ...], float]:
     rather than a dockctl that hangs (a compiled loop ignores Ctrl-C) or dies with it."""
     c = controllers.controllers().get(name)
     if c is None or c.builtin or "fork" not in mp.get_all_start_methods():
-        checks = tuple(_static(name))
-        return checks, _timed(name) if all(k.ok for k in checks) else 0.0
+        return _measured(name)
     ctx = mp.get_context("fork")
     receive, send = ctx.Pipe(duplex=False)
     child = ctx.Process(target=_probe_child, args=(name, send, os.getpid()), daemon=True)
@@ -108,17 +107,21 @@ def _probe_child(name: str, send: Any, parent: int) -> None:
 
     die_with_parent(parent)
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent stops it
+    send.send(_measured(name))
+
+
+def _measured(name: str) -> tuple[tuple[Check, ...], float]:
+    """Checks 1 to 4 in this process, and, when they pass, a plugin's law time."""
     checks = tuple(_static(name))
-    send.send((checks, _timed(name) if all(k.ok for k in checks) else 0.0))
+    c = controllers.controllers().get(name)
+    passed = all(k.ok for k in checks) and c is not None and not c.builtin
+    return checks, _timed(c) if passed else 0.0
 
 
-def _timed(name: str) -> float:
+def _timed(c: controllers.Controller) -> float:
     from dockctl.sim import plugins
 
-    c = controllers.controllers().get(name)
-    if c is None or c.builtin:
-        return 0.0
-    loaded = plugins.load(name)
+    loaded = plugins.load(c.name)
     slowest = 0.0
     for i in (0, 1):
         arrays = probe_arrays(c)

@@ -54,8 +54,7 @@ from dockctl.runner.local import (
 WORKERS_S = 10.0  # a scheduler with no worker by then is an error
 FETCH_S = 10.0  # a finished task's result not fetched by then is on a worker that has gone
 WORKER_WAIT_S = 120.0  # a run whose every worker is gone waits this long for one (--worker-wait)
-WORKERS_POLL_S = 1.0  # the scheduler is asked which workers it has, and what they run, this often
-DEADLINE_POLL_S = 2.0  # or, for the deadlines alone, at most this often
+POLL_EVERY_S = 1.0  # the scheduler is asked which workers it has, and what they run, this often
 
 
 def batch_task(packed_plan: bytes, indices: Batch) -> Done:
@@ -272,12 +271,7 @@ class _Deadlines:
         self.client, self.notify, self.wait_s = client, notify, wait_s
         self.alone_since: float | None = None  # when the scheduler was last seen without workers
         self.limit_s = {f.key: deadline_s(len(b)) for f, b in futures.items()}
-        # at a tenth of the shortest deadline (a task's start is known that closely), and
-        # often enough that a scheduler left without workers is said within a second or so
-        self.every_s = min(
-            max(DEADLINE_POLL_S, min(self.limit_s.values(), default=0.0) / 10), WORKERS_POLL_S
-        )
-        self.next_poll = time.monotonic() + self.every_s
+        self.next_poll = time.monotonic() + POLL_EVERY_S
         self.seen: dict[tuple[Any, str], float] = {}  # (task, worker): when first processing
         self.killed: set[str] = set()  # workers past a deadline
         self.missed: dict[Any, float] = {}  # task: the deadline it missed [s]
@@ -286,7 +280,7 @@ class _Deadlines:
         now = time.monotonic()
         if now < self.next_poll:
             return
-        self.next_poll = now + self.every_s
+        self.next_poll = now + POLL_EVERY_S
         processing = self.client.processing()  # every worker's tasks: {} when none is left
         self._alone(processing, now)
         for worker, keys in processing.items():

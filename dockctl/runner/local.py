@@ -42,11 +42,11 @@ LAW_SLACK = 4.0
 def batch_deadline(plan: Plan) -> Callable[[int], float]:
     """The deadline [s] of a batch of n cases of plan's campaign, for whichever executor."""
     from dockctl.runner.conformance import law_time
-    from dockctl.runner.select import variants_flown
+    from dockctl.runner.select import plugins_flown
 
     c = plan.campaign
     case_steps = step_count(field_range(c, "time_limit_s")[1], field_range(c, "dt")[0])
-    per_step = S_PER_STEP + LAW_SLACK * max(map(law_time, variants_flown(c)), default=0.0)
+    per_step = S_PER_STEP + LAW_SLACK * max(map(law_time, plugins_flown(c)), default=0.0)
     return lambda n: DEADLINE_S + per_step * case_steps * n
 
 
@@ -200,11 +200,9 @@ def in_process(campaign: Campaign, jobs: int) -> bool:
     """Whether a run's batches run in this process: one job, and only built-in controllers.
     A plugin's cases run in a worker even at -j 1, where a hook that loops meets the batch
     deadline and one that crashes loses its worker, not dockctl."""
-    from dockctl.campaign import controllers
-    from dockctl.runner.select import variants_flown
+    from dockctl.runner.select import plugins_flown
 
-    flown = [controllers.controllers().get(name) for name in variants_flown(campaign)]
-    return jobs <= 1 and all(c is None or c.builtin for c in flown)
+    return jobs <= 1 and not plugins_flown(campaign)
 
 
 def execute(

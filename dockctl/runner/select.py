@@ -105,6 +105,11 @@ def variants_flown(c: Campaign) -> dict[str, tuple[str, ...]]:
     return chosen or {c.base.control.variant: ("base", "control", "variant")}
 
 
+def plugins_flown(c: Campaign) -> list[str]:
+    """The controllers a campaign's cases fly that are plugins, not the built-in two."""
+    return [name for name in variants_flown(c) if name not in BUILTIN]
+
+
 def controller_versions(c: Campaign) -> dict[str, str]:
     """Each controller the campaign flies, with its package and version (the summary's)."""
     return {name: version_of(name) for name in variants_flown(c)}
@@ -116,7 +121,7 @@ def controller_problems(ld: Loaded) -> list[str]:
     from dockctl.runner.conformance import preflight
 
     out = []
-    for name, where in variants_flown(ld.campaign).items():
-        if name not in BUILTIN:
-            out += [ld.source.locate(where, f"controller {name!r}: {p}") for p in preflight(name)]
+    flown = variants_flown(ld.campaign)
+    for name in plugins_flown(ld.campaign):
+        out += [ld.source.locate(flown[name], f"controller {name!r}: {p}") for p in preflight(name)]
     return out
