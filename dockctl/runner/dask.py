@@ -281,7 +281,10 @@ class _Deadlines:
         if now < self.next_poll:
             return
         self.next_poll = now + POLL_EVERY_S
-        processing = self.client.processing()  # every worker's tasks: {} when none is left
+        try:
+            processing = self.client.processing()  # every worker's tasks: {} when none is left
+        except OSError:  # CommClosedError: the scheduler went away while asked
+            raise SchedulerLost(self.client.scheduler.address) from None
         self._alone(processing, now)
         for worker, keys in processing.items():
             for key in keys:
