@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import io
 import json
+import os
 import shlex
 import subprocess
 import sys
@@ -213,3 +214,28 @@ def test_browser_helper_runs_as_a_script(tmp_path, sweep_run):
     cmd = [sys.executable, str(ROOT / "tests/browser.py"), str(out / "report.html")]
     r = subprocess.run([*cmd, str(tmp_path / "s.png")], capture_output=True, text=True)
     assert r.returncode == 0 and json.loads(r.stdout)["errors"] == []
+
+
+SCATTER = """
+import hashlib, sys
+from dockctl.report.figures import driver_scatter
+rows = [{"outcome": o, "params": {"a": 1.0, "b": 2.0}}
+        for o in ("docked", "timeout", "hard_landing", "tumbled", "lost_target")]
+print(hashlib.sha256(driver_scatter(rows, [{"param": "a"}, {"param": "b"}])).hexdigest())
+"""
+
+
+def test_a_figure_is_the_same_bytes_whatever_the_hash_seed():
+    # the outcomes overlap at one point, so the order they are drawn in shows in the pixels;
+    # a set's order of strings changes with PYTHONHASHSEED from one process to the next
+    digests = {
+        subprocess.run(
+            [sys.executable, "-c", SCATTER],
+            env={**os.environ, "PYTHONHASHSEED": str(seed)},
+            capture_output=True,
+            text=True,
+            check=True,
+        ).stdout
+        for seed in (1, 2, 3, 4)
+    }
+    assert len(digests) == 1

@@ -312,7 +312,7 @@ def driver_scatter(rows: list[dict[str, Any]], drivers: list[dict[str, Any]]) ->
     """The two strongest drivers against each other, each case coloured by its outcome."""
     p, q = drivers[0]["param"], drivers[1]["param"]
     fig, ax = figure(6.5, 4.6)
-    for outcome in sorted({r["outcome"] for r in rows}, key=lambda o: o not in SUCCESS):
+    for outcome in sorted({r["outcome"] for r in rows}, key=lambda o: (o not in SUCCESS, o)):
         pts = [r for r in rows if r["outcome"] == outcome]
         x = [_numeric(r["params"].get(p)) for r in pts]
         y = [_numeric(r["params"].get(q)) for r in pts]
