@@ -44,9 +44,9 @@ def main() -> None:
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, _quit)
     if sys.argv[1:2] == ["run"]:
-        from dockctl import prefork
+        from dockctl.runner import worker
 
-        prefork.start()  # its first worker loads the core while the CLI loads
+        worker.start()  # its first worker loads the core while the CLI loads
     from dockctl.cli.main import main as cli_main  # after the thread limits: numpy reads them
 
     signal.signal(signal.SIGINT, signal.default_int_handler)

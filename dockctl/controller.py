@@ -19,9 +19,11 @@ from typing import Any
 from dockctl.campaign.controllers import GROUP, Controller
 
 _FROM = {
-    **dict.fromkeys(("LAW", "RULE", "OBS", "NOMINAL", "TAU", "views", "rule_views"), "hooks"),
-    **dict.fromkeys(("MAX_PARAMS", "MAX_STATE", "N_NOMINAL", "N_OBS"), "layout"),
-    **dict.fromkeys(("Hooks", "PythonController"), "plugins"),
+    **dict.fromkeys(
+        ("LAW", "RULE", "OBS", "NOMINAL", "TAU", "views", "rule_views", "Hooks"), "core.hooks"
+    ),
+    **dict.fromkeys(("MAX_PARAMS", "MAX_STATE", "N_NOMINAL", "N_OBS"), "core.layout"),
+    "PythonController": "plugins",
 }
 __all__ = ["GROUP", "Controller", "index", *_FROM]
 
@@ -34,7 +36,7 @@ def __getattr__(name: str) -> Any:
 
 def index(name: str) -> int:
     """The position of an observation (OBS) or a nominal value (NOMINAL) in its array."""
-    from dockctl.sim.hooks import NOMINAL, OBS
+    from dockctl.sim.core.hooks import NOMINAL, OBS
 
     for table in (OBS, NOMINAL):
         for i, (n, _, _) in enumerate(table):

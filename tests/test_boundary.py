@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 from commands import dockctl, write
 
-from dockctl.runner.boundary import Search, grid_runs, search_all
+from dockctl.search.boundary import Search, grid_runs, search_all
 
 pytestmark = pytest.mark.slow  # searches of many runs
 

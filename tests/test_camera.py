@@ -3,11 +3,11 @@ import pytest
 
 from dockctl.campaign.camera import pattern_points
 from dockctl.campaign.scenario import Scenario
-from dockctl.sim import camera, docking
-from dockctl.sim.frames import rot_zyx
-from dockctl.sim.layout import PMAX, SIGNALS, STATE
+from dockctl.sim.core import camera, docking
+from dockctl.sim.core.frames import rot_zyx
+from dockctl.sim.core.layout import PMAX, SIGNALS, STATE
+from dockctl.sim.core.phases import reference_image
 from dockctl.sim.pack import pack
-from dockctl.sim.phases import reference_image
 
 rng = np.random.default_rng(7)
 
@@ -154,7 +154,7 @@ def test_with_30_percent_of_the_pattern_hidden_the_error_stays_within_1_cm_at_1_
 def test_a_lost_frame_sees_nothing_and_points_hide_at_their_rate():
     """frame_loss: a draw below it loses the frame; occlusion.per_frame: each point hidden when
     its draw is below it, about that share of the points over many frames."""
-    from dockctl.sim.layout import FRAME_FAIL, N_DRAWS
+    from dockctl.sim.core.layout import FRAME_FAIL, N_DRAWS
 
     c = pack([Scenario(camera={"frame_loss": 0.1, "occlusion": {"per_frame": 0.2}})])[0]
     x = np.zeros(12)

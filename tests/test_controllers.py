@@ -328,7 +328,7 @@ def test_a_hook_that_loops_or_crashes_at_the_probe_is_refused_not_a_hang(
 def test_a_hook_that_reads_past_its_arrays_reaches_nothing_of_the_loop(installed, monkeypatch):
     """Issue 45, item 11: the hooks were given views of the loop's records, and a plugin that
     passes check-controller read the true state past its own with as_strided."""
-    from dockctl.sim.layout import STATE
+    from dockctl.sim.core.layout import STATE
     from dockctl.sim.mission import simulate
 
     at = (STATE.fields["x"][1] - STATE.fields["ctl_x"][1]) // 8  # the true north position
@@ -392,7 +392,7 @@ def test_the_example_package_s_own_tests_pass(installed):
 
 
 def test_docs_list_every_observation_and_nominal_value_at_its_index():
-    from dockctl.sim.hooks import NOMINAL, OBS
+    from dockctl.sim.core.hooks import NOMINAL, OBS
 
     text = (ROOT / "docs" / "controllers.md").read_text()
     for table in (OBS, NOMINAL):
@@ -414,9 +414,18 @@ def test_the_built_in_controllers_are_plugins_declared_and_checked_like_any_othe
         "paper": "dockctl.campaign.controllers:PAPER",
         "robust": "dockctl.campaign.controllers:ROBUST",
     }
-    assert controllers.get("robust").hooks == "dockctl.sim.builtin:ROBUST"
+    assert controllers.get("robust").hooks == "dockctl.sim.core.builtin:ROBUST"
     r = dockctl("check-controller", "robust")
     assert r.returncode == 0, r.stdout
     lines = r.stdout.splitlines()
-    assert lines[1] == "ok   hooks: dockctl.sim.builtin:ROBUST: compiled (numba cfuncs)"
+    assert lines[1] == "ok   hooks: dockctl.sim.core.builtin:ROBUST: compiled (numba cfuncs)"
     assert lines[-1] == "robust: conforms"
+
+
+def test_the_built_in_declarations_name_the_core_s_state():
+    """campaign.controllers declares the built-ins' state size and kept channels without the
+    core; they are the offsets of sim.core.builtin_layout's BUILTIN_STATE."""
+    from dockctl.sim.core import builtin
+
+    for c in (controllers.PAPER, controllers.ROBUST):
+        assert (dict(c.channels), c.state_size) == (builtin.CHANNELS, builtin.STATE_SIZE)

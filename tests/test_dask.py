@@ -434,15 +434,15 @@ def test_a_stopped_dask_worker_s_task_is_rerun_after_the_batch_deadline(tmp_path
     flag = tmp_path / "stopped-once"
     real = daskexec.run_batch
 
-    def stop_once(indices):  # in a forked worker: the first batch stops it, mid-batch
+    def stop_once(worker, indices):  # in a forked worker: the first batch stops it, mid-batch
         try:
             fd = os.open(flag, os.O_CREAT | os.O_EXCL | os.O_WRONLY)
         except FileExistsError:
-            return real(indices)
+            return real(worker, indices)
         os.write(fd, str(os.getpid()).encode())
         os.close(fd)
         os.kill(os.getpid(), signal.SIGSTOP)
-        return real(indices)
+        return real(worker, indices)
 
     monkeypatch.setattr(daskexec, "run_batch", stop_once)
     monkeypatch.setattr(local, "DEADLINE_S", 3.0)

@@ -12,7 +12,7 @@ from commands import dockctl, write
 from scipy.stats import norm
 from scipy.stats import t as t_dist
 
-from dockctl.runner.rare import (
+from dockctl.search.rare import (
     brute_force_runs,
     importance_sampling,
     monte_carlo,

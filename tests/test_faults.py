@@ -11,9 +11,9 @@ from commands import dockctl, refused, write
 from mcap.reader import make_reader
 
 from dockctl.campaign.scenario import Scenario
-from dockctl.sim.layout import SIGNALS, STATE
+from dockctl.sim.core.layout import SIGNALS, STATE
+from dockctl.sim.core.thrusters import allocate
 from dockctl.sim.pack import pack
-from dockctl.sim.thrusters import allocate
 
 HALF = {"thruster": {"start_s": 1.0, "duration_s": 1.0, "thruster": 1, "efficiency": 0.5}}
 

@@ -27,8 +27,8 @@ from golden.record import NO_ENVELOPE, record, simulated
 
 from dockctl.campaign import Cases, load
 from dockctl.campaign.paths import with_overrides
+from dockctl.sim.core.channels import NAVIGATION_CHANNELS, SAMPLE_CHANNELS
 from dockctl.sim.mission import simulate
-from dockctl.sim.result import NAVIGATION_CHANNELS, SAMPLE_CHANNELS
 
 THRUST_CHANNELS = [f"thrust_{j + 1}" for j in range(8)]
 

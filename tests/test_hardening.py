@@ -126,8 +126,12 @@ def test_a_track_line_cut_by_a_crash_is_dropped_before_appending(tmp_path):
     assert r.stderr.splitlines()[0] == (
         f"{d / runs.TRACKS}: its last line was cut off (a crash while writing); dropped"
     )
-    lines = [json.loads(line) for line in (d / runs.TRACKS).read_text().splitlines()]
-    assert [t["index"] for t in lines][-2:] == [4, 5]  # every line whole, its batch again
+    # every line whole, its batch run again, in case order, each the run's that was never cut
+    clean = (run_dir / runs.TRACKS).read_bytes().splitlines()
+    lines = (d / runs.TRACKS).read_bytes().splitlines()
+    indices = [json.loads(line)["index"] for line in lines]
+    assert indices == sorted(indices) and indices[-2:] == [4, 5]
+    assert lines == [clean[i] for i in indices]
     assert cases(d) == cases(run_dir)
 
 
@@ -546,16 +550,16 @@ def _run_past_a_deadline(tmp_path, monkeypatch) -> list[str]:
 
 
 def test_a_stopped_worker_s_batch_is_retried_after_its_deadline(tmp_path, monkeypatch):
-    from dockctl.runner import local as executor
+    from dockctl.runner import batch
 
-    real, flag = executor.run_batch, tmp_path / "stopped-once"
+    real, flag = batch.run_batch, tmp_path / "stopped-once"
 
-    def stop_once(indices):  # in the forked worker: the first batch stops it, mid-batch
+    def stop_once(worker, indices):  # in the forked worker: the first batch stops it, mid-batch
         if _first_time(flag):
             os.kill(os.getpid(), signal.SIGSTOP)
-        return real(indices)
+        return real(worker, indices)
 
-    monkeypatch.setattr(executor, "run_batch", stop_once)
+    monkeypatch.setattr(batch, "run_batch", stop_once)
     notes = _run_past_a_deadline(tmp_path, monkeypatch)
     assert any("no result within the batch's deadline of 3 s" in m for m in notes), notes
     assert not alive(int(flag.read_text()))
@@ -608,18 +612,18 @@ def test_resume_retries_cases_in_error_when_asked(tmp_path, finished):
 def test_a_worker_stopped_halfway_through_sending_its_result_cannot_hang_the_run(
     tmp_path, monkeypatch
 ):
-    from dockctl.runner import local as executor
+    from dockctl.runner import worker
 
-    real, flag = executor._send, tmp_path / "stopped-once"
+    real, flag = worker.send, tmp_path / "stopped-once"
 
     def half_then_stop(out, message):  # in the forked worker
         if not _first_time(flag):  # the first result only
             return real(out, message)
-        data = executor.pickle.dumps(message)
-        os.write(out.fileno(), executor.struct.pack("<Q", len(data)) + data[: len(data) // 2])
+        data = worker.pickle.dumps(message)
+        os.write(out.fileno(), worker.struct.pack("<Q", len(data)) + data[: len(data) // 2])
         os.kill(os.getpid(), signal.SIGSTOP)
 
-    monkeypatch.setattr(executor, "_send", half_then_stop)
+    monkeypatch.setattr(worker, "send", half_then_stop)
     notes = _run_past_a_deadline(tmp_path, monkeypatch)
     assert any("deadline of 3 s" in m for m in notes), notes
 

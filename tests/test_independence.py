@@ -4,8 +4,11 @@
 from __future__ import annotations
 
 import json
+import os
+import shutil
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 from commands import cases, dockctl, write
@@ -91,11 +94,54 @@ def test_a_second_process_loads_the_core_from_the_cache():
     it): another process finds every entry point there and compiles nothing."""
     code = (
         "from dockctl.sim import mission\n"
+        "from dockctl.sim.core import loop\n"
         "mission.warm()\n"
-        "fs = mission.ENTRY_POINTS\n"
+        "fs = loop.ENTRY_POINTS\n"
         "print(sum(sum(f.stats.cache_hits.values()) for f in fs),"
         " sum(sum(f.stats.cache_misses.values()) for f in fs))\n"
     )
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=600)
     hits, misses = map(int, r.stdout.split())
     assert (hits, misses) == (3, 0), r.stderr
+
+
+HOOK = """
+from numba import cfunc
+from dockctl.controller import LAW, views
+
+
+@cfunc(LAW, cache=True)
+def law(obs, params, nominal, state, tau):
+    o, p, n, x, t = views(obs, params, nominal, state, tau)
+    t[0] = 1.0
+    return 0
+
+
+print(law.cache_hits)
+"""
+
+
+def test_a_plugin_s_cached_hooks_compile_again_with_a_new_core(tmp_path):
+    """A plugin's cached cfuncs inline the core's views and name its modules: loaded under
+    another core (here a copy of the package with an edited core module) they compile
+    again, where numba alone would load them, stamped by the plugin's source only."""
+    (tmp_path / "plugin_hook.py").write_text(HOOK)
+    package = Path(__file__).resolve().parent.parent / "dockctl"
+    shutil.copytree(
+        package, tmp_path / "new" / "dockctl", ignore=shutil.ignore_patterns("__pycache__")
+    )
+    with (tmp_path / "new" / "dockctl" / "sim" / "core" / "robust.py").open("a") as f:
+        f.write("# a new core\n")
+
+    def hits(*path) -> int:
+        env = {**os.environ, "XDG_CACHE_HOME": str(tmp_path / "cache")} if path else None
+        code = "import sys; sys.path[:0] = sys.argv[1:]; import plugin_hook"
+        args = [sys.executable, "-c", code, str(tmp_path), *map(str, path)]
+        r = subprocess.run(args, capture_output=True, text=True, timeout=600, env=env)
+        assert r.returncode == 0, r.stderr
+        return int(r.stdout)
+
+    assert (hits(), hits()) == (0, 1)  # compiled, then loaded from its cache
+    assert hits(tmp_path / "new") == 0
+    # and the new core's own functions went where the core is kept by its stamp (sim.core.jit)
+    assert len(list((tmp_path / "cache").glob("dockctl-core-*"))) == 1

@@ -6,6 +6,9 @@ from __future__ import annotations
 import ast
 import importlib.util
 import re
+import shutil
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -13,8 +16,9 @@ import pytest
 ROOT = Path(__file__).resolve().parent.parent
 PACKAGE = ROOT / "dockctl"
 # each package may import those before it in this order (and the shared base modules)
-LAYERS = ("campaign", "sim", "logs", "report", "runner", "api", "cli")
-BASE = {"dockctl", "dockctl.errors", "dockctl.fsutil"}
+LAYERS = ("campaign", "sim", "logs", "report", "runner", "search", "api", "cli")
+BASE = {"dockctl", "dockctl.errors", "dockctl.fsutil", "dockctl.limits"}
+CORE = PACKAGE / "sim" / "core"  # what numba compiles (sim/core/__init__.py)
 
 
 def _modules() -> list[Path]:
@@ -43,13 +47,124 @@ def test_a_package_imports_only_the_packages_below_it(path):
     rel = path.relative_to(ROOT).with_suffix("")
     own = _layer(".".join(rel.parts))
     if own is None:  # the base modules and the entry point
-        allowed = set() if rel.name in ("errors", "fsutil") else set(LAYERS)
+        allowed = set() if rel.name in ("errors", "fsutil", "limits") else set(LAYERS)
     else:
         allowed = set(LAYERS[: LAYERS.index(own) + 1])
     bad = sorted(
         m for m in _imports(path) if _layer(m) not in allowed and m not in BASE and _layer(m)
     )
     assert not bad, f"{rel} may import {sorted(allowed)} only, imports {bad}"
+
+
+def _third_party(path: Path) -> set[str]:
+    """The modules outside the standard library a file imports, at any depth."""
+    out = set()
+    for node in ast.walk(ast.parse(path.read_text())):
+        if isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+            out.add(node.module)
+        elif isinstance(node, ast.Import):
+            out.update(a.name for a in node.names)
+    return {m for m in out if m.split(".")[0] not in sys.stdlib_module_names}
+
+
+@pytest.mark.parametrize("path", sorted(CORE.glob("*.py")), ids=lambda p: p.name)
+def test_the_compiled_core_imports_only_numpy_numba_itself_and_the_limits(path):
+    def allowed(m: str) -> bool:
+        top = m.split(".")[0]
+        return (
+            top in ("numpy", "numba")
+            or m in ("dockctl.limits", "dockctl.sim.core")
+            or (m.startswith("dockctl.sim.core."))
+        )
+
+    assert not sorted(m for m in _third_party(path) if not allowed(m))
+
+
+def test_the_limits_import_nothing_but_the_standard_library():
+    assert _third_party(PACKAGE / "limits.py") == set()
+
+
+STAMP = """
+import sys
+sys.path.insert(0, sys.argv[1])
+from dockctl.sim.core import jit
+print(jit._sources_stamp())
+"""
+
+
+def test_only_an_edit_of_the_core_or_the_limits_recompiles_the_core(tmp_path):
+    """The cache stamp (sim/core/jit.py) of a copy of the package, edited one module at a time:
+    a summary row, the scenario models and the loop's Python driver leave it as it is."""
+    copy = tmp_path / "dockctl"
+    shutil.copytree(PACKAGE, copy, ignore=shutil.ignore_patterns("__pycache__"))
+
+    def stamp() -> str:
+        r = subprocess.run([sys.executable, "-c", STAMP, str(tmp_path)], capture_output=True)
+        assert r.returncode == 0, r.stderr
+        return r.stdout.decode().strip()
+
+    def edited(rel: str) -> str:
+        with (copy / rel).open("a") as f:
+            f.write("# an edit\n")
+        return stamp()
+
+    first = stamp()
+    for rel in ("sim/row.py", "sim/mission.py", "campaign/vehicle.py", "report/table.py"):
+        assert edited(rel) == first, rel
+    core = edited("sim/core/robust.py")
+    assert core != first
+    assert edited("limits.py") != core
+
+
+def _module_graph() -> dict[str, set[str]]:
+    """Each dockctl module and the dockctl modules it imports; `from pkg import mod` is an
+    import of mod (the package is being imported already)."""
+    names = {}
+    for path in _modules():
+        parts = path.relative_to(ROOT).with_suffix("").parts
+        names[".".join(parts[:-1] if parts[-1] == "__init__" else parts)] = path
+    graph = {}
+    for name, path in names.items():
+        out = set()
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+                for a in node.names:
+                    sub = f"{node.module}.{a.name}"
+                    out.add(sub if sub in names else node.module)
+            elif isinstance(node, ast.Import):
+                out.update(a.name for a in node.names)
+        graph[name] = {m for m in out if m in names and m not in (name, "dockctl")}
+    return graph
+
+
+def test_the_import_graph_has_no_circle():
+    graph, state, circles = _module_graph(), {}, []
+
+    def visit(m: str, path: list[str]) -> None:
+        state[m] = "open"
+        for n in sorted(graph[m]):
+            if state.get(n) == "open":
+                circles.append(" -> ".join([*path[path.index(n) :], n]))
+            elif n not in state:
+                visit(n, [*path, n])
+        state[m] = "done"
+
+    for m in sorted(graph):
+        if m not in state:
+            visit(m, [m])
+    assert not circles
+
+
+def test_no_module_imports_another_s_private_names():
+    """A leading underscore is a module's own: state shared across modules goes through a
+    public name (an object passed, as runner.batch.Worker), never a private global."""
+    private = []
+    for path in _modules():
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.ImportFrom) and (node.module or "").startswith("dockctl"):
+                names = [a.name for a in node.names if a.name.startswith("_") and a.name[1] != "_"]
+                private += [f"{path.relative_to(ROOT)}: {node.module}.{n}" for n in names]
+    assert not private
 
 
 def test_only_the_command_line_prints():

@@ -4,7 +4,8 @@ from conftest import PAPER_DOCKING
 
 from dockctl.campaign.paths import with_overrides
 from dockctl.campaign.scenario import Scenario
-from dockctl.sim.mission import CHANNEL_NAMES, simulate, simulate_packed
+from dockctl.sim.core.channels import CHANNEL_NAMES
+from dockctl.sim.mission import simulate, simulate_packed
 from dockctl.sim.pack import pack
 
 

@@ -13,9 +13,9 @@ import pytest
 from commands import dockctl
 
 from dockctl.campaign.scenario import Scenario
+from dockctl.sim.core.robust import pitch_recovery
 from dockctl.sim.mission import simulate
 from dockctl.sim.pack import pack
-from dockctl.sim.robust import pitch_recovery
 
 SCENARIOS = Path(__file__).resolve().parent.parent / "scenarios"
 AT_SEA_STEP_2 = {  # the robust variant's step-2 parameters of at_sea.yaml

@@ -16,7 +16,7 @@ from dockctl.campaign import Campaign, Cases
 from dockctl.campaign.load import load
 from dockctl.campaign.paths import SCENARIO_LEAVES, get_path
 from dockctl.campaign.scenario import Scenario
-from dockctl.sim.layout import CONSTANTS
+from dockctl.sim.core.layout import CONSTANTS
 from dockctl.sim.pack import pack, pack_columns
 from dockctl.sim.parts import COLUMNWISE, PARTS
 

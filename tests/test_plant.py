@@ -2,9 +2,9 @@ import numpy as np
 import pytest
 
 from dockctl.campaign.scenario import Scenario
-from dockctl.sim.frames import rot_zyx, wrap
+from dockctl.sim.core.frames import rot_zyx, wrap
+from dockctl.sim.core.plant import coriolis, kinetic_energy, rhs, rk4_step
 from dockctl.sim.pack import pack
-from dockctl.sim.plant import coriolis, kinetic_energy, rhs, rk4_step
 
 rng = np.random.default_rng(42)
 

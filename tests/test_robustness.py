@@ -15,7 +15,7 @@ from mcap.reader import make_reader
 from procs import children
 
 from dockctl import campaign
-from dockctl.runner import local as executor
+from dockctl.runner import batch
 from dockctl.runner.batch import Plan
 from dockctl.runner.local import execute
 
@@ -225,7 +225,7 @@ def test_sigint_leaves_valid_files_and_resume_gives_the_uninterrupted_cases(
     assert resumed["campaign"]["complete"] is True
     assert (out / "cases.parquet").read_bytes() == (uninterrupted / "cases.parquet").read_bytes()
     assert len(list((out / "logs").glob("*.mcap"))) == 12
-    assert sorted(json.loads(x)["index"] for x in (out / "tracks.jsonl").open()) == list(range(12))
+    assert (out / "tracks.jsonl").read_bytes() == (uninterrupted / "tracks.jsonl").read_bytes()
 
 
 def test_sigterm_is_handled_like_sigint(tmp_path):
@@ -279,7 +279,7 @@ def _plan(tmp_path, text):
 def test_a_batch_whose_worker_always_dies_is_recorded_as_error(tmp_path, monkeypatch):
     plan, n = _plan(tmp_path, SLOW)
     monkeypatch.setattr(
-        executor, "run_batch", lambda indices: os._exit(7)
+        batch, "run_batch", lambda worker, indices: os._exit(7)
     )  # forked workers inherit it
     done, notes = [], []
     execute(plan, plan.batches(n)[:2], 2, done.append, notes.append)

@@ -15,7 +15,7 @@ from dockctl.campaign import Cases, case_seed
 from dockctl.campaign.load import load
 from dockctl.campaign.seeds import spawned_seeds
 from dockctl.runner import batch
-from dockctl.sim import plugins
+from dockctl.sim import mission
 from dockctl.sim.pack import pack
 from dockctl.sim.row import case_row
 
@@ -31,16 +31,14 @@ def _one_at_a_time(plan: batch.Plan, cases: Cases, indices: list[int]) -> pa.Rec
     scenarios = [cases.scenario(c) for c in specs]
     rows = []
     for c, s, k in zip(specs, scenarios, pack(scenarios), strict=True):
-        r = plugins.simulate(k, c.seed, False, s.control.variant)
+        r = mission.simulate_variant(k, c.seed, False, s.control.variant)
         ctl = batch.controller_of(s.control.variant)
         rows.append((c.index, case_row(c.id, cases.params(c, s), c.seed, r, None, ctl)))
     return plan.table.batch(rows)
 
 
 def _batched(plan: batch.Plan, indices: list[int]) -> batch.Done:
-    batch._WORKER.clear()
-    batch._init_worker(plan)
-    return batch.run_batch(indices)
+    return batch.run_batch(batch.Worker.of(plan), indices)
 
 
 # campaigns whose cases end in most outcomes, with and without thrusters, noise and the
@@ -109,14 +107,14 @@ def test_a_batch_of_every_landing_gives_the_bytes_of_its_cases(name, tmp_path):
 def test_a_case_that_raises_is_an_error_row_and_its_batch_goes_on(monkeypatch):
     campaign = load(ROOT / "scenarios" / "smoke.yaml").campaign
     plan = batch.Plan(campaign, "none", None)
-    flown = plugins.fly
+    flown = mission.fly_variant
 
     def fly(cs, ss, sigs, seed, variant, plan):
         if seed == Cases(campaign).seed(1):
             raise ZeroDivisionError("a stand-in for a case that fails")
         flown(cs, ss, sigs, seed, variant, plan)
 
-    monkeypatch.setattr(plugins, "fly", fly)
+    monkeypatch.setattr(mission, "fly_variant", fly)
     rows = plan.table.rows(_batched(plan, [0, 1, 2]).rows)
     assert [r["outcome"] for _, r in rows] == ["docked", "error", "docked"]
     assert (

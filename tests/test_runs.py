@@ -107,27 +107,27 @@ def test_two_runs_cannot_write_one_directory(tmp_path):
 
 ADOPTED = """\
 import sys
-from dockctl import prefork
-prefork.start()
-[(forked, _, _)] = prefork._FORKED
+from dockctl.runner import worker
+worker.start()
+[(forked, _, _)] = worker._FORKED
 from dockctl.runner import local
 started = []
 init = local._Worker.__init__
-def watched(self, ctx, plan):
-    init(self, ctx, plan)
+def watched(self, ctx, plan, cases):
+    init(self, ctx, plan, cases)
     started.append(self.proc.pid)
 local._Worker.__init__ = watched
 from dockctl.cli.main import invoke
 
 code = invoke(sys.argv[1:])
 forked.join(10)
-print(code, [pid == forked.pid for pid in started], prefork._FORKED, forked.exitcode is not None)
+print(code, [pid == forked.pid for pid in started], worker._FORKED, forked.exitcode is not None)
 """
 
 
 @pytest.mark.parametrize("jobs", ["1", "2"])
 def test_the_worker_forked_as_the_command_starts_is_the_run_s_first(tmp_path, jobs):
-    """`dockctl run` forks its first worker before loading the CLI (dockctl.prefork): the
+    """`dockctl run` forks its first worker before loading the CLI (runner.worker.start): the
     pool adopts it, or a run in this process ends it, and the table is the same."""
     f = write(tmp_path, QUICK)
     args = ["run", str(f), "-o", str(tmp_path / jobs), "-q", "--no-report", "-j", jobs]

@@ -18,8 +18,8 @@ from dockctl import runner as runs
 from dockctl.report import table as tables
 from dockctl.runner import journal
 from dockctl.runner.local import Local
+from dockctl.sim.core.vehicle import ACTUATORS
 from dockctl.sim.row import error_row
-from dockctl.sim.vehicle import ACTUATORS
 
 SWEPT = """\
 name: kinds

@@ -8,10 +8,10 @@ import pytest
 from commands import cases, dockctl, refused, write
 
 from dockctl.campaign.scenario import Scenario
-from dockctl.sim.layout import SIGNALS, STATE
+from dockctl.sim.core.layout import SIGNALS, STATE
+from dockctl.sim.core.thrusters import allocate
 from dockctl.sim.mission import simulate
 from dockctl.sim.pack import pack
-from dockctl.sim.thrusters import allocate
 
 ACTUATED = [0, 2, 3, 5]
 

@@ -17,9 +17,9 @@ from dockctl.campaign.vehicle import (
     rigid_body_mass,
     vehicle_model,
 )
+from dockctl.sim.core.vehicle import true_docking_theta, true_predock_theta
 from dockctl.sim.mission import simulate
 from dockctl.sim.pack import pack
-from dockctl.sim.vehicle import true_docking_theta, true_predock_theta
 
 HOME_I = vehicle_model()
 

@@ -13,11 +13,11 @@ from commands import cases, dockctl
 
 from dockctl.campaign.camera import WATER_PRESETS, Water
 from dockctl.campaign.scenario import Scenario
-from dockctl.sim import camera, detection
-from dockctl.sim.frames import rot_zyx
-from dockctl.sim.layout import FRAME_FAIL, N_DRAWS, PMAX, POINT_OUTLIER, SIGNALS, STATE
+from dockctl.sim.core import camera, detection
+from dockctl.sim.core.frames import rot_zyx
+from dockctl.sim.core.layout import FRAME_FAIL, N_DRAWS, PMAX, POINT_OUTLIER, SIGNALS, STATE
+from dockctl.sim.core.phases import reference_image
 from dockctl.sim.pack import pack
-from dockctl.sim.phases import reference_image
 
 SCENARIOS = Path(__file__).resolve().parent.parent / "scenarios"
 rng = np.random.default_rng(11)

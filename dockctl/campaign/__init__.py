@@ -15,7 +15,8 @@ from dockctl.campaign.cases import (
     case_seed,
     field_range,
 )
-from dockctl.campaign.load import Loaded, check_draws, from_source, load, validation_problems
+from dockctl.campaign.load import Loaded, check_draws, from_source, load
+from dockctl.campaign.located import validation_problems
 from dockctl.campaign.models import (
     MAX_CASES,
     Campaign,

@@ -9,7 +9,8 @@ import numpy as np
 from pydantic import Field
 
 from dockctl.campaign.base import Section as _Model
-from dockctl.campaign.sensors import MAX_OUTAGES, Windows
+from dockctl.campaign.sensors import Windows
+from dockctl.limits import MAX_OUTAGES
 
 
 class Pattern(_Model):

@@ -18,6 +18,7 @@ from typing import Any
 from pydantic import BaseModel, ValidationError
 
 from dockctl import __version__
+from dockctl.limits import CHANNELS_KEPT, MAX_PARAMS, MAX_STATE
 
 GROUP = "dockctl.controllers"
 BUILTIN = ("paper", "robust")
@@ -52,14 +53,14 @@ class Controller:
 
 # The built-in two, declared as any plugin is (dockctl's own entry points name them). Their
 # parameters are the scenario's sections (control, predock, docking), packed from the case's
-# constants (sim.pack); sim.builtin checks their state's numbers against its records.
+# constants (sim.pack); a test checks their state's numbers against the core's records.
 _KEPT = {"theta_hat": 3, "theta_v_hat": 9, "alpha": 69, "z": 71, "alpha2": 73, "z2": 76}
 
 
 def _builtin(name: str, description: str) -> Controller:
     return Controller(
         name,
-        hooks=f"dockctl.sim.builtin:{name.upper()}",
+        hooks=f"dockctl.sim.core.builtin:{name.upper()}",
         state_size=98,
         description=description,
         package="dockctl",
@@ -131,11 +132,6 @@ def declaration_problem(c: Controller) -> str:
     except Exception as exc:  # noqa: BLE001 - no defaults, or a field that is no number
         return f"params {c.params.__name__}: {_said(exc)}"
     return f"params: {n} numbers, at most {MAX_PARAMS}" if n > MAX_PARAMS else ""
-
-
-MAX_PARAMS, MAX_STATE = 128, 128  # sim.layout's (checked there)
-# what a controller may keep for the logs (Controller.channels), with each one's length
-CHANNELS_KEPT = {"theta_hat": 6, "theta_v_hat": 8, "alpha": 2, "z": 2, "alpha2": 3, "z2": 3}
 
 
 def flat(params: BaseModel) -> list[float]:

@@ -13,7 +13,8 @@ from typing import Literal
 from pydantic import Field
 
 from dockctl.campaign.base import Section as _Model
-from dockctl.campaign.propulsion import MAX_THRUSTERS, Propulsion
+from dockctl.campaign.propulsion import Propulsion
+from dockctl.limits import MAX_THRUSTERS
 
 KINDS = ("thruster", "usbl", "dvl", "camera")
 TITLES = {

@@ -5,17 +5,17 @@ case count). Every problem is one located line, all of them at once.
 
 from __future__ import annotations
 
-import re
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, get_args
+from typing import Any
 
-from pydantic import BaseModel, ValidationError
+from pydantic import ValidationError
 
 from dockctl.campaign import faults, vehicle, yamlsrc
 from dockctl.campaign.cases import Cases, case_count
 from dockctl.campaign.draws import draws_problem
+from dockctl.campaign.located import validation_problems
 from dockctl.campaign.models import Campaign, Choice, Normal
 from dockctl.campaign.paths import SCENARIO_LEAVES, Leaf, set_path
 from dockctl.campaign.scenario import Scenario
@@ -27,82 +27,6 @@ class Loaded:
     campaign: Campaign
     source: yamlsrc.Source
     text: str
-
-
-def _data_path(data: Any, loc: tuple) -> tuple:
-    """The part of a pydantic error location that exists in the data (drops union tags)."""
-    out, node = [], data
-    for part in loc:
-        in_dict = isinstance(node, dict) and part in node
-        in_list = isinstance(node, list) and isinstance(part, int) and 0 <= part < len(node)
-        if in_dict or in_list:
-            out.append(part)
-            node = node[part]
-    return tuple(out)
-
-
-def _model_at(loc: tuple, root: type[BaseModel] = Campaign) -> type[BaseModel] | None:
-    """The pydantic model whose fields live at loc inside a document of root's."""
-    model: Any = root
-    for part in loc:
-        if not (isinstance(model, type) and issubclass(model, BaseModel)):
-            return None
-        f = model.model_fields.get(part) if isinstance(part, str) else None
-        if f is None:
-            continue  # a union tag or a dict key
-        ann = f.annotation
-        candidates = [ann, *get_args(ann)]
-        model = next(
-            (c for c in candidates if isinstance(c, type) and issubclass(c, BaseModel)), None
-        )
-    return model if isinstance(model, type) and issubclass(model, BaseModel) else None
-
-
-def validation_problems(
-    exc: ValidationError,
-    src: yamlsrc.Source,
-    prefix: tuple = (),
-    root: type[BaseModel] = Campaign,
-) -> list[str]:
-    """One located line per pydantic error of a document of root's (a campaign's by
-    default)."""
-    lines = []
-    for err in exc.errors(include_url=False):
-        loc = (*prefix, *err["loc"])
-        path = _data_path(src.data, loc)
-        if err["type"] == "extra_forbidden":
-            key = str(loc[-1])
-            parent = _model_at(loc[:-1], root)
-            options = list(parent.model_fields) if parent else []
-            msg = f"unknown key {key!r}{yamlsrc.suggest(key, options)}"
-            lines.append(src.locate(path, msg, prefer_key=True))
-            continue
-        msg = err["msg"]
-        if err["type"] == "missing":
-            path = _data_path(src.data, loc[:-1])
-            if isinstance(loc[-1], int):  # a fixed-length list that is too short
-                msg = f"too few items (item {loc[-1]} is missing)"
-            else:
-                msg = f"missing required key {loc[-1]!r}"
-            lines.append(src.locate(path, msg) if path else f"{src.file}:1:1: {msg}")
-            continue
-        lines.append(src.locate(path, msg + _read_as_text(err)))
-    return lines
-
-
-def _read_as_text(err: dict) -> str:
-    """Why a number is text, when YAML read it so: YAML 1.1 takes 1e-3 (no dot) for a string."""
-    value = err.get("input")
-    m = re.fullmatch(r"([-+]?\d+)([eE][-+]?\d+)", value) if isinstance(value, str) else None
-    if m is None or not err["type"].startswith(("float", "int", "finite")):
-        return ""
-    e = m[2] if m[2][1] in "+-" else f"{m[2][0]}+{m[2][1:]}"  # YAML 1.1 wants its sign too
-    dotted = f"{m[1]}.0{e}"
-    plain = repr(float(value))
-    if "e" in plain and "." not in plain:  # 1e-12 itself: YAML would read it as text again
-        plain = plain.replace("e", ".0e")
-    other = "" if plain == dotted else f" or {plain}"
-    return f" (YAML reads {value}, with no dot, as text: write {dotted}{other})"
 
 
 def load(file: str | Path, overrides: Sequence[str] = ()) -> Loaded:
@@ -194,7 +118,9 @@ def from_source(src: yamlsrc.Source, text: str, problems: Sequence[str] = ()) ->
     try:
         campaign = Campaign.model_validate(src.data)
     except ValidationError as exc:
-        raise ScenarioError(_in_file_order(validation_problems(exc, src) + problems, src)) from None
+        raise ScenarioError(
+            _in_file_order(validation_problems(exc, src, root=Campaign) + problems, src)
+        ) from None
     problems += _check_values(campaign, src) + _vehicle_problems(src)
     problems += [] if problems else _fault_problems(campaign, src)
     problems += _sobol_problems(campaign, src)

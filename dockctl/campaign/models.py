@@ -8,12 +8,12 @@ from typing import Annotated, Any, Literal, Union
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
-from dockctl.campaign.propulsion import THRUSTER_NAMES
-from dockctl.campaign.scenario import OUTCOMES, Scenario
+from dockctl.campaign.scenario import Scenario
+from dockctl.limits import OUTCOMES, THRUSTER_NAMES
 
 MAX_CASES = 1_000_000
 
-# what max_saturated_fraction may name: the axes (sim.vehicle.ACTUATORS), then the thrusters
+# what max_saturated_fraction may name: the axes (sim.core.vehicle.ACTUATORS), then the thrusters
 SATURATION_NAMES = ("tau_u", "tau_w", "tau_p", "tau_r", *THRUSTER_NAMES)
 
 

@@ -10,6 +10,7 @@ from pydantic import Field, model_validator
 
 from dockctl.campaign.base import Floats
 from dockctl.campaign.base import Section as _Model
+from dockctl.limits import MAX_THRUSTERS
 
 
 class Thruster(_Model):
@@ -29,11 +30,6 @@ class Thruster(_Model):
         description="Reverse thrust limit (null: reverse_fraction of forward) [N].",
     )
     efficiency: float = Field(1.0, ge=0, le=1, description="Share of the thrust it delivers.")
-
-
-MAX_THRUSTERS = 8
-# each thruster's name in the summaries (its saturation), in the order of the layout
-THRUSTER_NAMES = tuple(f"thruster_{j + 1}" for j in range(MAX_THRUSTERS))
 
 
 class Propulsion(_Model):

@@ -18,23 +18,10 @@ from dockctl.campaign.camera import Camera, Water
 from dockctl.campaign.control import Control
 from dockctl.campaign.faults import Faults, fault_problem
 from dockctl.campaign.propulsion import Propulsion
-from dockctl.campaign.sensors import USBL_MAX_DELAY_STEPS, Navigation, Noise
+from dockctl.campaign.sensors import Navigation, Noise
+from dockctl.limits import DOCKING_PARAMS, PREDOCK_PARAMS, USBL_MAX_DELAY_STEPS
 
 MAX_STEPS = 10**9  # control steps of one case at most: an hour at dt = 3.6 us, days of compute
-
-# How a mission can end (model.md sec. 7); "running" is the loop's state before that.
-OUTCOMES = (
-    "running",
-    "docked",
-    "positioned",
-    "timeout",
-    "target_lost",
-    "diverged",
-    "missed_platform",
-    "hard_landing",
-    "tilted_landing",
-    "tumbled",
-)
 
 
 class CurrentVariation(_Model):
@@ -140,10 +127,6 @@ class Vehicle(_Model):
     mass_error: float = Field(0.0, gt=-0.5, lt=1.0, description="Relative change of M_RB and W.")
     added_mass_error: float = Field(0.0, gt=-0.9, lt=2.0, description="Relative change of M_A.")
     damping_error: float = Field(0.0, gt=-0.9, lt=2.0, description="Relative change of D.")
-
-
-PREDOCK_PARAMS = ("m_u", "m_v", "d_u", "m_r", "m_uv", "d_r")
-DOCKING_PARAMS = ("m_u", "d_u", "m_p", "m_vw", "d_p", "m_w", "m_v", "d_w")
 
 
 class PredockEstimates(_Model):

@@ -1,5 +1,5 @@
 """The navigation sections of a scenario: white noise, and the sensors of the filtered mode
-(model.md sec. 3; the filter is sim/navfilter.py)."""
+(model.md sec. 3; the filter is sim/core/navfilter.py)."""
 
 from __future__ import annotations
 
@@ -9,6 +9,7 @@ from pydantic import AfterValidator, Field
 
 from dockctl.campaign.base import Floats
 from dockctl.campaign.base import Section as _Model
+from dockctl.limits import MAX_OUTAGES
 
 
 class Noise(_Model):
@@ -18,10 +19,6 @@ class Noise(_Model):
     attitude_rad: float = Field(0.0, ge=0, le=1, description="phi, theta, psi [rad].")
     velocity_mps: float = Field(0.0, ge=0, le=1, description="u_r, v_r, w [m/s].")
     rate_radps: float = Field(0.0, ge=0, le=1, description="p, q, r [rad/s].")
-
-
-USBL_MAX_DELAY_STEPS = 64  # the navigation filter's history (sim.layout.NAV_HISTORY)
-MAX_OUTAGES = 4  # outage windows a sensor may have
 
 
 def _ordered(windows: list[tuple[float, float]]) -> list[tuple[float, float]]:
@@ -118,7 +115,7 @@ class Navigation(_Model):
 
     white: the truth plus the `noise` section's white noise on every channel at every step
     (no noise by default: the truth); ideal: the truth; filtered: the sensors below at their
-    own rates, fused by the navigation filter (sim/navfilter.py) into the state estimate.
+    own rates, fused by the navigation filter (sim/core/navfilter.py) into the state estimate.
     """
 
     mode: Literal["white", "ideal", "filtered"] = Field(

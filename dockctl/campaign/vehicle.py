@@ -17,12 +17,13 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_valida
 
 from dockctl.campaign import yamlsrc
 from dockctl.campaign.base import Floats
-from dockctl.campaign.propulsion import MAX_THRUSTERS, Thruster, layout_problem
+from dockctl.campaign.located import validation_problems
+from dockctl.campaign.propulsion import Thruster, layout_problem
 from dockctl.errors import ScenarioError
+from dockctl.limits import MAX_THRUSTERS, G
 
 SHIPPED = Path(__file__).resolve().parent.parent / "vehicles"
 DEFAULT = "home_i"
-G = 9.81  # gravity [m/s^2]
 
 
 class Bounds(BaseModel):
@@ -148,8 +149,6 @@ def vehicle_model(ref: str = DEFAULT) -> VehicleModel:
 
 @functools.lru_cache(maxsize=16)
 def _load(path: str, stamp: int) -> VehicleModel:
-    from dockctl.campaign.load import validation_problems  # the campaign's located errors
-
     src = yamlsrc.load(path)
     if not isinstance(src.data, dict):
         raise ScenarioError([f"{path}:1:1: a vehicle file must be a mapping of keys"])

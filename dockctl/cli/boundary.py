@@ -1,5 +1,5 @@
 """dockctl boundary: where along one axis a campaign's success probability crosses its levels,
-for each point of the other axes, found by a sequential search (run.boundary)."""
+for each point of the other axes, found by a sequential search (search.boundary)."""
 
 from __future__ import annotations
 
@@ -17,9 +17,9 @@ from dockctl.campaign import Campaign, load
 from dockctl.campaign.paths import SCENARIO_LEAVES, with_overrides
 from dockctl.cli import options as o
 from dockctl.cli.console import fail, out, write_output
-from dockctl.runner import boundary as b
 from dockctl.runner.batch import default_jobs
-from dockctl.runner.runs import Runs
+from dockctl.search import boundary as b
+from dockctl.search.runs import Runs
 from dockctl.sim.row import validation_problem
 
 BOUNDARY = "boundary.json"

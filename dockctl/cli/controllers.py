@@ -1,5 +1,5 @@
 """dockctl controllers and check-controller: the installed controllers, and a plugin's
-conformance (run.conformance)."""
+conformance (runner.conformance)."""
 
 from __future__ import annotations
 

@@ -1,6 +1,6 @@
 """dockctl estimate: a campaign's failure probability, by subset simulation (rates too small to
 sample), then importance sampling, or plain Monte-Carlo, with its interval, where the failures
-concentrate, and the runs it took (run.rare)."""
+concentrate, and the runs it took (search.rare)."""
 
 from __future__ import annotations
 
@@ -14,9 +14,9 @@ import typer
 from dockctl.campaign import Campaign, Case, Cases, case_seed, load
 from dockctl.cli import options as o
 from dockctl.cli.console import fail, out
-from dockctl.runner import rare
 from dockctl.runner.batch import default_jobs
-from dockctl.runner.runs import Runs
+from dockctl.search import rare
+from dockctl.search.runs import Runs
 
 Method = o.EstimateMethod
 SEARCHES = {"subset": rare.subset_simulation, "importance": rare.importance_sampling}

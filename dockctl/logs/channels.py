@@ -9,12 +9,11 @@ from importlib import resources
 
 import numpy as np
 
-from dockctl.campaign.propulsion import MAX_THRUSTERS
-from dockctl.campaign.scenario import DOCKING_PARAMS, PREDOCK_PARAMS
+from dockctl.limits import DOCKING_PARAMS, MAX_THRUSTERS, PREDOCK_PARAMS
 from dockctl.logs import cdr
 from dockctl.logs.mcap import McapFile
-from dockctl.sim.result import CHANNELS, NAVIGATION_CHANNELS
-from dockctl.sim.vehicle import ACTUATORS
+from dockctl.sim.core.channels import CHANNELS, NAVIGATION_CHANNELS
+from dockctl.sim.core.vehicle import ACTUATORS
 
 FOXGLOVE = json.loads(
     resources.files("dockctl").joinpath("data/foxglove_schemas.json").read_text("utf-8")

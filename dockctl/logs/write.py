@@ -22,9 +22,10 @@ import yaml
 from dockctl import __version__
 from dockctl.campaign import faults
 from dockctl.campaign.controllers import version_of
-from dockctl.campaign.scenario import DOCKING_PARAMS, PREDOCK_PARAMS, Scenario
+from dockctl.campaign.scenario import Scenario
 from dockctl.errors import LogError
 from dockctl.fsutil import atomic_write
+from dockctl.limits import ABORT_REASONS, DOCKING_PARAMS, PREDOCK_PARAMS
 from dockctl.logs import cdr
 from dockctl.logs.channels import (
     CUSTOM,
@@ -39,9 +40,9 @@ from dockctl.logs.channels import (
 )
 from dockctl.logs.mcap import McapFile
 from dockctl.logs.scene import scene_channel
-from dockctl.sim.result import ABORT_REASONS, CaseResult
+from dockctl.sim.core.vehicle import ACTUATORS
+from dockctl.sim.result import CaseResult
 from dockctl.sim.row import failure_reason
-from dockctl.sim.vehicle import ACTUATORS
 
 # a recorded sample's share of a log at most, measured at 50 Hz: 322 bytes with ideal sensors
 # (3600 s), 386 with the filtered mode's, whose samples are logged as they arrive (305 s)

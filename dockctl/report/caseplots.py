@@ -18,13 +18,13 @@ from typing import Any
 
 import numpy as np
 
-from dockctl.campaign.scenario import DOCKING_PARAMS, PREDOCK_PARAMS
 from dockctl.campaign.vehicle import DEFAULT, vehicle_model
 from dockctl.errors import ScenarioError
 from dockctl.fsutil import atomic_write
+from dockctl.limits import DOCKING_PARAMS, PREDOCK_PARAMS
 from dockctl.logs.read import read_series
 from dockctl.report.figures import DPI, figure
-from dockctl.sim.vehicle import ACTUATORS
+from dockctl.sim.core.vehicle import ACTUATORS
 
 Series = dict[str, dict[str, np.ndarray]]
 

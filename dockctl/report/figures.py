@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 
 from dockctl.report.metrics import axis_label
-from dockctl.sim.vehicle import ACTUATORS
+from dockctl.sim.core.vehicle import ACTUATORS
 
 DPI = 90
 SUCCESS = ("docked", "positioned")

@@ -10,9 +10,9 @@ from typing import Any
 
 import numpy as np
 
+from dockctl.sim.core.vehicle import ACTUATORS
 from dockctl.sim.row import ALL_OUTCOMES, FLOAT_DIGITS
 from dockctl.sim.row import rounded as _num
-from dockctl.sim.vehicle import ACTUATORS
 
 
 def wilson_interval(k: int, n: int, z: float = 1.959963984540054) -> tuple[float, float]:

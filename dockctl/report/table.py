@@ -10,7 +10,7 @@ field's type; a list or mapping as JSON text), `ACTUATOR.fraction`, `.duration_s
 the table with these names (runner.finished.write_csv).
 
 The schema carries, under the key `dockctl`, the run's campaign hash and each parameter's
-kind, so that a table (or a part of the journal, run.journal) is tied to its run.
+kind, so that a table (or a part of the journal, runner.journal) is tied to its run.
 """
 
 from __future__ import annotations
@@ -31,10 +31,10 @@ import pyarrow.parquet as pq
 from dockctl.campaign import Campaign
 from dockctl.campaign.models import MAX_CASES
 from dockctl.campaign.paths import SCENARIO_LEAVES
-from dockctl.campaign.propulsion import THRUSTER_NAMES
+from dockctl.limits import THRUSTER_NAMES
+from dockctl.sim.core.vehicle import ACTUATORS
 from dockctl.sim.result import MARGINS, SUCCESS_OUTCOMES
 from dockctl.sim.row import ALL_OUTCOMES, CaseRow, Margins, Saturation, value_range
-from dockctl.sim.vehicle import ACTUATORS
 
 
 class _PandasAbsent:

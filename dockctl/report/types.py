@@ -1,5 +1,5 @@
 """The shape of a run's summary (summary.json) as typed dicts: what report.summary builds,
-and what run.state checks a summary read back against, key by key, before anything renders it.
+and what runner.state checks a summary read back against, key by key, before anything renders it.
 Numbers are finite (a summary holds no NaN), counts are integers, and no key is missing or
 unknown."""
 

@@ -2,33 +2,32 @@
 
 Owns the directory (directory: names, lock, fresh or unique), its state files read back and
 checked (state), the journal of finished batches and its merge into the cases table
-(journal), what is recorded (recording), which cases run (select), the batches
-(batch: the executor protocol, a batch simulated and logged), the local executor (local) and
-the Dask one (dask), and the lifetime that ties them (lifetime: Run, Options,
-run_campaign). May import campaign, sim, logs and report; nothing of cli, and it prints
-nothing.
+(journal), what is recorded (recording), which cases run (select), the batches (batch: the
+executor protocol, a batch simulated and logged by the Worker that holds its run), worker
+processes (worker: every child's start, the first worker forked as `dockctl run` starts,
+the serving loop), the local executor (local) and the Dask one (dask, cluster), a plugin's
+conformance (conformance), and the lifetime that ties them (lifetime: Run, Options,
+run_campaign). May import campaign, sim, logs and report; nothing of search, api or cli,
+and it prints nothing. Its names load with their modules, at first use: `dockctl run`
+imports runner.worker to fork its first worker before anything heavy is loaded.
 """
 
-from dockctl.runner.directory import LOCK, MANIFEST, PARTS, RESOLVED, TRACKS, RunError
-from dockctl.runner.lifetime import Options, Run, run_campaign
-from dockctl.runner.recording import AUTO_LOGS_UP_TO, MAX_LOGS, recording_notices
-from dockctl.runner.select import select_failed, select_ids
-from dockctl.runner.state import campaign_hash
+from __future__ import annotations
 
-__all__ = [
-    "AUTO_LOGS_UP_TO",
-    "MAX_LOGS",
-    "PARTS",
-    "LOCK",
-    "MANIFEST",
-    "RESOLVED",
-    "TRACKS",
-    "Options",
-    "Run",
-    "RunError",
-    "campaign_hash",
-    "recording_notices",
-    "run_campaign",
-    "select_failed",
-    "select_ids",
-]
+import importlib
+from typing import Any
+
+_FROM = {
+    **dict.fromkeys(("LOCK", "MANIFEST", "PARTS", "RESOLVED", "TRACKS", "RunError"), "directory"),
+    **dict.fromkeys(("Options", "Run", "run_campaign"), "lifetime"),
+    **dict.fromkeys(("AUTO_LOGS_UP_TO", "MAX_LOGS", "recording_notices"), "recording"),
+    **dict.fromkeys(("select_failed", "select_ids"), "select"),
+    "campaign_hash": "state",
+}
+__all__ = sorted(_FROM)
+
+
+def __getattr__(name: str) -> Any:
+    if name in _FROM:
+        return getattr(importlib.import_module(f"dockctl.runner.{_FROM[name]}"), name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -6,7 +6,7 @@ A case's result depends only on its scenario and seed (the core simulates each c
 own), so neither the batches nor the number of workers change a number; the partition only
 spreads the work, and depends on the campaign alone so that a resumed run redoes the same
 batches. A case that raises is recorded as `error` and its batch goes on. Both executors
-(run.local, run.dask) run these batches.
+(runner.local, runner.dask) run these batches.
 """
 
 from __future__ import annotations
@@ -113,8 +113,8 @@ class Plan:
 
 
 class Executor(Protocol):
-    """Where a run's batches run: this machine's processes (run.local.Local) or a Dask cluster
-    (run.dask.Dask). Chosen once, when the run is built."""
+    """Where a run's batches run: this machine's processes (runner.local.Local) or a Dask cluster
+    (runner.dask.Dask). Chosen once, when the run is built."""
 
     def plan_for(self, plan: Plan, run_dir: Path, run_hash: str) -> Plan:
         """The plan as this executor's workers need it (made before the first batch)."""
@@ -142,13 +142,17 @@ def default_jobs() -> int:
     return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
 
 
-_WORKER: dict[str, Any] = {}
+@dataclass(frozen=True)
+class Worker:
+    """What a process that runs batches holds: the run's plan and its campaign expanded once
+    (made by the parent, or sent to a worker forked before it existed)."""
 
+    plan: Plan
+    cases: Cases
 
-def _init_worker(plan: Plan) -> None:
-    if _WORKER.get("plan") is not plan:
-        _WORKER["plan"] = plan
-        _WORKER["cases"] = Cases(plan.campaign)
+    @classmethod
+    def of(cls, plan: Plan) -> Worker:
+        return cls(plan, Cases(plan.campaign))
 
 
 def _writes_logs_here(plan: Plan) -> bool:
@@ -161,14 +165,13 @@ def _writes_logs_here(plan: Plan) -> bool:
         return False
 
 
-def run_batch(indices: Batch) -> Done:
-    """Simulate one batch: its rows, tracks and logs.
+def run_batch(worker: Worker, indices: Batch) -> Done:
+    """Simulate one batch of the worker's run: its rows, tracks and logs.
 
     If the batch raises, its cases are simulated one at a time, so that only the case that
     raises is recorded as an error.
     """
-    plan: Plan = _WORKER["plan"]
-    cases: Cases = _WORKER["cases"]
+    plan, cases = worker.plan, worker.cases
     specs = cases.batch(indices)
     try:
         return _simulate_and_log(plan, cases, specs)
@@ -196,9 +199,9 @@ def _error(c: Case, why: str) -> CaseRow:
 def _simulate_and_log(plan: Plan, cases: Cases, specs: list[Case]) -> Done:
     """The batch's cases: with plan.logs all, each recorded and its log written while its
     trajectory is in memory; else each unrecorded, its end state kept in an array of the
-    batch's and the rows made from those arrays (run.rows). --logs failures runs the cases
+    batch's and the rows made from those arrays (runner.rows). --logs failures runs the cases
     unrecorded, then the failed ones it keeps a log of again, recorded
-    (run.lifetime.Run._log_failures): the same bits. A case that raises is an error row."""
+    (runner.lifetime.Run._log_failures): the same bits. A case that raises is an error row."""
     if plan.logs == "all":
         scenarios = [cases.scenario(c) for c in specs]
         return Done.of(plan.table, _recorded(plan, cases, specs, scenarios, pack(scenarios)))
@@ -216,8 +219,8 @@ def _simulate_and_log(plan: Plan, cases: Cases, specs: list[Case]) -> Done:
 
 def _unrecorded(plan: Plan, specs, consts, variants, params) -> Done:
     """The cases flown unrecorded (params: the values each uses, by path) and their rows."""
-    from dockctl.sim import plugins  # the compiled core, only where it runs
-    from dockctl.sim.layout import SIGNALS, STATE
+    from dockctl.sim import mission  # the compiled core, only where it runs
+    from dockctl.sim.core.layout import SIGNALS, STATE
     from dockctl.sim.navigation import noise_plans
 
     states, sigs, blank = np.zeros(len(specs), STATE), np.zeros(1, SIGNALS), np.zeros(1, SIGNALS)
@@ -226,7 +229,9 @@ def _unrecorded(plan: Plan, specs, consts, variants, params) -> Done:
     for k, (c, variant) in enumerate(zip(specs, variants, strict=True)):
         sigs[:] = blank
         try:
-            plugins.fly(consts[k : k + 1], states[k : k + 1], sigs, c.seed, variant, plans[k])
+            mission.fly_variant(
+                consts[k : k + 1], states[k : k + 1], sigs, c.seed, variant, plans[k]
+            )
         except Exception:  # noqa: BLE001 - the case is an error row, its batch goes on
             errors[k] = _raised()
     for k in errors:  # its row gives the values it was given
@@ -240,12 +245,12 @@ def _unrecorded(plan: Plan, specs, consts, variants, params) -> Done:
 def _recorded(plan: Plan, cases: Cases, specs, scenarios, consts) -> list[tuple]:
     """Each case recorded, with its row, its track and (when the caller writes the logs)
     its log's bytes."""
-    from dockctl.sim import plugins
+    from dockctl.sim import mission
 
     here = _writes_logs_here(plan)
     out = []
     for c, s, k in zip(specs, scenarios, consts, strict=True):
-        r = plugins.simulate(k, c.seed, True, s.control.variant)
+        r = mission.simulate_variant(k, c.seed, True, s.control.variant)
         params = cases.params(c, s)
         log_path = f"logs/{c.id}.mcap"
         row = case_row(c.id, params, c.seed, r, log_path, controller_of(s.control.variant))

@@ -1,7 +1,7 @@
 """A Dask cluster for dockctl: its configuration, distributed's log lines kept quiet, and a
 local cluster (a LocalCluster of `jobs` worker processes) hosted by a child process of its own
 (_Host), so that it starts while dockctl loads the campaign and its workers are forked with
-the compiled core loaded. run.dask runs the batches on it, or on a user's scheduler.
+the compiled core loaded. runner.dask runs the batches on it, or on a user's scheduler.
 """
 
 from __future__ import annotations
@@ -17,9 +17,8 @@ import time
 from collections.abc import Callable, Iterator
 from typing import Any, NoReturn
 
-from dockctl import prefork
 from dockctl.errors import DockctlError
-from dockctl.prefork import die_with_parent
+from dockctl.runner.worker import die_with_parent, discard
 
 # A worker's own monitors share the cores with the simulation: the statistical profiler (a
 # stack sample every 10 ms), the event loop's tick check and memory and system sampling. A
@@ -76,7 +75,7 @@ def local_cluster(jobs: int, notify: Callable[[str], None]) -> Iterator[Callable
     address (and notifies its dashboard). Start it as early as possible: the host loads the
     compiled core once and starts the cluster, whose workers are forked from it with the core
     loaded, while this process goes on (loading the campaign, say) on the other core."""
-    prefork.discard()  # the cluster's workers run the cases
+    discard()  # the cluster's workers run the cases
     host = _Host(jobs)
     address: list[str] = []
 

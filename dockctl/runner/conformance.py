@@ -2,7 +2,7 @@
 checks, and the part of it (`preflight`) that `dockctl run` checks before any case runs.
 
 1. its declaration loads, with parameters of numbers and a state within the core's arrays;
-2. its hooks load: numba cfuncs of sim.hooks.LAW and RULE, or a PythonController;
+2. its hooks load: numba cfuncs of sim.core.hooks.LAW and RULE, or a PythonController;
 3. its sources read nothing they are not given: no import of dockctl beyond
    dockctl.controller, nor of what reaches into other objects (gc, inspect, ctypes, frames);
 4. each hook, on a probe observation, returns what the interface says (a finite demand of
@@ -103,10 +103,9 @@ def _probed(name: str) -> tuple[tuple[Check, ...], float]:
 
 
 def _probe_child(name: str, send: Any, parent: int) -> None:
-    from dockctl.prefork import die_with_parent
+    from dockctl.runner.worker import as_child
 
-    die_with_parent(parent)
-    signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent stops it
+    as_child(parent)  # the parent stops it
     send.send(_measured(name))
 
 
@@ -161,7 +160,9 @@ def _static(name: str) -> list[Check]:
     reads = [] if c.builtin else _reads_beyond(c)
     imported = "its sources import only dockctl.controller of dockctl"
     if c.builtin:  # its sources are the core's own laws
-        imported = "its hooks read records over their four arrays only (dockctl/sim/builtin.py)"
+        imported = (
+            "its hooks read records over their four arrays only (dockctl/sim/core/builtin.py)"
+        )
     out.append(Check("no truth", not reads, "; ".join(reads) or imported))
     out += _probe(c)
     return out
@@ -224,8 +225,8 @@ def _reaching(name: str) -> bool:
 def probe_arrays(c: controllers.Controller) -> list[np.ndarray]:
     """obs, params, nominal, state of a probe: 10 m short of the DP point, level, in a
     0.2 m/s current, the platform seen 1 m below; its defaults; the nominal HOME-I."""
-    from dockctl.sim.hooks import OBS
-    from dockctl.sim.layout import MAX_STATE
+    from dockctl.sim.core.hooks import OBS
+    from dockctl.sim.core.layout import MAX_STATE
     from dockctl.sim.pack import pack
 
     rec = pack([Scenario(control={"variant": c.name})])[0]
@@ -239,7 +240,7 @@ def probe_arrays(c: controllers.Controller) -> list[np.ndarray]:
 def _probe(c: controllers.Controller) -> list[Check]:
     """Each hook on the probe, called as the core calls it."""
     from dockctl.sim import plugins
-    from dockctl.sim.hooks import ABORT_CODES
+    from dockctl.sim.core.hooks import ABORT_CODES
 
     loaded = plugins.load(c.name)
     out = []

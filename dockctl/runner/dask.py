@@ -3,7 +3,7 @@ running scheduler (tcp://host:8786). The partition into batches is the local exe
 each batch is one task running the same code as a local worker process, so the cases are the
 same bytes whichever executor ran them.
 
-A local cluster runs in a child process of its own (run.cluster). A task whose worker dies is
+A local cluster runs in a child process of its own (runner.cluster). A task whose worker dies is
 rerun by the scheduler; a task that fails twice (its own error once retried, its workers dying
 or past its deadline) makes its cases `error` with the reason, as locally. A scheduler lost
 mid-run is an interruption: the cases that finished are kept, --resume runs the rest.
@@ -24,18 +24,8 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
-from dockctl import prefork
-from dockctl.campaign import Cases
 from dockctl.fsutil import atomic_write_text
-from dockctl.runner.batch import (
-    _WORKER,
-    TOKEN_FILE,
-    Batch,
-    Done,
-    Plan,
-    _init_worker,
-    run_batch,
-)
+from dockctl.runner.batch import TOKEN_FILE, Batch, Done, Plan, Worker, run_batch
 from dockctl.runner.cluster import (
     CLOSE_S,
     MISSING,
@@ -50,6 +40,7 @@ from dockctl.runner.local import (
     batch_deadline,
     remove_partial_logs,
 )
+from dockctl.runner.worker import discard as discard_forked
 
 WORKERS_S = 10.0  # a scheduler with no worker by then is an error
 FETCH_S = 10.0  # a finished task's result not fetched by then is on a worker that has gone
@@ -62,10 +53,12 @@ def batch_task(packed_plan: bytes, indices: Batch) -> Done:
     per worker and run. The plan travels with each task, pickled once by the client, rather
     than scattered once: a copy scattered to every worker is reduced to one by the scheduler's
     memory manager, and lost with that worker (and with it every task still to run)."""
-    if _WORKER.get("packed_plan") != packed_plan:
-        plan = pickle.loads(packed_plan)
-        _WORKER.update(packed_plan=packed_plan, plan=plan, cases=Cases(plan.campaign))
-    return run_batch(indices)
+    if not _HELD or _HELD[0][0] != packed_plan:
+        _HELD[:] = [(packed_plan, Worker.of(pickle.loads(packed_plan)))]
+    return run_batch(_HELD[0][1], indices)
+
+
+_HELD: list[tuple[bytes, Worker]] = []  # batch_task's plan and its worker, in a Dask worker
 
 
 @contextlib.contextmanager
@@ -103,7 +96,7 @@ def execute_dask(
     for them); on_batch gets each batch's rows as it finishes. A stop request cancels what
     has not finished and raises Interrupted, as a scheduler lost, or left without a worker
     for worker_wait_s, does."""
-    prefork.discard()  # Dask's workers run the cases
+    discard_forked()  # Dask's workers run the cases
     if scheduler is None:
         with local_cluster(jobs, notify) as address:
             scheduler = address()
@@ -118,7 +111,7 @@ def execute_dask(
     client = _client(scheduler)
     futures = {}
     try:
-        _init_worker(plan)  # the cases, for the rows of failed tasks
+        here = Worker.of(plan)  # the cases, for the rows of failed tasks
         packed = pickle.dumps(plan)
         futures = {client.submit(batch_task, packed, b, retries=1, pure=False): b for b in batches}
         meanwhile()
@@ -127,7 +120,7 @@ def execute_dask(
         while not pending.is_empty():
             if stops():
                 raise Interrupted()
-            _collect(pending, futures, client, scheduler, deadlines, on_batch)
+            _collect(pending, futures, client, here, scheduler, deadlines, on_batch)
             deadlines.check()
             time.sleep(POLL_S / 4)
     except (SchedulerLost, WorkersGone) as exc:
@@ -145,7 +138,9 @@ def execute_dask(
             client.close(timeout=CLOSE_S)
 
 
-def _collect(pending, futures, client, scheduler: str, deadlines: _Deadlines, on_batch) -> None:
+def _collect(
+    pending, futures, client, here: Worker, scheduler: str, deadlines: _Deadlines, on_batch
+) -> None:
     """The rows of the tasks that finished since last asked, to on_batch; a task whose result
     went with its worker back into pending (the scheduler runs it again)."""
     for fut in pending.next_batch(block=False):
@@ -153,7 +148,7 @@ def _collect(pending, futures, client, scheduler: str, deadlines: _Deadlines, on
             raise SchedulerLost(scheduler)
         done = None
         if fut.status in ("finished", "error"):  # not lost with a worker since
-            done = _rows(fut, futures[fut], scheduler, deadlines.missed.get(fut.key))
+            done = _rows(fut, futures[fut], here, scheduler, deadlines.missed.get(fut.key))
         if done is None:
             pending.add(fut)
         else:
@@ -217,7 +212,7 @@ def _client(address: str) -> Any:
 
 @dataclass(frozen=True)
 class Dask:
-    """The Dask executor (run.batch.Executor): a running scheduler's workers, or a local
+    """The Dask executor (runner.batch.Executor): a running scheduler's workers, or a local
     cluster of jobs workers started for the run. logs_via: where logs are written (Plan)."""
 
     jobs: int
@@ -255,7 +250,7 @@ class Dask:
 
 
 class _Deadlines:
-    """A batch's task gets a local batch's deadline (run.local.batch_deadline), counted from
+    """A batch's task gets a local batch's deadline (runner.local.batch_deadline), counted from
     when the scheduler first shows it processing on a worker. A worker past it (stopped,
     hung) has its process killed by its nanny, which starts another; the scheduler counts it
     as a failure of the task, which runs once more, then its cases are errors, as locally."""
@@ -324,7 +319,9 @@ def _kill_worker_process(dask_worker: Any) -> None:
     os.kill(dask_worker.process.pid, signal.SIGKILL)
 
 
-def _rows(fut, batch: Batch, scheduler: str, missed_s: float | None = None) -> Done | None:
+def _rows(
+    fut, batch: Batch, here: Worker, scheduler: str, missed_s: float | None = None
+) -> Done | None:
     """The batch's rows, or error rows with the reason when its task failed (SchedulerLost
     when its result cannot be fetched; None when it does not come within FETCH_S: the worker
     that holds it has gone, and the task is to run again)."""
@@ -340,5 +337,4 @@ def _rows(fut, batch: Batch, scheduler: str, missed_s: float | None = None) -> D
         why = f"its Dask task failed twice ({type(exc).__name__}: {exc})"
         if missed_s is not None:
             why = f"no result within the batch's deadline of {missed_s:.0f} s, twice"
-        cases = _WORKER["cases"]  # expanded in this process by execute_dask
-        return Done.errors(_WORKER["plan"], cases, batch, why)
+        return Done.errors(here.plan, here.cases, batch, why)

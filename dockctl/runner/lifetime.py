@@ -14,6 +14,7 @@ can act on raise RunError.
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import json
 import os
@@ -28,7 +29,7 @@ import yaml
 from dockctl import __version__
 from dockctl.campaign import Campaign, Cases, case_count
 from dockctl.errors import DockctlError
-from dockctl.fsutil import append_synced, atomic_write_text
+from dockctl.fsutil import append_synced, atomic_write, atomic_write_text
 from dockctl.report.html import preload, write_report
 from dockctl.report.summary import build_summary, write_summary
 from dockctl.report.table import TABLE, Layout, Table
@@ -69,7 +70,7 @@ class Options:
 
 @dataclass
 class Run:
-    """A run directory and what it knows of the cases it has finished (run.journal.Ledger)."""
+    """A run directory and what it knows of the cases it has finished (runner.journal.Ledger)."""
 
     dir: Path
     campaign: Campaign
@@ -176,7 +177,7 @@ class Run:
         """The journalled rows and tracks of this run (parts and lines of any other skipped, a
         line cut off by a crash dropped, rows of batches that run again dropped), with a notice
         for each thing skipped or dropped."""
-        owner = state.Owner.of(self.hash, Cases(self.campaign), self.selected)
+        owner = self._owner()
         cut = state.drop_cut_line(self.dir / TRACKS)
         self.notices += [cut] if cut else []
         self.notices += self.journal.read()
@@ -334,6 +335,7 @@ class Run:
         KeyboardInterrupt while the report is drawn skips it (report_skipped): the summary
         stands, and `dockctl report DIR --write` draws it later."""
         summary = self.summary()
+        self._tracks_in_order()
         table = Table(self.dir / TABLE)
         write_summary(self.dir, summary, table, self.dir / RESOLVED)
         if self.options.report if report is None else report:
@@ -345,6 +347,17 @@ class Run:
                 self.report_skipped = True
         self.close()
         return summary
+
+    def _owner(self) -> state.Owner:
+        return state.Owner.of(self.hash, Cases(self.campaign), self.selected)
+
+    def _tracks_in_order(self) -> None:
+        """tracks.jsonl, journalled as batches finished, rewritten in case order (this run's
+        lines, the last of each case's): the same bytes at any -j and after a resume."""
+        path, lines = self.dir / TRACKS, {}
+        with contextlib.suppress(FileNotFoundError):
+            state.read_lines(path, self._owner(), raw=lines)
+            atomic_write(path, b"".join(lines[i] for i in sorted(lines)))
 
     def close(self) -> None:
         """Release the directory's lock (finish does; so does the process's end)."""

@@ -8,10 +8,8 @@ process and then recorded as `error`. Workers die with the parent process.
 from __future__ import annotations
 
 import contextlib
-import multiprocessing as mp
 import os
 import pickle
-import signal
 import struct
 import time
 from collections import deque
@@ -21,10 +19,9 @@ from multiprocessing.connection import wait
 from pathlib import Path
 from typing import Any
 
-from dockctl import prefork
 from dockctl.campaign import Campaign, Cases, field_range
-from dockctl.prefork import die_with_parent
-from dockctl.runner.batch import _WORKER, Batch, Done, Plan, _init_worker, run_batch
+from dockctl.runner import batch, worker
+from dockctl.runner.batch import Batch, Done, Plan, Worker
 from dockctl.sim.timing import step_count
 
 GRACE_S = 3.0  # on interruption, running batches get this long to finish
@@ -50,58 +47,17 @@ def batch_deadline(plan: Plan) -> Callable[[int], float]:
     return lambda n: DEADLINE_S + per_step * case_steps * n
 
 
-def _serve(plan: Plan, conn, out, parent: int) -> None:
-    """A worker process forked for plan (see serve)."""
-    die_with_parent(parent)
-    signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent decides when a run stops
-    signal.signal(signal.SIGTERM, signal.SIG_DFL)
-    serve(plan, conn, out)
-
-
-def serve(plan: Plan | None, conn, out) -> None:
-    """A worker: simulate each batch it is sent on conn until it is sent None, each result
-    written to out (see _send). plan None: forked before the run existed (dockctl.prefork),
-    told its plan first. A batch that escapes run_batch's own error handling (MemoryError,
-    ...) ends the process."""
-    try:
-        from dockctl.sim.mission import warm
-
-        warm()  # the compiled core, while the parent expands the campaign
-        if plan is None:
-            plan = conn.recv()
-        if _WORKER.get("plan") is not plan:  # forked before the campaign was expanded
-            _WORKER.update(plan=plan, cases=conn.recv())
-        while (indices := conn.recv()) is not None:
-            _send(out, ("ok", run_batch(indices)))
-    except EOFError:
-        pass
-    except BaseException as exc:  # noqa: BLE001 - report, the parent decides
-        _send(out, ("failed", f"{type(exc).__name__}: {exc}"))
-    finally:
-        conn.close()
-        out.close()
-
-
-def _send(out: Any, message: Any) -> None:
-    """A message to the parent, framed by its length. The parent reads it without blocking
-    (_Worker.receive): a worker stopped halfway through writing cannot hang the run."""
-    data = pickle.dumps(message, protocol=pickle.HIGHEST_PROTOCOL)
-    view = memoryview(struct.pack("<Q", len(data)) + data)
-    while view:
-        view = view[os.write(out.fileno(), view) :]
-
-
 class _Worker:
     """A worker process and the batch it is running (None while idle): batches go to it on
     conn, results come back on results, read without blocking."""
 
-    def __init__(self, ctx: Any, plan: Plan):
+    def __init__(self, ctx: Any, plan: Plan, cases: Cases | None):
         if not self._adopted(plan):
-            self.needs_cases = _WORKER.get("plan") is not plan  # as serve sees it
+            self.needs_cases = cases is None  # forked before the campaign was expanded
             self.conn, child = ctx.Pipe()
             self.results, child_out = ctx.Pipe(duplex=False)
-            args = (plan, child, child_out, os.getpid())
-            self.proc = ctx.Process(target=_serve, args=args, daemon=True)
+            args = (plan, child, child_out, os.getpid(), cases)
+            self.proc = ctx.Process(target=worker.serve_in_child, args=args, daemon=True)
             self.proc.start()
             child.close()
             child_out.close()
@@ -112,9 +68,9 @@ class _Worker:
         self.limit_s, self.due = 0.0, 0.0  # the running batch's deadline (see run)
 
     def _adopted(self, plan: Plan) -> bool:
-        """Whether this is the worker forked as the command started (dockctl.prefork), told
+        """Whether this is the worker forked as the command started (worker.start), told
         its plan now; False when there is none, or it has ended (its imports failed)."""
-        forked = prefork.take()
+        forked = worker.take()
         if forked is None:
             return False
         self.proc, self.conn, self.results = forked
@@ -224,16 +180,15 @@ def execute(
     """
     batches = list(batches)
     if in_process(plan.campaign, jobs):
-        prefork.discard()
-        _init_worker(plan)
+        worker.discard()
+        here = Worker.of(plan)
         for b in batches:
-            on_batch(run_batch(b))
+            on_batch(batch.run_batch(here, b))
         return
     # the workers load the compiled core while this process expands the campaign
     pool = _Pool(plan, max(jobs, 1), batches, on_batch, notify)
     try:
-        _init_worker(plan)
-        pool.share(_WORKER["cases"])
+        pool.share(Cases(plan.campaign))
         pool.assign()
         meanwhile()
         while pool.busy() and not stops():
@@ -262,7 +217,7 @@ def execute(
 
 @dataclass(frozen=True)
 class Local:
-    """The local executor (run.batch.Executor): jobs worker processes, or this process."""
+    """The local executor (runner.batch.Executor): jobs worker processes, or this process."""
 
     jobs: int
 
@@ -286,13 +241,17 @@ class _Pool:
 
     def __init__(self, plan: Plan, jobs: int, batches, on_batch, notify):
         self.plan, self.jobs, self.on_batch, self.notify = plan, jobs, on_batch, notify
-        self.ctx = mp.get_context("fork" if "fork" in mp.get_all_start_methods() else "spawn")
+        self.ctx = worker.context()
+        self.cases: Cases | None = None  # until share
         self.pending = deque((b, 0) for b in batches)
-        self.workers = [_Worker(self.ctx, plan) for _ in range(min(jobs, len(self.pending)))]
+        n = min(jobs, len(self.pending))
+        self.workers = [_Worker(self.ctx, plan, None) for _ in range(n)]
         self.deadline_s = batch_deadline(plan)
 
     def share(self, cases: Cases) -> None:
-        """Send the expanded campaign to the workers forked before it existed."""
+        """Send the expanded campaign to the workers forked before it existed; those forked
+        later are given it as they start."""
+        self.cases = cases
         for w in self.workers:
             if w.needs_cases:
                 w.conn.send(cases)
@@ -306,7 +265,7 @@ class _Pool:
             if self.pending and w.batch is None:
                 self._start(w)
         while self.pending and len(self.workers) < self.jobs:
-            self.workers.append(_Worker(self.ctx, self.plan))
+            self.workers.append(_Worker(self.ctx, self.plan, self.cases))
             self._start(self.workers[-1])
 
     def _start(self, w: _Worker) -> None:
@@ -344,7 +303,7 @@ class _Pool:
 
     def retry(self, batch: Batch, attempt: int, why: str) -> None:
         """A failed batch runs once more in a fresh process, then its cases are errors."""
-        cases: Cases = _WORKER["cases"]
+        cases = self.cases
         span = f"cases {cases.id(batch[0])} to {cases.id(batch[-1])}"
         if attempt == 0:
             self.notify(f"{span}: {why}; running them again in a fresh process")

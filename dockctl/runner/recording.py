@@ -52,7 +52,7 @@ def default_logs(n: int) -> str:
 
 def logs_to_write(run_dir: Path, ledger: Any, max_logs: int) -> list[int]:
     """The cases --logs failures keeps a log of whose log is not there yet: the first max_logs
-    failed ones by case index (a run.journal.Ledger's), so that the choice does not depend on
+    failed ones by case index (a runner.journal.Ledger's), so that the choice does not depend on
     the order in which the cases finish (they run unrecorded first; these run again
     recorded, the same bits)."""
     kept = [int(i) for i in ledger.failed()[:max_logs]]

@@ -12,11 +12,11 @@ import numpy as np
 import pyarrow as pa
 
 from dockctl.campaign import Case
-from dockctl.campaign.propulsion import THRUSTER_NAMES
+from dockctl.limits import THRUSTER_NAMES
 from dockctl.report.table import COUNTS, NUMBERS, SATURATION, Layout, stored
+from dockctl.sim.core.vehicle import ACTUATORS
 from dockctl.sim.result import MARGINS, OUTCOMES, SUCCESS_OUTCOMES, margins
 from dockctl.sim.row import FLOAT_DIGITS
-from dockctl.sim.vehicle import ACTUATORS
 
 _DOCKED = OUTCOMES.index("docked")
 _SUCCESS_CODES = [OUTCOMES.index(o) for o in sorted(SUCCESS_OUTCOMES)]
@@ -123,4 +123,4 @@ if SATURATION != ("fraction", "duration_s", "peak_command") or COUNTS != (
     "attempts",
     "diverged_step",
 ):
-    raise ImportError("run.rows builds report.table's columns in their order")
+    raise ImportError("runner.rows builds report.table's columns in their order")

@@ -117,7 +117,7 @@ def controller_versions(c: Campaign) -> dict[str, str]:
 
 def controller_problems(ld: Loaded) -> list[str]:
     """The plugin controllers a campaign flies, each refused before any case runs when it
-    does not conform (run.conformance.preflight), located at the field that chooses it."""
+    does not conform (runner.conformance.preflight), located at the field that chooses it."""
     from dockctl.runner.conformance import preflight
 
     out = []

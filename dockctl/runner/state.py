@@ -1,13 +1,13 @@
 """Reading a run directory's state back, checked: nothing in it is trusted.
 
-run.lifetime writes these files; this module reads them for --resume, --failed-from and report:
+runner.lifetime writes these files; this module reads them for --resume, --failed-from and report:
 
 - run.json, the manifest: the campaign's hash, the log mode, the case count, the selection;
 - tracks.jsonl, the logged cases' plan-view tracks: a line each, tied to its run by the
   campaign's hash (`run`), and to its case by index, id and seed;
 - summary.json.
 
-The journal of rows (cases.parquet and journal/) is run.journal's to read.
+The journal of rows (cases.parquet and journal/) is runner.journal's to read.
 
 Each is read from a regular file only and at most its bound. A malformed manifest or summary
 is a StateError naming the file (exit 2). A journal line that does not belong to the run is
@@ -111,7 +111,7 @@ def checked_manifest(
     output: Path, campaign: Campaign, file: str | Path, options: Any
 ) -> dict[str, Any]:
     """The manifest of the run in output, if it was started from this campaign, selection
-    and log options (run.lifetime.Options); a RunError saying what differs otherwise."""
+    and log options (runner.lifetime.Options); a RunError saying what differs otherwise."""
     try:
         manifest = read_manifest(output, LOG_MODES)
     except FileNotFoundError:
@@ -187,10 +187,12 @@ class Owner:
 RUN_AGAIN = "the cases of skipped lines run again"
 
 
-def read_lines(path: Path, owner: Owner, then: str = RUN_AGAIN) -> tuple[dict[int, Any], list[str]]:
+def read_lines(
+    path: Path, owner: Owner, then: str = RUN_AGAIN, raw: dict[int, bytes] | None = None
+) -> tuple[dict[int, Any], list[str]]:
     """The tracks of tracks.jsonl that belong to owner's run, by index (a later line for a
     case replaces an earlier one), and a notice for the lines skipped, ending with what then
-    happens to their cases."""
+    happens to their cases; raw, if given, gets the line of each track as it is in the file."""
     entries: dict[int, Any] = {}
     skipped: list[str] = []
     try:
@@ -201,6 +203,8 @@ def read_lines(path: Path, owner: Owner, then: str = RUN_AGAIN) -> tuple[dict[in
                     skipped.append(f"{path}:{n}: skipped, {got}")
                 else:
                     entries[got[0]] = got[1]
+                    if raw is not None:
+                        raw[got[0]] = line if line.endswith(b"\n") else line + b"\n"
     except FileNotFoundError:
         pass
     return entries, _summarised(skipped, then)

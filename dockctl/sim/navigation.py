@@ -9,9 +9,9 @@ are the same numbers however many follow; a mission of 20 steps draws 20, not NO
 Streams: NAVIGATION (12 unit normals a step: white noise, or the sensors of the filtered mode),
 PIXELS (two a pattern point, scaled by the pixel noise), BIAS (the AHRS heading bias, one draw
 a case), FIRST_FIX (the filter's first USBL fix), CURRENT (two a step, the current's Gauss-
-Markov process, sim.sea), CURRENT_START (its first deviation), FAILS (N_FAILS uniform draws a
-step, the sensors' dropouts and outliers, sim.navfilter), CAMERA_FAILS (1 + PMAX a step: the
-frame's loss and each point's hiding or detection, sim.camera), OCCLUSION (which points a fixed
+Markov process, sim.core.sea), CURRENT_START (its first deviation), FAILS (N_FAILS uniform draws a
+step, the sensors' dropouts and outliers, sim.core.navfilter), CAMERA_FAILS (1 + PMAX a step: the
+frame's loss and each point's hiding or detection, sim.core.camera), OCCLUSION (which points a fixed
 occlusion hides, one draw a case) and CAMERA_OUTLIERS (2 PMAX a step: each point's being an
 outlier and its direction): a stream's draws do not depend on the others'.
 """
@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from dockctl.sim.layout import (
+from dockctl.sim.core.layout import (
     N_DRAWS,
     N_FAILS,
     NAV_FILTERED,

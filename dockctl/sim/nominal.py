@@ -1,7 +1,7 @@
 """What packing (sim.pack) needs of a vehicle file, computed once a file: the truth's
 undispersed matrices, and the nominal model, which is all that a controller or the
 navigation filter may know of the vehicle (model.md sec. 2); and a plugin controller's
-constants (sim.hooks): its parameters and that nominal model."""
+constants (sim.core.hooks): its parameters and that nominal model."""
 
 from __future__ import annotations
 
@@ -21,8 +21,8 @@ from dockctl.campaign.vehicle import (
     rigid_body_mass,
     vehicle_model,
 )
-from dockctl.sim.layout import CHANNELS_KEPT
-from dockctl.sim.vehicle import ACTUATORS, true_docking_theta, true_predock_theta
+from dockctl.sim.core.layout import CHANNELS_KEPT
+from dockctl.sim.core.vehicle import ACTUATORS, true_docking_theta, true_predock_theta
 
 
 @dataclass(frozen=True)
@@ -73,12 +73,12 @@ def vehicle(ref: str) -> tuple[VehicleModel, Known]:
 def pack_plugin(c: np.void, s: Scenario) -> None:
     """A plugin's constants: its parameters (its model's defaults where not given; a built-in's
     are packed from the case's own, sim.pack), where its state keeps the channels it declares,
-    and the nominal vehicle (sim.hooks.NOMINAL), what any controller may know of it."""
+    and the nominal vehicle (sim.core.hooks.NOMINAL), what any controller may know of it."""
     c["ctl_params"] = 0.0
     c["ctl_channels"] = -1
     declared = controllers.controllers().get(s.control.variant)
     for name, at in dict(declared.channels if declared else {}).items():
-        c["ctl_channels"][..., CHANNELS_KEPT.index(name)] = at
+        c["ctl_channels"][..., list(CHANNELS_KEPT).index(name)] = at
     params = controllers.params_of(s.control.variant, s.control.params)
     if params is not None:
         values = controllers.flat(params)

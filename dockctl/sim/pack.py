@@ -1,4 +1,4 @@
-"""Packing a batch of cases' constants (sim.layout.CONSTANTS) from their scenarios, by the
+"""Packing a batch of cases' constants (sim.core.layout.CONSTANTS) from their scenarios, by the
 parts of a record (sim.parts): case by case, or every case at once by columns."""
 
 from __future__ import annotations
@@ -9,7 +9,8 @@ import numpy as np
 
 from dockctl.campaign.cases import Columns
 from dockctl.campaign.scenario import Scenario
-from dockctl.sim.layout import BUILTIN_PARAMS, CONSTANTS, PLUGIN
+from dockctl.sim.core.builtin_layout import BUILTIN_PARAMS
+from dockctl.sim.core.layout import CONSTANTS, PLUGIN
 from dockctl.sim.nominal import PACKING
 from dockctl.sim.parts import COLUMNWISE, PARTS
 
@@ -61,7 +62,7 @@ def pack_columns(cases: Columns) -> np.ndarray | None:
 
 def _builtin_params(out: np.ndarray) -> None:
     """The built-in controllers' parameters: the constants of its case that their laws read
-    (layout.BUILTIN_PARAMS, in its order), copied from each such case's record."""
+    (core.builtin_layout.BUILTIN_PARAMS, in its order), copied from each such case's record."""
     builtin = out["variant"] != PLUGIN
     if not builtin.any():
         return

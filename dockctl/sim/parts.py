@@ -1,4 +1,4 @@
-"""The parts of a case's constants record (sim.layout.CONSTANTS), in model.md symbols: each
+"""The parts of a case's constants record (sim.core.layout.CONSTANTS), in model.md symbols: each
 part writes its fields from the scenario fields it declares it reads (PARTS), and those of
 COLUMNWISE are written so that the same lines write one case's record or, where the cases'
 values are arrays (sim.pack.pack_columns), every case's columns at once."""
@@ -13,13 +13,14 @@ import numpy as np
 from dockctl.campaign import faults
 from dockctl.campaign.camera import focal_length, pattern_points
 from dockctl.campaign.propulsion import actuated, allocation_matrix
-from dockctl.campaign.scenario import DOCKING_PARAMS, PREDOCK_PARAMS, Scenario
+from dockctl.campaign.scenario import Scenario
 from dockctl.campaign.vehicle import restoring_scale
-from dockctl.sim.layout import NAV_MODES, PLUGIN, PMAX, STEP_MODES, VARIANTS
+from dockctl.limits import DOCKING_PARAMS, PREDOCK_PARAMS
+from dockctl.sim.core.layout import NAV_MODES, PLUGIN, PMAX, STEP_MODES, VARIANTS
+from dockctl.sim.core.vehicle import ACTUATORS, stacked, true_docking_theta, true_predock_theta
 from dockctl.sim.nominal import pack_plugin
 from dockctl.sim.nominal import vehicle as _vehicle
 from dockctl.sim.timing import every, record_every, step_count
-from dockctl.sim.vehicle import ACTUATORS, stacked, true_docking_theta, true_predock_theta
 
 PAPER_INITIAL_CURRENT = (0.2, 0.2)  # v^_w(0) of the paper's step-1 run [m/s]
 

@@ -16,30 +16,19 @@ from typing import Any
 import numpy as np
 
 from dockctl.campaign import controllers
-from dockctl.sim.hooks import LAW, NO_HOOKS, RULE, PluginError, addresses
-from dockctl.sim.layout import MAX_PARAMS, MAX_STATE, N_NOMINAL, N_OBS
+from dockctl.sim.core.hooks import LAW, NO_HOOKS, RULE, Hooks, PluginError, addresses
+from dockctl.sim.core.layout import MAX_PARAMS, MAX_STATE, N_NOMINAL, N_OBS
 
 HOOK_NAMES = ("step1", "step2", "switch", "abort")
 
 
-@dataclass(frozen=True)
-class Hooks:
-    """A compiled controller's hooks: numba cfuncs of sim.hooks.LAW (step1, step2) and RULE
-    (switch, abort); a hook left None is the default (no demand; switch when sec. 7 says;
-    never abort)."""
-
-    step1: Any = None
-    step2: Any = None
-    switch: Any = None
-    abort: Any = None
-
-
 class PythonController:
     """A plain-Python controller: override the hooks it provides. Each is given numpy views
-    of obs (sim.hooks.OBS), params (its model's fields in order), nominal (sim.hooks.NOMINAL)
-    and state (its own, zero at a case's start: keep every state there, never in self, so
-    that a case depends on its inputs alone). A law returns the demand (tau_u, tau_w, tau_p,
-    tau_r); a rule returns a bool (an abort rule may return a reason, sim.hooks.ABORT_CODES)."""
+    of obs (sim.core.hooks.OBS), params (its model's fields in order), nominal
+    (sim.core.hooks.NOMINAL) and state (its own, zero at a case's start: keep every state
+    there, never in self, so that a case depends on its inputs alone). A law returns the
+    demand (tau_u, tau_w, tau_p, tau_r); a rule returns a bool (an abort rule may return a
+    reason, sim.core.hooks.ABORT_CODES)."""
 
     def step1(self, obs, params, nominal, state):
         return (0.0, 0.0, 0.0, 0.0)
@@ -148,7 +137,7 @@ def _python(ctl: PythonController) -> Loaded:
         def call(*ptrs: Any) -> int:
             try:
                 return hook(*ptrs)
-            except KeyboardInterrupt:  # ends the case, and _reported raises it again
+            except KeyboardInterrupt:  # ends the case, and reported raises it again
                 loaded.interrupted = True
                 return -1
             except Exception:  # noqa: BLE001 - the case is the error, not the process
@@ -181,36 +170,8 @@ def _python(ctl: PythonController) -> Loaded:
     return loaded
 
 
-def simulate(c: np.void, seed: int, record: bool, variant: str) -> Any:
-    """One case of that controller (sim.mission.simulate_case with its hooks); a hook that
-    fails raises PluginError, with a plain-Python hook's own exception."""
-    from dockctl.sim.mission import simulate_case
-
-    loaded = load(variant)
-    with _reported(loaded):
-        return simulate_case(c, seed, record, loaded.addresses)
-
-
-def fly(
-    cs: np.ndarray,
-    ss: np.ndarray,
-    sigs: np.ndarray,
-    seed: int,
-    variant: str,
-    plan: tuple | None = None,
-) -> None:
-    """One case of that controller, unrecorded, on one-record arrays (sim.mission.fly, plan
-    its noise plan): its end state in ss[0]; a hook that fails raises PluginError as
-    simulate's does."""
-    from dockctl.sim import mission
-
-    loaded = load(variant)
-    with _reported(loaded):
-        mission.fly(cs, ss, sigs, seed, False, loaded.addresses, plan)
-
-
 @contextlib.contextmanager
-def _reported(loaded: Loaded) -> Iterator[None]:
+def reported(loaded: Loaded) -> Iterator[None]:
     """A PluginError raised inside, with the plain-Python hook's own exception, if any; the
     KeyboardInterrupt a plain-Python hook was given, as itself (an interruption, not the
     case's error)."""

@@ -9,11 +9,11 @@ import re
 from typing import Any, NotRequired
 
 from pydantic import ConfigDict, TypeAdapter, ValidationError
-from typing_extensions import TypedDict  # pydantic checks these on Python 3.11 (run.state)
+from typing_extensions import TypedDict  # pydantic checks these on Python 3.11 (runner.state)
 
-from dockctl.campaign.propulsion import THRUSTER_NAMES
+from dockctl.limits import THRUSTER_NAMES
+from dockctl.sim.core.vehicle import ACTUATORS
 from dockctl.sim.result import MARGINS, OUTCOMES, SUCCESS_OUTCOMES, CaseResult, least_margin
-from dockctl.sim.vehicle import ACTUATORS
 
 _EXACT = ConfigDict(strict=True, extra="forbid", allow_inf_nan=False)  # rows read back
 FLOAT_DIGITS = 12  # significant digits kept in summaries: far below any physical meaning
@@ -82,7 +82,7 @@ class CaseRow(TypedDict):
 
 
 # What a row's numbers can be (the cases table read back is checked against them): a mission
-# ends within the largest time limit, 10 km off (sim.phases' ABSURD_DISTANCE), at 50 m/s.
+# ends within the largest time limit, 10 km off (sim.core.phases' ABSURD_DISTANCE), at 50 m/s.
 _T = 36000.0
 _RANGES = {
     **dict.fromkeys(("time_to_dock_s", "switch_time_s", "end_time_s", "duration_s"), (0.0, _T)),

@@ -10,8 +10,10 @@ import math
 
 import numpy as np
 
-from dockctl.sim.jit import njit
-from dockctl.sim.vehicle import ACTUATED_DOF  # the rows of the generalised force the laws command
+from dockctl.sim.core.jit import njit
+from dockctl.sim.core.vehicle import (
+    ACTUATED_DOF,  # the rows of the generalised force the laws command
+)
 
 TOL = 1e-9  # relative: a demand the allocation meets to this is not saturated
 

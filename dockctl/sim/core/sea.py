@@ -18,7 +18,7 @@ import math
 
 import numpy as np
 
-from dockctl.sim.jit import njit
+from dockctl.sim.core.jit import njit
 
 
 @njit

@@ -1,9 +1,9 @@
 """The phases of one control step, in the order of the physics (model.md secs. 2-7).
 
 measure (sec. 3) -> switch (sec. 7) -> see (secs. 5, 6) -> control (secs. 4, 5: the
-controller's hooks, sim.control) -> actuate (sec. 2) -> estimate (sec. 4 observer (19), sec.
+controller's hooks, core.control) -> actuate (sec. 2) -> estimate (sec. 4 observer (19), sec.
 5 e_dot) -> accumulate -> advance (sec. 2, RK4) -> judge (sec. 7). c is the case's constants record,
-s its loop state and sig this step's signals (sim.layout).
+s its loop state and sig this step's signals (core.layout).
 """
 
 from __future__ import annotations
@@ -12,11 +12,11 @@ import math
 
 import numpy as np
 
-from dockctl.sim import camera, control, docking, navfilter, predock, sea, thrusters
-from dockctl.sim.frames import rot_zyx, wrap
-from dockctl.sim.hooks import current_for_laws
-from dockctl.sim.jit import njit
-from dockctl.sim.layout import (
+from dockctl.sim.core import camera, control, docking, navfilter, predock, sea, thrusters
+from dockctl.sim.core.frames import rot_zyx, wrap
+from dockctl.sim.core.hooks import current_for_laws
+from dockctl.sim.core.jit import njit
+from dockctl.sim.core.layout import (
     AHRS_S,
     BOTH,
     DEPTH_S,
@@ -40,8 +40,8 @@ from dockctl.sim.layout import (
     TUMBLED,
     USBL_S,
 )
-from dockctl.sim.plant import rk4_step
-from dockctl.sim.vehicle import ACTUATED_DOF
+from dockctl.sim.core.plant import rk4_step
+from dockctl.sim.core.vehicle import ACTUATED_DOF
 
 ABSURD_SPEED = 50.0  # |nu_r| component beyond which a case has diverged [m/s, rad/s]
 ABSURD_DISTANCE = 1e4  # distance from the platform beyond which a case has diverged [m]
@@ -98,7 +98,7 @@ def measure(c, s, sig, nav: np.ndarray, fails: np.ndarray) -> None:
     psi^_w) and, by the full measured attitude, the estimated current in the body frame.
 
     nav is this step's unit navigation noise (empty without noise): white noise on every
-    channel, or the noise of the sensors of the filtered mode (sim.navfilter); fails this
+    channel, or the noise of the sensors of the filtered mode (core.navfilter); fails this
     step's failure draws (sim.navigation.Noise.fails; empty without any)."""
     if nav.shape[0]:
         rot_zyx(s.x[3], s.x[4], s.x[5], sig.R_true)  # the camera sees the world
@@ -231,7 +231,7 @@ def see(c, s, sig, pixel_noise: np.ndarray, fails: np.ndarray, with_residual: bo
 @njit
 def actuate(c, s, sig) -> None:
     """Saturation (sec. 2): the plant gets the bounded command, or what the thrusters
-    deliver of it (sec. 2.2, sim.thrusters)."""
+    deliver of it (sec. 2.2, core.thrusters)."""
     if c.thr_on:
         thrusters.allocate(c, s, sig, sig.rk4[5])
         return

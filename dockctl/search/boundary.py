@@ -27,7 +27,7 @@ import numpy as np
 from dockctl.campaign import Campaign, Cases, MonteCarlo
 from dockctl.campaign.models import Analysis
 from dockctl.campaign.paths import with_overrides
-from dockctl.runner.runs import Runs
+from dockctl.search.runs import Runs
 
 LEVELS = (0.5, 0.9)
 REPEATS = 10  # runs of a batch at one value
@@ -185,7 +185,7 @@ def pool_of(c: Campaign, runs: int) -> Campaign:
 
 
 class Runner:
-    """Runs of the plan's points (run.runs): a run is (point, value), taking the point's next
+    """Runs of the plan's points (search.runs): a run is (point, value), taking the point's next
     draw."""
 
     def __init__(self, plan: Plan, runs: Runs):

@@ -6,10 +6,18 @@ from __future__ import annotations
 
 import numpy as np
 
-from dockctl.campaign.propulsion import MAX_THRUSTERS
-from dockctl.campaign.sensors import MAX_OUTAGES, USBL_MAX_DELAY_STEPS
+from dockctl.limits import (
+    CHANNELS_KEPT,
+    MAX_OUTAGES,
+    MAX_PARAMS,
+    MAX_STATE,
+    MAX_THRUSTERS,
+    PMAX,
+    USBL_MAX_DELAY_STEPS,
+    Abort,
+    Outcome,
+)
 
-PMAX = 40  # pattern points at most: a 6 x 6 grid and the nested square
 NOISE_CHUNK = 256  # steps of measurement noise drawn at once (model.md sec. 3)
 
 # Mission phases, step modes and outcomes are small integers inside the loop.
@@ -17,33 +25,32 @@ PREDOCK, DOCKING, DONE = 1, 2, 3
 BOTH, PREDOCK_ONLY, DOCKING_ONLY = 0, 1, 2
 STEP_MODES = {"both": BOTH, "predock": PREDOCK_ONLY, "docking": DOCKING_ONLY}
 (RUNNING, DOCKED, POSITIONED, TIMEOUT, TARGET_LOST, DIVERGED, MISSED, HARD, TILTED, TUMBLED) = (
-    range(10)
+    int(o) for o in Outcome
 )
-PAPER, ROBUST, PLUGIN = 0, 1, 2  # controller variants: sim.builtin's two, or a plugin
+PAPER, ROBUST, PLUGIN = 0, 1, 2  # controller variants: core.builtin's two, or a plugin
 VARIANTS = {"paper": PAPER, "robust": ROBUST}
-# a plugin's arrays (sim.hooks): its observations, the nominal vehicle, its parameters and
+# a plugin's arrays (core.hooks): its observations, the nominal vehicle, its parameters and
 # its own state; and the state offsets of the channels it keeps (CHANNELS_KEPT)
-N_OBS, N_NOMINAL, MAX_PARAMS, MAX_STATE = 38, 18, 128, 128
-CHANNELS_KEPT = ("theta_hat", "theta_v_hat", "alpha", "z", "alpha2", "z2")
-# Navigation modes (sim.phases.measure): the truth plus white noise, the truth, the filter.
+N_OBS, N_NOMINAL = 38, 18
+# Navigation modes (core.phases.measure): the truth plus white noise, the truth, the filter.
 NAV_WHITE, NAV_IDEAL, NAV_FILTERED = 0, 1, 2
 NAV_MODES = {"white": NAV_WHITE, "ideal": NAV_IDEAL, "filtered": NAV_FILTERED}
 NAV_HISTORY = USBL_MAX_DELAY_STEPS  # steps of position estimates kept for delayed fixes
 # the last sample of each sensor as it arrived (its arrival time first, -1 before the first):
 # USBL (t, x, y, age, accepted), DVL (t, u, v, w, accepted), depth (t, z, accepted), AHRS (t,
 # phi, theta, psi), camera frame (t, e_u, e_v, e_w, points used, seen, points rejected); the
-# columns of sim.result.SAMPLE_CHANNELS
+# columns of core.channels.SAMPLE_CHANNELS
 USBL_S, DVL_S, DEPTH_S, AHRS_S, FRAME_S, N_SAMPLES = 0, 5, 10, 13, 17, 24
 USBL, DVL, DEPTH = 0, 1, 2  # the sensors that may fail (dropouts, outliers, the gate)
-N_FAILS = 10  # uniform draws a step for them (sim.navigation's FAILS stream; sim.navfilter)
+N_FAILS = 10  # uniform draws a step for them (sim.navigation's FAILS stream; core.navfilter)
 # and for the camera's (CAMERA_FAILS): the frame's loss, then each pattern point's hiding (or,
 # in attenuating water, its detection); then (CAMERA_OUTLIERS) each point's being an outlier,
 # and the direction it is displaced in
 FRAME_FAIL = N_FAILS
 POINT_OUTLIER = FRAME_FAIL + 1 + PMAX
 N_DRAWS = POINT_OUTLIER + 2 * PMAX  # the columns of a step's failure draws
-# why a descent was abandoned (R11; sim.result.ABORT_REASONS names them)
-ABORT_LOST, ABORT_OFFSET, ABORT_TILT, ABORT_PLUGIN = 1, 2, 3, 4
+# why a descent was abandoned (R11; limits.ABORT_REASONS names them)
+ABORT_LOST, ABORT_OFFSET, ABORT_TILT, ABORT_PLUGIN = (int(a) for a in Abort if a)
 
 CONSTANTS = np.dtype(
     [
@@ -54,7 +61,7 @@ CONSTANTS = np.dtype(
         ("predock_hold", "b1"),  # step 1 only: hold until the time limit
         ("variant", "i8"),  # controller variant (VARIANTS, or PLUGIN)
         ("ctl_params", "f8", (MAX_PARAMS,)),  # a plugin's parameters, in its model's order
-        ("ctl_nominal", "f8", (N_NOMINAL,)),  # the nominal vehicle (sim.hooks.NOMINAL)
+        ("ctl_nominal", "f8", (N_NOMINAL,)),  # the nominal vehicle (core.hooks.NOMINAL)
         ("ctl_channels", "i8", (len(CHANNELS_KEPT),)),  # their offsets in its state, or -1
         # truth plant (sec. 2)
         ("M", "f8", (6, 6)),  # total mass M_RB + M_A
@@ -286,7 +293,7 @@ STATE = np.dtype(
         ("outcome", "i8"),
         ("diverged_step", "i8"),  # -1 unless diverged
         ("n_rec", "i8"),  # record rows written
-        ("heading_bias", "f8"),  # navigation filter (sim.navfilter): the AHRS's, drawn [rad]
+        ("heading_bias", "f8"),  # navigation filter (core.navfilter): the AHRS's, drawn [rad]
         ("first_fix", "f8", (2,)),  # the USBL fix the filter starts from [m]
         ("nav_X", "f8", (9,)),  # x, y, z, u_r, v_r, w, current north, east, heading bias
         ("nav_P", "f8", (9, 9)),  # its covariance
@@ -317,7 +324,7 @@ SIGNALS = np.dtype(
         ("alpha2", "f8", (3,)),  # (alpha_u2, alpha_p, alpha_w)
         ("z2", "f8", (3,)),  # (z_u2, z_p, z_w)
         ("tau_cmd", "f8", (4,)),  # commanded (tau_u, tau_w, tau_p, tau_r)
-        ("ctl_obs", "f8", (N_OBS,)),  # what a plugin is given (sim.hooks.OBS)
+        ("ctl_obs", "f8", (N_OBS,)),  # what a plugin is given (core.hooks.OBS)
         ("ctl_tau", "f8", (4,)),  # what its law returned
         ("tau", "f8", (4,)),  # applied (saturated)
         ("tau_nav", "f8", (4,)),  # what the vehicle expects its thrusters give (no fault)
@@ -329,72 +336,8 @@ SIGNALS = np.dtype(
         ("uv", "f8", (PMAX, 2)),  # this frame's pixels
         ("vis", "u1", (PMAX,)),
         ("rk4", "f8", (6, 12)),  # RK4 stages and trial state
-        ("thr_work", "f8", (4, MAX_THRUSTERS)),  # the allocation's thrusts (sim.thrusters)
+        ("thr_work", "f8", (4, MAX_THRUSTERS)),  # the allocation's thrusts (core.thrusters)
         ("x_new", "f8", (12,)),
     ],
     align=True,
 )
-
-# The built-in controllers' records over a plugin's arrays (sim.builtin): their parameters are
-# the constants of the case that their laws read, under the record's own names (packed from it
-# by sim.pack), and their state holds the laws' own states and the signals they read and write,
-# under the names sim.builtin's and sim.robust's laws give them, so that the same functions
-# give the same bits as in the loop.
-BUILTIN_PARAMS = np.dtype(
-    [
-        (name, "f8", CONSTANTS.fields[name][0].shape)
-        for name in (
-            *("dt", "z_dp", "platform", "tau_max", "m_zg", "Z_r", "w_0", "theta0", "theta_v0"),
-            *("k_u", "k_r", "k_tu", "k_tr", "Gamma", "k_z", "k_w", "k_phi", "k_p"),
-            *("k_eu", "k_ev", "k_ew", "k_tu2", "k_tw", "k_tp", "k_psi", "k_rr", "Gamma_v"),
-            *("u_max", "u_quiet", "omega_f", "eps_floor", "alpha_r_max", "eps_near", "k_x"),
-            *("k_i", "k_lat", "k_hold", "hold_time", "track_current", "min_current"),
-            *("lost_timeout", "blind_height", "abort_height", "abort_offset", "abort_tilt"),
-            *("theta_lo", "theta_hi", "theta_v_lo", "theta_v_hi", "h_floor", "level_height"),
-            *("phi_max", "k_roll", "switch_r_max", "switch_v_max", "switch_eps_max"),
-            *("switch_wait", "k_crab", "k_roll_lat", "munk_uw"),
-        )
-    ]
-)
-BUILTIN_STATE = np.dtype(
-    [
-        ("started", "f8"),  # 1 once its estimates have their initial values
-        ("fresh1", "f8"),  # first step of this step 1
-        ("fresh2", "f8"),
-        ("theta", "f8", (6,)),  # theta^
-        ("theta_v", "f8", (8,)),  # theta^_v
-        ("alpha1_prev", "f8", (2,)),  # (alpha_u, alpha_r) of the previous step
-        ("alpha2_prev", "f8", (3,)),  # (alpha_u2, alpha_p, alpha_w)
-        ("alpha1_f", "f8", (2, 2)),  # command filters of (alpha_u, alpha_r): value, rate
-        ("alpha2_f", "f8", (3, 2)),  # of (alpha_u2, alpha_p, alpha_w)
-        ("xi", "f8"),  # integral of the along-heading error near the target [m s]
-        ("hold_f", "f8"),  # low-passed yaw rate demand of the hold near the target [rad/s]
-        ("crab_f", "f8"),  # low-passed heading offset of step 2 [rad]
-        ("track_f", "f8"),  # R10: low-passed turn of step 2's heading after the current [rad]
-        # what it is given this step (sim.hooks.OBS), as the laws name it
-        ("y", "f8", (12,)),
-        ("eps", "f8"),
-        ("gamma", "f8"),
-        ("V_hat", "f8"),
-        ("psi_w_hat", "f8"),
-        ("nu_c_hat", "f8", (3,)),
-        ("e", "f8", (3,)),
-        ("psi_ref", "f8"),
-        ("unseen", "f8"),
-        ("waited", "f8"),
-        ("nav_P", "f8", (2, 2)),  # the navigation filter's variances of x and y, diagonal
-        # what the laws write this step
-        ("tau_cmd", "f8", (4,)),
-        ("alpha1", "f8", (2,)),
-        ("z1", "f8", (2,)),
-        ("alpha2", "f8", (3,)),
-        ("z2", "f8", (3,)),
-        ("theta_dot", "f8", (6,)),
-        ("theta_v_dot", "f8", (8,)),
-        ("alpha2_dot", "f8", (3,)),
-        ("z_hold", "f8"),  # given: the depth step 1 holds (sec. 7's search may lower it) [m]
-        ("xi_w", "f8"),  # R14: the integrated heave speed shortfall of the last centimetres [m]
-    ]
-)
-if BUILTIN_PARAMS.itemsize > 8 * MAX_PARAMS or BUILTIN_STATE.itemsize > 8 * MAX_STATE:
-    raise ImportError("the built-in controllers' records must fit a plugin's arrays")

@@ -1,7 +1,7 @@
 """Step 1, pre-docking dynamic positioning (model.md sec. 4, paper sec. 3.1).
 
 Current observer (19), kinematic law (20), adaptive dynamic law (25)/(28) and the auxiliary
-depth-hold and roll-damping loops. c is the case's constants record (sim.layout.CONSTANTS).
+depth-hold and roll-damping loops. c is the case's constants record (core.layout.CONSTANTS).
 """
 
 from __future__ import annotations
@@ -10,8 +10,8 @@ import math
 
 import numpy as np
 
-from dockctl.sim.frames import wrap
-from dockctl.sim.jit import njit
+from dockctl.sim.core.frames import wrap
+from dockctl.sim.core.jit import njit
 
 EPS_FLOOR = 0.05  # 1/eps is evaluated as 1/max(eps, EPS_FLOOR) [m]
 

@@ -1,12 +1,13 @@
 """The built-in controllers, the paper's laws (model.md secs. 4, 5) and the robust variant
-(docs/robust.md), as plugins of the interface every controller uses (sim.hooks,
+(docs/robust.md), as plugins of the interface every controller uses (core.hooks,
 docs/controllers.md): cfuncs of LAW and RULE that read nothing but what a plugin is given.
 
-Their parameters are the case's constants that their laws read (layout.BUILTIN_PARAMS, packed
-from the case's record by sim.pack), their state the laws' own states and signals
-(layout.BUILTIN_STATE): each is a record over its array, under the names the laws use, so that
-the same functions give the same bits as when they were compiled into the loop. The loop
-keeps their estimates and their alpha and z as its channels (CHANNELS).
+Their parameters are the case's constants that their laws read
+(builtin_layout.BUILTIN_PARAMS, packed from the case's record by sim.pack), their state the
+laws' own states and signals (builtin_layout.BUILTIN_STATE): each is a record over its
+array, under the names the laws use, so that the same functions give the same bits as when
+they were compiled into the loop. The loop keeps their estimates and their alpha and z as its
+channels (CHANNELS).
 """
 
 from __future__ import annotations
@@ -16,9 +17,9 @@ import math
 from numba import carray, cfunc, types
 from numba.extending import intrinsic
 
-from dockctl.campaign import controllers
-from dockctl.sim import docking, predock, robust
-from dockctl.sim.hooks import (
+from dockctl.sim.core import docking, predock, robust
+from dockctl.sim.core.builtin_layout import BUILTIN_PARAMS, BUILTIN_STATE
+from dockctl.sim.core.hooks import (
     EPS,
     FIRST,
     LAW,
@@ -32,11 +33,11 @@ from dockctl.sim.hooks import (
     VAR,
     WAITED,
     E,
+    Hooks,
     Y,
 )
-from dockctl.sim.jit import njit
-from dockctl.sim.layout import BUILTIN_PARAMS, BUILTIN_STATE, CHANNELS_KEPT, N_OBS
-from dockctl.sim.plugins import Hooks
+from dockctl.sim.core.jit import njit
+from dockctl.sim.core.layout import CHANNELS_KEPT, N_OBS
 
 _STATE_OF = ("theta", "theta_v", "alpha1", "z1", "alpha2", "z2")  # CHANNELS_KEPT's fields
 CHANNELS = {
@@ -218,7 +219,7 @@ def robust_switch(obs, params, nominal, state):
 
 @cfunc(RULE, cache=True)
 def robust_abort(obs, params, nominal, state):
-    """R11's reasons, as the interface codes them (sim.hooks.ABORT_CODES)."""
+    """R11's reasons, as the interface codes them (core.hooks.ABORT_CODES)."""
     o, cs, xs = _records(obs, params, state)
     c, x = cs[0], xs[0]
     reason = robust.abort_reason(c, x, x)
@@ -227,6 +228,3 @@ def robust_abort(obs, params, nominal, state):
 
 PAPER = Hooks(paper_step1, paper_step2, NO_HOOKS[2], NO_HOOKS[3])
 ROBUST = Hooks(robust_step1, robust_step2, robust_switch, robust_abort)
-for _c in (controllers.PAPER, controllers.ROBUST):  # their declarations name these numbers
-    if (dict(_c.channels), _c.state_size) != (CHANNELS, STATE_SIZE):
-        raise ImportError(f"campaign.controllers declares {_c.name}'s state as {CHANNELS}")

@@ -3,7 +3,10 @@
 numba keys a cached function by the source of its own file only, while a compiled function
 inlines what it calls from the other modules of this package (and freezes their constants).
 So that an edit anywhere in the core recompiles everything that depends on it, the cache
-stamp of every function compiled here is the hash of all the core's sources.
+stamp of every function compiled here is the hash of all the core's sources: this folder's
+modules and dockctl.limits, the only module outside it the core reads. An edit anywhere else
+in dockctl leaves the compiled core as it is. A plugin's cached hooks, which inline the
+core's, are stamped by their own source and the core's.
 
 Compiling the core takes about a minute, so the compiled core is kept by that hash rather
 than by where the sources are, in dockctl-core-<hash> under NUMBA_CACHE_DIR if it is set,
@@ -24,7 +27,7 @@ from pathlib import Path
 import numba
 
 _PACKAGE = Path(__file__).resolve().parent
-_SOURCES = sorted(_PACKAGE.glob("*.py"))
+_SOURCES = [*sorted(_PACKAGE.glob("*.py")), _PACKAGE.parent.parent / "limits.py"]
 KEPT_VERSIONS = 6  # compiled cores kept in the user's cache directory, the newest used
 
 
@@ -51,21 +54,16 @@ def _used(core: Path, new: bool) -> None:
                 shutil.rmtree(old, ignore_errors=True)
 
 
-def _install_cache_locators() -> None:
-    try:
-        from numba.core import caching
-    except ImportError:  # pragma: no cover - numba is a dependency
-        return
-    stamp = _sources_stamp()
+def _ours(py_file: str) -> bool:
+    return Path(py_file).resolve().parent == _PACKAGE
+
+
+def _version_locator(caching, stamp: str) -> type:
+    """The compiled core by the hash of its sources (see the module's docstring)."""
     core = _core_dir(stamp)
     marked: list[bool] = []  # once a process
 
-    def ours(py_file: str) -> bool:
-        return Path(py_file).resolve().parent == _PACKAGE
-
     class VersionLocator(caching._SourceFileBackedLocatorMixin, caching._CacheLocator):
-        """The compiled core by the hash of its sources (see the module's docstring)."""
-
         def __init__(self, py_func, py_file):
             self._py_file = py_file
             self._lineno = py_func.__code__.co_firstlineno
@@ -78,7 +76,7 @@ def _install_cache_locators() -> None:
 
         @classmethod
         def from_function(cls, py_func, py_file):
-            if not ours(py_file):
+            if not _ours(py_file):
                 return None
             new = not core.is_dir()
             found = super().from_function(py_func, py_file)  # None if it cannot be written
@@ -87,23 +85,58 @@ def _install_cache_locators() -> None:
                 _used(core, new)
             return found
 
-    def fallback(base: type) -> type:
-        class Locator(base):
-            def get_source_stamp(self):
-                return stamp
+    return VersionLocator
 
-            @classmethod
-            def from_function(cls, py_func, py_file):
-                return super().from_function(py_func, py_file) if ours(py_file) else None
 
-        Locator.__name__ = f"Dockctl{base.__name__}"
-        return Locator
+def _fallback(base: type, stamp: str) -> type:
+    """numba's own place for the core's functions, stamped by the core's sources."""
 
-    names = ("InTreeCacheLocator", "UserWideCacheLocator")
+    class Locator(base):
+        def get_source_stamp(self):
+            return stamp
+
+        @classmethod
+        def from_function(cls, py_func, py_file):
+            return super().from_function(py_func, py_file) if _ours(py_file) else None
+
+    Locator.__name__ = f"Dockctl{base.__name__}"
+    return Locator
+
+
+def _dependent(base: type, stamp: str) -> type:
+    """numba's own place for anything else compiled in a dockctl process (a plugin's hooks),
+    stamped by its source and the core's: a plugin's hooks inline the core's
+    (core.hooks.views) and name its modules, so they compile again with a new core rather
+    than load code that reads records or modules it no longer has."""
+
+    class Locator(base):
+        def get_source_stamp(self):
+            return (super().get_source_stamp(), stamp)
+
+        @classmethod
+        def from_function(cls, py_func, py_file):
+            return None if _ours(py_file) else super().from_function(py_func, py_file)
+
+    Locator.__name__ = f"DockctlDependent{base.__name__}"
+    return Locator
+
+
+def _install_cache_locators() -> None:
+    try:
+        from numba.core import caching
+    except ImportError:  # pragma: no cover - numba is a dependency
+        return
+    names = ("UserProvidedCacheLocator", "InTreeCacheLocator", "UserWideCacheLocator")
     bases = [getattr(caching, n, None) for n in names]
     needed = ("CacheImpl", "_CacheLocator", "_SourceFileBackedLocatorMixin")
-    if all(bases) and all(hasattr(caching, n) for n in needed):
-        caching.CacheImpl._locator_classes[:0] = [VersionLocator] + [fallback(b) for b in bases]
+    if not (all(bases) and all(hasattr(caching, n) for n in needed)):
+        return  # another numba: its own locators, stamped by each file alone
+    stamp = _sources_stamp()
+    caching.CacheImpl._locator_classes[:0] = [
+        _version_locator(caching, stamp),
+        *(_fallback(b, stamp) for b in bases[1:]),
+        *(_dependent(b, stamp) for b in bases),
+    ]
 
 
 _install_cache_locators()

@@ -1,13 +1,13 @@
-"""The controller of each step, through its hooks (sim.hooks): the built-in two (sim.builtin)
+"""The controller of each step, through its hooks (core.hooks): the built-in two (core.builtin)
 as any plugin, none of which the loop is compiled anew for. Its law writes the commanded
 thrust into sig.tau_cmd; its rules gate the switch and abandon a descent.
 """
 
 from __future__ import annotations
 
-from dockctl.sim.hooks import ABORT, ABORT_CODES, PSI_REF, SWITCH, plugin_law, plugin_rule
-from dockctl.sim.jit import njit
-from dockctl.sim.layout import DOCKING, PREDOCK
+from dockctl.sim.core.hooks import ABORT, ABORT_CODES, PSI_REF, SWITCH, plugin_law, plugin_rule
+from dockctl.sim.core.jit import njit
+from dockctl.sim.core.layout import DOCKING, PREDOCK
 
 
 @njit

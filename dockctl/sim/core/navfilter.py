@@ -28,9 +28,9 @@ import math
 
 import numpy as np
 
-from dockctl.sim.frames import rot_zyx
-from dockctl.sim.jit import njit
-from dockctl.sim.layout import AHRS_S, DEPTH, DEPTH_S, DVL, DVL_S, NAV_HISTORY, USBL, USBL_S
+from dockctl.sim.core.frames import rot_zyx
+from dockctl.sim.core.jit import njit
+from dockctl.sim.core.layout import AHRS_S, DEPTH, DEPTH_S, DVL, DVL_S, NAV_HISTORY, USBL, USBL_S
 
 ATTITUDE_GAIN = 0.2  # share of an AHRS sample's difference taken at once
 COVARIANCE_EVERY = 5  # steps between propagations of P (its dynamics are slow)

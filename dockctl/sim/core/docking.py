@@ -2,7 +2,7 @@
 
 Visual error e = (e_u, e_v, e_w) = P_r - P, its kinematics, kinematic law (31), adaptive
 dynamic law (38)/(39) on the reduced 4-DOF model (13), and a yaw hold. c is the case's
-constants record (sim.layout.CONSTANTS).
+constants record (core.layout.CONSTANTS).
 """
 
 from __future__ import annotations
@@ -11,9 +11,9 @@ import math
 
 import numpy as np
 
-from dockctl.campaign.vehicle import G
-from dockctl.sim.frames import wrap
-from dockctl.sim.jit import njit
+from dockctl.limits import G
+from dockctl.sim.core.frames import wrap
+from dockctl.sim.core.jit import njit
 
 H_FLOOR = 0.05  # h = max(Z_r - e_w, H_FLOOR) [m]
 

@@ -1,18 +1,18 @@
 """The robust variant of both steps' laws (docs/robust.md, R1-R14).
 
-The paper's laws (sim.predock, sim.docking) with what they lack at sea: a surge demand below
+The paper's laws (core.predock, core.docking) with what they lack at sea: a surge demand below
 the Munk stability speed (R1), command filters for alpha and alpha_dot instead of a backward
 difference (R2), bounded 1/eps terms and yaw rate (R3), estimates projected onto physical
 bounds and frozen while an actuator saturates (R4), a roll law with roll-angle feedback, a
 bounded 1/h and a level final descent (R5), and a switch that waits for the vehicle to be
 still, with a bounded wait (R6), a step-2 heading that crabs across the current onto the
 target (R7) and a step-2 roll that steers the lateral offset (R8); the current the laws read
-may come from the navigation filter (R9, sim.hooks.current_for_laws); in a sea that moves, a
+may come from the navigation filter (R9, core.hooks.current_for_laws); in a sea that moves, a
 quicker hold and a step-2 heading that follows the current (R10); a descent that goes wrong
 abandoned for another (R11); step 2 steering where the current takes it (R12), descending no
 faster than the pitch holds (R13), and pushing its last centimetres through a deadband
 (R14). c is the controller's parameters record, s its state and sig its signals
-(sim.builtin: both the record over its state).
+(core.builtin: both the record over its state).
 """
 
 from __future__ import annotations
@@ -21,10 +21,10 @@ import math
 
 import numpy as np
 
-from dockctl.sim import docking, predock
-from dockctl.sim.frames import wrap
-from dockctl.sim.jit import njit
-from dockctl.sim.layout import ABORT_LOST, ABORT_OFFSET, ABORT_TILT
+from dockctl.sim.core import docking, predock
+from dockctl.sim.core.frames import wrap
+from dockctl.sim.core.jit import njit
+from dockctl.sim.core.layout import ABORT_LOST, ABORT_OFFSET, ABORT_TILT
 
 COMMAND_ZETA = 1.0  # damping ratio of the command filters
 INTEGRAL_AUTHORITY = 0.05  # the integral term's share of the surge demand, at most [m/s]

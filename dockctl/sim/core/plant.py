@@ -2,7 +2,7 @@
 
 State x = [eta, nu_r] (12,): eta = [x, y, z, phi, theta, psi] (NED, ZYX Euler angles),
 nu_r = [u_r, v_r, w, p, q, r] relative to the water, in the body frame. c is the case's
-constants record (sim.layout.CONSTANTS): M, M_inv, D, zg_W; v_c the current at the vehicle
+constants record (core.layout.CONSTANTS): M, M_inv, D, zg_W; v_c the current at the vehicle
 (NED), held over a step (model.md sec. 2.1).
 """
 
@@ -12,7 +12,7 @@ import math
 
 import numpy as np
 
-from dockctl.sim.jit import njit
+from dockctl.sim.core.jit import njit
 
 
 @njit

@@ -10,8 +10,8 @@ import math
 
 import numpy as np
 
-from dockctl.sim.jit import njit
-from dockctl.sim.layout import FRAME_FAIL, PMAX, POINT_OUTLIER
+from dockctl.sim.core.jit import njit
+from dockctl.sim.core.layout import FRAME_FAIL, PMAX, POINT_OUTLIER
 
 
 @njit

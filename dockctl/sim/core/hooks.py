@@ -20,12 +20,14 @@ tau and returns 0; a rule returns 0 or 1, an abort rule also its reason (ABORT_C
 switch rule may set the heading step 2 holds (obs psi_ref); any other return is the plugin's
 error code, which ends the case as an error. The channels a plugin declares it keeps in its
 state (its estimates, its alpha and z) are the loop's after each law. The built-in two are
-plugins like any other (sim.builtin).
+plugins like any other (core.builtin).
 """
 
 from __future__ import annotations
 
 import warnings
+from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numba import carray, cfunc, types
@@ -33,14 +35,12 @@ from numba.core import cgutils
 from numba.core.errors import NumbaExperimentalFeatureWarning
 from numba.extending import intrinsic
 
-from dockctl.campaign import controllers
-from dockctl.sim.jit import njit
-from dockctl.sim.layout import (
+from dockctl.sim.core.jit import njit
+from dockctl.sim.core.layout import (
     ABORT_LOST,
     ABORT_OFFSET,
     ABORT_PLUGIN,
     ABORT_TILT,
-    CHANNELS_KEPT,
     DOCKING,
     DONE,
     MAX_PARAMS,
@@ -113,12 +113,6 @@ NOT_FINITE = -(2**31)  # the status of a law whose demand is NaN or infinite (no
 HOOKS = ("step-1 law", "step-2 law", "switch rule", "abort rule")
 if (len(OBS), len(NOMINAL)) != (N_OBS, N_NOMINAL):
     raise ImportError("layout.N_OBS and N_NOMINAL must count OBS and NOMINAL")
-if (controllers.MAX_PARAMS, controllers.MAX_STATE, tuple(controllers.CHANNELS_KEPT)) != (
-    MAX_PARAMS,
-    MAX_STATE,
-    CHANNELS_KEPT,
-):
-    raise ImportError("campaign.controllers checks declarations against layout's sizes")
 _I = {name: i for i, (name, _, _) in enumerate(OBS)}
 T, DT, PHASE, FIRST, Y, TARGET = _I["t"], _I["dt"], _I["phase"], _I["first"], _I["x"], _I["x_dp"]
 CURRENT, EPS, SEEN, E, UNSEEN, PSI_REF = (
@@ -130,8 +124,20 @@ CURRENT, EPS, SEEN, E, UNSEEN, PSI_REF = (
     _I["psi_ref"],
 )
 V_W, NU_C, WAITED, VAR = _I["V_w"], _I["u_c"], _I["waited"], _I["var_x"]
-# what an abort rule returns for each reason (sim.layout.ABORT_*): 0 goes on
+# what an abort rule returns for each reason (core.layout.ABORT_*): 0 goes on
 ABORT_CODES = (0, ABORT_PLUGIN, ABORT_LOST, ABORT_OFFSET, ABORT_TILT)
+
+
+@dataclass(frozen=True)
+class Hooks:
+    """A compiled controller's hooks: numba cfuncs of sim.core.hooks.LAW (step1, step2) and RULE
+    (switch, abort); a hook left None is the default (no demand; switch when sec. 7 says;
+    never abort)."""
+
+    step1: Any = None
+    step2: Any = None
+    switch: Any = None
+    abort: Any = None
 
 
 class PluginError(RuntimeError):

@@ -9,14 +9,14 @@ from __future__ import annotations
 
 import functools
 import math
-import multiprocessing as mp
-import signal
+import os
 from collections.abc import Sequence
 from concurrent.futures import ProcessPoolExecutor
 from concurrent.futures.process import BrokenProcessPool
 
 from dockctl.campaign.scenario import Scenario
 from dockctl.errors import CaseError
+from dockctl.runner import worker
 
 CHUNK = 4  # runs a worker takes at a time
 
@@ -27,8 +27,10 @@ class Runs:
     def __init__(self, jobs: int):
         self.pool = None
         if jobs > 1:
-            ctx = mp.get_context("fork" if "fork" in mp.get_all_start_methods() else "spawn")
-            self.pool = ProcessPoolExecutor(jobs, mp_context=ctx, initializer=_init)
+            ctx = worker.context()
+            self.pool = ProcessPoolExecutor(
+                jobs, mp_context=ctx, initializer=_init, initargs=(os.getpid(),)
+            )
 
     def __enter__(self) -> Runs:
         return self
@@ -57,12 +59,11 @@ class Runs:
         return [r for part in done for r in part]
 
 
-def _init() -> None:
-    """A worker's signals: the parent decides when to stop, and terminates it (not the
-    handler it inherited). It loads the core with its first runs (an error there is the
-    map's, which a failing initializer would not be: it would break the pool unexplained)."""
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+def _init(parent: int) -> None:
+    """A worker's start (worker.as_child): the parent decides when to stop, and terminates
+    it. It loads the core with its first runs (an error there is the map's, which a failing
+    initializer would not be: it would break the pool unexplained)."""
+    worker.as_child(parent)
 
 
 def _simulated(

@@ -5,7 +5,7 @@ reference and the current image, check that they hold 4 points in general positi
 (`general_position`), fit the pixel homography G by the normalised DLT (`fit_homography`),
 turn it into the Euclidean homography H = K^-1 G K (`euclidean_homography`) and read
 e = (I - H) P_r off it (`visual_error`). Which points a frame detects, in water that attenuates
-their contrast (sec. 6.1), is sim.detection's; the robust fit (sec. 6.2, `consensus`) keeps the
+their contrast (sec. 6.1), is core.detection's; the robust fit (sec. 6.2, `consensus`) keeps the
 largest set of points one homography maps within the inlier distance. c is the case's
 constants record.
 """
@@ -16,9 +16,9 @@ import math
 
 import numpy as np
 
-from dockctl.sim.detection import detect
-from dockctl.sim.jit import njit
-from dockctl.sim.layout import FRAME_FAIL
+from dockctl.sim.core.detection import detect
+from dockctl.sim.core.jit import njit
+from dockctl.sim.core.layout import FRAME_FAIL
 
 COLLINEAR_TOL = 1e-9  # relative tolerance of the collinearity determinant
 IN_FRONT = 1e-6  # a point is in front of the camera beyond this depth [m]
