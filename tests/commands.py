@@ -18,7 +18,8 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 from dockctl.cli.main import invoke
-from dockctl.report.table import TABLE, rows_of
+from dockctl.report.table import rows_of
+from dockctl.rundir import TABLE
 
 
 def dockctl(*args, cwd=None) -> subprocess.CompletedProcess:

@@ -22,7 +22,8 @@ from commands import (
 from mcap.reader import make_reader
 from mcap.writer import CompressionType, Writer
 
-from dockctl.report.table import TABLE, Table
+from dockctl.report.table import Table
+from dockctl.rundir import TABLE
 
 
 @pytest.fixture(scope="module")

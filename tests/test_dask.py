@@ -310,7 +310,8 @@ def test_workers_that_see_the_run_directory_write_the_logs_themselves(tmp_path):
     """--logs-via auto: the token is where the workers look for it (it was written one folder
     up, so that every log came back through the scheduler)."""
     from dockctl import campaign
-    from dockctl.runner.batch import TOKEN_FILE, Plan, _writes_logs_here
+    from dockctl.rundir import TOKEN_FILE
+    from dockctl.runner.batch import Plan, _writes_logs_here
     from dockctl.runner.dask import Dask
 
     c = campaign.load(write(tmp_path, CAMPAIGN)).campaign
@@ -452,9 +453,7 @@ def test_a_stopped_dask_worker_s_task_is_rerun_after_the_batch_deadline(tmp_path
     plan = local.Plan(campaign=c, logs="none", log_dir=None)
     done, notes = [], []
     t0 = time.monotonic()
-    daskexec.execute_dask(
-        plan, plan.batches(6), 2, done.append, notes.append, lambda: 0, lambda: None
-    )
+    daskexec.execute_dask(plan, plan.batches(6), 2, local.Calls(done.append, notes.append))
     assert time.monotonic() - t0 < 90
     rows = [r for d in done for r in plan.table.rows(d.rows)]
     assert sorted(i for i, _ in rows) == list(range(6))

@@ -29,7 +29,7 @@ from commands import (
 )
 from procs import HAS_PROC, alive, children
 
-from dockctl import campaign
+from dockctl import campaign, rundir
 from dockctl import runner as runs
 from dockctl.runner.local import Local
 
@@ -117,18 +117,18 @@ def test_the_table_of_a_run_with_another_seed_is_skipped_and_its_cases_run_again
 def test_a_track_line_cut_by_a_crash_is_dropped_before_appending(tmp_path):
     f, run_dir = finished_run(tmp_path, QUICK, "--logs", "all", "--no-report")
     d = copied_run(run_dir, tmp_path / "r")
-    text = (d / runs.TRACKS).read_text()
+    text = (d / rundir.TRACKS).read_text()
     cut = text.index("\n", len(text) // 2) + 40
-    (d / runs.TRACKS).write_text(text[:cut])  # mid-line
+    (d / rundir.TRACKS).write_text(text[:cut])  # mid-line
     (d / "logs" / "c0005_x0.3.mcap").unlink()  # so that the last case runs again
     r = dockctl("run", "--no-report", f, "-o", d, "--resume", "-q")
     assert r.returncode == 0, r.stderr
     assert r.stderr.splitlines()[0] == (
-        f"{d / runs.TRACKS}: its last line was cut off (a crash while writing); dropped"
+        f"{d / rundir.TRACKS}: its last line was cut off (a crash while writing); dropped"
     )
     # every line whole, its batch run again, in case order, each the run's that was never cut
-    clean = (run_dir / runs.TRACKS).read_bytes().splitlines()
-    lines = (d / runs.TRACKS).read_bytes().splitlines()
+    clean = (run_dir / rundir.TRACKS).read_bytes().splitlines()
+    lines = (d / rundir.TRACKS).read_bytes().splitlines()
     indices = [json.loads(line)["index"] for line in lines]
     assert indices == sorted(indices) and indices[-2:] == [4, 5]
     assert lines == [clean[i] for i in indices]
@@ -146,9 +146,9 @@ def test_a_track_line_cut_by_a_crash_is_dropped_before_appending(tmp_path):
 def test_a_malformed_manifest_is_a_located_exit_2(tmp_path, finished, manifest, problem):
     f, run_dir = finished
     d = copied_run(run_dir, tmp_path / "r")
-    (d / runs.MANIFEST).write_text(manifest)
+    (d / rundir.MANIFEST).write_text(manifest)
     r = dockctl("run", f, "-o", d, "--resume")
-    assert r.returncode == 2 and r.stderr.startswith(f"{d / runs.MANIFEST}: ")
+    assert r.returncode == 2 and r.stderr.startswith(f"{d / rundir.MANIFEST}: ")
     assert problem in r.stderr and len(r.stderr.splitlines()) == 1
 
 
@@ -179,9 +179,9 @@ def test_a_run_in_python_reads_only_its_own_journal(tmp_path, finished):
 def test_fifo_state_file_does_not_hang(tmp_path, finished):
     f, run_dir = finished
     d = copied_run(run_dir, tmp_path / "r")
-    (d / runs.TRACKS).unlink(missing_ok=True)
-    _fifo(d / runs.TRACKS)
-    timer = threading.Timer(60, lambda: os.open(d / runs.TRACKS, os.O_WRONLY))  # unblock a hang
+    (d / rundir.TRACKS).unlink(missing_ok=True)
+    _fifo(d / rundir.TRACKS)
+    timer = threading.Timer(60, lambda: os.open(d / rundir.TRACKS, os.O_WRONLY))  # unblock a hang
     timer.start()
     try:
         r = dockctl("report", d)
@@ -189,7 +189,7 @@ def test_fifo_state_file_does_not_hang(tmp_path, finished):
         timer.cancel()
     assert (r.returncode, r.stderr) == (
         2,
-        f"{d / runs.TRACKS}: is a named pipe, not a regular file\n",
+        f"{d / rundir.TRACKS}: is a named pipe, not a regular file\n",
     )
 
 
@@ -348,7 +348,7 @@ def test_a_full_disk_names_the_file_keeps_results_and_resumes_to_the_same_cases(
     expected = {row["id"]: row for row in cases(clean)}
     missing = [i for i, row in rows.items() if row["log_error"]]
     assert missing and all(rows[i]["outcome"] == expected[i]["outcome"] for i in missing)
-    (out / runs.LOCK).unlink(missing_ok=True)
+    (out / rundir.LOCK).unlink(missing_ok=True)
     r = dockctl("run", f, "-o", out, "--resume", "--no-report", "-q")  # space again
     assert r.returncode == 0, r.stderr
     assert cases(out) == [{**row, "log": row["log"]} for row in cases(clean)]
@@ -541,7 +541,7 @@ def _run_past_a_deadline(tmp_path, monkeypatch) -> list[str]:
     monkeypatch.setattr(executor, "S_PER_STEP", 0.0)
     done, notes = [], []
     t0 = time.monotonic()
-    executor.execute(plan, plan.batches(6), 2, done.append, notes.append)
+    executor.execute(plan, plan.batches(6), 2, executor.Calls(done.append, notes.append))
     assert time.monotonic() - t0 < 60
     rows = [r for d in done for r in plan.table.rows(d.rows)]
     assert sorted(i for i, _ in rows) == list(range(6))

@@ -167,6 +167,20 @@ def test_no_module_imports_another_s_private_names():
     assert not private
 
 
+def test_a_run_directory_s_files_are_named_in_rundir_alone():
+    from dockctl import rundir
+
+    names = {v for k, v in vars(rundir).items() if k.isupper() and "." in v}
+    spelled = [
+        f"{path.relative_to(ROOT)}:{node.lineno}: {node.value}"
+        for path in _modules()
+        if path.name != "rundir.py"
+        for node in ast.walk(ast.parse(path.read_text()))
+        if isinstance(node, ast.Constant) and node.value in names
+    ]
+    assert len(names) == 9 and not spelled
+
+
 def test_only_the_command_line_prints():
     printing = []
     for path in _modules():

@@ -16,7 +16,7 @@ from procs import children
 
 from dockctl import campaign
 from dockctl.runner import batch
-from dockctl.runner.batch import Plan
+from dockctl.runner.batch import Calls, Plan
 from dockctl.runner.local import execute
 
 pytestmark = pytest.mark.process  # worker pools, signals and dockctl processes
@@ -282,7 +282,7 @@ def test_a_batch_whose_worker_always_dies_is_recorded_as_error(tmp_path, monkeyp
         batch, "run_batch", lambda worker, indices: os._exit(7)
     )  # forked workers inherit it
     done, notes = [], []
-    execute(plan, plan.batches(n)[:2], 2, done.append, notes.append)
+    execute(plan, plan.batches(n)[:2], 2, Calls(done.append, notes.append))
     rows = [r for d in done for r in plan.table.rows(d.rows)]
     assert sorted(i for i, _ in rows) == [0, 1, 2, 3]
     assert {r["outcome"] for _, r in rows} == {"error"}
@@ -306,7 +306,7 @@ def test_a_case_that_raises_is_recorded_and_its_batch_goes_on(tmp_path, monkeypa
 
     monkeypatch.setattr(mission, "fly", flaky)
     done = []
-    execute(plan, plan.batches(n), 1, done.append)
+    execute(plan, plan.batches(n), 1, Calls(done.append))
     by_id = {r["id"]: r for d in done for _, r in plan.table.rows(d.rows)}
     bad = by_id["c0008_x0_y0.3"]
     assert bad["outcome"] == "error" and bad["error"] == "the case raised FloatingPointError: boom"

@@ -14,7 +14,7 @@ import time
 import pytest
 from commands import QUICK, copied_run, dockctl, finished_run, write
 
-from dockctl import runner as runs
+from dockctl import rundir
 
 pytestmark = pytest.mark.process  # worker pools, signals and dockctl processes
 
@@ -129,7 +129,7 @@ def test_report_write_is_announced_and_waits_for_no_run(tmp_path, logged):
     assert r.returncode == 0, r.stderr
     assert r.stdout.splitlines()[-1] == (f"rewrote summary.json, summary.md, report.html in {d}")
     before = {p.name: p.stat().st_mtime_ns for p in d.iterdir()}
-    fd = os.open(d / runs.LOCK, os.O_RDWR | os.O_CREAT)
+    fd = os.open(d / rundir.LOCK, os.O_RDWR | os.O_CREAT)
     try:
         fcntl.flock(fd, fcntl.LOCK_EX)  # a run writing there
         r = dockctl("report", d, "--write")

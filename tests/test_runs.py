@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 from commands import QUICK, cases, dockctl, kept_rows, write
 
-from dockctl import campaign, logs
+from dockctl import campaign, logs, rundir
 from dockctl import runner as runs
 from dockctl.runner.local import Local
 
@@ -40,7 +40,7 @@ def test_a_resumed_run_redoes_only_the_batches_it_had_not_finished(tmp_path):
     run.execute()
     with pytest.raises(runs.RunError, match="another dockctl run is writing there"):
         runs.Run.resume(c, f, tmp_path / "r")  # while the first one holds it
-    parts = sorted((tmp_path / "r" / runs.PARTS).iterdir())
+    parts = sorted((tmp_path / "r" / rundir.PARTS).iterdir())
     assert [p.name for p in parts] == ["00000000.parquet", "00000001.parquet", "00000002.parquet"]
     run.close()
     parts[2].unlink()  # the last batch's part never written: a crash
@@ -54,7 +54,7 @@ def test_a_resumed_run_redoes_only_the_batches_it_had_not_finished(tmp_path):
         3,
     ]
     again.finish(report=False)  # the table, from the parts (removed)
-    assert not (tmp_path / "r" / runs.PARTS).exists() and len(cases(tmp_path / "r")) == 4
+    assert not (tmp_path / "r" / rundir.PARTS).exists() and len(cases(tmp_path / "r")) == 4
     kept_rows(tmp_path / "r", lambda i: i < 3)  # c0003 lost
     again = runs.Run.resume(c, f, tmp_path / "r")
     assert list(map(list, again.pending())) == [

@@ -14,8 +14,9 @@ import pyarrow.parquet as pq
 
 from dockctl.errors import EXIT_INTERRUPTED, LogError, exit_code
 from dockctl.logs.read import inspect, read_series
-from dockctl.report.table import TABLE, Table
+from dockctl.report.table import Table
 from dockctl.report.types import Summary
+from dockctl.rundir import SUMMARY_JSON, TABLE
 from dockctl.runner.directory import RunError
 from dockctl.runner.state import read_summary, read_table
 
@@ -38,7 +39,7 @@ def open(run_dir: str | Path) -> RunResult:  # noqa: A001 - dockctl.open, beside
         The directory holds no dockctl run, or its summary or table is not one dockctl wrote.
     """
     directory = Path(run_dir)
-    if directory.name == "summary.json":
+    if directory.name == SUMMARY_JSON:
         directory = directory.parent
     result = RunResult(directory)
     result.summary  # noqa: B018 - read now: a directory that is no run fails here

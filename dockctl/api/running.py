@@ -15,7 +15,7 @@ from dockctl.errors import DockctlError
 from dockctl.runner import Options
 from dockctl.runner import Run as _Run
 from dockctl.runner.batch import Executor, default_jobs
-from dockctl.runner.local import FinishingStops, Local, StopRequests, in_process
+from dockctl.runner.local import FinishingStops, Local, StopRequests
 
 Logs = Literal["all", "failures", "none"]
 
@@ -78,7 +78,7 @@ def run(
         opts = Options(logs, max_logs, campaign.selected, force, retry_errors, report, chosen, say)
         out = None if output is None else Path(output)
         opened = _Run.open(campaign.model, campaign.file, out, opts, resume)
-        return execute(opened, jobs, on_progress, say)
+        return execute(opened, on_progress, say)
 
 
 def _requested(
@@ -110,14 +110,15 @@ def _requested(
 
 def execute(
     opened: _Run,
-    jobs: int,
     on_progress: Callable[[int, int], None] | None = None,
     notify: Callable[[str], None] = lambda message: None,
 ) -> RunResult:
     """A prepared run (runner.Run.open) executed and finished: its summary and report written,
     SIGINT and SIGTERM counted as requests to stop while it goes (in the main thread)."""
     try:
-        with _signals(StopRequests(immediate=in_process(opened.campaign, jobs))) as stops:
+        with _signals(
+            StopRequests(immediate=opened.options.executor.in_process(opened.campaign))
+        ) as stops:
             opened.execute(on_progress, lambda: stops.count)
     except DockctlError as exc:  # the run could not go on (a full disk): keep what finished
         _finished(opened, False, notify)

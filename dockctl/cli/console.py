@@ -22,13 +22,11 @@ from dockctl.errors import (  # noqa: F401 - the commands take the exit codes fr
     printable,
 )
 from dockctl.fsutil import RefusedError, atomic_write_text, check_output
-from dockctl.report.html import REPORT
 from dockctl.report.metrics import attempt_lines, logs_lines, spread_lines
 from dockctl.report.sobol import terminal_lines
 from dockctl.report.summary import FAILED_SHOWN, failed_cases
-from dockctl.report.table import TABLE
 from dockctl.report.table import Table as CasesTable
-from dockctl.runner import RESOLVED
+from dockctl.rundir import REPORT, RESOLVED, SUMMARY_MD, TABLE
 
 # Exit codes: 0 all expectations met (or none given), 1 an expectation failed, 2 bad input or
 # usage, 3 an internal error (or a case ended in error), 130 interrupted.
@@ -184,7 +182,7 @@ def print_summary(
     if not summary["campaign"]["complete"]:
         out.print("INCOMPLETE: the summary covers the cases that finished", markup=False)
     print_failed(summary, out_dir, verbose)
-    out.print(f"summary: {out_dir / 'summary.md'}", markup=False)
+    out.print(f"summary: {out_dir / SUMMARY_MD}", markup=False)
     if report:
         out.print(f"report: {out_dir / REPORT}", markup=False)
 

@@ -13,7 +13,8 @@ from dockctl.cli.options import JsonOption, LogFile, PlotFormat
 from dockctl.errors import LogError
 from dockctl.logs.read import inspect as inspect_log
 from dockctl.logs.write import ATTACHMENT
-from dockctl.runner.directory import LOGS, RunError, refuse_overwriting
+from dockctl.rundir import LOGS
+from dockctl.runner.directory import RunError, refuse_overwriting
 
 
 def inspect(

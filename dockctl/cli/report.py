@@ -10,6 +10,7 @@ import typer
 from dockctl.cli.console import err, exit_code, fail, out, print_summary
 from dockctl.errors import DockctlError
 from dockctl.fsutil import RefusedError
+from dockctl.rundir import SUMMARY_JSON
 from dockctl.runner.directory import refuse_overwriting
 from dockctl.runner.finished import export_csv, not_a_summary, rendered, rewritten
 
@@ -49,7 +50,7 @@ def report(
 ) -> None:
     """Print a run's summary from its summary.json; write its HTML report with -o, its cases
     as CSV with --csv (the run's files are left as they are unless --write)."""
-    directory = run_dir.parent if run_dir.name == "summary.json" else run_dir
+    directory = run_dir.parent if run_dir.name == SUMMARY_JSON else run_dir
     summary = _rendered(directory, write, output, csv)
     if write:
         files = ", ".join(f.name for f in rewritten(directory))

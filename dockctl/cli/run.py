@@ -30,10 +30,11 @@ from dockctl.cli.console import (
 )
 from dockctl.errors import DockctlError
 from dockctl.report.junit import to_junit
-from dockctl.report.table import TABLE, Table
+from dockctl.report.table import Table
+from dockctl.rundir import REPORT, RESOLVED, TABLE
 from dockctl.runner import Options, Run
 from dockctl.runner.batch import Executor, default_jobs
-from dockctl.runner.directory import RESOLVED, refuse_overwriting
+from dockctl.runner.directory import refuse_overwriting
 from dockctl.runner.local import Local
 
 WorkerWait = Annotated[
@@ -215,7 +216,7 @@ def _run_one(run_: Run, jobs: int, show: _Show) -> tuple[dict[str, Any], int]:
         done, ok = run_.finished, run_.ledger.succeeded
         progress = Progress(n, done, ok, 0.0 if show.verbose else 5.0)
     try:
-        result = api.execute(run_, jobs, progress.update if progress else None, notify)
+        result = api.execute(run_, progress.update if progress else None, notify)
     except api.RunStoppedError as exc:  # the run could not go on (a full disk): kept what finished
         err.print(str(exc), markup=False)
         raise typer.Exit(EXIT_INPUT) from None
@@ -233,7 +234,7 @@ def _run_one(run_: Run, jobs: int, show: _Show) -> tuple[dict[str, Any], int]:
                 err.print(f"{run_.file}: expectation FAILED: {e['reason']}", markup=False)
     if run_.report_skipped:
         err.print(
-            f"{run_.dir / 'report.html'}: not written (interrupted); the summary is complete: "
+            f"{run_.dir / REPORT}: not written (interrupted); the summary is complete: "
             f"dockctl report {run_.dir} --write draws it",
             markup=False,
         )

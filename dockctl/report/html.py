@@ -21,9 +21,9 @@ from dockctl.fsutil import atomic_write_text
 from dockctl.report import figures, sobol
 from dockctl.report.metrics import attempt_lines
 from dockctl.report.summary import DRIVERS_NOTE, controllers_line, failed_cases
-from dockctl.report.table import TABLE, Table
+from dockctl.report.table import Table
+from dockctl.rundir import REPORT, TABLE
 
-REPORT = "report.html"
 MAX_TRACKS = 100  # trajectories in the plan view
 MAX_FAILED_ROWS = 1000  # rows of the failed-case table (the cases table has them all)
 DRAWN_ROWS = 10_000  # cases the scatter and distribution figures draw, evenly spaced

@@ -19,10 +19,11 @@ from dockctl.report.drivers import failure_drivers
 from dockctl.report.metrics import Columns, aggregate, attempt_lines, by_axis, logs_lines
 from dockctl.report.sobol import independent, interaction_lines, sobol_indices, sobol_note
 from dockctl.report.sobol import table as sobol_table
-from dockctl.report.table import TABLE, Table
+from dockctl.report.table import Table
+from dockctl.rundir import SUMMARY_JSON, SUMMARY_MD, TABLE
 from dockctl.sim.row import failure_reason
 
-SUMMARY_FILES = ("summary.json", "summary.md")
+SUMMARY_FILES = (SUMMARY_JSON, SUMMARY_MD)
 FAILED_SHOWN = 20  # failed cases listed on the terminal and in summary.md
 FAILED_KEPT = 1000  # failed cases in summary.json, the first by index (the table has all)
 CASES_SHOWN = 1000  # cases in summary.md's table (the table has all)
@@ -318,7 +319,5 @@ def _md_failed(failed: list[dict[str, Any]], total: int) -> list[str]:
 
 def write_summary(out_dir: Path, summary: dict[str, Any], table: Table, rerun_file: Path) -> None:
     """Write the two summary files, each atomically; failed cases rerun from rerun_file."""
-    atomic_write_text(
-        out_dir / "summary.json", json.dumps(summary, indent=1, allow_nan=False) + "\n"
-    )
-    atomic_write_text(out_dir / "summary.md", to_markdown(summary, table, out_dir, rerun_file))
+    atomic_write_text(out_dir / SUMMARY_JSON, json.dumps(summary, indent=1, allow_nan=False) + "\n")
+    atomic_write_text(out_dir / SUMMARY_MD, to_markdown(summary, table, out_dir, rerun_file))

@@ -32,6 +32,7 @@ from dockctl.campaign import Campaign
 from dockctl.campaign.models import MAX_CASES
 from dockctl.campaign.paths import SCENARIO_LEAVES
 from dockctl.limits import THRUSTER_NAMES
+from dockctl.rundir import TABLE
 from dockctl.sim.core.vehicle import ACTUATORS
 from dockctl.sim.result import MARGINS, SUCCESS_OUTCOMES
 from dockctl.sim.row import ALL_OUTCOMES, CaseRow, Margins, Saturation, value_range
@@ -63,7 +64,6 @@ def _pandas_unprobed() -> None:
 
 _pandas_unprobed()
 
-TABLE = "cases.parquet"
 ROW_GROUP = 16_384  # rows a row group: what a merge or a read holds at a time (5 MB)
 ROW_BYTES = 4096  # a row's uncompressed bytes at most, on average (dockctl's: about 600)
 CASES_AT_MOST = 100 * MAX_CASES  # the largest campaign max_cases allows

@@ -18,7 +18,7 @@ import importlib
 from typing import Any
 
 _FROM = {
-    **dict.fromkeys(("LOCK", "MANIFEST", "PARTS", "RESOLVED", "TRACKS", "RunError"), "directory"),
+    "RunError": "directory",
     **dict.fromkeys(("Options", "Run", "run_campaign"), "lifetime"),
     **dict.fromkeys(("AUTO_LOGS_UP_TO", "MAX_LOGS", "recording_notices"), "recording"),
     **dict.fromkeys(("select_failed", "select_ids"), "select"),

@@ -28,6 +28,7 @@ from dockctl.errors import LogError
 from dockctl.fsutil import atomic_write
 from dockctl.logs.write import CaseLog, LoggedCase
 from dockctl.report.table import Layout
+from dockctl.rundir import TOKEN_FILE
 from dockctl.runner.rows import batch_rows
 from dockctl.sim.pack import pack, pack_columns
 from dockctl.sim.row import CaseRow, case_row, error_row
@@ -76,9 +77,6 @@ class Done:
         return cls.of(plan.table, [(i, _error(cases[i], why), None, None) for i in batch])
 
 
-TOKEN_FILE = ".dockctl-run"  # in the log directory: proves a worker sees the run's directory
-
-
 @dataclass(frozen=True)
 class Plan:
     """What to run: the cases, where logs go and which ones to keep."""
@@ -112,26 +110,36 @@ class Plan:
         return [range(s, min(s + b, n)) for s in range(0, n, b)]
 
 
+@dataclass(frozen=True)
+class Calls:
+    """What an executor calls while it runs a run's batches: on_batch with each finished
+    batch; notify with what the user should hear (workers that died, batches run again);
+    stops for how often the run has been asked to stop (Interrupted is raised after the
+    grace); meanwhile once, while the first batches run (the caller is idle then)."""
+
+    on_batch: Callable[[Done], None]
+    notify: Callable[[str], None] = lambda message: None
+    stops: Callable[[], int] = lambda: 0
+    meanwhile: Callable[[], None] = lambda: None
+
+
 class Executor(Protocol):
-    """Where a run's batches run: this machine's processes (runner.local.Local) or a Dask cluster
-    (runner.dask.Dask). Chosen once, when the run is built."""
+    """Where a run's batches run: this machine's processes (runner.local.Local) or a Dask
+    cluster (runner.dask.Dask), on jobs workers. Chosen once, when the run is built."""
+
+    jobs: int
+
+    def in_process(self, campaign: Campaign) -> bool:
+        """Whether the campaign's batches run in this process (a stop request then raises
+        at once, there being no worker to wait for)."""
+        ...
 
     def plan_for(self, plan: Plan, run_dir: Path, run_hash: str) -> Plan:
         """The plan as this executor's workers need it (made before the first batch)."""
         ...
 
-    def execute(
-        self,
-        plan: Plan,
-        batches: Iterable[Batch],
-        on_batch: Callable[[Done], None],
-        notify: Callable[[str], None],
-        stops: Callable[[], int],
-        meanwhile: Callable[[], None],
-    ) -> None:
-        """Run the batches, each finished batch handed to on_batch; notify hears of workers
-        that died and batches run again; stops() counts requests to stop (Interrupted is
-        raised after the grace); meanwhile is called once while the first batches run."""
+    def execute(self, plan: Plan, batches: Iterable[Batch], calls: Calls) -> None:
+        """Run the batches, making the calls (Calls) as they go."""
         ...
 
 

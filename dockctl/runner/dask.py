@@ -24,8 +24,10 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
+from dockctl.campaign import Campaign
 from dockctl.fsutil import atomic_write_text
-from dockctl.runner.batch import TOKEN_FILE, Batch, Done, Plan, Worker, run_batch
+from dockctl.rundir import TOKEN_FILE
+from dockctl.runner.batch import Batch, Calls, Done, Plan, Worker, run_batch
 from dockctl.runner.cluster import (
     CLOSE_S,
     MISSING,
@@ -85,24 +87,19 @@ def execute_dask(
     plan: Plan,
     batches: Iterable[Batch],
     jobs: int,
-    on_batch: Callable[[Done], None],
-    notify: Callable[[str], None],
-    stops: Callable[[], int],
-    meanwhile: Callable[[], None],
+    calls: Calls,
     scheduler: str | None = None,
     worker_wait_s: float = WORKER_WAIT_S,
 ) -> None:
     """Run the batches on Dask, at scheduler (or on a local cluster of jobs workers started
-    for them); on_batch gets each batch's rows as it finishes. A stop request cancels what
-    has not finished and raises Interrupted, as a scheduler lost, or left without a worker
-    for worker_wait_s, does."""
+    for them); calls.on_batch gets each batch's rows as it finishes. A stop request cancels
+    what has not finished and raises Interrupted, as a scheduler lost, or left without a
+    worker for worker_wait_s, does."""
     discard_forked()  # Dask's workers run the cases
+    on_batch, notify, stops = calls.on_batch, calls.notify, calls.stops
     if scheduler is None:
         with local_cluster(jobs, notify) as address:
-            scheduler = address()
-            return execute_dask(
-                plan, batches, jobs, on_batch, notify, stops, meanwhile, scheduler, worker_wait_s
-            )
+            return execute_dask(plan, batches, jobs, calls, address(), worker_wait_s)
     try:
         from distributed import as_completed
     except ImportError:
@@ -114,7 +111,7 @@ def execute_dask(
         here = Worker.of(plan)  # the cases, for the rows of failed tasks
         packed = pickle.dumps(plan)
         futures = {client.submit(batch_task, packed, b, retries=1, pure=False): b for b in batches}
-        meanwhile()
+        calls.meanwhile()
         deadlines = _Deadlines(client, futures, batch_deadline(plan), notify, worker_wait_s)
         pending = as_completed(list(futures))
         while not pending.is_empty():
@@ -227,26 +224,11 @@ class Dask:
         atomic_write_text(plan.log_dir / TOKEN_FILE, token)  # where the workers look
         return replace(plan, log_dir=plan.log_dir.resolve(), logs_via=self.logs_via, token=token)
 
-    def execute(
-        self,
-        plan: Plan,
-        batches: Iterable[Batch],
-        on_batch: Callable[[Done], None],
-        notify: Callable[[str], None],
-        stops: Callable[[], int],
-        meanwhile: Callable[[], None],
-    ) -> None:
-        execute_dask(
-            plan,
-            batches,
-            self.jobs,
-            on_batch,
-            notify,
-            stops,
-            meanwhile,
-            self.scheduler,
-            self.worker_wait_s,
-        )
+    def in_process(self, campaign: Campaign) -> bool:
+        return False
+
+    def execute(self, plan: Plan, batches: Iterable[Batch], calls: Calls) -> None:
+        execute_dask(plan, batches, self.jobs, calls, self.scheduler, self.worker_wait_s)
 
 
 class _Deadlines:

@@ -15,15 +15,21 @@ from typing import IO
 
 from dockctl.errors import DockctlError
 from dockctl.fsutil import read_bounded
-from dockctl.report.table import TABLE
-from dockctl.runner.batch import TOKEN_FILE
+from dockctl.rundir import (
+    LOCK,
+    LOGS,
+    MANIFEST,
+    PARTS,
+    REPORT,
+    RESOLVED,
+    SUMMARY_JSON,
+    SUMMARY_MD,
+    TABLE,
+    TOKEN_FILE,
+    TRACKS,
+)
 
-RESOLVED = "campaign.yaml"  # the resolved campaign, every default filled in
-PARTS = "journal"  # the rows of the batches finished since the table was last written
-TRACKS = "tracks.jsonl"  # plan-view tracks of the logged cases, for the report
-MANIFEST = "run.json"
 RUNS = Path("runs")  # where runs go without -o
-LOCK = ".dockctl-lock"  # locked by the run writing a directory
 
 
 class RunError(DockctlError):
@@ -61,9 +67,7 @@ def fresh_dir(name: str, output: Path | None, force: bool) -> tuple[Path, int]:
     return output, held
 
 
-PREVIOUS = (MANIFEST, RESOLVED, TABLE, TRACKS, TOKEN_FILE, "report.html")
-PREVIOUS += tuple(f"summary.{ext}" for ext in ("json", "md"))
-LOGS = "logs"
+PREVIOUS = (MANIFEST, RESOLVED, TABLE, TRACKS, TOKEN_FILE, REPORT, SUMMARY_JSON, SUMMARY_MD)
 # a case's log, one being written (the names dockctl gives them, cNNNN[_values].mcap with at
 # least four digits), and the token that tells Dask workers they see the run's directory;
 # a journal's part (NNNNNNNN.parquet): what --force may remove of an earlier run, and nothing

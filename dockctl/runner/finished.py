@@ -10,11 +10,12 @@ from pathlib import Path
 from typing import Any
 
 from dockctl.fsutil import atomic_file, check_output
-from dockctl.report.html import REPORT, write_report
+from dockctl.report.html import write_report
 from dockctl.report.summary import SUMMARY_FILES, write_summary
 from dockctl.report.table import Table
+from dockctl.rundir import REPORT, RESOLVED, SUMMARY_JSON
 from dockctl.runner import state
-from dockctl.runner.directory import RESOLVED, RunError, lock
+from dockctl.runner.directory import RunError, lock
 
 
 def rendered(
@@ -27,7 +28,7 @@ def rendered(
     Rewriting takes the run's lock: not while a dockctl run writes there."""
     if not write:
         return _rendered(directory, write, to)
-    if not (directory / "summary.json").is_file():
+    if not (directory / SUMMARY_JSON).is_file():
         raise RunError(f"{directory}: no summary.json (is it a dockctl run directory?)")
     held = lock(directory)
     try:
@@ -42,7 +43,7 @@ def _rendered(directory: Path, write: bool, to: Path | None) -> tuple[dict[str, 
         table = state.read_table(directory)
         tracks, notices = state.read_report_tracks(directory, table)
     except FileNotFoundError as exc:
-        missing = Path(exc.filename or "summary.json").name
+        missing = Path(exc.filename or SUMMARY_JSON).name
         raise RunError(f"{directory}: no {missing} (is it a dockctl run directory?)") from None
     detail = state.read_detail_cases(directory)
     campaign = directory / RESOLVED
@@ -73,7 +74,7 @@ def export_csv(directory: Path, to: Path) -> None:
 def not_a_summary(directory: Path, exc: Exception) -> RunError:
     """The error for a summary whose rows or aggregate are not what dockctl wrote."""
     what = f"{type(exc).__name__}: {exc}"
-    return RunError(f"{directory / 'summary.json'}: not a dockctl summary ({what})")
+    return RunError(f"{directory / SUMMARY_JSON}: not a dockctl summary ({what})")
 
 
 def rewritten(directory: Path) -> list[Path]:

@@ -25,8 +25,9 @@ import pyarrow.compute as pc
 import pyarrow.parquet as pq
 
 from dockctl.fsutil import atomic_file
-from dockctl.report.table import ROW_GROUP, TABLE, Layout, Table, TableError
-from dockctl.runner.directory import JOURNAL_PART, PARTS
+from dockctl.report.table import ROW_GROUP, Layout, Table, TableError
+from dockctl.rundir import PARTS, TABLE
+from dockctl.runner.directory import JOURNAL_PART
 
 NOTICES_SHOWN = 5  # parts skipped named one by one; the rest are counted
 _WRITE = {"compression": "zstd", "use_dictionary": True, "write_statistics": True}

@@ -32,13 +32,19 @@ from dockctl.errors import DockctlError
 from dockctl.fsutil import append_synced, atomic_write, atomic_write_text
 from dockctl.report.html import preload, write_report
 from dockctl.report.summary import build_summary, write_summary
-from dockctl.report.table import TABLE, Layout, Table
+from dockctl.report.table import Layout, Table
+from dockctl.rundir import LOGS, MANIFEST, RESOLVED, TABLE, TRACKS
 from dockctl.runner import state
-from dockctl.runner.batch import Batch, Done, Executor, Plan, default_jobs, write_returned_logs
+from dockctl.runner.batch import (
+    Batch,
+    Calls,
+    Done,
+    Executor,
+    Plan,
+    default_jobs,
+    write_returned_logs,
+)
 from dockctl.runner.directory import (
-    MANIFEST,
-    RESOLVED,
-    TRACKS,
     RunError,
     appending,
     check_state_files,
@@ -263,7 +269,7 @@ class Run:
             plan = self.options.executor.plan_for(plan, self.dir, self.hash)
         meanwhile = preload if self.options.report and first else lambda: None
         ex = self.options.executor
-        ex.execute(plan, todo, record, self.options.notify, stop_requests, meanwhile=meanwhile)
+        ex.execute(plan, todo, Calls(record, self.options.notify, stop_requests, meanwhile))
 
     def _log_failures(self, record, stop_requests) -> None:
         """--logs failures: the first max_logs failed cases by index run again, recorded."""
@@ -278,7 +284,7 @@ class Run:
 
     @property
     def _logged_plan(self) -> Plan:
-        return Plan(self.campaign, "all", self.dir / "logs", layout=self.layout)
+        return Plan(self.campaign, "all", self.dir / LOGS, layout=self.layout)
 
     def _record(self, done: Done, tracks: IO[bytes], then: OnBatch | None) -> None:
         """A finished batch: logs returned by workers written, tracks journalled and fsynced,

@@ -21,7 +21,7 @@ from typing import Any
 
 from dockctl.campaign import Campaign, Cases, field_range
 from dockctl.runner import batch, worker
-from dockctl.runner.batch import Batch, Done, Plan, Worker
+from dockctl.runner.batch import Batch, Calls, Done, Plan, Worker
 from dockctl.sim.timing import step_count
 
 GRACE_S = 3.0  # on interruption, running batches get this long to finish
@@ -161,23 +161,17 @@ def in_process(campaign: Campaign, jobs: int) -> bool:
     return jobs <= 1 and not plugins_flown(campaign)
 
 
-def execute(
-    plan: Plan,
-    batches: Iterable[Batch],
-    jobs: int,
-    on_batch: Callable[[Done], None],
-    notify: Callable[[str], None] = lambda message: None,
-    stops: Callable[[], int] = lambda: 0,
-    meanwhile: Callable[[], None] = lambda: None,
-) -> None:
-    """Run batches on up to jobs processes (in this process where in_process); on_batch gets each.
+def execute(plan: Plan, batches: Iterable[Batch], jobs: int, calls: Calls) -> None:
+    """Run batches on up to jobs processes (in this process where in_process), each finished
+    one to calls.on_batch.
 
-    notify hears of worker processes that died and batches that are run again. stops tells
-    how often the run has been asked to stop (signal handlers count; see StopRequests): after
-    the first request the batches that finish within GRACE_S are handed to on_batch and
-    Interrupted is raised; a second request ends the grace at once. meanwhile is called
-    once while the workers simulate their first batches (this process is idle then).
+    calls.notify hears of worker processes that died and batches that are run again.
+    calls.stops tells how often the run has been asked to stop (signal handlers count; see
+    StopRequests): after the first request the batches that finish within GRACE_S are
+    handed on and Interrupted is raised; a second request ends the grace at once.
+    calls.meanwhile is called once while the workers simulate their first batches.
     """
+    on_batch, stops = calls.on_batch, calls.stops
     batches = list(batches)
     if in_process(plan.campaign, jobs):
         worker.discard()
@@ -186,11 +180,11 @@ def execute(
             on_batch(batch.run_batch(here, b))
         return
     # the workers load the compiled core while this process expands the campaign
-    pool = _Pool(plan, max(jobs, 1), batches, on_batch, notify)
+    pool = _Pool(plan, max(jobs, 1), batches, on_batch, calls.notify)
     try:
         pool.share(Cases(plan.campaign))
         pool.assign()
-        meanwhile()
+        calls.meanwhile()
         while pool.busy() and not stops():
             pool.assign()
             pool.collect(timeout=POLL_S)
@@ -224,16 +218,11 @@ class Local:
     def plan_for(self, plan: Plan, run_dir: Path, run_hash: str) -> Plan:
         return plan
 
-    def execute(
-        self,
-        plan: Plan,
-        batches: Iterable[Batch],
-        on_batch: Callable[[Done], None],
-        notify: Callable[[str], None],
-        stops: Callable[[], int],
-        meanwhile: Callable[[], None],
-    ) -> None:
-        execute(plan, batches, self.jobs, on_batch, notify, stops, meanwhile)
+    def in_process(self, campaign: Campaign) -> bool:
+        return in_process(campaign, self.jobs)
+
+    def execute(self, plan: Plan, batches: Iterable[Batch], calls: Calls) -> None:
+        execute(plan, batches, self.jobs, calls)
 
 
 class _Pool:

@@ -9,8 +9,9 @@ import pyarrow.compute as pc
 from dockctl.campaign import Campaign, Cases, Loaded, case_index, check_draws, load
 from dockctl.campaign.controllers import BUILTIN, version_of
 from dockctl.errors import ScenarioError
+from dockctl.rundir import RESOLVED, SUMMARY_JSON
 from dockctl.runner import state
-from dockctl.runner.directory import RESOLVED, RunError
+from dockctl.runner.directory import RunError
 
 
 def select_ids(campaign: Campaign, ids: list[str]) -> list[int]:
@@ -34,7 +35,7 @@ def select_failed(run_dir: Path, campaign: Campaign) -> list[int]:
         state.read_summary(run_dir)
         table = state.read_table(run_dir)
     except FileNotFoundError as exc:
-        missing = Path(exc.filename or "summary.json").name
+        missing = Path(exc.filename or SUMMARY_JSON).name
         raise RunError(f"--failed-from {run_dir}: no {missing} (not a run directory?)") from None
     except state.StateError as exc:
         raise RunError(f"--failed-from: {exc}") from None

@@ -34,10 +34,11 @@ from dockctl.campaign import Campaign, Cases, yamlsrc
 from dockctl.campaign.vehicle import campaign_vehicles, vehicle_model
 from dockctl.errors import DockctlError
 from dockctl.fsutil import RefusedError, open_regular, read_bounded
-from dockctl.report.table import TABLE, Table, TableError
+from dockctl.report.table import Table, TableError
 from dockctl.report.types import Summary
+from dockctl.rundir import MANIFEST, RESOLVED, SUMMARY_JSON, TABLE, TRACKS
 from dockctl.runner.batch import LOG_MODES
-from dockctl.runner.directory import MANIFEST, MANIFEST_BYTES, RESOLVED, RunError
+from dockctl.runner.directory import MANIFEST_BYTES, RunError
 from dockctl.runner.recording import MAX_LOGS
 from dockctl.sim.row import row_problem, saturation_problem, validation_problem
 
@@ -87,7 +88,7 @@ def read_json(path: Path, limit: int) -> Any:
 
 
 def read_manifest(out_dir: Path, log_modes: tuple[str, ...]) -> dict[str, Any]:
-    path = out_dir / "run.json"
+    path = out_dir / MANIFEST
     m = read_json(path, MANIFEST_BYTES)
     problem = None
     if not isinstance(m, dict):
@@ -293,7 +294,7 @@ def drop_cut_line(path: Path) -> str | None:
 def read_summary(out_dir: Path) -> Summary:
     """summary.json, checked to have the shape dockctl writes, key by key, its rows included
     (StateError otherwise): nothing in it reaches a report unchecked."""
-    path = out_dir / "summary.json"
+    path = out_dir / SUMMARY_JSON
     with _reading(path):
         data = read_bounded(path, SUMMARY_BYTES)
     try:
@@ -366,7 +367,7 @@ def read_report_tracks(out_dir: Path, table: Table) -> tuple[list[dict[str, Any]
     by_index = {i: (case_id, seed) for i, case_id, seed in zip(*cols, strict=True)}
     owner = Owner(None, by_index.get)
     left_out = "the plan view leaves out the cases of skipped lines"
-    tracks, skipped = read_lines(out_dir / "tracks.jsonl", owner, then=left_out)
+    tracks, skipped = read_lines(out_dir / TRACKS, owner, then=left_out)
     return [tracks[i] for i in sorted(tracks)], skipped
 
 
