@@ -93,19 +93,19 @@ def controllers() -> dict[str, Controller]:
                     f"{ep.value} is named {declared.name!r}, its entry point {ep.name!r}"
                 )
             problem = declaration_problem(declared)
-            c = replace(declared, package=package, version=version, problem=problem)
+            ctl = replace(declared, package=package, version=version, problem=problem)
         except KeyboardInterrupt:
             raise
         except BaseException as exc:  # noqa: BLE001 - sys.exit at import too: named, not fatal
-            c = Controller(ep.name, package=package, version=version, problem=_said(exc))
+            ctl = Controller(ep.name, package=package, version=version, problem=_said(exc))
         if ep.name in out and out[ep.name].builtin:
             continue  # a package cannot replace a built-in
         if ep.name in out:  # which one would fly is the order of the paths: refuse both
             first = out[ep.name]
             both = f"{first.package} {first.version} and {package} {version}"
             why = f"declared by two installed packages ({both}): uninstall one"
-            c = Controller(ep.name, package=f"{first.package}, {package}", problem=why)
-        out[ep.name] = c
+            ctl = Controller(ep.name, package=f"{first.package}, {package}", problem=why)
+        out[ep.name] = ctl
     return out
 
 
@@ -113,24 +113,24 @@ def _said(exc: BaseException) -> str:
     return f"{type(exc).__name__}: {exc}".strip()
 
 
-def declaration_problem(c: Controller) -> str:
+def declaration_problem(ctl: Controller) -> str:
     """What is wrong with a declaration, "" when nothing: its hooks' path, its parameters'
     model (numbers only, within the core's MAX_PARAMS), its state size."""
-    if ":" not in c.hooks:
-        return f"hooks {c.hooks!r} is not 'module:attribute'"
-    if not 0 <= c.state_size <= MAX_STATE:
-        return f"state_size {c.state_size}: between 0 and {MAX_STATE}"
-    for name, at in dict(c.channels).items():
+    if ":" not in ctl.hooks:
+        return f"hooks {ctl.hooks!r} is not 'module:attribute'"
+    if not 0 <= ctl.state_size <= MAX_STATE:
+        return f"state_size {ctl.state_size}: between 0 and {MAX_STATE}"
+    for name, at in dict(ctl.channels).items():
         if name not in CHANNELS_KEPT:
             return f"channels: {name!r} is none of {', '.join(CHANNELS_KEPT)}"
-        if not (isinstance(at, int) and 0 <= at <= c.state_size - CHANNELS_KEPT[name]):
-            return f"channels: {name} at {at!r} does not fit its state of {c.state_size}"
-    if c.params is None:
+        if not (isinstance(at, int) and 0 <= at <= ctl.state_size - CHANNELS_KEPT[name]):
+            return f"channels: {name} at {at!r} does not fit its state of {ctl.state_size}"
+    if ctl.params is None:
         return ""
     try:
-        n = len(flat(c.params()))
+        n = len(flat(ctl.params()))
     except Exception as exc:  # noqa: BLE001 - no defaults, or a field that is no number
-        return f"params {c.params.__name__}: {_said(exc)}"
+        return f"params {ctl.params.__name__}: {_said(exc)}"
     return f"params: {n} numbers, at most {MAX_PARAMS}" if n > MAX_PARAMS else ""
 
 
@@ -189,13 +189,13 @@ def validated_params(params: dict[str, Any]) -> dict[str, Any]:
 
 def params_of(name: str, params: dict[str, Any]) -> BaseModel | None:
     """The parameters a case's controller flies with: those given, else its model's defaults."""
-    c = controllers().get(name)
-    if c is None or c.params is None:
+    ctl = controllers().get(name)
+    if ctl is None or ctl.params is None:
         return None
-    return params.get(name) or c.params()
+    return params.get(name) or ctl.params()
 
 
 def version_of(name: str) -> str:
     """The controller's package and version, as rows, logs and reports name it."""
-    c = controllers().get(name) if name not in BUILTIN else (PAPER, ROBUST)[BUILTIN.index(name)]
-    return f"{c.package} {c.version}" if c else "?"
+    ctl = controllers().get(name) if name not in BUILTIN else (PAPER, ROBUST)[BUILTIN.index(name)]
+    return f"{ctl.package} {ctl.version}" if ctl else "?"

@@ -187,11 +187,11 @@ def run_batch(worker: Worker, indices: Batch) -> Done:
         if len(specs) == 1:
             return Done.of(plan.table, [(specs[0].index, _error(specs[0], _raised()), None, None)])
     parts = []
-    for c in specs:
+    for spec in specs:
         try:
-            parts.append(_simulate_and_log(plan, cases, [c]))
+            parts.append(_simulate_and_log(plan, cases, [spec]))
         except Exception:  # noqa: BLE001
-            parts.append(Done.of(plan.table, [(c.index, _error(c, _raised()), None, None)]))
+            parts.append(Done.of(plan.table, [(spec.index, _error(spec, _raised()), None, None)]))
     return Done.merged(parts)
 
 
@@ -200,8 +200,8 @@ def _raised() -> str:
     return "the case raised " + traceback.format_exc(limit=1).strip().splitlines()[-1]
 
 
-def _error(c: Case, why: str) -> CaseRow:
-    return error_row(c.id, c.overrides, c.seed, why)
+def _error(spec: Case, why: str) -> CaseRow:
+    return error_row(spec.id, spec.overrides, spec.seed, why)
 
 
 def _simulate_and_log(plan: Plan, cases: Cases, specs: list[Case]) -> Done:
@@ -211,16 +211,16 @@ def _simulate_and_log(plan: Plan, cases: Cases, specs: list[Case]) -> Done:
     unrecorded, then the failed ones it keeps a log of again, recorded
     (runner.lifetime.Run._log_failures): the same bits. A case that raises is an error row."""
     if plan.logs == "all":
-        scenarios = [cases.scenario(c) for c in specs]
+        scenarios = [cases.scenario(spec) for spec in specs]
         return Done.of(plan.table, _recorded(plan, cases, specs, scenarios, pack(scenarios)))
     columns = cases.columns(specs)
     consts = None if columns is None else pack_columns(columns)
     if consts is not None:
         variants, params = [columns.base.control.variant] * len(specs), columns.params
     else:  # a value that is not a number, or one that a model rule reads: case by case
-        scenarios = [cases.scenario(c) for c in specs]
+        scenarios = [cases.scenario(spec) for spec in specs]
         consts, variants = pack(scenarios), [s.control.variant for s in scenarios]
-        used = [cases.params(c, s) for c, s in zip(specs, scenarios, strict=True)]
+        used = [cases.params(spec, s) for spec, s in zip(specs, scenarios, strict=True)]
         params = {p: [u[p] for u in used] for p in specs[0].overrides} if specs else {}
     return _unrecorded(plan, specs, consts, variants, params)
 
@@ -234,11 +234,11 @@ def _unrecorded(plan: Plan, specs, consts, variants, params) -> Done:
     states, sigs, blank = np.zeros(len(specs), STATE), np.zeros(1, SIGNALS), np.zeros(1, SIGNALS)
     errors = {}
     plans = noise_plans(consts)
-    for k, (c, variant) in enumerate(zip(specs, variants, strict=True)):
+    for k, (spec, variant) in enumerate(zip(specs, variants, strict=True)):
         sigs[:] = blank
         try:
             mission.fly_variant(
-                consts[k : k + 1], states[k : k + 1], sigs, c.seed, variant, plans[k]
+                consts[k : k + 1], states[k : k + 1], sigs, spec.seed, variant, plans[k]
             )
         except Exception:  # noqa: BLE001 - the case is an error row, its batch goes on
             errors[k] = _raised()
@@ -257,20 +257,20 @@ def _recorded(plan: Plan, cases: Cases, specs, scenarios, consts) -> list[tuple]
 
     here = _writes_logs_here(plan)
     out = []
-    for c, s, k in zip(specs, scenarios, consts, strict=True):
-        r = mission.simulate_variant(k, c.seed, True, s.control.variant)
-        params = cases.params(c, s)
-        log_path = f"logs/{c.id}.mcap"
-        row = case_row(c.id, params, c.seed, r, log_path, controller_of(s.control.variant))
-        case = LoggedCase(c.id, c.seed, plan.campaign.name, params, s)
+    for spec, s, const in zip(specs, scenarios, consts, strict=True):
+        r = mission.simulate_variant(const, spec.seed, True, s.control.variant)
+        params = cases.params(spec, s)
+        log_path = f"logs/{spec.id}.mcap"
+        row = case_row(spec.id, params, spec.seed, r, log_path, controller_of(s.control.variant))
+        case = LoggedCase(spec.id, spec.seed, plan.campaign.name, params, s)
         track, data = plan_track(r, s), None
         try:
-            with CaseLog(plan.log_dir / f"{c.id}.mcap" if here else None, case) as log:
+            with CaseLog(plan.log_dir / f"{spec.id}.mcap" if here else None, case) as log:
                 log.write(r, row)
             data = None if here else log.data
         except LogError as exc:  # a full disk: the case's result stands without its log
             unwritten(row, str(exc))
-        out.append((c.index, row, track, data))
+        out.append((spec.index, row, track, data))
     return out
 
 

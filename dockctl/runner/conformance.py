@@ -57,7 +57,7 @@ class Check:
 def preflight(name: str) -> list[str]:
     """The problems that refuse a plugin before any case runs (checks 1 to 4), each located
     in the plugin's sources where it can be."""
-    return [c.said for c in _probed(name)[0] if not c.ok]
+    return [k.said for k in _probed(name)[0] if not k.ok]
 
 
 def law_time(name: str) -> float:
@@ -65,8 +65,8 @@ def law_time(name: str) -> float:
     LAW_CALLS, after a first call that may compile or warm a cache); 0 for a built-in,
     whose hooks are not called (that would load the core in the process that runs the
     campaign)."""
-    c = controllers.controllers().get(name)
-    return 0.0 if c is None or c.builtin else _probed(name)[1]
+    ctl = controllers.controllers().get(name)
+    return 0.0 if ctl is None or ctl.builtin else _probed(name)[1]
 
 
 @functools.cache
@@ -74,8 +74,8 @@ def _probed(name: str) -> tuple[tuple[Check, ...], float]:
     """Checks 1 to 4 and law_time's measure; a plugin's in a child process forked for them,
     so that a hook that loops or crashes its process is the plugin's failed check, said,
     rather than a dockctl that hangs (a compiled loop ignores Ctrl-C) or dies with it."""
-    c = controllers.controllers().get(name)
-    if c is None or c.builtin or "fork" not in mp.get_all_start_methods():
+    ctl = controllers.controllers().get(name)
+    if ctl is None or ctl.builtin or "fork" not in mp.get_all_start_methods():
         return _measured(name)
     ctx = mp.get_context("fork")
     receive, send = ctx.Pipe(duplex=False)
@@ -112,18 +112,18 @@ def _probe_child(name: str, send: Any, parent: int) -> None:
 def _measured(name: str) -> tuple[tuple[Check, ...], float]:
     """Checks 1 to 4 in this process, and, when they pass, a plugin's law time."""
     checks = tuple(_static(name))
-    c = controllers.controllers().get(name)
-    passed = all(k.ok for k in checks) and c is not None and not c.builtin
-    return checks, _timed(c) if passed else 0.0
+    ctl = controllers.controllers().get(name)
+    passed = all(k.ok for k in checks) and ctl is not None and not ctl.builtin
+    return checks, _timed(ctl) if passed else 0.0
 
 
-def _timed(c: controllers.Controller) -> float:
+def _timed(ctl: controllers.Controller) -> float:
     from dockctl.sim import plugins
 
-    loaded = plugins.load(c.name)
+    loaded = plugins.load(ctl.name)
     slowest = 0.0
     for i in (0, 1):
-        arrays = probe_arrays(c)
+        arrays = probe_arrays(ctl)
         ptrs = [a.ctypes.data_as(ctypes.POINTER(ctypes.c_double)) for a in (*arrays, np.zeros(4))]
         best = math.inf
         for _ in range(LAW_CALLS + 1):
@@ -137,7 +137,7 @@ def _timed(c: controllers.Controller) -> float:
 def check(name: str, smoke_time_limit_s: float = 40.0) -> list[Check]:
     """Every check, in order; the dynamic ones only when the static ones pass."""
     out = list(_probed(name)[0])
-    if all(c.ok for c in out):
+    if all(k.ok for k in out):
         out += _dynamic(name, smoke_time_limit_s)
     return out
 
@@ -145,41 +145,43 @@ def check(name: str, smoke_time_limit_s: float = 40.0) -> list[Check]:
 def _static(name: str) -> list[Check]:
     from dockctl.sim import plugins
 
-    c = controllers.controllers().get(name)
-    if c is None:
+    ctl = controllers.controllers().get(name)
+    if ctl is None:
         return [Check("declaration", False, controllers.variant_problem(name))]
-    if c.problem:
-        return [Check("declaration", False, f"{name} of {c.package}: {c.problem}")]
-    out = [Check("declaration", True, f"{name} of {c.package} {c.version}: {_params_said(c)}")]
+    if ctl.problem:
+        return [Check("declaration", False, f"{name} of {ctl.package}: {ctl.problem}")]
+    out = [
+        Check("declaration", True, f"{name} of {ctl.package} {ctl.version}: {_params_said(ctl)}")
+    ]
     try:
         loaded = plugins.load(name)
     except plugins.LoadError as exc:
         return [*out, Check("hooks", False, str(exc))]
     kind = "plain Python" if loaded.python else "compiled (numba cfuncs)"
-    out.append(Check("hooks", True, f"{c.hooks}: {kind}"))
-    reads = [] if c.builtin else _reads_beyond(c)
+    out.append(Check("hooks", True, f"{ctl.hooks}: {kind}"))
+    reads = [] if ctl.builtin else _reads_beyond(ctl)
     imported = "its sources import only dockctl.controller of dockctl"
-    if c.builtin:  # its sources are the core's own laws
+    if ctl.builtin:  # its sources are the core's own laws
         imported = (
             "its hooks read records over their four arrays only (dockctl/sim/core/builtin.py)"
         )
     out.append(Check("no truth", not reads, "; ".join(reads) or imported))
-    out += _probe(c)
+    out += _probe(ctl)
     return out
 
 
-def _params_said(c: controllers.Controller) -> str:
-    if c.builtin:
+def _params_said(ctl: controllers.Controller) -> str:
+    if ctl.builtin:
         return "its parameters: the scenario's control, predock and docking sections"
-    if c.params is None:
+    if ctl.params is None:
         return "no parameters"
-    n, fields = len(controllers.flat(c.params())), ", ".join(c.params.model_fields)
-    return f"{n} parameters ({fields}), state of {c.state_size}"
+    n, fields = len(controllers.flat(ctl.params())), ", ".join(ctl.params.model_fields)
+    return f"{n} parameters ({fields}), state of {ctl.state_size}"
 
 
-def _sources(c: controllers.Controller) -> list[Path]:
+def _sources(ctl: controllers.Controller) -> list[Path]:
     """The files of the hooks' module and of the modules of its package it imports, in turn."""
-    module = c.hooks.partition(":")[0]
+    module = ctl.hooks.partition(":")[0]
     root = module.split(".")[0]
     todo, seen, files = [module], set(), []
     while todo:
@@ -197,10 +199,10 @@ def _sources(c: controllers.Controller) -> list[Path]:
     return files
 
 
-def _reads_beyond(c: controllers.Controller) -> list[str]:
+def _reads_beyond(ctl: controllers.Controller) -> list[str]:
     """Each import, in the plugin's sources, of what could reach beyond the hooks' arrays."""
     out = []
-    for f in _sources(c):
+    for f in _sources(ctl):
         for node in ast.walk(ast.parse(f.read_text(), str(f))):
             names = []
             if isinstance(node, ast.Import):
@@ -222,14 +224,14 @@ def _reaching(name: str) -> bool:
     return name.split(".")[0] in {"gc", "inspect", "ctypes"} or name in REACHING
 
 
-def probe_arrays(c: controllers.Controller) -> list[np.ndarray]:
+def probe_arrays(ctl: controllers.Controller) -> list[np.ndarray]:
     """obs, params, nominal, state of a probe: 10 m short of the DP point, level, in a
     0.2 m/s current, the platform seen 1 m below; its defaults; the nominal HOME-I."""
     from dockctl.sim.core.hooks import OBS
     from dockctl.sim.core.layout import MAX_STATE
     from dockctl.sim.pack import pack
 
-    rec = pack([Scenario(control={"variant": c.name})])[0]
+    rec = pack([Scenario(control={"variant": ctl.name})])[0]
     values = {"t": 0.0, "dt": 0.1, "phase": 1.0, "first": 1.0, "x": -10.0, "z": 20.0}
     values |= {"x_dp": 0.0, "y_dp": 0.0, "z_dp": 20.0, "z_platform": 21.0, "v_wx": 0.2}
     values |= {"eps": 10.0, "seen": 1.0, "e_w": 0.0}
@@ -237,21 +239,21 @@ def probe_arrays(c: controllers.Controller) -> list[np.ndarray]:
     return [obs, rec["ctl_params"].copy(), rec["ctl_nominal"].copy(), np.zeros(MAX_STATE)]
 
 
-def _probe(c: controllers.Controller) -> list[Check]:
+def _probe(ctl: controllers.Controller) -> list[Check]:
     """Each hook on the probe, called as the core calls it."""
     from dockctl.sim import plugins
     from dockctl.sim.core.hooks import ABORT_CODES
 
-    loaded = plugins.load(c.name)
+    loaded = plugins.load(ctl.name)
     out = []
     for i, hook in enumerate(plugins.HOOK_NAMES):
-        arrays = probe_arrays(c)
+        arrays = probe_arrays(ctl)
         tau = np.full(4, np.nan)
         ptrs = [a.ctypes.data_as(ctypes.POINTER(ctypes.c_double)) for a in (*arrays, tau)]
         call = loaded.fns[i].ctypes
         loaded.failure.clear()
         status = call(*ptrs) if i < 2 else call(*ptrs[:4])
-        where = _where(c, loaded, i)
+        where = _where(ctl, loaded, i)
         if status < 0 or status > (1, 1, 1, len(ABORT_CODES) - 1)[i]:
             why = loaded.failure[0] if loaded.failure else f"returned {status}"
             out.append(Check(hook, False, f"{where}{hook}: {why}"))
@@ -269,11 +271,11 @@ def _probe(c: controllers.Controller) -> list[Check]:
     return out
 
 
-def _where(c: controllers.Controller, loaded: Any, i: int) -> str:
+def _where(ctl: controllers.Controller, loaded: Any, i: int) -> str:
     """The hook's source file and line, for a message ("" where it has none)."""
     from dockctl.sim import plugins
 
-    module, _, attr = c.hooks.partition(":")
+    module, _, attr = ctl.hooks.partition(":")
     obj = getattr(sys.modules.get(module), attr, None)
     name = plugins.HOOK_NAMES[i]
     fn = getattr(obj, name, None)

@@ -84,36 +84,36 @@ def requests(
         raise ScenarioError(problems)
     out = []
     for f, ld in zip(files, loaded, strict=True):
-        c = ld.campaign if seed is None else ld.campaign.model_copy(update={"seed": seed})
+        campaign = ld.campaign if seed is None else ld.campaign.model_copy(update={"seed": seed})
         if seed is not None:
-            check_draws(c, ld.source)  # other draws
-        selected = None if failed_from is None else select_failed(failed_from, c)
+            check_draws(campaign, ld.source)  # other draws
+        selected = None if failed_from is None else select_failed(failed_from, campaign)
         if only:
-            chosen = select_ids(c, list(only))
+            chosen = select_ids(campaign, list(only))
             selected = chosen if selected is None else sorted(set(selected) & set(chosen))
-        out.append((str(f), c, selected))
+        out.append((str(f), campaign, selected))
     return out
 
 
-def variants_flown(c: Campaign) -> dict[str, tuple[str, ...]]:
+def variants_flown(campaign: Campaign) -> dict[str, tuple[str, ...]]:
     """The controllers a campaign's cases fly, each with the first field that chooses it."""
-    d = c.monte_carlo.params.get("control.variant") if c.monte_carlo else None
+    d = campaign.monte_carlo.params.get("control.variant") if campaign.monte_carlo else None
     chosen: dict[str, tuple[str, ...]] = {}
-    for v in c.sweep.get("control.variant", []):
+    for v in campaign.sweep.get("control.variant", []):
         chosen.setdefault(v, ("sweep", "control.variant"))
     for v in getattr(d, "values", None) or []:
         chosen.setdefault(v, ("monte_carlo", "params", "control.variant"))
-    return chosen or {c.base.control.variant: ("base", "control", "variant")}
+    return chosen or {campaign.base.control.variant: ("base", "control", "variant")}
 
 
-def plugins_flown(c: Campaign) -> list[str]:
+def plugins_flown(campaign: Campaign) -> list[str]:
     """The controllers a campaign's cases fly that are plugins, not the built-in two."""
-    return [name for name in variants_flown(c) if name not in BUILTIN]
+    return [name for name in variants_flown(campaign) if name not in BUILTIN]
 
 
-def controller_versions(c: Campaign) -> dict[str, str]:
+def controller_versions(campaign: Campaign) -> dict[str, str]:
     """Each controller the campaign flies, with its package and version (the summary's)."""
-    return {name: version_of(name) for name in variants_flown(c)}
+    return {name: version_of(name) for name in variants_flown(campaign)}
 
 
 def controller_problems(ld: Loaded) -> list[str]:
