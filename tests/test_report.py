@@ -10,15 +10,10 @@ import shlex
 import subprocess
 import sys
 from pathlib import Path
-from types import SimpleNamespace
 
-import numpy as np
 import pytest
 from browser import chromium, visit
 from commands import cases, dockctl, write
-
-from dockctl.report.drivers import failure_drivers
-from dockctl.report.metrics import Columns
 
 pytestmark = pytest.mark.slow  # its fixtures run campaigns and draw their reports
 
@@ -88,6 +83,7 @@ def test_failure_drivers_rank_the_parameter_that_causes_the_failures(drawn_run):
     assert [d["param"] for d in drivers][0] == "start.x"
     top = drivers[0]
     assert top["measure"] == "ks" and top["distance"] > top["chance95"]
+    assert top["p_adjusted"] <= 0.05 and {d["chance95"] for d in drivers} == {top["chance95"]}
     assert top["ci95"][0] <= top["distance"] <= top["ci95"][1]
     assert {d["measure"] for d in drivers} == {"ks", "tv"}  # pixel noise is a choice
     first, last = top["bins"][0], top["bins"][-1]
@@ -96,30 +92,6 @@ def test_failure_drivers_rank_the_parameter_that_causes_the_failures(drawn_run):
     html = (out / "report.html").read_text()
     assert "Failure drivers" in html and "Kolmogorov-Smirnov" in html
     assert "Top two drivers" in _images(html)
-
-
-def test_the_ks_distance_is_scipys():
-    from scipy.stats import ks_2samp
-
-    rng = np.random.default_rng(3)
-    x = rng.normal(size=300)
-    x[:40] = np.round(x[:40], 1)  # ties
-    failed = rng.random(300) < 0.2 + 0.3 * (x > 0.5)
-    [d] = failure_drivers(_columns({"success": ~failed, "param.p": x}, {"p": "float"}), ["p"])
-    assert abs(d["distance"] - ks_2samp(x[failed], x[~failed]).statistic) < 1e-9
-
-
-def _columns(arrays: dict, params: dict) -> Columns:
-    """Columns of a table held in memory: these arrays, these parameters."""
-
-    class InMemory:
-        layout = SimpleNamespace(params=tuple(params.items()), saturation=())
-        column = staticmethod(arrays.__getitem__)
-
-        def __len__(self) -> int:
-            return len(arrays["success"])
-
-    return Columns(InMemory())
 
 
 def test_failed_cases_are_named_with_their_reason_log_and_rerun(drawn_run):

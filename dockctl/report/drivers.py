@@ -7,8 +7,16 @@ value frequencies in the two groups, which is what KS becomes on categories. Two
 give its sampling uncertainty:
 
 - ci95: the 95% bootstrap interval of D (cases resampled with replacement);
-- chance95: the 95th percentile of D under random relabelling of which cases failed: a D
-  below it is what a parameter with no effect on the outcome would show with this many cases.
+- chance95: the 95th percentile, under random relabelling of which cases failed, of the
+  largest D over all the drawn parameters (Westfall and Young's max-statistic permutation
+  test): what the strongest of that many parameters with no effect on the outcome would show
+  with this many cases, so that a D above it explains failures at 5% for the whole family,
+  not for each parameter (of 37 parameters tested at 5% each, about two would pass by chance);
+- p_adjusted: the family-wise adjusted p-value, the share of relabellings whose largest D
+  reaches the parameter's own.
+
+With fewer than MIN_GROUP failed (or successful) cases nothing is ranked: no relabelling of
+so few cases tells a driver from chance, and the summary says so (drivers_note).
 
 Every resampling uses a fixed seed, so a summary is the same bytes each time it is written.
 """
@@ -26,14 +34,31 @@ RESAMPLES = 200
 RESAMPLED_CASES = 20_000  # a larger campaign's intervals come from this many of its cases
 BLOCK = 25  # resamples computed at a time
 BINS = 5  # quantile bins of the failure rate, per numeric parameter
+MIN_GROUP = 5  # failed cases, and successful ones, below which the drivers are not ranked
+
+
+def drivers_note(c: Columns, drawn: list[str]) -> str:
+    """Why the drivers are not ranked ("" when they are)."""
+    failed = ~c["success"]
+    k, n = int(failed.sum()), len(failed)
+    if not drawn or k == 0 or k == n:
+        return ""  # nothing drawn, or nothing to tell apart: no section
+    if min(k, n - k) < MIN_GROUP:
+        fewer = f"{k} failed" if k < MIN_GROUP else f"{n - k} successful"
+        return (
+            f"too few to rank: {fewer} of {n} cases, fewer than {MIN_GROUP}; no relabelling of "
+            "so few cases tells a parameter that drives the failures from chance"
+        )
+    return ""
 
 
 def failure_drivers(c: Columns, drawn: list[str]) -> list[dict[str, Any]]:
-    """Each drawn parameter with its measure, ranked by D (largest first); none when every
-    case succeeded or every case failed (nothing to tell apart)."""
+    """Each drawn parameter with its measure, ranked by D (largest first), judged against the
+    family-wise chance level; none when every case succeeded or every case failed (nothing to
+    tell apart), or when either group has fewer than MIN_GROUP cases (drivers_note)."""
     failed = ~c["success"]
     n = len(failed)
-    if not drawn or failed.all() or not failed.any():
+    if not drawn or failed.all() or not failed.any() or drivers_note(c, drawn):
         return []
     rng = np.random.default_rng(0)
     # the resamples' cases: all of them, or RESAMPLED_CASES of a larger campaign evenly spaced
@@ -54,8 +79,20 @@ def failure_drivers(c: Columns, drawn: list[str]) -> list[dict[str, Any]]:
         else:
             measure = _categorical(values, kind, failed, sub, weights, relabelled)
         out.append({"param": path, **measure})
+    _family_wise(out)
     out.sort(key=lambda d: (-d["distance"], d["param"]))
     return out
+
+
+def _family_wise(out: list[dict[str, Any]]) -> None:
+    """Each parameter's chance level and adjusted p-value from the largest D over the family
+    in each relabelling (one set of relabellings for all: their dependence is kept)."""
+    nulls = [d.pop("null") for d in out]
+    largest = np.max([null for _, null in nulls], axis=0)
+    level = _num(float(np.percentile(largest, 95)))
+    for d, (raw, _) in zip(out, nulls, strict=True):
+        d["chance95"] = level
+        d["p_adjusted"] = _num(float((1 + np.sum(largest >= raw)) / (1 + len(largest))))
 
 
 def _numeric(x, failed, sub, weights, relabelled) -> dict[str, Any]:
@@ -64,14 +101,17 @@ def _numeric(x, failed, sub, weights, relabelled) -> dict[str, Any]:
     xs, fs = x[sub][order], failed[sub][order]
     step_end = np.append(xs[1:] != xs[:-1], True)  # the ECDFs are compared where x changes
     d_boot = _by_block(lambda w: _ks(w * fs, w * ~fs, step_end), weights[:, order])
-    d_null = _by_block(lambda r: _ks(r, ~r, step_end), relabelled)
+    # each relabelling in this parameter's order: the same relabelling of the cases for every
+    # parameter, which the family's largest D needs (in the cases' order, the parameters'
+    # null distances would be one and the same)
+    d_null = _by_block(lambda r: _ks(r[:, order], ~r[:, order], step_end), relabelled)
     edges = np.unique(np.quantile(x, np.linspace(0, 1, BINS + 1)))
     which = np.clip(np.searchsorted(edges, x, side="right") - 1, 0, len(edges) - 2)
     bins = [
         _bin(failed[which == b], low=_num(float(edges[b])), high=_num(float(edges[b + 1])))
         for b in range(len(edges) - 1)
     ]
-    return _measure("ks", d, d_boot, d_null, failed, bins)
+    return {**_measure("ks", d, d_boot, d_null, failed, bins), "null": (d, d_null)}
 
 
 def _categorical(values, kind, failed, sub, weights, relabelled) -> dict[str, Any]:
@@ -93,7 +133,7 @@ def _categorical(values, kind, failed, sub, weights, relabelled) -> dict[str, An
     d_null = _by_block(lambda r: _tv(r @ onehot, (~r) @ onehot), relabelled)
     shown = [param_value(values[i], kind) for i in np.sort(first)]
     bins = [_bin(failed[codes == j], value=shown[j]) for j in range(k)]
-    return _measure("tv", d, d_boot, d_null, failed, bins)
+    return {**_measure("tv", d, d_boot, d_null, failed, bins), "null": (d, d_null)}
 
 
 def _ks_of(x: np.ndarray, failed: np.ndarray) -> float:
@@ -134,7 +174,8 @@ def _measure(measure, d, d_boot, d_null, failed, bins) -> dict[str, Any]:
         "measure": measure,
         "distance": _num(float(d)),
         "ci95": [_num(float(lo)), _num(float(hi))],
-        "chance95": _num(float(np.percentile(d_null, 95))),
+        "chance95": None,  # the family's (_family_wise)
+        "p_adjusted": None,
         "failed": int(failed.sum()),
         "succeeded": int((~failed).sum()),
         "bins": bins,

@@ -20,7 +20,7 @@ from dockctl.errors import LogError
 from dockctl.fsutil import atomic_write_text
 from dockctl.report import figures, sobol
 from dockctl.report.metrics import attempt_lines
-from dockctl.report.summary import DRIVERS_NOTE, controllers_line, failed_cases
+from dockctl.report.summary import DRIVERS_NOTE, controllers_line, explains, failed_cases
 from dockctl.report.table import Table
 from dockctl.rundir import REPORT, TABLE
 
@@ -102,7 +102,7 @@ def render(
         rows = table.sample(DRAWN_ROWS)
         parts.append(_Figure("outcomes", (agg,), "Outcome counts"))
         parts += _sweep(agg["by_axis"], rows)
-        parts += _drivers(agg.get("drivers") or [], rows)
+        parts += _drivers(agg.get("drivers") or [], rows, agg.get("drivers_note", ""))
         parts += _sobol(summary.get("sobol"))
         parts += _distributions(rows, len(table))
     if len(table):
@@ -280,21 +280,22 @@ def _sweep(by_axis: dict[str, Any], rows: list[dict[str, Any]]) -> list[Part]:
     return out
 
 
-def _drivers(drivers: list[dict[str, Any]], rows: list[dict[str, Any]]) -> list[Part]:
+def _drivers(drivers: list[dict[str, Any]], rows: list[dict[str, Any]], note: str) -> list[Part]:
+    if note:
+        return ["<h2>Failure drivers</h2>", f'<p class="note">Not ranked: {_e(note)}.</p>']
     if not drivers:
         return []
     table = [
         "<tr><th>rank</th><th>drawn parameter</th><th>measure</th><th>D</th><th>95% CI</th>"
-        "<th>chance 95%</th><th></th></tr>"
+        "<th>chance 95%</th><th>p</th><th></th></tr>"
     ]
     for k, d in enumerate(drivers, 1):
-        above = d["distance"] > d["chance95"]
-        verdict = "explains failures" if above else "within chance"
+        verdict = explains(d)
         table.append(
             f"<tr><td>{k}</td><td>{_e(d['param'])}</td><td>{_e(d['measure'].upper())}</td>"
             f"<td>{d['distance']:.3f}</td><td>{d['ci95'][0]:.3f} - {d['ci95'][1]:.3f}</td>"
-            f'<td>{d["chance95"]:.3f}</td><td class="{"bad" if above else ""}">{verdict}</td>'
-            "</tr>"
+            f"<td>{d['chance95']:.3f}</td><td>{d['p_adjusted']:.3f}</td>"
+            f'<td class="{"bad" if verdict == "explains failures" else ""}">{verdict}</td></tr>'
         )
     out: list[Part] = [
         "<h2>Failure drivers</h2>",

@@ -15,7 +15,7 @@ import numpy as np
 from dockctl.campaign import Expect, MonteCarlo
 from dockctl.errors import printable
 from dockctl.fsutil import atomic_write_text
-from dockctl.report.drivers import failure_drivers
+from dockctl.report.drivers import drivers_note, failure_drivers
 from dockctl.report.metrics import Columns, aggregate, attempt_lines, by_axis, logs_lines
 from dockctl.report.sobol import independent, interaction_lines, sobol_indices, sobol_note
 from dockctl.report.sobol import table as sobol_table
@@ -33,8 +33,10 @@ DRIVERS_NOTE = (
     "D is the two-sample Kolmogorov-Smirnov distance between a drawn parameter's values in "
     "the failed and the successful cases (total variation for parameters drawn from a set): "
     "0 when they are alike, 1 when they do not overlap. Its 95% interval is a bootstrap "
-    "over the cases; chance 95% is the D that 95% of random relabellings of which cases "
-    "failed stay below, so a D under it is what a parameter with no effect would show."
+    "over the cases. Chance 95% is the largest D over all the drawn parameters that 95% of "
+    "random relabellings of which cases failed stay below, so a D under it is what the "
+    "strongest of that many parameters with no effect would show; p is the family-wise "
+    "adjusted p-value (Westfall and Young), and a parameter explains failures when p <= 0.05."
 )
 
 
@@ -112,7 +114,10 @@ def build_summary(
     agg["by_axis"] = by_axis(c, axes)
     drawn = list(mc.params) if mc else []
     design = mc is not None and mc.sampler == "saltelli"
-    agg["drivers"] = failure_drivers(c.where(independent(c, mc)) if design else c, drawn)
+    ranked = c.where(independent(c, mc)) if design else c
+    agg["drivers"] = failure_drivers(ranked, drawn)
+    if note := drivers_note(ranked, drawn):
+        agg["drivers_note"] = note
     failed = np.flatnonzero(~c["success"])
     out = {
         "campaign": meta,
@@ -262,7 +267,8 @@ def to_markdown(summary: dict[str, Any], table: Table, run_dir: Path, rerun_file
         lines += [
             f"- {'ok' if e['ok'] else 'FAILED'}: {e['reason']}" for e in summary["expectations"]
         ]
-    lines += _md_drivers(summary["aggregate"].get("drivers") or [])
+    agg = summary["aggregate"]
+    lines += _md_drivers(agg.get("drivers") or [], agg.get("drivers_note", ""))
     lines += _md_sobol(summary.get("sobol"))
     lines += _md_failed(failed_cases(summary, run_dir, rerun_file), summary["failed_total"])
     shown = [r for _, r in table.rows(np.arange(min(len(table), CASES_SHOWN)))]
@@ -275,16 +281,23 @@ def to_markdown(summary: dict[str, Any], table: Table, run_dir: Path, rerun_file
     return "\n".join(lines) + "\n"
 
 
-def _md_drivers(drivers: list[dict[str, Any]]) -> list[str]:
+def _md_drivers(drivers: list[dict[str, Any]], note: str = "") -> list[str]:
+    if note:
+        return ["", "## Failure drivers", "", f"Not ranked: {note}."]
     if not drivers:
         return []
     rows = [
         [d["param"], d["measure"], d["distance"], f"{_fmt(d['ci95'][0])} - {_fmt(d['ci95'][1])}"]
-        + [d["chance95"]]
+        + [d["chance95"], d["p_adjusted"], explains(d)]
         for d in drivers
     ]
-    header = ["parameter", "measure", "D", "95% CI", "chance 95%"]
+    header = ["parameter", "measure", "D", "95% CI", "chance 95%", "p", ""]
     return ["", "## Failure drivers", "", DRIVERS_NOTE, "", *_md_table(header, rows)]
+
+
+def explains(d: dict[str, Any]) -> str:
+    """The verdict on one driver, at 5% for the family of drawn parameters."""
+    return "explains failures" if d["p_adjusted"] <= 0.05 else "within chance"
 
 
 def _md_sobol(sobol: dict[str, Any] | None) -> list[str]:

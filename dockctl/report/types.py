@@ -104,7 +104,8 @@ class Driver(TypedDict):
     measure: str  # ks or tv
     distance: float
     ci95: tuple[float, float]
-    chance95: float
+    chance95: float  # the family-wise level: the same for every drawn parameter
+    p_adjusted: float  # Westfall and Young's, over the drawn parameters
     failed: int
     succeeded: int
     bins: list[DriverBin]
@@ -115,6 +116,7 @@ class Aggregate(Outcomes):
 
     by_axis: dict[str, dict[str, Outcomes]]
     drivers: list[Driver]
+    drivers_note: NotRequired[str]  # why the drivers are not ranked (too few failures)
 
 
 class Expectation(TypedDict):
