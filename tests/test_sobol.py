@@ -223,3 +223,19 @@ def test_monte_carlo_leads_with_the_parameters_its_drivers_name(tmp_path):
     by_st = {row["param"] for row in leading(sobol["metrics"]["success"], 3)}
     assert by_st == {d["param"] for d in drivers[:3]}
     assert by_st == {"current.speed", "current.direction_deg", "start.x"}
+
+
+def test_an_interaction_is_pointed_out_at_5_percent_for_the_family():
+    """Half-widths of 0.05 for S1 and ST combine to 0.071 at 95%: an ST - S1 of 0.09 is
+    pointed out for one parameter; among 37, the intervals widen to 1 - 5%/37 ones (by
+    1.64, to 0.116), and only an ST - S1 of 0.12 is."""
+
+    def entry(n: int, gap: float) -> dict:
+        r = {"param": "p", "S1": 0.1, "ST": 0.1 + gap, "interaction": gap}
+        r |= {"S1_ci95": [0.05, 0.15], "ST_ci95": [0.05 + gap, 0.15 + gap]}
+        others = {"interaction": 0.0, "S1_ci95": [0, 0.1], "ST_ci95": [0, 0.1]}
+        return {"params": [r] + [{"param": f"q{k}", **others} for k in range(n - 1)]}
+
+    assert [r["param"] for r in interactions(entry(1, 0.09))] == ["p"]
+    assert interactions(entry(37, 0.09)) == []
+    assert [r["param"] for r in interactions(entry(37, 0.12))] == ["p"]

@@ -9,6 +9,7 @@ interval. ST well above S1 is an interaction that a ranking of the parameters on
 from __future__ import annotations
 
 import math
+from statistics import NormalDist
 from typing import Any
 
 import numpy as np
@@ -87,13 +88,18 @@ def _indices(y: np.ndarray, mc: MonteCarlo) -> dict[str, Any]:
 
 def interactions(entry: dict[str, Any]) -> list[dict[str, Any]]:
     """The parameters whose total-order index exceeds their first-order one by more than
-    INTERACTION and more than the two intervals' half-widths together."""
+    INTERACTION and more than the two 95% intervals' half-widths together, widened for the
+    family of parameters pointed out from (Bonferroni: the half-widths of 95% intervals
+    scaled to 1 - 5%/D ones, D the drawn parameters), so that of many parameters without an
+    interaction none is pointed out by chance alone."""
+    rows = entry.get("params", [])
+    wider = NormalDist().inv_cdf(1 - 0.025 / max(len(rows), 1)) / NormalDist().inv_cdf(0.975)
     out = []
-    for r in entry.get("params", []):
+    for r in rows:
         if r["interaction"] is None or r["S1_ci95"] is None or r["ST_ci95"] is None:
             continue
         spread = math.hypot(*(0.5 * (r[k][1] - r[k][0]) for k in ("S1_ci95", "ST_ci95")))
-        if r["interaction"] > max(INTERACTION, spread):
+        if r["interaction"] > max(INTERACTION, wider * spread):
             out.append(r)
     return out
 
