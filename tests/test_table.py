@@ -9,6 +9,7 @@ import sys
 
 import numpy as np
 import pyarrow as pa
+import pyarrow.compute as pc
 import pyarrow.parquet as pq
 import pytest
 from commands import QUICK, cases, dockctl, write
@@ -51,6 +52,10 @@ def test_columns_are_typed_and_rows_come_back_as_they_went_in(tmp_path):
     assert kinds["param.start.y"] == kinds["thruster_8.peak_command"] == pa.float64()
     assert kinds["seed"] == pa.uint64() and kinds["success"] == pa.bool_()
     rows = cases(tmp_path / "r")
+    # the signed reading docs/guide/outputs.md gives: the same 64 bits, seed - 2^64 above 2^63
+    seeds = pq.read_table(tmp_path / "r" / "cases.parquet", columns=["seed"])["seed"]
+    signed = pc.cast(seeds, "int64", safe=False).to_pylist()
+    assert signed == [r["seed"] - (r["seed"] >= 2**63) * 2**64 for r in rows]
     assert [len(r["saturation"]) for r in rows] == [4] * 4 + [8] * 4  # 4 axes, then 4 thrusters
     layout = tables.Table(tmp_path / "r" / "cases.parquet").layout
     error = error_row("c0001_modelideal_grid3", rows[1]["params"], 7, "the case raised X")
