@@ -87,6 +87,12 @@ def subset_simulation(
     probability = math.prod(lv.conditional for lv in levels)
     cv = math.sqrt(sum(lv.cv**2 for lv in levels))
     doc = _result(probability, cv, levels, stopped=None if b <= 0 else float(b))
+    # the interval from Au and Beck's bound for levels fully correlated with each other (the
+    # sum of the levels' coefficients of variation rather than their root sum of squares):
+    # a level's seeds are the last level's chains, and the independent-levels cv held the
+    # truth in 84% of searches at 1e-6 (bench/bench_coverage.py), the bound in 99.5%
+    doc["cv_bound"] = _finite(sum(lv.cv for lv in levels))
+    doc["ci95"] = _interval(probability, doc["cv_bound"] or math.inf)
     region = hit if hit.any() else y <= b  # none failed: the lowest margins
     return {**doc, "failure_region": z[region].mean(axis=0).tolist()}  # the failures' mean z
 
