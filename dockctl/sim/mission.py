@@ -1,11 +1,11 @@
 """The two-step mission (model.md sec. 7) from Python: the core's entry points, one case at a time.
 
 `simulate(scenarios, seeds, record)` is the entry point: it packs each scenario's constants
-once (sim.pack), then runs each case on its own through the compiled loop (sim.core.loop), with
-its controller's hooks (sim.plugins), so that a case's result
-depends only on its scenario and its seed. Measurement noise is drawn in chunks of
-NOISE_CHUNK steps between calls of the loop (sim.navigation); a case without noise runs in one
-call. With record, each step due at the record rate writes one row of CHANNELS.
+once (sim.pack), then runs each case on its own through the compiled loop (sim.core.loop)
+with its controller's hooks (sim.plugins), so that a case's result depends only on its
+scenario and its seed. Measurement noise is drawn in chunks of NOISE_CHUNK steps between
+calls of the loop (sim.navigation); a case without noise runs in one call. With record, each
+step due at the record rate writes one row of CHANNELS.
 """
 
 from __future__ import annotations
