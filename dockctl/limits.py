@@ -55,4 +55,5 @@ ABORT_REASONS = {
     Abort.LOST: "target lost",
     Abort.OFFSET: "offset past abort_offset_m",
     Abort.TILT: "tilt past abort_tilt_rad",
+    Abort.PLUGIN: "the controller's abort rule",
 }

@@ -429,3 +429,12 @@ def test_the_built_in_declarations_name_the_core_s_state():
 
     for c in (controllers.PAPER, controllers.ROBUST):
         assert (dict(c.channels), c.state_size) == (builtin.CHANNELS, builtin.STATE_SIZE)
+
+
+def test_every_abort_code_has_the_reason_a_log_gives():
+    """A descent abandoned by a plugin's abort rule (code 4) is said as such in the /events
+    channel, as R11's three reasons are, not as "unknown"."""
+    from dockctl.limits import ABORT_REASONS, Abort
+
+    assert set(ABORT_REASONS) == {a for a in Abort if a}
+    assert ABORT_REASONS[Abort.PLUGIN] == "the controller's abort rule"

@@ -10,7 +10,7 @@ CHANNELS = (
     ("t", "s"),
     ("phase", "1 pre-docking, 2 docking, 3 done"),
     ("attempt", "descents started"),
-    ("abort_reason", "why the last was abandoned: 0 none, 1 target lost, 2 offset, 3 tilt"),
+    ("abort_reason", "why the last was abandoned: 0 none, 1 target lost, 2 offset, 3 tilt, 4 rule"),
     *((n, "m") for n in ("x", "y", "z")),
     *((n, "rad") for n in ("phi", "theta", "psi")),
     *((n, "m/s") for n in ("u_r", "v_r", "w")),
