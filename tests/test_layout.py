@@ -17,7 +17,8 @@ ROOT = Path(__file__).resolve().parent.parent
 PACKAGE = ROOT / "dockctl"
 # each package may import those before it in this order (and the shared base modules)
 LAYERS = ("campaign", "sim", "logs", "report", "runner", "search", "api", "cli")
-BASE = {"dockctl", "dockctl.errors", "dockctl.fsutil", "dockctl.limits"}
+BASE = {"dockctl", "dockctl.child", "dockctl.errors", "dockctl.fsutil", "dockctl.limits"}
+BASE |= {"dockctl.rundir"}
 CORE = PACKAGE / "sim" / "core"  # what numba compiles (sim/core/__init__.py)
 
 
@@ -47,7 +48,9 @@ def test_a_package_imports_only_the_packages_below_it(path):
     rel = path.relative_to(ROOT).with_suffix("")
     own = _layer(".".join(rel.parts))
     if own is None:  # the base modules and the entry point
-        allowed = set() if rel.name in ("errors", "fsutil", "limits") else set(LAYERS)
+        allowed = (
+            set() if rel.name in ("child", "errors", "fsutil", "limits", "rundir") else set(LAYERS)
+        )
     else:
         allowed = set(LAYERS[: LAYERS.index(own) + 1])
     bad = sorted(

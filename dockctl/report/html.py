@@ -9,13 +9,13 @@ import base64
 import html
 import multiprocessing as mp
 import os
-import signal
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 from urllib.parse import quote
 
 from dockctl.campaign import case_index
+from dockctl.child import as_child
 from dockctl.errors import LogError
 from dockctl.fsutil import atomic_write_text
 from dockctl.report import figures, sobol
@@ -175,17 +175,12 @@ def _draw(todo: list[_Figure]) -> list[bytes]:
     procs = min(len(todo), len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else 1)
     if procs < 2 or "fork" not in mp.get_all_start_methods():
         return [_draw_one(f.name, f.args) for f in todo]
-    with mp.get_context("fork").Pool(procs, initializer=_leave_stops_to_parent) as pool:
+    # a figure process leaves a Ctrl-C (a terminal's reaches the whole process group) to the
+    # parent (a pool whose worker ended on one would wait for its figure for ever), whose
+    # pool then ends it by SIGTERM, which must not be the handler it inherited
+    parent = (os.getpid(),)
+    with mp.get_context("fork").Pool(procs, initializer=as_child, initargs=parent) as pool:
         return pool.starmap(_draw_one, [(f.name, f.args) for f in todo], chunksize=1)
-
-
-def _leave_stops_to_parent() -> None:
-    """A figure process ignores Ctrl-C (a terminal's reaches the whole process group): it is
-    the parent's to handle (a pool whose worker ended on one would wait for its figure for
-    ever), whose pool then ends this process by SIGTERM, which must not be the handler it
-    inherited."""
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    signal.signal(signal.SIGTERM, signal.SIG_DFL)
 
 
 # the series of the logged cases whose figures are being drawn, read before the figure

@@ -1,15 +1,15 @@
 """runner: a run directory's lifetime and where its batches run.
 
-Owns the directory (directory: names, lock, fresh or unique), its state files read back and
-checked (state), the journal of finished batches and its merge into the cases table
-(journal), what is recorded (recording), which cases run (select), the batches (batch: the
-executor protocol, a batch simulated and logged by the Worker that holds its run), worker
-processes (worker: every child's start, the first worker forked as `dockctl run` starts,
-the serving loop), the local executor (local) and the Dask one (dask, cluster), a plugin's
-conformance (conformance), and the lifetime that ties them (lifetime: Run, Options,
-run_campaign). May import campaign, sim, logs and report; nothing of search, api or cli,
-and it prints nothing. Its names load with their modules, at first use: `dockctl run`
-imports runner.worker to fork its first worker before anything heavy is loaded.
+Owns the directory (directory: locked for one writer, fresh or unique), its state files
+read back and checked (state), the journal of finished batches and its merge into the cases
+table (journal), what is recorded (recording), which cases run (select), the batches (batch:
+the executor protocol, a batch simulated and logged by the Worker that holds its run), a
+run's worker processes (worker: the first forked as `dockctl run` starts, the serving loop),
+the local executor (local) and the Dask one (dask, cluster), a plugin's conformance
+(conformance), and the lifetime that ties them (lifetime: Run, Options, run_campaign). May
+import campaign, sim, logs and report; nothing of search, api or cli, and it prints
+nothing. Its names load with their modules, at first use: `dockctl run` imports
+runner.worker to fork its first worker before anything heavy is loaded.
 """
 
 from __future__ import annotations

@@ -17,8 +17,9 @@ import time
 from collections.abc import Callable, Iterator
 from typing import Any, NoReturn
 
+from dockctl.child import as_child, die_with_parent
 from dockctl.errors import DockctlError
-from dockctl.runner.worker import die_with_parent, discard
+from dockctl.runner.worker import discard
 
 # A worker's own monitors share the cores with the simulation: the statistical profiler (a
 # stack sample every 10 ms), the event loop's tick check and memory and system sampling. A
@@ -160,9 +161,8 @@ def _host(jobs: int, up: int, life: int, parent: int) -> NoReturn:
     handle (it cancels the tasks), so this process and its workers ignore SIGINT and SIGTERM."""
     code = 0
     try:
-        for sig in (signal.SIGINT, signal.SIGTERM):
-            signal.signal(sig, signal.SIG_IGN)
-        die_with_parent(parent)
+        as_child(parent)
+        signal.signal(signal.SIGTERM, signal.SIG_IGN)
         from dockctl.sim.mission import warm
 
         warm()  # once, here: the workers are forked from this process

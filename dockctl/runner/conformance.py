@@ -103,7 +103,7 @@ def _probed(name: str) -> tuple[tuple[Check, ...], float]:
 
 
 def _probe_child(name: str, send: Any, parent: int) -> None:
-    from dockctl.runner.worker import as_child
+    from dockctl.child import as_child
 
     as_child(parent)  # the parent stops it
     send.send(_measured(name))

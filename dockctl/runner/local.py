@@ -19,6 +19,7 @@ from multiprocessing.connection import wait
 from pathlib import Path
 from typing import Any
 
+from dockctl import child
 from dockctl.campaign import Campaign, Cases, field_range
 from dockctl.runner import batch, worker
 from dockctl.runner.batch import Batch, Calls, Done, Plan, Worker
@@ -230,7 +231,7 @@ class _Pool:
 
     def __init__(self, plan: Plan, jobs: int, batches, on_batch, notify):
         self.plan, self.jobs, self.on_batch, self.notify = plan, jobs, on_batch, notify
-        self.ctx = worker.context()
+        self.ctx = child.context()
         self.cases: Cases | None = None  # until share
         self.pending = deque((b, 0) for b in batches)
         n = min(jobs, len(self.pending))

@@ -14,9 +14,9 @@ from collections.abc import Sequence
 from concurrent.futures import ProcessPoolExecutor
 from concurrent.futures.process import BrokenProcessPool
 
+from dockctl import child
 from dockctl.campaign.scenario import Scenario
 from dockctl.errors import CaseError
-from dockctl.runner import worker
 
 CHUNK = 4  # runs a worker takes at a time
 
@@ -27,7 +27,7 @@ class Runs:
     def __init__(self, jobs: int):
         self.pool = None
         if jobs > 1:
-            ctx = worker.context()
+            ctx = child.context()
             self.pool = ProcessPoolExecutor(
                 jobs, mp_context=ctx, initializer=_init, initargs=(os.getpid(),)
             )
@@ -60,10 +60,10 @@ class Runs:
 
 
 def _init(parent: int) -> None:
-    """A worker's start (worker.as_child): the parent decides when to stop, and terminates
+    """A worker's start (child.as_child): the parent decides when to stop, and terminates
     it. It loads the core with its first runs (an error there is the map's, which a failing
     initializer would not be: it would break the pool unexplained)."""
-    worker.as_child(parent)
+    child.as_child(parent)
 
 
 def _simulated(
