@@ -26,15 +26,23 @@ def _modules() -> list[Path]:
     return sorted(PACKAGE.rglob("*.py"))
 
 
-def _imports(path: Path) -> set[str]:
-    """The dockctl modules a file imports, at any depth (deferred imports count)."""
-    out = set()
+def _statements(path: Path) -> list[tuple[str, tuple[str, ...]]]:
+    """Each import of a file at any depth (deferred imports count) as (module, the names
+    taken from it): `import a.b` is ("a.b", ()); relative imports are left out."""
+    out = []
     for node in ast.walk(ast.parse(path.read_text())):
         if isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
-            out.add(node.module)
-            out.update(f"{node.module}.{a.name}" for a in node.names)
+            out.append((node.module, tuple(a.name for a in node.names)))
         elif isinstance(node, ast.Import):
-            out.update(a.name for a in node.names)
+            out += [(a.name, ()) for a in node.names]
+    return out
+
+
+def _imports(path: Path) -> set[str]:
+    """The dockctl modules a file imports, and the names it takes from them."""
+    out = set()
+    for module, names in _statements(path):
+        out |= {module, *(f"{module}.{n}" for n in names)}
     return {m for m in out if m == "dockctl" or m.startswith("dockctl.")}
 
 
@@ -61,13 +69,8 @@ def test_a_package_imports_only_the_packages_below_it(path):
 
 def _third_party(path: Path) -> set[str]:
     """The modules outside the standard library a file imports, at any depth."""
-    out = set()
-    for node in ast.walk(ast.parse(path.read_text())):
-        if isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
-            out.add(node.module)
-        elif isinstance(node, ast.Import):
-            out.update(a.name for a in node.names)
-    return {m for m in out if m.split(".")[0] not in sys.stdlib_module_names}
+    modules = {module for module, _ in _statements(path)}
+    return {m for m in modules if m.split(".")[0] not in sys.stdlib_module_names}
 
 
 @pytest.mark.parametrize("path", sorted(CORE.glob("*.py")), ids=lambda p: p.name)
@@ -129,13 +132,9 @@ def _module_graph() -> dict[str, set[str]]:
     graph = {}
     for name, path in names.items():
         out = set()
-        for node in ast.walk(ast.parse(path.read_text())):
-            if isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
-                for a in node.names:
-                    sub = f"{node.module}.{a.name}"
-                    out.add(sub if sub in names else node.module)
-            elif isinstance(node, ast.Import):
-                out.update(a.name for a in node.names)
+        for module, taken in _statements(path):
+            subs = [f"{module}.{n}" for n in taken]
+            out |= {s if s in names else module for s in subs} if taken else {module}
         graph[name] = {m for m in out if m in names and m not in (name, "dockctl")}
     return graph
 
@@ -161,12 +160,14 @@ def test_the_import_graph_has_no_circle():
 def test_no_module_imports_another_s_private_names():
     """A leading underscore is a module's own: state shared across modules goes through a
     public name (an object passed, as runner.batch.Worker), never a private global."""
-    private = []
-    for path in _modules():
-        for node in ast.walk(ast.parse(path.read_text())):
-            if isinstance(node, ast.ImportFrom) and (node.module or "").startswith("dockctl"):
-                names = [a.name for a in node.names if a.name.startswith("_") and a.name[1] != "_"]
-                private += [f"{path.relative_to(ROOT)}: {node.module}.{n}" for n in names]
+    private = [
+        f"{path.relative_to(ROOT)}: {module}.{n}"
+        for path in _modules()
+        for module, names in _statements(path)
+        if module.startswith("dockctl")
+        for n in names
+        if n.startswith("_") and n[1] != "_"
+    ]
     assert not private
 
 

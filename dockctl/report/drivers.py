@@ -58,8 +58,8 @@ def failure_drivers(c: Columns, drawn: list[str]) -> list[dict[str, Any]]:
     tell apart), or when either group has fewer than MIN_GROUP cases (drivers_note)."""
     failed = ~c["success"]
     n = len(failed)
-    if not drawn or failed.all() or not failed.any() or drivers_note(c, drawn):
-        return []
+    if not drawn or min(int(failed.sum()), n - int(failed.sum())) < MIN_GROUP:
+        return []  # nothing to tell apart, or too few to (drivers_note)
     rng = np.random.default_rng(0)
     # the resamples' cases: all of them, or RESAMPLED_CASES of a larger campaign evenly spaced
     sub = np.linspace(0, n - 1, min(n, RESAMPLED_CASES)).round().astype(np.int64)
@@ -111,7 +111,7 @@ def _numeric(x, failed, sub, weights, relabelled) -> dict[str, Any]:
         _bin(failed[which == b], low=_num(float(edges[b])), high=_num(float(edges[b + 1])))
         for b in range(len(edges) - 1)
     ]
-    return {**_measure("ks", d, d_boot, d_null, failed, bins), "null": (d, d_null)}
+    return _measure("ks", d, d_boot, d_null, failed, bins)
 
 
 def _categorical(values, kind, failed, sub, weights, relabelled) -> dict[str, Any]:
@@ -133,7 +133,7 @@ def _categorical(values, kind, failed, sub, weights, relabelled) -> dict[str, An
     d_null = _by_block(lambda r: _tv(r @ onehot, (~r) @ onehot), relabelled)
     shown = [param_value(values[i], kind) for i in np.sort(first)]
     bins = [_bin(failed[codes == j], value=shown[j]) for j in range(k)]
-    return {**_measure("tv", d, d_boot, d_null, failed, bins), "null": (d, d_null)}
+    return _measure("tv", d, d_boot, d_null, failed, bins)
 
 
 def _ks_of(x: np.ndarray, failed: np.ndarray) -> float:
@@ -179,6 +179,7 @@ def _measure(measure, d, d_boot, d_null, failed, bins) -> dict[str, Any]:
         "failed": int(failed.sum()),
         "succeeded": int((~failed).sum()),
         "bins": bins,
+        "null": (d, d_null),  # for _family_wise, which takes it out
     }
 
 

@@ -87,12 +87,6 @@ def subset_simulation(
     probability = math.prod(lv.conditional for lv in levels)
     cv = math.sqrt(sum(lv.cv**2 for lv in levels))
     doc = _result(probability, cv, levels, stopped=None if b <= 0 else float(b))
-    # the interval from Au and Beck's bound for levels fully correlated with each other (the
-    # sum of the levels' coefficients of variation rather than their root sum of squares):
-    # a level's seeds are the last level's chains, and the independent-levels cv held the
-    # truth in 84% of searches at 1e-6 (bench/bench_coverage.py), the bound in 99.5%
-    doc["cv_bound"] = _finite(sum(lv.cv for lv in levels))
-    doc["ci95"] = _interval(probability, doc["cv_bound"] or math.inf)
     region = hit if hit.any() else y <= b  # none failed: the lowest margins
     return {**doc, "failure_region": z[region].mean(axis=0).tolist()}  # the failures' mean z
 
@@ -156,11 +150,16 @@ def _interval(p: float, cv: float) -> list[float | None]:
 
 
 def _result(probability: float, cv: float, levels: list[Level], stopped: float | None) -> dict:
+    """The search's result. Its interval takes Au and Beck's bound for levels fully correlated
+    with each other (the sum of the levels' coefficients of variation rather than cv, their
+    root sum of squares): a level's seeds are the last level's chains, and cv's interval held
+    the truth in 84% of searches at 1e-6 (bench/bench_coverage.py), the bound's in 99.5%."""
     runs = sum(lv.runs for lv in levels)
+    bound = sum(lv.cv for lv in levels)
     return {
         "method": "subset",
         "probability": probability,
-        "ci95": _interval(probability, cv),
+        "ci95": _interval(probability, bound),
         "cv": _finite(cv),
         "runs": runs,
         "levels": [{**vars(lv), "cv": _finite(lv.cv)} for lv in levels],
@@ -168,6 +167,7 @@ def _result(probability: float, cv: float, levels: list[Level], stopped: float |
         # not split), having found no failure or too few to trust: None when it reached 0
         "stopped_at": stopped,
         "brute_force_runs": brute_force_runs(probability, cv),
+        "cv_bound": _finite(bound),
     }
 
 

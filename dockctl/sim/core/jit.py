@@ -88,36 +88,22 @@ def _version_locator(caching, stamp: str) -> type:
     return VersionLocator
 
 
-def _fallback(base: type, stamp: str) -> type:
-    """numba's own place for the core's functions, stamped by the core's sources."""
+def _stamped(base: type, stamp: str, core: bool) -> type:
+    """numba's own place (base), for the core's functions (core) stamped by the core's
+    sources, or for anything else compiled in a dockctl process (a plugin's hooks) stamped by
+    its own source and the core's: a plugin's hooks inline the core's (core.hooks.views) and
+    name its modules, so they compile again with a new core rather than load code that reads
+    records or modules it no longer has."""
 
     class Locator(base):
         def get_source_stamp(self):
-            return stamp
+            return stamp if core else (super().get_source_stamp(), stamp)
 
         @classmethod
         def from_function(cls, py_func, py_file):
-            return super().from_function(py_func, py_file) if _ours(py_file) else None
+            return super().from_function(py_func, py_file) if _ours(py_file) == core else None
 
-    Locator.__name__ = f"Dockctl{base.__name__}"
-    return Locator
-
-
-def _dependent(base: type, stamp: str) -> type:
-    """numba's own place for anything else compiled in a dockctl process (a plugin's hooks),
-    stamped by its source and the core's: a plugin's hooks inline the core's
-    (core.hooks.views) and name its modules, so they compile again with a new core rather
-    than load code that reads records or modules it no longer has."""
-
-    class Locator(base):
-        def get_source_stamp(self):
-            return (super().get_source_stamp(), stamp)
-
-        @classmethod
-        def from_function(cls, py_func, py_file):
-            return None if _ours(py_file) else super().from_function(py_func, py_file)
-
-    Locator.__name__ = f"DockctlDependent{base.__name__}"
+    Locator.__name__ = f"Dockctl{'' if core else 'Dependent'}{base.__name__}"
     return Locator
 
 
@@ -134,8 +120,8 @@ def _install_cache_locators() -> None:
     stamp = _sources_stamp()
     caching.CacheImpl._locator_classes[:0] = [
         _version_locator(caching, stamp),
-        *(_fallback(b, stamp) for b in bases[1:]),
-        *(_dependent(b, stamp) for b in bases),
+        *(_stamped(b, stamp, core=True) for b in bases[1:]),
+        *(_stamped(b, stamp, core=False) for b in bases),
     ]
 
 
