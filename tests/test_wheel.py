@@ -74,7 +74,10 @@ def installed(tmp_path_factory) -> tuple[Path, Path]:
     venv = tmp / "venv"
     if UV:
         subprocess.run([UV, "venv", "-q", "--python", sys.executable, venv], check=True)
-        install = [UV, "pip", "install", "-q", "--python", venv / "bin" / "python"]
+        # byte-compiled as pip does by default: uncompiled, every command of the tests would
+        # compile numpy's, scipy's and numba's modules again
+        install = [UV, "pip", "install", "-q", "--compile-bytecode"]
+        install += ["--python", venv / "bin" / "python"]
     else:
         subprocess.run([sys.executable, "-m", "venv", venv], check=True)
         install = [venv / "bin" / "python", "-m", "pip", "install", "-q"]

@@ -145,7 +145,10 @@ def _collect(
             raise SchedulerLost(scheduler)
         done = None
         if fut.status in ("finished", "error"):  # not lost with a worker since
-            done = _rows(fut, futures[fut], here, scheduler, deadlines.missed.get(fut.key))
+            missed_s = deadlines.missed.get(fut.key)
+            done = _rows(
+                fut, futures[fut], here, scheduler, min(FETCH_S, deadlines.wait_s), missed_s
+            )
         if done is None:
             pending.add(fut)
         else:
@@ -302,13 +305,15 @@ def _kill_worker_process(dask_worker: Any) -> None:
 
 
 def _rows(
-    fut, batch: Batch, here: Worker, scheduler: str, missed_s: float | None = None
+    fut, batch: Batch, here: Worker, scheduler: str, fetch_s: float, missed_s: float | None
 ) -> Done | None:
     """The batch's rows, or error rows with the reason when its task failed (SchedulerLost
-    when its result cannot be fetched; None when it does not come within FETCH_S: the worker
-    that holds it has gone, and the task is to run again)."""
+    when its result cannot be fetched; None when it does not come within fetch_s: the worker
+    that holds it has gone, and the task is to run again). fetch_s is FETCH_S, or the run's
+    worker wait where that is shorter: a run left without workers stops after the wait it was
+    given, not after a fetch that cannot succeed."""
     try:
-        return fut.result(timeout=FETCH_S)
+        return fut.result(timeout=fetch_s)
     except TimeoutError:
         return None
     except Exception as exc:  # noqa: BLE001 - a failed task: its cases are errors
