@@ -121,6 +121,22 @@ def test_a_dask_run_gives_the_local_cases_byte_for_byte(shared, local, tmp_path)
     assert _cases(out) == expected
 
 
+def test_a_campaign_that_stops_at_its_answer_stops_at_the_local_case(shared, tmp_path):
+    """monte_carlo.until on Dask: the tasks after the answer are cancelled or discarded, and
+    the cases and logs are the local executor's."""
+    from test_until import UNTIL
+
+    address, _, _ = shared
+    f = write(tmp_path, UNTIL)
+    runs = {"local": ["-j", "2"], "dask": ["--executor", "dask", "--scheduler", address]}
+    for name, how in runs.items():
+        r = dockctl_process("run", f, "-o", tmp_path / name, "--logs", "all", "--no-report", *how)
+        assert r.returncode == 0, r.stderr
+    assert _cases(tmp_path / "dask") == _cases(tmp_path / "local")
+    logs = [sorted(p.name for p in (tmp_path / n / "logs").glob("*.mcap")) for n in runs]
+    assert logs[0] == logs[1] != []
+
+
 def test_logs_returned_through_the_scheduler_are_the_logs_written_by_workers(shared, tmp_path):
     address, _, _ = shared
     f = write(tmp_path, CAMPAIGN.replace("cases: 24", "cases: 4"))

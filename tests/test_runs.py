@@ -19,10 +19,12 @@ pytestmark = pytest.mark.process  # worker pools, signals and dockctl processes
 ONE_PROCESS = runs.Options(logs="none", executor=Local(1))
 
 
-def test_run_campaign_gives_the_cli_s_result(tmp_path):
+def test_a_run_driven_from_python_gives_the_cli_s_result(tmp_path):
     f = write(tmp_path, QUICK)
     c = campaign.load(f).campaign
-    run, summary = runs.run_campaign(c, f, tmp_path / "py", ONE_PROCESS)
+    run = runs.Run.open(c, f, tmp_path / "py", ONE_PROCESS)
+    run.execute()
+    summary = run.finish()
     assert run.complete and summary["campaign"]["complete"] and len(cases(run.dir)) == 6
     assert (
         dockctl("run", "--no-report", f, "-o", tmp_path / "cli", "--logs", "none").returncode == 0

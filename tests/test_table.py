@@ -70,7 +70,9 @@ def test_a_table_of_many_row_groups_is_read_and_merged_a_group_at_a_time(tmp_pat
     text = QUICK.replace("cases: 3", "cases: 11")  # 22 cases, 11 batches of 2
     f = write(tmp_path, text)
     c = campaign.load(f).campaign
-    whole, _ = runs.run_campaign(c, f, tmp_path / "whole", runs.Options(logs="none", report=False))
+    whole = runs.Run.open(c, f, tmp_path / "whole", runs.Options(logs="none", report=False))
+    whole.execute()
+    whole.finish()
     t = tables.Table(whole.dir / "cases.parquet")
     assert t.file.num_row_groups == 6 and len(t) == 22
     at = [21, 0, 5, 4, 13]

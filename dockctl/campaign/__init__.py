@@ -26,6 +26,7 @@ from dockctl.campaign.models import (
     Normal,
     TruncNormal,
     Uniform,
+    Until,
 )
 from dockctl.campaign.paths import SCENARIO_LEAVES, get_path
 
@@ -42,6 +43,7 @@ __all__ = [
     "Normal",
     "TruncNormal",
     "Uniform",
+    "Until",
     "case_count",
     "case_index",
     "case_seed",

@@ -124,6 +124,7 @@ def from_source(src: yamlsrc.Source, text: str, problems: Sequence[str] = ()) ->
     problems += _check_values(campaign, src) + _vehicle_problems(src)
     problems += [] if problems else _fault_problems(campaign, src)
     problems += _sobol_problems(campaign, src)
+    problems += _until_problems(campaign, src)
     if problems:
         raise ScenarioError(_in_file_order(problems, src))
     check_draws(campaign, src)
@@ -272,6 +273,26 @@ def _sobol_problems(c: Campaign, src: yamlsrc.Source) -> list[str]:
         if c.sweep:
             msg = "Sobol indices are of a campaign without a sweep: draw the swept parameter"
             problems.append(src.locate(at_, msg))
+    return problems
+
+
+def _until_problems(c: Campaign, src: yamlsrc.Source) -> list[str]:
+    """A campaign that stops when its answer is known draws its cases independently, one
+    after another, and has one question to answer: not a design (whose prefix is not a
+    sample) nor a grid (whose first points would answer for the rest)."""
+    mc = c.monte_carlo
+    if mc is None or mc.until is None:
+        return []
+    at_, problems = ("monte_carlo", "until"), []
+    if mc.sampler != "random":
+        msg = f"needs sampler: random (the first cases of a {mc.sampler} design are not a sample)"
+        problems.append(src.locate(at_, msg, prefer_key=True))
+    if c.sweep:
+        msg = "a campaign with a sweep cannot stop early: draw the swept field instead"
+        problems.append(src.locate(at_, msg, prefer_key=True))
+    if c.case_seeds is not None:
+        msg = "not with case_seeds (a list of given cases)"
+        problems.append(src.locate(at_, msg, prefer_key=True))
     return problems
 
 

@@ -76,6 +76,30 @@ class Choice(_Model):
 Distribution = Annotated[Union[Uniform, Normal, TruncNormal, Choice], Field(discriminator="dist")]  # noqa: UP007
 
 
+class Until(_Model):
+    """Stop drawing cases once a question about the success rate is answered, by an
+    always-valid interval (report.sequential): cases is then the most that are run."""
+
+    success_rate_above: float | None = Field(
+        None,
+        gt=0,
+        lt=1,
+        description="Run until the success rate is shown above this or not above it.",
+    )
+    ci_halfwidth: float | None = Field(
+        None, gt=0, lt=0.5, description="Run until the interval's half-width is at most this."
+    )
+    confidence: float = Field(
+        0.95, ge=0.5, le=0.999, description="Of the answer: a wrong one at most 1 - this."
+    )
+
+    @model_validator(mode="after")
+    def _one_question(self) -> Until:
+        if (self.success_rate_above is None) == (self.ci_halfwidth is None):
+            raise ValueError("until asks one question: success_rate_above or ci_halfwidth")
+        return self
+
+
 class MonteCarlo(_Model):
     """Random draws of scenario fields, by dotted path."""
 
@@ -95,6 +119,11 @@ class MonteCarlo(_Model):
     )
     params: dict[str, Distribution] = Field(
         default_factory=dict, description="Dotted scenario path -> distribution."
+    )
+    until: Until | None = Field(
+        None,
+        description="Stop when the answer is known (sampler: random, no sweep); cases is "
+        "then the most that are run, e.g. {success_rate_above: 0.99}.",
     )
 
     @property

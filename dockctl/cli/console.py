@@ -22,6 +22,7 @@ from dockctl.errors import (  # noqa: F401 - the commands take the exit codes fr
     printable,
 )
 from dockctl.fsutil import RefusedError, atomic_write_text, check_output
+from dockctl.report import sequential
 from dockctl.report.metrics import attempt_lines, logs_lines, spread_lines
 from dockctl.report.sobol import terminal_lines
 from dockctl.report.summary import FAILED_SHOWN, failed_cases
@@ -162,11 +163,14 @@ def print_summary(
         )
     lo, hi = agg["success_rate_ci95"]
     rate = agg["success_rate"] or 0.0
+    valid = " always-valid" if "until" in agg else ""
     out.print(
         f"{agg['succeeded']}/{agg['cases']} succeeded ({100 * rate:.1f}%, "
-        f"95% CI {100 * lo:.1f}-{100 * hi:.1f}%)",
+        f"95%{valid} CI {100 * lo:.1f}-{100 * hi:.1f}%)",
         markup=False,
     )
+    for line in sequential.lines(agg["until"]) if "until" in agg else []:
+        out.print(line, markup=False)
     sobol = terminal_lines(summary["sobol"]) if "sobol" in summary else []
     for line in spread_lines(agg) + attempt_lines(agg) + logs_lines(summary["campaign"]) + sobol:
         out.print(line, markup=False)

@@ -18,7 +18,7 @@ from dockctl.campaign import case_index
 from dockctl.child import as_child
 from dockctl.errors import LogError
 from dockctl.fsutil import atomic_write_text
-from dockctl.report import figures, sobol
+from dockctl.report import figures, sequential, sobol
 from dockctl.report.metrics import attempt_lines
 from dockctl.report.summary import DRIVERS_NOTE, controllers_line, explains, failed_cases
 from dockctl.report.table import Table
@@ -231,7 +231,8 @@ def _header(c: dict[str, Any], agg: dict[str, Any]) -> str:
         f"{c['case_count']} cases, dockctl {_e(c['dockctl_version'])}.</p>",
         *(f"<p>{_e(line)}</p>" for line in controllers_line(c)),
         f"<p><b>{agg['succeeded']}/{agg['cases']} succeeded</b> ({_pct(agg['success_rate'])}, "
-        f"95% Wilson interval {_pct(lo)} to {_pct(hi)})",
+        f"95% {'always-valid' if 'until' in agg else 'Wilson'} interval {_pct(lo)} to "
+        f"{_pct(hi)})",
     ]
     if ttd["p50"] is not None:
         lines[-1] += (
@@ -244,6 +245,8 @@ def _header(c: dict[str, Any], agg: dict[str, Any]) -> str:
         )
     lines[-1] += ".</p>"
     lines += [f"<p>{_e(line.capitalize())}.</p>" for line in attempt_lines(agg)]
+    if "until" in agg:
+        lines.append("<p>" + "<br>".join(map(_e, sequential.lines(agg["until"]))) + "</p>")
     return "\n".join(lines)
 
 

@@ -15,6 +15,7 @@ import numpy as np
 from dockctl.campaign import Expect, MonteCarlo
 from dockctl.errors import printable
 from dockctl.fsutil import atomic_write_text
+from dockctl.report import sequential
 from dockctl.report.drivers import drivers_note, failure_drivers
 from dockctl.report.metrics import Columns, aggregate, attempt_lines, by_axis, logs_lines
 from dockctl.report.sobol import independent, interaction_lines, sobol_indices, sobol_note
@@ -86,8 +87,12 @@ def check_expectations(expect: Expect | None, agg: dict[str, Any]) -> list[dict[
 
     for field, name, (key, stat), at_least, unit in _LIMITS:
         limit = getattr(expect, field)
-        if limit is not None:
-            add(name, limit, agg[key] if stat is None else agg[key][stat], at_least, unit)
+        if limit is None:
+            continue
+        actual = agg[key] if stat is None else agg[key][stat]
+        if field == "min_success_rate" and "until" in agg:  # the rate shown, not the estimate
+            name, actual = "success_rate_lower_bound", agg["until"]["lower_bound"]
+        add(name, limit, actual, at_least, unit)
     for a, limit in (expect.max_saturated_fraction or {}).items():
         sat = agg["saturation"].get(a)
         none = "" if sat else f"no case has {a}: its propulsion has fewer thrusters or none"
@@ -112,6 +117,8 @@ def build_summary(
     c = Columns(table)
     agg = aggregate(c)
     agg["by_axis"] = by_axis(c, axes)
+    if mc is not None and mc.until is not None:
+        _until(agg, c, mc)
     drawn = list(mc.params) if mc else []
     design = mc is not None and mc.sampler == "saltelli"
     ranked = c.where(independent(c, mc)) if design else c
@@ -130,6 +137,20 @@ def build_summary(
     if sobol:
         out["sobol"] = sobol_indices(c, mc, list(sobol))
     return out
+
+
+def _until(agg: dict[str, Any], c: Columns, mc: MonteCarlo) -> None:
+    """A run that stops when its answer is known: its verdict on the cases in order from the
+    first (those of an interrupted run up to the first missing), and the success rate's
+    interval the always-valid one (a Wilson interval does not hold when the number of cases
+    depends on what they showed)."""
+    index, success = c["index"], c["success"]
+    in_order = index == np.arange(len(index))
+    prefix = len(index) if in_order.all() else int(np.argmin(in_order))
+    agg["until"] = sequential.verdict(success[:prefix], mc.until, mc.cases)
+    k = int(np.count_nonzero(success))
+    agg["success_rate_ci95"] = list(sequential.interval(k, len(success) - k, 0.95))
+    agg["success_rate_ci95_kind"] = "always-valid (confidence sequence)"
 
 
 def _fmt(v: Any, digits: int = 4) -> str:
@@ -236,6 +257,7 @@ def to_markdown(summary: dict[str, Any], table: Table, run_dir: Path, rerun_file
         *map(_md, controllers_line(c)),
         "",
         *_headline(agg),
+        *(["", *sequential.lines(agg["until"])] if "until" in agg else []),
         "",
         "Outcomes: " + ", ".join(f"{k} {v}" for k, v in agg["outcomes"].items()),
         *(f"\n{line}." for line in attempt_lines(agg)),

@@ -111,12 +111,29 @@ class Driver(TypedDict):
     bins: list[DriverBin]
 
 
+class Until(TypedDict):
+    """What a run that stops when its answer is known (monte_carlo.until) says of it."""
+
+    __pydantic_config__ = _EXACT
+
+    rule: str  # the question, in words
+    confidence: float
+    cases: int  # the cases it took (in case order, from the first)
+    max_cases: int
+    answered: bool
+    answer: str  # above, not above, narrow enough, not answered
+    lower_bound: float  # always-valid (one-sided at 1 - confidence for success_rate_above)
+    upper_bound: float
+
+
 class Aggregate(Outcomes):
     """The campaign's aggregate: by each swept axis too, and its failure drivers."""
 
     by_axis: dict[str, dict[str, Outcomes]]
     drivers: list[Driver]
     drivers_note: NotRequired[str]  # why the drivers are not ranked (too few failures)
+    until: NotRequired[Until]  # monte_carlo.until's verdict
+    success_rate_ci95_kind: NotRequired[str]  # with until: the always-valid interval
 
 
 class Expectation(TypedDict):

@@ -6,7 +6,7 @@ table (journal), what is recorded (recording), which cases run (select), the bat
 the executor protocol, a batch simulated and logged by the Worker that holds its run), a
 run's worker processes (worker: the first forked as `dockctl run` starts, the serving loop),
 the local executor (local) and the Dask one (dask, cluster), a plugin's conformance
-(conformance), and the lifetime that ties them (lifetime: Run, Options, run_campaign). May
+(conformance), and the lifetime that ties them (lifetime: Run, Options). May
 import campaign, sim, logs and report; nothing of search, api or cli, and it prints
 nothing. Its names load with their modules, at first use: `dockctl run` imports
 runner.worker to fork its first worker before anything heavy is loaded.
@@ -19,7 +19,7 @@ from typing import Any
 
 _FROM = {
     "RunError": "directory",
-    **dict.fromkeys(("Options", "Run", "run_campaign"), "lifetime"),
+    **dict.fromkeys(("Options", "Run"), "lifetime"),
     **dict.fromkeys(("AUTO_LOGS_UP_TO", "MAX_LOGS", "recording_notices"), "recording"),
     **dict.fromkeys(("select_failed", "select_ids"), "select"),
     "campaign_hash": "state",

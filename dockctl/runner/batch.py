@@ -115,12 +115,15 @@ class Calls:
     """What an executor calls while it runs a run's batches: on_batch with each finished
     batch; notify with what the user should hear (workers that died, batches run again);
     stops for how often the run has been asked to stop (Interrupted is raised after the
-    grace); meanwhile once, while the first batches run (the caller is idle then)."""
+    grace); meanwhile once, while the first batches run (the caller is idle then); enough
+    for whether the run has its answer (monte_carlo.until): no batch is started after it
+    says so, and the executor returns once those running have finished."""
 
     on_batch: Callable[[Done], None]
     notify: Callable[[str], None] = lambda message: None
     stops: Callable[[], int] = lambda: 0
     meanwhile: Callable[[], None] = lambda: None
+    enough: Callable[[], bool] = lambda: False
 
 
 class Executor(Protocol):

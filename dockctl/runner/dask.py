@@ -113,11 +113,13 @@ def execute_dask(
         futures = {client.submit(batch_task, packed, b, retries=1, pure=False): b for b in batches}
         calls.meanwhile()
         deadlines = _Deadlines(client, futures, batch_deadline(plan), notify, worker_wait_s)
-        pending = as_completed(list(futures))
+        pending, winding = as_completed(list(futures)), False
         while not pending.is_empty():
             if stops():
                 raise Interrupted()
-            _collect(pending, futures, client, here, scheduler, deadlines, on_batch)
+            if not winding and calls.enough():
+                winding = _wind_down(client, futures)
+            _collect(pending, futures, client, here, scheduler, deadlines, on_batch, winding)
             deadlines.check()
             time.sleep(POLL_S / 4)
     except (SchedulerLost, WorkersGone) as exc:
@@ -135,12 +137,31 @@ def execute_dask(
             client.close(timeout=CLOSE_S)
 
 
+def _wind_down(client, futures) -> bool:
+    """The run has its answer: the tasks not yet running are cancelled, those running are
+    left to finish (a cancelled task would still run to its end on its worker, and could
+    write its logs after the run had finished)."""
+    running = {k for keys in client.processing().values() for k in keys}
+    client.cancel([f for f in futures if not f.done() and f.key not in running])
+    return True
+
+
 def _collect(
-    pending, futures, client, here: Worker, scheduler: str, deadlines: _Deadlines, on_batch
+    pending,
+    futures,
+    client,
+    here: Worker,
+    scheduler: str,
+    deadlines: _Deadlines,
+    on_batch,
+    winding: bool = False,
 ) -> None:
     """The rows of the tasks that finished since last asked, to on_batch; a task whose result
-    went with its worker back into pending (the scheduler runs it again)."""
+    went with its worker back into pending (the scheduler runs it again). Winding down, the
+    tasks cancelled by _wind_down are passed over."""
     for fut in pending.next_batch(block=False):
+        if winding and fut.cancelled():
+            continue
         if fut.cancelled() or client.status != "running":
             raise SchedulerLost(scheduler)
         done = None

@@ -8,13 +8,14 @@ built and its executor decides where the batches run:
     run.execute()
     summary = run.finish()          # cases.parquet, summary.json, .md and report.html written
 
-or in one call, `run_campaign(...)`. Nothing here prints or picks exit codes; problems a user
+(or in one call, `dockctl.run`). Nothing here prints or picks exit codes; problems a user
 can act on raise RunError.
 """
 
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import functools
 import json
 import os
@@ -56,6 +57,7 @@ from dockctl.runner.journal import Journal, Ledger, log_errors
 from dockctl.runner.local import Local
 from dockctl.runner.recording import MAX_LOGS, default_logs, logs_to_write, recording_notices
 from dockctl.runner.select import controller_versions
+from dockctl.runner.stopping import Stopping
 
 OnBatch = Callable[[int, int], None]  # a batch's cases, and how many of them succeeded
 
@@ -89,6 +91,7 @@ class Run:
     report_skipped: bool = False  # a stop request while the report was drawn (see finish)
     lock_fd: int | None = field(default=None, repr=False)  # see directory.lock
     notices: list[str] = field(default_factory=list)  # what resuming skipped, for the user
+    stopping: Stopping | None = None  # monte_carlo.until's, made with the run
 
     @functools.cached_property
     def hash(self) -> str:
@@ -146,6 +149,7 @@ class Run:
     ) -> Run:
         """A fresh run directory with the resolved campaign and the manifest."""
         sel = options.selected
+        stopping = Stopping.of(campaign, sel)
         n = len(sel) if sel is not None else case_count(campaign)
         logs = state.checked_logs(options.logs) or default_logs(n)
         if options.max_logs is not None and logs != "failures":
@@ -153,6 +157,7 @@ class Run:
         path, held = fresh_dir(campaign.name, output, options.force)
         max_logs = MAX_LOGS if options.max_logs is None else options.max_logs
         run = cls(path, campaign, str(file), logs, options, max_logs, lock_fd=held)
+        run.stopping = stopping
         run.notices += recording_notices(campaign, logs, n)
         resolved = yaml.safe_dump(campaign.model_dump(mode="json"), sort_keys=False)
         clear_previous(run.dir)
@@ -168,11 +173,13 @@ class Run:
         if not (output / MANIFEST).exists():
             raise RunError(f"{output}: no run to resume (no {MANIFEST})")
         check_state_files(output)
+        stopping = Stopping.of(campaign, options.selected)
         held = lock(output)
         try:
             manifest = state.checked_manifest(output, campaign, file, options)
             logs, max_logs = manifest["logs"], manifest.get("max_logs", MAX_LOGS)
             run = cls(output, campaign, str(file), logs, options, max_logs, lock_fd=held)
+            run.stopping = stopping
             run._read_state()
         except DockctlError:
             os.close(held)  # refused: the directory is free again
@@ -190,6 +197,7 @@ class Run:
         self.tracks, skipped_tracks = state.read_lines(self.dir / TRACKS, owner)
         self.notices += skipped_tracks
         self.pending()  # so that the ledger counts only the cases that will not run again
+        self._look()
 
     def _manifest(self) -> dict[str, Any]:
         out = {"campaign_sha256": self.hash, "logs": self.logs}
@@ -204,7 +212,21 @@ class Run:
 
     @property
     def case_count(self) -> int:
+        """The cases of the run: those selected, or the campaign's (until it is answered)."""
+        if self.stop_at is not None:
+            return self.stop_at
         return len(self.selected) if self.selected is not None else case_count(self.campaign)
+
+    @property
+    def stop_at(self) -> int | None:
+        """The cases after which monte_carlo.until was answered, once it has been."""
+        return None if self.stopping is None else self.stopping.at
+
+    def _look(self) -> None:
+        """monte_carlo.until looks at the cases finished since it last did; the cases past
+        its answer are discarded (runner.stopping)."""
+        if self.stopping is not None and self.stopping.look(self.ledger) is not None:
+            self.stopping.discard_past(self.dir, self.ledger, self.tracks)
 
     @property
     def plan(self) -> Plan:
@@ -222,6 +244,8 @@ class Run:
         if self.selected is not None:
             keep = set(self.selected)
             batches = [[i for i in b if i in keep] for b in batches]
+        if self.stop_at is not None:
+            batches = [[i for i in b if i < self.stop_at] for b in batches]
         finished = self._finished()
         todo = [b for b in batches if b and not finished[b].all()]
         for b in todo:
@@ -268,8 +292,9 @@ class Run:
             plan.log_dir.mkdir(exist_ok=True)
             plan = self.options.executor.plan_for(plan, self.dir, self.hash)
         meanwhile = preload if self.options.report and first else lambda: None
-        ex = self.options.executor
-        ex.execute(plan, todo, Calls(record, self.options.notify, stop_requests, meanwhile))
+        calls = Calls(record, self.options.notify, stop_requests, meanwhile)
+        calls = dataclasses.replace(calls, enough=lambda: self.stop_at is not None)
+        self.options.executor.execute(plan, todo, calls)
 
     def _log_failures(self, record, stop_requests) -> None:
         """--logs failures: the first max_logs failed cases by index run again, recorded."""
@@ -307,6 +332,7 @@ class Run:
                 f"journalled before are kept: free space, then dockctl run {self.file} -o "
                 f"{self.dir} --resume"
             ) from None
+        self._look()
         if then is not None:
             then(len(rows), int(np.count_nonzero(rows.column("success").to_numpy(False))))
 
@@ -363,24 +389,11 @@ class Run:
         path, lines = self.dir / TRACKS, {}
         with contextlib.suppress(FileNotFoundError):
             state.read_lines(path, self._owner(), raw=lines)
-            atomic_write(path, b"".join(lines[i] for i in sorted(lines)))
+            kept = sorted(i for i in lines if self.stop_at is None or i < self.stop_at)
+            atomic_write(path, b"".join(lines[i] for i in kept))
 
     def close(self) -> None:
         """Release the directory's lock (finish does; so does the process's end)."""
         if self.lock_fd is not None:
             os.close(self.lock_fd)
             self.lock_fd = None
-
-
-def run_campaign(
-    campaign: Campaign,
-    file: str | Path,
-    output: Path | None = None,
-    options: Options = Options(),
-    resume: bool = False,
-    on_batch: OnBatch | None = None,
-) -> tuple[Run, dict[str, Any]]:
-    """Create (or resume) a run, execute it and write its summary: one call for scripts."""
-    run = Run.open(campaign, file, output, options, resume)
-    run.execute(on_batch)
-    return run, run.finish()

@@ -178,6 +178,8 @@ def execute(plan: Plan, batches: Iterable[Batch], jobs: int, calls: Calls) -> No
         worker.discard()
         here = Worker.of(plan)
         for b in batches:
+            if calls.enough():
+                return
             on_batch(batch.run_batch(here, b))
         return
     # the workers load the compiled core while this process expands the campaign
@@ -187,6 +189,8 @@ def execute(plan: Plan, batches: Iterable[Batch], jobs: int, calls: Calls) -> No
         pool.assign()
         calls.meanwhile()
         while pool.busy() and not stops():
+            if calls.enough():
+                pool.pending.clear()
             pool.assign()
             pool.collect(timeout=POLL_S)
         if not stops():
