@@ -32,6 +32,7 @@ def run(
     jobs: int | None = None,
     logs: Logs | None = None,
     max_logs: int | None = None,
+    log_format: Literal["foxglove", "ros2"] | None = None,
     set: Sequence[str] | None = None,  # noqa: A002 - the command's --set
     only: Sequence[str] | None = None,
     failed_from: str | Path | None = None,
@@ -51,8 +52,10 @@ def run(
     campaign : str, Path or Campaign
         A campaign file, ``example:NAME``, or what `load` returned (loaded again where any of
         seed, set, only and failed_from, which are `load`'s, is given).
-    output, jobs, logs, max_logs, force, resume, retry_errors, report, executor, scheduler
-        ``dockctl run``'s ``-o``, ``-j`` (1: in this process), ``--logs``, ``--max-logs``,
+    output, jobs, logs, max_logs, log_format
+        ``dockctl run``'s ``-o``, ``-j`` (1: in this process), ``--logs``, ``--max-logs`` and
+        ``--log-format`` (``"ros2"``: logs that ROS 2's tools read as bags).
+    force, resume, retry_errors, report, executor, scheduler
         ``--force``, ``--resume``, ``--retry-errors``, the report, ``--executor`` (``"dask"``
         needs the ``dask`` extra) and ``--scheduler``: the command reference says each.
     on_progress : callable, optional
@@ -75,7 +78,8 @@ def run(
     campaign = _requested(campaign, seed, set, only, failed_from)
     jobs, say = jobs or default_jobs(), notify or _silent
     with _executor(executor, scheduler, jobs, say) as chosen:
-        opts = Options(logs, max_logs, campaign.selected, force, retry_errors, report, chosen, say)
+        opts = Options(logs, max_logs, campaign.selected, force, retry_errors, report,
+                       log_format, chosen, say)  # fmt: skip
         out = None if output is None else Path(output)
         opened = _Run.open(campaign.model, campaign.file, out, opts, resume)
         return execute(opened, on_progress, say)

@@ -28,6 +28,7 @@ from dockctl.report.sobol import terminal_lines
 from dockctl.report.summary import FAILED_SHOWN, failed_cases
 from dockctl.report.table import Table as CasesTable
 from dockctl.rundir import REPORT, RESOLVED, SUMMARY_MD, TABLE
+from dockctl.runner.directory import refuse_overwriting
 
 # Exit codes: 0 all expectations met (or none given), 1 an expectation failed, 2 bad input or
 # usage, 3 an internal error (or a case ended in error), 130 interrupted.
@@ -233,3 +234,12 @@ def notify(message: str) -> None:
 
 def quiet(message: str) -> None:
     pass
+
+
+def check_junit(junit: Path, files: list[Path], output: Path | None, failed_from: Path | None):
+    """--junit's file, which is written after the runs: refused now if it cannot be."""
+    inputs = [*files, *([failed_from / RESOLVED] if failed_from else [])]
+    refuse_overwriting(junit, inputs, [d for d in (output, failed_from) if d is not None])
+    checked_output(junit)
+    if not junit.resolve().parent.is_dir():
+        raise fail(f"{junit}: its directory {junit.parent} does not exist")

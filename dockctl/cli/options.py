@@ -11,7 +11,7 @@ import typer
 
 from dockctl.campaign.models import MAX_CASES
 from dockctl.runner import AUTO_LOGS_UP_TO, MAX_LOGS
-from dockctl.runner.batch import LOG_MODES, MAX_JOBS
+from dockctl.runner.batch import LOG_FORMATS, LOG_MODES, MAX_JOBS
 
 JSON_HELP = "Print one JSON document on stdout instead, for scripts."
 JsonOption = Annotated[bool, typer.Option("--json", help=JSON_HELP)]
@@ -19,6 +19,7 @@ LogFile = Annotated[Path, typer.Argument(metavar="LOG.mcap", help="A case's MCAP
 
 
 LogMode = enum.Enum("LogMode", {m: m for m in LOG_MODES}, type=str)  # choices, completed
+LogFormat = enum.Enum("LogFormat", {m: m for m in LOG_FORMATS}, type=str)
 PlotFormat = enum.Enum("PlotFormat", {"png": "png", "svg": "svg"}, type=str)
 Executor = enum.Enum("Executor", {"local": "local", "dask": "dask"}, type=str)
 EstimateMethod = enum.Enum(
@@ -70,6 +71,8 @@ MaxLogs = Annotated[
         show_default=False,
     ),
 ]
+FORMAT_HELP = "The logs' form: for Foxglove (the default), or ROS 2 bags (tf2, dockctl_msgs)."
+LogFormatOption = Annotated[LogFormat | None, typer.Option(help=FORMAT_HELP, show_default=False)]
 Seed = Annotated[
     int | None,
     typer.Option(
@@ -144,12 +147,8 @@ NoReport = Annotated[
     bool, typer.Option("--no-report", help="Do not write report.html (the figures).")
 ]
 Quiet = Annotated[bool, typer.Option("-q", "--quiet", help="Print nothing but problems.")]
-Verbose = Annotated[
-    bool,
-    typer.Option(
-        "-v", "--verbose", help="Also the run's set-up, every batch and every case's row."
-    ),
-]
+VERBOSE_HELP = "Also the run's set-up, every batch and every case's row."
+Verbose = Annotated[bool, typer.Option("-v", "--verbose", help=VERBOSE_HELP)]
 
 
 # compare's arguments and options

@@ -20,7 +20,7 @@ from dockctl.cli.console import (
     EXIT_INTERRUPTED,
     EXIT_OK,
     Progress,
-    checked_output,
+    check_junit,
     err,
     fail,
     notify,
@@ -31,7 +31,7 @@ from dockctl.cli.console import (
 from dockctl.errors import DockctlError
 from dockctl.report.junit import to_junit
 from dockctl.report.table import Table
-from dockctl.rundir import REPORT, RESOLVED, TABLE
+from dockctl.rundir import REPORT, TABLE
 from dockctl.runner import Options, Run
 from dockctl.runner.batch import Executor, default_jobs
 from dockctl.runner.directory import refuse_overwriting
@@ -66,6 +66,7 @@ def run(
     jobs: o.Jobs = None,
     logs: o.LogsOption = None,
     max_logs: o.MaxLogs = None,
+    log_format: o.LogFormatOption = None,
     seed: o.Seed = None,
     set_: o.Sets = None,
     only: o.Only = None,
@@ -89,20 +90,18 @@ def run(
     dask = (scheduler, logs_via.value, worker_wait)
     _check_usage(files, output, resume, force, failed_from, only, retry_errors, executor, dask)
     if junit is not None:
-        _check_junit(junit, files or [], output, failed_from)
+        check_junit(junit, files or [], output, failed_from)
     show = _Show(quiet=quiet_ or as_json, verbose=verbose, report=not no_report)
     jobs = jobs or default_jobs()
     with _executor(executor.value, jobs, dask, show) as chosen:
         loaded = api.campaigns(files or [], set=set_, seed=seed, only=only, failed_from=failed_from)
         if junit is not None:
             _refuse_vehicle_files(junit, loaded)
-        if failed_from is not None and not loaded[0].selected:
-            if not quiet_:
-                err.print(f"{failed_from}: no failed cases to rerun", markup=False)
-            raise typer.Exit(EXIT_OK)
+        _nothing_to_rerun(failed_from, loaded, quiet_)
         opts = Options(
             logs=logs and logs.value,
             max_logs=max_logs,
+            log_format=log_format and log_format.value,
             force=force,
             retry_errors=retry_errors,
             report=show.report,
@@ -120,6 +119,14 @@ def run(
     if as_json:
         _print_json(results, code)
     raise typer.Exit(code)
+
+
+def _nothing_to_rerun(failed_from: Path | None, loaded: list, quiet: bool) -> None:
+    """--failed-from a run that has no failed case: said, and a success."""
+    if failed_from is not None and not loaded[0].selected:
+        if not quiet:
+            err.print(f"{failed_from}: no failed cases to rerun", markup=False)
+        raise typer.Exit(EXIT_OK)
 
 
 def _print_json(results: list[tuple[Run, dict[str, Any], int]], code: int) -> None:
@@ -160,15 +167,6 @@ def _refuse_vehicle_files(junit: Path, loaded: list[api.Campaign]) -> None:
         refuse_overwriting(junit, read, [])
     except DockctlError as exc:
         raise fail(str(exc)) from None
-
-
-def _check_junit(junit: Path, files: list[Path], output: Path | None, failed_from: Path | None):
-    """--junit's file, which is written after the runs: refused now if it cannot be."""
-    inputs = [*files, *([failed_from / RESOLVED] if failed_from else [])]
-    refuse_overwriting(junit, inputs, [d for d in (output, failed_from) if d is not None])
-    checked_output(junit)
-    if not junit.resolve().parent.is_dir():
-        raise fail(f"{junit}: its directory {junit.parent} does not exist")
 
 
 @contextlib.contextmanager

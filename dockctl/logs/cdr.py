@@ -66,11 +66,11 @@ def layout(fields: list[tuple[str, str]]) -> np.dtype:
     return np.dtype({"names": names, "formats": formats, "offsets": offsets, "itemsize": 4 + end})
 
 
-def _string(name: str, value: str) -> list[tuple[str, str]]:
+def string_field(name: str, value: str) -> list[tuple[str, str]]:
     return [(f"{name}_length", "<u4"), (name, f"S{len(value) + 1}")]  # with its NUL
 
 
-def _stamped(t_ns: np.ndarray, dtype: np.dtype, **strings: str) -> np.ndarray:
+def stamped(t_ns: np.ndarray, dtype: np.dtype, **strings: str) -> np.ndarray:
     a = np.zeros(len(t_ns), dtype)
     a["cdr_header"] = HEADER
     a["sec"], a["nanosec"] = np.divmod(t_ns, 1_000_000_000)
@@ -86,12 +86,12 @@ def frame_transforms(
     """foxglove_msgs/msg/FrameTransform messages, translation (N, 3), rotation (N, 4) xyzw."""
     dtype = layout(
         [("sec", "<i4"), ("nanosec", "<u4")]
-        + _string("parent_frame_id", parent)
-        + _string("child_frame_id", child)
+        + string_field("parent_frame_id", parent)
+        + string_field("child_frame_id", child)
         + [(f"t_{k}", "<f8") for k in "xyz"]
         + [(f"q_{k}", "<f8") for k in "xyzw"]
     )
-    a = _stamped(t_ns, dtype, parent_frame_id=parent, child_frame_id=child)
+    a = stamped(t_ns, dtype, parent_frame_id=parent, child_frame_id=child)
     for j, k in enumerate("xyz"):
         a[f"t_{k}"] = translation[:, j]
     for j, k in enumerate("xyzw"):
@@ -105,11 +105,11 @@ def poses_in_frame(
     """foxglove_msgs/msg/PoseInFrame messages, position (N, 3), orientation (N, 4) xyzw."""
     dtype = layout(
         [("sec", "<i4"), ("nanosec", "<u4")]
-        + _string("frame_id", frame)
+        + string_field("frame_id", frame)
         + [(f"p_{k}", "<f8") for k in "xyz"]
         + [(f"q_{k}", "<f8") for k in "xyzw"]
     )
-    a = _stamped(t_ns, dtype, frame_id=frame)
+    a = stamped(t_ns, dtype, frame_id=frame)
     for j, k in enumerate("xyz"):
         a[f"p_{k}"] = position[:, j]
     for j, k in enumerate("xyzw"):

@@ -182,6 +182,9 @@ def json_channel(w: McapFile, topic: str, schema_name: str) -> int:
     return w.channel(topic, "json", w.schema(schema_name, "jsonschema", schema))
 
 
-def cdr_channel(w: McapFile, topic: str, msgdef: tuple[str, str]) -> int:
+def cdr_channel(
+    w: McapFile, topic: str, msgdef: tuple[str, str], metadata: dict | None = None
+) -> int:
     """A CDR channel of a ROS 2 message definition (name, text); its id."""
-    return w.channel(topic, "cdr", w.schema(msgdef[0], "ros2msg", msgdef[1].encode()))
+    sid = w.schema(msgdef[0], "ros2msg", msgdef[1].encode())
+    return w.channel(topic, "cdr", sid, metadata)

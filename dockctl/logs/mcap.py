@@ -65,6 +65,7 @@ class _Channel:
     schema_id: int
     topic: str
     encoding: str
+    metadata: dict[str, str] = field(default_factory=dict)
     records: list[bytes] = field(default_factory=list)  # message records, in time order
     times: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
     sizes: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
@@ -87,9 +88,12 @@ class McapFile:
         self.schemas.append(_record("schema", body + struct.pack("<I", len(data)) + data))
         return sid
 
-    def channel(self, topic: str, message_encoding: str, schema_id: int) -> int:
-        self.channels.append(_Channel(len(self.channels), schema_id, topic, message_encoding))
-        return self.channels[-1].id
+    def channel(
+        self, topic: str, message_encoding: str, schema_id: int, metadata: dict | None = None
+    ) -> int:
+        c = _Channel(len(self.channels), schema_id, topic, message_encoding, metadata or {})
+        self.channels.append(c)
+        return c.id
 
     def fixed_messages(self, channel_id: int, log_times: np.ndarray, payloads: np.ndarray) -> None:
         """Messages of one size: payloads is (N, size) uint8 (or a structured array)."""
@@ -196,7 +200,7 @@ class McapFile:
 
     def _channel_record(self, c: _Channel) -> bytes:
         body = struct.pack("<HH", c.id, c.schema_id) + _str(c.topic) + _str(c.encoding)
-        return _record("channel", body + _map({}))
+        return _record("channel", body + _map(c.metadata))
 
     def _chunks(self, out: bytearray) -> tuple[list[bytes], dict[int, int], int, int]:
         """Every message, in time order (ties in channel order), in chunks of about

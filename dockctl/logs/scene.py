@@ -13,8 +13,8 @@ import numpy as np
 
 from dockctl.campaign.camera import pattern_points
 from dockctl.campaign.scenario import Scenario
-from dockctl.logs import cdr
-from dockctl.logs.channels import json_channel
+from dockctl.logs import cdr, ros2
+from dockctl.logs.channels import cdr_channel, json_channel
 from dockctl.logs.mcap import McapFile
 
 SCENE_RATE_HZ = 2.0  # the scene carries the growing trajectory line: a few Hz is enough
@@ -186,20 +186,30 @@ def scene_channel(
     s: Scenario,
     current: np.ndarray,
     dt_rec: float,
+    ros: bool = False,
 ) -> None:
     """/scene at SCENE_RATE_HZ (and the last record), each with the trajectory line so far
     and the current at the vehicle (T, 2), and the world to ned transform on /tf at the same
-    times."""
+    times (in the ROS 2 form, foxglove_msgs/msg/SceneUpdate and tf2_msgs/msg/TFMessage)."""
     T = len(log)
     steps = np.arange(T)
-    pos = xyz.tolist()
-    sec_nsec = [divmod(t, 1_000_000_000) for t in log.tolist()]
     scene_every = max(1, round(1.0 / (SCENE_RATE_HZ * dt_rec)))
     trail_every = max(1, round(1.0 / (TRAIL_RATE_HZ * dt_rec)))
-    trail_points = [_POINT % tuple(q) for q in pos[::trail_every]]  # each formatted once
     varies = T > 0 and bool((current != current[0]).any())
-    scene_tmpl = scene_template(s, None if varies else current[0] if T else np.zeros(2))
     at = np.flatnonzero((steps % scene_every == 0) | (steps == T - 1))
+    x, y, z, qw = _NED_IN_WORLD
+    ned = np.tile([[x, y, z, qw]], (len(at), 1))
+    if ros:
+        scenes = _ros_scenes(s, log[at], at, xyz, current, varies, trail_every)
+        meta = ros2.CHANNEL_METADATA
+        w.messages(cdr_channel(w, "/scene", ros2.SCENE_UPDATE, meta), log[at], scenes)
+        origin = ros2.tf_messages(log[at], "world", "ned", 0 * ned[:, :3], ned)
+        w.fixed_messages(tf, log[at], origin)
+        return
+    pos = xyz.tolist()
+    sec_nsec = [divmod(t, 1_000_000_000) for t in log.tolist()]
+    trail_points = [_POINT % tuple(q) for q in pos[::trail_every]]  # each formatted once
+    scene_tmpl = scene_template(s, None if varies else current[0] if T else np.zeros(2))
     scene = []
     for k in at.tolist():
         points = ",".join(thinned(trail_points[: k // trail_every + 1]))
@@ -212,14 +222,35 @@ def scene_channel(
             fill["arrows"] = json.dumps(arrow, allow_nan=False, separators=(",", ":"))
         scene.append((scene_tmpl % fill).encode())
     w.messages(json_channel(w, "/scene", "foxglove.SceneUpdate"), log[at], scene)
-    x, y, z, qw = _NED_IN_WORLD
-    ned = np.tile([[x, y, z, qw]], (len(at), 1))
     w.fixed_messages(
         tf, log[at], cdr.frame_transforms(log[at], "world", "ned", 0 * ned[:, :3], ned)
     )
 
 
-def thinned(points: list[str]) -> list[str]:
+def _ros_scenes(
+    s: Scenario,
+    log: np.ndarray,
+    at: np.ndarray,
+    xyz: np.ndarray,
+    current: np.ndarray,
+    varies: bool,
+    trail_every: int,
+) -> list[bytes]:
+    """The scenes of the default form (the same entities and trajectory line) in CDR."""
+    trail = xyz[::trail_every]
+    out = []
+    for t, k in zip(log.tolist(), at.tolist(), strict=True):
+        kept = thinned(list(range(k // trail_every + 1)))
+        line = trail[kept] if k % trail_every == 0 else np.vstack([trail[kept], xyz[k]])
+        stamp = dict(zip(("sec", "nanosec"), divmod(t, 1_000_000_000), strict=True))
+        scene = _scene(stamp, s, current[k], line)
+        for e in scene["entities"]:
+            e["lifetime"] = {"sec": 0, "nanosec": 0}
+        out.append(ros2.encode("foxglove_msgs/SceneUpdate", scene))
+    return out
+
+
+def thinned(points: list) -> list:
     """The trajectory line's points, at most about MAX_TRAIL_POINTS of them, the last kept."""
     if len(points) <= MAX_TRAIL_POINTS:
         return points

@@ -26,7 +26,7 @@ from dockctl.campaign.scenario import Scenario
 from dockctl.errors import LogError
 from dockctl.fsutil import atomic_write
 from dockctl.limits import ABORT_REASONS, DOCKING_PARAMS, PREDOCK_PARAMS
-from dockctl.logs import cdr
+from dockctl.logs import cdr, ros2
 from dockctl.logs.channels import (
     CUSTOM,
     EPOCH_NS,
@@ -181,13 +181,15 @@ class CaseLog:
             log.write(result, row)
     """
 
-    def __init__(self, path: Path | None, case: LoggedCase):
+    def __init__(self, path: Path | None, case: LoggedCase, form: str = "foxglove"):
         self.path, self.case = path, case  # path None: the bytes stay in .data
+        self.ros = form == "ros2"  # the ROS 2 form (logs.ros2), else the default one
         self._file: McapFile | None = None
         self.data: bytes | None = None
 
     def __enter__(self) -> CaseLog:
-        self._file = McapFile(profile="", library=f"dockctl {__version__}")
+        profile = "ros2" if self.ros else ""
+        self._file = McapFile(profile=profile, library=f"dockctl {__version__}")
         return self
 
     def __exit__(self, kind: type | None, exc: BaseException | None, tb: Any) -> None:
@@ -208,7 +210,7 @@ class CaseLog:
         assert w is not None, "CaseLog.write outside its with block"
         tr = {k: _finite(v) for k, v in r.trajectory.items()}
         ns = np.round(tr["t"] * 1e9).astype(np.int64)
-        _write_messages(w, tr, ns, case.scenario, r, row)
+        _write_messages(w, tr, ns, case.scenario, r, row, self.ros)
         w.add_metadata("scenario", _flat(case.scenario.model_dump(mode="json")))
         w.add_metadata(
             "case",
@@ -231,23 +233,36 @@ _NOT_OUTCOME = ("log", "log_error")  # where the log is, not how the case ended
 
 
 def _write_messages(
-    w: McapFile, tr: dict, ns: np.ndarray, s: Scenario, r: CaseResult, row: dict[str, Any]
+    w: McapFile,
+    tr: dict,
+    ns: np.ndarray,
+    s: Scenario,
+    r: CaseResult,
+    row: dict[str, Any],
+    ros: bool,
 ) -> None:
     """Every channel's messages at once: the plot channels as CDR arrays, the Foxglove ones
-    as JSON. Log times are EPOCH_NS plus the time since the mission's start."""
+    as JSON (in the ROS 2 form, CDR too). Log times are EPOCH_NS plus the time since the
+    mission's start."""
     log = ns + EPOCH_NS
     dt_rec = float(np.median(np.diff(tr["t"]))) if len(ns) > 1 else 1.0
-    _plot_channels(w, tr, log, r, s, dt_rec)
+    _plot_channels(w, tr, log, r, s, dt_rec, ros)
     xyz = np.stack([tr["x"], tr["y"], tr["z"]], axis=1)
-    tf = _pose_channels(w, tr, log, xyz)
+    tf = _pose_channels(w, tr, log, xyz, ros)
     current = np.stack([tr["v_cx"], tr["v_cy"]], axis=1)  # at the vehicle (sec. 2.1)
-    scene_channel(w, tf, log, xyz, s, current, dt_rec)
-    _event_channel(w, tr, r, row, ns, s)
+    scene_channel(w, tf, log, xyz, s, current, dt_rec, ros)
+    _event_channel(w, tr, r, row, ns, s, ros)
 
 
-def _pose_channels(w: McapFile, tr: dict, log: np.ndarray, xyz: np.ndarray) -> int:
+def _pose_channels(w: McapFile, tr: dict, log: np.ndarray, xyz: np.ndarray, ros: bool) -> int:
     """/tf (ned to vehicle) and /vehicle/pose at every record; the /tf channel's id."""
     quat = _quaternions(tr["phi"], tr["theta"], tr["psi"])
+    if ros:
+        tf = cdr_channel(w, "/tf", ros2.TF_MESSAGE, ros2.CHANNEL_METADATA)
+        w.fixed_messages(tf, log, ros2.tf_messages(log, "ned", "vehicle", xyz, quat))
+        pose = cdr_channel(w, "/vehicle/pose", ros2.POSE_STAMPED, ros2.CHANNEL_METADATA)
+        w.fixed_messages(pose, log, ros2.poses_stamped(log, "ned", xyz, quat))
+        return tf
     tf = cdr_channel(w, "/tf", cdr.FRAME_TRANSFORM)
     w.fixed_messages(tf, log, cdr.frame_transforms(log, "ned", "vehicle", xyz, quat))
     pose = cdr_channel(w, "/vehicle/pose", cdr.POSE_IN_FRAME)
@@ -256,12 +271,33 @@ def _pose_channels(w: McapFile, tr: dict, log: np.ndarray, xyz: np.ndarray) -> i
 
 
 def _event_channel(
-    w: McapFile, tr: dict, r: CaseResult, row: dict[str, Any], ns: np.ndarray, s: Scenario
+    w: McapFile,
+    tr: dict,
+    r: CaseResult,
+    row: dict[str, Any],
+    ns: np.ndarray,
+    s: Scenario,
+    ros: bool,
 ) -> None:
-    """/events: the case's events as foxglove.Log messages."""
+    """/events: the case's events as foxglove.Log messages (foxglove_msgs/msg/Log in the
+    ROS 2 form)."""
     events = _events(tr, r, row, ns) + _faults(s, r.end_time_s)
     events.sort(key=lambda e: e[0])
     times = np.array([t for t, _, _ in events], dtype=np.int64) + EPOCH_NS
+    if ros:
+        msgs = [
+            ros2.encode(
+                "foxglove_msgs/Log",
+                {
+                    "timestamp": dict(zip(("sec", "nanosec"), divmod(int(t), 10**9), strict=True)),
+                    **{"level": level, "message": msg, "name": "dockctl", "file": "", "line": 0},
+                },
+            )
+            for t, (_, level, msg) in zip(times.tolist(), events, strict=True)
+        ]
+        channel = cdr_channel(w, "/events", ros2.LOG, ros2.CHANNEL_METADATA)
+        w.messages(channel, times, msgs)
+        return
     logs = [
         _json(
             {
@@ -283,9 +319,10 @@ def _json(msg: dict) -> bytes:
 
 
 def _plot_channels(
-    w: McapFile, tr: dict, log: np.ndarray, r: CaseResult, s: Scenario, dt_rec: float
+    w: McapFile, tr: dict, log: np.ndarray, r: CaseResult, s: Scenario, dt_rec: float, ros: bool
 ) -> None:
-    """The plot channels (CUSTOM): each built for all its messages at once with numpy."""
+    """The plot channels (CUSTOM): each built for all its messages at once with numpy (the
+    same bytes in the ROS 2 form, their types in dockctl_msgs)."""
     steps = np.arange(len(log))
     T = len(log)
     # the true current at the vehicle (sec. 2.1); constant unless the current varies
@@ -322,10 +359,11 @@ def _plot_channels(
             for f, ch, _, _ in fields:
                 value = constants[f] if ch is None else tr[ch]
                 msgs[f] = value[due] if isinstance(value, np.ndarray) else value
-        sid = w.schema(name, "ros2msg", custom_msgdef(topic).encode())
+        msgdef = (ros2.custom_name(name) if ros else name, custom_msgdef(topic))
+        meta = ros2.CHANNEL_METADATA if ros else None
         log_t = (
             EPOCH_NS + np.round(t[due] * 1e9).astype(np.int64)
             if topic in SAMPLE_TOPICS
             else log[due]
         )
-        w.fixed_messages(w.channel(topic, "cdr", sid), log_t, msgs)
+        w.fixed_messages(cdr_channel(w, topic, msgdef, meta), log_t, msgs)

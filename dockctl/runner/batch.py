@@ -36,6 +36,7 @@ from dockctl.sim.row import CaseRow, case_row, error_row
 BATCH = 20  # cases a batch: small enough to keep the workers evenly busy to the end
 MAX_BATCHES = 500  # a larger campaign has larger batches: each is a part of the journal
 LOG_MODES = ("all", "failures", "none")
+LOG_FORMATS = ("foxglove", "ros2")  # a log's form: the default, or logs.ros2's
 Batch = Sequence[int]  # the case indices of a batch (a range, or a selection's list)
 TRACK_RATE_HZ = 2.0  # points per second of a logged case's plan-view track
 
@@ -90,6 +91,7 @@ class Plan:
     logs_via: str = "worker"
     token: str = ""  # the content of log_dir/TOKEN_FILE, for logs_via auto
     layout: Layout | None = None  # the rows' columns (None: the campaign's, tied to no run)
+    log_format: str = "foxglove"  # one of LOG_FORMATS
 
     @property
     def table(self) -> Layout:
@@ -268,7 +270,8 @@ def _recorded(plan: Plan, cases: Cases, specs, scenarios, consts) -> list[tuple]
         case = LoggedCase(spec.id, spec.seed, plan.campaign.name, params, s)
         track, data = plan_track(r, s), None
         try:
-            with CaseLog(plan.log_dir / f"{spec.id}.mcap" if here else None, case) as log:
+            path = plan.log_dir / f"{spec.id}.mcap" if here else None
+            with CaseLog(path, case, plan.log_format) as log:
                 log.write(r, row)
             data = None if here else log.data
         except LogError as exc:  # a full disk: the case's result stands without its log

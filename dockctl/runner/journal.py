@@ -91,6 +91,16 @@ class Ledger:
         for i in indices:
             self.logs.pop(i, None)
 
+    def needs_no_run(self, run_dir: Path, retry_errors: bool) -> np.ndarray:
+        """Which cases need no simulation: journalled, with their log (a full disk may have
+        kept it from being written, a user deleted it), and not an error to retry."""
+        out = self.done & ~self.log_error
+        if retry_errors:
+            out &= ~self.error
+        for i, log in self.logs.items():
+            out[i] &= (run_dir / log).is_file()
+        return out
+
     def failed(self) -> np.ndarray:
         """The failed cases by index (a case in error has nothing to log)."""
         return np.flatnonzero(self.done & ~self.success & ~self.error)

@@ -15,7 +15,6 @@ can act on raise RunError.
 from __future__ import annotations
 
 import contextlib
-import dataclasses
 import functools
 import json
 import os
@@ -72,6 +71,7 @@ class Options:
     force: bool = False  # a fresh run may write into a non-empty directory (an earlier run's)
     retry_errors: bool = False  # resuming: cases recorded as `error` run again
     report: bool = True  # report.html beside the summary
+    log_format: str | None = None  # foxglove | ros2 (logs.ros2); None: foxglove (or resumed)
     executor: Executor = field(default_factory=lambda: Local(default_jobs()))
     notify: Callable[[str], None] = lambda message: None  # what the user should hear
 
@@ -86,6 +86,7 @@ class Run:
     logs: str  # the log mode in force (Options.logs resolved)
     options: Options = Options()
     max_logs: int = MAX_LOGS  # in force with --logs failures (Options.max_logs resolved)
+    log_format: str = "foxglove"  # Options.log_format resolved
     tracks: dict[int, dict[str, Any]] = field(default_factory=dict)
     interrupted: bool = False
     report_skipped: bool = False  # a stop request while the report was drawn (see finish)
@@ -154,9 +155,10 @@ class Run:
         logs = state.checked_logs(options.logs) or default_logs(n)
         if options.max_logs is not None and logs != "failures":
             raise RunError(f"--max-logs keeps failed cases' logs: with --logs {logs} it has none")
+        log_format = state.checked_format(options.log_format)
         path, held = fresh_dir(campaign.name, output, options.force)
         max_logs = MAX_LOGS if options.max_logs is None else options.max_logs
-        run = cls(path, campaign, str(file), logs, options, max_logs, lock_fd=held)
+        run = cls(path, campaign, str(file), logs, options, max_logs, log_format, lock_fd=held)
         run.stopping = stopping
         run.notices += recording_notices(campaign, logs, n)
         resolved = yaml.safe_dump(campaign.model_dump(mode="json"), sort_keys=False)
@@ -178,7 +180,8 @@ class Run:
         try:
             manifest = state.checked_manifest(output, campaign, file, options)
             logs, max_logs = manifest["logs"], manifest.get("max_logs", MAX_LOGS)
-            run = cls(output, campaign, str(file), logs, options, max_logs, lock_fd=held)
+            form = manifest.get("log_format", "foxglove")
+            run = cls(output, campaign, str(file), logs, options, max_logs, form, lock_fd=held)
             run.stopping = stopping
             run._read_state()
         except DockctlError:
@@ -203,6 +206,8 @@ class Run:
         out = {"campaign_sha256": self.hash, "logs": self.logs}
         if self.logs == "failures":
             out["max_logs"] = self.max_logs
+        if self.log_format != "foxglove":  # the default's manifest as it always was
+            out["log_format"] = self.log_format
         out["cases"] = self.case_count
         if self.selected is not None:
             out["selected"] = self.selected
@@ -246,24 +251,13 @@ class Run:
             batches = [[i for i in b if i in keep] for b in batches]
         if self.stop_at is not None:
             batches = [[i for i in b if i < self.stop_at] for b in batches]
-        finished = self._finished()
+        finished = self.ledger.needs_no_run(self.dir, self.options.retry_errors)
         todo = [b for b in batches if b and not finished[b].all()]
         for b in todo:
             self.ledger.drop(b)
             for i in b if self.tracks else ():
                 self.tracks.pop(i, None)
         return todo
-
-    def _finished(self) -> np.ndarray:
-        """Which cases need no simulation: journalled, with their log (a full disk may have
-        kept it from being written, a user deleted it), and not an error to retry."""
-        led = self.ledger
-        out = led.done & ~led.log_error
-        if self.options.retry_errors:
-            out &= ~led.error
-        for i, log in led.logs.items():
-            out[i] &= (self.dir / log).is_file()
-        return out
 
     def execute(
         self, on_batch: OnBatch | None = None, stop_requests: Callable[[], int] = lambda: 0
@@ -292,8 +286,8 @@ class Run:
             plan.log_dir.mkdir(exist_ok=True)
             plan = self.options.executor.plan_for(plan, self.dir, self.hash)
         meanwhile = preload if self.options.report and first else lambda: None
-        calls = Calls(record, self.options.notify, stop_requests, meanwhile)
-        calls = dataclasses.replace(calls, enough=lambda: self.stop_at is not None)
+        enough = lambda: self.stop_at is not None  # noqa: E731 - never, without until
+        calls = Calls(record, self.options.notify, stop_requests, meanwhile, enough)
         self.options.executor.execute(plan, todo, calls)
 
     def _log_failures(self, record, stop_requests) -> None:
@@ -309,7 +303,8 @@ class Run:
 
     @property
     def _logged_plan(self) -> Plan:
-        return Plan(self.campaign, "all", self.dir / LOGS, layout=self.layout)
+        logs = self.dir / LOGS
+        return Plan(self.campaign, "all", logs, layout=self.layout, log_format=self.log_format)
 
     def _record(self, done: Done, tracks: IO[bytes], then: OnBatch | None) -> None:
         """A finished batch: logs returned by workers written, tracks journalled and fsynced,

@@ -37,7 +37,7 @@ from dockctl.fsutil import RefusedError, open_regular, read_bounded
 from dockctl.report.table import Table, TableError
 from dockctl.report.types import Summary
 from dockctl.rundir import MANIFEST, RESOLVED, SUMMARY_JSON, TABLE, TRACKS
-from dockctl.runner.batch import LOG_MODES
+from dockctl.runner.batch import LOG_FORMATS, LOG_MODES
 from dockctl.runner.directory import MANIFEST_BYTES, RunError
 from dockctl.runner.recording import MAX_LOGS
 from dockctl.sim.row import row_problem, saturation_problem, validation_problem
@@ -103,6 +103,8 @@ def read_manifest(out_dir: Path, log_modes: tuple[str, ...]) -> dict[str, Any]:
         problem = "selected is not a list of case indices"
     elif "max_logs" in m and not (type(m["max_logs"]) is int and m["max_logs"] >= 0):
         problem = "max_logs is not a count"
+    elif m.get("log_format", LOG_FORMATS[0]) not in LOG_FORMATS:
+        problem = f"log_format is {m['log_format']!r}, not one of {', '.join(LOG_FORMATS)}"
     if problem:
         raise StateError(f"{path}: not a dockctl run manifest ({problem})")
     return m
@@ -136,7 +138,16 @@ def checked_manifest(
         )
     if options.max_logs not in (None, manifest.get("max_logs", MAX_LOGS)):
         raise RunError(f"--max-logs: the run in {output} was started with {manifest['max_logs']}")
+    started = manifest.get("log_format", LOG_FORMATS[0])
+    if options.log_format not in (None, started):
+        raise RunError(f"--log-format: the run in {output} was started with --log-format {started}")
     return manifest
+
+
+def checked_format(log_format: str | None) -> str:
+    if log_format is not None and log_format not in LOG_FORMATS:
+        raise RunError(f"--log-format: {log_format!r} is not one of {', '.join(LOG_FORMATS)}")
+    return log_format or LOG_FORMATS[0]
 
 
 def checked_logs(logs: str | None) -> str | None:

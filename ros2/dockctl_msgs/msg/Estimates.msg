@@ -1,0 +1,30 @@
+# Adaptive parameter estimates theta^ (step 1) and theta^_v (step 2) with the truth.
+float64 t  # time since the mission's start [s]
+float32 theta_hat_m_u  # step-1 estimate
+float32 theta_hat_m_v  # step-1 estimate
+float32 theta_hat_d_u  # step-1 estimate
+float32 theta_hat_m_r  # step-1 estimate
+float32 theta_hat_m_uv  # step-1 estimate
+float32 theta_hat_d_r  # step-1 estimate
+float32 theta_true_m_u  # step-1 truth
+float32 theta_true_m_v  # step-1 truth
+float32 theta_true_d_u  # step-1 truth
+float32 theta_true_m_r  # step-1 truth
+float32 theta_true_m_uv  # step-1 truth
+float32 theta_true_d_r  # step-1 truth
+float32 theta_v_hat_m_u  # step-2 estimate
+float32 theta_v_hat_d_u  # step-2 estimate
+float32 theta_v_hat_m_p  # step-2 estimate
+float32 theta_v_hat_m_vw  # step-2 estimate
+float32 theta_v_hat_d_p  # step-2 estimate
+float32 theta_v_hat_m_w  # step-2 estimate
+float32 theta_v_hat_m_v  # step-2 estimate
+float32 theta_v_hat_d_w  # step-2 estimate
+float32 theta_v_true_m_u  # step-2 truth
+float32 theta_v_true_d_u  # step-2 truth
+float32 theta_v_true_m_p  # step-2 truth
+float32 theta_v_true_m_vw  # step-2 truth
+float32 theta_v_true_d_p  # step-2 truth
+float32 theta_v_true_m_w  # step-2 truth
+float32 theta_v_true_m_v  # step-2 truth
+float32 theta_v_true_d_w  # step-2 truth
