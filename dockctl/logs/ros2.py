@@ -18,6 +18,7 @@ their comments and constants' defaults, which do not change a message's bytes.
 
 from __future__ import annotations
 
+import functools
 import struct
 from typing import Any
 
@@ -90,6 +91,8 @@ _PRIMITIVES = {
     "float64": "d",
 }
 
+_SIZES = {code: struct.calcsize(code) for code in _PRIMITIVES.values()}
+
 # what rosbag2 records of a publisher's QoS: reliable, volatile, its history not seen (3),
 # the durations infinite
 QOS = (
@@ -114,6 +117,7 @@ def custom_name(name: str) -> str:
     return f"{PACKAGE}/msg/{name.rpartition('/')[2]}"
 
 
+@functools.cache
 def _fields(name: str) -> list[tuple[str, str, bool]]:
     """(type, field name, a sequence?) of each field of a type, constants left out."""
     out = []
@@ -200,6 +204,32 @@ def encode(name: str, value: dict[str, Any]) -> bytes:
     return bytes(out)
 
 
+class SceneUpdates:
+    """foxglove_msgs/msg/SceneUpdate messages whose first entities (fixed) differ from
+    message to message in their timestamps alone: those encoded once, their timestamps
+    written in place (every field has the same size whatever its time)."""
+
+    _COUNT = 8  # the entities' count: after the header and the (empty) deletions' count
+
+    def __init__(self, fixed: list[dict[str, Any]]):
+        out = bytearray(bytes(cdr.HEADER)) + struct.pack("<II", 0, len(fixed))
+        self.fixed, self.stamps = len(fixed), []
+        for entity in fixed:
+            _align(out, 4)
+            self.stamps.append(len(out))  # its first field: builtin_interfaces/Time
+            _put(out, "foxglove_msgs/SceneEntity", entity)
+        self.head = bytes(out)
+
+    def message(self, stamp: dict[str, int], rest: list[dict[str, Any]]) -> bytes:
+        out = bytearray(self.head)
+        struct.pack_into("<I", out, self._COUNT, self.fixed + len(rest))
+        for at in self.stamps:
+            struct.pack_into("<iI", out, at, stamp["sec"], stamp["nanosec"])
+        for entity in rest:
+            _put(out, "foxglove_msgs/SceneEntity", entity)
+        return bytes(out)
+
+
 def _align(out: bytearray, size: int) -> None:
     out += b"\0" * (-(len(out) - 4) % size)
 
@@ -207,7 +237,7 @@ def _align(out: bytearray, size: int) -> None:
 def _put(out: bytearray, kind: str, value: Any) -> None:
     if kind in _PRIMITIVES:
         code = _PRIMITIVES[kind]
-        _align(out, struct.calcsize(code))
+        _align(out, _SIZES[code])
         out += struct.pack("<" + code, value)
     elif kind == "string":
         data = value.encode() + b"\0"

@@ -86,16 +86,24 @@ def _dp(s: Scenario) -> tuple[float, float, float]:
 
 
 def _scene(ts: Any, s: Scenario, current: Any, trail: Any) -> dict[str, Any]:
+    return {"deletions": [], "entities": _fixed(ts, s) + _moving(ts, s, current, trail)}
+
+
+def _fixed(ts: Any, s: Scenario) -> list[dict[str, Any]]:
+    """The scene's entities that only their timestamp changes: the platform and the vehicle
+    (which its frame moves)."""
+    return [_platform(ts, s), _vehicle(ts)]
+
+
+def _moving(ts: Any, s: Scenario, current: Any, trail: Any) -> list[dict[str, Any]]:
+    """The rest: the current's arrow, the DP target and the trajectory so far."""
     dp = _dp(s)
     arrows = current if isinstance(current, str) else _current_arrow(dp, current)
-    entities = [
-        _platform(ts, s),
-        _vehicle(ts),
+    return [
         _entity(ts, "ned", "current", arrows=arrows),
         _entity(ts, "ned", "dp_target", spheres=[_sphere(dp, 0.1, _color(0.1, 0.9, 0.3))]),
         _trajectory(ts, trail),
     ]
-    return {"deletions": [], "entities": entities}
 
 
 def _cylinder(pose: dict, x: float, y: float, z: float, color: dict) -> dict[str, Any]:
@@ -236,18 +244,25 @@ def _ros_scenes(
     varies: bool,
     trail_every: int,
 ) -> list[bytes]:
-    """The scenes of the default form (the same entities and trajectory line) in CDR."""
+    """The scenes of the default form (the same entities and trajectory line) in CDR; the
+    entities that only their timestamps change are encoded once."""
     trail = xyz[::trail_every]
+    zero = {"sec": 0, "nanosec": 0}
+    scene = ros2.SceneUpdates(_ros_times(_fixed(zero, s)))
     out = []
     for t, k in zip(log.tolist(), at.tolist(), strict=True):
         kept = thinned(list(range(k // trail_every + 1)))
         line = trail[kept] if k % trail_every == 0 else np.vstack([trail[kept], xyz[k]])
         stamp = dict(zip(("sec", "nanosec"), divmod(t, 1_000_000_000), strict=True))
-        scene = _scene(stamp, s, current[k], line)
-        for e in scene["entities"]:
-            e["lifetime"] = {"sec": 0, "nanosec": 0}
-        out.append(ros2.encode("foxglove_msgs/SceneUpdate", scene))
+        out.append(scene.message(stamp, _ros_times(_moving(stamp, s, current[k], line))))
     return out
+
+
+def _ros_times(entities: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """builtin_interfaces/Duration says nanosec where Foxglove's JSON says nsec."""
+    for e in entities:
+        e["lifetime"] = {"sec": 0, "nanosec": 0}
+    return entities
 
 
 def thinned(points: list) -> list:
