@@ -12,6 +12,7 @@ from commands import dockctl, write
 from scipy.stats import norm
 from scipy.stats import t as t_dist
 
+from dockctl.search import rare
 from dockctl.search.rare import (
     brute_force_runs,
     importance_sampling,
@@ -105,6 +106,34 @@ def test_importance_sampling_finds_a_known_probability_within_its_interval(share
     r = results[0]
     assert r["runs"] == r["subset"]["runs"] + 1000 and r["runs"] <= r["brute_force_runs"] / 20
     assert r["failure_region"][0] == pytest.approx(3.8 if share else 2.8, abs=0.3)
+
+
+def test_importance_sampling_says_when_its_failures_are_too_few_to_trust():
+    """Kish's effective number of failures: 30 or more on a noise-free plane at 1e-4, fewer
+    where the noise makes half the margin (its interval then held the truth in 80 of 100
+    searches, against 93 of 100), and the command says so."""
+    from dockctl.cli.estimate import lines
+
+    free, noisy = ([importance_sampling(known(3.719, share), 3, fresh_seeds(k << 20),
+                                        np.random.default_rng(k)) for k in range(10)]
+                   for share in (None, 0.5))  # fmt: skip
+    assert min(r["failures_effective"] for r in free) >= rare.EFFECTIVE_FAILURES
+    assert max(r["failures_effective"] for r in noisy) < rare.EFFECTIVE_FAILURES
+    doc = {**noisy[0], "file": "f.yaml", "samples": 1000, "event": "failed"}
+    doc["failure_region"] = {"p": {"value": 1.0, "z": 3.0}}
+    warning = [line for line in lines(doc, 0.1) if line.startswith("only ")]
+    assert warning == [
+        f"only {noisy[0]['failures_effective']:.1f} of those failures count (their weights "
+        "spread, as where noise makes the failures): the interval may be too narrow; the "
+        "subset simulation's, or --repeats, holds better"
+    ]
+    free_doc = {
+        **free[0],
+        "file": "f.yaml",
+        "samples": 1000,
+        "failure_region": doc["failure_region"],
+    }
+    assert not [line for line in lines(free_doc, 0.1) if line.startswith("only ")]
 
 
 def test_pooled_searches_take_their_interval_from_their_spread():
@@ -219,8 +248,11 @@ def test_the_command_estimates_a_campaigns_failure_rate(tmp_path):
         f"importance sampling around them: {k} of 100 failed (the subset simulation alone: "
         f"{p:.3g}, {slo:.3g} - {shi:.3g})"
     )
-    assert text[3].startswith("failures concentrate at current.speed ")
-    assert text[4].startswith(f"{imp['runs']:,} runs; plain Monte-Carlo needs about ")
+    # 100 samples make about 10 failures that count: too few for the interval to be trusted
+    assert imp["failures_effective"] < 30
+    assert text[3].startswith(f"only {imp['failures_effective']:.1f} of those failures count")
+    assert text[4].startswith("failures concentrate at current.speed ")
+    assert text[5].startswith(f"{imp['runs']:,} runs; plain Monte-Carlo needs about ")
     args = ("--samples", "100", "--method", "subset", "--repeats", "2", "-j", "2")
     both = json.loads(dockctl("estimate", f, *args, "--json").stdout)
     first = {k: v for k, v in doc.items() if k not in ("file", "samples", "event")}

@@ -179,6 +179,12 @@ def lines(doc: dict[str, Any], p0: float) -> list[str]:
                 f"importance sampling around them: {doc['failed']} of {doc['samples']} {verb} "
                 f"(the subset simulation alone: {alone})"
             )
+            if doc["failed"] and doc["failures_effective"] < rare.EFFECTIVE_FAILURES:
+                out.append(
+                    f"only {doc['failures_effective']:.1f} of those failures count (their "
+                    "weights spread, as where noise makes the failures): the interval may be "
+                    "too narrow; the subset simulation's, or --repeats, holds better"
+                )
         top = sorted(doc["failure_region"].items(), key=lambda kv: -abs(kv[1]["z"]))[:3]
         at = ", ".join(f"{p} {_value(v['value'])} (z {v['z']:+.2f})" for p, v in top)
         where = f"{what}s concentrate" if doc["probability"] > 0 else "the lowest margins lie"

@@ -42,6 +42,10 @@ FRESH_SEED = 0.3  # the share of a chain's steps that propose fresh noise (the r
 LAMBDA_0 = 0.6  # adaptive conditional sampling: lambda's first value
 ACCEPT = 0.44  # and the acceptance it is adapted towards
 SPREAD = 2.0  # importance sampling: the spread of the samples' normal score towards the failures
+# importance sampling's failures "effective" (Kish's (sum w)^2 / sum w^2) below which its
+# interval is said to be untrustworthy: noise-free planes give 30 or more in 299 searches of
+# 300, planes where noise makes half the margin fewer in 295 (bench/bench_coverage.py's)
+EFFECTIVE_FAILURES = 30
 MAX_LEVELS = 12  # levels at most: a search that has found no failure by then stops
 Margins = Callable[[np.ndarray, np.ndarray], np.ndarray]  # (z (n, D), seeds (n,)) -> g (n,)
 
@@ -207,6 +211,7 @@ def importance_sampling(
     w = np.where(failed, np.exp(logw), 0.0)
     p = float(w.mean())
     cv = float(w.std(ddof=1) / (math.sqrt(n) * p)) if failed.sum() > 1 else math.inf
+    effective = float(w.sum() ** 2 / (w * w).sum()) if failed.any() else 0.0
     return {
         "method": "importance",
         "probability": p,
@@ -215,6 +220,9 @@ def importance_sampling(
         "runs": search["runs"] + n,
         "failure_region": mu.tolist(),  # the shift
         "failed": int(failed.sum()),  # of the n samples
+        # Kish's effective number of them: few where weights spread (noise makes failures
+        # short of the shift), when cv understates the spread and the interval is too narrow
+        "failures_effective": effective,
         "brute_force_runs": brute_force_runs(p, cv),
         "subset": search,
     }
