@@ -74,10 +74,7 @@ def installed(tmp_path_factory) -> tuple[Path, Path]:
     venv = tmp / "venv"
     if UV:
         subprocess.run([UV, "venv", "-q", "--python", sys.executable, venv], check=True)
-        # byte-compiled as pip does by default: uncompiled, every command of the tests would
-        # compile numpy's, scipy's and numba's modules again
-        install = [UV, "pip", "install", "-q", "--compile-bytecode"]
-        install += ["--python", venv / "bin" / "python"]
+        install = [UV, "pip", "install", "-q", "--python", venv / "bin" / "python"]
     else:
         subprocess.run([sys.executable, "-m", "venv", venv], check=True)
         install = [venv / "bin" / "python", "-m", "pip", "install", "-q"]
@@ -86,8 +83,12 @@ def installed(tmp_path_factory) -> tuple[Path, Path]:
 
 
 def _in(bin_dir: Path, cwd: Path, *args: str) -> subprocess.CompletedProcess:
-    """A command of the installed environment, run in cwd with nothing of the repository."""
-    env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "VIRTUAL_ENV")}
+    """A command of the installed environment, run in cwd with nothing of the repository.
+    Python writes the bytecode of what it imports, as it does by default (not where
+    PYTHONDONTWRITEBYTECODE is set, when every command would compile numpy's, scipy's and
+    numba's modules again)."""
+    unset = ("PYTHONPATH", "VIRTUAL_ENV", "PYTHONDONTWRITEBYTECODE")
+    env = {k: v for k, v in os.environ.items() if k not in unset}
     env["PATH"] = f"{bin_dir}{os.pathsep}{env.get('PATH', '')}"
     cwd.mkdir(exist_ok=True)
     return subprocess.run(args, cwd=cwd, env=env, capture_output=True, text=True, timeout=600)
