@@ -31,6 +31,8 @@ from typing import Any
 
 import numpy as np
 
+from dockctl.campaign import Until
+
 BISECTIONS = 60  # halvings of [0, 1] for a bound: below 1e-15
 
 
@@ -83,7 +85,7 @@ def interval(s: int, f: int, confidence: float) -> tuple[float, float]:
     return float(lower_bound(s, f, alpha)), float(upper_bound(s, f, alpha))
 
 
-def answered(success: np.ndarray, until: Any, s0: int = 0, n0: int = 0) -> int | None:
+def answered(success: np.ndarray, until: Until, s0: int = 0, n0: int = 0) -> int | None:
     """The number of cases at which until's question is first answered, looking after each
     case of success (the outcomes of cases n0 + 1, n0 + 2, ... in case order, after s0
     successes in the first n0), or None if it is not answered within them."""
@@ -103,7 +105,7 @@ def answered(success: np.ndarray, until: Any, s0: int = 0, n0: int = 0) -> int |
     return int(n[first[0]]) if len(first) else None
 
 
-def verdict(success: np.ndarray, until: Any, max_cases: int) -> dict[str, Any]:
+def verdict(success: np.ndarray, until: Until, max_cases: int) -> dict[str, Any]:
     """What a run of until says of its cases (in case order, from the first): the rule, the
     cases it took, its answer and the always-valid interval it reports."""
     n, s = len(success), int(np.count_nonzero(success))
@@ -124,7 +126,7 @@ def verdict(success: np.ndarray, until: Any, max_cases: int) -> dict[str, Any]:
     return out
 
 
-def rule_text(until: Any) -> str:
+def rule_text(until: Until) -> str:
     if until.success_rate_above is not None:
         return f"success rate above {until.success_rate_above:g}"
     return f"{until.confidence:.0%} interval half-width at most {until.ci_halfwidth:g}"
