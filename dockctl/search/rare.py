@@ -145,12 +145,17 @@ def _gamma(hit: np.ndarray, chains: np.ndarray | None, p: float) -> float:
 
 
 def _interval(p: float, cv: float) -> list[float | None]:
-    """The lognormal 95% interval of an estimate p with coefficient of variation cv (no upper
-    end without a failure seen or a finite cv)."""
+    """The 95% interval of an unbiased estimate p with coefficient of variation cv, taken as
+    lognormal: log p_hat - log P is normal with variance s^2 = log(1 + cv^2) and mean
+    -s^2 / 2, so the interval is centred s^2 / 2 above log p_hat (the estimate's median lies
+    below its mean; centred on p_hat, the interval held the truth in 86% of subset
+    simulations at 1e-6 where noise makes half the margin, 89.5% so; bench/bench_coverage.py).
+    No upper end without a failure seen or a finite cv."""
     if not (p > 0 and math.isfinite(cv)):
         return [0.0, None]
     spread = math.sqrt(math.log(1 + cv * cv))
-    return [p * math.exp(-1.96 * spread), p * math.exp(1.96 * spread)]
+    centre = p * math.exp(spread * spread / 2)
+    return [centre * math.exp(-1.96 * spread), centre * math.exp(1.96 * spread)]
 
 
 def _result(probability: float, cv: float, levels: list[Level], stopped: float | None) -> dict:
