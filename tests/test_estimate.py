@@ -86,8 +86,8 @@ def known(beta: float, share: float | None = None):
 
 @pytest.mark.parametrize(
     "beta, share, held_at_least",
-    [(2.326, None, 32), (3.719, None, 32), (3.719, 0.5, 27)],
-)  # 1e-2 and 1e-4; they held 38, 39 and 31 (noise half of it) of 40; spread/cv 0.99, 0.85, 1.83
+    [(2.326, None, 36), (3.719, None, 36), (3.719, 0.5, 36)],
+)  # 1e-2 and 1e-4; they held 40, 40 and 39 (noise half of it) of 40; spread/cv 0.99, 0.85, 1.83
 def test_subset_simulation_finds_a_known_probability_within_its_interval(
     beta, share, held_at_least
 ):
@@ -97,7 +97,7 @@ def test_subset_simulation_finds_a_known_probability_within_its_interval(
     understated(ratio, results, 1.3 if share is None else 2.5)
 
 
-@pytest.mark.parametrize("share, held_at_least", [(None, 36), (0.1, 34)])  # 39, 37; 0.97, 1.42
+@pytest.mark.parametrize("share, held_at_least", [(None, 36), (0.1, 34)])  # 39, 36; 0.97, 1.42
 def test_importance_sampling_finds_a_known_probability_within_its_interval(share, held_at_least):
     held, ratio, results = searches(importance_sampling, known(3.719, share))
     assert held >= held_at_least

@@ -162,7 +162,8 @@ def _result(probability: float, cv: float, levels: list[Level], stopped: float |
     """The search's result. Its interval takes Au and Beck's bound for levels fully correlated
     with each other (the sum of the levels' coefficients of variation rather than cv, their
     root sum of squares): a level's seeds are the last level's chains, and cv's interval held
-    the truth in 84% of searches at 1e-6 (bench/bench_coverage.py), the bound's in 99.5%."""
+    the truth in 84% of searches at 1e-6 (bench/bench_coverage.py), the bound's in 98.5%
+    (89.5% where noise makes half the margin)."""
     runs = sum(lv.runs for lv in levels)
     bound = sum(lv.cv for lv in levels)
     return {
