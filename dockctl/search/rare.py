@@ -161,9 +161,10 @@ def _interval(p: float, cv: float) -> list[float | None]:
 def _result(probability: float, cv: float, levels: list[Level], stopped: float | None) -> dict:
     """The search's result. Its interval takes Au and Beck's bound for levels fully correlated
     with each other (the sum of the levels' coefficients of variation rather than cv, their
-    root sum of squares): a level's seeds are the last level's chains, and cv's interval held
-    the truth in 84% of searches at 1e-6 (bench/bench_coverage.py), the bound's in 98.5%
-    (89.5% where noise makes half the margin)."""
+    root sum of squares): a level's seeds are the last level's chains, and cv's interval,
+    centred on the estimate, held the truth in 84% of searches at 1e-6
+    (bench/bench_coverage.py); the bound's, centred as _interval centres it, in 98.5% (89.5%
+    where noise makes half the margin)."""
     runs = sum(lv.runs for lv in levels)
     bound = sum(lv.cv for lv in levels)
     return {
