@@ -160,6 +160,22 @@ def test_mcaps_own_reader_decodes_every_message_against_foxgloves_schemas(logs):
         assert c.metadata == {"offered_qos_profiles": ros2.QOS}
 
 
+def test_the_foxglove_layout_reads_the_same_plot_paths_in_the_ros2_form(logs):
+    """Foxglove reads the ROS 2 form with the same layout: every plot path of
+    foxglove/dockctl-layout.json whose topic the case logs resolves in its decoded messages,
+    as in the default form's."""
+    fields: dict[str, set] = {}
+    for topic, _, _, doc in decoded(logs["ros2"]):
+        fields.setdefault(topic, set()).update(doc)
+    layout = json.loads((ROOT / "foxglove" / "dockctl-layout.json").read_text())
+    paths = [p["value"] for panel in layout["configById"].values() for p in panel.get("paths", [])]
+    logged = [p for p in paths if p.rsplit(".", 1)[0] in fields]
+    assert len(logged) > len(paths) / 2
+    for path in logged:
+        topic, field = path.rsplit(".", 1)
+        assert field in fields[topic], path
+
+
 def test_every_channel_offers_the_qos_rosbag2_records(logs):
     with AnyReader([logs["ros2"]]) as reader:
         for c in reader.connections:
