@@ -117,9 +117,13 @@ base:
       - {position_m: [0, 0, 0], direction: [0, 0, 1]}
 """,
     )
+    assert refused(f) == f"{f}:6:7: base.propulsion.thrusters: the layout cannot produce roll"
+    heaving_at_the_side = f.read_text().replace(
+        "[0, 0, 0], direction: [0, 0, 1]", "[0, 0.2, 0], direction: [0, 0, 1]"
+    )
+    f.write_text(heaving_at_the_side)  # heave comes with a roll, and roll with a heave
     assert refused(f) == (
-        f"{f}:4:5: base.propulsion: Value error, thrusters: the layout cannot produce surge, "
-        "heave, roll and yaw independently"
+        f"{f}:6:7: base.propulsion.thrusters: the layout cannot produce heave or roll"
     )
 
 

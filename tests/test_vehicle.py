@@ -138,3 +138,60 @@ def test_a_vehicle_file_is_found_beside_the_campaign_and_validated_like_one(tmp_
     _vehicle(tmp_path / "vehicles", "mine.yaml", damping=[9.0, 20.0, 30.0, 1.5, 2.8, 3.0])
     r = dockctl("run", h, "-o", tmp_path / "run", "--resume", "--logs", "none", "--no-report")
     assert r.returncode == 2 and "its content hash differs" in r.stderr
+
+
+def test_dockctl_vehicle_prints_what_the_file_implies():
+    """HOME-I's numbers from Table 1 by hand: M = M_RB + M_A has m_u 21, m_w 29, roll 0.9
+    and pitch 1.05 kg m^2; z_g W = 0.04 x 15 x 9.81; two 30 N thrusters (21 N reverse) an
+    axis, 0.238 m either side."""
+    r = dockctl("vehicle", "home_i", "--json")
+    assert r.returncode == 0, r.stderr
+    doc = json.loads(r.stdout)
+    zgW = 0.04 * 15.0 * 9.81
+    assert doc["u_crit_mps"] == pytest.approx(np.sqrt(zgW / (29.0 - 21.0)), rel=1e-12)
+    assert doc["u_crit_mps"] == pytest.approx(0.86, abs=0.005)  # model.md's
+    roll, pitch = doc["natural"]["roll"], doc["natural"]["pitch"]
+    assert roll["period_s"] == pytest.approx(2 * np.pi * np.sqrt(0.9 / zgW), rel=1e-12)
+    assert pitch["period_s"] == pytest.approx(2 * np.pi * np.sqrt(1.05 / zgW), rel=1e-12)
+    assert roll["damping_ratio"] == pytest.approx(1.5 / (2 * np.sqrt(0.9 * zgW)), rel=1e-12)
+    axes = doc["axes"]
+    assert axes["surge"]["thrusters"] == pytest.approx([60.0, 42.0])
+    assert axes["heave"]["thrusters"] == pytest.approx([60.0, 42.0])
+    for moment in ("roll", "yaw"):  # the reverse thruster limits: 2 x 21 N x 0.238 m
+        assert axes[moment]["thrusters"] == pytest.approx([10.0, 10.0])
+    assert axes["surge"]["top_speed"]["ideal"] == pytest.approx(60.0 / 8.0)
+    assert axes["surge"]["top_speed"]["thrusters"] == pytest.approx([60.0 / 8.0, 42.0 / 8.0])
+    assert axes["yaw"]["top_speed"]["ideal"] == pytest.approx(10.0 / 3.0)
+    assert "top_speed" not in axes["roll"]
+    text = dockctl("vehicle", "home_i").stdout.splitlines()
+    assert text[1] == "U_crit (R1, where the Munk moment outgrows the restoring one): 0.858 m/s"
+    assert text[2] == "natural period: roll 2.46 s (damping ratio 0.33), pitch 2.65 s (0.56)"
+
+
+@pytest.mark.parametrize(
+    "edit, problem",
+    [
+        (
+            ("[6.0, 0.1, 0.0, 0.0, 0.05, 0.0]", "[-30.0, 0.1, 0.0, 0.0, 0.05, 0.0]"),
+            ":14:3: added_mass: M_RB + M_A is not positive definite (its least eigenvalue is "
+            "-15.03)",
+        ),
+        (
+            ("direction: [0.0, 0.0, 1.0]", "direction: [1.0, 0.0, 0.0]"),
+            ":23:3: thrusters: the layout cannot produce heave or roll",
+        ),
+        (
+            ("damping: [8.0,", "damping: [-8.0,"),
+            ":20:11: damping[0]: must be positive, not -8",
+        ),
+    ],
+)
+def test_a_broken_vehicle_file_is_one_located_line_and_exit_2(tmp_path, edit, problem):
+    """An indefinite mass matrix, a layout with no heave, a damping that feeds energy in: each
+    named at its field, by dockctl vehicle and by a campaign that flies it."""
+    broken = tmp_path / "broken.yaml"
+    broken.write_text((SHIPPED / "home_i.yaml").read_text().replace(*edit))
+    r = dockctl("vehicle", broken)
+    assert (r.returncode, r.stdout, r.stderr) == (2, "", f"{broken}{problem}\n")
+    f = write(tmp_path, "name: v\nbase:\n  vehicle: {file: broken.yaml}\n")
+    assert refused(f) == f"{broken}{problem}"

@@ -69,8 +69,29 @@ def validation_problems(
                 msg = f"missing required key {loc[-1]!r}"
             lines.append(src.locate(path, msg) if path else f"{src.file}:1:1: {msg}")
             continue
+        if err["type"] == "value_error" and (named := _named_field(msg, loc, src, root)):
+            path, msg = named
         lines.append(src.locate(path, msg + _read_as_text(err)))
     return lines
+
+
+_NAMED = re.compile(r"Value error, ((?:[a-z_]+|\[\d+\])(?:\.[a-z_]+|\[\d+\])*): (.+)", re.S)
+
+
+def _named_field(msg: str, loc: tuple, src: yamlsrc.Source, root: type[BaseModel]):
+    """A model's own check that names the field it is about ("thrusters[2].direction: ..."):
+    located at that field rather than at the model, the field's path taken off the message;
+    None for any other message."""
+    m = _NAMED.fullmatch(msg)
+    model = _model_at(loc, root) if m else None
+    if m is None or model is None:
+        return None
+    parts = tuple(
+        int(p[1:-1]) if p.startswith("[") else p for p in re.findall(r"[a-z_]+|\[\d+\]", m[1])
+    )
+    if parts[0] not in model.model_fields:
+        return None
+    return _data_path(src.data, (*loc, *parts)), m[2]
 
 
 def _read_as_text(err: dict) -> str:

@@ -68,14 +68,25 @@ class Propulsion(_Model):
 
 
 def layout_problem(thrusters: list[Thruster]) -> str | None:
-    """Why a thruster layout cannot serve the laws (directions not unit vectors, or surge,
-    heave, roll and yaw not independent), or None."""
+    """Why a thruster layout cannot serve the laws (directions not unit vectors, or an axis
+    of surge, heave, roll and yaw that no thrusts produce alone), or None."""
     for i, t in enumerate(thrusters):
         if abs(sum(d * d for d in t.direction) - 1.0) > 1e-6:
             return f"thrusters[{i}].direction: {list(t.direction)} is not a unit vector"
-    if np.linalg.matrix_rank(actuated(thrusters)) < 4:
-        return "thrusters: the layout cannot produce surge, heave, roll and yaw independently"
-    return None
+    B = actuated(thrusters)
+    # below rank 4 some axis lies outside the thrusts' span (were every axis within it, the
+    # span would be all four)
+    missing = [name for name, e in zip(AXES, np.eye(4), strict=True) if not _reaches(B, e)]
+    return f"thrusters: the layout cannot produce {' or '.join(missing)}" if missing else None
+
+
+AXES = ("surge", "heave", "roll", "yaw")  # the laws' axes, ACTUATED_ROWS of tau
+
+
+def _reaches(B: np.ndarray, e: np.ndarray) -> bool:
+    """Whether some thrusts give the generalised force e (B f = e, to round-off)."""
+    f = np.linalg.lstsq(B, e, rcond=None)[0]
+    return bool(np.abs(B @ f - e).max() < 1e-9)
 
 
 ACTUATED_ROWS = (0, 2, 3, 5)  # surge, heave, roll, yaw of the generalised force

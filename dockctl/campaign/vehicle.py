@@ -65,11 +65,20 @@ class VehicleModel(BaseModel):
     def _physical(self) -> VehicleModel:
         M_A = np.array(self.added_mass)
         if not np.allclose(M_A, M_A.T, rtol=0, atol=1e-12):
-            raise ValueError("added_mass: not symmetric")
-        if min(self.inertia_kgm2) <= 0 or min(self.damping) <= 0:
-            raise ValueError("inertia_kgm2 and damping: every entry must be positive")
-        if np.linalg.eigvalsh(mass_matrix(self)).min() <= 0:
-            raise ValueError("M_RB + M_A is not positive definite")
+            i, j = np.unravel_index(np.argmax(np.abs(M_A - M_A.T)), M_A.shape)
+            raise ValueError(
+                f"added_mass: not symmetric (row {i} column {j} {M_A[i, j]:g}, row {j} "
+                f"column {i} {M_A[j, i]:g})"
+            )
+        for name in ("inertia_kgm2", "damping"):  # damping at or below 0 would feed energy in
+            values = getattr(self, name)
+            if values[k := int(np.argmin(values))] <= 0:
+                raise ValueError(f"{name}[{k}]: must be positive, not {values[k]:g}")
+        if (least := np.linalg.eigvalsh(mass_matrix(self)).min()) <= 0:
+            raise ValueError(
+                f"added_mass: M_RB + M_A is not positive definite (its least eigenvalue is "
+                f"{least:.4g})"
+            )
         if problem := layout_problem(self.thrusters):
             raise ValueError(problem)
         return self

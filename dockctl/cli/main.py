@@ -11,7 +11,17 @@ import threading
 
 import typer
 
-from dockctl.cli import boundary, campaign, compare, controllers, estimate, logs, report, run
+from dockctl.cli import (
+    boundary,
+    campaign,
+    compare,
+    controllers,
+    estimate,
+    logs,
+    report,
+    run,
+    vehicle,
+)
 from dockctl.cli.app import Command, app
 from dockctl.cli.console import EXIT_INPUT, EXIT_INTERNAL, EXIT_INTERRUPTED, err
 from dockctl.errors import CaseError, DockctlError, ScenarioError
@@ -31,6 +41,7 @@ for _command in (
     estimate.estimate,
     controllers.controllers,
     controllers.check_controller,
+    vehicle.vehicle,
 ):
     app.command(cls=Command)(_command)
 

@@ -1,0 +1,75 @@
+"""What a vehicle file implies (`dockctl vehicle FILE`): the numbers a user checks a new
+vehicle by before flying it, from its model alone (model.md sec. 2; docs/robust.md R1).
+
+- U_crit = sqrt(z_g W / (m_w - m_u)), the surge speed above which the Munk moment
+  (m_w - m_u) u w outgrows the restoring moment z_g W sin(theta) (R1);
+- the roll and pitch natural periods 2 pi sqrt(M_ii / (z_g W)) of the restoring moment and
+  the total inertia, with their damping ratios D_ii / (2 sqrt(M_ii z_g W));
+- the thrust envelope of each axis the laws command (surge, heave, roll, yaw) alone, either
+  way: the most the thrusters give along it with the other three at zero, a linear program
+  over their limits (a reverse limit not given is reverse_fraction of the forward one, the
+  propulsion section's default);
+- the top speed of surge and heave and the top yaw rate at the ideal bounds and at the
+  thrusters' envelope, against the file's linear damping alone (tau / D).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from dockctl.campaign.propulsion import AXES, Propulsion, actuated
+from dockctl.campaign.vehicle import VehicleModel, damping, mass_matrix, restoring_scale
+
+_BOUNDS = {"surge": "tau_u", "heave": "tau_w", "roll": "tau_p", "yaw": "tau_r"}
+_ROWS = {"surge": 0, "heave": 2, "roll": 3, "yaw": 5}  # of M, D and tau
+_REVERSE = Propulsion.model_fields["reverse_fraction"].default
+
+
+def derived(v: VehicleModel) -> dict[str, Any]:
+    """The numbers of the module's docstring, by name."""
+    M, D, zgW = mass_matrix(v), damping(v), restoring_scale(v)
+    periods = {
+        axis: {
+            "period_s": 2 * math.pi * math.sqrt(M[i, i] / zgW),
+            "damping_ratio": D[i] / (2 * math.sqrt(M[i, i] * zgW)),
+        }
+        for axis, i in (("roll", 3), ("pitch", 4))
+    }
+    axes = {}
+    for k, axis in enumerate(AXES):
+        ideal = getattr(v.bounds, _BOUNDS[axis])
+        plus, minus = (_envelope(v, k, sign) for sign in (1.0, -1.0))
+        entry = {"ideal_bound": ideal, "thrusters": [plus, minus]}
+        if axis != "roll":  # roll is held by the restoring moment, not by damping alone
+            d = D[_ROWS[axis]]
+            entry["top_speed"] = {"ideal": ideal / d, "thrusters": [plus / d, minus / d]}
+        axes[axis] = entry
+    return {
+        "name": v.name,
+        "source": v.source,
+        "u_crit_mps": math.sqrt(zgW / (M[2, 2] - M[0, 0])),
+        "natural": periods,
+        "axes": axes,
+    }
+
+
+def _envelope(v: VehicleModel, k: int, sign: float) -> float:
+    """The most of axis k (ACTUATED_ROWS order) the thrusters give alone, in direction sign."""
+    from scipy.optimize import linprog  # a third of a second: only for this command
+
+    B = actuated(v.thrusters)
+    n = B.shape[1]
+    e = np.zeros(4)
+    e[k] = sign
+    bounds = [
+        (-(t.max_reverse_n or _REVERSE * t.max_forward_n), t.max_forward_n) for t in v.thrusters
+    ]
+    # variables: the thrusts f and the amount a; B f = a e, maximise a
+    A_eq = np.hstack([B, -e[:, None]])
+    cost = np.zeros(n + 1)
+    cost[-1] = -1.0
+    r = linprog(cost, A_eq=A_eq, b_eq=np.zeros(4), bounds=[*bounds, (0, None)], method="highs")
+    return float(r.x[-1]) if r.status == 0 else 0.0
