@@ -173,8 +173,12 @@ def test_dockctl_vehicle_prints_what_the_file_implies():
     [
         (
             ("[6.0, 0.1, 0.0, 0.0, 0.05, 0.0]", "[-30.0, 0.1, 0.0, 0.0, 0.05, 0.0]"),
-            ":14:3: added_mass: M_RB + M_A is not positive definite (its least eigenvalue is "
-            "-15.03)",
+            ":14:3: added_mass: M_A is not positive definite (its least eigenvalue is -30)",
+        ),
+        (
+            ("inertia_kgm2: [0.7, 0.55, 0.5]", "inertia_kgm2: [0.01, 0.55, 0.5]"),
+            ":12:15: inertia_kgm2: M_RB is not positive definite (its least eigenvalue is "
+            "-0.01398)",
         ),
         (
             ("direction: [0.0, 0.0, 1.0]", "direction: [1.0, 0.0, 0.0]"),
@@ -187,8 +191,9 @@ def test_dockctl_vehicle_prints_what_the_file_implies():
     ],
 )
 def test_a_broken_vehicle_file_is_one_located_line_and_exit_2(tmp_path, edit, problem):
-    """An indefinite mass matrix, a layout with no heave, a damping that feeds energy in: each
-    named at its field, by dockctl vehicle and by a campaign that flies it."""
+    """An indefinite added mass, a roll inertia below m z_g^2 (the rigid body's mass matrix
+    indefinite), a layout with no heave, a damping that feeds energy in: each named at its
+    field, by dockctl vehicle and by a campaign that flies it."""
     broken = tmp_path / "broken.yaml"
     broken.write_text((SHIPPED / "home_i.yaml").read_text().replace(*edit))
     r = dockctl("vehicle", broken)

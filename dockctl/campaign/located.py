@@ -75,7 +75,8 @@ def validation_problems(
     return lines
 
 
-_NAMED = re.compile(r"Value error, ((?:[a-z_]+|\[\d+\])(?:\.[a-z_]+|\[\d+\])*): (.+)", re.S)
+_PART = r"[a-z][a-z0-9_]*|\[\d+\]"  # a field's name, or an index
+_NAMED = re.compile(rf"Value error, ((?:{_PART})(?:\.(?:{_PART})|\[\d+\])*): (.+)", re.S)
 
 
 def _named_field(msg: str, loc: tuple, src: yamlsrc.Source, root: type[BaseModel]):
@@ -86,9 +87,7 @@ def _named_field(msg: str, loc: tuple, src: yamlsrc.Source, root: type[BaseModel
     model = _model_at(loc, root) if m else None
     if m is None or model is None:
         return None
-    parts = tuple(
-        int(p[1:-1]) if p.startswith("[") else p for p in re.findall(r"[a-z_]+|\[\d+\]", m[1])
-    )
+    parts = tuple(int(p[1:-1]) if p.startswith("[") else p for p in re.findall(_PART, m[1]))
     if parts[0] not in model.model_fields:
         return None
     return _data_path(src.data, (*loc, *parts)), m[2]

@@ -74,11 +74,17 @@ class VehicleModel(BaseModel):
             values = getattr(self, name)
             if values[k := int(np.argmin(values))] <= 0:
                 raise ValueError(f"{name}[{k}]: must be positive, not {values[k]:g}")
-        if (least := np.linalg.eigvalsh(mass_matrix(self)).min()) <= 0:
-            raise ValueError(
-                f"added_mass: M_RB + M_A is not positive definite (its least eigenvalue is "
-                f"{least:.4g})"
-            )
+        # each part's kinetic energy is positive (so is then M_RB + M_A's): M_RB's needs each
+        # inertia about the origin above m z_g^2 (the centre of gravity lies z_g below it)
+        for field, name, M in (
+            ("inertia_kgm2", "M_RB", rigid_body_mass(self)),
+            ("added_mass", "M_A", M_A),
+        ):
+            if (least := np.linalg.eigvalsh(M).min()) <= 0:
+                raise ValueError(
+                    f"{field}: {name} is not positive definite (its least eigenvalue is "
+                    f"{least:.4g})"
+                )
         if problem := layout_problem(self.thrusters):
             raise ValueError(problem)
         return self
