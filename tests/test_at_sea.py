@@ -152,8 +152,8 @@ def test_the_laws_may_read_the_current_from_the_navigation_filter(tmp_path):
         tmp_path, "name: bad\nbase:\n  control: {variant: robust, current_estimate: filter}\n"
     )
     assert refused(f) == (
-        f"{f}:3:3: base: Value error, control.current_estimate: filter reads the navigation "
-        "filter's current, which runs only with navigation.mode: filtered (not white)"
+        f"{f}:3:48: base.control.current_estimate: filter reads the navigation filter's "
+        "current, which runs only with navigation.mode: filtered (not white)"
     )
 
 
@@ -270,8 +270,8 @@ base:
 """,
     )
     assert refused(f) == (
-        f"{f}:3:3: base: Value error, navigation.usbl.latency_s: 0.3 s is 300 steps of dt; "
-        "the navigation filter keeps 63 (shorten the latency or lengthen dt)"
+        f"{f}:4:50: base.navigation.usbl.latency_s: 0.3 s is 300 steps of dt; the navigation "
+        "filter keeps 63 (shorten the latency or lengthen dt)"
     )
 
 

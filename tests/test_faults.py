@@ -99,8 +99,7 @@ monte_carlo:
 def test_a_thruster_fault_without_thrusters_is_a_located_error(tmp_path):
     f = write(tmp_path, "name: bad\nbase:\n  faults: {thruster: {start_s: 5}}\n")
     assert refused(f) == (
-        f"{f}:3:3: base: Value error, faults.thruster: a thruster fault needs "
-        "propulsion.model: thrusters"
+        f"{f}:3:22: base.faults.thruster: a thruster fault needs propulsion.model: thrusters"
     )
 
 

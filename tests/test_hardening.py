@@ -658,7 +658,8 @@ def test_a_step_count_that_could_not_end_is_a_located_error(tmp_path, sets, prob
     args = [a for s in sets for a in ("--set", s)]
     r = dockctl("run", "scenarios/smoke.yaml", *args, "-o", tmp_path / "r")
     assert r.returncode == 2 and not (tmp_path / "r").exists()
-    assert r.stderr.strip() == f"scenarios/smoke.yaml:6:3: base: Value error, {problem}"
+    # the problem is the --set value's, and is said at it
+    assert r.stderr.strip() == f"--set {sets[0]}: base.{problem}"
 
 
 def test_a_record_rate_too_low_to_sample_runs(tmp_path):
