@@ -197,3 +197,12 @@ def test_a_selection_of_its_cases_is_refused(stopped, tmp_path):
     r = dockctl("run", f, "-o", tmp_path / "r", "--only", "c0003")
     assert r.returncode == 2 and not (tmp_path / "r").exists()
     assert "a campaign with monte_carlo.until stops at the case its results decide" in r.stderr
+
+
+def test_its_progress_counts_against_the_most_it_runs_and_promises_no_time(tmp_path):
+    f = write(tmp_path, UNTIL)
+    r = dockctl("run", f, "-o", tmp_path / "r", "-j", 1, "--logs", "none", "--no-report", "-v")
+    assert r.returncode == 0, r.stderr
+    progress = [line for line in r.stderr.splitlines() if line.startswith("[")]
+    assert progress[0].startswith("[5/at most 400] 5 succeeded, ")
+    assert all(line.endswith(" s elapsed, until its answer") for line in progress)

@@ -55,8 +55,11 @@ def fail(lines: list[str] | str, code: int = EXIT_INPUT) -> typer.Exit:
 class Progress:
     """A live bar on a terminal; plain periodic lines otherwise (CI logs; every batch with -v)."""
 
-    def __init__(self, total: int, already: int = 0, succeeded: int = 0, every_s: float = 5.0):
+    def __init__(
+        self, total: int, already: int = 0, succeeded: int = 0, every_s: float = 5.0, at_most=False
+    ):
         self.total, self.done, self.ok = total, already, succeeded
+        self.at_most = at_most  # monte_carlo.until: total is the most it runs, and no time left
         self.t0, self.last, self.start_done = time.monotonic(), 0.0, already
         self.every_s = every_s
         self.bar = None
@@ -93,9 +96,10 @@ class Progress:
             el = now - self.t0
             ran = self.done - self.start_done
             eta = el / ran * (self.total - self.done) if ran else 0.0
+            left = "until its answer" if self.at_most else f"about {eta:.0f} s to go"
+            of = f"at most {self.total}" if self.at_most else self.total
             err.print(
-                f"[{self.done}/{self.total}] {self.ok} succeeded, "
-                f"{el:.0f} s elapsed, about {eta:.0f} s to go",
+                f"[{self.done}/{of}] {self.ok} succeeded, {el:.0f} s elapsed, {left}",
                 markup=False,
             )
 

@@ -212,7 +212,7 @@ def _run_one(run_: Run, jobs: int, show: _Show) -> tuple[dict[str, Any], int]:
     progress = None
     if not show.quiet:
         done, ok = run_.finished, run_.ledger.succeeded
-        progress = Progress(n, done, ok, 0.0 if show.verbose else 5.0)
+        progress = Progress(n, done, ok, 0.0 if show.verbose else 5.0, run_.stopping is not None)
     try:
         result = api.execute(run_, progress.update if progress else None, notify)
     except api.RunStoppedError as exc:  # the run could not go on (a full disk): kept what finished
