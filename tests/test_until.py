@@ -46,7 +46,7 @@ def test_a_bound_is_where_the_evidence_crosses_its_level(s, f):
 
 def test_a_rate_of_exactly_the_threshold_is_claimed_above_in_at_most_5_percent():
     """Ville's inequality: the evidence against the true rate ever reaches 20 in at most 5%
-    of campaigns, looked at after every one of 2000 cases; 3000 campaigns give 4.6%."""
+    of campaigns, looked at after every one of 2000 cases; 3000 campaigns give 3.1%."""
     rng = np.random.default_rng(2026)
     outcomes = rng.random((3000, 2000)) < 0.99
     s = np.cumsum(outcomes, axis=1)
