@@ -80,38 +80,42 @@ def stamped(t_ns: np.ndarray, dtype: np.dtype, **strings: str) -> np.ndarray:
     return a
 
 
+def stamped_poses(
+    t_ns: np.ndarray,
+    strings: dict[str, str],
+    position: np.ndarray,
+    orientation: np.ndarray,
+    prefix: str,
+    before: tuple[tuple[str, str], ...] = (),
+) -> np.ndarray:
+    """Fixed-layout messages of a time, strings (the same in every message), a position (N,
+    3) as prefix_x, _y, _z and an orientation (N, 4) xyzw as q_x, ..., q_w; the fields
+    before, if any, ahead of the time (left zero)."""
+    dtype = layout(
+        [*before, ("sec", "<i4"), ("nanosec", "<u4")]
+        + [f for name, value in strings.items() for f in string_field(name, value)]
+        + [(f"{prefix}_{k}", "<f8") for k in "xyz"]
+        + [(f"q_{k}", "<f8") for k in "xyzw"]
+    )
+    a = stamped(t_ns, dtype, **strings)
+    for j, k in enumerate("xyz"):
+        a[f"{prefix}_{k}"] = position[:, j]
+    for j, k in enumerate("xyzw"):
+        a[f"q_{k}"] = orientation[:, j]
+    return a
+
+
 def frame_transforms(
     t_ns: np.ndarray, parent: str, child: str, translation: np.ndarray, rotation: np.ndarray
 ) -> np.ndarray:
     """foxglove_msgs/msg/FrameTransform messages, translation (N, 3), rotation (N, 4) xyzw."""
-    dtype = layout(
-        [("sec", "<i4"), ("nanosec", "<u4")]
-        + string_field("parent_frame_id", parent)
-        + string_field("child_frame_id", child)
-        + [(f"t_{k}", "<f8") for k in "xyz"]
-        + [(f"q_{k}", "<f8") for k in "xyzw"]
-    )
-    a = stamped(t_ns, dtype, parent_frame_id=parent, child_frame_id=child)
-    for j, k in enumerate("xyz"):
-        a[f"t_{k}"] = translation[:, j]
-    for j, k in enumerate("xyzw"):
-        a[f"q_{k}"] = rotation[:, j]
-    return a
+    frames = {"parent_frame_id": parent, "child_frame_id": child}
+    return stamped_poses(t_ns, frames, translation, rotation, "t")
 
 
 def poses_in_frame(
     t_ns: np.ndarray, frame: str, position: np.ndarray, orientation: np.ndarray
 ) -> np.ndarray:
-    """foxglove_msgs/msg/PoseInFrame messages, position (N, 3), orientation (N, 4) xyzw."""
-    dtype = layout(
-        [("sec", "<i4"), ("nanosec", "<u4")]
-        + string_field("frame_id", frame)
-        + [(f"p_{k}", "<f8") for k in "xyz"]
-        + [(f"q_{k}", "<f8") for k in "xyzw"]
-    )
-    a = stamped(t_ns, dtype, frame_id=frame)
-    for j, k in enumerate("xyz"):
-        a[f"p_{k}"] = position[:, j]
-    for j, k in enumerate("xyzw"):
-        a[f"q_{k}"] = orientation[:, j]
-    return a
+    """foxglove_msgs/msg/PoseInFrame messages, position (N, 3), orientation (N, 4) xyzw (the
+    bytes of geometry_msgs/msg/PoseStamped too: a stamp, a frame id, a pose)."""
+    return stamped_poses(t_ns, {"frame_id": frame}, position, orientation, "p")

@@ -157,38 +157,10 @@ def tf_messages(
     t_ns: np.ndarray, parent: str, child: str, translation: np.ndarray, rotation: np.ndarray
 ) -> np.ndarray:
     """tf2_msgs/msg/TFMessage messages of one transform each, translation (N, 3), rotation
-    (N, 4) xyzw."""
-    dtype = cdr.layout(
-        [("transforms", "<u4"), ("sec", "<i4"), ("nanosec", "<u4")]
-        + cdr.string_field("frame_id", parent)
-        + cdr.string_field("child_frame_id", child)
-        + [(f"t_{k}", "<f8") for k in "xyz"]
-        + [(f"q_{k}", "<f8") for k in "xyzw"]
-    )
-    a = cdr.stamped(t_ns, dtype, frame_id=parent, child_frame_id=child)
+    (N, 4) xyzw: the count, then a TransformStamped (stamp, frame ids, transform)."""
+    frames = {"frame_id": parent, "child_frame_id": child}
+    a = cdr.stamped_poses(t_ns, frames, translation, rotation, "t", (("transforms", "<u4"),))
     a["transforms"] = 1
-    for j, k in enumerate("xyz"):
-        a[f"t_{k}"] = translation[:, j]
-    for j, k in enumerate("xyzw"):
-        a[f"q_{k}"] = rotation[:, j]
-    return a
-
-
-def poses_stamped(
-    t_ns: np.ndarray, frame: str, position: np.ndarray, orientation: np.ndarray
-) -> np.ndarray:
-    """geometry_msgs/msg/PoseStamped messages, position (N, 3), orientation (N, 4) xyzw."""
-    dtype = cdr.layout(
-        [("sec", "<i4"), ("nanosec", "<u4")]
-        + cdr.string_field("frame_id", frame)
-        + [(f"p_{k}", "<f8") for k in "xyz"]
-        + [(f"q_{k}", "<f8") for k in "xyzw"]
-    )
-    a = cdr.stamped(t_ns, dtype, frame_id=frame)
-    for j, k in enumerate("xyz"):
-        a[f"p_{k}"] = position[:, j]
-    for j, k in enumerate("xyzw"):
-        a[f"q_{k}"] = orientation[:, j]
     return a
 
 

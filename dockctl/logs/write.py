@@ -261,7 +261,7 @@ def _pose_channels(w: McapFile, tr: dict, log: np.ndarray, xyz: np.ndarray, ros:
         tf = cdr_channel(w, "/tf", ros2.TF_MESSAGE, ros2.CHANNEL_METADATA)
         w.fixed_messages(tf, log, ros2.tf_messages(log, "ned", "vehicle", xyz, quat))
         pose = cdr_channel(w, "/vehicle/pose", ros2.POSE_STAMPED, ros2.CHANNEL_METADATA)
-        w.fixed_messages(pose, log, ros2.poses_stamped(log, "ned", xyz, quat))
+        w.fixed_messages(pose, log, cdr.poses_in_frame(log, "ned", xyz, quat))  # same bytes
         return tf
     tf = cdr_channel(w, "/tf", cdr.FRAME_TRANSFORM)
     w.fixed_messages(tf, log, cdr.frame_transforms(log, "ned", "vehicle", xyz, quat))
