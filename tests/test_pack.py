@@ -170,4 +170,5 @@ def test_each_float_a_columnwise_part_reads_packs_by_columns_as_alone(tmp_path):
     # by columns (the platform's place the mission's, a fault the camera's)
     rates = {f"navigation.{s}.rate_hz" for s in ("ahrs", "depth", "dvl", "gyro", "usbl")}
     others = {"dt", "navigation.usbl.latency_s", "platform.x", "platform.y"}
+    others |= {"current.profile.platform_height_m"}  # the seabed under the platform
     assert set(fields) - set(by_columns) == rates | others | {"faults.thruster.efficiency"}

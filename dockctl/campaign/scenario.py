@@ -10,7 +10,7 @@ from __future__ import annotations
 import math
 from typing import Literal
 
-from pydantic import Field, create_model, model_validator
+from pydantic import Field, create_model, model_serializer, model_validator
 
 from dockctl.campaign.base import Floats
 from dockctl.campaign.base import Section as _Model
@@ -19,8 +19,10 @@ from dockctl.campaign.control import Control
 from dockctl.campaign.faults import Faults, fault_problem
 from dockctl.campaign.propulsion import Propulsion
 from dockctl.campaign.sensors import Navigation, Noise
+from dockctl.campaign.waves import Site, Waves, platform_depth
 from dockctl.limits import DOCKING_PARAMS, PREDOCK_PARAMS, USBL_MAX_DELAY_STEPS
 
+QUIET_WHEN_DEFAULT = ("waves", "site")  # sections a dump leaves out at their defaults
 MAX_STEPS = 10**9  # control steps of one case at most: an hour at dt = 3.6 us, days of compute
 
 
@@ -306,12 +308,25 @@ class Scenario(_Model):
     control: Control = Control()
     camera: Camera = Camera()
     water: Water = Water()
+    waves: Waves = Waves()
+    site: Site = Site()
     platform: Platform = Platform()
     success: Success = Success()
     faults: Faults = Faults()
     dt: float = Field(0.01, gt=0, le=0.1, description="Control and integration step [s].")
     time_limit_s: float = Field(300.0, gt=0, le=36000, description="Mission time limit [s].")
     record_rate_hz: float = Field(50.0, gt=0, le=1000, description="Trajectory record rate.")
+
+    @model_serializer(mode="wrap")
+    def _quiet_new_sections(self, handler):
+        """The sections added since campaigns were first hashed are left out of a dump
+        while at their defaults: a campaign that uses none of them reads, hashes and logs
+        as it did before them."""
+        doc = handler(self)
+        for name in QUIET_WHEN_DEFAULT:
+            if getattr(self, name) == type(self).model_fields[name].default:
+                doc.pop(name, None)
+        return doc
 
     @model_validator(mode="after")
     def _a_sane_step_count(self) -> Scenario:
@@ -338,6 +353,22 @@ class Scenario(_Model):
                 f"navigation.usbl.latency_s: {self.navigation.usbl.latency_s:g} s is {steps:.0f} "
                 f"steps of dt; the navigation filter keeps {USBL_MAX_DELAY_STEPS - 1} "
                 "(shorten the latency or lengthen dt)"
+            )
+        return self
+
+    @model_validator(mode="after")
+    def _a_platform_under_water(self) -> Scenario:
+        if self.site.depth_m is None:
+            return self
+        if "depth_m" in self.platform.model_fields_set:
+            raise ValueError(
+                "site.depth_m: the platform stands on the seabed it sets; give it or "
+                "platform.depth_m, not both"
+            )
+        if (dp := platform_depth(self) - self.platform.z_r) < 1.0:
+            raise ValueError(
+                f"site.depth_m: {self.site.depth_m:g} m puts the DP plane {dp:.2f} m below the "
+                "surface; at least 1 m (a deeper site or a lower platform.z_r)"
             )
         return self
 

@@ -17,7 +17,7 @@ import numpy as np
 
 from dockctl.campaign.scenario import Scenario
 from dockctl.limits import THRUSTER_NAMES
-from dockctl.sim import plugins
+from dockctl.sim import plugins, waves
 from dockctl.sim.core import loop
 from dockctl.sim.core.channels import CHANNEL_NAMES, CHANNELS
 from dockctl.sim.core.hooks import HOOKS, PluginError
@@ -96,6 +96,8 @@ def fly(
     s["first_fix"] = noise.first_fix()
     s["cur_dev"] = noise.current_start()
     s["occluded"] = noise.occluded()
+    if c["wave_n"]:
+        s["wave"] = waves.components(c, seed)
     loop.start(cs, ss)
     n_rows = int(c["n_steps"]) // int(c["record_every"]) + 2 if record else 0
     rec = np.zeros((n_rows, N_CHANNELS))

@@ -13,7 +13,8 @@ Markov process, sim.core.sea), CURRENT_START (its first deviation), FAILS (N_FAI
 step, the sensors' dropouts and outliers, sim.core.navfilter), CAMERA_FAILS (1 + PMAX a step: the
 frame's loss and each point's hiding or detection, sim.core.camera), OCCLUSION (which points a fixed
 occlusion hides, one draw a case) and CAMERA_OUTLIERS (2 PMAX a step: each point's being an
-outlier and its direction): a stream's draws do not depend on the others'.
+outlier and its direction) and WAVES (the sea's components, one draw a case, sim.waves): a
+stream's draws do not depend on the others'.
 """
 
 from __future__ import annotations
@@ -31,7 +32,7 @@ from dockctl.sim.core.layout import (
 )
 
 NAVIGATION, PIXELS, BIAS, FIRST_FIX, CURRENT, CURRENT_START = 0, 1, 2, 3, 4, 5  # streams
-FAILS, CAMERA_FAILS, OCCLUSION, CAMERA_OUTLIERS = 6, 7, 8, 9
+FAILS, CAMERA_FAILS, OCCLUSION, CAMERA_OUTLIERS, WAVES = 6, 7, 8, 9, 10
 
 
 def noise_plans(cs: np.ndarray) -> list[tuple]:

@@ -15,6 +15,7 @@ from dockctl.campaign.camera import focal_length, pattern_points
 from dockctl.campaign.propulsion import actuated, allocation_matrix
 from dockctl.campaign.scenario import Scenario
 from dockctl.campaign.vehicle import restoring_scale
+from dockctl.campaign.waves import platform_depth, water_depth
 from dockctl.limits import DOCKING_PARAMS, PREDOCK_PARAMS
 from dockctl.sim.core.layout import NAV_MODES, PLUGIN, PMAX, STEP_MODES, VARIANTS
 from dockctl.sim.core.vehicle import ACTUATORS, stacked, true_docking_theta, true_predock_theta
@@ -57,10 +58,10 @@ def _mission(c: np.void, s: Scenario) -> None:
     c["steps_mode"] = STEP_MODES[s.steps]
     c["predock_hold"] = s.predock_hold
     c["variant"] = VARIANTS.get(s.control.variant, PLUGIN)
-    pf = s.platform
-    c["platform"] = (pf.x, pf.y, pf.depth_m)
+    pf, depth = s.platform, platform_depth(s)
+    c["platform"] = (pf.x, pf.y, depth)
     c["Z_r"] = pf.z_r
-    c["z_dp"] = pf.depth_m - pf.z_r
+    c["z_dp"] = depth - pf.z_r
     n = s.noise
     c["nav_sigma"] = np.repeat([n.position_m, n.attitude_rad, n.velocity_mps, n.rate_radps], 3)
     ok = s.success
@@ -215,6 +216,18 @@ def _current(c: np.void, s: Scenario) -> None:
     )
 
 
+def _waves(c: np.void, s: Scenario) -> None:
+    """The sea's spectrum and water depth (sec. 2.3); its components are drawn per case
+    from the case's seed (sim.waves)."""
+    w = s.waves
+    hs, tp = w.height_period
+    c["wave_n"] = w.components if hs > 0 else 0
+    c["wave_h"] = water_depth(s)
+    c["wave_every"] = max(1, round(1.0 / (w.update_hz * s.dt)))
+    direction = math.radians(w.direction_deg)
+    c["wave_sea"] = (hs, tp, w.peak_enhancement, direction, w.spreading_s)
+
+
 def _gains(c: np.void, s: Scenario) -> None:
     o, k1, k2 = s.observer, s.predock, s.docking
     for name in ("k_ox1", "k_oy1", "k_ox2", "k_oy2"):
@@ -314,16 +327,19 @@ PARTS = (
             "predock_hold",
             "control.variant",
             "platform",
+            "site",
+            "current.profile.platform_height_m",
             "noise",
             "success",
             "record_rate_hz",
         ),
     ),
-    (_start, ("platform", "start")),
+    (_start, ("platform", "site", "current.profile.platform_height_m", "start")),
     (_navigation, ("navigation", "dt", "vehicle.file", "faults")),
     (_plant, ("vehicle",)),
     (_thrusters, ("propulsion", "vehicle.file", "faults")),
     (_current, ("current",)),
+    (_waves, ("waves", "site", "platform", "current.profile.platform_height_m", "dt")),
     (_estimates, ("estimates", "observer", "steps", "vehicle", "current")),
     (_gains, ("observer", "predock", "docking", "control", "vehicle.file")),
     (pack_plugin, ("control.variant", "control.params", "vehicle.file")),

@@ -12,6 +12,7 @@ from dockctl.limits import (
     MAX_PARAMS,
     MAX_STATE,
     MAX_THRUSTERS,
+    MAX_WAVES,
     PMAX,
     USBL_MAX_DELAY_STEPS,
     Abort,
@@ -97,6 +98,11 @@ CONSTANTS = np.dtype(
         ("cur_step", "f8", (2,)),  # its change of speed and direction
         ("cur_exponent", "f8"),  # of the power-law profile, 0 for uniform
         ("cur_h", "f8", (2,)),  # its reference height, the platform's, above the seabed [m]
+        # the waves (sec. 2.3): a JONSWAP sea drawn per case (sim.waves) into s.wave
+        ("wave_n", "i8"),  # components, 0 for no waves
+        ("wave_h", "f8"),  # water depth h, the seabed's [m]
+        ("wave_every", "i8"),  # control steps between evaluations of the kinematics
+        ("wave_sea", "f8", (5,)),  # H_s [m], T_p [s], gamma, mean direction [rad], spreading s
         ("theta_true", "f8", (6,)),  # reduced model (12) of the truth, for the record
         ("theta_v_true", "f8", (8,)),  # reduced model (13) of the truth
         # platform (sec. 4, 5)
@@ -304,6 +310,11 @@ STATE = np.dtype(
         ("samples", "f8", (N_SAMPLES,)),  # the sensors' last samples, as they arrived
         ("cur_dev", "f8", (2,)),  # the sea (sec. 2.1): deviation of speed and direction
         ("v_c", "f8", (3,)),  # current at the vehicle this step, NED [m/s]
+        # the sea's components (sec. 2.3): omega, k, a, cos and sin of the direction, phase,
+        # exp(-2 k h); and at the last evaluation the water's velocity and acceleration (NED),
+        # its pressure head and rate, the time
+        ("wave", "f8", (7, MAX_WAVES)),
+        ("wave_now", "f8", (9,)),
         ("thrust", "f8", (MAX_THRUSTERS,)),  # each thruster's thrust [N]
     ],
     align=True,

@@ -104,6 +104,8 @@ def record_row(c, s, sig, t: float, R: np.ndarray, rec: np.ndarray) -> None:
     row[_ETA : _ETA + 12] = s.x
     for j in range(3):  # ground velocity: nu_r + R^T v_c
         row[_NU_G + j] = s.x[6 + j] + R[0, j] * s.v_c[0] + R[1, j] * s.v_c[1]
+        if c.wave_n:
+            row[_NU_G + j] += R[2, j] * s.v_c[2]
     row[_V_C], row[_V_C + 1] = s.v_c[0], s.v_c[1]
     row[_TAU_CMD : _TAU_CMD + 4], row[_TAU : _TAU + 4] = sig.tau_cmd, sig.tau
     row[_SAT : _SAT + 4] = sig.saturated

@@ -28,6 +28,7 @@ import math
 
 import numpy as np
 
+from dockctl.sim.core import waves
 from dockctl.sim.core.frames import rot_zyx
 from dockctl.sim.core.jit import njit
 from dockctl.sim.core.layout import AHRS_S, DEPTH, DEPTH_S, DVL, DVL_S, NAV_HISTORY, USBL, USBL_S
@@ -226,6 +227,8 @@ def _depth(c, s, n, u, X, P, H) -> None:
     err = np.zeros(1)
     outlier(c, DEPTH, u, err)
     z = s.x[2] + c.depth_sigma * n[2] + err[0]
+    if c.wave_n:  # a depth sensor reads pressure: the waves' dynamic pressure too (W4)
+        z += waves.pressure_head(c, s)
     s.samples[DEPTH_S], s.samples[DEPTH_S + 1] = s.k * c.dt, z
     var = c.kf_sigma[DEPTH] ** 2 + 1e-12
     H[2] = 1.0
@@ -248,6 +251,8 @@ def _dvl(c, s, R_true, R, n, u, X, P, H) -> None:
     Hs, nu, z = np.zeros((3, N_X)), np.zeros(3), np.zeros(3)
     for i in range(3):
         ground = x[6 + i] + R_true[0, i] * s.v_c[0] + R_true[1, i] * s.v_c[1]
+        if c.wave_n:  # the waves' vertical flow (the current alone has none)
+            ground += R_true[2, i] * s.v_c[2]
         z[i] = ground + c.dvl_sigma * n[6 + i] + err[i]
         s.samples[DVL_S + 1 + i] = z[i]
         Hs[i, 3 + i], Hs[i, 6], Hs[i, 7] = 1.0, R[0, i], R[1, i]

@@ -12,7 +12,7 @@ import math
 
 import numpy as np
 
-from dockctl.sim.core import camera, control, docking, navfilter, predock, sea, thrusters
+from dockctl.sim.core import camera, control, docking, navfilter, predock, sea, thrusters, waves
 from dockctl.sim.core.frames import rot_zyx, wrap
 from dockctl.sim.core.hooks import current_for_laws
 from dockctl.sim.core.jit import njit
@@ -317,6 +317,9 @@ def advance(c, s, sig) -> bool:
         tau6[:] = 0.0
         tau6[0], tau6[2], tau6[3], tau6[5] = sig.tau[0], sig.tau[1], sig.tau[2], sig.tau[3]
     x_new = sig.x_new
+    if c.wave_n:  # the waves' moment on top of the thrust, not into the thrusters' record
+        tau6 = tau6.copy()
+        waves.froude_krylov_moment(c, s, sig.R_true, tau6)
     rk4_step(s.x, tau6, s.v_c, c, c.dt, sig.rk4, x_new)
     bad = math.hypot(x_new[0] - c.platform[0], x_new[1] - c.platform[1]) > ABSURD_DISTANCE
     bad = bad or not abs(x_new[4]) < ABSURD_PITCH

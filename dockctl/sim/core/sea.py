@@ -1,4 +1,5 @@
-"""The sea: the current at the vehicle (model.md sec. 2.1).
+"""The sea: the current at the vehicle (model.md sec. 2.1), and the waves' flow added to it
+(sec. 2.3, core.waves).
 
 A mean speed and direction (with a step of the mean at a time, a gust), a first-order
 Gauss-Markov (Ornstein-Uhlenbeck) deviation from it discretised exactly,
@@ -18,6 +19,7 @@ import math
 
 import numpy as np
 
+from dockctl.sim.core import waves
 from dockctl.sim.core.jit import njit
 
 
@@ -33,15 +35,19 @@ def start(c, s) -> None:
 @njit
 def advance(c, s, xi: np.ndarray) -> None:
     """The deviation of this step (from the last one's by xi, two unit normals, or none when
-    the process has no noise) and the current at the vehicle over the step."""
-    if not c.cur_varies:
-        return  # v_c stays the mean, bit for bit
-    if s.k > 0 and xi.shape[0]:
-        a = math.exp(-c.dt / c.cur_tau)
-        b = math.sqrt(1.0 - a * a)
-        for i in range(2):
-            s.cur_dev[i] = a * s.cur_dev[i] + c.cur_sigma[i] * b * xi[i]
-    current_at_vehicle(c, s)
+    the process has no noise), the current at the vehicle over the step and the waves'
+    velocity added to it (sec. 2.3)."""
+    if c.cur_varies:
+        if s.k > 0 and xi.shape[0]:
+            a = math.exp(-c.dt / c.cur_tau)
+            b = math.sqrt(1.0 - a * a)
+            for i in range(2):
+                s.cur_dev[i] = a * s.cur_dev[i] + c.cur_sigma[i] * b * xi[i]
+        current_at_vehicle(c, s)
+    elif c.wave_n:
+        s.v_c[:] = c.v_c_n
+    if c.wave_n:  # else v_c stays the current alone, bit for bit
+        waves.add_to_current(c, s)
 
 
 @njit

@@ -1,0 +1,157 @@
+"""Waves (model.md sec. 2.3): the spectrum, the dispersion relation's limits, the kinematics at
+a fixed point against the surface spectrum's transfer to depth, and no waves as before."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from scipy import signal, stats
+
+from dockctl.campaign.scenario import Scenario
+from dockctl.campaign.waves import SEA_STATES
+from dockctl.limits import G
+from dockctl.sim.core import waves as core_waves
+from dockctl.sim.core.layout import STATE
+from dockctl.sim.mission import simulate
+from dockctl.sim.pack import pack
+from dockctl.sim.waves import BAND, components, jonswap, wavenumber
+
+H = 30.0  # the water's depth of the spectral tests [m]
+SAMPLE_S, SAMPLES = 0.5, 8192  # an hour and more of the flow at a fixed point
+SEEDS = range(12)
+
+
+def _integral(f, lo: float, hi: float, n: int = 20001) -> float:
+    w = np.linspace(lo, hi, n)
+    y = f(w)
+    return float(np.sum(0.5 * (y[1:] + y[:-1]) * np.diff(w)))
+
+
+def test_the_spectrum_holds_the_significant_height_and_peaks_at_the_peak_period():
+    for hs, tp, gamma in ((0.875, 7.5, 3.3), (1.875, 8.8, 1.0), (3.25, 9.7, 5.0)):
+        wp = 2 * math.pi / tp
+        m0 = _integral(lambda w, hs=hs, tp=tp, g=gamma: jonswap(w, hs, tp, g), 0.2 * wp, 20 * wp)
+        assert 4 * math.sqrt(m0) == pytest.approx(hs, rel=1e-4)
+        w = np.linspace(0.5 * wp, 2 * wp, 30001)
+        assert w[np.argmax(jonswap(w, hs, tp, gamma))] == pytest.approx(wp, rel=1e-3)
+
+
+def test_the_dispersion_relation_has_its_deep_and_shallow_water_limits():
+    omega = np.linspace(0.2, 3.0, 57)
+    for h in (2.0, 15.0, 80.0):  # the relation itself, to the last digits
+        k = wavenumber(omega, h)
+        assert np.allclose(G * k * np.tanh(k * h), omega**2, rtol=1e-12, atol=0)
+    deep = wavenumber(omega, 5000.0)  # k h > 20: tanh is 1 to the double
+    assert np.allclose(deep, omega**2 / G, rtol=1e-12)
+    shallow = wavenumber(np.array([0.01, 0.02]), 1.0)  # k h < 0.007: k = omega / sqrt(g h)
+    assert np.allclose(shallow, np.array([0.01, 0.02]) / math.sqrt(G), rtol=1e-5)
+    assert not np.allclose(wavenumber(omega, 15.0), omega**2 / G, rtol=1e-2)  # between: neither
+
+
+def _case(sea_state: int, seed: int, spreading: float = 1000.0):
+    """A packed case at sea_state over water H deep, its state record holding its sea."""
+    s = Scenario(waves={"sea_state": sea_state, "spreading_s": spreading}, site={"depth_m": H})
+    c = pack([s])[0]
+    st = np.zeros(1, STATE)[0]
+    st["wave"] = components(c, seed)
+    return c, st
+
+
+def _flow_at(c, st, z: float) -> np.ndarray:
+    """The core's velocity of the water (NED) at (0, 0, z), sampled every SAMPLE_S: (n, 3)."""
+    st["x"][:3] = (0.0, 0.0, z)
+    out = np.empty((SAMPLES, 3))
+    for j in range(SAMPLES):
+        core_waves.evaluate(c, st, j * SAMPLE_S)
+        out[j] = st["wave_now"][:3]
+    return out
+
+
+def _transfer(sea_state: int, z: float):
+    """The horizontal velocity's spectrum at depth z, S(omega) (omega Fc)^2, over the band."""
+    hs, tp = SEA_STATES[sea_state]
+
+    def s_u(w):
+        k = wavenumber(w, H)
+        return jonswap(w, hs, tp, 3.3) * (w * np.cosh(k * (H - z)) / np.sinh(k * H)) ** 2
+
+    return s_u, 2 * math.pi / tp
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("sea_state", [3, 4])
+@pytest.mark.parametrize("z", [10.0, 20.0])
+def test_the_flow_at_a_fixed_point_has_the_surface_spectrum_transferred_to_its_depth(
+    sea_state, z
+):
+    s_u, wp = _transfer(sea_state, z)
+    lo, hi = BAND[0] * wp, BAND[1] * wp
+    bands = np.linspace(lo, 1.8 * wp, 5)  # four bands that hold the flow's energy at depth
+    variance, energy = [], []
+    for seed in SEEDS:
+        c, st = _case(sea_state, seed)
+        u = _flow_at(c, st, z)[:, 0]  # long-crested, travelling north
+        variance.append(u.var())
+        f, p = signal.welch(u, fs=1 / SAMPLE_S, nperseg=1024)
+        w, p = 2 * math.pi * f, p / (2 * math.pi)  # one-sided, per rad/s
+        energy.append([p[(w >= a) & (w < b)].sum() * (w[1] - w[0]) for a, b in pairs(bands)])
+    # the significant value: 2 sqrt(m0), m0 its integral over the band, in a 99% interval
+    m0 = _integral(s_u, lo, hi)
+    assert _holds(np.array(variance), m0), (np.mean(variance), m0)
+    for j, (a, b) in enumerate(pairs(bands)):  # and the shape, band by band
+        expected = _integral(s_u, a, b)
+        assert _holds(np.array(energy)[:, j], expected, spread=0.1 * expected), (j, expected)
+    u_s = 2 * math.sqrt(m0)
+    assert {(3, 10.0): 0.168, (4, 10.0): 0.403, (3, 20.0): 0.093, (4, 20.0): 0.265}[
+        (sea_state, z)
+    ] == pytest.approx(u_s, abs=0.001)  # what docs/guide/waves.md says of 30 m of water
+
+
+def pairs(edges: np.ndarray):
+    return list(zip(edges[:-1], edges[1:], strict=True))
+
+
+def _holds(x: np.ndarray, truth: float, spread: float = 0.0) -> bool:
+    """Whether truth lies in the 99% t-interval of x's mean, widened by spread (what a
+    periodogram's bins leave at a band's edges)."""
+    half = stats.t.ppf(0.995, len(x) - 1) * x.std(ddof=1) / math.sqrt(len(x))
+    return abs(x.mean() - truth) <= half + spread
+
+
+def test_the_pressure_head_and_the_vertical_flow_follow_the_surface():
+    c, st = _case(3, 0)
+    st["x"][:3] = (0.0, 0.0, 0.0)  # at the mean surface the head is the elevation itself
+    w = st["wave"]
+    n = int(c["wave_n"])
+    for t in (0.0, 3.7, 40.0):
+        core_waves.evaluate(c, st, t)
+        zeta = np.sum(w[2, :n] * np.cos(w[5, :n] - w[0, :n] * t))
+        assert st["wave_now"][6] == pytest.approx(zeta, rel=1e-9)
+        # at the surface the water rises as the elevation does: w = -d zeta / dt (NED, down)
+        dzeta = np.sum(w[2, :n] * w[0, :n] * np.sin(w[5, :n] - w[0, :n] * t))
+        assert st["wave_now"][2] == pytest.approx(-dzeta, rel=1e-9)
+    st["x"][2] = H  # at the seabed the water moves along it only
+    core_waves.evaluate(c, st, 5.0)
+    assert abs(st["wave_now"][2]) < 1e-12
+
+
+def test_a_case_draws_its_sea_from_its_seed_and_a_mission_flies_in_it():
+    c, _ = _case(4, 0, spreading=10.0)
+    a, b = components(c, 7), components(c, 7)
+    assert np.array_equal(a, b) and not np.array_equal(a, components(c, 8))
+    s = Scenario(waves={"sea_state": 4}, site={"depth_m": 15.0}, time_limit_s=20.0)
+    r = simulate([s], seeds=[3], record=True)[0]
+    v = np.hypot(r.trajectory["v_cx"], r.trajectory["v_cy"])
+    assert v.std() > 0.05  # the flow at the vehicle swings with the waves
+    calm = simulate([Scenario(time_limit_s=20.0)], seeds=[3], record=True)[0]
+    assert np.all(calm.trajectory["v_cx"] == 0.0)
+
+
+def test_no_waves_and_sea_state_0_pack_no_components_and_dump_as_before():
+    for s in (Scenario(), Scenario(waves={"sea_state": 0}), Scenario(site={"depth_m": 20.5})):
+        assert pack([s])[0]["wave_n"] == 0
+    assert "waves" not in Scenario().model_dump() and "site" not in Scenario().model_dump()
+    on_seabed = pack([Scenario(site={"depth_m": 20.5})])[0]
+    assert tuple(on_seabed["platform"]) == tuple(pack([Scenario()])[0]["platform"])
