@@ -83,9 +83,7 @@ def _transfer(sea_state: int, z: float):
 @pytest.mark.slow
 @pytest.mark.parametrize("sea_state", [3, 4])
 @pytest.mark.parametrize("z", [10.0, 20.0])
-def test_the_flow_at_a_fixed_point_has_the_surface_spectrum_transferred_to_its_depth(
-    sea_state, z
-):
+def test_the_flow_at_a_fixed_point_has_the_surface_spectrum_transferred_to_its_depth(sea_state, z):
     s_u, wp = _transfer(sea_state, z)
     lo, hi = BAND[0] * wp, BAND[1] * wp
     bands = np.linspace(lo, 1.8 * wp, 5)  # four bands that hold the flow's energy at depth
