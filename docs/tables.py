@@ -304,6 +304,63 @@ def case_by_case(tmp: Path, jobs: int) -> str:
     return "\n".join(lines)
 
 
+WAVY_SEA_SEEDS = (2049, 1, 2, 3)  # wavy_sea.yaml's own, then three others
+
+
+def wavy_sea(tmp: Path, jobs: int) -> str:
+    """wavy_sea.yaml by seed: docked in all, and where the bar is set (sea states up to 3
+    at sites 15 m deep or more), with its Wilson interval and the tumbles."""
+    lines = [
+        "| seed | docked, all | docked, sea state <= 3 at >= 15 m (95% CI) | outcomes there |",
+        "|---|---|---|---|",
+    ]
+    for seed in WAVY_SEA_SEEDS:
+        rows = _run("wavy_sea.yaml", tmp / f"wavy_{seed}", jobs, f"seed={seed}")["cases"]
+        bar = [
+            r
+            for r in rows
+            if r["params"]["waves.sea_state"] <= 3 and r["params"]["site.depth_m"] >= 15
+        ]
+        k = sum(r["success"] for r in bar)
+        lo, hi = wilson_interval(k, len(bar))
+        outcomes = ", ".join(f"{o} {n}" for o, n in Counter(r["outcome"] for r in bar).items())
+        docked = sum(r["success"] for r in rows)
+        lines.append(
+            f"| {seed} | {docked} of {len(rows)} | {k} of {len(bar)}, {100 * k / len(bar):.1f}% "
+            f"({100 * lo:.1f}-{100 * hi:.1f}%) | {outcomes} |"
+        )
+    return "\n".join(lines) + "\n"
+
+
+def docking_window(tmp: Path, jobs: int) -> str:
+    """docking_window.yaml: success with its Wilson 95% interval in each cell of sea state by
+    site depth, and by depth the sea state where it falls below 90% and 50%."""
+    rows = _run("docking_window.yaml", tmp / "window", jobs)["cases"]
+    cells: dict[tuple[int, float], list[bool]] = defaultdict(list)
+    for r in rows:
+        cells[r["params"]["waves.sea_state"], r["params"]["site.depth_m"]].append(r["success"])
+    states = sorted({s for s, _ in cells})
+    depths = sorted({d for _, d in cells})
+    lines = ["| sea state | " + " | ".join(f"{d:g} m" for d in depths) + " |"]
+    lines.append("|---|" + "---|" * len(depths))
+    rate = {key: sum(v) / len(v) for key, v in cells.items()}
+    for s in states:
+        row = []
+        for d in depths:
+            v = cells[s, d]
+            lo, hi = wilson_interval(sum(v), len(v))
+            row.append(f"{100 * rate[s, d]:.0f}% ({100 * lo:.0f}-{100 * hi:.0f})")
+        lines.append(f"| {s} | " + " | ".join(row) + " |")
+    text = "\n".join(lines) + "\n\n"
+    for bar in (0.9, 0.5):
+        first = [next((s for s in states if rate[s, d] < bar), None) for d in depths]
+        text += f"Below {100 * bar:g}% from sea state: " + ", ".join(
+            f"{d:g} m: {'none' if s is None else s}" for d, s in zip(depths, first, strict=True)
+        )
+        text += ". "
+    return text.rstrip() + "\n"
+
+
 TABLES = {
     "at_sea.yaml by seed": at_sea_by_seed,
     "current_limit.yaml": current_limit,
@@ -314,6 +371,8 @@ TABLES = {
     "at sea, judged as a platform would": honest_judge,
     "paper against robust": paper_against_robust,
     "paper against robust, case by case": case_by_case,
+    "wavy_sea.yaml": wavy_sea,
+    "docking window": docking_window,
 }
 
 

@@ -360,11 +360,6 @@ class Scenario(_Model):
     def _a_platform_under_water(self) -> Scenario:
         if self.site.depth_m is None:
             return self
-        if "depth_m" in self.platform.model_fields_set:
-            raise ValueError(
-                "site.depth_m: the platform stands on the seabed it sets; give it or "
-                "platform.depth_m, not both"
-            )
         if (dp := platform_depth(self) - self.platform.z_r) < 1.0:
             raise ValueError(
                 f"site.depth_m: {self.site.depth_m:g} m puts the DP plane {dp:.2f} m below the "

@@ -94,8 +94,8 @@ class Site(_Model):
         gt=0,
         le=1e4,
         description="Water depth h at the platform [m]; the platform stands on the seabed, "
-        "its surface current.profile.platform_height_m above it (so it sets platform.depth_m);"
-        " null: the seabed lies that height below platform.depth_m.",
+        "its surface current.profile.platform_height_m above it (platform.depth_m is then not "
+        "read); null: the seabed lies that height below platform.depth_m.",
     )
 
 
