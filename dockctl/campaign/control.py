@@ -12,6 +12,22 @@ from dockctl.campaign.base import Floats
 from dockctl.campaign.base import Section as _Model
 
 
+class TouchdownGate(_Model):
+    """R15: step 2 stops its descent at height_m above the platform until the target is
+    within offset_m and the vehicle's mean square speed over ground (over averaging_s) is
+    below speed_mps squared, a lull of the waves; then it lands at descent_mps."""
+
+    height_m: float = Field(0.15, gt=0, le=10, description="The gate's height [m].")
+    offset_m: float = Field(0.06, gt=0, le=1, description="The offset it waits for [m].")
+    speed_mps: float = Field(
+        0.06, gt=0, le=1, description="The RMS ground speed it waits for [m/s]."
+    )
+    averaging_s: float = Field(
+        4.0, gt=0, le=60, description="The time over which that speed is averaged [s]."
+    )
+    descent_mps: float = Field(0.2, gt=0, le=1, description="The landing's heave speed [m/s].")
+
+
 class Control(_Model):
     """Which laws steer the vehicle: the paper's (model.md secs. 4, 5), the robust variant
     (docs/robust.md), or an installed controller's (docs/controllers.md)."""
@@ -186,6 +202,11 @@ class Control(_Model):
         le=1,
         description="R8: the robust variant's w_0, the heave speed of the last, blind part of "
         "the descent (null: docking.w_0) [m/s].",
+    )
+    touchdown_gate: TouchdownGate | None = Field(
+        None,
+        description="R15: step 2 waits at a height above the platform for a lull of the "
+        "waves before it lands (null: no gate).",
     )
     current_estimate: Literal["observer", "filter"] = Field(
         "observer",

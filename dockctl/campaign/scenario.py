@@ -22,7 +22,8 @@ from dockctl.campaign.sensors import Navigation, Noise
 from dockctl.campaign.waves import Site, Waves, platform_depth
 from dockctl.limits import DOCKING_PARAMS, PREDOCK_PARAMS, USBL_MAX_DELAY_STEPS
 
-QUIET_WHEN_DEFAULT = ("waves", "site")  # sections a dump leaves out at their defaults
+# the fields added since campaigns were first hashed, which a dump leaves out at their defaults
+QUIET_WHEN_DEFAULT = ("waves", "site", "control.touchdown_gate")
 MAX_STEPS = 10**9  # control steps of one case at most: an hour at dt = 3.6 us, days of compute
 
 
@@ -323,9 +324,13 @@ class Scenario(_Model):
         while at their defaults: a campaign that uses none of them reads, hashes and logs
         as it did before them."""
         doc = handler(self)
-        for name in QUIET_WHEN_DEFAULT:
-            if getattr(self, name) == type(self).model_fields[name].default:
-                doc.pop(name, None)
+        for path in QUIET_WHEN_DEFAULT:
+            *sections, name = path.split(".")
+            model, section = self, doc
+            for key in sections:
+                model, section = getattr(model, key), section[key]
+            if getattr(model, name) == type(model).model_fields[name].default:
+                section.pop(name, None)
         return doc
 
     @model_validator(mode="after")

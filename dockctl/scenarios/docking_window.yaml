@@ -5,14 +5,22 @@
 # depth (10-50 m, the platform on the seabed): 100 cases a cell, 3000 in all. The report's
 # heat map gives each cell's success with its Wilson 95% interval, and the 90% and 50%
 # contours; `dockctl boundary` finds a contour along waves.significant_height_m in fewer runs.
+# The robust controller with R15 (docs/robust.md): step 2 lands in a lull of the waves.
 name: docking_window
 seed: 2051
 base:
   time_limit_s: 200
   # judged as a charging platform would: within 0.1 m of its centre, sliding at most 0.1 m/s
-  success: {tilt_rad: 0.2, landing_offset_m: 0.1, max_horizontal_speed_mps: 0.1}
+  success:
+    tilt_rad: 0.2
+    landing_offset_m: 0.1
+    max_horizontal_speed_mps: 0.1
+    # the switch (sec. 7) in waves: the crab swings the heading, and a lull is short
+    heading_tolerance_rad: 0.4
+    settle_s: 1
   control:
     variant: robust
+    touchdown_gate: {height_m: 0.15}  # R15: land in a lull of the waves
     surge_limit: 0.85
     surge_limit_quiet: 0.97
     max_roll_rad: 0.12

@@ -3,14 +3,22 @@
 # thrusters with lag and deadband, every sensor's noise and failures, one fault in 30% of the
 # cases, judged as a charging platform would) at sites 10-30 m deep in sea states 2-4
 # (model.md sec. 2.3): the waves' orbital flow reaches the seabed, 0.1-0.6 m/s at 8-9 s
-# periods, and the depth sensor reads their pressure. The robust controller of rough_sea.yaml.
+# periods, and the depth sensor reads their pressure. The robust controller of rough_sea.yaml
+# with R15 (docs/robust.md): step 2 waits 0.15 m above the platform for a lull of the waves.
 name: wavy_sea
 seed: 2049
 base:
   time_limit_s: 200
-  success: {tilt_rad: 0.2, landing_offset_m: 0.1, max_horizontal_speed_mps: 0.1}
+  success:
+    tilt_rad: 0.2
+    landing_offset_m: 0.1
+    max_horizontal_speed_mps: 0.1
+    # the switch (sec. 7) in waves: the crab swings the heading, and a lull is short
+    heading_tolerance_rad: 0.4
+    settle_s: 1
   control:
     variant: robust
+    touchdown_gate: {height_m: 0.15}  # R15: land in a lull of the waves
     surge_limit: 0.85
     surge_limit_quiet: 0.97
     max_roll_rad: 0.12

@@ -25,7 +25,7 @@ BUILTIN_PARAMS = np.dtype(
             *("lost_timeout", "blind_height", "abort_height", "abort_offset", "abort_tilt"),
             *("theta_lo", "theta_hi", "theta_v_lo", "theta_v_hi", "h_floor", "level_height"),
             *("phi_max", "k_roll", "switch_r_max", "switch_v_max", "switch_eps_max"),
-            *("switch_wait", "k_crab", "k_roll_lat", "munk_uw"),
+            *("switch_wait", "k_crab", "k_roll_lat", "munk_uw", "td_gate"),
         )
     ]
 )
@@ -66,6 +66,8 @@ BUILTIN_STATE = np.dtype(
         ("theta_v_dot", "f8", (8,)),
         ("alpha2_dot", "f8", (3,)),
         ("z_hold", "f8"),  # given: the depth step 1 holds (sec. 7's search may lower it) [m]
+        ("gate_open", "f8"),  # R15: 1 once this descent's gate has opened
+        ("gate_ms", "f8"),  # R15: mean square ground speed, low-passed [m^2/s^2]
         ("xi_w", "f8"),  # R14: the integrated heave speed shortfall of the last centimetres [m]
     ]
 )

@@ -35,6 +35,7 @@ PITCH_QUIET = 0.1  # R1: pitch at which the surge bound is back at surge_limit [
 PITCH_RATE_QUIET = 0.05  # and pitch rate [rad/s]
 PITCH_RECOVERY = 0.2  # R1: pitch beyond which the surge bound falls further [rad]
 LATERAL_DAMPING = 2.0  # R8: time constant of the lateral speed's term [s]
+GATE_GAIN = 0.5  # R15: the hold at the gate, heave speed per metre off its height [1/s]
 PUSH_GAIN = 10.0  # R14: heave force per metre of the integrated speed shortfall [N/m]
 PUSH_AUTHORITY = 0.1  # and its share of the heave bound, at most
 
@@ -180,11 +181,10 @@ def docking_law(c, s, sig) -> None:
     h = max(c.Z_r - e[2], c.h_floor)
     e_y = lateral_offset(c, s, sig)
     a_u = min(max(-c.k_eu * e[0] - u_w, -c.u_quiet), c.u_quiet)  # R1 holds in step 2 too
-    alpha = (
-        a_u,
-        roll_rate_demand(c, s, sig, (y[7] + v_w) / h + c.k_ev * e[1]),
-        min(e[1] * y[9] - c.k_ew * (e[2] - c.Z_r) + c.w_0, munk_descent(c, y[6], a_u)),
-    )
+    w_d = min(e[1] * y[9] - c.k_ew * (e[2] - c.Z_r) + c.w_0, munk_descent(c, y[6], a_u))
+    if c.td_gate[0] > 0.0:
+        w_d = touchdown_gate(c, s, sig, w_d, e_y)
+    alpha = (a_u, roll_rate_demand(c, s, sig, (y[7] + v_w) / h + c.k_ev * e[1]), w_d)
     nu_of_alpha = (y[6], y[9], y[8])  # (u_r, p, w): what alpha_u2, alpha_p, alpha_w steer
     for i in range(3):
         a, a_dot = command_filter(s.alpha2_f[i], alpha[i], c, s.fresh2)
@@ -199,6 +199,25 @@ def docking_law(c, s, sig) -> None:
     tau_r = docking.yaw_hold(y[5], heading, y[11], c)
     sig.tau_cmd[0], sig.tau_cmd[1], sig.tau_cmd[2], sig.tau_cmd[3] = tau_u, tau_w, tau_p, tau_r
     adapt(s.theta_v, sig.theta_v_dot, c.theta_v_lo, c.theta_v_hi, c, sig)
+
+
+@njit
+def touchdown_gate(c, s, sig, w_d: float, e_y: float) -> float:
+    """R15: the heave demand at the gate: the law's above it; at it, a hold until the target
+    is within the offset and the ground speed's mean square over the averaging time is
+    below the speed's square (a lull of the waves); then the landing at its own speed."""
+    height, offset, speed, averaging, descent = c.td_gate
+    if s.fresh2:
+        s.gate_open, s.gate_ms = 0.0, 0.0
+    v_x, v_y = sig.y[6] + sig.nu_c_hat[0], lateral_speed(sig)
+    s.gate_ms += c.dt / averaging * (v_x * v_x + v_y * v_y - s.gate_ms)
+    h = c.Z_r - s.e[2]
+    if s.gate_open or h > height:
+        return descent if s.gate_open else w_d
+    if math.hypot(s.e[0], e_y) < offset and s.gate_ms < speed * speed:
+        s.gate_open = 1.0
+        return descent
+    return GATE_GAIN * (h - height)  # hold at the gate's height
 
 
 @njit
