@@ -17,7 +17,9 @@ class TouchdownGate(_Model):
     within offset_m and the vehicle's mean square speed over ground (over averaging_s) is
     below speed_mps squared, a lull of the waves; then it lands at descent_mps."""
 
-    height_m: float = Field(0.15, gt=0, le=10, description="The gate's height [m].")
+    height_m: float | None = Field(
+        None, gt=0, le=10, description="The gate's height (null: no gate; 0.15 in waves) [m]."
+    )
     offset_m: float = Field(0.06, gt=0, le=1, description="The offset it waits for [m].")
     speed_mps: float = Field(
         0.06, gt=0, le=1, description="The RMS ground speed it waits for [m/s]."
@@ -26,6 +28,13 @@ class TouchdownGate(_Model):
         4.0, gt=0, le=60, description="The time over which that speed is averaged [s]."
     )
     descent_mps: float = Field(0.2, gt=0, le=1, description="The landing's heave speed [m/s].")
+    pitch_rad: float = Field(
+        0.08,
+        gt=0,
+        le=1.0,
+        description="The landing is no faster than keeps the Munk moment within what the "
+        "restoring moment holds at this pitch (R13's bound) [rad].",
+    )
 
 
 class Control(_Model):
@@ -203,11 +212,7 @@ class Control(_Model):
         description="R8: the robust variant's w_0, the heave speed of the last, blind part of "
         "the descent (null: docking.w_0) [m/s].",
     )
-    touchdown_gate: TouchdownGate | None = Field(
-        None,
-        description="R15: step 2 waits at a height above the platform for a lull of the "
-        "waves before it lands (null: no gate).",
-    )
+    touchdown_gate: TouchdownGate = TouchdownGate()
     current_estimate: Literal["observer", "filter"] = Field(
         "observer",
         description="R9: where the laws read the current from: observer (19), or the "

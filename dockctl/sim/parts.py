@@ -279,10 +279,9 @@ def _robust(c: np.void, s: Scenario) -> None:
     # R9 is the robust variant's: the paper's laws, and a plugin's, take the observer's
     c["current_from_filter"] = r.current_estimate == "filter" and r.variant == "robust"
     g = r.touchdown_gate
-    if g is not None:  # else 0: no gate (a record copied from another case's may hold one)
-        c["td_gate"] = stacked(g.height_m, g.offset_m, g.speed_mps, g.averaging_s, g.descent_mps)
-    else:
-        c["td_gate"] = 0.0
+    height = 0.0 if g.height_m is None else g.height_m  # 0: no gate
+    uw_max = u_crit**2 * _each(math.sin, g.pitch_rad)  # R13's bound at the gate's pitch
+    c["td_gate"] = stacked(height, g.offset_m, g.speed_mps, g.averaging_s, g.descent_mps, uw_max)
     if s.control.variant == "robust" and r.touchdown_speed_mps is not None:
         c["w_0"] = r.touchdown_speed_mps  # R8: law (31)'s w_0, the paper's gain, left alone
     c["switch_wait"] = math.inf if r.switch_wait_s is None else r.switch_wait_s

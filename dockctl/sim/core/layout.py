@@ -172,7 +172,7 @@ CONSTANTS = np.dtype(
         ("k_roll_lat", "f8"),  # R8 [rad/m]
         ("munk_uw", "f8"),  # R13: U_crit^2 sin(descent_pitch), bound of u w [m^2/s^2]
         ("current_from_filter", "b1"),  # R9
-        ("td_gate", "f8", (5,)),  # R15: height (0: none), offset, speed, averaging, descent
+        ("td_gate", "f8", (6,)),  # R15: height (0: none), offset, speed, averaging, descent, u w
         ("u_quiet", "f8"),  # R1: bound of alpha_u while pitch is quiet [m/s]
         # navigation (sec. 3)
         ("nav_mode", "i8"),  # NAV_MODES

@@ -183,7 +183,7 @@ def docking_law(c, s, sig) -> None:
     a_u = min(max(-c.k_eu * e[0] - u_w, -c.u_quiet), c.u_quiet)  # R1 holds in step 2 too
     w_d = min(e[1] * y[9] - c.k_ew * (e[2] - c.Z_r) + c.w_0, munk_descent(c, y[6], a_u))
     if c.td_gate[0] > 0.0:
-        w_d = touchdown_gate(c, s, sig, w_d, e_y)
+        w_d = touchdown_gate(c, s, sig, w_d, e_y, a_u)
     alpha = (a_u, roll_rate_demand(c, s, sig, (y[7] + v_w) / h + c.k_ev * e[1]), w_d)
     nu_of_alpha = (y[6], y[9], y[8])  # (u_r, p, w): what alpha_u2, alpha_p, alpha_w steer
     for i in range(3):
@@ -202,11 +202,13 @@ def docking_law(c, s, sig) -> None:
 
 
 @njit
-def touchdown_gate(c, s, sig, w_d: float, e_y: float) -> float:
+def touchdown_gate(c, s, sig, w_d: float, e_y: float, a_u: float) -> float:
     """R15: the heave demand at the gate: the law's above it; at it, a hold until the target
     is within the offset and the ground speed's mean square over the averaging time is
-    below the speed's square (a lull of the waves); then the landing at its own speed."""
-    height, offset, speed, averaging, descent = c.td_gate
+    below the speed's square (a lull of the waves); then the landing at its own speed, no
+    faster than keeps the Munk moment within the gate's pitch (R13's bound, u w <= uw_max)."""
+    height, offset, speed, averaging, descent, uw_max = c.td_gate
+    descent = min(descent, uw_max / max(abs(sig.y[6]), abs(a_u), 1e-3))
     if s.fresh2:
         s.gate_open, s.gate_ms = 0.0, 0.0
     v_x, v_y = sig.y[6] + sig.nu_c_hat[0], lateral_speed(sig)
