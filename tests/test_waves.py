@@ -4,13 +4,17 @@ a fixed point against the surface spectrum's transfer to depth, and no waves as 
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
+from commands import dockctl
 from scipy import signal, stats
 
+from dockctl.campaign.cases import Cases
+from dockctl.campaign.load import load
 from dockctl.campaign.scenario import Scenario
-from dockctl.campaign.waves import SEA_STATES
+from dockctl.campaign.waves import SEA_STATES, Site
 from dockctl.limits import G
 from dockctl.sim.core import waves as core_waves
 from dockctl.sim.core.layout import STATE
@@ -18,6 +22,7 @@ from dockctl.sim.mission import simulate
 from dockctl.sim.pack import pack
 from dockctl.sim.waves import BAND, components, jonswap, wavenumber
 
+ROOT = Path(__file__).resolve().parent.parent
 H = 30.0  # the water's depth of the spectral tests [m]
 SAMPLE_S, SAMPLES = 0.5, 8192  # an hour and more of the flow at a fixed point
 SEEDS = range(12)
@@ -153,3 +158,88 @@ def test_no_waves_and_sea_state_0_pack_no_components_and_dump_as_before():
     assert "waves" not in Scenario().model_dump() and "site" not in Scenario().model_dump()
     on_seabed = pack([Scenario(site={"depth_m": 20.5})])[0]
     assert tuple(on_seabed["platform"]) == tuple(pack([Scenario()])[0]["platform"])
+
+
+def test_a_site_too_shallow_and_a_height_without_a_period_are_located_errors(tmp_path):
+    f = tmp_path / "c.yaml"
+    f.write_text("name: shallow\nbase:\n  site: {depth_m: 4}\n")
+    r = dockctl("validate", f)
+    assert (r.returncode, r.stdout) == (2, "")
+    assert r.stderr.splitlines() == [
+        f"{f}:3:19: base.site.depth_m: 4 m puts the DP plane 0.50 m below the surface; at "
+        "least 1 m (a deeper site or a lower platform.z_r)"
+    ]
+    f.write_text("name: no_period\nbase:\n  waves:\n    significant_height_m: 1.0\n")
+    r = dockctl("validate", f)
+    assert (r.returncode, r.stdout) == (2, "")
+    assert r.stderr.splitlines() == [
+        f"{f}:4:27: base.waves.significant_height_m: a height needs peak_period_s (or a "
+        "sea_state to take it from)"
+    ]
+
+
+@pytest.mark.slow
+def test_the_touchdown_gate_lands_more_of_a_wavy_sea_on_the_platform():
+    """R15 on sea state 3 at 20 m: the same draws with and without the gate; with it fewer
+    cases miss, and a descent that meets no lull holds at the gate's height until one."""
+    cases = Cases(load(ROOT / "scenarios" / "wavy_sea.yaml", ["monte_carlo.cases=40"]).campaign)
+    runs = {}
+    for gate in (None, 0.15):
+        scenarios, seeds = [], []
+        for case in cases:
+            s = cases.scenario(case)
+            control = s.control.model_copy(
+                update={
+                    "touchdown_gate": s.control.touchdown_gate.model_copy(update={"height_m": gate})
+                }
+            )
+            waves = s.waves.model_copy(update={"sea_state": 3})
+            scenarios.append(
+                s.model_copy(
+                    update={"control": control, "waves": waves, "site": Site(depth_m=20.0)}
+                )
+            )
+            seeds.append(case.seed)
+        runs[gate] = simulate(scenarios, seeds=seeds, record=gate is not None)
+    docked = {g: sum(r.outcome == "docked" for r in rs) for g, rs in runs.items()}
+    missed = {g: sum(r.outcome == "missed_platform" for r in rs) for g, rs in runs.items()}
+    assert docked[0.15] >= docked[None] + 4 and missed[0.15] < missed[None], (docked, missed)
+    held = []
+    for r in runs[0.15]:
+        if r.outcome != "docked":
+            continue
+        tr = r.trajectory
+        h = (20.0 - 0.5) - tr["z"]
+        at_gate = (tr["phase"] == 2) & (np.abs(h - 0.15) < 0.02)
+        held.append(at_gate.sum() / 50.0)  # seconds at 50 Hz
+        assert r.landing_offset_m <= 0.1
+    # most find a lull as they arrive and pass; some wait at the gate for seconds
+    assert sum(h > 2.0 for h in held) >= 2 and np.median(held) < 1.0
+
+
+def test_a_two_axis_heat_map_gives_each_cells_interval_and_draws_the_window_contours():
+    from dockctl.report.figures import heatmap_figure
+    from dockctl.report.metrics import wilson_interval
+
+    rate = {(0, 10): 1.0, (0, 30): 1.0, (3, 10): 0.2, (3, 30): 0.7, (5, 10): 0.0, (5, 30): 0.3}
+    rows = [
+        {
+            "params": {"waves.sea_state": s, "site.depth_m": d},
+            "success": i < 10 * p,
+            "time_to_dock_s": 80.0 if i < 10 * p else None,
+        }
+        for (s, d), p in rate.items()
+        for i in range(10)
+    ]
+    fig = heatmap_figure(rows, ["waves.sea_state", "site.depth_m"])
+    success = fig.axes[0]
+    texts = {t.get_text() for t in success.texts}
+    for p in rate.values():
+        lo, hi = wilson_interval(round(10 * p), 10)
+        assert f"{p:.2f}\n[{lo:.2f}, {hi:.2f}]" in texts
+    assert {"50%", "90%"} <= texts  # the contours' labels, where success crosses them
+    calm = [{**r, "success": True} for r in rows]
+    assert not {"50%", "90%"} & {
+        t.get_text()
+        for t in heatmap_figure(calm, ["waves.sea_state", "site.depth_m"]).axes[0].texts
+    }

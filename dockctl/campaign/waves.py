@@ -80,8 +80,8 @@ class Waves(_Model):
     def _a_period_for_a_height(self) -> Waves:
         if self.significant_height_m and self.sea_state is None and self.peak_period_s is None:
             raise ValueError(
-                "peak_period_s: a significant_height_m needs a peak period (or a sea_state "
-                "to take it from)"
+                "significant_height_m: a height needs peak_period_s (or a sea_state to take "
+                "it from)"
             )
         return self
 

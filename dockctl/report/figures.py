@@ -227,6 +227,11 @@ def sweep_heatmaps(rows: list[dict[str, Any]], axes_: list[str]) -> bytes:
     """Success rate (with its Wilson 95% interval in each cell, and the 90% and 50%
     contours: a window of the two axes) and mean time to dock over the grid of two swept
     axes."""
+    return png(heatmap_figure(rows, axes_))
+
+
+def heatmap_figure(rows: list[dict[str, Any]], axes_: list[str]):
+    """sweep_heatmaps' figure."""
     a0, a1 = axes_
     v0 = sorted({axis_label(r["params"][a0]) for r in rows}, key=_order)
     v1 = sorted({axis_label(r["params"][a1]) for r in rows}, key=_order)
@@ -268,7 +273,7 @@ def sweep_heatmaps(rows: list[dict[str, Any]], axes_: list[str]) -> bytes:
             ax[k].text(j, i, text, ha="center", va="center", fontsize=7, color=colour)
         fig.colorbar(im, ax=ax[k], fraction=0.05)
     fig.subplots_adjust(left=0.08, right=0.97, bottom=0.2, top=0.88, wspace=0.3)
-    return png(fig)
+    return fig
 
 
 def _contours(ax, ok: np.ndarray) -> None:
