@@ -55,6 +55,7 @@ nav:
       - Rare failures: guide/rare-failures.md
       - Your own controller: guide/own-controller.md
       - A sea that moves: guide/sea-state.md
+      - Waves and a docking window: guide/waves.md
       - Logs in Foxglove: guide/foxglove.md
       - Running on a cluster: guide/cluster.md
       - Interruptions and failures: guide/failures.md

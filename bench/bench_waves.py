@@ -20,6 +20,10 @@ from dockctl.sim.mission import simulate, warm  # noqa: E402
 SEA = {"sea_state": 3, "components": 128}
 
 
+def _at_sea(s, waves: dict):
+    return s.model_copy(update={"waves": s.waves.model_copy(update=waves)})
+
+
 def _rate(scenarios) -> float:
     t0 = time.perf_counter()
     results = simulate(scenarios, seeds=list(range(len(scenarios))))
@@ -33,11 +37,8 @@ def main() -> None:
     calm = missions(n)
     kinds = {
         "none": calm,
-        "waves_10hz": [s.model_copy(update={"waves": s.waves.model_copy(update=SEA)}) for s in calm],
-        "waves_every_step": [
-            s.model_copy(update={"waves": s.waves.model_copy(update={**SEA, "update_hz": 100.0})})
-            for s in calm
-        ],
+        "waves_10hz": [_at_sea(s, SEA) for s in calm],
+        "waves_every_step": [_at_sea(s, {**SEA, "update_hz": 100.0}) for s in calm],
     }
     for scenarios in kinds.values():
         simulate(scenarios[:2])  # compile each kind's paths before timing

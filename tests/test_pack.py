@@ -126,8 +126,8 @@ def test_a_batch_packed_by_columns_is_each_case_packed_alone(path):
             continue
         got = _by_columns(cases, indices)
         # the shipped campaigns draw numbers the rules do not read, but for the faults and
-        # the choices of text rough_sea and harsh_sea draw
-        faulty = path.stem in ("rough_sea", "harsh_sea")
+        # the choices of text rough_sea, harsh_sea and wavy_sea draw
+        faulty = path.stem in ("rough_sea", "harsh_sea", "wavy_sea")
         assert (got is None) == (faulty and len(indices) > 1), path.stem
         if got is not None:
             scenarios = [cases.scenario(c) for c in cases.batch(indices)]

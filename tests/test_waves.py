@@ -16,6 +16,8 @@ from dockctl.campaign.load import load
 from dockctl.campaign.scenario import Scenario
 from dockctl.campaign.waves import SEA_STATES, Site
 from dockctl.limits import G
+from dockctl.report.metrics import wilson_interval
+from dockctl.report.window import heatmap_figure
 from dockctl.sim.core import waves as core_waves
 from dockctl.sim.core.layout import STATE
 from dockctl.sim.mission import simulate
@@ -218,9 +220,6 @@ def test_the_touchdown_gate_lands_more_of_a_wavy_sea_on_the_platform():
 
 
 def test_a_two_axis_heat_map_gives_each_cells_interval_and_draws_the_window_contours():
-    from dockctl.report.figures import heatmap_figure
-    from dockctl.report.metrics import wilson_interval
-
     rate = {(0, 10): 1.0, (0, 30): 1.0, (3, 10): 0.2, (3, 30): 0.7, (5, 10): 0.0, (5, 30): 0.3}
     rows = [
         {

@@ -18,7 +18,7 @@ from dockctl.campaign import case_index
 from dockctl.child import as_child
 from dockctl.errors import LogError
 from dockctl.fsutil import atomic_write_text
-from dockctl.report import figures, sequential, sobol
+from dockctl.report import figures, sequential, sobol, window
 from dockctl.report.metrics import attempt_lines
 from dockctl.report.summary import DRIVERS_NOTE, controllers_line, explains, failed_cases
 from dockctl.report.table import Table
@@ -207,6 +207,8 @@ def _draw_one(name: str, args: tuple) -> bytes:
 
         series, scenario = _CASES[args[0]]
         return caseplots.image(caseplots.figures_for(series)[args[1]], series, scenario)
+    if name == "window":
+        return window.sweep_heatmaps(*args)
     return getattr(figures, name)(*args)
 
 
@@ -273,7 +275,7 @@ def _sweep(by_axis: dict[str, Any], rows: list[dict[str, Any]]) -> list[Part]:
         return []
     out: list[Part] = ["<h2>Across the swept space</h2>"]
     if len(by_axis) == 2:
-        out.append(_Figure("sweep_heatmaps", (rows, list(by_axis)), "Sweep heat maps"))
+        out.append(_Figure("window", (rows, list(by_axis)), "Sweep heat maps"))
     out.append(_Figure("sweep_lines", (by_axis,), "Success rate and time to dock per axis"))
     return out
 
