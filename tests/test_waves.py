@@ -169,7 +169,18 @@ def test_a_site_too_shallow_and_a_height_without_a_period_are_located_errors(tmp
     assert (r.returncode, r.stdout) == (2, "")
     assert r.stderr.splitlines() == [
         f"{f}:3:19: base.site.depth_m: 4 m puts the DP plane 0.50 m below the surface; at "
-        "least 1 m (a deeper site or a lower platform.z_r)"
+        "least 1 m below (a deeper site or a lower platform.z_r)"
+    ]
+    f.write_text(  # a drawn depth: its range's ends are checked
+        "name: drawn\nmonte_carlo:\n  cases: 2\n  params:\n"
+        "    site.depth_m: {dist: uniform, low: 2, high: 20}\n"
+    )
+    r = dockctl("validate", f)
+    assert (r.returncode, r.stdout) == (2, "")
+    assert r.stderr.splitlines() == [
+        f"{f}:5:19: monte_carlo.params.site.depth_m: its low end, 2, fails a check: "
+        "site.depth_m: 2 m puts the DP plane 1.50 m above the surface; at least 1 m below (a "
+        "deeper site or a lower platform.z_r)"
     ]
     f.write_text("name: no_period\nbase:\n  waves:\n    significant_height_m: 1.0\n")
     r = dockctl("validate", f)

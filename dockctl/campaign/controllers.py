@@ -61,7 +61,7 @@ def _builtin(name: str, description: str) -> Controller:
     return Controller(
         name,
         hooks=f"dockctl.sim.core.builtin:{name.upper()}",
-        state_size=98,
+        state_size=100,
         description=description,
         package="dockctl",
         version=__version__,

@@ -318,6 +318,7 @@ def _check_values(c: Campaign, src: yamlsrc.Source) -> list[str]:
             )
         else:
             problems += _support_problems(leaf, d, src, (*section, path))
+            problems += _ends_problems(base, path, d, src, (*section, path))
         if path in c.sweep:
             msg = "swept and drawn: a field takes its values from sweep or from monte_carlo"
             problems.append(src.locate((*section, path), msg, prefer_key=True))
@@ -329,6 +330,21 @@ def _value_problems(base: dict, path: str, value: Any, src, at_: tuple) -> list[
         Scenario.model_validate(set_path(base, path, value))
     except ValidationError as exc:
         return [src.locate(at_, e["msg"]) for e in exc.errors(include_url=False)]
+    return []
+
+
+def _ends_problems(base: dict, path: str, d, src, at_: tuple) -> list[str]:
+    """A bounded distribution's ends must pass the scenario's rules too (a site's depth that
+    puts the DP plane above the surface), or its cases would be errors, not missions; the
+    rules are monotone in the fields they read, so the ends stand for the range between."""
+    if isinstance(d, Normal):
+        return []
+    for end, v in (("low", d.low), ("high", d.high)):
+        try:
+            Scenario.model_validate(set_path(base, path, v))
+        except ValidationError as exc:
+            why = exc.errors()[0]["msg"].removeprefix("Value error, ")
+            return [src.locate(at_, f"its {end} end, {v:g}, fails a check: {why}")]
     return []
 
 

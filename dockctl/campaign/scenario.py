@@ -367,8 +367,9 @@ class Scenario(_Model):
             return self
         if (dp := platform_depth(self) - self.platform.z_r) < 1.0:
             raise ValueError(
-                f"site.depth_m: {self.site.depth_m:g} m puts the DP plane {dp:.2f} m below the "
-                "surface; at least 1 m (a deeper site or a lower platform.z_r)"
+                f"site.depth_m: {self.site.depth_m:g} m puts the DP plane {abs(dp):.2f} m "
+                f"{'below' if dp >= 0 else 'above'} the surface; at least 1 m below (a deeper "
+                "site or a lower platform.z_r)"
             )
         return self
 
