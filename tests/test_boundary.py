@@ -148,3 +148,15 @@ def test_what_cannot_be_searched_is_said_in_one_line(searched_campaign, args, me
     r = dockctl("boundary", f, *args)
     assert r.returncode == 2 and r.stdout == ""
     assert r.stderr.startswith(message) and r.stderr.count("\n") == 1, r.stderr
+
+
+def test_a_search_that_does_not_settle_stops_at_its_most_runs():
+    """Success on both levels, either side of a step, settles neither: each batch asks for a
+    value at each level, and the search ends at max_runs, not a batch past it."""
+
+    def on_the_levels(v: float) -> float:
+        return 0.9 if v < 0.4 else 0.5
+
+    for max_runs in (125, 131, 500):
+        r = searched(on_the_levels, np.random.default_rng(3), max_runs=max_runs)
+        assert max_runs - 20 < r["runs"] <= max_runs

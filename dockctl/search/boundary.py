@@ -55,7 +55,8 @@ class Search:
         """The values the next batch runs at (each repeats times); none when it is done."""
         if not self.runs:
             return [self.lo, self.hi, 0.5 * (self.lo + self.hi)]
-        if self.total + self.repeats > self.max_runs:
+        room = (self.max_runs - self.total) // self.repeats  # values a batch may still run
+        if room < 1:
             return []
         post = self.posterior()
         wanted = [post.median(L) for L in self.levels if not post.settled(L)]
@@ -65,7 +66,7 @@ class Search:
             v = min(max(round(v / step) * step, self.lo), self.hi)
             if all(abs(v - u) > step / 2 for u in out):
                 out.append(v)
-        return out
+        return out[:room]
 
     def record(self, value: float, successes: int, runs: int) -> None:
         k, n = self.runs.get(value, [0, 0])
