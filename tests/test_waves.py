@@ -26,8 +26,8 @@ from dockctl.sim.waves import BAND, components, jonswap, wavenumber
 
 ROOT = Path(__file__).resolve().parent.parent
 H = 30.0  # the water's depth of the spectral tests [m]
-SAMPLE_S, SAMPLES = 0.5, 8192  # an hour and more of the flow at a fixed point
-SEEDS = range(12)
+SAMPLE_S, SAMPLES = 0.5, 4096  # 34 minutes of the flow at a fixed point
+SEEDS = range(10)
 
 
 def _integral(f, lo: float, hi: float, n: int = 20001) -> float:

@@ -342,9 +342,11 @@ def _ends_problems(base: dict, path: str, d, src, at_: tuple) -> list[str]:
     for end, v in (("low", d.low), ("high", d.high)):
         try:
             Scenario.model_validate(set_path(base, path, v))
-        except ValidationError as exc:
-            why = exc.errors()[0]["msg"].removeprefix("Value error, ")
-            return [src.locate(at_, f"its {end} end, {v:g}, fails a check: {why}")]
+        except ValidationError as exc:  # a rule's (a field's own range is checked above)
+            rules = [e for e in exc.errors() if e["type"] == "value_error"]
+            if rules:
+                why = rules[0]["msg"].removeprefix("Value error, ")
+                return [src.locate(at_, f"its {end} end, {v:g}, fails a check: {why}")]
     return []
 
 
