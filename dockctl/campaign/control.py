@@ -213,6 +213,15 @@ class Control(_Model):
         "the descent (null: docking.w_0) [m/s].",
     )
     touchdown_gate: TouchdownGate = TouchdownGate()
+    weak_current_smoothing_s: float = Field(
+        0.0,
+        ge=0,
+        le=600,
+        description="R16: where the current estimate low-passed over this time constant is "
+        "weak (below twice success.min_current_mps), its speed and direction are the laws' "
+        "and the switch's, so that the waves' orbital flow does not spin the heading round "
+        "(0: the estimate itself) [s].",
+    )
     current_estimate: Literal["observer", "filter"] = Field(
         "observer",
         description="R9: where the laws read the current from: observer (19), or the "

@@ -23,7 +23,12 @@ from dockctl.campaign.waves import Site, Waves, platform_depth
 from dockctl.limits import DOCKING_PARAMS, PREDOCK_PARAMS, USBL_MAX_DELAY_STEPS
 
 # the fields added since campaigns were first hashed, which a dump leaves out at their defaults
-QUIET_WHEN_DEFAULT = ("waves", "site", "control.touchdown_gate")
+QUIET_WHEN_DEFAULT = (
+    "waves",
+    "site",
+    "control.touchdown_gate",
+    "control.weak_current_smoothing_s",
+)
 MAX_STEPS = 10**9  # control steps of one case at most: an hour at dt = 3.6 us, days of compute
 
 

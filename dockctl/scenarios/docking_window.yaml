@@ -5,7 +5,8 @@
 # depth (10-50 m, the platform on the seabed): 100 cases a cell, 3000 in all. The report's
 # heat map gives each cell's success with its Wilson 95% interval, and the 90% and 50%
 # contours; `dockctl boundary` finds a contour along waves.significant_height_m in fewer runs.
-# The robust controller with R15 (docs/robust.md): step 2 lands in a lull of the waves.
+# The robust controller with R15 and R16 (docs/robust.md): step 2 lands in a lull of the
+# waves, and under a weak current the heading does not follow their orbital flow.
 name: docking_window
 seed: 2051
 base:
@@ -21,6 +22,7 @@ base:
   control:
     variant: robust
     touchdown_gate: {height_m: 0.15}  # R15: land in a lull of the waves
+    weak_current_smoothing_s: 8  # R16: a weak current's heading is not the waves'
     surge_limit: 0.85
     surge_limit_quiet: 0.97
     max_roll_rad: 0.12

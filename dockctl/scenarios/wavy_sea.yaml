@@ -4,7 +4,8 @@
 # cases, judged as a charging platform would) at sites 10-30 m deep in sea states 2-4
 # (model.md sec. 2.3): the waves' orbital flow reaches the seabed, 0.1-0.6 m/s at 8-9 s
 # periods, and the depth sensor reads their pressure. The robust controller of rough_sea.yaml
-# with R15 (docs/robust.md): step 2 waits 0.15 m above the platform for a lull of the waves.
+# with R15 and R16 (docs/robust.md): step 2 waits 0.15 m above the platform for a lull of
+# the waves, and under a weak current the heading does not follow the waves' orbital flow.
 name: wavy_sea
 seed: 2049
 base:
@@ -19,6 +20,7 @@ base:
   control:
     variant: robust
     touchdown_gate: {height_m: 0.15}  # R15: land in a lull of the waves
+    weak_current_smoothing_s: 8  # R16: a weak current's heading is not the waves'
     surge_limit: 0.85
     surge_limit_quiet: 0.97
     max_roll_rad: 0.12

@@ -278,6 +278,7 @@ def _robust(c: np.void, s: Scenario) -> None:
     c["munk_uw"] = math.inf if pitch is None else u_crit**2 * _each(math.sin, pitch)
     # R9 is the robust variant's: the paper's laws, and a plugin's, take the observer's
     c["current_from_filter"] = r.current_estimate == "filter" and r.variant == "robust"
+    c["cur_smooth_tau"] = r.weak_current_smoothing_s
     g = r.touchdown_gate
     height = 0.0 if g.height_m is None else g.height_m  # 0: no gate
     uw_max = u_crit**2 * _each(math.sin, g.pitch_rad)  # R13's bound at the gate's pitch

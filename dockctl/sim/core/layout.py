@@ -172,6 +172,7 @@ CONSTANTS = np.dtype(
         ("k_roll_lat", "f8"),  # R8 [rad/m]
         ("munk_uw", "f8"),  # R13: U_crit^2 sin(descent_pitch), bound of u w [m^2/s^2]
         ("current_from_filter", "b1"),  # R9
+        ("cur_smooth_tau", "f8"),  # R16: the low-pass of a weak current [s], 0: none
         ("td_gate", "f8", (6,)),  # R15: height (0: none), offset, speed, averaging, descent, u w
         ("u_quiet", "f8"),  # R1: bound of alpha_u while pitch is quiet [m/s]
         # navigation (sec. 3)
@@ -311,6 +312,7 @@ STATE = np.dtype(
         ("samples", "f8", (N_SAMPLES,)),  # the sensors' last samples, as they arrived
         ("cur_dev", "f8", (2,)),  # the sea (sec. 2.1): deviation of speed and direction
         ("v_c", "f8", (3,)),  # current at the vehicle this step, NED [m/s]
+        ("cur_slow", "f8", (2, 2)),  # R16: the current estimate low-passed, two stages
         # the sea's components (sec. 2.3): omega, k, a, cos and sin of the direction, phase,
         # exp(-2 k h); and at the last evaluation the water's velocity and acceleration (NED),
         # its pressure head and rate, the time

@@ -115,9 +115,27 @@ def measure(c, s, sig, nav: np.ndarray, fails: np.ndarray) -> None:
         sig.R_true[:, :] = sig.R_m
     v_wx, v_wy = current_for_laws(c, s)
     sig.V_hat, sig.psi_w_hat = predock.current_estimate(v_wx, v_wy)
+    if c.cur_smooth_tau > 0:
+        V_slow, psi_slow = slow_current(c, s, v_wx, v_wy)
+        if V_slow < 2.0 * c.min_current:
+            sig.V_hat, sig.psi_w_hat = V_slow, psi_slow
     for j in range(3):
         sig.nu_c_hat[j] = sig.R_m[0, j] * v_wx + sig.R_m[1, j] * v_wy
     sig.eps, sig.gamma = predock.position_errors(y[0], y[1], y[5], c.platform[0], c.platform[1])
+
+
+@njit
+def slow_current(c, s, v_wx: float, v_wy: float) -> tuple[float, float]:
+    """R16: the current estimate through two first-order lags of cur_smooth_tau each (from
+    the first estimate at the start), as (V, psi)."""
+    if s.k == 0:
+        s.cur_slow[0, 0] = s.cur_slow[1, 0] = v_wx
+        s.cur_slow[0, 1] = s.cur_slow[1, 1] = v_wy
+    b = 1.0 - math.exp(-c.dt / c.cur_smooth_tau)
+    for i, v in ((0, v_wx), (1, v_wy)):
+        s.cur_slow[0, i] += b * (v - s.cur_slow[0, i])
+        s.cur_slow[1, i] += b * (s.cur_slow[0, i] - s.cur_slow[1, i])
+    return predock.current_estimate(s.cur_slow[1, 0], s.cur_slow[1, 1])
 
 
 @njit
