@@ -253,3 +253,35 @@ def test_a_two_axis_heat_map_gives_each_cells_interval_and_draws_the_window_cont
         t.get_text()
         for t in heatmap_figure(calm, ["waves.sea_state", "site.depth_m"]).axes[0].texts
     }
+
+
+@pytest.mark.slow
+def test_under_a_weak_current_the_heading_does_not_spin_after_the_waves():
+    """R16 on sea state 3 at 20 m under a current of 1 cm/s, the same 20 draws with and
+    without it: without, the heading turns at its rate bound for about half of step 1 after
+    the orbital flow's direction, and a case in three times out; with, a tenth and fewer."""
+    cases = Cases(load(ROOT / "scenarios" / "wavy_sea.yaml", ["monte_carlo.cases=20"]).campaign)
+    spin, timeouts = {}, {}
+    for tau in (0.0, 8.0):
+        scenarios = []
+        for case in cases:
+            s = cases.scenario(case)
+            control = s.control.model_copy(update={"weak_current_smoothing_s": tau})
+            waves = s.waves.model_copy(update={"sea_state": 3})
+            current = s.current.model_copy(update={"speed": 0.01})
+            scenarios.append(
+                s.model_copy(
+                    update={
+                        "control": control,
+                        "waves": waves,
+                        "current": current,
+                        "site": Site(depth_m=20.0),
+                    }
+                )
+            )
+        rs = simulate(scenarios, seeds=[c.seed for c in cases], record=True)
+        at_bound = [np.abs(r.trajectory["r"][r.trajectory["phase"] == 1]) > 0.28 for r in rs]
+        spin[tau] = np.mean([a.mean() for a in at_bound])
+        timeouts[tau] = sum(r.outcome == "timeout" for r in rs)
+    assert spin[0.0] > 0.3 and spin[8.0] < 0.5 * spin[0.0], spin
+    assert timeouts[8.0] < timeouts[0.0], timeouts
