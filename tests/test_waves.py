@@ -12,6 +12,7 @@ from commands import dockctl
 from scipy import signal, stats
 
 from dockctl.campaign.cases import Cases
+from dockctl.campaign.control import TouchdownGate
 from dockctl.campaign.load import load
 from dockctl.campaign.scenario import Scenario
 from dockctl.campaign.waves import SEA_STATES, Site
@@ -162,58 +163,57 @@ def test_no_waves_and_sea_state_0_pack_no_components_and_dump_as_before():
     assert tuple(on_seabed["platform"]) == tuple(pack([Scenario()])[0]["platform"])
 
 
-def test_a_site_too_shallow_and_a_height_without_a_period_are_located_errors(tmp_path):
-    f = tmp_path / "c.yaml"
-    f.write_text("name: shallow\nbase:\n  site: {depth_m: 4}\n")
+def _refused(f: Path, text: str) -> list[str]:
+    """`dockctl validate` of a campaign file of text: exit 2, nothing on stdout, its lines."""
+    f.write_text(text)
     r = dockctl("validate", f)
     assert (r.returncode, r.stdout) == (2, "")
-    assert r.stderr.splitlines() == [
+    return r.stderr.splitlines()
+
+
+def test_a_site_too_shallow_and_a_height_without_a_period_are_located_errors(tmp_path):
+    f = tmp_path / "c.yaml"
+    assert _refused(f, "name: shallow\nbase:\n  site: {depth_m: 4}\n") == [
         f"{f}:3:19: base.site.depth_m: 4 m puts the DP plane 0.50 m below the surface; at "
         "least 1 m below (a deeper site or a lower platform.z_r)"
     ]
-    f.write_text(  # a drawn depth: its range's ends are checked
+    drawn = (  # a drawn depth: its range's ends are checked
         "name: drawn\nmonte_carlo:\n  cases: 2\n  params:\n"
         "    site.depth_m: {dist: uniform, low: 2, high: 20}\n"
     )
-    r = dockctl("validate", f)
-    assert (r.returncode, r.stdout) == (2, "")
-    assert r.stderr.splitlines() == [
+    assert _refused(f, drawn) == [
         f"{f}:5:19: monte_carlo.params.site.depth_m: its low end, 2, fails a check: "
         "site.depth_m: 2 m puts the DP plane 1.50 m above the surface; at least 1 m below (a "
         "deeper site or a lower platform.z_r)"
     ]
-    f.write_text("name: no_period\nbase:\n  waves:\n    significant_height_m: 1.0\n")
-    r = dockctl("validate", f)
-    assert (r.returncode, r.stdout) == (2, "")
-    assert r.stderr.splitlines() == [
+    no_period = "name: no_period\nbase:\n  waves:\n    significant_height_m: 1.0\n"
+    assert _refused(f, no_period) == [
         f"{f}:4:27: base.waves.significant_height_m: a height needs peak_period_s (or a "
         "sea_state to take it from)"
     ]
+
+
+def _wavy_sea_at(n: int, control: dict, **sections) -> tuple[list[Scenario], list[int]]:
+    """wavy_sea.yaml's first n draws in sea state 3 over 20 m of water, with these control
+    fields and sections' fields changed: the scenarios and their seeds."""
+    cases = Cases(load(ROOT / "scenarios" / "wavy_sea.yaml", [f"monte_carlo.cases={n}"]).campaign)
+    sections = {"waves": {"sea_state": 3}, "control": control, **sections}
+    scenarios = []
+    for case in cases:
+        s = cases.scenario(case)
+        update = {k: getattr(s, k).model_copy(update=v) for k, v in sections.items()}
+        scenarios.append(s.model_copy(update={**update, "site": Site(depth_m=20.0)}))
+    return scenarios, [c.seed for c in cases]
 
 
 @pytest.mark.slow
 def test_the_touchdown_gate_lands_more_of_a_wavy_sea_on_the_platform():
     """R15 on sea state 3 at 20 m: the same draws with and without the gate; with it fewer
     cases miss, and a descent that meets no lull holds at the gate's height until one."""
-    cases = Cases(load(ROOT / "scenarios" / "wavy_sea.yaml", ["monte_carlo.cases=40"]).campaign)
     runs = {}
     for gate in (None, 0.15):
-        scenarios, seeds = [], []
-        for case in cases:
-            s = cases.scenario(case)
-            control = s.control.model_copy(
-                update={
-                    "touchdown_gate": s.control.touchdown_gate.model_copy(update={"height_m": gate})
-                }
-            )
-            waves = s.waves.model_copy(update={"sea_state": 3})
-            scenarios.append(
-                s.model_copy(
-                    update={"control": control, "waves": waves, "site": Site(depth_m=20.0)}
-                )
-            )
-            seeds.append(case.seed)
-        runs[gate] = simulate(scenarios, seeds=seeds, record=gate is not None)
+        gated = _wavy_sea_at(40, {"touchdown_gate": TouchdownGate(height_m=gate)})
+        runs[gate] = simulate(*gated, record=gate is not None)
     docked = {g: sum(r.outcome == "docked" for r in rs) for g, rs in runs.items()}
     missed = {g: sum(r.outcome == "missed_platform" for r in rs) for g, rs in runs.items()}
     assert docked[0.15] >= docked[None] + 4 and missed[0.15] < missed[None], (docked, missed)
@@ -260,26 +260,10 @@ def test_under_a_weak_current_the_heading_does_not_spin_after_the_waves():
     """R16 on sea state 3 at 20 m under a current of 1 cm/s, the same 20 draws with and
     without it: without, the heading turns at its rate bound for about half of step 1 after
     the orbital flow's direction, and a case in three times out; with, a tenth and fewer."""
-    cases = Cases(load(ROOT / "scenarios" / "wavy_sea.yaml", ["monte_carlo.cases=20"]).campaign)
     spin, timeouts = {}, {}
     for tau in (0.0, 8.0):
-        scenarios = []
-        for case in cases:
-            s = cases.scenario(case)
-            control = s.control.model_copy(update={"weak_current_smoothing_s": tau})
-            waves = s.waves.model_copy(update={"sea_state": 3})
-            current = s.current.model_copy(update={"speed": 0.01})
-            scenarios.append(
-                s.model_copy(
-                    update={
-                        "control": control,
-                        "waves": waves,
-                        "current": current,
-                        "site": Site(depth_m=20.0),
-                    }
-                )
-            )
-        rs = simulate(scenarios, seeds=[c.seed for c in cases], record=True)
+        control = {"weak_current_smoothing_s": tau}
+        rs = simulate(*_wavy_sea_at(20, control, current={"speed": 0.01}), record=True)
         at_bound = [np.abs(r.trajectory["r"][r.trajectory["phase"] == 1]) > 0.28 for r in rs]
         spin[tau] = np.mean([a.mean() for a in at_bound])
         timeouts[tau] = sum(r.outcome == "timeout" for r in rs)

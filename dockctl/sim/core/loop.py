@@ -102,10 +102,8 @@ def record_row(c, s, sig, t: float, R: np.ndarray, rec: np.ndarray) -> None:
     s.n_rec += 1
     row[_T], row[_T + 1], row[_T + 2], row[_T + 3] = t, s.phase, s.attempts, s.abort_reason
     row[_ETA : _ETA + 12] = s.x
-    for j in range(3):  # ground velocity: nu_r + R^T v_c
-        row[_NU_G + j] = s.x[6 + j] + R[0, j] * s.v_c[0] + R[1, j] * s.v_c[1]
-        if c.wave_n:
-            row[_NU_G + j] += R[2, j] * s.v_c[2]
+    for j in range(3):
+        row[_NU_G + j] = sea.ground_velocity(c, s, R, j)
     row[_V_C], row[_V_C + 1] = s.v_c[0], s.v_c[1]
     row[_TAU_CMD : _TAU_CMD + 4], row[_TAU : _TAU + 4] = sig.tau_cmd, sig.tau
     row[_SAT : _SAT + 4] = sig.saturated

@@ -28,7 +28,7 @@ import math
 
 import numpy as np
 
-from dockctl.sim.core import waves
+from dockctl.sim.core import sea, waves
 from dockctl.sim.core.frames import rot_zyx
 from dockctl.sim.core.jit import njit
 from dockctl.sim.core.layout import AHRS_S, DEPTH, DEPTH_S, DVL, DVL_S, NAV_HISTORY, USBL, USBL_S
@@ -244,16 +244,12 @@ def _dvl(c, s, R_true, R, n, u, X, P, H) -> None:
     """Ground velocity in the body frame, nu_r + R^T v_c, one axis at a time (its
     derivative in b through R: d(R^T v_c)_i / db = R[1, i] v_cx - R[0, i] v_cy), the three
     gated together."""
-    x = s.x
     s.samples[DVL_S] = s.k * c.dt
     err = np.zeros(3)
     outlier(c, DVL, u, err)
     Hs, nu, z = np.zeros((3, N_X)), np.zeros(3), np.zeros(3)
     for i in range(3):
-        ground = x[6 + i] + R_true[0, i] * s.v_c[0] + R_true[1, i] * s.v_c[1]
-        if c.wave_n:  # the waves' vertical flow (the current alone has none)
-            ground += R_true[2, i] * s.v_c[2]
-        z[i] = ground + c.dvl_sigma * n[6 + i] + err[i]
+        z[i] = sea.ground_velocity(c, s, R_true, i) + c.dvl_sigma * n[6 + i] + err[i]
         s.samples[DVL_S + 1 + i] = z[i]
         Hs[i, 3 + i], Hs[i, 6], Hs[i, 7] = 1.0, R[0, i], R[1, i]
         Hs[i, 8] = R[1, i] * X[6] - R[0, i] * X[7]

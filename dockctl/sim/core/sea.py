@@ -51,6 +51,17 @@ def advance(c, s, xi: np.ndarray) -> None:
 
 
 @njit
+def ground_velocity(c, s, R, i: int) -> float:
+    """Axis i of the ground velocity in the body frame, nu_r + R^T v_c (R the true attitude's
+    rotation): what a DVL's bottom lock sees. The vertical flow only where there are waves,
+    so that the current alone keeps its bits."""
+    v = s.x[6 + i] + R[0, i] * s.v_c[0] + R[1, i] * s.v_c[1]
+    if c.wave_n:
+        v += R[2, i] * s.v_c[2]
+    return v
+
+
+@njit
 def current_at_vehicle(c, s) -> None:
     """v_c (NED) of the mean, its step, the deviation and the profile at the vehicle's
     height above the seabed (the platform lies on it)."""
