@@ -14,8 +14,8 @@ $(STAMP): pyproject.toml $(EXAMPLE)/pyproject.toml
 	# than half a minute; pip does it where uv cannot be had or cannot reach the index
 	$(BIN)/python -m pip install --quiet uv && $(BIN)/uv pip install --quiet \
 		--python $(BIN)/python $${PIP_INDEX_URL:+--index-url $$PIP_INDEX_URL} \
-		$${PIP_FIND_LINKS:+--find-links $$PIP_FIND_LINKS} -e '.[dev,dask,docs]' -e $(EXAMPLE) \
-		|| $(BIN)/python -m pip install --quiet --no-compile -e '.[dev,dask,docs]' -e $(EXAMPLE)
+		$${PIP_FIND_LINKS:+--find-links $$PIP_FIND_LINKS} -e '.[dev,dask,docs,vision]' -e $(EXAMPLE) \
+		|| $(BIN)/python -m pip install --quiet --no-compile -e '.[dev,dask,docs,vision]' -e $(EXAMPLE)
 	# byte-compiled on every core at once rather than file by file by pip, dockctl's own
 	# modules too: where PYTHONDONTWRITEBYTECODE is set, every process would compile them
 	# (not the packages' own tests, nor the installers, which no dockctl process imports)

@@ -56,6 +56,7 @@ nav:
       - Your own controller: guide/own-controller.md
       - A sea that moves: guide/sea-state.md
       - Waves and a docking window: guide/waves.md
+      - A camera that sees pixels: guide/camera.md
       - Logs in Foxglove: guide/foxglove.md
       - Running on a cluster: guide/cluster.md
       - Interruptions and failures: guide/failures.md

@@ -15,6 +15,8 @@ THRUSTER_NAMES = tuple(f"thruster_{j + 1}" for j in range(MAX_THRUSTERS))
 USBL_MAX_DELAY_STEPS = 64  # the navigation filter's history of position estimates
 MAX_OUTAGES = 4  # outage windows a sensor may have
 PMAX = 40  # pattern points at most: a 6 x 6 grid and the nested square
+MAX_MARKERS = PMAX // 4  # markers of a fiducial pattern at most (model.md sec. 6.3)
+N_OPTICS = 18  # the rendered camera's optical constants (vision.render.OPTICS)
 MAX_WAVES = 256  # components of a sea at most (model.md sec. 2.3)
 MAX_PARAMS, MAX_STATE = 128, 128  # a controller's parameters and state, in numbers
 # what a controller may keep for the logs (Controller.channels), with each one's length

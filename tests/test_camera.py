@@ -11,6 +11,8 @@ from dockctl.sim.pack import pack
 
 rng = np.random.default_rng(7)
 
+NO_CAMERA = np.zeros(4, np.int64)  # the hooks of a case without a rendered camera
+
 
 def constants(**camera_fields):
     return pack([Scenario(camera=camera_fields)])[0]
@@ -35,7 +37,7 @@ def measure(c, x, psi_ref, noise=None, occluded=None):
         s["occluded"] = occluded
     rot_zyx(*x[3:6], sig["R_true"])
     noise = np.zeros((0, 2)) if noise is None else noise
-    seen = camera.frame(c, s, sig, noise, np.zeros(0), True)
+    seen = camera.frame(c, s, sig, noise, np.zeros(0), True, NO_CAMERA)
     return s["e"].copy(), seen, int(sig["n_vis"]), float(sig["residual"])
 
 
@@ -165,12 +167,12 @@ def test_a_lost_frame_sees_nothing_and_points_hide_at_their_rate():
     rot_zyx(*x[3:6], sig["R_true"])
     u = np.ones(N_DRAWS)
     u[FRAME_FAIL] = 0.05
-    assert not camera.frame(c, s, sig, np.zeros((0, 2)), u, False) and sig["n_vis"] == 0
+    assert not camera.frame(c, s, sig, np.zeros((0, 2)), u, False, NO_CAMERA) and sig["n_vis"] == 0
     seen = []
     for _ in range(400):
         u = rng.random(N_DRAWS)
         u[FRAME_FAIL] = 0.5
-        camera.frame(c, s, sig, np.zeros((0, 2)), u, False)
+        camera.frame(c, s, sig, np.zeros((0, 2)), u, False, NO_CAMERA)
         seen.append(sig["n_vis"])
     share = np.mean(seen) / c["n_points"]
     assert 0.77 < share < 0.83

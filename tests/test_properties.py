@@ -22,12 +22,13 @@ SCHEMA = campaign.Campaign.model_json_schema()
 # built once: jsonschema.validate() would check the schema itself at every call
 VALIDATOR = jsonschema.validators.validator_for(SCHEMA)(SCHEMA)
 
-NUMERIC = {  # a scheduled thruster fault also needs thrusters (schema.BEYOND): not drawn here
+NUMERIC = {  # a scheduled thruster fault also needs thrusters, a site's depth room for the DP
+    # plane (schema.BEYOND): not drawn here
     p: leaf
     for p, leaf in campaign.SCENARIO_LEAVES.items()
     if leaf.numeric
     and None not in leaf.bounds[:2]
-    and p != "camera.frame_rate_hz"
+    and p not in ("camera.frame_rate_hz", "site.depth_m")
     and not p.startswith("faults.thruster.")
 }
 

@@ -22,6 +22,8 @@ from dockctl.sim.pack import pack
 SCENARIOS = Path(__file__).resolve().parent.parent / "scenarios"
 rng = np.random.default_rng(11)
 
+NO_CAMERA = np.zeros(4, np.int64)  # the hooks of a case without a rendered camera
+
 
 def constants(water: float = 0.0, **camera_fields) -> np.void:
     return pack([Scenario(water={"attenuation_per_m": water}, camera=camera_fields)])[0]
@@ -38,7 +40,7 @@ def shoot(c, h: float, u=None, noise=None, x_off=(0.0, 0.0)):
     rot_zyx(0.0, 0.0, 0.0, sig["R_true"])
     u = np.zeros(0) if u is None else u
     noise = np.zeros((0, 2)) if noise is None else noise
-    seen = camera.frame(c, s, sig, noise, u, True)
+    seen = camera.frame(c, s, sig, noise, u, True, NO_CAMERA)
     return seen, s["e"].copy(), s, sig
 
 

@@ -3,11 +3,13 @@ that fail, and the water the camera looks through (model.md sec. 6)."""
 
 from __future__ import annotations
 
+import importlib.util
 from typing import Literal
 
 import numpy as np
-from pydantic import Field
+from pydantic import Field, field_validator, model_validator
 
+from dockctl.campaign import markers as _markers
 from dockctl.campaign.base import Section as _Model
 from dockctl.campaign.sensors import Windows
 from dockctl.limits import MAX_OUTAGES
@@ -20,6 +22,63 @@ class Pattern(_Model):
     span_m: float = Field(0.8, gt=0, le=10, description="Side of the outer grid [m].")
     nested_side_m: float = Field(
         0.12, ge=0, le=10, description="Side of the nested centre square; 0 for none [m]."
+    )
+    markers: str | None = Field(
+        None,
+        description="A shipped fiducial pattern (dockctl/patterns/, e.g. aruco_nested): its "
+        "markers' corners are the points, in place of the grid (model.md sec. 6.3).",
+    )
+
+    @field_validator("markers")
+    @classmethod
+    def _shipped(cls, v: str | None) -> str | None:
+        if v is not None and v not in _markers.shipped_names():
+            names = ", ".join(_markers.shipped_names())
+            raise ValueError(f"no such pattern {v!r} (shipped: {names})")
+        return v
+
+    def points(self) -> np.ndarray:
+        """The pattern's points (P, 2) [m]: its markers' corners, or the grid's."""
+        if self.markers is not None:
+            return _markers.layout(self.markers).corners()
+        return pattern_points(self.grid, self.span_m, self.nested_side_m)
+
+
+class Render(_Model):
+    """The rendered camera's optics and sensor (model.md sec. 6.4): what forms each frame
+    of camera.model: rendered. Intensities are fractions of the sensor's well at its longest
+    exposure; the water's attenuation is water.attenuation_per_m."""
+
+    lamp: float = Field(
+        4.0, ge=0, le=1e4, description="A white board 1 m ahead on the lamp's axis, in clear water."
+    )
+    lamp_beam_deg: float = Field(
+        40.0, gt=1, lt=89, description="The lamp's half-power half-angle [deg]."
+    )
+    lamp_backscatter: float = Field(
+        0.05, ge=0, le=10, description="The veil the lamp lights in deep water, on its axis."
+    )
+    ambient: float = Field(0.02, ge=0, le=100, description="Daylight at the board.")
+    veiling: float = Field(0.02, ge=0, le=10, description="B_inf, the daylight's veiling light.")
+    backscatter_ratio: float = Field(
+        1.0, gt=0, le=10, description="beta_B / c, the backscatter's coefficient to the beam's."
+    )
+    forward_scatter_px: float = Field(
+        0.5, ge=0, le=100, description="Forward-scatter blur per optical length c r [px]."
+    )
+    aperture_mm: float = Field(2.0, ge=0, le=100, description="Lens aperture diameter [mm].")
+    focus_m: float = Field(2.0, gt=0.05, le=100, description="Focus distance [m].")
+    exposure_s: float = Field(
+        0.01, gt=0, le=1, description="The longest exposure: the motion blur's [s]."
+    )
+    full_well_e: float = Field(1e4, ge=100, le=1e7, description="Full-well capacity [e-].")
+    read_noise_e: float = Field(5.0, ge=0, le=1000, description="Read noise [e-].")
+    max_gain: float = Field(16.0, ge=1, le=1000, description="Auto-exposure's analogue gain limit.")
+    target_level: float = Field(
+        0.8, gt=0, le=1, description="Auto-exposure brings the brightest white to this level."
+    )
+    log_every: int = Field(
+        1, ge=1, le=100000, description="A logged case keeps every this many frames' images."
     )
 
 
@@ -95,6 +154,20 @@ class Camera(_Model):
     inlier_px: float = Field(
         5.0, gt=0, le=1000, description="ransac: a point within this of the fit is an inlier [px]."
     )
+    model: Literal["points", "rendered"] = Field(
+        "points",
+        description="points: project the pattern, noise and detection drawn per point; "
+        "rendered: draw each frame and find the markers with OpenCV (pattern.markers).",
+    )
+    render: Render = Render()
+
+    @model_validator(mode="after")
+    def _renderable(self) -> Camera:
+        if self.model == "rendered" and self.pattern.markers is None:
+            raise ValueError("camera.model: rendered draws markers: name camera.pattern.markers")
+        if self.model == "rendered" and importlib.util.find_spec("cv2") is None:
+            raise ValueError("camera.model: rendered needs OpenCV: pip install 'dockctl[vision]'")
+        return self
 
 
 # Beam attenuation coefficients c [1/m] that Petzold (1972, Scripps Visibility Laboratory

@@ -28,6 +28,9 @@ QUIET_WHEN_DEFAULT = (
     "site",
     "control.touchdown_gate",
     "control.weak_current_smoothing_s",
+    "camera.model",
+    "camera.render",
+    "camera.pattern.markers",
 )
 MAX_STEPS = 10**9  # control steps of one case at most: an hour at dt = 3.6 us, days of compute
 

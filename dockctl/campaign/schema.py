@@ -32,6 +32,8 @@ BEYOND = (
     "a thruster fault only with propulsion.model: thrusters, on a thruster of the layout",
     "time windows (outages) with start below end",
     "vehicle.file naming a shipped vehicle or a vehicle file, itself validated",
+    "site.depth_m putting the DP plane at least 1 m below the surface",
+    "camera.pattern.markers naming a shipped pattern; camera.model: rendered with one, and OpenCV",
 )
 
 

@@ -176,6 +176,16 @@ def cdr_dtype(topic: str) -> np.dtype:
 _FOXGLOVE_TEXT = {name: json.dumps(schema).encode() for name, schema in FOXGLOVE.items()}
 
 
+def stamp(ns: int) -> dict[str, int]:
+    """A Foxglove JSON message's time of log time ns."""
+    return {"sec": ns // 1_000_000_000, "nsec": ns % 1_000_000_000}
+
+
+def json_bytes(msg: dict) -> bytes:
+    """A JSON channel's message."""
+    return json.dumps(msg, allow_nan=False, separators=(",", ":")).encode()
+
+
 def json_channel(w: McapFile, topic: str, schema_name: str) -> int:
     """A JSON channel under one of Foxglove's schemas; its id."""
     schema = _FOXGLOVE_TEXT[schema_name]

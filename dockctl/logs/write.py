@@ -27,6 +27,7 @@ from dockctl.errors import LogError
 from dockctl.fsutil import atomic_write
 from dockctl.limits import ABORT_REASONS, DOCKING_PARAMS, PREDOCK_PARAMS
 from dockctl.logs import cdr, ros2
+from dockctl.logs.camera import camera_channels
 from dockctl.logs.channels import (
     CUSTOM,
     EPOCH_NS,
@@ -36,7 +37,9 @@ from dockctl.logs.channels import (
     cdr_channel,
     cdr_dtype,
     custom_msgdef,
+    json_bytes,
     json_channel,
+    stamp,
 )
 from dockctl.logs.mcap import McapFile
 from dockctl.logs.scene import scene_channel
@@ -48,10 +51,6 @@ from dockctl.sim.row import failure_reason
 # (3600 s), 386 with the filtered mode's, whose samples are logged as they arrive (305 s)
 LOG_BYTES_PER_SAMPLE = 390
 ATTACHMENT = "scenario.yaml"
-
-
-def _time(ns: int) -> dict[str, int]:
-    return {"sec": ns // 1_000_000_000, "nsec": ns % 1_000_000_000}
 
 
 def _finite(a: np.ndarray) -> np.ndarray:
@@ -252,6 +251,8 @@ def _write_messages(
     current = np.stack([tr["v_cx"], tr["v_cy"]], axis=1)  # at the vehicle (sec. 2.1)
     scene_channel(w, tf, log, xyz, s, current, dt_rec, ros)
     _event_channel(w, tr, r, row, ns, s, ros)
+    if r.frames and not ros:
+        camera_channels(w, r.frames)
 
 
 def _pose_channels(w: McapFile, tr: dict, log: np.ndarray, xyz: np.ndarray, ros: bool) -> int:
@@ -299,9 +300,9 @@ def _event_channel(
         w.messages(channel, times, msgs)
         return
     logs = [
-        _json(
+        json_bytes(
             {
-                "timestamp": _time(int(t)),
+                "timestamp": stamp(int(t)),
                 "level": level,
                 "message": msg,
                 "name": "dockctl",
@@ -312,10 +313,6 @@ def _event_channel(
         for t, (_, level, msg) in zip(times.tolist(), events, strict=True)
     ]
     w.messages(json_channel(w, "/events", "foxglove.Log"), times, logs)
-
-
-def _json(msg: dict) -> bytes:
-    return json.dumps(msg, allow_nan=False, separators=(",", ":")).encode()
 
 
 def _plot_channels(

@@ -20,7 +20,7 @@ from dockctl.limits import THRUSTER_NAMES
 from dockctl.sim import plugins, waves
 from dockctl.sim.core import loop
 from dockctl.sim.core.channels import CHANNEL_NAMES, CHANNELS
-from dockctl.sim.core.hooks import HOOKS, PluginError
+from dockctl.sim.core.hooks import CAMERA_HOOK, HOOKS, PluginError
 from dockctl.sim.core.layout import (
     DOCKING,
     DONE,
@@ -73,8 +73,11 @@ def simulate_case(
     if hooks is None:
         hooks = plugins.load(BUILTIN[int(c["variant"])]).addresses
     cs, ss, sigs = np.array([c]), np.zeros(1, STATE), np.zeros(1, SIGNALS)
-    rows = fly(cs, ss, sigs, seed, record, hooks)
-    return _result(cs, ss, rows)
+    frames: list = []
+    rows = fly(cs, ss, sigs, seed, record, hooks, frames=frames)
+    r = _result(cs, ss, rows)
+    r.frames = frames if record and c["cam_rendered"] else None
+    return r
 
 
 def fly(
@@ -85,11 +88,13 @@ def fly(
     record: bool,
     hooks: np.ndarray,
     plan: tuple | None = None,
+    frames: list | None = None,
 ) -> np.ndarray | None:
     """One mission on one-record arrays (a case's constants, a zero state and signals: views
     into a batch's arrays will do), its end in ss[0]; its recorded rows, with record; plan:
-    its noise plan (sim.navigation.noise_plans), where a batch made them at once. A
-    plugin's hook that fails raises PluginError."""
+    its noise plan (sim.navigation.noise_plans), where a batch made them at once; frames:
+    where a rendered camera's kept frames go (vision.frames.Frame), with record. A hook
+    that fails raises PluginError."""
     c, s = cs[0], ss[0]
     noise = Noise(c, seed, plan)
     s["heading_bias"] = noise.heading_bias()
@@ -98,6 +103,12 @@ def fly(
     s["occluded"] = noise.occluded()
     if c["wave_n"]:
         s["wave"] = waves.components(c, seed)
+    camera = None
+    if c["cam_rendered"]:
+        from dockctl.vision.frames import CameraHook  # OpenCV only where a case renders
+
+        camera = CameraHook(c, seed, record and frames is not None, s["occluded"])
+        hooks = np.append(hooks, camera.address)
     loop.start(cs, ss)
     n_rows = int(c["n_steps"]) // int(c["record_every"]) + 2 if record else 0
     rec = np.zeros((n_rows, N_CHANNELS))
@@ -114,8 +125,11 @@ def fly(
         nav, current = noise.navigation(chunk, rows), noise.current(chunk, rows)
         fails = noise.fails(chunk, rows)
         loop.steps(cs, ss, sigs, nav, pixels, current, fails, k_end, rec, hooks)
+    if camera is not None and frames is not None:
+        frames += camera.frames
     if s["ctl_error"]:
-        raise PluginError(HOOKS[s["ctl_hook"] - 1], int(s["ctl_error"]), float(s["end_t"]))
+        why = camera.failure if camera is not None and s["ctl_hook"] == CAMERA_HOOK else ""
+        raise PluginError(HOOKS[s["ctl_hook"] - 1], int(s["ctl_error"]), float(s["end_t"]), why)
     return rec[: s["n_rec"]] if record else None
 
 

@@ -10,7 +10,7 @@ import math
 
 import numpy as np
 
-from dockctl.campaign import faults
+from dockctl.campaign import faults, markers
 from dockctl.campaign.camera import focal_length, pattern_points
 from dockctl.campaign.propulsion import actuated, allocation_matrix
 from dockctl.campaign.scenario import Scenario
@@ -290,7 +290,11 @@ def _robust(c: np.void, s: Scenario) -> None:
 
 def _camera(c: np.void, s: Scenario) -> None:
     cam = s.camera
-    pts = _pattern(cam.pattern.grid, cam.pattern.span_m, cam.pattern.nested_side_m)
+    if cam.pattern.markers is None:
+        pts = _pattern(cam.pattern.grid, cam.pattern.span_m, cam.pattern.nested_side_m)
+    else:
+        pts = cam.pattern.points()
+        _markers(c, s)
     if len(pts) > PMAX:
         raise ValueError(f"a pattern of {len(pts)} points: at most {PMAX}")
     c["cam_enabled"], c["dead_reckoning"] = cam.enabled, cam.dead_reckoning
@@ -313,6 +317,26 @@ def _camera(c: np.void, s: Scenario) -> None:
     c["occlusion_fraction"] = cam.occlusion.fixed_fraction
     c["frame_every"] = every(cam.frame_rate_hz or math.inf, s.dt)
     c["n_cam_outages"] = _outages(c["cam_outages"], cam.outages_s, s, "camera")
+
+
+def _markers(c: np.void, s: Scenario) -> None:
+    """The fiducial pattern (sec. 6.3) and, for the rendered camera, its optics (sec. 6.4)."""
+    cam = s.camera
+    lay = markers.layout(cam.pattern.markers)
+    table = lay.table()
+    c["markers"] = 0.0
+    c["markers"][: len(table)] = table
+    c["n_markers"], c["marker_family"] = len(table), markers.FAMILIES.index(lay.family)
+    c["cam_rendered"] = cam.model == "rendered"
+    r = cam.render
+    c["optics"] = [
+        *(getattr(r, k) for k in type(r).model_fields if k != "log_every"),
+        s.water.c,
+        lay.white,
+        lay.black,
+        lay.seabed,
+    ]
+    c["frame_log_every"] = r.log_every
 
 
 def _pixel_noise(c: np.void, s: Scenario) -> None:

@@ -57,6 +57,7 @@ class CaseResult:
     final_state: np.ndarray  # (12,) the last (finite) state
     trajectory: dict[str, np.ndarray] | None = field(default=None, repr=False)
     margins: dict[str, float | None] = field(default_factory=dict)  # by MARGINS (margins)
+    frames: list | None = field(default=None, repr=False)  # a rendered camera's kept frames
 
 
 def _speed_margin(c: np.ndarray, s: np.ndarray) -> np.ndarray:

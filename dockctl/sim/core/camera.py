@@ -16,7 +16,7 @@ import math
 
 import numpy as np
 
-from dockctl.sim.core.detection import detect
+from dockctl.sim.core.detection import detect, rendered
 from dockctl.sim.core.jit import njit
 from dockctl.sim.core.layout import FRAME_FAIL
 
@@ -329,12 +329,15 @@ def consensus(c, s, sig, w: np.ndarray, u0: float) -> bool:
 
 
 @njit
-def sees(c, s, sig, u: np.ndarray) -> bool:
+def sees(c, s, sig, u: np.ndarray, h: np.ndarray) -> bool:
     """Whether a frame detects the pattern well enough to fit it, as frame() would (the frame
     not lost, the points in view, in the water and not hidden, in general position), without
     the fit: step 1's "target seen" (sec. 7), before any reference image."""
     if u.shape[0] and u[FRAME_FAIL] < c.frame_loss:
         return False
+    if c.cam_rendered:
+        rendered(c, s, sig, h, False)
+        return general_position(c, sig.vis)
     project(c, sig.R_true, s.x[:3], sig.uv, sig.vis)
     if u.shape[0] or c.water_c > 0.0 or c.occlusion_fraction > 0.0:  # else it hides nothing
         detect(c, s, sig, sig.uv[:0], u, False)  # no pixel noise: visibility alone
@@ -342,7 +345,7 @@ def sees(c, s, sig, u: np.ndarray) -> bool:
 
 
 @njit
-def frame(c, s, sig, noise: np.ndarray, u: np.ndarray, with_residual: bool) -> bool:
+def frame(c, s, sig, noise: np.ndarray, u: np.ndarray, with_residual: bool, h) -> bool:
     """One camera frame from the true pose: True when the target is seen, and then the
     measured visual error in s.e. noise (P, 2) is this frame's pixel noise [px] (or empty),
     u this step's failure draws (a lost frame, hidden points, outliers; empty without any).
@@ -356,8 +359,11 @@ def frame(c, s, sig, noise: np.ndarray, u: np.ndarray, with_residual: bool) -> b
     if u.shape[0] and u[FRAME_FAIL] < c.frame_loss:
         sig.n_vis = 0
         return False
-    project(c, sig.R_true, s.x[:3], uv, w)
-    sig.n_vis = detect(c, s, sig, noise, u, True)
+    if c.cam_rendered:
+        sig.n_vis = rendered(c, s, sig, h, True)
+    else:
+        project(c, sig.R_true, s.x[:3], uv, w)
+        sig.n_vis = detect(c, s, sig, noise, u, True)
     if c.ransac and sig.n_vis >= 4:
         if not consensus(c, s, sig, w, u[FRAME_FAIL] if u.shape[0] else 0.5):
             return False

@@ -1,7 +1,8 @@
 """Which pattern points a camera frame detects (model.md secs. 6, 6.1, 6.2): occlusion hides
 some, attenuating water lowers each point's contrast C = C_0 exp(-c r) and with it the chance
-that it is detected and the precision of its pixels, and a few detections are outliers. c is
-the case's constants record.
+that it is detected and the precision of its pixels, and a few detections are outliers; or,
+for the rendered camera (sec. 6.4), what a real detector finds in the frame drawn. c is the
+case's constants record.
 """
 
 from __future__ import annotations
@@ -10,8 +11,12 @@ import math
 
 import numpy as np
 
+from dockctl.sim.core import sea
+from dockctl.sim.core.hooks import CAMERA_HOOK, camera_at, hook_failed
 from dockctl.sim.core.jit import njit
 from dockctl.sim.core.layout import FRAME_FAIL, PMAX, POINT_OUTLIER
+
+N_POSE = 19  # what the camera hook is given: t, position (3), R (9), ground velocity, rates
 
 
 @njit
@@ -61,3 +66,32 @@ def detect(c, s, sig, noise: np.ndarray, u: np.ndarray, referenced: bool) -> int
             uv[i, 0] += c.point_outlier_px * math.cos(angle)
             uv[i, 1] += c.point_outlier_px * math.sin(angle)
     return n_vis
+
+
+@njit
+def rendered(c, s, sig, h: np.ndarray, referenced: bool) -> int:
+    """The pattern points the camera hook finds in this frame (sec. 6.4): it draws the frame
+    from the true pose (it is the camera, the plant's side) and reads it with a real
+    detector, into sig.uv and sig.vis; the count. With referenced, only the points the
+    reference image holds count. A hook that fails ends the case as an error."""
+    pose, found = np.empty(N_POSE), np.zeros(3 * PMAX)
+    pose[0] = s.k * c.dt
+    R = sig.R_true
+    for i in range(3):
+        pose[1 + i] = s.x[i]
+        for j in range(3):
+            pose[4 + 3 * i + j] = R[i, j]
+        pose[13 + i] = sea.ground_velocity(c, s, R, i)
+        pose[16 + i] = s.x[9 + i]
+    status = camera_at(h[4])(pose.ctypes, found.ctypes)
+    if status < 0:
+        hook_failed(c, s, CAMERA_HOOK, status)
+    n = 0
+    for i in range(c.n_points):
+        sig.uv[i, 0], sig.uv[i, 1] = found[2 * i], found[2 * i + 1]
+        sig.vis[i] = found[2 * PMAX + i] > 0.5 and status >= 0
+        if referenced:
+            sig.vis[i] = sig.vis[i] & s.ref_vis[i]
+        sig.weight[i] = 1.0
+        n += sig.vis[i]
+    return n

@@ -55,6 +55,8 @@ warnings.filterwarnings("ignore", category=NumbaExperimentalFeatureWarning)
 F8P = types.CPointer(types.float64)
 LAW = types.int64(F8P, F8P, F8P, F8P, F8P)  # (obs, params, nominal, state, tau) -> status
 RULE = types.int64(F8P, F8P, F8P, F8P)  # (obs, params, nominal, state) -> 0, 1 or < 0
+# the rendered camera's hook, the fifth address where a case has one (core.camera.rendered)
+CAMERA = types.int64(F8P, F8P)  # (pose, found) -> markers found, or < 0
 
 # obs: name, unit, meaning (the order is the array's)
 OBS = (
@@ -108,9 +110,9 @@ NOMINAL = (
     ("zg_W", "N m", "restoring scale z_g W"),
 )
 TAU = (("tau_u", "N"), ("tau_w", "N"), ("tau_p", "N m"), ("tau_r", "N m"))
-STEP1, STEP2, SWITCH, ABORT = 1, 2, 3, 4  # the hooks, as STATE.ctl_hook names them
+STEP1, STEP2, SWITCH, ABORT, CAMERA_HOOK = 1, 2, 3, 4, 5  # the hooks, as STATE.ctl_hook names them
 NOT_FINITE = -(2**31)  # the status of a law whose demand is NaN or infinite (no plugin's own)
-HOOKS = ("step-1 law", "step-2 law", "switch rule", "abort rule")
+HOOKS = ("step-1 law", "step-2 law", "switch rule", "abort rule", "camera")
 if (len(OBS), len(NOMINAL)) != (N_OBS, N_NOMINAL):
     raise ImportError("layout.N_OBS and N_NOMINAL must count OBS and NOMINAL")
 _I = {name: i for i, (name, _, _) in enumerate(OBS)}
@@ -220,7 +222,7 @@ def _function_at(signature):
     return at
 
 
-law_at, rule_at = _function_at(LAW), _function_at(RULE)
+law_at, rule_at, camera_at = _function_at(LAW), _function_at(RULE), _function_at(CAMERA)
 
 
 @njit
@@ -283,7 +285,7 @@ def plugin_law(c, s, sig, addr: int) -> None:
             if not np.isfinite(sig.ctl_tau[i]):
                 status = NOT_FINITE  # the plant would take it for the vehicle diverging
     if status != 0:
-        _failed(c, s, STEP2 if docking else STEP1, status)
+        hook_failed(c, s, STEP2 if docking else STEP1, status)
         return
     for i in range(4):
         sig.tau_cmd[i] = sig.ctl_tau[i]
@@ -333,12 +335,12 @@ def plugin_rule(c, s, sig, addr: int, hook: int) -> int:
         answer = rule(sig.ctl_obs.ctypes, c.ctl_params.ctypes, c.ctl_nominal.ctypes, s.ctl_x.ctypes)
     top = len(ABORT_CODES) - 1 if hook == ABORT else 1
     if answer < 0 or answer > top:
-        _failed(c, s, hook, answer)
+        hook_failed(c, s, hook, answer)
         return 0
     return answer
 
 
 @njit
-def _failed(c, s, hook: int, status: int) -> None:
+def hook_failed(c, s, hook: int, status: int) -> None:
     """A hook that failed ends the case (simulate_case raises: the case is an error)."""
     s.ctl_hook, s.ctl_error, s.end_t, s.phase = hook, status, s.k * c.dt, DONE

@@ -8,11 +8,13 @@ import numpy as np
 
 from dockctl.limits import (
     CHANNELS_KEPT,
+    MAX_MARKERS,
     MAX_OUTAGES,
     MAX_PARAMS,
     MAX_STATE,
     MAX_THRUSTERS,
     MAX_WAVES,
+    N_OPTICS,
     PMAX,
     USBL_MAX_DELAY_STEPS,
     Abort,
@@ -227,6 +229,12 @@ CONSTANTS = np.dtype(
         ("inlier_px", "f8"),
         ("occlusion_fraction", "f8"),  # share of the pattern hidden for the whole case
         ("frame_every", "i8"),  # a camera frame every this many control steps
+        ("cam_rendered", "b1"),  # frames drawn and read by the camera hook (sec. 6.4)
+        ("optics", "f8", (N_OPTICS,)),  # its optics (vision.render.OPTICS)
+        ("markers", "f8", (MAX_MARKERS, 4)),  # id, x, y, side [m] a marker (sec. 6.3)
+        ("n_markers", "i8"),
+        ("marker_family", "i8"),  # campaign.markers.FAMILIES
+        ("frame_log_every", "i8"),  # a logged case keeps every this many frames' images
         ("record_every", "i8"),  # a record row every this many control steps
         # switching and touchdown (sec. 7)
         ("eps_switch", "f8"),

@@ -27,7 +27,7 @@ def step(c, s, sig, nav, pixels, current, fails, rec: np.ndarray, h) -> None:
     phases.switch(c, s, sig, fails, h)
     if s.phase == DONE:
         return  # positioned: step 1 alone ends as soon as the switch condition holds
-    phases.see(c, s, sig, pixels, fails, record)
+    phases.see(c, s, sig, pixels, fails, record, h)
     phases.abandon(c, s, sig, h)
     control(c, s, sig, h)
     phases.actuate(c, s, sig)

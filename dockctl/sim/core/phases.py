@@ -150,7 +150,7 @@ def switch(c, s, sig, fails: np.ndarray, h) -> None:
     if not near:
         s.seen = False
     elif s.k % c.frame_every == 0:  # a frame, whose verdict holds until the next
-        s.seen = not blacked_out(c, s) and (not c.cam_enabled or camera.sees(c, s, sig, fails))
+        s.seen = not blacked_out(c, s) and (not c.cam_enabled or camera.sees(c, s, sig, fails, h))
     search(c, s, near)
     heading_ok = abs(wrap(sig.y[5] - sig.psi_w_hat - math.pi)) < c.heading_tol
     cond = s.seen and near and (heading_ok or sig.V_hat < c.min_current)
@@ -219,7 +219,7 @@ def may_switch_within(c, s, steps: int) -> bool:
 
 
 @njit
-def see(c, s, sig, pixel_noise: np.ndarray, fails: np.ndarray, with_residual: bool) -> None:
+def see(c, s, sig, pixel_noise: np.ndarray, fails: np.ndarray, with_residual: bool, h) -> None:
     """Step 2's visual error (secs. 5, 6): a camera frame when one is due, else (and when it
     does not see the target) the prediction by e's kinematics, dead reckoning."""
     s.lost_frame = False
@@ -234,7 +234,7 @@ def see(c, s, sig, pixel_noise: np.ndarray, fails: np.ndarray, with_residual: bo
     if blacked_out(c, s):
         got = False
     elif c.cam_enabled:
-        got = camera.frame(c, s, sig, pixel_noise, fails, with_residual)
+        got = camera.frame(c, s, sig, pixel_noise, fails, with_residual, h)
     else:
         docking.geometric_error(c, s.x, sig.R_true, s.e)
         got = True

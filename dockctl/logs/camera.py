@@ -1,0 +1,78 @@
+"""A rendered case's camera in its log (model.md sec. 6.4): each kept frame on /camera/image
+(foxglove.CompressedImage, JPEG) and the markers the detector found in it on
+/camera/annotations (foxglove.ImageAnnotations: each marker's outline, its first corner
+marked, its id), so that Foxglove's Image panel shows what the camera saw and read."""
+
+from __future__ import annotations
+
+import base64
+
+import numpy as np
+
+from dockctl.logs.channels import EPOCH_NS, json_bytes, json_channel, stamp
+from dockctl.logs.mcap import McapFile
+
+FRAME_ID = "camera"  # the vehicle's downward camera; its axes are the body's (sec. 6)
+_GREEN = {"r": 0.1, "g": 0.9, "b": 0.2, "a": 1.0}
+_CLEAR = {"r": 0.0, "g": 0.0, "b": 0.0, "a": 0.0}
+_BLACK = {"r": 0.0, "g": 0.0, "b": 0.0, "a": 0.6}
+
+
+def annotations(ts: dict, found: list) -> dict:
+    """The ImageAnnotations of one frame's detections (id, corners (4, 2) in OpenCV's
+    pixel coordinates, which Foxglove's image panel uses too)."""
+    outlines, texts, firsts = [], [], []
+    for mid, quad in found:
+        pts = [{"x": float(x), "y": float(y)} for x, y in np.asarray(quad)]
+        outlines.append(
+            {
+                "timestamp": ts,
+                "type": 2,  # LINE_LOOP
+                "points": pts,
+                "outline_color": _GREEN,
+                "outline_colors": [],
+                "fill_color": _CLEAR,
+                "thickness": 2.0,
+            }
+        )
+        firsts.append(pts[0])
+        texts.append(
+            {
+                "timestamp": ts,
+                "position": pts[0],
+                "text": str(mid),
+                "font_size": 14.0,
+                "text_color": _GREEN,
+                "background_color": _BLACK,
+            }
+        )
+    if firsts:
+        outlines.append(
+            {
+                "timestamp": ts,
+                "type": 1,  # POINTS: each marker's first corner, its orientation
+                "points": firsts,
+                "outline_color": _GREEN,
+                "outline_colors": [],
+                "fill_color": _GREEN,
+                "thickness": 6.0,
+            }
+        )
+    return {"circles": [], "points": outlines, "texts": texts}
+
+
+def camera_channels(w: McapFile, frames: list) -> None:
+    """/camera/image and /camera/annotations, a message each a kept frame."""
+    if not frames:
+        return
+    times = np.array([EPOCH_NS + int(round(f.t * 1e9)) for f in frames], dtype=np.int64)
+    images, notes = [], []
+    for t, f in zip(times.tolist(), frames, strict=True):
+        ts = stamp(t)
+        data = base64.b64encode(f.jpeg).decode()
+        images.append(
+            json_bytes({"timestamp": ts, "frame_id": FRAME_ID, "data": data, "format": "jpeg"})
+        )
+        notes.append(json_bytes(annotations(ts, f.found)))
+    w.messages(json_channel(w, "/camera/image", "foxglove.CompressedImage"), times, images)
+    w.messages(json_channel(w, "/camera/annotations", "foxglove.ImageAnnotations"), times, notes)
