@@ -119,3 +119,17 @@ def test_a_camera_it_cannot_render_is_located(tmp_path, camera, says):
     f = write(tmp_path, f"name: bad\nbase:\n  camera: {camera}\n")
     out = refused(f)
     assert says in out and "c.yaml:3:" in out, out
+
+
+def test_a_camera_that_fails_ends_its_case_with_what_it_said(monkeypatch):
+    from dockctl.sim.core.hooks import PluginError
+    from dockctl.vision import render
+
+    def broken(self, *args):
+        raise RuntimeError("no frame")
+
+    monkeypatch.setattr(render.Renderer, "frame", broken)
+    with pytest.raises(
+        PluginError, match="the rendered camera failed at t = 0 s: RuntimeError: no frame"
+    ):
+        simulate([_case(frame_rate_hz=15)])

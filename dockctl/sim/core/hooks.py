@@ -149,6 +149,9 @@ class PluginError(RuntimeError):
         self.hook, self.status, self.t = hook, status, t
         said = f": {why}" if why else ""
         what = "a demand that is not a finite number" if status == NOT_FINITE else status
+        if hook == HOOKS[CAMERA_HOOK - 1]:  # not the controller's: the rendered camera's
+            super().__init__(f"the rendered camera failed at t = {t:g} s{said}")
+            return
         super().__init__(f"the controller's {hook} returned {what} at t = {t:g} s{said}")
 
 
