@@ -17,6 +17,7 @@ MAX_OUTAGES = 4  # outage windows a sensor may have
 PMAX = 40  # pattern points at most: a 6 x 6 grid and the nested square
 MAX_MARKERS = PMAX // 4  # markers of a fiducial pattern at most (model.md sec. 6.3)
 N_OPTICS = 18  # the rendered camera's optical constants (vision.render.OPTICS)
+CAL_SIDES, CAL_CONTRASTS = 8, 7  # a pattern's calibration table: side bins by contrast bins
 MAX_WAVES = 256  # components of a sea at most (model.md sec. 2.3)
 MAX_PARAMS, MAX_STATE = 128, 128  # a controller's parameters and state, in numbers
 # what a controller may keep for the logs (Controller.channels), with each one's length

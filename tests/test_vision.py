@@ -133,3 +133,68 @@ def test_a_camera_that_fails_ends_its_case_with_what_it_said(monkeypatch):
         PluginError, match="the rendered camera failed at t = 0 s: RuntimeError: no frame"
     ):
         simulate([_case(frame_rate_hz=15)])
+
+
+def _point_frames(calibration: str, c_water: float, h: float, n: int = 200) -> float:
+    """The share of the pattern's points the point model finds from h straight down, each
+    frame with its own failure draws."""
+    from test_water import shoot
+
+    from dockctl.sim.core.layout import N_DRAWS
+
+    c = pack([_case(c_water, model="points", detection={"calibration": calibration})])[0]
+    rng = np.random.default_rng(5)
+    return float(np.mean([shoot(c, h, u=rng.random(N_DRAWS))[3]["n_vis"] for _ in range(n)])) / 32
+
+
+def test_the_calibrated_point_model_reads_the_pattern_as_the_pixels_do():
+    """From the DP plane in clear water the detector finds the four large markers (half the
+    points) and the calibrated point model about as many; in water of 1.0 /m none, and the
+    calibrated model none, where the uncalibrated one finds every point."""
+    cal = PATTERN.calibration
+    assert cal is not None and "calibrate-camera" in cal.fitted
+    clear, turbid = _point_frames("pattern", CLEAR, 3.0), _point_frames("pattern", 1.0, 3.0)
+    assert clear == pytest.approx(0.5, abs=0.15)
+    assert turbid < 0.02
+    assert _point_frames("none", 1.0, 3.0) == 1.0
+
+
+def test_a_calibrated_pattern_gives_its_corners_its_own_pixel_noise():
+    from dockctl.sim.navigation import noise_plans
+
+    plans = noise_plans(
+        pack(
+            [
+                _case(model="points", pixel_noise_px=1.5),
+                _case(model="points", pixel_noise_px=1.5, detection={"calibration": "none"}),
+                _case(pixel_noise_px=1.5),
+            ]
+        )
+    )
+    assert [p[1] for p in plans] == [PATTERN.calibration.pixel_noise_px, 1.5, 0.0]
+
+
+@pytest.mark.slow
+def test_calibrate_camera_fits_what_the_detector_finds(tmp_path):
+    from dockctl.campaign.markers import Calibration
+
+    r = dockctl("calibrate-camera", "--frames", "1", "-o", tmp_path / "cal.yaml")
+    assert r.returncode == 0, r.stdout + r.stderr
+    lines = r.stdout.splitlines()
+    assert lines[0] == "height  water  in view  pixels  calibrated  uncalibrated"
+    rows = [line.split() for line in lines[1:41]]
+    assert len(rows) == 40 and all(row[1] == "m" for row in rows)
+    pixels, calibrated, plain = (np.array([float(r[k]) for r in rows]) for k in (4, 5, 6))
+    # the fit is of these frames' shares: close in every cell; the contrast model is far off
+    assert np.abs(calibrated - pixels).max() < 0.2
+    assert np.abs(plain - pixels).max() > 0.9
+    cal = Calibration.model_validate(
+        __import__("yaml").safe_load((tmp_path / "cal.yaml").read_text())["calibration"]
+    )
+    assert 0.1 < cal.pixel_noise_px < 0.5
+
+
+def test_calibrate_camera_names_the_patterns_it_has():
+    r = dockctl("calibrate-camera", "checkerboard")
+    assert r.returncode == 2
+    assert "calibrate-camera: no such pattern 'checkerboard' (shipped: aruco_nested)" in r.stderr

@@ -81,6 +81,11 @@ class Render(_Model):
         1, ge=1, le=100000, description="A logged case keeps every this many frames' images."
     )
 
+    def optics(self, water_c: float, pattern: _markers.MarkerLayout) -> list[float]:
+        """The optical constants of a frame, as vision.render.OPTICS orders them."""
+        own = [getattr(self, k) for k in type(self).model_fields if k != "log_every"]
+        return [*own, water_c, pattern.white, pattern.black, pattern.seabed]
+
 
 class Occlusion(_Model):
     """Pattern points the camera cannot see: a fixed part of the pattern for the whole case
@@ -107,6 +112,13 @@ class Detection(_Model):
     contrast_noise: float = Field(
         0.005, gt=0, le=10, description="sigma_C, the noise of the measured contrast."
     )
+    calibration: Literal["pattern", "none"] = Field(
+        "pattern",
+        description="With a fiducial pattern (pattern.markers): pattern, a marker is found "
+        "with the probability the pattern's calibration against pixels gives for its apparent "
+        "side and contrast, and its corners have the calibration's noise in place of "
+        "camera.pixel_noise_px (model.md sec. 6.4); none, the contrast model above.",
+    )
 
 
 class PointOutliers(_Model):
@@ -130,7 +142,13 @@ class Camera(_Model):
     frame_rate_hz: float | None = Field(
         None, gt=0, le=1000, description="Frames per second; null = every control step [Hz]."
     )
-    pixel_noise_px: float = Field(0.0, ge=0, le=20, description="Pixel noise, std. dev. [px].")
+    pixel_noise_px: float = Field(
+        0.0,
+        ge=0,
+        le=20,
+        description="Pixel noise, std. dev. [px]; a calibrated fiducial pattern's and the "
+        "rendered camera's are their own.",
+    )
     pattern: Pattern = Pattern()
     dead_reckoning: bool = Field(
         True, description="Propagate e by its kinematics while the target is not seen."

@@ -18,7 +18,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_valida
 from dockctl.campaign import yamlsrc
 from dockctl.campaign.located import validation_problems
 from dockctl.errors import ScenarioError
-from dockctl.limits import MAX_MARKERS
+from dockctl.limits import CAL_CONTRASTS, CAL_SIDES, MAX_MARKERS
 
 SHIPPED = Path(__file__).resolve().parent.parent / "patterns"
 # OpenCV's predefined dictionaries a pattern may use, by their cv2.aruco names
@@ -34,6 +34,30 @@ class Marker(BaseModel):
     side: float = Field(gt=0.01, le=5, description="Side of its outer black border [m].")
 
 
+class Calibration(BaseModel):
+    """The point model fitted to what the detector finds in rendered frames (model.md sec.
+    6.4, `dockctl calibrate-camera`): the share of markers found by apparent side [px] and
+    contrast exp(-c r) bins, and the corners' pixel noise at contrast 1."""
+
+    model_config = ConfigDict(extra="forbid")
+
+    side_edges_px: list[float] = Field(min_length=CAL_SIDES + 1, max_length=CAL_SIDES + 1)
+    contrast_edges: list[float] = Field(min_length=CAL_CONTRASTS + 1, max_length=CAL_CONTRASTS + 1)
+    found: list[list[float]] = Field(min_length=CAL_SIDES, max_length=CAL_SIDES)
+    pixel_noise_px: float = Field(ge=0, le=20)
+    fitted: str = Field(description="How: the command, its grid and the frames it read.")
+
+    @model_validator(mode="after")
+    def _table(self) -> Calibration:
+        for edges in (self.side_edges_px, self.contrast_edges):
+            if any(b <= a for a, b in zip(edges, edges[1:], strict=False)):
+                raise ValueError(f"bin edges must increase: {edges}")
+        for row in self.found:
+            if len(row) != CAL_CONTRASTS or not all(0 <= p <= 1 for p in row):
+                raise ValueError(f"each row of found: {CAL_CONTRASTS} shares in [0, 1]")
+        return self
+
+
 class MarkerLayout(BaseModel):
     """Markers on a square white board centred on the platform, on the seabed."""
 
@@ -45,6 +69,7 @@ class MarkerLayout(BaseModel):
     black: float = Field(0.05, ge=0, lt=1, description="Reflectance of the markers' black.")
     seabed: float = Field(0.25, ge=0, le=1, description="Reflectance of the seabed around.")
     markers: list[Marker] = Field(min_length=1, max_length=MAX_MARKERS)
+    calibration: Calibration | None = None
 
     @model_validator(mode="after")
     def _fits(self) -> MarkerLayout:

@@ -31,6 +31,7 @@ QUIET_WHEN_DEFAULT = (
     "camera.model",
     "camera.render",
     "camera.pattern.markers",
+    "camera.detection.calibration",
 )
 MAX_STEPS = 10**9  # control steps of one case at most: an hour at dt = 3.6 us, days of compute
 

@@ -33,6 +33,7 @@ BEYOND = (
     "time windows (outages) with start below end",
     "vehicle.file naming a shipped vehicle or a vehicle file, itself validated",
     "site.depth_m putting the DP plane at least 1 m below the surface",
+    "waves.significant_height_m with a peak_period_s or a sea_state",
     "camera.pattern.markers naming a shipped pattern; camera.model: rendered with one, and OpenCV",
 )
 

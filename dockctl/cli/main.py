@@ -13,6 +13,7 @@ import typer
 
 from dockctl.cli import (
     boundary,
+    camera,
     campaign,
     compare,
     controllers,
@@ -42,6 +43,7 @@ for _command in (
     controllers.controllers,
     controllers.check_controller,
     vehicle.vehicle,
+    camera.calibrate_camera,
 ):
     app.command(cls=Command)(_command)
 

@@ -40,9 +40,12 @@ def noise_plans(cs: np.ndarray) -> list[tuple]:
     its streams it draws (Noise's flags) and what its one-off draws scale or shape, one
     tuple a case in Noise's order."""
     cam, mode, P = cs["cam_enabled"].astype(bool), cs["nav_mode"], cs["n_points"]
+    # a calibrated fiducial pattern's pixel noise is its calibration's (model.md sec. 6.4)
+    sigma_px = np.where(cs["det_calibrated"], cs["det_pixel_noise"], cs["pixel_noise"])
+    sigma_px = np.where(cs["cam_rendered"], 0.0, sigma_px)  # a rendered frame has its own
     columns = (
         (mode == NAV_FILTERED) | ((mode != NAV_IDEAL) & (cs["nav_sigma"] > 0).any(axis=-1)),
-        np.where(cam, cs["pixel_noise"], 0.0),
+        np.where(cam, sigma_px, 0.0),
         P,
         cs["cur_varies"].astype(bool) & (cs["cur_sigma"] > 0).any(axis=-1),
         cs["fails_on"].astype(bool),

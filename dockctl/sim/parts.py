@@ -290,6 +290,7 @@ def _robust(c: np.void, s: Scenario) -> None:
 
 def _camera(c: np.void, s: Scenario) -> None:
     cam = s.camera
+    c["n_markers"], c["cam_rendered"], c["det_calibrated"] = 0, False, False
     if cam.pattern.markers is None:
         pts = _pattern(cam.pattern.grid, cam.pattern.span_m, cam.pattern.nested_side_m)
     else:
@@ -312,7 +313,11 @@ def _camera(c: np.void, s: Scenario) -> None:
     c["point_outlier_p"], c["point_outlier_px"] = out.probability, out.magnitude_px
     c["ransac"], c["inlier_px"] = cam.fit == "ransac", cam.inlier_px
     c["cam_fails_on"] = (
-        cam.frame_loss > 0 or cam.occlusion.per_frame > 0 or s.water.c > 0 or c["ransac"]
+        cam.frame_loss > 0
+        or cam.occlusion.per_frame > 0
+        or s.water.c > 0
+        or c["ransac"]
+        or bool(c["det_calibrated"])
     )
     c["occlusion_fraction"] = cam.occlusion.fixed_fraction
     c["frame_every"] = every(cam.frame_rate_hz or math.inf, s.dt)
@@ -328,14 +333,13 @@ def _markers(c: np.void, s: Scenario) -> None:
     c["markers"][: len(table)] = table
     c["n_markers"], c["marker_family"] = len(table), markers.FAMILIES.index(lay.family)
     c["cam_rendered"] = cam.model == "rendered"
+    cal = lay.calibration
+    if cal is not None and cam.detection.calibration == "pattern":
+        c["det_calibrated"] = True
+        c["det_sides"], c["det_contrasts"] = cal.side_edges_px, cal.contrast_edges
+        c["det_found"], c["det_pixel_noise"] = cal.found, cal.pixel_noise_px
     r = cam.render
-    c["optics"] = [
-        *(getattr(r, k) for k in type(r).model_fields if k != "log_every"),
-        s.water.c,
-        lay.white,
-        lay.black,
-        lay.seabed,
-    ]
+    c["optics"] = r.optics(s.water.c, lay)
     c["frame_log_every"] = r.log_every
 
 

@@ -35,17 +35,66 @@ def detection_probability(c, C: float) -> float:
 
 
 @njit
+def _bin(edges: np.ndarray, x: float) -> int:
+    """The bin of x among edges (the first or last where x lies beyond them)."""
+    j = 0
+    while j + 2 < edges.shape[0] and x >= edges[j + 1]:
+        j += 1
+    return j
+
+
+@njit
+def calibrated_probability(c, side: float, C: float) -> float:
+    """The share of markers of that apparent side [px] and contrast the detector found in
+    the pattern's calibration (sec. 6.4)."""
+    return c.det_found[_bin(c.det_sides, side), _bin(c.det_contrasts, C)]
+
+
+@njit
+def markers_hidden(c, s, sig, u: np.ndarray) -> np.ndarray:
+    """Which markers of a fiducial pattern (sec. 6.3) the point model does not find in this
+    frame, as a detector finds a marker: whole. A marker is found only with its four corners
+    in view and none covered (the case's fixed occlusion), then with the probability the
+    pattern's calibration gives its apparent side and contrast (at its first corner), or
+    without one that of its contrast (sec. 6.1), one draw a marker (its first corner's)."""
+    out = np.zeros(c.n_markers, np.bool_)
+    drawn = u.shape[0] > 0
+    for m in range(c.n_markers):
+        i = 4 * m
+        in_view, covered, side = True, False, 0.0
+        for k in range(4):
+            j, n = i + k, i + (k + 1) % 4
+            in_view = in_view and sig.vis[j]
+            covered = covered or s.occluded[j] == 1
+            side += 0.25 * math.hypot(sig.uv[n, 0] - sig.uv[j, 0], sig.uv[n, 1] - sig.uv[j, 1])
+        p = 1.0 - c.hide_p
+        if c.det_calibrated:
+            C = contrast(c, s.x, i) / c.det_contrast  # exp(-c r)
+            p *= calibrated_probability(c, side, C)
+        elif c.water_c > 0:
+            p *= detection_probability(c, contrast(c, s.x, i))
+        out[m] = not in_view or covered or (u[FRAME_FAIL + 1 + i] if drawn else 0.5) >= p
+    return out
+
+
+@njit
 def detect(c, s, sig, noise: np.ndarray, u: np.ndarray, referenced: bool) -> int:
     """Which pattern points this frame detects (sig.vis), their noisy pixels (sig.uv) and
     weights (sig.weight); the count. Occlusion hides points; in attenuating water a point is
     detected with the probability of its contrast and its pixel noise grows as 1 / C. With
-    referenced, only the points the reference image holds count (step 2's fit)."""
+    referenced, only the points the reference image holds count (step 2's fit). A fiducial
+    pattern's points are found or not a marker at a time (markers_hidden)."""
     P, uv, w = c.n_points, sig.uv, sig.vis
     water, drawn = c.water_c > 0, u.shape[0] > 0
+    by_marker = markers_hidden(c, s, sig, u) if c.n_markers > 0 else np.zeros(0, np.bool_)
     n_vis = 0
     for i in range(P):
         gain = 1.0
-        if water:  # without draws (a test's frame), the likelier verdict
+        if c.n_markers > 0:
+            hidden = by_marker[i // 4]
+            if water and not c.det_calibrated:  # calibrated: the pixels' noise at any contrast
+                gain = c.det_contrast / contrast(c, s.x, i)
+        elif water:  # without draws (a test's frame), the likelier verdict
             C = contrast(c, s.x, i)
             kept = (1.0 - c.hide_p) * detection_probability(c, C)
             hidden = s.occluded[i] == 1 or (u[FRAME_FAIL + 1 + i] if drawn else 0.5) >= kept

@@ -7,6 +7,8 @@ from __future__ import annotations
 import numpy as np
 
 from dockctl.limits import (
+    CAL_CONTRASTS,
+    CAL_SIDES,
     CHANNELS_KEPT,
     MAX_MARKERS,
     MAX_OUTAGES,
@@ -223,6 +225,11 @@ CONSTANTS = np.dtype(
         ("det_contrast", "f8"),  # C_0
         ("det_threshold", "f8"),  # C_t
         ("det_noise", "f8"),  # sigma_C
+        ("det_calibrated", "b1"),  # a marker found as the pattern's calibration says (6.4)
+        ("det_sides", "f8", (CAL_SIDES + 1,)),  # its bins' edges: apparent side [px]
+        ("det_contrasts", "f8", (CAL_CONTRASTS + 1,)),  # and contrast
+        ("det_found", "f8", (CAL_SIDES, CAL_CONTRASTS)),  # the share found in each bin
+        ("det_pixel_noise", "f8"),  # its corners' noise, in place of pixel_noise [px]
         ("point_outlier_p", "f8"),  # chance a detected point is an outlier
         ("point_outlier_px", "f8"),  # its displacement [px]
         ("ransac", "b1"),  # the robust fit (sec. 6.2)
