@@ -50,7 +50,9 @@ class Observations:
     gain: np.ndarray  # (m,)
 
 
-def projections(cam: Camera, R: np.ndarray, d: np.ndarray, corners: np.ndarray):
+def projections(
+    cam: Camera, R: np.ndarray, d: np.ndarray, corners: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The corners' pixels (P, 2) in dockctl's image coordinates, their ranges (P,), and
     whether each is in view, for a camera R, d = platform centre - camera (NED)."""
     X = (R.T @ (np.c_[corners, np.zeros(len(corners))] + d).T).T

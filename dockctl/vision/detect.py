@@ -13,7 +13,7 @@ class Detector:
     """The detector of a pattern of that family, whose ids are ids (marker i's corners are
     points 4 i .. 4 i + 3)."""
 
-    def __init__(self, family: str, ids: np.ndarray):
+    def __init__(self, family: str, ids: np.ndarray) -> None:
         params = cv2.aruco.DetectorParameters()
         params.cornerRefinementMethod = cv2.aruco.CORNER_REFINE_SUBPIX
         # a window of most of a module (a bit's cell), up to 7 px: the default's 0.3 of one

@@ -56,7 +56,7 @@ def frame_seed(seed: int, n: int) -> int:
 class CameraHook:
     """One case's camera: its address is the loop's fifth hook (core.detection.rendered)."""
 
-    def __init__(self, c: np.void, seed: int, keep: bool, occluded: np.ndarray):
+    def __init__(self, c: np.void, seed: int, keep: bool, occluded: np.ndarray) -> None:
         P = int(c["n_points"])
         hidden = np.asarray(c["pattern"][:P])[np.asarray(occluded[:P]) == 1]
         self.renderer, self.detector = renderer(c, hidden)

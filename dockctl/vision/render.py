@@ -192,7 +192,14 @@ class Renderer:
     """A case's frames: its board (markers, with the patches that hide points for the whole
     case drawn on it), its camera and optics."""
 
-    def __init__(self, cam: Camera, o: Optics, table: np.ndarray, family: str, hidden=None):
+    def __init__(
+        self,
+        cam: Camera,
+        o: Optics,
+        table: np.ndarray,
+        family: str,
+        hidden: np.ndarray | None = None,
+    ) -> None:
         self.cam, self.o = cam, o
         self.side = board_side(table)
         tex = board_texture(table, family, o)
@@ -200,7 +207,9 @@ class Renderer:
             silt(tex, self.side, hidden, 0.3 * float(np.min(table[:, 3])), o)
         self.levels = pyramid(tex)
 
-    def frame(self, R: np.ndarray, d: np.ndarray, v: np.ndarray, w: np.ndarray, seed: int):
+    def frame(
+        self, R: np.ndarray, d: np.ndarray, v: np.ndarray, w: np.ndarray, seed: int
+    ) -> np.ndarray:
         """The 8-bit image (height, width) for rotation R, d = platform - camera (NED),
         ground velocity v and rate w (camera frame), the sensor noise drawn from seed."""
         cam, o = self.cam, self.o
