@@ -134,20 +134,33 @@ def board_to_image(cam: Camera, R: np.ndarray, d: np.ndarray, side: float, n: in
     return K @ R.T @ M @ A
 
 
+@functools.lru_cache(maxsize=8)
+def _rays(cam: Camera) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """U, V (the rays' x and y for a unit z, camera frame) and their norms on every LOW-th
+    pixel: the camera's, made once."""
+    u = (np.arange(0, cam.width, LOW) + 0.5 - 0.5 * cam.width) / cam.f
+    v = (np.arange(0, cam.height, LOW) + 0.5 - 0.5 * cam.height) / cam.f
+    U, V = np.meshgrid(u, v)
+    return U, V, np.sqrt(U * U + V * V + 1.0)
+
+
+@functools.lru_cache(maxsize=8)
+def _cone(cam: Camera, beam_deg: float) -> np.ndarray:
+    """The lamp's cos^k(alpha) on every LOW-th pixel, k = ln(1/2) / ln cos(beam)."""
+    k = math.log(0.5) / math.log(math.cos(math.radians(beam_deg)))
+    return (1.0 / _rays(cam)[2]) ** k
+
+
 def illumination(cam: Camera, o: Optics, R: np.ndarray, h: float) -> tuple[np.ndarray, np.ndarray]:
     """A and B (sec. 6.4) on every LOW-th pixel, for a camera h above the board's plane:
     each pixel's ray meets the plane at range r, at an angle alpha off the lamp's axis (the
     camera's) and an incidence cos_i."""
-    u = (np.arange(0, cam.width, LOW) + 0.5 - 0.5 * cam.width) / cam.f
-    v = (np.arange(0, cam.height, LOW) + 0.5 - 0.5 * cam.height) / cam.f
-    U, V = np.meshgrid(u, v)
-    norm = np.sqrt(U * U + V * V + 1.0)
+    U, V, norm = _rays(cam)
     down = R[2, 0] * U + R[2, 1] * V + R[2, 2]  # the ray's NED z for a unit camera z
     hits = down > 1e-3
     r = np.where(hits, h * norm / np.where(hits, down, 1.0), np.inf)
-    cos_a, cos_i = 1.0 / norm, np.where(hits, down / norm, 0.0)
-    k = math.log(0.5) / math.log(math.cos(math.radians(o.lamp_beam_deg)))
-    cone = cos_a**k
+    cos_i = np.where(hits, down / norm, 0.0)
+    cone = _cone(cam, o.lamp_beam_deg)
     c = o.water_c
     with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
         direct = o.ambient * np.exp(-c * r) + o.lamp * cone * cos_i / (r * r) * np.exp(-2 * c * r)
@@ -169,7 +182,9 @@ def blur_sigma(cam: Camera, o: Optics, r0: float) -> float:
 def image_velocity(cam: Camera, X: np.ndarray, v: np.ndarray, w: np.ndarray) -> np.ndarray:
     """d(u, v)/dt [px/s] of a world point at X (camera frame) for a camera moving at v
     (ground velocity) and turning at w (both in its frame): X' = -v - w x X."""
-    Xd = -v - np.cross(w, X)
+    Xd = -v - np.array(  # w x X, as np.cross forms it (a tenth of its time)
+        [w[1] * X[2] - w[2] * X[1], w[2] * X[0] - w[0] * X[2], w[0] * X[1] - w[1] * X[0]]
+    )
     Z = max(X[2], 1e-3)
     return cam.f * np.array([Xd[0] / Z - X[0] * Xd[2] / Z**2, Xd[1] / Z - X[1] * Xd[2] / Z**2])
 
