@@ -1,5 +1,6 @@
 """MCAP logs read back: every message against its official or own JSON Schema."""
 
+import base64
 import functools
 import json
 import math
@@ -98,7 +99,10 @@ def _as_dict(msg):
 
 
 def _ros_time_as_foxglove(doc):
-    """builtin_interfaces/Time says nanosec where Foxglove's JSON schema says nsec."""
+    """builtin_interfaces/Time says nanosec where Foxglove's JSON schema says nsec; a uint8[]
+    is bytes where JSON has base64."""
+    if isinstance(doc, bytes | bytearray):
+        return base64.b64encode(doc).decode()
     if isinstance(doc, dict):
         return {("nsec" if k == "nanosec" else k): _ros_time_as_foxglove(v) for k, v in doc.items()}
     return doc

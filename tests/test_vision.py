@@ -108,6 +108,37 @@ def test_a_logged_rendered_case_shows_its_frames_and_what_was_found(tmp_path):
     assert len(first["texts"]) >= 4  # the large markers from the DP plane
 
 
+def test_the_ros2_form_carries_the_frames_that_rosbags_reads(tmp_path):
+    rosbags = pytest.importorskip("rosbags.highlevel")
+    r = dockctl(
+        "run",
+        write(tmp_path, RENDERED),
+        "-o",
+        tmp_path / "run",
+        "--logs",
+        "all",
+        "-q",
+        "--log-format",
+        "ros2",
+    )
+    assert r.returncode == 0, r.stdout + r.stderr
+    (log,) = (tmp_path / "run" / "logs").glob("*.mcap")
+    names = {topic: name for topic, name, _, _ in decoded(log)}  # against Foxglove's schemas
+    assert names["/camera/image"] == "foxglove_msgs/msg/CompressedImage"
+    assert names["/camera/annotations"] == "foxglove_msgs/msg/ImageAnnotations"
+    with rosbags.AnyReader([log]) as reader:
+        [(c, _, raw)] = [m for m in reader.messages() if m[0].topic == "/camera/image"][:1]
+        image = reader.deserialize(raw, c.msgtype)
+        notes = [
+            reader.deserialize(raw, c.msgtype)
+            for c, _, raw in reader.messages()
+            if c.topic == "/camera/annotations"
+        ]
+    img = cv2.imdecode(np.frombuffer(bytes(image.data), np.uint8), 0)
+    assert img.shape == (480, 640) and image.format == "jpeg"
+    assert len(notes[0].texts) >= 4 and notes[0].points[0].type == 2
+
+
 @pytest.mark.parametrize(
     "camera, says",
     [

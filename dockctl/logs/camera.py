@@ -1,7 +1,8 @@
 """A rendered case's camera in its log (model.md sec. 6.4): each kept frame on /camera/image
 (foxglove.CompressedImage, JPEG) and the markers the detector found in it on
 /camera/annotations (foxglove.ImageAnnotations: each marker's outline, its first corner
-marked, its id), so that Foxglove's Image panel shows what the camera saw and read."""
+marked, its id), so that Foxglove's Image panel shows what the camera saw and read; in the
+ROS 2 form, as foxglove_msgs/msg/CompressedImage and ImageAnnotations."""
 
 from __future__ import annotations
 
@@ -9,7 +10,8 @@ import base64
 
 import numpy as np
 
-from dockctl.logs.channels import EPOCH_NS, json_bytes, json_channel, stamp
+from dockctl.logs import ros2
+from dockctl.logs.channels import EPOCH_NS, cdr_channel, json_bytes, json_channel, stamp
 from dockctl.logs.mcap import McapFile
 
 FRAME_ID = "camera"  # the vehicle's downward camera; its axes are the body's (sec. 6)
@@ -18,12 +20,14 @@ _CLEAR = {"r": 0.0, "g": 0.0, "b": 0.0, "a": 0.0}
 _BLACK = {"r": 0.0, "g": 0.0, "b": 0.0, "a": 0.6}
 
 
-def annotations(ts: dict, found: list) -> dict:
+def annotations(ts: dict, found: list, ros: bool = False) -> dict:
     """The ImageAnnotations of one frame's detections (id, corners (4, 2) in OpenCV's
-    pixel coordinates, which Foxglove's image panel uses too)."""
+    pixel coordinates), in Foxglove's, whose origin is the top-left pixel's corner (x + 1/2);
+    ros: the ROS 2 form's fields (every annotation's metadata, the message's stamp)."""
+    extra = {"metadata": []} if ros else {}
     outlines, texts, firsts = [], [], []
     for mid, quad in found:
-        pts = [{"x": float(x), "y": float(y)} for x, y in np.asarray(quad)]
+        pts = [{"x": float(x) + 0.5, "y": float(y) + 0.5} for x, y in np.asarray(quad)]
         outlines.append(
             {
                 "timestamp": ts,
@@ -33,6 +37,7 @@ def annotations(ts: dict, found: list) -> dict:
                 "outline_colors": [],
                 "fill_color": _CLEAR,
                 "thickness": 2.0,
+                **extra,
             }
         )
         firsts.append(pts[0])
@@ -44,6 +49,7 @@ def annotations(ts: dict, found: list) -> dict:
                 "font_size": 14.0,
                 "text_color": _GREEN,
                 "background_color": _BLACK,
+                **extra,
             }
         )
     if firsts:
@@ -56,23 +62,41 @@ def annotations(ts: dict, found: list) -> dict:
                 "outline_colors": [],
                 "fill_color": _GREEN,
                 "thickness": 6.0,
+                **extra,
             }
         )
-    return {"circles": [], "points": outlines, "texts": texts}
+    doc = {"circles": [], "points": outlines, "texts": texts}
+    return {"timestamp": ts, **doc, "metadata": []} if ros else doc
 
 
-def camera_channels(w: McapFile, frames: list) -> None:
-    """/camera/image and /camera/annotations, a message each a kept frame."""
+def camera_channels(w: McapFile, frames: list, ros: bool = False) -> None:
+    """/camera/image and /camera/annotations, a message each a kept frame: JSON, or in the
+    ROS 2 form (ros) foxglove_msgs' CDR."""
     if not frames:
         return
     times = np.array([EPOCH_NS + int(round(f.t * 1e9)) for f in frames], dtype=np.int64)
     images, notes = [], []
     for t, f in zip(times.tolist(), frames, strict=True):
+        if ros:
+            ts = dict(zip(("sec", "nanosec"), divmod(t, 10**9), strict=True))
+            image = {"timestamp": ts, "frame_id": FRAME_ID, "data": f.jpeg, "format": "jpeg"}
+            images.append(ros2.encode("foxglove_msgs/CompressedImage", image))
+            notes.append(
+                ros2.encode("foxglove_msgs/ImageAnnotations", annotations(ts, f.found, True))
+            )
+            continue
         ts = stamp(t)
         data = base64.b64encode(f.jpeg).decode()
         images.append(
             json_bytes({"timestamp": ts, "frame_id": FRAME_ID, "data": data, "format": "jpeg"})
         )
         notes.append(json_bytes(annotations(ts, f.found)))
-    w.messages(json_channel(w, "/camera/image", "foxglove.CompressedImage"), times, images)
-    w.messages(json_channel(w, "/camera/annotations", "foxglove.ImageAnnotations"), times, notes)
+    if ros:
+        meta = ros2.CHANNEL_METADATA
+        image_channel = cdr_channel(w, "/camera/image", ros2.COMPRESSED_IMAGE, meta)
+        note_channel = cdr_channel(w, "/camera/annotations", ros2.IMAGE_ANNOTATIONS, meta)
+    else:
+        image_channel = json_channel(w, "/camera/image", "foxglove.CompressedImage")
+        note_channel = json_channel(w, "/camera/annotations", "foxglove.ImageAnnotations")
+    w.messages(image_channel, times, images)
+    w.messages(note_channel, times, notes)

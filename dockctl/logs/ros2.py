@@ -4,8 +4,10 @@ tools read as a bag (rosbag2's MCAP storage, rosbags, ros2 bag), and Foxglove as
 It differs from the default form in what a ROS 2 reader needs: the MCAP profile is "ros2";
 every channel is CDR with a ROS 2 message type, so /tf carries tf2_msgs/msg/TFMessage (one
 geometry_msgs/TransformStamped a message, the frames as in the default form), /vehicle/pose
-geometry_msgs/msg/PoseStamped, /scene foxglove_msgs/msg/SceneUpdate and /events
-foxglove_msgs/msg/Log (Foxglove's own ROS 2 messages, the package ros-<distro>-foxglove-msgs),
+geometry_msgs/msg/PoseStamped, /scene foxglove_msgs/msg/SceneUpdate, /events
+foxglove_msgs/msg/Log and a rendered camera's /camera/image and /camera/annotations
+foxglove_msgs/msg/CompressedImage and ImageAnnotations (Foxglove's own ROS 2 messages, the
+package ros-<distro>-foxglove-msgs),
 and the plot channels the same bytes as in the default form, their types in the package
 dockctl_msgs (ros2/dockctl_msgs in the repository, written by logs.ros2_package); each
 channel says the QoS it was "offered" with, as rosbag2 records it.
@@ -81,6 +83,26 @@ TYPES: dict[str, str] = {
     "uint8 MATCHING_ID=0\nuint8 ALL=1\nuint8 type\nstring id",
     "foxglove_msgs/SceneUpdate": "foxglove_msgs/SceneEntityDeletion[] deletions\n"
     "foxglove_msgs/SceneEntity[] entities",
+    # a rendered camera's frames and what the detector found (logs.camera)
+    "foxglove_msgs/CompressedImage": "builtin_interfaces/Time timestamp\nstring frame_id\n"
+    "uint8[] data\nstring format",
+    "foxglove_msgs/Point2": "float64 x\nfloat64 y",
+    "foxglove_msgs/CircleAnnotation": "builtin_interfaces/Time timestamp\n"
+    "foxglove_msgs/Point2 position\nfloat64 diameter\nfloat64 thickness\n"
+    "foxglove_msgs/Color fill_color\nfoxglove_msgs/Color outline_color\n"
+    "foxglove_msgs/KeyValuePair[] metadata",
+    "foxglove_msgs/PointsAnnotation": "builtin_interfaces/Time timestamp\nuint8 UNKNOWN=0\n"
+    "uint8 POINTS=1\nuint8 LINE_LOOP=2\nuint8 LINE_STRIP=3\nuint8 LINE_LIST=4\nuint8 type\n"
+    "foxglove_msgs/Point2[] points\nfoxglove_msgs/Color outline_color\n"
+    "foxglove_msgs/Color[] outline_colors\nfoxglove_msgs/Color fill_color\nfloat64 thickness\n"
+    "foxglove_msgs/KeyValuePair[] metadata",
+    "foxglove_msgs/TextAnnotation": "builtin_interfaces/Time timestamp\n"
+    "foxglove_msgs/Point2 position\nstring text\nfloat64 font_size\n"
+    "foxglove_msgs/Color text_color\nfoxglove_msgs/Color background_color\n"
+    "foxglove_msgs/KeyValuePair[] metadata",
+    "foxglove_msgs/ImageAnnotations": "builtin_interfaces/Time timestamp\n"
+    "foxglove_msgs/CircleAnnotation[] circles\nfoxglove_msgs/PointsAnnotation[] points\n"
+    "foxglove_msgs/TextAnnotation[] texts\nfoxglove_msgs/KeyValuePair[] metadata",
 }
 _PRIMITIVES = {
     "bool": "?",
@@ -148,6 +170,8 @@ TF_MESSAGE = definition("tf2_msgs/TFMessage")
 POSE_STAMPED = definition("geometry_msgs/PoseStamped")
 SCENE_UPDATE = definition("foxglove_msgs/SceneUpdate")
 LOG = definition("foxglove_msgs/Log")
+COMPRESSED_IMAGE = definition("foxglove_msgs/CompressedImage")
+IMAGE_ANNOTATIONS = definition("foxglove_msgs/ImageAnnotations")
 
 
 # --- fixed-layout channels, built whole with numpy (logs.cdr) ---------------------------------
@@ -223,7 +247,9 @@ def _put(out: bytearray, kind: str, value: Any) -> None:
                 continue
             _align(out, 4)
             out += struct.pack("<I", len(item))
-            if isinstance(item, np.ndarray):  # points: float64 fields, in a block
+            if field_kind == "uint8" and isinstance(item, bytes):  # an image: in a block
+                out += item
+            elif isinstance(item, np.ndarray):  # points: float64 fields, in a block
                 if len(item):
                     _align(out, 8)
                 out += np.ascontiguousarray(item, "<f8").tobytes()

@@ -251,8 +251,8 @@ def _write_messages(
     current = np.stack([tr["v_cx"], tr["v_cy"]], axis=1)  # at the vehicle (sec. 2.1)
     scene_channel(w, tf, log, xyz, s, current, dt_rec, ros)
     _event_channel(w, tr, r, row, ns, s, ros)
-    if r.frames and not ros:
-        camera_channels(w, r.frames)
+    if r.frames:
+        camera_channels(w, r.frames, ros)
 
 
 def _pose_channels(w: McapFile, tr: dict, log: np.ndarray, xyz: np.ndarray, ros: bool) -> int:
