@@ -4,6 +4,7 @@ the logs."""
 
 import base64
 import math
+from pathlib import Path
 
 import cv2
 import numpy as np
@@ -229,3 +230,20 @@ def test_calibrate_camera_names_the_patterns_it_has():
     r = dockctl("calibrate-camera", "checkerboard")
     assert r.returncode == 2
     assert "calibrate-camera: no such pattern 'checkerboard' (shipped: aruco_nested)" in r.stderr
+
+
+def test_a_rendered_campaigns_batches_have_the_time_of_their_frames():
+    """A batch's deadline counts a rendered case's frames at ten times a frame's cost: the
+    most it draws, its longest time limit at its frame rate (every step where none is set),
+    none where no case renders (a batch of rendered rough_sea.yaml cases ran past the
+    deadline of the core's steps alone and failed)."""
+    from dockctl.campaign.load import load
+    from dockctl.runner.local import FRAME_S, rendered_frames
+
+    rendered = ("camera.model=rendered", "camera.pattern.markers=aruco_nested")
+    rough = Path(__file__).resolve().parent.parent / "scenarios" / "rough_sea.yaml"
+    paper = rough.with_name("paper_docking.yaml")
+    assert rendered_frames(load(rough).campaign) == 0.0
+    assert rendered_frames(load(rough, rendered).campaign) == 200 * 15
+    assert rendered_frames(load(paper, rendered).campaign) == 300 / 0.01
+    assert FRAME_S >= 10 * 0.005  # ten times the bench's frame

@@ -45,6 +45,14 @@ def field_range(c: Campaign, path: str) -> tuple[float, float]:
     return min(vals), max(vals)
 
 
+def values_flown(c: Campaign, path: str) -> list:
+    """Every value a scenario field takes in c's cases, where it is the base's, swept or a
+    choice of the draws (a numeric draw's values are not listed: see field_range)."""
+    vals = [get_path(c.base, path), *c.sweep.get(path, [])]
+    d = c.monte_carlo.params.get(path) if c.monte_carlo else None
+    return vals + list(getattr(d, "values", None) or [])
+
+
 def case_seed(campaign_seed: int, index: int) -> int:
     """The case's seed: SeedSequence(campaign_seed).spawn(...)[index], as a 64-bit integer."""
     ss = np.random.SeedSequence(campaign_seed, spawn_key=(index,))

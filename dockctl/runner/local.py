@@ -21,6 +21,7 @@ from typing import Any
 
 from dockctl import child
 from dockctl.campaign import Campaign, Cases, field_range
+from dockctl.campaign.cases import values_flown
 from dockctl.runner import batch, worker
 from dockctl.runner.batch import Batch, Calls, Done, Plan, Worker
 from dockctl.sim.timing import step_count
@@ -35,6 +36,7 @@ POLL_S = 0.2  # how often the scheduler looks for finished batches and stop requ
 DEADLINE_S = 120.0
 S_PER_STEP = 5e-4
 LAW_SLACK = 4.0
+FRAME_S = 0.05  # a rendered camera's frame, drawn and read: ten times its measured cost
 
 
 def batch_deadline(plan: Plan) -> Callable[[int], float]:
@@ -45,7 +47,20 @@ def batch_deadline(plan: Plan) -> Callable[[int], float]:
     c = plan.campaign
     case_steps = step_count(field_range(c, "time_limit_s")[1], field_range(c, "dt")[0])
     per_step = S_PER_STEP + LAW_SLACK * max(map(law_time, plugins_flown(c)), default=0.0)
-    return lambda n: DEADLINE_S + per_step * case_steps * n
+    per_case = per_step * case_steps + FRAME_S * rendered_frames(c)
+    return lambda n: DEADLINE_S + per_case * n
+
+
+def rendered_frames(c: Campaign) -> float:
+    """The most frames a case of c's may draw with the rendered camera (0 if none renders):
+    one a frame period of its longest time limit, a frame a step where the rate is none."""
+    if "rendered" not in values_flown(c, "camera.model"):
+        return 0.0
+    t = field_range(c, "time_limit_s")[1]
+    rates = [r for r in values_flown(c, "camera.frame_rate_hz") if r is not None]
+    every_step = len(rates) < len(values_flown(c, "camera.frame_rate_hz"))
+    fastest = 1.0 / field_range(c, "dt")[0] if every_step else max(rates)
+    return t * fastest
 
 
 class _Worker:
