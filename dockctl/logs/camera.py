@@ -20,26 +20,30 @@ _CLEAR = {"r": 0.0, "g": 0.0, "b": 0.0, "a": 0.0}
 _BLACK = {"r": 0.0, "g": 0.0, "b": 0.0, "a": 0.6}
 
 
+def _points(ts: dict, kind: int, pts: list, fill: dict, thickness: float, extra: dict) -> dict:
+    """A PointsAnnotation: LINE_LOOP (2) or POINTS (1), green."""
+    return {
+        "timestamp": ts,
+        "type": kind,
+        "points": pts,
+        "outline_color": _GREEN,
+        "outline_colors": [],
+        "fill_color": fill,
+        "thickness": thickness,
+        **extra,
+    }
+
+
 def annotations(ts: dict, found: list, ros: bool = False) -> dict:
     """The ImageAnnotations of one frame's detections (id, corners (4, 2) in OpenCV's
-    pixel coordinates), in Foxglove's, whose origin is the top-left pixel's corner (x + 1/2);
-    ros: the ROS 2 form's fields (every annotation's metadata, the message's stamp)."""
+    pixel coordinates), in Foxglove's, whose origin is the top-left pixel's corner (x + 1/2):
+    each marker's outline and id, and its first corner (its orientation) marked; ros: the
+    ROS 2 form's fields (every annotation's metadata, the message's stamp)."""
     extra = {"metadata": []} if ros else {}
     outlines, texts, firsts = [], [], []
     for mid, quad in found:
         pts = [{"x": float(x) + 0.5, "y": float(y) + 0.5} for x, y in np.asarray(quad)]
-        outlines.append(
-            {
-                "timestamp": ts,
-                "type": 2,  # LINE_LOOP
-                "points": pts,
-                "outline_color": _GREEN,
-                "outline_colors": [],
-                "fill_color": _CLEAR,
-                "thickness": 2.0,
-                **extra,
-            }
-        )
+        outlines.append(_points(ts, 2, pts, _CLEAR, 2.0, extra))
         firsts.append(pts[0])
         texts.append(
             {
@@ -53,18 +57,7 @@ def annotations(ts: dict, found: list, ros: bool = False) -> dict:
             }
         )
     if firsts:
-        outlines.append(
-            {
-                "timestamp": ts,
-                "type": 1,  # POINTS: each marker's first corner, its orientation
-                "points": firsts,
-                "outline_color": _GREEN,
-                "outline_colors": [],
-                "fill_color": _GREEN,
-                "thickness": 6.0,
-                **extra,
-            }
-        )
+        outlines.append(_points(ts, 1, firsts, _GREEN, 6.0, extra))
     doc = {"circles": [], "points": outlines, "texts": texts}
     return {"timestamp": ts, **doc, "metadata": []} if ros else doc
 

@@ -56,11 +56,9 @@ def rendered_frames(c: Campaign) -> float:
     one a frame period of its longest time limit, a frame a step where the rate is none."""
     if "rendered" not in values_flown(c, "camera.model"):
         return 0.0
-    t = field_range(c, "time_limit_s")[1]
-    rates = [r for r in values_flown(c, "camera.frame_rate_hz") if r is not None]
-    every_step = len(rates) < len(values_flown(c, "camera.frame_rate_hz"))
-    fastest = 1.0 / field_range(c, "dt")[0] if every_step else max(rates)
-    return t * fastest
+    rates = values_flown(c, "camera.frame_rate_hz")
+    fastest = 1.0 / field_range(c, "dt")[0] if None in rates else max(rates)
+    return field_range(c, "time_limit_s")[1] * fastest
 
 
 class _Worker:

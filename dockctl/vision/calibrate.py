@@ -15,6 +15,7 @@ campaign's lamp (`table`); then the pixel noise sigma_px that makes the point mo
 
 from __future__ import annotations
 
+import itertools
 import math
 from dataclasses import dataclass
 
@@ -69,32 +70,29 @@ def observe(pattern: MarkerLayout, render: Render, cam: Camera, frames: int) -> 
     detector = Detector(pattern.family, table[:, 0])
     rows, C, side, found, err2, gain = [], [], [], [], [], []
     seed = 0
-    for lamp in GRID["lamp"]:
-        for c in GRID["attenuation_per_m"]:
-            values = render.model_copy(update={"lamp": lamp}).optics(c, pattern)
-            renderer = Renderer(cam, Optics(*values), table, pattern.family)
-            for h in GRID["height_m"]:
-                for off in GRID["offset_m"]:
-                    for tilt in GRID["tilt_rad"]:
-                        R = np.empty((3, 3))
-                        rot_zyx(tilt, 0.5 * tilt, HEADING, R)
-                        d = np.array([-off, -0.5 * off, h])
-                        uv, r, inside = projections(cam, R, d, corners)
-                        for _ in range(frames):
-                            got, hit, _ = detector.points(renderer.frame(R, d, 0 * d, 0 * d, seed))
-                            seed += 1
-                            for m in range(len(table)):
-                                k = slice(4 * m, 4 * m + 4)
-                                if not inside[k].all():
-                                    continue
-                                quad = uv[k]
-                                rows.append((h, off, tilt, c, lamp))
-                                C.append(math.exp(-c * r[4 * m]))
-                                side.append(np.mean(np.hypot(*(np.roll(quad, -1, 0) - quad).T)))
-                                found.append(bool(hit[4 * m]))
-                                if hit[4 * m]:
-                                    err2 += list(np.sum((got[k] - quad) ** 2, axis=1))
-                                    gain += [math.exp(c * rr) for rr in r[k]]
+    for lamp, c in itertools.product(GRID["lamp"], GRID["attenuation_per_m"]):
+        values = render.model_copy(update={"lamp": lamp}).optics(c, pattern)
+        renderer = Renderer(cam, Optics(*values), table, pattern.family)
+        poses = itertools.product(GRID["height_m"], GRID["offset_m"], GRID["tilt_rad"])
+        for h, off, tilt in poses:
+            R = np.empty((3, 3))
+            rot_zyx(tilt, 0.5 * tilt, HEADING, R)
+            d = np.array([-off, -0.5 * off, h])
+            uv, r, inside = projections(cam, R, d, corners)
+            seen = [(m, slice(4 * m, 4 * m + 4)) for m in range(len(table))]
+            seen = [(m, k) for m, k in seen if inside[k].all()]
+            for _ in range(frames):
+                got, hit, _ = detector.points(renderer.frame(R, d, 0 * d, 0 * d, seed))
+                seed += 1
+                for m, k in seen:
+                    quad = uv[k]
+                    rows.append((h, off, tilt, c, lamp))
+                    C.append(math.exp(-c * r[4 * m]))
+                    side.append(np.mean(np.hypot(*(np.roll(quad, -1, 0) - quad).T)))
+                    found.append(bool(hit[4 * m]))
+                    if hit[4 * m]:
+                        err2 += list(np.sum((got[k] - quad) ** 2, axis=1))
+                        gain += [math.exp(c * rr) for rr in r[k]]
     return Observations(
         np.array(rows), np.array(C), np.array(side), np.array(found), np.array(err2), np.array(gain)
     )
