@@ -122,7 +122,10 @@ def test_a_vehicle_file_is_found_beside_the_campaign_and_validated_like_one(tmp_
         == f"{tmp_path / 'vehicles' / 'list.yaml'}:1:1: a vehicle file must be a mapping of keys"
     )
     g = write(tmp_path, "name: v\nbase:\n  vehicle: {file: home_j}\n", "g.yaml")
-    assert refused(g) == f"{g}:3:19: base.vehicle.file: no such vehicle file (shipped: home_i)"
+    assert (
+        refused(g)
+        == f"{g}:3:19: base.vehicle.file: no such vehicle file (shipped: bluerov2_heavy, home_i, rexrov2)"
+    )
     _vehicle(tmp_path / "vehicles", "mine.yaml")
     sweep = (
         "name: v\nbase: {time_limit_s: 5}\nsweep: {vehicle.file: [home_i, vehicles/mine.yaml]}\n"
@@ -186,7 +189,7 @@ def test_dockctl_vehicle_prints_what_the_file_implies():
         ),
         (
             ("damping: [8.0,", "damping: [-8.0,"),
-            ":20:11: damping[0]: must be positive, not -8",
+            ":20:11: damping[0]: must not be negative, not -8",
         ),
     ],
 )

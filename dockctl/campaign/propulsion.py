@@ -53,6 +53,14 @@ class Propulsion(_Model):
     time_constant_s: float = Field(
         0.0, ge=0, le=10, description="First-order time constant of every thruster (0: none) [s]."
     )
+    supply_voltage_v: float | None = Field(
+        None,
+        gt=0,
+        le=1000,
+        description="The thrusters' supply voltage, where the vehicle file gives a thrust "
+        "curve: the thrust delivered scales with its limits at this voltage, the allocation "
+        "clipping at the rated voltage's (null: the rated voltage) [V].",
+    )
     deadband_fraction: float = Field(
         0.0,
         ge=0,

@@ -28,6 +28,7 @@ QUIET_WHEN_DEFAULT = (
     "site",
     "control.touchdown_gate",
     "control.weak_current_smoothing_s",
+    "propulsion.supply_voltage_v",
     "camera.model",
     "camera.render",
     "camera.pattern.markers",

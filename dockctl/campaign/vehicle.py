@@ -13,7 +13,14 @@ import functools
 from pathlib import Path
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+from pydantic import (
+    BaseModel,
+    ConfigDict,
+    Field,
+    ValidationError,
+    model_serializer,
+    model_validator,
+)
 
 from dockctl.campaign import yamlsrc
 from dockctl.campaign.base import Floats
@@ -22,6 +29,7 @@ from dockctl.campaign.propulsion import Thruster, layout_problem
 from dockctl.errors import ScenarioError
 from dockctl.limits import MAX_THRUSTERS, G
 
+QUIET_WHEN_DEFAULT = ("z_b_m", "damping_quadratic", "thrust_curve")
 SHIPPED = Path(__file__).resolve().parent.parent / "vehicles"
 DEFAULT = "home_i"
 
@@ -37,16 +45,57 @@ class Bounds(BaseModel):
     tau_r: float = Field(gt=0, le=1e5, description="Yaw moment [N m].")
 
 
+class ThrustCurve(BaseModel):
+    """The thrusters' published limits against their supply voltage (model.md sec. 2.2): the
+    most thrust forward and in reverse at each voltage of the table, linear between them. The
+    allocation clips at the rated voltage's limits; the thrust delivered scales with the
+    supply's, direction by direction."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True, strict=True)
+
+    name: str = Field(min_length=1, max_length=100, description="The thruster's name.")
+    source: str = Field(min_length=1, description="Where its curve comes from.")
+    voltage_v: list[float] = Field(min_length=1, max_length=16, description="Voltages [V].")
+    forward_n: list[float] = Field(min_length=1, max_length=16, description="Forward limit [N].")
+    reverse_n: list[float] = Field(min_length=1, max_length=16, description="Reverse limit [N].")
+    rated_voltage_v: float = Field(gt=0, le=1000, description="The allocation's voltage [V].")
+
+    @model_validator(mode="after")
+    def _a_table(self) -> ThrustCurve:
+        n = len(self.voltage_v)
+        for name in ("forward_n", "reverse_n"):
+            if len(values := getattr(self, name)) != n:
+                raise ValueError(f"{name}: {len(values)} values for {n} voltages")
+            if min(values) <= 0:
+                raise ValueError(f"{name}: every limit must be positive")
+        if any(b <= a for a, b in zip(self.voltage_v, self.voltage_v[1:], strict=False)):
+            raise ValueError("voltage_v: must increase")
+        if not self.voltage_v[0] <= self.rated_voltage_v <= self.voltage_v[-1]:
+            raise ValueError(f"rated_voltage_v: {self.rated_voltage_v:g} V is outside the table")
+        return self
+
+    def limits(self, volts: float) -> tuple[float, float]:
+        """The forward and reverse limits at a supply of volts (the table's end beyond it)."""
+        v = self.voltage_v
+        return float(np.interp(volts, v, self.forward_n)), float(
+            np.interp(volts, v, self.reverse_n)
+        )
+
+
 class VehicleModel(BaseModel):
     """A vehicle of model.md sec. 2: M_RB from mass, z_g and the inertia's diagonal (the centre
-    of gravity on the z axis below the centre of buoyancy, W = B), M_A, a linear damping."""
+    of gravity on the z axis, W = B), M_A, a linear and a quadratic damping, the centre of
+    buoyancy on the z axis above the centre of gravity."""
 
     model_config = ConfigDict(extra="forbid", frozen=True, strict=True)
 
     name: str = Field(min_length=1, max_length=100, description="The vehicle's name.")
     source: str = Field(min_length=1, description="Where its numbers come from.")
     mass_kg: float = Field(gt=0, le=1e5, description="Mass m [kg].")
-    z_g_m: float = Field(gt=0, le=10, description="Centre of gravity below the CO [m].")
+    z_g_m: float = Field(ge=0, le=10, description="Centre of gravity below the CO [m].")
+    z_b_m: float = Field(
+        0.0, ge=-10, le=10, description="Centre of buoyancy below the CO (negative: above) [m]."
+    )
     inertia_kgm2: Floats(3) = Field(  # type: ignore[valid-type]
         description="I_x, I_y, I_z [kg m^2]."
     )
@@ -56,10 +105,28 @@ class VehicleModel(BaseModel):
     damping: Floats(6) = Field(  # type: ignore[valid-type]
         description="Diagonal of the linear damping D [N s/m, N m s/rad]."
     )
+    damping_quadratic: Floats(6) = Field(  # type: ignore[valid-type]
+        (0.0,) * 6,
+        description="Diagonal of the quadratic damping D_q, D_q |nu| nu [N s^2/m^2, N m s^2].",
+    )
+    thrust_curve: ThrustCurve | None = Field(
+        None,
+        description="The thrusters' limits against voltage (null: each thruster's own limits).",
+    )
     bounds: Bounds = Field(description="Generalised force bounds.")
     thrusters: list[Thruster] = Field(
         min_length=1, max_length=MAX_THRUSTERS, description="The thruster layout."
     )
+
+    @model_serializer(mode="wrap")
+    def _quiet_new_fields(self, handler):
+        """The fields added since runs were first hashed (runner.state) are left out of a dump
+        while at their defaults: HOME-I's file hashes as it did before them."""
+        doc = handler(self)
+        for name in QUIET_WHEN_DEFAULT:
+            if getattr(self, name) == type(self).model_fields[name].default:
+                doc.pop(name, None)
+        return doc
 
     @model_validator(mode="after")
     def _physical(self) -> VehicleModel:
@@ -70,10 +137,16 @@ class VehicleModel(BaseModel):
                 f"added_mass: not symmetric (row {i} column {j} {M_A[i, j]:g}, row {j} "
                 f"column {i} {M_A[j, i]:g})"
             )
-        for name in ("inertia_kgm2", "damping"):  # damping at or below 0 would feed energy in
-            values = getattr(self, name)
-            if values[k := int(np.argmin(values))] <= 0:
-                raise ValueError(f"{name}[{k}]: must be positive, not {values[k]:g}")
+        if (least := min(self.inertia_kgm2)) <= 0:
+            k = self.inertia_kgm2.index(least)
+            raise ValueError(f"inertia_kgm2[{k}]: must be positive, not {least:g}")
+        if problem := _dissipation_problem(self.damping, self.damping_quadratic):
+            raise ValueError(problem)
+        if self.z_g_m <= self.z_b_m:  # restoring (z_g - z_b) W: a top-heavy vehicle capsizes
+            raise ValueError(
+                f"z_g_m: the centre of gravity ({self.z_g_m:g} m) must lie below the centre of "
+                f"buoyancy (z_b_m {self.z_b_m:g} m) for the restoring moment to right it"
+            )
         # each part's kinetic energy is positive (so is then M_RB + M_A's): M_RB's needs each
         # inertia about the origin above m z_g^2 (the centre of gravity lies z_g below it)
         for field, name, M in (
@@ -87,7 +160,43 @@ class VehicleModel(BaseModel):
                 )
         if problem := layout_problem(self.thrusters):
             raise ValueError(problem)
+        if self.thrust_curve is not None:
+            for j, t in enumerate(self.thrusters):
+                if t.model_fields_set & {"max_forward_n", "max_reverse_n"}:
+                    raise ValueError(
+                        f"thrusters[{j}]: its limits are the thrust_curve's; give them there"
+                    )
         return self
+
+
+def _dissipation_problem(linear, quadratic) -> str | None:
+    """Why D nu + D_q |nu| nu does not take energy out on every axis, or None."""
+    for name, values in (("damping", linear), ("damping_quadratic", quadratic)):
+        if values[k := int(np.argmin(values))] < 0:  # negative damping would feed energy in
+            return f"{name}[{k}]: must not be negative, not {values[k]:g}"
+    for k, (d, dq) in enumerate(zip(linear, quadratic, strict=True)):
+        if d == 0 and dq == 0:
+            return f"damping[{k}]: axis {k} has neither linear nor quadratic damping"
+    return None
+
+
+def thruster_limits(v: VehicleModel) -> list[tuple[float, float | None]]:
+    """Each thruster's forward and reverse limits [N] the allocation clips at: its own, or its
+    thrust curve's at the rated voltage (a reverse limit not given: None, the propulsion
+    section's share of forward)."""
+    if v.thrust_curve is None:
+        return [(t.max_forward_n, t.max_reverse_n) for t in v.thrusters]
+    return [v.thrust_curve.limits(v.thrust_curve.rated_voltage_v)] * len(v.thrusters)
+
+
+def supply_gains(v: VehicleModel, supply_v):
+    """The thrust delivered at supply_v (a voltage, or each case's) over the allocation's,
+    forward and in reverse (1 and 1 without a thrust curve or a supply voltage)."""
+    c = v.thrust_curve
+    if c is None or supply_v is None:
+        return 1.0, 1.0
+    (f0, r0), V = c.limits(c.rated_voltage_v), c.voltage_v
+    return np.interp(supply_v, V, c.forward_n) / f0, np.interp(supply_v, V, c.reverse_n) / r0
 
 
 def rigid_body_mass(v: VehicleModel, mass_error: float = 0.0) -> np.ndarray:
@@ -113,9 +222,14 @@ def damping(v: VehicleModel, damping_error: float = 0.0) -> np.ndarray:
     return (1.0 + damping_error) * np.array(v.damping)
 
 
+def quadratic_damping(v: VehicleModel, damping_error: float = 0.0) -> np.ndarray:
+    """Diagonal of the quadratic damping D_q (6,), dispersed as D is."""
+    return (1.0 + damping_error) * np.array(v.damping_quadratic)
+
+
 def restoring_scale(v: VehicleModel, mass_error: float = 0.0) -> float:
-    """z_g W [N m], the scale of g(eta)'s moments (W = B = m g)."""
-    return v.z_g_m * (1.0 + mass_error) * v.mass_kg * G
+    """(z_g - z_b) W [N m], the scale of g(eta)'s moments (W = B = m g)."""
+    return (v.z_g_m - v.z_b_m) * (1.0 + mass_error) * v.mass_kg * G
 
 
 def campaign_vehicles(c) -> list[str]:

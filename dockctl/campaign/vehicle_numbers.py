@@ -10,7 +10,7 @@ vehicle by before flying it, from its model alone (model.md sec. 2; docs/robust.
   over their limits (a reverse limit not given is reverse_fraction of the forward one, the
   propulsion section's default);
 - the top speed of surge and heave and the top yaw rate at the ideal bounds and at the
-  thrusters' envelope, against the file's linear damping alone (tau / D).
+  thrusters' envelope, where the damping D u + D_q u |u| takes all of it.
 """
 
 from __future__ import annotations
@@ -21,7 +21,14 @@ from typing import Any
 import numpy as np
 
 from dockctl.campaign.propulsion import AXES, Propulsion, actuated
-from dockctl.campaign.vehicle import VehicleModel, damping, mass_matrix, restoring_scale
+from dockctl.campaign.vehicle import (
+    VehicleModel,
+    damping,
+    mass_matrix,
+    quadratic_damping,
+    restoring_scale,
+    thruster_limits,
+)
 
 _BOUNDS = {"surge": "tau_u", "heave": "tau_w", "roll": "tau_p", "yaw": "tau_r"}
 _ROWS = {"surge": 0, "heave": 2, "roll": 3, "yaw": 5}  # of M, D and tau
@@ -30,7 +37,7 @@ _REVERSE = Propulsion.model_fields["reverse_fraction"].default
 
 def derived(v: VehicleModel) -> dict[str, Any]:
     """The numbers of the module's docstring, by name."""
-    M, D, zgW = mass_matrix(v), damping(v), restoring_scale(v)
+    M, D, Dq, zgW = mass_matrix(v), damping(v), quadratic_damping(v), restoring_scale(v)
     periods = {
         axis: {
             "period_s": 2 * math.pi * math.sqrt(M[i, i] / zgW),
@@ -44,8 +51,11 @@ def derived(v: VehicleModel) -> dict[str, Any]:
         plus, minus = (_envelope(v, k, sign) for sign in (1.0, -1.0))
         entry = {"ideal_bound": ideal, "thrusters": [plus, minus]}
         if axis != "roll":  # roll is held by the restoring moment, not by damping alone
-            d = D[_ROWS[axis]]
-            entry["top_speed"] = {"ideal": ideal / d, "thrusters": [plus / d, minus / d]}
+            d, dq = D[_ROWS[axis]], Dq[_ROWS[axis]]
+            entry["top_speed"] = {
+                "ideal": top_speed(ideal, d, dq),
+                "thrusters": [top_speed(plus, d, dq), top_speed(minus, d, dq)],
+            }
         axes[axis] = entry
     return {
         "name": v.name,
@@ -56,6 +66,13 @@ def derived(v: VehicleModel) -> dict[str, Any]:
     }
 
 
+def top_speed(tau: float, d: float, dq: float) -> float:
+    """The speed u >= 0 at which d u + dq u^2 = tau."""
+    if dq == 0:
+        return tau / d
+    return (math.sqrt(d * d + 4.0 * dq * tau) - d) / (2.0 * dq)
+
+
 def _envelope(v: VehicleModel, k: int, sign: float) -> float:
     """The most of axis k (ACTUATED_ROWS order) the thrusters give alone, in direction sign."""
     from scipy.optimize import linprog  # a third of a second: only for this command
@@ -64,9 +81,7 @@ def _envelope(v: VehicleModel, k: int, sign: float) -> float:
     n = B.shape[1]
     e = np.zeros(4)
     e[k] = sign
-    bounds = [
-        (-(t.max_reverse_n or _REVERSE * t.max_forward_n), t.max_forward_n) for t in v.thrusters
-    ]
+    bounds = [(-(rev or _REVERSE * fwd), fwd) for fwd, rev in thruster_limits(v)]
     # variables: the thrusts f and the amount a; B f = a e, maximise a
     A_eq = np.hstack([B, -e[:, None]])
     cost = np.zeros(n + 1)

@@ -63,5 +63,5 @@ def lines(doc: dict[str, Any]) -> list[str]:
         else:
             row += "- (the restoring moment holds it)"
         out_.append(row.rstrip())
-    out_.append("top speeds against the file's linear damping alone (tau / D)")
+    out_.append("top speeds where the damping D u + D_q u |u| takes the whole force")
     return out_

@@ -35,6 +35,7 @@ class Known:
     M_RB: np.ndarray
     M_A: np.ndarray
     D: np.ndarray
+    Dq: np.ndarray
     M_nominal: np.ndarray
     D_nominal: np.ndarray
     theta_nominal: np.ndarray  # (12) of the nominal vehicle
@@ -51,7 +52,8 @@ class Known:
         u_crit = math.sqrt(restoring_scale(vm) / (M[2, 2] - M[0, 0]))
         theta, theta_v = true_predock_theta(M, D), true_docking_theta(M, D)
         B, pinv = allocation_matrix(vm.thrusters), np.linalg.pinv(actuated(vm.thrusters))
-        return cls(M_RB, M_A, np.array(vm.damping), M, D, theta, theta_v, u_crit, B, pinv)
+        Dq = np.array(vm.damping_quadratic)
+        return cls(M_RB, M_A, np.array(vm.damping), Dq, M, D, theta, theta_v, u_crit, B, pinv)
 
 
 _VEHICLES: dict[int, tuple[VehicleModel, Known]] = {}  # by the vehicle file's model

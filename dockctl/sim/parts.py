@@ -14,7 +14,7 @@ from dockctl.campaign import faults, markers
 from dockctl.campaign.camera import focal_length, pattern_points
 from dockctl.campaign.propulsion import actuated, allocation_matrix
 from dockctl.campaign.scenario import Scenario
-from dockctl.campaign.vehicle import restoring_scale
+from dockctl.campaign.vehicle import restoring_scale, supply_gains, thruster_limits
 from dockctl.campaign.waves import platform_depth, water_depth
 from dockctl.limits import DOCKING_PARAMS, PREDOCK_PARAMS
 from dockctl.sim.core.layout import NAV_MODES, PLUGIN, PMAX, STEP_MODES, VARIANTS
@@ -142,6 +142,7 @@ def _plant(c: np.void, s: Scenario) -> None:
     M = _scaled(v.mass_error, known.M_RB) + _scaled(v.added_mass_error, known.M_A)  # sec. 2
     c["M"], c["M_inv"] = M, np.linalg.inv(M)
     c["D"] = _scaled(v.damping_error, known.D)
+    c["Dq"] = _scaled(v.damping_error, known.Dq)
     c["zg_W"] = restoring_scale(vm, v.mass_error)
     c["tau_max"] = [getattr(vm.bounds, a) for a in ACTUATORS]
     c["m_zg"] = vm.mass_kg * vm.z_g_m  # the nominal's: the law knows no dispersion
@@ -181,11 +182,13 @@ def _thrusters(c: np.void, s: Scenario) -> None:
     own = p.thrusters is not None  # a layout of the scenario's own, not the vehicle file's
     c["thr_B"][..., :n] = allocation_matrix(layout) if own else known.B
     c["thr_pinv"][..., :n, :] = np.linalg.pinv(actuated(layout)) if own else known.B_pinv
-    for j, t in enumerate(layout):
-        c["thr_fwd"][..., j] = t.max_forward_n
-        c["thr_rev"][..., j] = t.max_reverse_n or p.reverse_fraction * t.max_forward_n
-        c["thr_deadband"][..., j] = p.deadband_fraction * t.max_forward_n
+    limits = [(t.max_forward_n, t.max_reverse_n) for t in layout] if own else thruster_limits(vm)
+    for j, (t, (fwd, rev)) in enumerate(zip(layout, limits, strict=True)):
+        c["thr_fwd"][..., j] = fwd
+        c["thr_rev"][..., j] = rev or p.reverse_fraction * fwd
+        c["thr_deadband"][..., j] = p.deadband_fraction * fwd
         c["thr_eff"][..., j] = t.efficiency
+    c["thr_supply"] = stacked(*((1.0, 1.0) if own else supply_gains(vm, p.supply_voltage_v)))
     c["thr_tau"] = p.time_constant_s
     fault = faults.window(s.faults, "thruster")
     c["fault_thr"] = -1 if fault is None else s.faults.thruster.thruster - 1

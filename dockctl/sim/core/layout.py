@@ -72,6 +72,7 @@ CONSTANTS = np.dtype(
         ("M", "f8", (6, 6)),  # total mass M_RB + M_A
         ("M_inv", "f8", (6, 6)),
         ("D", "f8", (6,)),  # diagonal linear damping
+        ("Dq", "f8", (6,)),  # diagonal quadratic damping, D_q |nu| nu
         ("zg_W", "f8"),  # z_g W [N m]
         ("tau_max", "f8", (4,)),  # |tau_u|, |tau_w|, |tau_p|, |tau_r| bounds [N, N m]
         ("m_zg", "f8"),  # m z_g of the nominal vehicle, known to the step-2 law [kg m]
@@ -88,6 +89,7 @@ CONSTANTS = np.dtype(
         ("thr_rev", "f8", (MAX_THRUSTERS,)),
         ("thr_deadband", "f8", (MAX_THRUSTERS,)),  # [N]
         ("thr_eff", "f8", (MAX_THRUSTERS,)),
+        ("thr_supply", "f8", (2,)),  # thrust at the supply voltage over the rated, fwd and rev
         ("thr_tau", "f8"),  # first-order time constant [s], 0 for none
         ("fault_thr", "i8"),  # the thruster a fault weakens (from 0), -1 for none
         ("fault_eff", "f8"),  # its efficiency during the fault

@@ -2,7 +2,7 @@
 
 State x = [eta, nu_r] (12,): eta = [x, y, z, phi, theta, psi] (NED, ZYX Euler angles),
 nu_r = [u_r, v_r, w, p, q, r] relative to the water, in the body frame. c is the case's
-constants record (core.layout.CONSTANTS): M, M_inv, D, zg_W; v_c the current at the vehicle
+constants record (core.layout.CONSTANTS): M, M_inv, D, Dq, zg_W; v_c the current at the vehicle
 (NED), held over a step (model.md sec. 2.1).
 """
 
@@ -45,7 +45,8 @@ def coriolis(M: np.ndarray, nu: np.ndarray, out: np.ndarray) -> None:
 def rhs(x: np.ndarray, tau: np.ndarray, v_c: np.ndarray, c, out: np.ndarray) -> None:
     """out = x_dot for state x and applied tau (6,):
 
-    eta_dot = J(eta) (nu_r + nu_c);  M nu_r_dot + C(nu_r) nu_r + D nu_r + g(eta) = tau.
+    eta_dot = J(eta) (nu_r + nu_c);  M nu_r_dot + C(nu_r) nu_r + D(nu_r) nu_r + g(eta) = tau,
+    D(nu_r) = D + D_q |nu_r|.
     """
     cf, sf = math.cos(x[3]), math.sin(x[3])
     ct, st = math.cos(x[4]), math.sin(x[4])
@@ -66,6 +67,8 @@ def rhs(x: np.ndarray, tau: np.ndarray, v_c: np.ndarray, c, out: np.ndarray) -> 
     coriolis(c.M, nu, force)
     for i in range(6):
         force[i] = tau[i] - force[i] - c.D[i] * nu[i]
+        if c.Dq[i] != 0.0:  # HOME-I's is zero: its sums stay those without the term
+            force[i] -= c.Dq[i] * abs(nu[i]) * nu[i]
     # g(eta) = [0, 0, 0, z_g W cos(theta) sin(phi), z_g W sin(theta), 0]
     force[3] -= c.zg_W * ct * sf
     force[4] -= c.zg_W * st

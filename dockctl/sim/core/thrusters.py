@@ -41,6 +41,13 @@ def efficiency(c, s, j: int) -> float:
 
 
 @njit
+def supplied(c, thrust: float) -> float:
+    """The thrust delivered at the supply voltage, for thrust allocated at the rated one
+    (the curve's limits scale direction by direction; 1 and 1 without a curve)."""
+    return thrust * (c.thr_supply[0] if thrust >= 0.0 else c.thr_supply[1])
+
+
+@njit
 def allocate(c, s, sig, tau6: np.ndarray) -> None:
     """Thrusts for sig.tau_cmd (surge, heave, roll, yaw): the rotational axes first (roll
     keeps the camera on the target and a tilted touchdown fails; yaw holds the heading into
@@ -72,7 +79,7 @@ def allocate(c, s, sig, tau6: np.ndarray) -> None:
     for i in range(6):
         tau6[i] = 0.0
         for j in range(n):
-            tau6[i] += c.thr_B[i, j] * efficiency(c, s, j) * s.thrust[j]
+            tau6[i] += c.thr_B[i, j] * efficiency(c, s, j) * supplied(c, s.thrust[j])
     for i in range(4):
         met = 0.0  # what the limited allocation asks of this axis, before lag and deadband
         for j in range(n):
