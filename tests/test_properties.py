@@ -23,12 +23,14 @@ SCHEMA = campaign.Campaign.model_json_schema()
 VALIDATOR = jsonschema.validators.validator_for(SCHEMA)(SCHEMA)
 
 NUMERIC = {  # a scheduled thruster fault also needs thrusters, a site's depth room for the DP
-    # plane, a wave height its period (schema.BEYOND): not drawn here
+    # plane, a wave height its period, R17's gains a vehicle that holds (schema.BEYOND): not
+    # drawn here
     p: leaf
     for p, leaf in campaign.SCENARIO_LEAVES.items()
     if leaf.numeric
     and None not in leaf.bounds[:2]
     and p not in ("camera.frame_rate_hz", "site.depth_m", "waves.significant_height_m")
+    and p not in ("control.k_sway", "control.k_pitch", "control.k_pitch_rate")
     and not p.startswith("faults.thruster.")
 }
 

@@ -52,6 +52,14 @@ class Control(_Model):
         "by its own model; a controller not given here flies with its defaults).",
     )
 
+    gains: Literal["explicit", "auto"] = Field(
+        "explicit",
+        description="explicit: every gain as given; auto: the gains given (HOME-I's tuned "
+        "design, by default) scaled to the vehicle file's inertia, restoring moment and thrust "
+        "envelope, loop by loop, and the initial estimates with them (docs/robust.md, 'Gains "
+        "that follow the vehicle'; on HOME-I the identity).",
+    )
+
     @field_validator("variant")
     @classmethod
     def _installed(cls, v: str) -> str:
@@ -221,6 +229,31 @@ class Control(_Model):
         "weak (below twice success.min_current_mps), its speed and direction are the laws' "
         "and the switch's, so that the waves' orbital flow does not spin the heading round "
         "(0: the estimate itself) [s].",
+    )
+    k_pitch: float = Field(
+        0.0,
+        ge=0,
+        le=1e6,
+        description="R17: pitch hold stiffness, tau_q = -k theta - k_pitch_rate q, for a vehicle "
+        "file with a pitch bound (bounds.tau_q), in either variant (0: none; with gains: auto, "
+        "derived from the vehicle) [N m/rad].",
+    )
+    k_pitch_rate: float = Field(
+        0.0, ge=0, le=1e6, description="R17: pitch hold damping [N m s/rad]."
+    )
+    k_sway: float = Field(
+        0.0,
+        ge=0,
+        le=1e6,
+        description="R17: sway damping by the thrusters, tau_v = -k v_r, for a vehicle file "
+        "with a sway bound (bounds.tau_v; 0: none; auto: from the vehicle) [N s/m].",
+    )
+    k_sway_offset: float = Field(
+        0.0,
+        ge=0,
+        le=10,
+        description="R17: in step 2 the sway damping tracks k e_y, at most 0.1 m/s, onto the "
+        "target across the heading (0: damping only) [1/s].",
     )
     current_estimate: Literal["observer", "filter"] = Field(
         "observer",

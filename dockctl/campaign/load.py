@@ -122,7 +122,7 @@ def from_source(src: yamlsrc.Source, text: str, problems: Sequence[str] = ()) ->
             _in_file_order(validation_problems(exc, src, root=Campaign) + problems, src)
         ) from None
     problems += _check_values(campaign, src) + _vehicle_problems(src)
-    problems += [] if problems else _fault_problems(campaign, src)
+    problems += [] if problems else _fault_problems(campaign, src) + _held_problems(campaign, src)
     problems += _sobol_problems(campaign, src)
     problems += _until_problems(campaign, src)
     if problems:
@@ -216,6 +216,18 @@ def _fault_problems(c: Campaign, src: yamlsrc.Source) -> list[str]:
         return []
     where = ("base", "faults", "thruster", "thruster")
     return [src.locate(where, f"no thruster {base.faults.thruster.thruster} in a layout of {n}")]
+
+
+def _held_problems(c: Campaign, src: yamlsrc.Source) -> list[str]:
+    """R17's gains hold an axis only where the base's vehicle file bounds it (bounds.tau_v,
+    bounds.tau_q): a gain without one would hold nothing, silently."""
+    base, out = c.base, []
+    bounds = vehicle.vehicle_model(base.vehicle.file).bounds
+    for field, bound in (("k_sway", "tau_v"), ("k_pitch", "tau_q"), ("k_pitch_rate", "tau_q")):
+        if getattr(base.control, field) > 0 and getattr(bounds, bound) is None:
+            why = f"the vehicle file gives no bounds.{bound}, so its thrusters hold nothing"
+            out.append(src.locate(("base", "control", field), why))
+    return out
 
 
 def check_draws(c: Campaign, src: yamlsrc.Source) -> None:

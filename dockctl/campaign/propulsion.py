@@ -84,14 +84,14 @@ def layout_problem(thrusters: list[Thruster]) -> str | None:
     B = actuated(thrusters)
     # below rank 4 some axis lies outside the thrusts' span (were every axis within it, the
     # span would be all four)
-    missing = [name for name, e in zip(AXES, np.eye(4), strict=True) if not _reaches(B, e)]
+    missing = [name for name, e in zip(AXES, np.eye(4), strict=True) if not reaches(B, e)]
     return f"thrusters: the layout cannot produce {' or '.join(missing)}" if missing else None
 
 
 AXES = ("surge", "heave", "roll", "yaw")  # the laws' axes, ACTUATED_ROWS of tau
 
 
-def _reaches(B: np.ndarray, e: np.ndarray) -> bool:
+def reaches(B: np.ndarray, e: np.ndarray) -> bool:
     """Whether some thrusts give the generalised force e (B f = e, to round-off)."""
     f = np.linalg.lstsq(B, e, rcond=None)[0]
     return bool(np.abs(B @ f - e).max() < 1e-9)

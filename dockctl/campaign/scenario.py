@@ -24,15 +24,10 @@ from dockctl.limits import DOCKING_PARAMS, PREDOCK_PARAMS, USBL_MAX_DELAY_STEPS
 
 # the fields added since campaigns were first hashed, which a dump leaves out at their defaults
 QUIET_WHEN_DEFAULT = (
-    "waves",
-    "site",
-    "control.touchdown_gate",
-    "control.weak_current_smoothing_s",
-    "propulsion.supply_voltage_v",
-    "camera.model",
-    "camera.render",
-    "camera.pattern.markers",
-    "camera.detection.calibration",
+    *("waves", "site", "control.touchdown_gate", "control.weak_current_smoothing_s"),
+    *("camera.model", "camera.render", "camera.pattern.markers", "camera.detection.calibration"),
+    *("propulsion.supply_voltage_v", "control.gains", "control.k_pitch", "control.k_pitch_rate"),
+    *("control.k_sway", "control.k_sway_offset"),
 )
 MAX_STEPS = 10**9  # control steps of one case at most: an hour at dt = 3.6 us, days of compute
 

@@ -35,6 +35,7 @@ BEYOND = (
     "site.depth_m putting the DP plane at least 1 m below the surface",
     "waves.significant_height_m with a peak_period_s or a sea_state",
     "camera.pattern.markers naming a shipped pattern; camera.model: rendered with one, and OpenCV",
+    "control.k_sway, k_pitch and k_pitch_rate only for a vehicle file with bounds.tau_v, tau_q",
 )
 
 

@@ -10,6 +10,7 @@ reads the numbers through `vehicle_model`, cached by path.
 from __future__ import annotations
 
 import functools
+import math
 from pathlib import Path
 
 import numpy as np
@@ -25,7 +26,7 @@ from pydantic import (
 from dockctl.campaign import yamlsrc
 from dockctl.campaign.base import Floats
 from dockctl.campaign.located import validation_problems
-from dockctl.campaign.propulsion import Thruster, layout_problem
+from dockctl.campaign.propulsion import Thruster, allocation_matrix, layout_problem, reaches
 from dockctl.errors import ScenarioError
 from dockctl.limits import MAX_THRUSTERS, G
 
@@ -43,6 +44,32 @@ class Bounds(BaseModel):
     tau_w: float = Field(gt=0, le=1e5, description="Heave force [N].")
     tau_p: float = Field(gt=0, le=1e5, description="Roll moment [N m].")
     tau_r: float = Field(gt=0, le=1e5, description="Yaw moment [N m].")
+    tau_v: float | None = Field(
+        None,
+        gt=0,
+        le=1e5,
+        description="Sway force, for a vehicle whose thrusters can damp its sway (R17; null: "
+        "they cannot, and sway is the water's to damp) [N].",
+    )
+    tau_q: float | None = Field(
+        None,
+        gt=0,
+        le=1e5,
+        description="Pitch moment, for a vehicle that can hold its pitch (R17; null: it cannot; "
+        "its pitch is the restoring moment's) [N m].",
+    )
+
+    @model_serializer(mode="wrap")
+    def _quiet_held(self, handler):
+        """Bounds added since runs were first hashed: left out while null (runner.state)."""
+        doc = handler(self)
+        for name in HELD:
+            if getattr(self, name) is None:
+                doc.pop(name, None)
+        return doc
+
+
+HELD = {"tau_v": 1, "tau_q": 4}  # R17's axes, by their row of the generalised force
 
 
 class ThrustCurve(BaseModel):
@@ -160,6 +187,11 @@ class VehicleModel(BaseModel):
                 )
         if problem := layout_problem(self.thrusters):
             raise ValueError(problem)
+        for name, row in HELD.items():
+            if getattr(self.bounds, name) is not None and not reaches(
+                allocation_matrix(self.thrusters), np.eye(6)[row]
+            ):
+                raise ValueError(f"bounds: {name} is given but the thrusters cannot produce it")
         if self.thrust_curve is not None:
             for j, t in enumerate(self.thrusters):
                 if t.model_fields_set & {"max_forward_n", "max_reverse_n"}:
@@ -178,6 +210,11 @@ def _dissipation_problem(linear, quadratic) -> str | None:
         if d == 0 and dq == 0:
             return f"damping[{k}]: axis {k} has neither linear nor quadratic damping"
     return None
+
+
+def held_rows(v: VehicleModel) -> list[int]:
+    """The rows of the generalised force R17 holds beside the laws' four (sway, pitch)."""
+    return [row for name, row in HELD.items() if getattr(v.bounds, name) is not None]
 
 
 def thruster_limits(v: VehicleModel) -> list[tuple[float, float | None]]:
@@ -225,6 +262,11 @@ def damping(v: VehicleModel, damping_error: float = 0.0) -> np.ndarray:
 def quadratic_damping(v: VehicleModel, damping_error: float = 0.0) -> np.ndarray:
     """Diagonal of the quadratic damping D_q (6,), dispersed as D is."""
     return (1.0 + damping_error) * np.array(v.damping_quadratic)
+
+
+def top_speed(tau: float, d: float, dq: float) -> float:
+    """The speed u >= 0 at which d u + dq u^2 = tau."""
+    return tau / d if dq == 0 else (math.sqrt(d * d + 4.0 * dq * tau) - d) / (2.0 * dq)
 
 
 def restoring_scale(v: VehicleModel, mass_error: float = 0.0) -> float:

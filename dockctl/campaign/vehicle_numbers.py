@@ -28,6 +28,7 @@ from dockctl.campaign.vehicle import (
     quadratic_damping,
     restoring_scale,
     thruster_limits,
+    top_speed,
 )
 
 _BOUNDS = {"surge": "tau_u", "heave": "tau_w", "roll": "tau_p", "yaw": "tau_r"}
@@ -64,13 +65,6 @@ def derived(v: VehicleModel) -> dict[str, Any]:
         "natural": periods,
         "axes": axes,
     }
-
-
-def top_speed(tau: float, d: float, dq: float) -> float:
-    """The speed u >= 0 at which d u + dq u^2 = tau."""
-    if dq == 0:
-        return tau / d
-    return (math.sqrt(d * d + 4.0 * dq * tau) - d) / (2.0 * dq)
 
 
 def _envelope(v: VehicleModel, k: int, sign: float) -> float:

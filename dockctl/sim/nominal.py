@@ -11,12 +11,14 @@ from dataclasses import dataclass
 import numpy as np
 
 from dockctl.campaign import controllers
-from dockctl.campaign.propulsion import actuated, allocation_matrix
+from dockctl.campaign.propulsion import ACTUATED_ROWS, actuated, allocation_matrix
 from dockctl.campaign.scenario import Scenario
 from dockctl.campaign.vehicle import (
+    HELD,
     VehicleModel,
     added_mass,
     damping,
+    held_rows,
     restoring_scale,
     rigid_body_mass,
     vehicle_model,
@@ -43,6 +45,7 @@ class Known:
     u_crit: float  # R1 of docs/robust.md, of the nominal vehicle
     B: np.ndarray
     B_pinv: np.ndarray
+    B_pinv_held: np.ndarray  # (n, 2): R17's sway and pitch columns (zero where not held)
 
     @classmethod
     def of(cls, vm: VehicleModel) -> Known:
@@ -52,8 +55,16 @@ class Known:
         u_crit = math.sqrt(restoring_scale(vm) / (M[2, 2] - M[0, 0]))
         theta, theta_v = true_predock_theta(M, D), true_docking_theta(M, D)
         B, pinv = allocation_matrix(vm.thrusters), np.linalg.pinv(actuated(vm.thrusters))
+        held = np.zeros((B.shape[1], 2))
+        if rows := held_rows(vm):  # R17 holds sway or pitch: those rows allocated too
+            rows = sorted([*ACTUATED_ROWS, *rows])
+            P = np.linalg.pinv(B[rows])
+            pinv = P[:, [rows.index(r) for r in ACTUATED_ROWS]]
+            for i, row in enumerate(HELD.values()):
+                held[:, i] = P[:, rows.index(row)] if row in rows else 0.0
         Dq = np.array(vm.damping_quadratic)
-        return cls(M_RB, M_A, np.array(vm.damping), Dq, M, D, theta, theta_v, u_crit, B, pinv)
+        D_lin = np.array(vm.damping)
+        return cls(M_RB, M_A, D_lin, Dq, M, D, theta, theta_v, u_crit, B, pinv, held)
 
 
 _VEHICLES: dict[int, tuple[VehicleModel, Known]] = {}  # by the vehicle file's model

@@ -10,25 +10,21 @@ import math
 
 import numpy as np
 
-from dockctl.campaign import faults, markers
-from dockctl.campaign.camera import focal_length, pattern_points
+from dockctl.campaign import faults
 from dockctl.campaign.propulsion import actuated, allocation_matrix
 from dockctl.campaign.scenario import Scenario
-from dockctl.campaign.vehicle import restoring_scale, supply_gains, thruster_limits
+from dockctl.campaign.vehicle import HELD, restoring_scale, supply_gains, thruster_limits
 from dockctl.campaign.waves import platform_depth, water_depth
 from dockctl.limits import DOCKING_PARAMS, PREDOCK_PARAMS
-from dockctl.sim.core.layout import NAV_MODES, PLUGIN, PMAX, STEP_MODES, VARIANTS
+from dockctl.sim import similarity
+from dockctl.sim.camera_parts import camera, outages
+from dockctl.sim.core.layout import NAV_MODES, PLUGIN, STEP_MODES, VARIANTS
 from dockctl.sim.core.vehicle import ACTUATORS, stacked, true_docking_theta, true_predock_theta
 from dockctl.sim.nominal import pack_plugin
 from dockctl.sim.nominal import vehicle as _vehicle
 from dockctl.sim.timing import every, record_every, step_count
 
 PAPER_INITIAL_CURRENT = (0.2, 0.2)  # v^_w(0) of the paper's step-1 run [m/s]
-
-
-@functools.lru_cache(maxsize=64)
-def _pattern(grid: int, span: float, nested_side: float) -> np.ndarray:
-    return pattern_points(grid, span, nested_side)
 
 
 @functools.lru_cache(maxsize=64)
@@ -99,24 +95,14 @@ def _navigation(c: np.void, s: Scenario) -> None:
     c["heading_bias_sigma"] = a.heading_bias_rad
     c["gyro_every"], c["gyro_sigma"] = every(nav.gyro.rate_hz, s.dt), nav.gyro.sigma_radps
     _, v = _vehicle(s.vehicle.file)
-    M, D = v.M_nominal, v.D_nominal  # the filter knows the nominal vehicle only
+    M, D, Dq = v.M_nominal, v.D, v.Dq  # the filter knows the nominal vehicle only
     c["nav_m"] = (M[0, 0], M[1, 1], M[2, 2])
-    c["nav_d"] = (D[0], D[1], D[2])
+    c["nav_d"], c["nav_dq"] = (D[0], D[1], D[2]), (Dq[0], Dq[1], Dq[2])
+    c["nav_quadratic"] = bool(Dq[:3].any())
     c["nav_q_current"] = nav.current_walk
     f = nav.filter  # its own tuning: the sensors' true noise above is drawn, not known
     c["kf_sigma"] = stacked(f.usbl_sigma_m, f.dvl_sigma_mps, f.depth_sigma_m)
     _failures(c, s)
-
-
-def _outages(out: np.ndarray, windows: list, s: Scenario, kind: str | None) -> int:
-    """A sensor's or the camera's outage windows into out, the fault of that kind (sec. 7.1)
-    after its own; how many."""
-    fault = faults.window(s.faults, kind) if kind else None
-    windows = [*windows, *([fault] if fault else [])]
-    out[...] = 0.0  # beyond the windows: a record copied from another case's may hold its
-    for j, window in enumerate(windows):
-        out[..., j, :] = stacked(*window)
-    return len(windows)
 
 
 def _failures(c: np.void, s: Scenario) -> None:
@@ -127,7 +113,7 @@ def _failures(c: np.void, s: Scenario) -> None:
         kind = ("usbl", "dvl", None)[i]  # a depth sensor has no outage fault
         c["drop_p"][..., i] = drop.probability
         windows = c["drop_windows"][..., i, :, :]
-        c["n_drop_windows"][..., i] = _outages(windows, drop.windows_s, s, kind)
+        c["n_drop_windows"][..., i] = outages(windows, drop.windows_s, s, kind)
         c["outlier_p"][..., i], c["outlier_size"][..., i] = out.probability, out.magnitude
     busy = (c["drop_p"] > 0).any(axis=-1) | (c["outlier_p"] > 0).any(axis=-1)
     c["fails_on"] = (nav.mode == "filtered") & busy
@@ -145,7 +131,10 @@ def _plant(c: np.void, s: Scenario) -> None:
     c["Dq"] = _scaled(v.damping_error, known.Dq)
     c["zg_W"] = restoring_scale(vm, v.mass_error)
     c["tau_max"] = [getattr(vm.bounds, a) for a in ACTUATORS]
+    c["tau_held_max"] = [getattr(vm.bounds, name) or 0.0 for name in HELD]
     c["m_zg"] = vm.mass_kg * vm.z_g_m  # the nominal's: the law knows no dispersion
+    c["zgW_nom"] = restoring_scale(vm)  # m z_g g for HOME-I, to the bit (z_b = 0)
+    c["Dq_nom"] = known.Dq
     c["theta_true"] = true_predock_theta(M, c["D"])
     c["theta_v_true"] = true_docking_theta(M, c["D"])
 
@@ -164,6 +153,8 @@ def _estimates(c: np.void, s: Scenario) -> None:
     e = s.estimates
     c["theta0"] = _initial(c["theta_true"], e.predock, e.predock_error, PREDOCK_PARAMS)
     c["theta_v0"] = _initial(c["theta_v_true"], e.docking, e.docking_error, DOCKING_PARAMS)
+    if _auto(s) is not None:
+        similarity.scale_estimates(c, s)
     if s.observer.initial_current is not None:
         c["v_w0"] = s.observer.initial_current
     else:  # a step-2-only mission assumes that step 1 has converged
@@ -182,6 +173,9 @@ def _thrusters(c: np.void, s: Scenario) -> None:
     own = p.thrusters is not None  # a layout of the scenario's own, not the vehicle file's
     c["thr_B"][..., :n] = allocation_matrix(layout) if own else known.B
     c["thr_pinv"][..., :n, :] = np.linalg.pinv(actuated(layout)) if own else known.B_pinv
+    c["thr_pinv_held"] = 0.0
+    if not own:
+        c["thr_pinv_held"][..., :n, :] = known.B_pinv_held
     limits = [(t.max_forward_n, t.max_reverse_n) for t in layout] if own else thruster_limits(vm)
     for j, (t, (fwd, rev)) in enumerate(zip(layout, limits, strict=True)):
         c["thr_fwd"][..., j] = fwd
@@ -231,16 +225,23 @@ def _waves(c: np.void, s: Scenario) -> None:
     c["wave_sea"] = (hs, tp, w.peak_enhancement, direction, w.spreading_s)
 
 
+def _auto(s: Scenario) -> dict | None:
+    """control.gains: auto's factors for the case's vehicle (sim.similarity), or None."""
+    return similarity.factors(s.vehicle.file) if s.control.gains == "auto" else None
+
+
 def _gains(c: np.void, s: Scenario) -> None:
-    o, k1, k2 = s.observer, s.predock, s.docking
+    o, k1, k2, f = s.observer, s.predock, s.docking, _auto(s)
     for name in ("k_ox1", "k_oy1", "k_ox2", "k_oy2"):
         c[name] = getattr(o, name)
     for name in ("k_u", "k_r", "k_tu", "k_tr", "k_z", "k_w", "k_phi", "k_p"):
-        c[name] = getattr(k1, name)
-    c["Gamma"] = k1.adaptation
+        c[name] = similarity.scaled(f, "predock", name, getattr(k1, name))
     for name in ("k_eu", "k_ev", "k_ew", "k_tu2", "k_tw", "k_tp", "w_0", "k_psi", "k_rr"):
-        c[name] = getattr(k2, name)
-    c["Gamma_v"] = k2.adaptation
+        c[name] = similarity.scaled(f, "docking", name, getattr(k2, name))
+    c["Gamma"], c["Gamma_v"] = k1.adaptation, k2.adaptation
+    if f is not None:  # each adaptation gain with its parameter's magnitude
+        theta, theta_v = similarity.parameter_ratios(s.vehicle.file)
+        c["Gamma"], c["Gamma_v"] = c["Gamma"] * np.abs(theta), c["Gamma_v"] * np.abs(theta_v)
     _robust(c, s)
 
 
@@ -249,16 +250,13 @@ def _robust(c: np.void, s: Scenario) -> None:
     controller knows the nominal model, never the truth."""
     r = s.control
     _, known = _vehicle(s.vehicle.file)
-    u_crit = known.u_crit
+    u_crit = similarity.pack_held(c, s, known.u_crit)  # R17
     c["u_max"] = r.surge_limit * u_crit
     c["u_quiet"] = (r.surge_limit_quiet or r.surge_limit) * u_crit
-    c["omega_f"], c["eps_floor"], c["alpha_r_max"] = (
-        r.command_filter_rad_s,
-        r.eps_floor_m,
-        r.max_yaw_rate_rad_s,
-    )
-    c["eps_near"], c["k_x"], c["k_i"], c["k_lat"] = r.near_distance_m, r.k_x, r.k_i, r.k_lat
-    c["k_hold"], c["hold_time"] = r.k_hold, r.hold_time_s
+    c["omega_f"], c["eps_floor"] = r.command_filter_rad_s, r.eps_floor_m
+    c["eps_near"], c["hold_time"] = r.near_distance_m, r.hold_time_s
+    c["k_x"], c["k_i"], c["k_lat"], c["k_hold"] = r.k_x, r.k_i, r.k_lat, r.k_hold
+    c["alpha_r_max"] = r.max_yaw_rate_rad_s
     c["track_current"] = r.track_current
     c["max_attempts"] = r.max_attempts if s.control.variant != "paper" else 1
     wait = math.inf if r.search_after_s is None else r.search_after_s
@@ -276,7 +274,10 @@ def _robust(c: np.void, s: Scenario) -> None:
     c["switch_v_max"] = r.switch_max_lateral_speed_mps
     c["switch_eps_max"] = r.switch_max_eps_m
     c["k_crab"] = stacked(r.k_lat_docking, r.crab_lead_s)
-    c["k_roll_lat"] = r.k_roll_lateral
+    # R17 under auto: where sway steers the offset, R8's roll stands down (it turns the camera
+    # more than it moves a vehicle whose tilted heave thrust is small)
+    steers = _auto(s) is not None and similarity.sway_gains(s.vehicle.file)[1] != 0
+    c["k_roll_lat"] = 0.0 if steers else r.k_roll_lateral
     pitch = r.descent_pitch_rad
     c["munk_uw"] = math.inf if pitch is None else u_crit**2 * _each(math.sin, pitch)
     # R9 is the robust variant's: the paper's laws, and a plugin's, take the observer's
@@ -289,61 +290,6 @@ def _robust(c: np.void, s: Scenario) -> None:
     if s.control.variant == "robust" and r.touchdown_speed_mps is not None:
         c["w_0"] = r.touchdown_speed_mps  # R8: law (31)'s w_0, the paper's gain, left alone
     c["switch_wait"] = math.inf if r.switch_wait_s is None else r.switch_wait_s
-
-
-def _camera(c: np.void, s: Scenario) -> None:
-    cam = s.camera
-    c["n_markers"], c["cam_rendered"], c["det_calibrated"] = 0, False, False
-    if cam.pattern.markers is None:
-        pts = _pattern(cam.pattern.grid, cam.pattern.span_m, cam.pattern.nested_side_m)
-    else:
-        pts = cam.pattern.points()
-        _markers(c, s)
-    if len(pts) > PMAX:
-        raise ValueError(f"a pattern of {len(pts)} points: at most {PMAX}")
-    c["cam_enabled"], c["dead_reckoning"] = cam.enabled, cam.dead_reckoning
-    c["f"] = focal_length(cam.width_px, cam.hfov_deg)
-    c["size"] = (cam.width_px, cam.height_px)
-    c["centre"] = (0.5 * cam.width_px, 0.5 * cam.height_px)
-    c["n_points"] = len(pts)
-    c["pattern"] = 0.0
-    c["pattern"][: len(pts)] = pts
-    c["frame_loss"], c["hide_p"] = cam.frame_loss, cam.occlusion.per_frame
-    c["water_c"] = s.water.c
-    det, out = cam.detection, cam.outliers
-    c["det_contrast"], c["det_threshold"] = det.contrast, det.threshold
-    c["det_noise"] = det.contrast_noise
-    c["point_outlier_p"], c["point_outlier_px"] = out.probability, out.magnitude_px
-    c["ransac"], c["inlier_px"] = cam.fit == "ransac", cam.inlier_px
-    c["cam_fails_on"] = (
-        cam.frame_loss > 0
-        or cam.occlusion.per_frame > 0
-        or s.water.c > 0
-        or c["ransac"]
-        or bool(c["det_calibrated"])
-    )
-    c["occlusion_fraction"] = cam.occlusion.fixed_fraction
-    c["frame_every"] = every(cam.frame_rate_hz or math.inf, s.dt)
-    c["n_cam_outages"] = _outages(c["cam_outages"], cam.outages_s, s, "camera")
-
-
-def _markers(c: np.void, s: Scenario) -> None:
-    """The fiducial pattern (sec. 6.3) and, for the rendered camera, its optics (sec. 6.4)."""
-    cam = s.camera
-    lay = markers.layout(cam.pattern.markers)
-    table = lay.table()
-    c["markers"] = 0.0
-    c["markers"][: len(table)] = table
-    c["n_markers"], c["marker_family"] = len(table), markers.FAMILIES.index(lay.family)
-    c["cam_rendered"] = cam.model == "rendered"
-    cal = lay.calibration
-    if cal is not None and cam.detection.calibration == "pattern":
-        c["det_calibrated"] = True
-        c["det_sides"], c["det_contrasts"] = cal.side_edges_px, cal.contrast_edges
-        c["det_found"], c["det_pixel_noise"] = cal.found, cal.pixel_noise_px
-    r = cam.render
-    c["optics"] = r.optics(s.water.c, lay)
-    c["frame_log_every"] = r.log_every
 
 
 def _pixel_noise(c: np.void, s: Scenario) -> None:
@@ -376,10 +322,10 @@ PARTS = (
     (_thrusters, ("propulsion", "vehicle.file", "faults")),
     (_current, ("current",)),
     (_waves, ("waves", "site", "platform", "current.profile.platform_height_m", "dt")),
-    (_estimates, ("estimates", "observer", "steps", "vehicle", "current")),
+    (_estimates, ("estimates", "observer", "steps", "vehicle", "current", "control.gains")),
     (_gains, ("observer", "predock", "docking", "control", "vehicle.file")),
     (pack_plugin, ("control.variant", "control.params", "vehicle.file")),
-    (_camera, ("camera!pixel_noise_px", "water", "dt", "faults")),
+    (camera, ("camera!pixel_noise_px", "water", "dt", "faults")),
     (_pixel_noise, ("camera.pixel_noise_px",)),
 )
 

@@ -28,7 +28,7 @@ damping: [13.7, 0.0, 33.0, 0.0, 0.8, 0.0]
 damping_quadratic: [141.0, 217.0, 190.0, 1.19, 0.47, 1.5]
 # the ideal propulsion's bounds: the thrusters' envelope at the rated voltage, the weaker way
 # round (dockctl vehicle bluerov2_heavy prints both)
-bounds: {tau_u: 118.0, tau_w: 147.0, tau_p: 32.0, tau_r: 31.6}
+bounds: {tau_u: 118.0, tau_w: 147.0, tau_p: 32.0, tau_r: 31.6, tau_v: 118.0, tau_q: 17.6}
 thrust_curve:
   name: Blue Robotics T200
   source: >-

@@ -31,7 +31,7 @@ added_mass:
   - [7.8033, 62.726, 10.7745, -21.019, -1.1162, 224.32]
 damping: [74.82, 69.48, 728.4, 268.8, 309.77, 105.0]
 damping_quadratic: [748.22, 992.53, 1821.01, 672.0, 774.44, 523.27]
-bounds: {tau_u: 3190.0, tau_w: 4333.0, tau_p: 2743.0, tau_r: 3079.0}  # the thrusters' envelope
+bounds: {tau_u: 3190.0, tau_w: 4333.0, tau_p: 2743.0, tau_r: 3079.0, tau_v: 1599.0, tau_q: 2648.0}  # the thrusters' envelope
 # the description's thrust is proportional to the command up to 1540 N either way
 thrusters:
   - {position_m: [0.4878, 0.0, -0.2373], direction: [0.0, -1.0, 0.0], max_forward_n: 1540.0, max_reverse_n: 1540.0}

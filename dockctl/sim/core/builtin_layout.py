@@ -25,7 +25,7 @@ BUILTIN_PARAMS = np.dtype(
             *("lost_timeout", "blind_height", "abort_height", "abort_offset", "abort_tilt"),
             *("theta_lo", "theta_hi", "theta_v_lo", "theta_v_hi", "h_floor", "level_height"),
             *("phi_max", "k_roll", "switch_r_max", "switch_v_max", "switch_eps_max"),
-            *("switch_wait", "k_crab", "k_roll_lat", "munk_uw", "td_gate"),
+            *("switch_wait", "k_crab", "k_roll_lat", "munk_uw", "td_gate", "zgW_nom", "Dq_nom"),
         )
     ]
 )

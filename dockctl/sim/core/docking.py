@@ -11,9 +11,9 @@ import math
 
 import numpy as np
 
-from dockctl.limits import G
 from dockctl.sim.core.frames import wrap
 from dockctl.sim.core.jit import njit
+from dockctl.sim.core.predock import known_drag
 
 H_FLOOR = 0.05  # h = max(Z_r - e_w, H_FLOOR) [m]
 
@@ -84,10 +84,13 @@ def dynamic_law(
         - m_vw * v_r * w
         + d_p * p
         + c.m_zg * p * w
-        + c.m_zg * G * math.sin(phi)
+        + c.zgW_nom * math.sin(phi)
         - c.k_tp * z_p
     )
     tau_w = m_w * aw_dot + m_v * v_r * p + d_w * w - c.m_zg * p * p - (e_w - c.Z_r) - c.k_tw * z_w
+    tau_u = tau_u + known_drag(c.Dq_nom[0], u_r)
+    tau_w = tau_w + known_drag(c.Dq_nom[2], w)
+    tau_p = tau_p + known_drag(c.Dq_nom[3], p)
     Gv = c.Gamma_v
     theta_v_hat_dot[0] = Gv[0] * (-z_u2 * au_dot)
     theta_v_hat_dot[1] = Gv[1] * (-z_u2 * u_r)

@@ -75,7 +75,13 @@ CONSTANTS = np.dtype(
         ("Dq", "f8", (6,)),  # diagonal quadratic damping, D_q |nu| nu
         ("zg_W", "f8"),  # z_g W [N m]
         ("tau_max", "f8", (4,)),  # |tau_u|, |tau_w|, |tau_p|, |tau_r| bounds [N, N m]
+        ("k_pitch", "f8", (2,)),  # R17's pitch hold: stiffness, damping (0, 0: none)
+        ("k_sway", "f8"),  # and its sway damping (0: none) [N s/m]
+        ("k_sway_offset", "f8"),  # step 2's sway speed demand per lateral offset [1/s]
+        ("tau_held_max", "f8", (2,)),  # their bounds, sway [N] and pitch [N m]
         ("m_zg", "f8"),  # m z_g of the nominal vehicle, known to the step-2 law [kg m]
+        ("Dq_nom", "f8", (6,)),  # the nominal quadratic damping, a known term of the laws
+        ("zgW_nom", "f8"),  # its (z_g - z_b) W, the restoring moment that law cancels [N m]
         # thrusters (sec. 2.2), used when thr_on
         ("thr_on", "b1"),
         ("n_thr", "i8"),
@@ -89,6 +95,7 @@ CONSTANTS = np.dtype(
         ("thr_rev", "f8", (MAX_THRUSTERS,)),
         ("thr_deadband", "f8", (MAX_THRUSTERS,)),  # [N]
         ("thr_eff", "f8", (MAX_THRUSTERS,)),
+        ("thr_pinv_held", "f8", (MAX_THRUSTERS, 2)),  # the sway and pitch columns, for R17
         ("thr_supply", "f8", (2,)),  # thrust at the supply voltage over the rated, fwd and rev
         ("thr_tau", "f8"),  # first-order time constant [s], 0 for none
         ("fault_thr", "i8"),  # the thruster a fault weakens (from 0), -1 for none
@@ -199,6 +206,8 @@ CONSTANTS = np.dtype(
         ("gyro_sigma", "f8"),  # [rad/s]
         ("nav_m", "f8", (3,)),  # the filter's model: nominal m_u, m_v, m_w [kg]
         ("nav_d", "f8", (3,)),  # nominal d_u, d_v, d_w [N s/m]
+        ("nav_dq", "f8", (3,)),  # and its quadratic damping [N s^2/m^2]
+        ("nav_quadratic", "b1"),  # whether it has any
         ("nav_q_current", "f8"),  # the current's random walk [(m/s)^2/s]
         ("kf_sigma", "f8", (3,)),  # the filter's own USBL, DVL, depth noise (not the truth's)
         # sensors that fail (by USBL, DVL, DEPTH), and the filter's innovation gate
@@ -360,6 +369,7 @@ SIGNALS = np.dtype(
         ("tau", "f8", (4,)),  # applied (saturated)
         ("tau_nav", "f8", (4,)),  # what the vehicle expects its thrusters give (no fault)
         ("saturated", "f8", (4,)),  # 1 where |commanded| > bound
+        ("tau_held", "f8", (2,)),  # R17's sway force and pitch moment this step
         ("n_vis", "f8"),  # points this step's frame detected and used
         ("n_rejected", "f8"),  # detected points the robust fit rejected
         ("weight", "f8", (PMAX,)),  # each point's weight in the fit (sec. 6.1)

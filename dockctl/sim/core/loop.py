@@ -8,7 +8,7 @@ import math
 import numpy as np
 
 from dockctl.limits import DOCKING_PARAMS, MAX_THRUSTERS, PREDOCK_PARAMS
-from dockctl.sim.core import phases, sea
+from dockctl.sim.core import phases, sea, thrusters
 from dockctl.sim.core.channels import CHANNEL_NAMES, SAMPLE_CHANNELS
 from dockctl.sim.core.control import control
 from dockctl.sim.core.frames import rot_zyx
@@ -30,7 +30,7 @@ def step(c, s, sig, nav, pixels, current, fails, rec: np.ndarray, h) -> None:
     phases.see(c, s, sig, pixels, fails, record, h)
     phases.abandon(c, s, sig, h)
     control(c, s, sig, h)
-    phases.actuate(c, s, sig)
+    thrusters.actuate(c, s, sig)
     phases.estimate(c, s, sig)
     phases.accumulate(c, s, sig)
     if record and s.k % c.record_every == 0:

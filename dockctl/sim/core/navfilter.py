@@ -61,9 +61,10 @@ def start(c, s) -> None:
 
 
 @njit
-def _model(c, X: np.ndarray, R: np.ndarray, r: float, tau_u: float, tau_w: float, A):
+def _model(c, X: np.ndarray, R: np.ndarray, r: float, tau_u: float, tau_w: float, tau_v, A):
     """X_dot of the process model, and its Jacobian into A (N_X, N_X). R is of the heading
-    less the bias estimate X[8]: d(R nu)/db = (R nu)_1, -(R nu)_0 in x, y."""
+    less the bias estimate X[8]: d(R nu)/db = (R nu)_1, -(R nu)_0 in x, y. tau_v is R17's
+    sway force, commanded (zero for a vehicle that cannot sway)."""
     m_u, m_v, m_w = c.nav_m
     d_u, d_v, d_w = c.nav_d
     u, v, w = X[3], X[4], X[5]
@@ -78,10 +79,20 @@ def _model(c, X: np.ndarray, R: np.ndarray, r: float, tau_u: float, tau_w: float
     A[0, 6] = A[1, 7] = 1.0
     X_dot[3] = (tau_u + m_v * v * r - d_u * u) / m_u
     X_dot[4] = (-m_u * u * r - d_v * v) / m_v
+    if tau_v != 0.0:
+        X_dot[4] += tau_v / m_v
     X_dot[5] = (tau_w - d_w * w) / m_w
     A[3, 3], A[3, 4] = -d_u / m_u, m_v * r / m_u
     A[4, 3], A[4, 4] = -m_u * r / m_v, -d_v / m_v
     A[5, 5] = -d_w / m_w
+    if c.nav_quadratic:  # D_q |nu| nu of the vehicle file (none for HOME-I: its sums as they were)
+        q_u, q_v, q_w = c.nav_dq
+        X_dot[3] -= q_u * abs(u) * u / m_u
+        X_dot[4] -= q_v * abs(v) * v / m_v
+        X_dot[5] -= q_w * abs(w) * w / m_w
+        A[3, 3] -= 2.0 * q_u * abs(u) / m_u
+        A[4, 4] -= 2.0 * q_v * abs(v) / m_v
+        A[5, 5] -= 2.0 * q_w * abs(w) / m_w
     return X_dot
 
 
@@ -149,7 +160,7 @@ def measure(c, s, sig, n: np.ndarray, u: np.ndarray) -> None:
     R = sig.R_m  # of the estimated attitude less the bias, for the model and the DVL
     rot_zyx(s.nav_att[0], s.nav_att[1], s.nav_att[2] - X[8], R)
     A = np.zeros((N_X, N_X))
-    X_dot = _model(c, X, R, s.nav_rate[2], sig.tau_nav[0], sig.tau_nav[1], A)
+    X_dot = _model(c, X, R, s.nav_rate[2], sig.tau_nav[0], sig.tau_nav[1], sig.tau_held[0], A)
     for i in range(N_X):
         X[i] += c.dt * X_dot[i]
     if s.k % COVARIANCE_EVERY == 0:

@@ -12,7 +12,16 @@ import math
 
 import numpy as np
 
-from dockctl.sim.core import camera, control, docking, navfilter, predock, sea, thrusters, waves
+from dockctl.sim.core import (
+    camera,
+    control,
+    docking,
+    navfilter,
+    predock,
+    sea,
+    thrusters,
+    waves,
+)
 from dockctl.sim.core.frames import rot_zyx, wrap
 from dockctl.sim.core.hooks import current_for_laws
 from dockctl.sim.core.jit import njit
@@ -247,19 +256,6 @@ def see(c, s, sig, pixel_noise: np.ndarray, fails: np.ndarray, with_residual: bo
 
 
 @njit
-def actuate(c, s, sig) -> None:
-    """Saturation (sec. 2): the plant gets the bounded command, or what the thrusters
-    deliver of it (sec. 2.2, core.thrusters)."""
-    if c.thr_on:
-        thrusters.allocate(c, s, sig, sig.rk4[5])
-        return
-    for i in range(4):
-        b, cmd = c.tau_max[i], sig.tau_cmd[i]
-        sig.tau[i] = sig.tau_nav[i] = min(max(cmd, -b), b)
-        sig.saturated[i] = 1.0 if abs(cmd) > b else 0.0
-
-
-@njit
 def estimate(c, s, sig) -> None:
     """The observer (19) and, in step 2, e's rate for the next step's prediction."""
     y = sig.y
@@ -334,6 +330,7 @@ def advance(c, s, sig) -> bool:
     if not c.thr_on:
         tau6[:] = 0.0
         tau6[0], tau6[2], tau6[3], tau6[5] = sig.tau[0], sig.tau[1], sig.tau[2], sig.tau[3]
+        tau6[1], tau6[4] = sig.tau_held[0], sig.tau_held[1]
     x_new = sig.x_new
     if c.wave_n:  # the waves' moment on top of the thrust, not into the thrusters' record
         tau6 = tau6.copy()

@@ -65,6 +65,14 @@ def kinematic_law(
 
 
 @njit
+def known_drag(dq: float, v: float) -> float:
+    """The vehicle file's quadratic damping dq |v| v, which the laws' linear models (12),
+    (13) lack: known, as the nominal model is, beside the adapted linear damping (sec. 2.4).
+    Zero for HOME-I, whose sums then stay as they were."""
+    return dq * abs(v) * v if dq != 0.0 else 0.0
+
+
+@njit
 def dynamic_law(
     theta_hat: np.ndarray,
     alpha_u_dot: float,
@@ -86,6 +94,8 @@ def dynamic_law(
     tau_u = m_u * alpha_u_dot - m_v * v_r * r + d_u * u_r - gamma * math.sin(gamma) * inv_eps
     tau_u = tau_u - c.k_tu * z_u
     tau_r = m_r * alpha_r_dot - m_uv * u_r * v_r + d_r * r + gamma - c.k_tr * z_r
+    tau_u = tau_u + known_drag(c.Dq_nom[0], u_r)
+    tau_r = tau_r + known_drag(c.Dq_nom[5], r)
     G = c.Gamma
     theta_hat_dot[0] = G[0] * (-z_u * alpha_u_dot)
     theta_hat_dot[1] = G[1] * (z_u * v_r * r)

@@ -1,7 +1,8 @@
-"""Thrusters (model.md sec. 2.2): the commanded generalised force allocated to the thrusters
-by the pseudo-inverse of the allocation matrix, rotation first, each thruster limited,
-deadbanded and lagged, and the force they deliver. c is the case's constants record, s its
-state, sig this step's signals.
+"""Actuation (model.md sec. 2.2): the commanded generalised force clipped at its bounds, or
+allocated to the thrusters by the pseudo-inverse of the allocation matrix, rotation first,
+each thruster limited, deadbanded and lagged, and the force they deliver; with R17's held
+sway and pitch beside it (docs/robust.md). c is the case's constants record, s its state,
+sig this step's signals.
 """
 
 from __future__ import annotations
@@ -10,7 +11,9 @@ import math
 
 import numpy as np
 
+from dockctl.sim.core import robust
 from dockctl.sim.core.jit import njit
+from dockctl.sim.core.layout import DOCKING
 from dockctl.sim.core.vehicle import (
     ACTUATED_DOF,  # the rows of the generalised force the laws command
 )
@@ -59,6 +62,9 @@ def allocate(c, s, sig, tau6: np.ndarray) -> None:
     hi, lo, zero, f = sig.thr_work[0], sig.thr_work[1], sig.thr_work[2], sig.thr_work[3]
     for j in range(n):
         hi[j] = c.thr_pinv[j, 2] * sig.tau_cmd[2] + c.thr_pinv[j, 3] * sig.tau_cmd[3]
+        for i in range(2):  # R17's sway and pitch come first, with the rotation
+            if sig.tau_held[i] != 0.0:
+                hi[j] += c.thr_pinv_held[j, i] * sig.tau_held[i]
         lo[j] = c.thr_pinv[j, 0] * sig.tau_cmd[0] + c.thr_pinv[j, 1] * sig.tau_cmd[1]
         zero[j] = 0.0
     for j in range(n):  # each thruster's share of the demand, before any limit
@@ -90,3 +96,44 @@ def allocate(c, s, sig, tau6: np.ndarray) -> None:
         for j in range(n):
             sig.tau_nav[i] += c.thr_B[ACTUATED_DOF[i], j] * s.thrust[j]
         sig.saturated[i] = 1.0 if abs(met - demand) > TOL * (1.0 + abs(demand)) else 0.0
+
+
+@njit
+def actuate(c, s, sig) -> None:
+    """Saturation (sec. 2): the plant gets the bounded command, or what the thrusters
+    deliver of it (sec. 2.2, core.thrusters), with R17's pitch hold beside it."""
+    held_axes(c, s, sig)
+    if c.thr_on:
+        allocate(c, s, sig, sig.rk4[5])
+        return
+    for i in range(4):
+        b, cmd = c.tau_max[i], sig.tau_cmd[i]
+        sig.tau[i] = sig.tau_nav[i] = min(max(cmd, -b), b)
+        sig.saturated[i] = 1.0 if abs(cmd) > b else 0.0
+
+
+SWAY_SPEED = 0.1  # R17: step 2's sway demand onto the target at most [m/s]
+
+
+@njit
+def held_axes(c, s, sig) -> None:
+    """R17 (docs/robust.md): what the laws leave free, held where the vehicle's thrusters
+    reach it: sway damped, tau_v = -k_v v_r (in step 2, -k_v (v_s - k e_y) onto the target),
+    and pitch held, tau_q = -k theta - k_q q, of the measured state; the ideal propulsion
+    clips each at its bound."""
+    tau_v = 0.0
+    if c.k_sway != 0.0:  # in step 2 onto the target across the heading, else as water damps
+        v_d = 0.0
+        if s.phase == DOCKING and c.k_sway_offset != 0.0:
+            e_y = robust.lateral_offset(c, s, sig)
+            v_d = min(max(c.k_sway_offset * e_y, -SWAY_SPEED), SWAY_SPEED)
+            tau_v = -c.k_sway * (robust.lateral_speed(sig) - v_d)
+        else:
+            tau_v = -c.k_sway * sig.y[7]
+    k, k_q = c.k_pitch[0], c.k_pitch[1]
+    tau_q = -k * sig.y[4] - k_q * sig.y[10] if k != 0.0 or k_q != 0.0 else 0.0
+    sig.tau_held[0], sig.tau_held[1] = tau_v, tau_q
+    if not c.thr_on:
+        for i in range(2):
+            b = c.tau_held_max[i]
+            sig.tau_held[i] = min(max(sig.tau_held[i], -b), b)
