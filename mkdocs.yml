@@ -57,6 +57,7 @@ nav:
       - A sea that moves: guide/sea-state.md
       - Waves and a docking window: guide/waves.md
       - A camera that sees pixels: guide/camera.md
+      - Other vehicles: guide/vehicles.md
       - Logs in Foxglove: guide/foxglove.md
       - Running on a cluster: guide/cluster.md
       - Interruptions and failures: guide/failures.md
