@@ -101,7 +101,7 @@ def allocate(c, s, sig, tau6: np.ndarray) -> None:
 @njit
 def actuate(c, s, sig) -> None:
     """Saturation (sec. 2): the plant gets the bounded command, or what the thrusters
-    deliver of it (sec. 2.2, core.thrusters), with R17's pitch hold beside it."""
+    deliver of it (sec. 2.2, allocate), with R17's held sway and pitch beside it."""
     held_axes(c, s, sig)
     if c.thr_on:
         allocate(c, s, sig, sig.rk4[5])
@@ -123,7 +123,6 @@ def held_axes(c, s, sig) -> None:
     clips each at its bound."""
     tau_v = 0.0
     if c.k_sway != 0.0:  # in step 2 onto the target across the heading, else as water damps
-        v_d = 0.0
         if s.phase == DOCKING and c.k_sway_offset != 0.0:
             e_y = robust.lateral_offset(c, s, sig)
             v_d = min(max(c.k_sway_offset * e_y, -SWAY_SPEED), SWAY_SPEED)
