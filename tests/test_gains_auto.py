@@ -106,3 +106,13 @@ def test_a_held_axis_needs_its_bound_and_a_bound_its_thrusters(tmp_path):
         2,
         f"{broken}:21:9: bounds: tau_q is given but the thrusters cannot produce it\n",
     )
+
+
+def test_under_a_weak_current_sway_steers_bluerov2_onto_a_target_abeam():
+    """at_sea's case 34 (0.08 m/s): BlueROV2 passed the target and held it abeam, 0.4 m off,
+    until the time limit, while its sway was damped against the water; R17 steers sway onto
+    the target in step 1 too, and it docks."""
+    s = _at_sea(34, **{"vehicle.file": "bluerov2_heavy", "control.gains": "auto"})
+    assert s.current.speed < 0.1
+    r = simulate([s], seeds=[Cases(api.load(AT_SEA).model).seed(34)])[0]
+    assert r.success, r.outcome

@@ -252,8 +252,8 @@ class Control(_Model):
         0.0,
         ge=0,
         le=10,
-        description="R17: in step 2 the sway damping tracks k e_y, at most 0.1 m/s, onto the "
-        "target across the heading (0: damping only) [1/s].",
+        description="R17: the sway damping tracks a lateral speed over ground k e_y, at most "
+        "0.1 m/s, onto the target across the heading (0: sway damped against the water) [1/s].",
     )
     current_estimate: Literal["observer", "filter"] = Field(
         "observer",

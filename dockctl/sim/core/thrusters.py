@@ -118,13 +118,16 @@ SWAY_SPEED = 0.1  # R17: step 2's sway demand onto the target at most [m/s]
 @njit
 def held_axes(c, s, sig) -> None:
     """R17 (docs/robust.md): what the laws leave free, held where the vehicle's thrusters
-    reach it: sway damped, tau_v = -k_v v_r (in step 2, -k_v (v_s - k e_y) onto the target),
-    and pitch held, tau_q = -k theta - k_q q, of the measured state; the ideal propulsion
-    clips each at its bound."""
+    reach it: sway steered onto the target across the heading, tau_v = -k_v (v_s - k e_y)
+    (or damped against the water, -k_v v_r), and pitch held, tau_q = -k theta - k_q q, of the
+    measured state; the ideal propulsion clips each at its bound."""
     tau_v = 0.0
-    if c.k_sway != 0.0:  # in step 2 onto the target across the heading, else as water damps
-        if s.phase == DOCKING and c.k_sway_offset != 0.0:
-            e_y = robust.lateral_offset(c, s, sig)
+    if c.k_sway != 0.0:
+        if c.k_sway_offset != 0.0:
+            if s.phase == DOCKING:
+                e_y = robust.lateral_offset(c, s, sig)
+            else:
+                e_y = sig.eps * math.sin(sig.gamma)
             v_d = min(max(c.k_sway_offset * e_y, -SWAY_SPEED), SWAY_SPEED)
             tau_v = -c.k_sway * (robust.lateral_speed(sig) - v_d)
         else:
