@@ -132,8 +132,14 @@ def test_dockctl_vehicle_gives_each_shipped_vehicle_s_top_speeds():
     assert doc["axes"]["surge"]["thrusters"] == pytest.approx([surge, surge], rel=1e-6)
     u = doc["axes"]["surge"]["top_speed"]["thrusters"][0]
     assert 13.7 * u + 141.0 * u * u == pytest.approx(surge, rel=1e-9)
+    # R17's axes with every other row at zero: sway as surge, by symmetry; pitch from the four
+    # vertical thrusters on their 0.12 m arms, two up and two down, the reverse limit binding
+    held = doc["held"]
+    assert held["sway"]["thrusters"] == pytest.approx([surge, surge], rel=1e-6)
+    assert held["pitch"]["thrusters"] == pytest.approx([4 * 0.12 * r] * 2, rel=1e-6)
     text = dockctl("vehicle", "bluerov2_heavy").stdout
     assert "U_crit (R1, where the Munk moment outgrows the restoring one): 0.328 m/s" in text
+    assert "pitch    17.6 N m      17.6 / 17.6   N m           held beside the laws (R17)" in text
 
 
 @pytest.mark.parametrize(

@@ -9,6 +9,7 @@ vehicle by before flying it, from its model alone (model.md sec. 2; docs/robust.
   way: the most the thrusters give along it with the other three at zero, a linear program
   over their limits (a reverse limit not given is reverse_fraction of the forward one, the
   propulsion section's default);
+- the sway and pitch envelopes of a vehicle that bounds them (R17 of docs/robust.md);
 - the top speed of surge and heave and the top yaw rate at the ideal bounds and at the
   thrusters' envelope, where the damping D u + D_q u |u| takes all of it.
 """
@@ -20,8 +21,9 @@ from typing import Any
 
 import numpy as np
 
-from dockctl.campaign.propulsion import AXES, Propulsion, actuated
+from dockctl.campaign.propulsion import ACTUATED_ROWS, AXES, Propulsion, allocation_matrix
 from dockctl.campaign.vehicle import (
+    HELD,
     VehicleModel,
     damping,
     mass_matrix,
@@ -58,27 +60,39 @@ def derived(v: VehicleModel) -> dict[str, Any]:
                 "thrusters": [top_speed(plus, d, dq), top_speed(minus, d, dq)],
             }
         axes[axis] = entry
+    held = {  # R17's axes, with every other row of the generalised force at zero
+        axis: {
+            "bound": getattr(v.bounds, name),
+            "thrusters": [_envelope(v, row, sign, range(6)) for sign in (1.0, -1.0)],
+        }
+        for (name, row), axis in zip(HELD.items(), ("sway", "pitch"), strict=True)
+        if getattr(v.bounds, name) is not None
+    }
     return {
         "name": v.name,
         "source": v.source,
         "u_crit_mps": math.sqrt(zgW / (M[2, 2] - M[0, 0])),
         "natural": periods,
         "axes": axes,
+        "held": held,
     }
 
 
-def _envelope(v: VehicleModel, k: int, sign: float) -> float:
-    """The most of axis k (ACTUATED_ROWS order) the thrusters give alone, in direction sign."""
+def _envelope(v: VehicleModel, k: int, sign: float, rows=ACTUATED_ROWS) -> float:
+    """The most of axis k (of rows, ACTUATED_ROWS by default) the thrusters give alone, in
+    direction sign: the other rows at zero."""
     from scipy.optimize import linprog  # a third of a second: only for this command
 
-    B = actuated(v.thrusters)
+    B = allocation_matrix(v.thrusters)[list(rows)]
     n = B.shape[1]
-    e = np.zeros(4)
+    e = np.zeros(len(rows))
     e[k] = sign
     bounds = [(-(rev or _REVERSE * fwd), fwd) for fwd, rev in thruster_limits(v)]
     # variables: the thrusts f and the amount a; B f = a e, maximise a
     A_eq = np.hstack([B, -e[:, None]])
     cost = np.zeros(n + 1)
     cost[-1] = -1.0
-    r = linprog(cost, A_eq=A_eq, b_eq=np.zeros(4), bounds=[*bounds, (0, None)], method="highs")
+    r = linprog(
+        cost, A_eq=A_eq, b_eq=np.zeros(len(rows)), bounds=[*bounds, (0, None)], method="highs"
+    )
     return float(r.x[-1]) if r.status == 0 else 0.0

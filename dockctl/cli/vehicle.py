@@ -63,5 +63,12 @@ def lines(doc: dict[str, Any]) -> list[str]:
         else:
             row += "- (the restoring moment holds it)"
         out_.append(row.rstrip())
+    for axis, h in doc.get("held", {}).items():
+        unit = "N" if axis == "sway" else "N m"
+        plus, minus = h["thrusters"]
+        out_.append(
+            f"{axis:<6} {h['bound']:>6.1f} {unit:<4}   {plus:>6.1f} / {minus:<6.1f} {unit:<4}"
+            "          held beside the laws (R17)"
+        )
     out_.append("top speeds where the damping D u + D_q u |u| takes the whole force")
     return out_
