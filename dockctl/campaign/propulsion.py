@@ -59,7 +59,8 @@ class Propulsion(_Model):
         le=1000,
         description="The thrusters' supply voltage, where the vehicle file gives a thrust "
         "curve: the thrust delivered scales with its limits at this voltage, the allocation "
-        "clipping at the rated voltage's (null: the rated voltage) [V].",
+        "clipping at the rated voltage's; beyond the curve's table, its end values (null: "
+        "the rated voltage) [V].",
     )
     deadband_fraction: float = Field(
         0.0,

@@ -48,8 +48,8 @@ class Bounds(BaseModel):
         None,
         gt=0,
         le=1e5,
-        description="Sway force, for a vehicle whose thrusters can damp its sway (R17; null: "
-        "they cannot, and sway is the water's to damp) [N].",
+        description="Sway force, for a vehicle whose thrusters can sway it (R17 steers it; "
+        "null: they cannot, and sway is the water's to damp) [N].",
     )
     tau_q: float | None = Field(
         None,
