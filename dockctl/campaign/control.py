@@ -245,8 +245,9 @@ class Control(_Model):
         0.0,
         ge=0,
         le=1e6,
-        description="R17: sway damping by the thrusters, tau_v = -k v_r, for a vehicle file "
-        "with a sway bound (bounds.tau_v; 0: none; auto: from the vehicle) [N s/m].",
+        description="R17: sway by the thrusters, tau_v = -k (v_s - v_d) onto the target "
+        "(k_sway_offset), for a vehicle file with a sway bound (bounds.tau_v; 0: none; auto: "
+        "from the vehicle) [N s/m].",
     )
     k_sway_offset: float = Field(
         0.0,

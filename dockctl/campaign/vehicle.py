@@ -101,12 +101,11 @@ class ThrustCurve(BaseModel):
             raise ValueError(f"rated_voltage_v: {self.rated_voltage_v:g} V is outside the table")
         return self
 
-    def limits(self, volts: float) -> tuple[float, float]:
-        """The forward and reverse limits at a supply of volts (the table's end beyond it)."""
+    def limits(self, volts):
+        """The forward and reverse limits at a supply of volts, or at each case's (the table's
+        end beyond it)."""
         v = self.voltage_v
-        return float(np.interp(volts, v, self.forward_n)), float(
-            np.interp(volts, v, self.reverse_n)
-        )
+        return np.interp(volts, v, self.forward_n), np.interp(volts, v, self.reverse_n)
 
 
 class VehicleModel(BaseModel):
@@ -232,8 +231,8 @@ def supply_gains(v: VehicleModel, supply_v):
     c = v.thrust_curve
     if c is None or supply_v is None:
         return 1.0, 1.0
-    (f0, r0), V = c.limits(c.rated_voltage_v), c.voltage_v
-    return np.interp(supply_v, V, c.forward_n) / f0, np.interp(supply_v, V, c.reverse_n) / r0
+    (f0, r0), (f, r) = c.limits(c.rated_voltage_v), c.limits(supply_v)
+    return f / f0, r / r0
 
 
 def rigid_body_mass(v: VehicleModel, mass_error: float = 0.0) -> np.ndarray:

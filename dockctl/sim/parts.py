@@ -98,7 +98,6 @@ def _navigation(c: np.void, s: Scenario) -> None:
     M, D, Dq = v.M_nominal, v.D, v.Dq  # the filter knows the nominal vehicle only
     c["nav_m"] = (M[0, 0], M[1, 1], M[2, 2])
     c["nav_d"], c["nav_dq"] = (D[0], D[1], D[2]), (Dq[0], Dq[1], Dq[2])
-    c["nav_quadratic"] = bool(Dq[:3].any())
     c["nav_q_current"] = nav.current_walk
     f = nav.filter  # its own tuning: the sensors' true noise above is drawn, not known
     c["kf_sigma"] = stacked(f.usbl_sigma_m, f.dvl_sigma_mps, f.depth_sigma_m)
@@ -153,7 +152,7 @@ def _estimates(c: np.void, s: Scenario) -> None:
     e = s.estimates
     c["theta0"] = _initial(c["theta_true"], e.predock, e.predock_error, PREDOCK_PARAMS)
     c["theta_v0"] = _initial(c["theta_v_true"], e.docking, e.docking_error, DOCKING_PARAMS)
-    if _auto(s) is not None:
+    if s.control.gains == "auto":
         similarity.scale_estimates(c, s)
     if s.observer.initial_current is not None:
         c["v_w0"] = s.observer.initial_current
@@ -250,7 +249,7 @@ def _robust(c: np.void, s: Scenario) -> None:
     controller knows the nominal model, never the truth."""
     r = s.control
     _, known = _vehicle(s.vehicle.file)
-    u_crit = similarity.pack_held(c, s, known.u_crit)  # R17
+    u_crit = similarity.pack_held(c, s, known.u_crit)  # R17, and R8's gain beside it
     c["u_max"] = r.surge_limit * u_crit
     c["u_quiet"] = (r.surge_limit_quiet or r.surge_limit) * u_crit
     c["omega_f"], c["eps_floor"] = r.command_filter_rad_s, r.eps_floor_m
@@ -274,10 +273,6 @@ def _robust(c: np.void, s: Scenario) -> None:
     c["switch_v_max"] = r.switch_max_lateral_speed_mps
     c["switch_eps_max"] = r.switch_max_eps_m
     c["k_crab"] = stacked(r.k_lat_docking, r.crab_lead_s)
-    # R17 under auto: where sway steers the offset, R8's roll stands down (it turns the camera
-    # more than it moves a vehicle whose tilted heave thrust is small)
-    steers = _auto(s) is not None and similarity.sway_gains(s.vehicle.file)[1] != 0
-    c["k_roll_lat"] = 0.0 if steers else r.k_roll_lateral
     pitch = r.descent_pitch_rad
     c["munk_uw"] = math.inf if pitch is None else u_crit**2 * _each(math.sin, pitch)
     # R9 is the robust variant's: the paper's laws, and a plugin's, take the observer's

@@ -128,13 +128,17 @@ def sway_gains(ref: str) -> tuple[float, float]:
 
 
 def pack_held(c: np.void, s, u_crit: float) -> float:
-    """R17's gains into the record c (the scenario's, or the rule's under auto); U_crit of R1
-    and R13 with a held pitch's stiffness beside the restoring moment's."""
+    """R17's gains into the record c (the scenario's, or the rule's under auto), with R8's roll
+    steering, which stands down under auto where sway steers the offset (the roll turns the
+    camera more than it moves a vehicle whose tilted heave thrust is small); U_crit of R1 and
+    R13 with a held pitch's stiffness beside the restoring moment's."""
     r, ref = s.control, s.vehicle.file
     auto = r.gains == "auto"
     k_pitch = pitch_gains(ref) if auto else (r.k_pitch, r.k_pitch_rate)
     c["k_pitch"] = stacked(*k_pitch)
-    c["k_sway"], c["k_sway_offset"] = sway_gains(ref) if auto else (r.k_sway, r.k_sway_offset)
+    sway = sway_gains(ref) if auto else (r.k_sway, r.k_sway_offset)
+    c["k_sway"], c["k_sway_offset"] = sway
+    c["k_roll_lat"] = 0.0 if auto and sway[1] != 0 else r.k_roll_lateral
     k = np.asarray(k_pitch[0])  # each case's, where it is drawn
     return np.where(k == 0, u_crit, held_u_crit(ref, k))
 

@@ -207,7 +207,6 @@ CONSTANTS = np.dtype(
         ("nav_m", "f8", (3,)),  # the filter's model: nominal m_u, m_v, m_w [kg]
         ("nav_d", "f8", (3,)),  # nominal d_u, d_v, d_w [N s/m]
         ("nav_dq", "f8", (3,)),  # and its quadratic damping [N s^2/m^2]
-        ("nav_quadratic", "b1"),  # whether it has any
         ("nav_q_current", "f8"),  # the current's random walk [(m/s)^2/s]
         ("kf_sigma", "f8", (3,)),  # the filter's own USBL, DVL, depth noise (not the truth's)
         # sensors that fail (by USBL, DVL, DEPTH), and the filter's innovation gate

@@ -85,8 +85,8 @@ def _model(c, X: np.ndarray, R: np.ndarray, r: float, tau_u: float, tau_w: float
     A[3, 3], A[3, 4] = -d_u / m_u, m_v * r / m_u
     A[4, 3], A[4, 4] = -m_u * r / m_v, -d_v / m_v
     A[5, 5] = -d_w / m_w
-    if c.nav_quadratic:  # D_q |nu| nu of the vehicle file (none for HOME-I: its sums as they were)
-        q_u, q_v, q_w = c.nav_dq
+    q_u, q_v, q_w = c.nav_dq
+    if q_u != 0.0 or q_v != 0.0 or q_w != 0.0:  # the file's D_q |nu| nu (HOME-I has none)
         X_dot[3] -= q_u * abs(u) * u / m_u
         X_dot[4] -= q_v * abs(v) * v / m_v
         X_dot[5] -= q_w * abs(w) * w / m_w
